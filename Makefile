@@ -1,0 +1,85 @@
+# shadelab — plain make. `make demo` renders the showcase, `make test` runs every test.
+# Both first install any missing Debian package (apt-get, through sudo when not root).
+
+CXX      ?= g++
+PACKAGES := g++ make libglm-dev libstb-dev libtinyobjloader-dev libgtest-dev
+WARN     := -Wall -Wextra -Werror
+CPPFLAGS := -Iinclude -Isrc -I/usr/include/stb -MMD -MP
+CXXFLAGS := -std=c++20 -O2 -march=native -pthread $(WARN)
+LDLIBS   := -ltinyobjloader_double -lstb -pthread
+SANFLAGS := -std=c++20 -O1 -g -march=native -pthread $(WARN) -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+
+LIB_SRC  := $(wildcard src/*.cpp)
+CLI_SRC  := $(wildcard src/cli/*.cpp)
+TEST_SRC := $(wildcard tests/*.cpp)
+
+LIB_OBJ  := $(LIB_SRC:src/%.cpp=build/rel/lib/%.o)
+CLI_OBJ  := $(CLI_SRC:src/cli/%.cpp=build/rel/cli/%.o)
+TEST_OBJ := $(TEST_SRC:tests/%.cpp=build/rel/tests/%.o)
+ASAN_OBJ := $(LIB_SRC:src/%.cpp=build/asan/lib/%.o) $(TEST_SRC:tests/%.cpp=build/asan/tests/%.o)
+
+.PHONY: all deps demo test test-fast bench clean
+.DELETE_ON_ERROR:
+MAKEFLAGS += -j$(shell nproc)
+
+all: deps lib/libshadelab.a bin/shadelab
+
+# Install what a fresh Debian/Ubuntu machine lacks (a no-op when all is there).
+deps:
+	@missing=""; for p in $(PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=""; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+
+build/rel/lib/%.o: src/%.cpp | deps
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
+build/rel/cli/%.o: src/cli/%.cpp | deps
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
+build/rel/tests/%.o: tests/%.cpp | deps
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
+build/asan/lib/%.o: src/%.cpp | deps
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(SANFLAGS) -c $< -o $@
+build/asan/tests/%.o: tests/%.cpp | deps
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(SANFLAGS) -c $< -o $@
+
+lib/libshadelab.a: $(LIB_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@ && ar rcs $@ $^
+
+bin/shadelab: $(CLI_OBJ) lib/libshadelab.a
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) $(CLI_OBJ) lib/libshadelab.a $(LDLIBS) -o $@
+
+bin/shadelab-tests: $(TEST_OBJ) lib/libshadelab.a
+	$(CXX) $(CXXFLAGS) $(TEST_OBJ) lib/libshadelab.a -lgtest -lgtest_main $(LDLIBS) -o $@
+
+bin/shadelab-tests-asan: $(ASAN_OBJ)
+	@mkdir -p $(@D)
+	$(CXX) $(SANFLAGS) $(ASAN_OBJ) -lgtest -lgtest_main $(LDLIBS) -o $@
+
+# Every test, optimised and then under AddressSanitizer + UBSan; the last
+# line is "N passed, N failed".
+test: all bin/shadelab-tests bin/shadelab-tests-asan
+	@tests/run_all.sh bin/shadelab-tests bin/shadelab-tests-asan
+
+# Only the optimised run (quick iteration).
+test-fast: all bin/shadelab-tests
+	@tests/run_all.sh bin/shadelab-tests
+
+demo: all
+	@models/demo.sh
+
+bench: all
+	bin/shadelab bench
+
+clean:
+	rm -rf build lib bin
+
+-include $(LIB_OBJ:.o=.d) $(CLI_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(ASAN_OBJ:.o=.d)

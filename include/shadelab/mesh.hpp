@@ -1,0 +1,53 @@
+// mesh.hpp — the geometry and materials every stage reads.
+// Plain data: an indexed triangle mesh in world space, one material per
+// triangle. Loaders and generators fill it; the renderer only reads it.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace shadelab {
+
+// An MTL material. The renderer of the core issue uses ka, kd, ks and ns;
+// the other fields are kept from the MTL record for the optics and
+// area-light work (Ni, d, Tf, illum, Ke, aniso/anisor).
+struct Material {
+    std::string name = "default";
+    glm::vec3 ka{0.8f};   // ambient reflectance (default: = kd)
+    glm::vec3 kd{0.8f};   // diffuse reflectance (Lambert)
+    glm::vec3 ks{0.5f};   // specular reflectance
+    float ns = 32.0f;     // specular exponent (Phong / Blinn-Phong)
+    float ni = 1.0f;      // index of refraction
+    float d = 1.0f;       // dissolve (opacity)
+    glm::vec3 tf{1.0f};   // transmission filter
+    glm::vec3 ke{0.0f};   // emission
+    int illum = 2;        // MTL illumination model
+    float aniso = 0.0f;   // anisotropy (MTL PBR extension)
+    float anisor = 0.0f;  // anisotropy rotation
+};
+
+// The default material where an OBJ names none (or names a missing one).
+inline Material default_material() { return Material{}; }
+
+struct Mesh {
+    std::vector<glm::vec3> positions;     // per vertex, world space
+    std::vector<glm::vec3> normals;       // per vertex, unit length
+    std::vector<glm::vec2> texcoords;     // per vertex; empty when the mesh has none
+    std::vector<glm::uvec3> triangles;    // counter-clockwise = front (right-hand rule)
+    std::vector<uint32_t> material_of;    // per triangle, index into materials
+    std::vector<Material> materials;      // never empty once a mesh has triangles
+};
+
+// Appends src to dst, renumbering vertex and material indices.
+void append_mesh(Mesh& dst, const Mesh& src);
+
+// Axis-aligned bounds of a mesh's positions (min > max when empty).
+struct Bounds {
+    glm::dvec3 min{1e300}, max{-1e300};
+    bool empty() const { return min.x > max.x; }
+};
+Bounds mesh_bounds(const Mesh& mesh);
+
+}  // namespace shadelab

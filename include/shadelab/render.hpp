@@ -1,0 +1,69 @@
+// render.hpp — the frame: effect plan, render, timings.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "shadelab/image.hpp"
+#include "shadelab/scene.hpp"
+
+namespace shadelab {
+
+// The work a scene actually needs, derived once from scene + settings.
+// The plan picks one specialised shading kernel; nothing in the per-pixel
+// loops branches on an option.
+struct EffectPlan {
+    Shading shading = Shading::phong;
+    Reflection reflection = Reflection::blinn;
+    bool specular = true;   // some material has Ks > 0 (and some light is active)
+    bool diffuse = true;    // some material has Kd > 0
+    bool ambient = true;    // La > 0 and some Ka > 0
+    bool two_sided = false;
+    bool cull = false;
+    bool srgb = false;
+    std::vector<uint32_t> active_point_lights;        // indices into settings
+    std::vector<uint32_t> active_directional_lights;  // indices into settings
+    std::vector<std::string> skipped;                 // why each skipped effect/light was dropped
+    int threads = 1;
+};
+
+EffectPlan make_plan(const Scene& scene);
+std::string describe_plan(const EffectPlan& plan, const Scene& scene);
+
+// Milliseconds per stage of one frame. Stages that run inside the
+// parallel strip loop (rasterize, shade) are summed over threads and
+// scaled to wall time by the thread count.
+struct StageTimes {
+    double load = 0, transform = 0, clip = 0, rasterize = 0, shade = 0, write = 0;
+    double frame = 0;  // wall time of the whole frame (transform..shade)
+};
+
+struct RenderStats {
+    StageTimes times;
+    uint64_t triangles = 0;          // in the mesh
+    uint64_t triangles_culled = 0;   // back faces dropped by --cull
+    uint64_t triangles_clipped = 0;  // cut by a clip plane
+    uint64_t triangles_outside = 0;  // wholly outside the view volume
+    uint64_t pixels_covered = 0;     // pixels with a surface after the z-buffer
+    uint64_t nonfinite_pixels = 0;   // NaN/Inf caught before encoding (must be 0)
+};
+
+// Reusable buffers between frames (no allocation after the first frame).
+struct RenderContext;
+struct RenderContextDeleter { void operator()(RenderContext*) const; };
+using RenderContextPtr = std::unique_ptr<RenderContext, RenderContextDeleter>;
+RenderContextPtr make_render_context();
+
+// Renders one frame. When `linear` is non-null it also receives the
+// linear radiance of every pixel (row 0 at the top), before clamping.
+Image render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ctx,
+                   RenderStats* stats = nullptr, std::vector<glm::vec3>* linear = nullptr);
+
+// Convenience: plan + context + one frame.
+Image render(const Scene& scene, RenderStats* stats = nullptr,
+             std::vector<glm::vec3>* linear = nullptr);
+
+}  // namespace shadelab

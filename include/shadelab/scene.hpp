@@ -1,0 +1,107 @@
+// scene.hpp — what to render: settings, camera, lights, models.
+// One RenderSettings struct is filled by the scene file and then by the
+// CLI flags (which override it), so both always agree.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "shadelab/mesh.hpp"
+#include "shadelab/obj_load.hpp"
+
+namespace shadelab {
+
+enum class Shading { flat, gouraud, phong };
+enum class Reflection { phong, blinn };
+
+// Label tables: the words the scene file, the CLI, --help and --explain use.
+inline constexpr std::array<std::string_view, 3> shading_labels = {"flat", "gouraud", "phong"};
+inline constexpr std::array<std::string_view, 2> reflection_labels = {"phong", "blinn"};
+inline std::string_view label(Shading s) { return shading_labels[static_cast<int>(s)]; }
+inline std::string_view label(Reflection r) { return reflection_labels[static_cast<int>(r)]; }
+std::optional<Shading> parse_shading(std::string_view word);
+std::optional<Reflection> parse_reflection(std::string_view word);
+
+// OpenGL conventions: right-handed world, the camera looks down -Z of its
+// own frame, vertical field of view in degrees, projection as glm::perspective.
+struct Camera {
+    glm::dvec3 eye{0.0, 0.0, 3.0};
+    glm::dvec3 target{0.0, 0.0, 0.0};
+    glm::dvec3 up{0.0, 1.0, 0.0};
+    double fov_deg = 45.0;
+    double near = 0.1;
+    double far = 100.0;
+};
+
+// A point light: RGB intensity, inverse-square falloff.
+struct PointLight {
+    glm::vec3 position{0.0f};
+    glm::vec3 intensity{1.0f};
+};
+
+// A directional light: `direction` is the way the light travels (from the
+// light into the scene); RGB radiance, no falloff.
+struct DirectionalLight {
+    glm::vec3 direction{0.0f, 0.0f, -1.0f};
+    glm::vec3 radiance{1.0f};
+};
+
+// Limits on what a render may ask for (documented in the README).
+inline constexpr int max_image_side = 16384;
+
+struct RenderSettings {
+    int width = 800, height = 600;
+    glm::vec3 background{0.05f, 0.05f, 0.1f};
+    Camera camera;
+    bool camera_given = false;  // false: frame the scene automatically
+    glm::vec3 ambient{0.2f};    // La (OpenGL's default global ambient)
+    std::vector<PointLight> point_lights;
+    std::vector<DirectionalLight> directional_lights;
+    bool lights_given = false;  // false: use the default three-light rig
+    Shading shading = Shading::phong;
+    Reflection reflection = Reflection::blinn;
+    bool cull = false;       // cull back faces
+    bool two_sided = false;  // light back faces with the flipped normal
+    bool srgb = false;       // sRGB transfer curve on output (else linear)
+    int threads = 0;         // 0 = every core
+};
+
+// One `model` statement.
+struct ModelRef {
+    std::string path;  // as resolved (relative to the scene file)
+    ModelPlacement placement;
+    std::string source_file;  // where the statement was (for messages)
+    int source_line = 0;
+};
+
+// A scene file (or a lone OBJ) before its models are loaded.
+struct SceneDescription {
+    RenderSettings settings;
+    std::vector<ModelRef> models;
+    std::string source_file;  // the scene file (or lone OBJ) it came from, for messages
+};
+
+// A scene ready to render: settings complete (camera and lights filled in),
+// all models loaded and placed in one world-space mesh.
+struct Scene {
+    RenderSettings settings;
+    Mesh mesh;
+};
+
+// The default three-light rig (key, fill, rim) for a scene of unit size
+// around the origin seen from `camera`.
+void add_default_lights(RenderSettings& settings);
+
+// A camera that frames `bounds` (looking down -Z from +Z, fov 45).
+Camera auto_camera(const Bounds& bounds);
+
+// Loads every model of `desc` and completes the settings: an automatic
+// camera when none was given, the default rig when no light was given.
+Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warnings);
+
+}  // namespace shadelab

@@ -1,0 +1,173 @@
+// bench.cpp — `shadelab bench` (make bench): the fixed benchmark table.
+//
+// The first block is the llvmpipe floor: Mesa's software OpenGL rasterizer,
+// 2 threads on this kind of 2-core machine, same scenes and setup (see the
+// core issue / README). shadelab must be no slower on any of those rows.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "shadelab/error.hpp"
+#include "shadelab/geometry.hpp"
+#include "shadelab/obj_load.hpp"
+#include "shadelab/render.hpp"
+
+namespace shadelab::cli {
+
+namespace {
+
+// The llvmpipe benchmark material and rig.
+Material bench_material() {
+    Material m;
+    m.name = "bench";
+    m.kd = {0.8f, 0.35f, 0.2f};
+    m.ka = 0.1f * m.kd;
+    m.ks = glm::vec3(0.6f);
+    m.ns = 40.0f;
+    return m;
+}
+
+void set_material(Mesh& mesh) {
+    mesh.materials = {bench_material()};
+    mesh.material_of.assign(mesh.triangles.size(), 0);
+}
+
+// One triangle, head-on at z = 0, larger than the view at any aspect used here.
+Mesh full_image_triangle() {
+    Mesh m;
+    m.positions = {{-6.0f, -3.0f, 0.0f}, {6.0f, -3.0f, 0.0f}, {0.0f, 7.0f, 0.0f}};
+    m.normals.assign(3, glm::vec3(0.0f, 0.0f, 1.0f));
+    m.triangles = {{0, 1, 2}};
+    set_material(m);
+    return m;
+}
+
+Scene bench_scene(Mesh mesh, int w, int h, Shading shading, int lights, bool cull, int threads) {
+    Scene s;
+    set_material(mesh);
+    s.mesh = std::move(mesh);
+    RenderSettings& r = s.settings;
+    r.width = w;
+    r.height = h;
+    r.camera = Camera{};  // eye (0,0,3), target 0, up +y, fov 45, near 0.1, far 100
+    r.camera_given = true;
+    r.ambient = glm::vec3(1.0f);
+    r.background = {0.05f, 0.05f, 0.1f};
+    r.point_lights = {{{3, 3, 3}, {14, 13, 12}}, {{-4, 1, 2}, {3, 4, 6}}};
+    const PointLight extra[6] = {{{0, 4, 2}, {2, 2, 2}},  {{4, -2, 3}, {2, 1, 1}}, {{-3, -3, 3}, {1, 2, 1}},
+                                 {{0, 0, 5}, {3, 3, 3}},  {{2, 5, -1}, {1, 1, 2}}, {{-5, 3, 1}, {2, 2, 1}}};
+    for (int i = 2; i < lights; ++i) r.point_lights.push_back(extra[i - 2]);
+    r.lights_given = true;
+    r.shading = shading;
+    r.reflection = Reflection::blinn;
+    r.cull = cull;
+    r.threads = threads;
+    return s;
+}
+
+struct Row {
+    std::string name;
+    std::function<Mesh()> mesh;
+    int w, h;
+    Shading shading;
+    int lights;
+    bool cull;
+    double llvmpipe_ms;  // 0: no floor for this row
+};
+
+struct Timing {
+    double median, min, max;
+    StageTimes stages;  // of the median frame
+};
+
+Timing time_frames(const Scene& scene, double budget_ms, int min_frames, int max_frames) {
+    const EffectPlan plan = make_plan(scene);
+    RenderContextPtr ctx = make_render_context();
+    render_frame(scene, plan, *ctx);  // warm-up: buffers sized, caches warm
+    std::vector<std::pair<double, StageTimes>> frames;
+    double total = 0;
+    while (static_cast<int>(frames.size()) < max_frames &&
+           (static_cast<int>(frames.size()) < min_frames || total < budget_ms)) {
+        RenderStats st;
+        render_frame(scene, plan, *ctx, &st);
+        frames.push_back({st.times.frame, st.times});
+        total += st.times.frame;
+    }
+    std::sort(frames.begin(), frames.end(), [](auto& a, auto& b) { return a.first < b.first; });
+    return {frames[frames.size() / 2].first, frames.front().first, frames.back().first, frames[frames.size() / 2].second};
+}
+
+}  // namespace
+
+int run_bench(const Options& opt) {
+    const bool quick = opt.bench_quick;
+    std::vector<std::string> warnings;
+    Mesh bunny;
+    bool have_bunny = true;
+    try {
+        bunny = load_obj("../shared/models/bunny/stanford-bunny.obj", ModelPlacement{true, glm::dmat4(1.0)}, &warnings);
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "bench: %s (bunny rows skipped)\n", e.what());
+        have_bunny = false;
+    }
+    auto sphere = [](int64_t n) { return [n] { return make_uv_sphere_with_about(n); }; };
+    const auto full = [] { return full_image_triangle(); };
+    const auto bun = [&bunny] { return bunny; };
+    const Shading P = Shading::phong, F = Shading::flat, G = Shading::gouraud;
+
+    std::vector<Row> rows = {
+        {"full-image triangle", full, 1920, 1080, P, 2, false, 17},
+        {"full-image triangle", full, 1920, 1080, F, 2, false, 2.7},
+        {"sphere 2k", sphere(2000), 1920, 1080, P, 2, false, 11},
+        {"sphere 50k", sphere(50000), 1920, 1080, P, 2, false, 28},
+        {"sphere 500k", sphere(500000), 1920, 1080, P, 2, false, 85},
+        {"sphere 2M", sphere(2000000), 1920, 1080, P, 2, false, 200},
+        {"sphere 2M", sphere(2000000), 1920, 1080, P, 2, true, 93},
+    };
+    if (have_bunny) rows.push_back({"bunny 69k", bun, 1920, 1080, P, 2, false, 0});
+    if (!quick) {
+        const std::vector<std::pair<std::string, std::function<Mesh()>>> models = {
+            {"sphere 2k", sphere(2000)}, {"sphere 50k", sphere(50000)}, {"sphere 500k", sphere(500000)}};
+        for (const auto& [name, make] : models)
+            for (const auto& [w, h] : {std::pair{640, 480}, std::pair{1920, 1080}})
+                for (Shading s : {F, G, P})
+                    for (int lights : {2, 8}) rows.push_back({name, make, w, h, s, lights, false, 0});
+        if (have_bunny)
+            for (const auto& [w, h] : {std::pair{640, 480}, std::pair{1920, 1080}})
+                for (Shading s : {F, G, P})
+                    for (bool cull : {false, true}) rows.push_back({"bunny 69k", bun, w, h, s, 2, cull, 0});
+        for (Shading s : {F, G, P}) rows.push_back({"full-image triangle", full, 640, 480, s, 8, false, 0});
+    }
+
+    std::printf("shadelab bench: Blinn-Phong, eye (0,0,3), fov 45, 2 threads; median over repeated frames\n");
+    std::printf("%-20s %9s %9s %-7s %3s %4s %22s %8s %8s %9s  %s\n", "scene", "tris", "pixels", "shading", "L",
+                "cull", "ms/frame (min-max)", "Mtri/s", "Mpix/s", "llvmpipe", "stages ms: xform clip raster shade");
+    std::string last_mesh_name;
+    Mesh mesh;
+    for (const Row& row : rows) {
+        if (row.name != last_mesh_name) {
+            mesh = row.mesh();
+            last_mesh_name = row.name;
+        }
+        const Scene scene = bench_scene(mesh, row.w, row.h, row.shading, row.lights, row.cull, 2);
+        const bool big = mesh.triangles.size() > 400000;
+        const Timing t = time_frames(scene, quick ? 150 : 400, big ? 3 : 5, quick ? 10 : 40);
+        const double pixels = static_cast<double>(row.w) * row.h;
+        char floor[32] = "";
+        if (row.llvmpipe_ms > 0) std::snprintf(floor, sizeof floor, "%.1f %.1fx", row.llvmpipe_ms, row.llvmpipe_ms / t.median);
+        std::printf("%-20s %9zu %9.0f %-7s %3d %4s %8.2f (%5.2f-%6.2f) %8.1f %8.1f %9s  %.2f %.2f %.2f %.2f\n",
+                    row.name.c_str(), scene.mesh.triangles.size(), pixels, std::string(label(row.shading)).c_str(),
+                    row.lights, row.cull ? "on" : "off", t.median, t.min, t.max,
+                    scene.mesh.triangles.size() / (t.median * 1e3), pixels / (t.median * 1e3), floor,
+                    t.stages.transform, t.stages.clip, t.stages.rasterize, t.stages.shade);
+        std::fflush(stdout);
+    }
+    std::printf("llvmpipe column: its median ms and how many times faster shadelab is (> 1x = faster)\n");
+    return 0;
+}
+
+}  // namespace shadelab::cli

@@ -1,0 +1,328 @@
+// main.cpp — the shadelab command line.
+//
+// One table (cli_flags) drives parsing and --help. Every scene flag is
+// turned into the scene-file statement it stands for and handed to the
+// scene parser, so the CLI and the `.scn` format cannot drift apart.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "shadelab/error.hpp"
+#include "shadelab/render.hpp"
+#include "shadelab/scene_file.hpp"
+#include "shadelab/sheet.hpp"
+
+namespace shadelab::cli {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+struct UsageError : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+enum class FlagKind { output, explain, frames, no_timing, diff, quiet, help, scene };
+
+// A scene flag's value, split at ':' into groups, becomes
+// "<statement> <kw[0]> <group 0> <kw[1]> <group 1> ..." with commas as spaces.
+struct Flag {
+    const char* name;
+    const char* value;  // nullptr: a switch
+    FlagKind kind;
+    const char* statement;                 // scene statement (kind == scene)
+    std::vector<const char*> keywords;     // inserted before each ':' group
+    const char* help;
+};
+
+const std::vector<Flag>& cli_flags() {
+    static const std::vector<Flag> flags = {
+        {"-o", "FILE", FlagKind::output, nullptr, {}, "output PNG (default out/<input name>.png); its folder is created"},
+        {"--size", "WxH", FlagKind::scene, "size", {}, "image size in pixels (each side 1..16384)"},
+        {"--shading", "MODE", FlagKind::scene, "shading", {}, "flat | gouraud | phong"},
+        {"--reflection", "MODEL", FlagKind::scene, "reflection", {}, "phong | blinn (Blinn-Phong)"},
+        {"--background", "R,G,B", FlagKind::scene, "background", {}, "background colour (linear)"},
+        {"--ambient", "R,G,B", FlagKind::scene, "ambient", {}, "ambient light La"},
+        {"--camera", "EX,EY,EZ:TX,TY,TZ:UX,UY,UZ:FOV:NEAR:FAR", FlagKind::scene, "camera",
+         {"eye", "target", "up", "fov", "near", "far"}, "camera: eye, target, up, vertical fov (deg), near, far"},
+        {"--light", "point:X,Y,Z:R,G,B | directional:DX,DY,DZ:R,G,B", FlagKind::scene, "light", {"", "", ""},
+         "a light (repeatable); CLI lights replace the scene file's lights"},
+        {"--cull", nullptr, FlagKind::scene, "cull on", {}, "cull back faces (off by default)"},
+        {"--two-sided", nullptr, FlagKind::scene, "two-sided on", {}, "light back faces with the flipped normal"},
+        {"--srgb", nullptr, FlagKind::scene, "srgb on", {}, "encode output with the sRGB curve (default: linear)"},
+        {"--threads", "N", FlagKind::scene, "threads", {}, "worker threads (0 = every core; the image is the same)"},
+        {"--explain", nullptr, FlagKind::explain, nullptr, {}, "print the effect plan and the time of each stage"},
+        {"--frames", "N", FlagKind::frames, nullptr, {},
+         "render N more frames after a warm-up and print median/min/max ms (load and write excluded)"},
+        {"--no-timing", nullptr, FlagKind::no_timing, nullptr, {}, "compare: leave render times out of the labels"},
+        {"--diff", nullptr, FlagKind::diff, nullptr, {}, "compare: add a row of difference heat maps"},
+        {"--quiet", nullptr, FlagKind::quiet, nullptr, {}, "print nothing but errors"},
+        {"--help", nullptr, FlagKind::help, nullptr, {}, "this text"},
+    };
+    return flags;
+}
+
+const Flag* find_flag(std::string_view name) {
+    for (const Flag& f : cli_flags())
+        if (name == f.name || (name == "-h" && f.kind == FlagKind::help)) return &f;
+    return nullptr;
+}
+
+std::string replace_all(std::string s, char from, char to) {
+    std::replace(s.begin(), s.end(), from, to);
+    return s;
+}
+
+// "--light point:1,2,3:4,5,6" -> "light point position 1 2 3 intensity 4 5 6"
+std::string flag_to_statement(const Flag& f, const std::string& value) {
+    if (!f.value) return f.statement;
+    std::string stmt = f.statement;
+    if (std::string_view(f.name) == "--size") return stmt + " " + replace_all(value, 'x', ' ');
+    if (std::string_view(f.name) == "--light") {
+        const size_t colon = value.find(':');
+        const std::string type = value.substr(0, colon);
+        const std::string rest = colon == std::string::npos ? "" : value.substr(colon + 1);
+        const size_t c2 = rest.find(':');
+        const bool point = type == "point";
+        const char* k1 = point ? "position" : "direction";
+        const char* k2 = point ? "intensity" : "radiance";
+        if (type != "point" && type != "directional")
+            throw UsageError("--light: expected point:X,Y,Z:R,G,B or directional:DX,DY,DZ:R,G,B, got '" + value + "'");
+        return stmt + " " + type + " " + k1 + " " + replace_all(rest.substr(0, c2), ',', ' ') + " " + k2 + " " +
+               (c2 == std::string::npos ? "" : replace_all(rest.substr(c2 + 1), ',', ' '));
+    }
+    if (f.keywords.empty()) return stmt + " " + replace_all(value, ',', ' ');
+    std::istringstream groups(value);
+    std::string group;
+    size_t k = 0;
+    while (std::getline(groups, group, ':')) {
+        if (k < f.keywords.size()) stmt += std::string(" ") + f.keywords[k];
+        stmt += " " + replace_all(group, ',', ' ');
+        ++k;
+    }
+    return stmt;
+}
+
+}  // namespace
+
+std::string help_text() {
+    std::ostringstream o;
+    o << "shadelab — a software scanline rasterizer for learning and testing shading\n\n"
+         "usage:\n"
+         "  shadelab render INPUT [options]    render an OBJ or a .scn scene to PNG\n"
+         "  shadelab compare INPUT [options]   a labelled sheet: flat/Gouraud/Phong shading x Phong/Blinn-Phong\n"
+         "  shadelab bench [--quick]           the benchmark table (make bench)\n\n"
+         "INPUT is a Wavefront .obj (fitted to the unit sphere, automatic camera, three-light rig)\n"
+         "or a .scn scene file (see README). Scene flags override the scene file.\n\noptions:\n";
+    for (const Flag& f : cli_flags()) {
+        std::string lhs = std::string("  ") + f.name + (f.value ? std::string(" ") + f.value : "");
+        o << lhs;
+        if (lhs.size() < 26) o << std::string(26 - lhs.size(), ' ');
+        else o << "\n" << std::string(26, ' ');
+        o << f.help << "\n";
+    }
+    o << "\nexit codes: 0 success, 1 bad input (file:line: what is wrong), 2 bad usage\n";
+    return o.str();
+}
+
+Options parse_args(int argc, char** argv) {
+    Options opt;
+    if (argc < 2) throw UsageError("missing command (render, compare or bench); see --help");
+    int i = 1;
+    const std::string first = argv[1];
+    if (first == "--help" || first == "-h" || first == "help") {
+        opt.help = true;
+        return opt;
+    }
+    opt.command = first;
+    if (opt.command != "render" && opt.command != "compare" && opt.command != "bench")
+        throw UsageError("unknown command '" + opt.command + "' (render, compare or bench); see --help");
+    ++i;
+    for (; i < argc; ++i) {
+        const std::string arg = argv[i];
+        if (opt.command == "bench") {
+            if (arg == "--quick") opt.bench_quick = true;
+            else if (arg == "--help" || arg == "-h") opt.help = true;
+            else throw UsageError("bench: unknown argument '" + arg + "'");
+            continue;
+        }
+        if (arg.empty() || arg[0] != '-' || arg == "-") {
+            if (!opt.input.empty()) throw UsageError("more than one input: '" + opt.input + "' and '" + arg + "'");
+            opt.input = arg;
+            continue;
+        }
+        const Flag* f = find_flag(arg);
+        if (!f) throw UsageError("unknown option '" + arg + "'; see --help");
+        std::string value;
+        if (f->value) {
+            if (i + 1 >= argc) throw UsageError(std::string(f->name) + " needs a value: " + f->value);
+            value = argv[++i];
+        }
+        switch (f->kind) {
+            case FlagKind::output: opt.output = value; break;
+            case FlagKind::explain: opt.explain = true; break;
+            case FlagKind::no_timing: opt.timing = false; break;
+            case FlagKind::diff: opt.diff = true; break;
+            case FlagKind::quiet: opt.quiet = true; break;
+            case FlagKind::help: opt.help = true; break;
+            case FlagKind::frames: {
+                char* end = nullptr;
+                const long n = std::strtol(value.c_str(), &end, 10);
+                if (value.empty() || *end || n < 1 || n > 100000)
+                    throw UsageError("--frames: expected a whole number from 1 to 100000, got '" + value + "'");
+                opt.frames = static_cast<int>(n);
+                break;
+            }
+            case FlagKind::scene:
+                opt.scene_statements.push_back({f->name, flag_to_statement(*f, value)});
+                break;
+        }
+    }
+    if (opt.help) return opt;
+    if (opt.command != "bench" && opt.input.empty()) throw UsageError(opt.command + ": missing INPUT (.obj or .scn)");
+    if (opt.diff && opt.command != "compare") throw UsageError("--diff goes with compare");
+    return opt;
+}
+
+namespace {
+
+bool ends_with(const std::string& s, std::string_view suffix) {
+    return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string default_output(const Options& opt) {
+    std::string stem = opt.input;
+    const size_t slash = stem.find_last_of('/');
+    if (slash != std::string::npos) stem = stem.substr(slash + 1);
+    const size_t dot = stem.find_last_of('.');
+    if (dot != std::string::npos && dot > 0) stem = stem.substr(0, dot);
+    return "out/" + stem + (opt.command == "compare" ? "-compare" : "") + ".png";
+}
+
+SceneDescription describe(const Options& opt) {
+    SceneDescription desc;
+    if (ends_with(opt.input, ".scn")) desc = parse_scene_file(opt.input);
+    else if (ends_with(opt.input, ".obj") || ends_with(opt.input, ".OBJ")) desc = describe_lone_obj(opt.input);
+    else throw InputError(opt.input, 0, "unknown input type (expected .obj or .scn)");
+    bool cli_lights = false;
+    for (const auto& [flag, stmt] : opt.scene_statements) {
+        if (flag == "--light" && !cli_lights) {
+            clear_lights(desc.settings);  // CLI lights replace the scene's
+            cli_lights = true;
+        }
+        try {
+            apply_statement(desc, stmt, flag, 0, ".");
+        } catch (const InputError& e) {
+            throw UsageError(flag + ": " + e.message);
+        }
+    }
+    return desc;
+}
+
+void print_times(const StageTimes& t) {
+    std::printf("stages (ms): load %.2f  transform %.2f  clip %.2f  rasterize %.2f  shade %.2f  write %.2f\n", t.load,
+                t.transform, t.clip, t.rasterize, t.shade, t.write);
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+int run(const Options& opt) {
+    if (opt.help) {
+        std::fputs(help_text().c_str(), stdout);
+        return 0;
+    }
+    if (opt.command == "bench") return run_bench(opt);
+
+    const auto t_load = Clock::now();
+    const SceneDescription desc = describe(opt);
+    std::vector<std::string> warnings;
+    const Scene scene = load_scene(desc, &warnings);
+    const double load_ms = ms_since(t_load);
+    for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    const std::string output = opt.output.empty() ? default_output(opt) : opt.output;
+
+    if (opt.command == "compare") {
+        CompareOptions co;
+        co.timing = opt.timing;
+        co.diff = opt.diff;
+        std::vector<PanelResult> panels;
+        const Image sheet = compare_sheet(scene, co, &panels);
+        write_png(output, sheet);
+        if (!opt.quiet) {
+            for (const PanelResult& p : panels) std::printf("  %s\n", p.label.c_str());
+            std::printf("wrote %s (%dx%d)\n", output.c_str(), sheet.width, sheet.height);
+        }
+        return 0;
+    }
+
+    const EffectPlan plan = make_plan(scene);
+    RenderContextPtr ctx = make_render_context();
+    RenderStats stats;
+    Image image = render_frame(scene, plan, *ctx, &stats);
+    if (opt.frames > 0) {
+        std::vector<double> times;
+        for (int f = 0; f < opt.frames; ++f) {
+            RenderStats s;
+            image = render_frame(scene, plan, *ctx, &s);
+            times.push_back(s.times.frame);
+            stats = s;
+        }
+        std::printf("frames: %d  median %.3f ms  min %.3f ms  max %.3f ms\n", opt.frames, median(times),
+                    *std::min_element(times.begin(), times.end()), *std::max_element(times.begin(), times.end()));
+    }
+    const auto t_write = Clock::now();
+    write_png(output, image);
+    stats.times.load = load_ms;
+    stats.times.write = ms_since(t_write);
+    if (stats.nonfinite_pixels)
+        std::fprintf(stderr, "warning: %llu pixels were NaN/Inf before encoding (written as 0)\n",
+                     static_cast<unsigned long long>(stats.nonfinite_pixels));
+    if (opt.explain) {
+        std::fputs(describe_plan(plan, scene).c_str(), stdout);
+        std::printf("triangles: %llu in, %llu culled, %llu clipped, %llu outside; %llu pixels covered\n",
+                    static_cast<unsigned long long>(stats.triangles),
+                    static_cast<unsigned long long>(stats.triangles_culled),
+                    static_cast<unsigned long long>(stats.triangles_clipped),
+                    static_cast<unsigned long long>(stats.triangles_outside),
+                    static_cast<unsigned long long>(stats.pixels_covered));
+        print_times(stats.times);
+    }
+    if (!opt.quiet) std::printf("wrote %s (%dx%d, %.2f ms per frame)\n", output.c_str(), image.width, image.height,
+                                stats.times.frame);
+    return 0;
+}
+
+int main_entry(int argc, char** argv) {
+    try {
+        return run(parse_args(argc, argv));
+    } catch (const UsageError& e) {
+        std::fprintf(stderr, "shadelab: %s\n", e.what());
+        return 2;
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "shadelab: %s\n", e.what());
+        return 1;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "shadelab: out of memory\n");
+        return 1;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "shadelab: %s\n", e.what());
+        return 1;
+    }
+}
+
+}  // namespace shadelab::cli
+
+int main(int argc, char** argv) { return shadelab::cli::main_entry(argc, argv); }

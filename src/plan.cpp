@@ -1,0 +1,118 @@
+// plan.cpp — the effect plan: simulate only what the scene calls for.
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <thread>
+
+#include "shadelab/render.hpp"
+
+namespace shadelab {
+
+namespace {
+
+bool any_positive(glm::vec3 v) { return v.r > 0.0f || v.g > 0.0f || v.b > 0.0f; }
+float max_component(glm::vec3 v) { return std::max(v.r, std::max(v.g, v.b)); }
+
+// Squared distance from a point to an axis-aligned box (0 inside).
+double distance2_to_box(glm::dvec3 p, const Bounds& b) {
+    const glm::dvec3 d = glm::max(glm::max(b.min - p, p - b.max), glm::dvec3(0.0));
+    return glm::dot(d, d);
+}
+
+// A contribution this small stays below half an 8-bit step even after the
+// sRGB curve (12.92 * 1e-7 * 255 << 0.5): the light cannot change a pixel.
+constexpr double invisible_radiance = 1e-7;
+
+}  // namespace
+
+EffectPlan make_plan(const Scene& scene) {
+    const RenderSettings& s = scene.settings;
+    EffectPlan plan;
+    plan.shading = s.shading;
+    plan.reflection = s.reflection;
+    plan.two_sided = s.two_sided;
+    plan.cull = s.cull;
+    plan.srgb = s.srgb;
+    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+    plan.threads = s.threads > 0 ? s.threads : static_cast<int>(hw);
+
+    // Which material terms exist at all (only materials some triangle uses).
+    std::vector<char> used(scene.mesh.materials.size(), 0);
+    for (uint32_t m : scene.mesh.material_of) used[m] = 1;
+    bool any_ka = false, any_kd = false, any_ks = false;
+    float max_reflectance = 0.0f;
+    for (size_t m = 0; m < used.size(); ++m) {
+        if (!used[m]) continue;
+        const Material& mat = scene.mesh.materials[m];
+        any_ka |= any_positive(mat.ka);
+        any_kd |= any_positive(mat.kd);
+        any_ks |= any_positive(mat.ks);
+        max_reflectance = std::max(max_reflectance, max_component(mat.kd) + max_component(mat.ks));
+    }
+    plan.ambient = any_ka && any_positive(s.ambient);
+    if (!plan.ambient) plan.skipped.push_back(any_ka ? "ambient term: La is zero" : "ambient term: every Ka is zero");
+    plan.diffuse = any_kd;
+    if (!any_kd) plan.skipped.push_back("diffuse term: every Kd is zero");
+
+    // Lights: drop those that cannot change any pixel.
+    const Bounds bounds = mesh_bounds(scene.mesh);
+    const bool any_reflective = any_kd || any_ks;
+    for (uint32_t i = 0; i < s.point_lights.size(); ++i) {
+        const PointLight& l = s.point_lights[i];
+        std::string why;
+        if (!any_positive(l.intensity)) why = "zero intensity";
+        else if (!any_reflective) why = "no material reflects light (Kd = Ks = 0)";
+        else if (!bounds.empty()) {
+            // Inverse-square bound on what it can add anywhere on the scene.
+            const double d2 = distance2_to_box(glm::dvec3(l.position), bounds);
+            if (d2 > 0.0 && max_component(l.intensity) * max_reflectance / d2 < invisible_radiance)
+                why = "too far to change any pixel";
+        }
+        if (why.empty()) plan.active_point_lights.push_back(i);
+        else plan.skipped.push_back("point light " + std::to_string(i) + ": " + why);
+    }
+    for (uint32_t i = 0; i < s.directional_lights.size(); ++i) {
+        const DirectionalLight& l = s.directional_lights[i];
+        std::string why;
+        if (!any_positive(l.radiance)) why = "zero radiance";
+        else if (!any_reflective) why = "no material reflects light (Kd = Ks = 0)";
+        if (why.empty()) plan.active_directional_lights.push_back(i);
+        else plan.skipped.push_back("directional light " + std::to_string(i) + ": " + why);
+    }
+    const bool any_light = !plan.active_point_lights.empty() || !plan.active_directional_lights.empty();
+    plan.specular = any_ks && any_light;
+    if (!any_ks) plan.skipped.push_back("specular term: every Ks is zero");
+    else if (!any_light) plan.skipped.push_back("specular term: no light reaches the scene");
+    if (!any_light) plan.diffuse = false;
+    return plan;
+}
+
+std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
+    const RenderSettings& s = scene.settings;
+    std::ostringstream o;
+    o << "effect plan:\n";
+    o << "  image        " << s.width << "x" << s.height << ", " << plan.threads << " thread(s)\n";
+    o << "  geometry     " << scene.mesh.triangles.size() << " triangles, " << scene.mesh.positions.size()
+      << " vertices, " << scene.mesh.materials.size() << " material(s)\n";
+    o << "  shading      " << label(plan.shading);
+    switch (plan.shading) {
+        case Shading::flat: o << " (lighting once per triangle at its centroid)\n"; break;
+        case Shading::gouraud: o << " (lighting per vertex, colours interpolated)\n"; break;
+        case Shading::phong: o << " (position and normal interpolated, lighting per pixel)\n"; break;
+    }
+    o << "  reflection   " << (plan.specular ? std::string(label(plan.reflection)) : std::string("none (no specular)"))
+      << "\n";
+    o << "  terms        " << (plan.ambient ? "ambient " : "") << (plan.diffuse ? "diffuse " : "")
+      << (plan.specular ? "specular" : "") << "\n";
+    o << "  lights       " << plan.active_point_lights.size() << " point, " << plan.active_directional_lights.size()
+      << " directional active\n";
+    o << "  faces        " << (plan.cull ? "back faces culled" : "no culling") << ", "
+      << (plan.two_sided ? "two-sided lighting" : "one-sided lighting") << "\n";
+    o << "  output       " << (plan.srgb ? "sRGB" : "linear") << " 8-bit\n";
+    o << "  kernel       shade_points<" << label(plan.reflection) << ", ambient=" << plan.ambient
+      << ", diffuse=" << plan.diffuse << ", specular=" << plan.specular << ">\n";
+    for (const std::string& why : plan.skipped) o << "  skipped      " << why << "\n";
+    return o.str();
+}
+
+}  // namespace shadelab

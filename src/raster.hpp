@@ -1,0 +1,105 @@
+// raster.hpp — scanline rasterization with exact fixed-point edge functions.
+//
+// Window coordinates follow OpenGL: x right, y UP, pixel (x, y) has its
+// centre at (x + 0.5, y + 0.5); PNG row r is window row height-1-r.
+// Corners are snapped to a grid of 1/256 pixel (subpixel_bits = 8).
+//
+// Overflow bound: clipping keeps every corner within the guard band,
+// [-guard_band_pixels, max_image_side + guard_band_pixels] = [-2^20, 2^20 + 2^14]
+// pixels, so |fixed| < 2^29 (to_raster_vertex also clamps to that band).
+// Edge coefficients a, b are differences of two coordinates: |a|,|b| < 2^30;
+// c = Qy*Px - Qx*Py is a difference of two products: |c| < 2^59; twice the
+// area is a difference of products of differences: |2A| < 2^61. E is only
+// evaluated at pixel centres inside the viewport (|p| <= 2^22 fixed), so
+// |a*px| < 2^52 and |E| < 2^59 + 2^53 < 2^63: int64 arithmetic is exact for
+// every accepted image size and triangle (tested at the guard band's corners).
+//
+// Fill rule (OpenGL's, in y-up window coordinates): a pixel centre exactly
+// on an edge belongs to the triangle when that edge is a left edge or a
+// bottom edge. Two triangles sharing an edge never both draw a pixel
+// and never leave a gap between them.
+#pragma once
+#include <algorithm>
+#include <cstdint>
+
+#include <glm/glm.hpp>
+
+namespace shadelab {
+
+inline constexpr int subpixel_bits = 8;
+inline constexpr int32_t subpixel_one = 1 << subpixel_bits;
+
+// A corner in window fixed point with what perspective-correct
+// interpolation needs: q = 1/w_clip, and its barycentric coordinates
+// (b1, b2) with respect to the original triangle (see clip.hpp).
+struct RasterVertex {
+    int32_t x, y;  // window coordinates * 256, rounded to nearest
+    float q;       // 1 / w_clip (> 0 after near-plane clipping)
+    float b1, b2;  // barycentric coords in the original triangle
+};
+
+// Window fixed-point corner from a clip-space position (w > 0, inside the
+// guard band). Uses double so that 8 sub-pixel bits survive at 2^20 pixels.
+// Defensive for any input: window coordinates are clamped to the guard
+// band (NaN goes to its low end), w <= 1e-300 is taken as 1e-300 and q is
+// capped at FLT_MAX, so the result is always finite.
+RasterVertex to_raster_vertex(const glm::dvec4& clip, const glm::dvec2& bary, int width, int height);
+
+// Everything the span loop needs for one triangle.
+struct TriangleSetup {
+    // Edge i (opposite corner i of the counter-clockwise-ordered triangle)
+    // in pixel-index form, with the fill rule folded in: pixel (x, y) is
+    // covered iff e_a[i]*x + e_b[i]*y + e_c[i] >= 0 for i = 0, 1, 2.
+    // (That is E(px, py) - bias >= 0 at the centre px = 256x + 128, where
+    // E is the exact fixed-point edge function and bias = 0 for an edge that
+    // owns its pixels (left/bottom), 1 otherwise.)
+    int64_t e_a[3], e_b[3], e_c[3];
+    double e_inv[3];  // 1 / |e_a[i]| (0 when e_a[i] == 0): row_span's first guess
+    // Perspective-correct interpolation planes at pixel centres, in float:
+    // value(x, y) = p0 + px * (x - x_ref) + py * (y - y_ref)
+    float q0, qx, qy;      // q = 1/w (affine in window space)
+    float u0, ux, uy;      // q * b1
+    float v0, vx, vy;      // q * b2
+    int32_t x_ref, y_ref;  // integer pixel the planes are centred on (near the centroid)
+    int xmin, xmax, ymin, ymax;  // inclusive pixel bounds, clamped to the viewport
+    bool back_facing;            // clockwise in window space (y up)
+};
+
+// Sets up a triangle for a width x height viewport. Returns false when it
+// covers no pixel centre for sure (zero area, or empty bounds). `cull_back`
+// also rejects back-facing (clockwise) triangles.
+bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c,
+                    int width, int height, bool cull_back, TriangleSetup& out);
+
+// Covered pixels of one window row y as a half-open span [x0, x1) within
+// [xmin, xmax + 1]; x0 >= x1 when the row is empty. Exact: a float guess
+// corrected against the integer edge functions; no heap, no division.
+void row_span(const TriangleSetup& t, int y, int& x0, int& x1);
+
+// Calls span(y, x0, x1) for every non-empty row y in [y_begin, y_end)
+// intersected with the triangle's bounds, bottom to top.
+template <class SpanFn>
+inline void raster_spans(const TriangleSetup& t, int y_begin, int y_end, SpanFn&& span) {
+    const int y0 = std::max(y_begin, t.ymin), y1 = std::min(y_end - 1, t.ymax);
+    for (int y = y0; y <= y1; ++y) {
+        int x0, x1;
+        row_span(t, y, x0, x1);
+        if (x0 < x1) span(y, x0, x1);
+    }
+}
+
+// Perspective-correct interpolation at the centre of pixel (x, y).
+struct Interpolated {
+    float q;       // 1/w: the depth key (larger = nearer)
+    float b1, b2;  // barycentric coordinates in the original triangle
+};
+inline Interpolated interpolate_at(const TriangleSetup& t, int x, int y) {
+    const float dx = static_cast<float>(x - t.x_ref), dy = static_cast<float>(y - t.y_ref);
+    const float q = t.q0 + t.qx * dx + t.qy * dy;
+    // q is a convex combination of positive corner values at a covered
+    // centre; the floor only keeps float cancellation from dividing by 0.
+    const float inv_q = 1.0f / std::max(q, 1e-30f);
+    return {q, (t.u0 + t.ux * dx + t.uy * dy) * inv_q, (t.v0 + t.vx * dx + t.vy * dy) * inv_q};
+}
+
+}  // namespace shadelab

@@ -1,0 +1,166 @@
+// shade.hpp — the reflection model, evaluated over spans of points.
+//
+// L = Ka·La + Σ_lights E_l · (Kd·max(0, N·L_l) + Ks·spec_l)
+//   with E_l = I_l / r_l² for a point light (inverse-square falloff) and
+//   E_l = radiance for a directional light;
+//   spec = max(0, R·V)^Ns, R = 2(N·L)N − L      (Phong)
+//   spec = max(0, N·H)^Ns, H = normalize(L + V) (Blinn-Phong)
+//   spec = 0 where N·L <= 0.
+//
+// Each term of the theory is one inline function below, under its
+// textbook name. shade_points() applies them to a structure of arrays
+// (one float array per coordinate) so that g++ vectorises the loops: no
+// calls survive inlining, no branch depends on an option (the options
+// are template parameters chosen once by the effect plan). The same
+// kernel lights vertices (Gouraud), triangle centroids (flat) and pixels
+// (Phong), so the formulas exist once.
+#pragma once
+#include <cmath>
+#include <cstdint>
+
+#include "fast_pow.hpp"
+#include "shadelab/scene.hpp"
+
+namespace shadelab {
+
+// Below this squared length a vector has no usable direction; it is
+// treated as zero (so it contributes no light) instead of dividing by ~0.
+inline constexpr float tiny_length2 = 1e-30f;
+
+inline float inverse_length(float len2) { return 1.0f / std::sqrt(len2 > tiny_length2 ? len2 : tiny_length2); }
+
+// Lambert's cosine law: diffuse reflection ∝ max(0, N·L).
+inline float lambert(float n_dot_l) { return n_dot_l > 0.0f ? n_dot_l : 0.0f; }
+
+// Phong's specular lobe: max(0, R·V)^Ns with R = 2(N·L)N − L, so
+// R·V = 2(N·L)(N·V) − L·V; zero where the light is below the surface.
+inline float phong_specular(float n_dot_l, float n_dot_v, float l_dot_v, float ns) {
+    const float r_dot_v = 2.0f * n_dot_l * n_dot_v - l_dot_v;
+    const float s = spec_pow(r_dot_v > 0.0f ? r_dot_v : 0.0f, ns);
+    return n_dot_l > 0.0f ? s : 0.0f;
+}
+
+// Blinn-Phong's specular lobe: max(0, N·H)^Ns with H = normalize(L + V),
+// the normalised half vector. When L = −V the half vector is zero and
+// has no direction: N·H is taken as 0.
+inline float blinn_phong_specular(float n_dot_l, float n_dot_h, float ns) {
+    const float s = spec_pow(n_dot_h > 0.0f ? n_dot_h : 0.0f, ns);
+    return n_dot_l > 0.0f ? s : 0.0f;
+}
+
+// Inverse-square falloff of a point light: E = I / r². r² is kept above
+// tiny_length2 so a light exactly at the shaded point gives a huge but
+// finite value (its direction is then zero, so it adds nothing anyway).
+inline float inverse_square_falloff(float r2) { return 1.0f / (r2 > tiny_length2 ? r2 : tiny_length2); }
+
+// Points to shade, as a structure of arrays of length n. Normals are unit
+// length (or zero: then only ambient light remains). Materials per point.
+struct ShadePoints {
+    const float *px, *py, *pz;
+    const float *nx, *ny, *nz;
+    const float *ka_r, *ka_g, *ka_b;
+    const float *kd_r, *kd_g, *kd_b;
+    const float *ks_r, *ks_g, *ks_b;
+    const float* ns;
+};
+
+// Lights in the form the kernel wants: arrays, directions precomputed.
+struct LightArrays {
+    int point_count = 0, directional_count = 0;
+    const float *pos_x, *pos_y, *pos_z;      // point lights
+    const float *int_r, *int_g, *int_b;
+    const float *dir_x, *dir_y, *dir_z;      // directional: unit vector TOWARDS the light
+    const float *rad_r, *rad_g, *rad_b;
+    float ambient_r, ambient_g, ambient_b;   // La
+    float eye_x, eye_y, eye_z;
+};
+
+// What the plan switches on; one instantiation of the kernel each.
+struct KernelFlags {
+    Reflection reflection;
+    bool ambient, diffuse, specular;
+};
+
+// One light's contribution added to (out_r, out_g, out_b) for all n
+// points. lx/ly/lz: either the light position (point) or the unit
+// direction towards it (directional).
+template <Reflection R, bool IsPoint, bool Diffuse, bool Specular>
+inline void add_light(const ShadePoints& s, int n, float lx, float ly, float lz, float er, float eg, float eb,
+                      const LightArrays& lights, float* __restrict out_r, float* __restrict out_g,
+                      float* __restrict out_b) {
+    for (int i = 0; i < n; ++i) {
+        float dx = lx, dy = ly, dz = lz, e = 1.0f;
+        if constexpr (IsPoint) {
+            dx = lx - s.px[i];
+            dy = ly - s.py[i];
+            dz = lz - s.pz[i];
+            const float r2 = dx * dx + dy * dy + dz * dz;
+            e = inverse_square_falloff(r2);
+            const float inv_r = inverse_length(r2);
+            dx *= inv_r;
+            dy *= inv_r;
+            dz *= inv_r;
+        }
+        const float nx = s.nx[i], ny = s.ny[i], nz = s.nz[i];
+        const float n_dot_l = nx * dx + ny * dy + nz * dz;
+        float r = 0.0f, g = 0.0f, b = 0.0f;
+        if constexpr (Diffuse) {
+            const float d = lambert(n_dot_l);
+            r = s.kd_r[i] * d;
+            g = s.kd_g[i] * d;
+            b = s.kd_b[i] * d;
+        }
+        if constexpr (Specular) {
+            float vx = lights.eye_x - s.px[i], vy = lights.eye_y - s.py[i], vz = lights.eye_z - s.pz[i];
+            const float inv_v = inverse_length(vx * vx + vy * vy + vz * vz);
+            vx *= inv_v;
+            vy *= inv_v;
+            vz *= inv_v;
+            float spec;
+            if constexpr (R == Reflection::phong) {
+                const float n_dot_v = nx * vx + ny * vy + nz * vz;
+                const float l_dot_v = dx * vx + dy * vy + dz * vz;
+                spec = phong_specular(n_dot_l, n_dot_v, l_dot_v, s.ns[i]);
+            } else {
+                const float hx = dx + vx, hy = dy + vy, hz = dz + vz;
+                const float h2 = hx * hx + hy * hy + hz * hz;
+                const float n_dot_h = (nx * hx + ny * hy + nz * hz) * (h2 > tiny_length2 ? inverse_length(h2) : 0.0f);
+                spec = blinn_phong_specular(n_dot_l, n_dot_h, s.ns[i]);
+            }
+            r += s.ks_r[i] * spec;
+            g += s.ks_g[i] * spec;
+            b += s.ks_b[i] * spec;
+        }
+        out_r[i] += er * e * r;
+        out_g[i] += eg * e * g;
+        out_b[i] += eb * e * b;
+    }
+}
+
+// Radiance towards the eye at n points into out_r/g/b.
+template <Reflection R, bool Ambient, bool Diffuse, bool Specular>
+inline void shade_points(const ShadePoints& s, int n, const LightArrays& lights, float* __restrict out_r,
+                         float* __restrict out_g, float* __restrict out_b) {
+    for (int i = 0; i < n; ++i) {
+        out_r[i] = Ambient ? s.ka_r[i] * lights.ambient_r : 0.0f;
+        out_g[i] = Ambient ? s.ka_g[i] * lights.ambient_g : 0.0f;
+        out_b[i] = Ambient ? s.ka_b[i] * lights.ambient_b : 0.0f;
+    }
+    if constexpr (Diffuse || Specular) {
+        for (int l = 0; l < lights.point_count; ++l)
+            add_light<R, true, Diffuse, Specular>(s, n, lights.pos_x[l], lights.pos_y[l], lights.pos_z[l],
+                                                  lights.int_r[l], lights.int_g[l], lights.int_b[l], lights,
+                                                  out_r, out_g, out_b);
+        for (int l = 0; l < lights.directional_count; ++l)
+            add_light<R, false, Diffuse, Specular>(s, n, lights.dir_x[l], lights.dir_y[l], lights.dir_z[l],
+                                                   lights.rad_r[l], lights.rad_g[l], lights.rad_b[l], lights,
+                                                   out_r, out_g, out_b);
+    }
+}
+
+// The kernel the flags select, as a plain function pointer: chosen once
+// per frame, never per pixel.
+using ShadeKernel = void (*)(const ShadePoints&, int, const LightArrays&, float*, float*, float*);
+ShadeKernel select_kernel(const KernelFlags& flags);
+
+}  // namespace shadelab
