@@ -3,11 +3,18 @@
 
 CXX      ?= g++
 PACKAGES := g++ make libglm-dev libstb-dev libtinyobjloader-dev libgtest-dev
-WARN     := -Wall -Wextra -Werror
+# -Wno-restrict: g++ 12 at -O3 reports a false -Wrestrict inside
+# std::string's own char_traits (GCC bug 105329); no other warning is off.
+WARN     := -Wall -Wextra -Werror -Wno-restrict
 CPPFLAGS := -Iinclude -Isrc -I/usr/include/stb -MMD -MP
-CXXFLAGS := -std=c++20 -O2 -march=native -pthread $(WARN)
+# -fno-math-errno: sqrt may not set errno, so it is one instruction and the
+# span loops vectorise; -fno-trapping-math: selects may be evaluated on both
+# sides. Neither changes a computed value (this is not -ffast-math: no
+# reassociation, NaN/Inf keep their IEEE meaning).
+MATH     := -fno-math-errno -fno-trapping-math
+CXXFLAGS := -std=c++20 -O3 -march=native -pthread $(MATH) $(WARN)
 LDLIBS   := -ltinyobjloader_double -lstb -pthread
-SANFLAGS := -std=c++20 -O1 -g -march=native -pthread $(WARN) -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+SANFLAGS := -std=c++20 -O1 -g -march=native -pthread $(MATH) $(WARN) -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 
 LIB_SRC  := $(wildcard src/*.cpp)
 CLI_SRC  := $(wildcard src/cli/*.cpp)

@@ -35,6 +35,7 @@ struct ClipVolume {
     glm::dvec4 planes[6];
 };
 
+// Guard-band planes for a width x height viewport (sides < 1 are taken as 1).
 ClipVolume make_clip_volume(int width, int height);
 
 // Bit i set: outside plane i. 0 = inside all six (no clipping needed).
@@ -50,7 +51,7 @@ uint32_t outcode(const glm::dvec4& clip_pos, const ClipVolume& volume);
 // are interpolated together, linearly in clip space (before the divide,
 // which is what makes the bary perspective-correct). A triangle with a
 // non-finite coordinate yields 0. Output corners lie inside every clipped
-// plane up to rounding (|dot| ~ 1e-16 of the coordinates' size).
+// plane up to rounding (|dot| ~ 1e-16 of the input corners' size).
 int clip_triangle(const ClipVertex tri[3], const ClipVolume& volume, uint32_t planes_mask,
                   ClipVertex out[max_clip_vertices]);
 

@@ -2,12 +2,14 @@
 //
 // std::pow is a library call: it stops the span loops from vectorising.
 // spec_pow computes x^n = 2^(n * log2 x) with two short polynomials on the
-// float's exponent and mantissa fields. Relative error < 2e-7 over
-// x in [2^-126, 1], n in [0, 1e6] (tests/test_shade.cpp checks it against
-// std::pow). Results below 2^-64 are returned as exactly 0: they are
+// float's exponent and mantissa fields. Relative error < 1e-6 + 2.5e-7·|y|
+// with y = n·log2(x) (the second part: a few float roundings of y itself),
+// for x in [2^-126, 1] and n >= 0; tests/test_shade.cpp checks it against
+// std::pow in double. Results below 2^-64 are returned as exactly 0: they are
 // invisible in any 8-bit image, and letting them fall into subnormal
 // floats would slow every later multiply by 20-25%.
 #pragma once
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 
@@ -32,24 +34,28 @@ inline float log2_approx(float x) {
 // polynomial in f*ln 2 to degree 7 (error < 1e-7 relative), 2^i put
 // straight into the exponent field.
 inline float exp2_approx(float y) {
-    const float fl = static_cast<float>(static_cast<int32_t>(y) - (y < static_cast<float>(static_cast<int32_t>(y)) ? 1 : 0));
-    const float f = y - fl;
-    const float z = f * 0.6931471805599453f;
+    // floor(y) by truncation and a correction for negative y: std::floor
+    // itself stops g++ from vectorising.
+    int32_t i = static_cast<int32_t>(y);
+    i -= static_cast<int32_t>(static_cast<float>(i) > y);
+    const float fl = static_cast<float>(i);
+    const float z = (y - fl) * 0.6931471805599453f;
     const float p = 1.0f + z * (1.0f + z * (0.5f + z * (1.0f / 6 + z * (1.0f / 24 + z * (1.0f / 120 + z * (1.0f / 720 + z * (1.0f / 5040)))))));
-    const int32_t scale_bits = (static_cast<int32_t>(fl) + 127) << 23;
+    const int32_t scale_bits = (i + 127) << 23;
     return p * std::bit_cast<float>(scale_bits);
 }
 
 // x^n for x in [0, 1] and n >= 0, with 0^0 = 1 as in std::pow.
+// The special cases are masks multiplied in (0 or 1, exact), not selects:
+// g++ 12 turns these selects into control flow and then refuses to
+// vectorise the loop.
 inline float spec_pow(float x, float n) {
-    const float safe_x = x > 1.1754944e-38f ? x : 1.1754944e-38f;  // keep log2 finite
-    float y = n * log2_approx(safe_x > 1.0f ? 1.0f : safe_x);
-    const bool underflow = y < -64.0f;
-    y = underflow ? 0.0f : y;
-    const float r = exp2_approx(y);
-    // x == 0: 0^n = 0 for n > 0, 1 for n == 0.
-    const float zero_case = n > 0.0f ? 0.0f : 1.0f;
-    return x > 0.0f ? (underflow ? 0.0f : r) : zero_case;
+    const float safe_x = std::min(std::max(x, 1.1754944e-38f), 1.0f);  // keep log2 finite
+    const float y = n * log2_approx(safe_x);
+    const float r = exp2_approx(std::max(y, -64.0f));
+    const float not_tiny = static_cast<float>(y > -64.0f);  // results under 2^-64 flushed to exactly 0
+    const float defined = std::max(static_cast<float>(x > 0.0f), static_cast<float>(n == 0.0f));  // 0^n = 0 for n > 0
+    return r * not_tiny * defined;
 }
 
 }  // namespace shadelab

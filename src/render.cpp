@@ -46,13 +46,19 @@ struct ClippedPiece {
     uint32_t parent;
 };
 
+// A material's shading terms only, contiguous: what the gather reads.
+struct PackedMaterial {
+    glm::vec3 ka, kd, ks;
+    float ns;
+};
+
 // Per-thread scratch for the shading of one row.
 struct RowScratch {
     std::vector<int> xs;
     std::vector<float> soa;  // all arrays of ShadePoints and the outputs, one block
     float* arr(int k) { return soa.data() + static_cast<size_t>(k) * xs.size(); }
 };
-enum SoaSlot { PX, PY, PZ, NX, NY, NZ, KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, KSB, NS, OR, OG, OB, SLOTS };
+enum SoaSlot { PX, PY, PZ, NX, NY, NZ, KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, KSB, NS, OR, OG, OB, B1, B2, SLOTS };
 
 }  // namespace
 
@@ -75,6 +81,8 @@ struct RenderContext {
     // lights as arrays
     std::vector<float> light_data;
     std::vector<RowScratch> scratch;
+    std::vector<PackedMaterial> materials;
+    Image image;
 };
 
 void RenderContextDeleter::operator()(RenderContext* c) const { delete c; }
@@ -134,7 +142,7 @@ LightArrays make_light_arrays(const Scene& scene, const EffectPlan& plan, std::v
 }
 
 // Fills the material slots of a SoA block for point k.
-inline void put_material(float* const* a, int k, const Material& m) {
+inline void put_material(float* const* a, int k, const PackedMaterial& m) {
     a[KAR][k] = m.ka.r, a[KAG][k] = m.ka.g, a[KAB][k] = m.ka.b;
     a[KDR][k] = m.kd.r, a[KDG][k] = m.kd.g, a[KDB][k] = m.kd.b;
     a[KSR][k] = m.ks.r, a[KSG][k] = m.ks.g, a[KSB][k] = m.ks.b;
@@ -339,6 +347,75 @@ void rasterize_strip(FrameJob& job, int y0, int y1) {
 }
 
 // ---- stage: shade one row --------------------------------------------------
+// The loops over a run take their arrays as __restrict parameters: g++
+// honours restrict on parameters (also once inlined), not on local
+// pointers, and without it the many arrays defeat vectorisation.
+
+// Barycentric interpolation b0*v0 + b1*v1 + b2*v2 of a vec3 over [k0, k1).
+inline void lerp_run(const float* __restrict b1s, const float* __restrict b2s, int k0, int k1, glm::vec3 v0,
+                     glm::vec3 v1, glm::vec3 v2, float* __restrict x, float* __restrict y, float* __restrict z) {
+    for (int k = k0; k < k1; ++k) {
+        const float b1 = b1s[k], b2 = b2s[k], b0 = 1.0f - b1 - b2;
+        x[k] = b0 * v0.x + b1 * v1.x + b2 * v2.x;
+        y[k] = b0 * v0.y + b1 * v1.y + b2 * v2.y;
+        z[k] = b0 * v0.z + b1 * v1.z + b2 * v2.z;
+    }
+}
+
+// Renormalises interpolated normals in place; where they cancelled (zero
+// length) the face normal stands in.
+inline void normalize_run(float* __restrict x, float* __restrict y, float* __restrict z, int k0, int k1,
+                          glm::vec3 fallback) {
+    for (int k = k0; k < k1; ++k) {
+        const float len2 = x[k] * x[k] + y[k] * y[k] + z[k] * z[k];
+        const float usable = static_cast<float>(len2 > tiny_length2);  // 1 or 0
+        const float inv = inverse_length(len2) * usable;
+        x[k] = x[k] * inv + (1.0f - usable) * fallback.x;
+        y[k] = y[k] * inv + (1.0f - usable) * fallback.y;
+        z[k] = z[k] * inv + (1.0f - usable) * fallback.z;
+    }
+}
+
+inline void fill_run(float* __restrict dst, int k0, int k1, float value) {
+    for (int k = k0; k < k1; ++k) dst[k] = value;
+}
+
+// Perspective-correct barycentrics at the covered pixels xs[0..n):
+// b = (q*b) / q, from the planes the rasterizer interpolated.
+inline void perspective_barycentrics(const int* __restrict xs, int n, const float* __restrict vq,
+                                     const float* __restrict vu, const float* __restrict vv, float* __restrict b1,
+                                     float* __restrict b2) {
+    for (int k = 0; k < n; ++k) {
+        const int x = xs[k];
+        const float inv_q = 1.0f / vq[x];
+        b1[k] = vu[x] * inv_q;
+        b2[k] = vv[x] * inv_q;
+    }
+}
+
+// Interpolates position and normal (Phong) or colour (Gouraud) over one
+// run of pixels [k0, k1) that all show triangle t: its data is loaded
+// once, the loops are plain arithmetic on arrays.
+template <Shading S, bool Back>
+inline void interpolate_run(const RenderContext& c, const Mesh& mesh, uint32_t t, int k0, int k1, float* const* a) {
+    const glm::uvec3 tri = mesh.triangles[t];
+    if constexpr (S == Shading::gouraud) {
+        const auto& cols = Back ? c.vertex_back : c.vertex_front;
+        const glm::uvec3 ci = c.gouraud_per_corner ? glm::uvec3(3 * t, 3 * t + 1, 3 * t + 2) : tri;
+        lerp_run(a[B1], a[B2], k0, k1, cols[ci.x], cols[ci.y], cols[ci.z], a[OR], a[OG], a[OB]);
+    } else {
+        const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
+        const float sign = Back ? -1.0f : 1.0f;
+        lerp_run(a[B1], a[B2], k0, k1, p0, p1, p2, a[PX], a[PY], a[PZ]);
+        lerp_run(a[B1], a[B2], k0, k1, sign * mesh.normals[tri.x], sign * mesh.normals[tri.y],
+                 sign * mesh.normals[tri.z], a[NX], a[NY], a[NZ]);
+        normalize_run(a[NX], a[NY], a[NZ], k0, k1, sign * unit_face_normal(p0, p1, p2));
+        const PackedMaterial& m = c.materials[mesh.material_of[t]];
+        const float values[10] = {m.ka.r, m.ka.g, m.ka.b, m.kd.r, m.kd.g, m.kd.b, m.ks.r, m.ks.g, m.ks.b, m.ns};
+        for (int slot = KAR; slot <= NS; ++slot) fill_run(a[slot], k0, k1, values[slot - KAR]);
+    }
+}
+
 template <Shading S, bool TwoSided, bool Srgb>
 void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t& nonfinite) {
     RenderContext& c = job.ctx;
@@ -346,65 +423,56 @@ void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t
     const int W = job.W;
     const size_t row = static_cast<size_t>(y) * W;
     const uint32_t* vid = c.vis_id.data() + row;
+    int* __restrict xs = sc.xs.data();
+    // The covered pixels of the row, compacted into one span.
     int n = 0;
     for (int x = 0; x < W; ++x) {
-        sc.xs[n] = x;
+        xs[n] = x;
         n += vid[x] != no_triangle;
     }
     float* a[SLOTS];
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
-    const float* vq = c.vis_q.data() + row;
-    const float* vu = c.vis_u.data() + row;
-    const float* vv = c.vis_v.data() + row;
-    // Gather: interpolate what this shading mode needs at each covered pixel.
-    for (int k = 0; k < n; ++k) {
-        const int x = sc.xs[k];
-        const uint32_t tag = vid[x];
-        const uint32_t t = tag & ~back_bit;
-        const bool back = TwoSided && (tag & back_bit);
-        if constexpr (S == Shading::flat) {
-            const glm::vec3 col = back ? c.face_back[t] : c.face_front[t];
+    if constexpr (S == Shading::flat) {
+        for (int k = 0; k < n; ++k) {
+            const uint32_t tag = vid[xs[k]];
+            const uint32_t t = tag & ~back_bit;
+            const glm::vec3 col = TwoSided && (tag & back_bit) ? c.face_back[t] : c.face_front[t];
             a[OR][k] = col.r, a[OG][k] = col.g, a[OB][k] = col.b;
-        } else {
-            // Perspective-correct barycentrics: b = (q*b) / q.
-            const float inv_q = 1.0f / vq[x];
-            const float b1 = vu[x] * inv_q, b2 = vv[x] * inv_q, b0 = 1.0f - b1 - b2;
-            const glm::uvec3 tri = mesh.triangles[t];
-            if constexpr (S == Shading::gouraud) {
-                const auto& cols = back ? c.vertex_back : c.vertex_front;
-                const glm::uvec3 ci = c.gouraud_per_corner ? glm::uvec3(3 * t, 3 * t + 1, 3 * t + 2) : tri;
-                const glm::vec3 col = b0 * cols[ci.x] + b1 * cols[ci.y] + b2 * cols[ci.z];
-                a[OR][k] = col.r, a[OG][k] = col.g, a[OB][k] = col.b;
-            } else {
-                const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
-                const glm::vec3 p = b0 * p0 + b1 * p1 + b2 * p2;
-                glm::vec3 nrm = b0 * mesh.normals[tri.x] + b1 * mesh.normals[tri.y] + b2 * mesh.normals[tri.z];
-                const float len2 = glm::dot(nrm, nrm);
-                // Normals that cancel inside the triangle: fall back to the face normal.
-                nrm = len2 > tiny_length2 ? nrm * inverse_length(len2) : unit_face_normal(p0, p1, p2);
-                if (back) nrm = -nrm;
-                a[PX][k] = p.x, a[PY][k] = p.y, a[PZ][k] = p.z;
-                a[NX][k] = nrm.x, a[NY][k] = nrm.y, a[NZ][k] = nrm.z;
-                put_material(a, k, mesh.materials[mesh.material_of[t]]);
-            }
         }
+    } else {
+        const float* vq = c.vis_q.data() + row;
+        const float* vu = c.vis_u.data() + row;
+        const float* vv = c.vis_v.data() + row;
+        perspective_barycentrics(xs, n, vq, vu, vv, a[B1], a[B2]);
+        // Runs of pixels showing the same triangle (and side).
+        for (int k0 = 0; k0 < n;) {
+            const uint32_t tag = vid[xs[k0]];
+            int k1 = k0 + 1;
+            while (k1 < n && vid[xs[k1]] == tag) ++k1;
+            const uint32_t t = tag & ~back_bit;
+            if (TwoSided && (tag & back_bit)) interpolate_run<S, true>(c, mesh, t, k0, k1, a);
+            else interpolate_run<S, false>(c, mesh, t, k0, k1, a);
+            k0 = k1;
+        }
+        if constexpr (S == Shading::phong) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
     }
-    if constexpr (S == Shading::phong) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
     covered += n;
     // Encode: background everywhere, then the covered pixels.
     uint8_t* out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
     for (int x = 0; x < W; ++x) std::memcpy(out + 3 * x, job.background, 3);
+    const float *__restrict r = a[OR], *__restrict g = a[OG], *__restrict b = a[OB];
+    uint64_t bad = 0;
+    for (int k = 0; k < n; ++k) bad += !std::isfinite(r[k] + g[k] + b[k]);
+    nonfinite += bad;
     for (int k = 0; k < n; ++k) {
-        const float r = a[OR][k], g = a[OG][k], b = a[OB][k];
-        nonfinite += !std::isfinite(r + g + b);
-        uint8_t* px = out + 3 * sc.xs[k];
-        px[0] = encode_8bit<Srgb>(r), px[1] = encode_8bit<Srgb>(g), px[2] = encode_8bit<Srgb>(b);
+        uint8_t* px = out + 3 * xs[k];
+        px[0] = encode_8bit<Srgb>(r[k]), px[1] = encode_8bit<Srgb>(g[k]), px[2] = encode_8bit<Srgb>(b[k]);
     }
     if (job.linear) {
         glm::vec3* lin = job.linear->data() + static_cast<size_t>(job.H - 1 - y) * W;
         const glm::vec3 bg = job.scene.settings.background;
         for (int x = 0; x < W; ++x) lin[x] = bg;
-        for (int k = 0; k < n; ++k) lin[sc.xs[k]] = glm::vec3(a[OR][k], a[OG][k], a[OB][k]);
+        for (int k = 0; k < n; ++k) lin[xs[k]] = glm::vec3(r[k], g[k], b[k]);
     }
 }
 
@@ -444,7 +512,7 @@ void light_faces(FrameJob& job) {
                     const glm::vec3 n = sign * unit_face_normal(p0, p1, p2);
                     a[PX][k] = centroid.x, a[PY][k] = centroid.y, a[PZ][k] = centroid.z;
                     a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
-                    put_material(a, k, mesh.materials[mesh.material_of[i]]);
+                    put_material(a, k, c.materials[mesh.material_of[i]]);
                 },
                 [&](size_t i, glm::vec3 col) { dst[i] = col; });
         });
@@ -481,7 +549,7 @@ void light_vertices(FrameJob& job) {
                     const glm::vec3 p = mesh.positions[v], n = sign * mesh.normals[v];
                     a[PX][k] = p.x, a[PY][k] = p.y, a[PZ][k] = p.z;
                     a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
-                    put_material(a, k, mesh.materials[m == no_triangle ? 0 : m]);
+                    put_material(a, k, c.materials[m == no_triangle ? 0 : m]);
                 },
                 [&](size_t i, glm::vec3 col) { dst[i] = col; });
         });
@@ -490,12 +558,12 @@ void light_vertices(FrameJob& job) {
 
 }  // namespace
 
-Image render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ctx, RenderStats* stats,
-                   std::vector<glm::vec3>* linear) {
+const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ctx, RenderStats* stats,
+                          std::vector<glm::vec3>* linear) {
     const auto t_frame = Clock::now();
     const RenderSettings& s = scene.settings;
     const int W = s.width, H = s.height;
-    Image image;
+    Image& image = ctx.image;
     image.width = W;
     image.height = H;
     image.rgb.resize(static_cast<size_t>(W) * H * 3);
@@ -510,7 +578,10 @@ Image render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ct
     FrameJob job{scene, plan, ctx, W, H, threads, nullptr, {}, image, linear, {}};
     job.kernel = select_kernel({plan.reflection, plan.ambient, plan.diffuse, plan.specular});
     job.lights = make_light_arrays(scene, plan, ctx.light_data);
-    for (int k = 0; k < 3; ++k) job.background[k] = plan.srgb ? encode_8bit<true>(s.background[k]) : encode_8bit<false>(s.background[k]);
+    const auto encode_bg = [&](float x) { return plan.srgb ? encode_8bit<true>(x) : encode_8bit<false>(x); };
+    job.background[0] = encode_bg(s.background.r);
+    job.background[1] = encode_bg(s.background.g);
+    job.background[2] = encode_bg(s.background.b);
 
     // Scratch for one row (or one batch of 1024 vertices) per thread.
     const size_t row_len = static_cast<size_t>(std::max(W, 1024));
@@ -518,6 +589,11 @@ Image render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ct
     for (RowScratch& sc : ctx.scratch) {
         sc.xs.resize(row_len);
         sc.soa.resize(row_len * SLOTS);
+    }
+    ctx.materials.resize(scene.mesh.materials.size());
+    for (size_t m = 0; m < scene.mesh.materials.size(); ++m) {
+        const Material& mat = scene.mesh.materials[m];
+        ctx.materials[m] = {mat.ka, mat.kd, mat.ks, mat.ns};
     }
     const size_t pixels = static_cast<size_t>(W) * H;
     ctx.vis_q.resize(pixels);
@@ -573,7 +649,8 @@ Image render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ct
 
 Image render(const Scene& scene, RenderStats* stats, std::vector<glm::vec3>* linear) {
     RenderContextPtr ctx = make_render_context();
-    return render_frame(scene, make_plan(scene), *ctx, stats, linear);
+    render_frame(scene, make_plan(scene), *ctx, stats, linear);
+    return std::move(ctx->image);
 }
 
 }  // namespace shadelab

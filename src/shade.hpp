@@ -15,6 +15,7 @@
 // kernel lights vertices (Gouraud), triangle centroids (flat) and pixels
 // (Phong), so the formulas exist once.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -27,31 +28,29 @@ namespace shadelab {
 // treated as zero (so it contributes no light) instead of dividing by ~0.
 inline constexpr float tiny_length2 = 1e-30f;
 
-inline float inverse_length(float len2) { return 1.0f / std::sqrt(len2 > tiny_length2 ? len2 : tiny_length2); }
+inline float inverse_length(float len2) { return 1.0f / std::sqrt(std::max(len2, tiny_length2)); }
 
 // Lambert's cosine law: diffuse reflection ∝ max(0, N·L).
-inline float lambert(float n_dot_l) { return n_dot_l > 0.0f ? n_dot_l : 0.0f; }
+inline float lambert(float n_dot_l) { return std::max(n_dot_l, 0.0f); }
 
 // Phong's specular lobe: max(0, R·V)^Ns with R = 2(N·L)N − L, so
 // R·V = 2(N·L)(N·V) − L·V; zero where the light is below the surface.
 inline float phong_specular(float n_dot_l, float n_dot_v, float l_dot_v, float ns) {
     const float r_dot_v = 2.0f * n_dot_l * n_dot_v - l_dot_v;
-    const float s = spec_pow(r_dot_v > 0.0f ? r_dot_v : 0.0f, ns);
-    return n_dot_l > 0.0f ? s : 0.0f;
+    return spec_pow(std::max(r_dot_v, 0.0f), ns) * static_cast<float>(n_dot_l > 0.0f);
 }
 
 // Blinn-Phong's specular lobe: max(0, N·H)^Ns with H = normalize(L + V),
 // the normalised half vector. When L = −V the half vector is zero and
 // has no direction: N·H is taken as 0.
 inline float blinn_phong_specular(float n_dot_l, float n_dot_h, float ns) {
-    const float s = spec_pow(n_dot_h > 0.0f ? n_dot_h : 0.0f, ns);
-    return n_dot_l > 0.0f ? s : 0.0f;
+    return spec_pow(std::max(n_dot_h, 0.0f), ns) * static_cast<float>(n_dot_l > 0.0f);
 }
 
 // Inverse-square falloff of a point light: E = I / r². r² is kept above
 // tiny_length2 so a light exactly at the shaded point gives a huge but
 // finite value (its direction is then zero, so it adds nothing anyway).
-inline float inverse_square_falloff(float r2) { return 1.0f / (r2 > tiny_length2 ? r2 : tiny_length2); }
+inline float inverse_square_falloff(float r2) { return 1.0f / std::max(r2, tiny_length2); }
 
 // Points to shade, as a structure of arrays of length n. Normals are unit
 // length (or zero: then only ambient light remains). Materials per point.
@@ -88,12 +87,20 @@ template <Reflection R, bool IsPoint, bool Diffuse, bool Specular>
 inline void add_light(const ShadePoints& s, int n, float lx, float ly, float lz, float er, float eg, float eb,
                       const LightArrays& lights, float* __restrict out_r, float* __restrict out_g,
                       float* __restrict out_b) {
+    // Local restrict copies: the loop below must see that nothing it
+    // stores can change its inputs, or g++ will not vectorise it.
+    const float *__restrict px = s.px, *__restrict py = s.py, *__restrict pz = s.pz;
+    const float *__restrict nxs = s.nx, *__restrict nys = s.ny, *__restrict nzs = s.nz;
+    const float *__restrict kd_r = s.kd_r, *__restrict kd_g = s.kd_g, *__restrict kd_b = s.kd_b;
+    const float *__restrict ks_r = s.ks_r, *__restrict ks_g = s.ks_g, *__restrict ks_b = s.ks_b;
+    const float* __restrict ns = s.ns;
+    const float eye_x = lights.eye_x, eye_y = lights.eye_y, eye_z = lights.eye_z;
     for (int i = 0; i < n; ++i) {
         float dx = lx, dy = ly, dz = lz, e = 1.0f;
         if constexpr (IsPoint) {
-            dx = lx - s.px[i];
-            dy = ly - s.py[i];
-            dz = lz - s.pz[i];
+            dx = lx - px[i];
+            dy = ly - py[i];
+            dz = lz - pz[i];
             const float r2 = dx * dx + dy * dy + dz * dz;
             e = inverse_square_falloff(r2);
             const float inv_r = inverse_length(r2);
@@ -101,17 +108,17 @@ inline void add_light(const ShadePoints& s, int n, float lx, float ly, float lz,
             dy *= inv_r;
             dz *= inv_r;
         }
-        const float nx = s.nx[i], ny = s.ny[i], nz = s.nz[i];
+        const float nx = nxs[i], ny = nys[i], nz = nzs[i];
         const float n_dot_l = nx * dx + ny * dy + nz * dz;
         float r = 0.0f, g = 0.0f, b = 0.0f;
         if constexpr (Diffuse) {
             const float d = lambert(n_dot_l);
-            r = s.kd_r[i] * d;
-            g = s.kd_g[i] * d;
-            b = s.kd_b[i] * d;
+            r = kd_r[i] * d;
+            g = kd_g[i] * d;
+            b = kd_b[i] * d;
         }
         if constexpr (Specular) {
-            float vx = lights.eye_x - s.px[i], vy = lights.eye_y - s.py[i], vz = lights.eye_z - s.pz[i];
+            float vx = eye_x - px[i], vy = eye_y - py[i], vz = eye_z - pz[i];
             const float inv_v = inverse_length(vx * vx + vy * vy + vz * vz);
             vx *= inv_v;
             vy *= inv_v;
@@ -120,16 +127,17 @@ inline void add_light(const ShadePoints& s, int n, float lx, float ly, float lz,
             if constexpr (R == Reflection::phong) {
                 const float n_dot_v = nx * vx + ny * vy + nz * vz;
                 const float l_dot_v = dx * vx + dy * vy + dz * vz;
-                spec = phong_specular(n_dot_l, n_dot_v, l_dot_v, s.ns[i]);
+                spec = phong_specular(n_dot_l, n_dot_v, l_dot_v, ns[i]);
             } else {
                 const float hx = dx + vx, hy = dy + vy, hz = dz + vz;
                 const float h2 = hx * hx + hy * hy + hz * hz;
-                const float n_dot_h = (nx * hx + ny * hy + nz * hz) * (h2 > tiny_length2 ? inverse_length(h2) : 0.0f);
-                spec = blinn_phong_specular(n_dot_l, n_dot_h, s.ns[i]);
+                const float n_dot_h = (nx * hx + ny * hy + nz * hz) * inverse_length(h2) *
+                                      static_cast<float>(h2 > tiny_length2);
+                spec = blinn_phong_specular(n_dot_l, n_dot_h, ns[i]);
             }
-            r += s.ks_r[i] * spec;
-            g += s.ks_g[i] * spec;
-            b += s.ks_b[i] * spec;
+            r += ks_r[i] * spec;
+            g += ks_g[i] * spec;
+            b += ks_b[i] * spec;
         }
         out_r[i] += er * e * r;
         out_g[i] += eg * e * g;
@@ -141,10 +149,12 @@ inline void add_light(const ShadePoints& s, int n, float lx, float ly, float lz,
 template <Reflection R, bool Ambient, bool Diffuse, bool Specular>
 inline void shade_points(const ShadePoints& s, int n, const LightArrays& lights, float* __restrict out_r,
                          float* __restrict out_g, float* __restrict out_b) {
+    const float *__restrict ka_r = s.ka_r, *__restrict ka_g = s.ka_g, *__restrict ka_b = s.ka_b;
+    const float la_r = lights.ambient_r, la_g = lights.ambient_g, la_b = lights.ambient_b;
     for (int i = 0; i < n; ++i) {
-        out_r[i] = Ambient ? s.ka_r[i] * lights.ambient_r : 0.0f;
-        out_g[i] = Ambient ? s.ka_g[i] * lights.ambient_g : 0.0f;
-        out_b[i] = Ambient ? s.ka_b[i] * lights.ambient_b : 0.0f;
+        out_r[i] = Ambient ? ka_r[i] * la_r : 0.0f;
+        out_g[i] = Ambient ? ka_g[i] * la_g : 0.0f;
+        out_b[i] = Ambient ? ka_b[i] * la_b : 0.0f;
     }
     if constexpr (Diffuse || Specular) {
         for (int l = 0; l < lights.point_count; ++l)

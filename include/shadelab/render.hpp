@@ -57,9 +57,11 @@ struct RenderContextDeleter { void operator()(RenderContext*) const; };
 using RenderContextPtr = std::unique_ptr<RenderContext, RenderContextDeleter>;
 RenderContextPtr make_render_context();
 
-// Renders one frame. When `linear` is non-null it also receives the
-// linear radiance of every pixel (row 0 at the top), before clamping.
-Image render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ctx,
+// Renders one frame into the context's image and returns it (valid until
+// the next frame rendered with `ctx`; copy it to keep it). When `linear`
+// is non-null it also receives the linear radiance of every pixel (row 0
+// at the top), before clamping.
+const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ctx,
                    RenderStats* stats = nullptr, std::vector<glm::vec3>* linear = nullptr);
 
 // Convenience: plan + context + one frame.

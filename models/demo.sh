@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Renders every scene in models/ and the two comparison sheets into out/.
+# Run from anywhere (it works from the repository root); needs bin/shadelab
+# (`make all`). Prints one line per file written.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+bin=bin/shadelab
+if [ ! -x "$bin" ]; then
+    echo "demo.sh: $bin not found; build it first with 'make all'" >&2
+    exit 1
+fi
+mkdir -p out
+
+# run OUT COMMAND INPUT [FLAG...]: `shadelab COMMAND INPUT -o OUT [FLAG...]`,
+# then reports the file (shadelab's own progress output is dropped; its
+# warnings and errors on stderr are kept).
+run() {
+    local out=$1 command=$2 input=$3
+    shift 3
+    "$bin" "$command" "$input" -o "$out" "$@" >/dev/null
+    echo "wrote $out"
+}
+
+for scene in models/*.scn; do
+    name=$(basename "$scene" .scn)
+    case "$scene" in
+        # The scenes of third-party models need ../shared beside the repository.
+        models/suzanne.scn | models/bunny.scn | models/teapot.scn)
+            if [ ! -d ../shared/models ]; then
+                echo "skipped $scene: ../shared/models is absent"
+                continue
+            fi ;;
+    esac
+    run "out/$name.png" render "$scene"
+done
+
+# A lone OBJ: automatic camera and the default three-light rig.
+if [ -f ../shared/models/bunny/stanford-bunny.obj ]; then
+    run out/bunny-obj.png render ../shared/models/bunny/stanford-bunny.obj
+else
+    echo "skipped out/bunny-obj.png: ../shared/models/bunny/stanford-bunny.obj is absent"
+fi
+
+# Comparison sheets: flat / Gouraud / Phong shading x Phong / Blinn-Phong reflection.
+run out/coarse-sphere-compare.png compare models/coarse-sphere.scn --diff
+run out/showcase-compare.png compare models/showcase.scn

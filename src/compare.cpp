@@ -1,0 +1,251 @@
+// compare.cpp — the comparison sheet: 3 shading models x 2 reflection
+// models rendered side by side, labelled by the rasterizer's own text,
+// optionally with a row of difference heat maps.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "shadelab/error.hpp"
+#include "shadelab/render.hpp"
+#include "shadelab/sheet.hpp"
+
+namespace shadelab {
+
+namespace {
+
+const glm::vec3 sheet_background{0.02f, 0.02f, 0.025f};
+const glm::vec3 title_colour{1.0f};
+const glm::vec3 label_colour{0.8f};
+
+constexpr std::array<Shading, 3> columns = {Shading::flat, Shading::gouraud, Shading::phong};
+constexpr std::array<Reflection, 2> rows = {Reflection::phong, Reflection::blinn};
+constexpr std::array<const char*, 3> shading_names = {"flat", "Gouraud", "Phong"};
+constexpr std::array<const char*, 3> shading_initials = {"F", "G", "P"};
+constexpr std::array<const char*, 2> reflection_names = {"Phong", "Blinn"};
+constexpr std::array<const char*, 2> reflection_initials = {"P", "B"};
+
+std::string fmt(const char* format, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, format, v);
+    return buf;
+}
+
+// The first candidate that fits `max_width` at `scale`; otherwise the last
+// one cut short until it fits (the font is proportional: measure, do not count).
+std::string fit(const std::vector<std::string>& candidates, int max_width, int scale) {
+    for (const std::string& c : candidates)
+        if (text_width(c, scale) <= max_width) return c;
+    std::string s = candidates.back();
+    while (!s.empty() && text_width(s, scale) > max_width) s.pop_back();
+    return s;
+}
+
+// Labels of one row of panels, each a list of ever shorter forms: the
+// first level at which every label fits, so that neighbours read alike.
+std::vector<std::string> fit_row(const std::vector<std::vector<std::string>>& labels, int max_width, int scale) {
+    const size_t levels = labels.front().size();
+    size_t level = levels - 1;
+    for (size_t k = 0; k < levels; ++k) {
+        bool all = true;
+        for (const auto& l : labels) all = all && text_width(l[k], scale) <= max_width;
+        if (all) {
+            level = k;
+            break;
+        }
+    }
+    std::vector<std::string> out;
+    for (const auto& l : labels) out.push_back(fit({l[level]}, max_width, scale));
+    return out;
+}
+
+// What is displayed: each channel clamped to [0,1] (NaN shows as 0).
+float displayed(float x) { return !(x > 0.0f) ? 0.0f : std::min(x, 1.0f); }
+
+// Per-pixel magnitude of a difference: max over channels of |a - b| on
+// the displayed (clamped) linear values (Chebyshev distance in RGB).
+std::vector<float> diff_magnitude(const std::vector<glm::vec3>& a, const std::vector<glm::vec3>& b) {
+    std::vector<float> m(a.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+        float d = 0.0f;
+        for (int c = 0; c < 3; ++c) d = std::max(d, std::fabs(displayed(a[i][c]) - displayed(b[i][c])));
+        m[i] = d;
+    }
+    return m;
+}
+
+// Median of a non-empty sample (mean of the middle two for an even count).
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+void blit(Image& sheet, const Image& panel, int x, int y) {
+    for (int r = 0; r < panel.height; ++r)
+        std::memcpy(sheet.at(x, y + r), panel.at(0, r), static_cast<size_t>(panel.width) * 3);
+}
+
+int saturate(int64_t v) { return static_cast<int>(std::min<int64_t>(v, std::numeric_limits<int>::max())); }
+
+}  // namespace
+
+glm::vec3 heat_colour(float t) {
+    static const glm::vec3 stops[5] = {{0, 0, 0}, {0, 0, 1}, {1, 0, 0}, {1, 1, 0}, {1, 1, 1}};
+    const float c = displayed(t) * 4.0f;
+    const int k = std::min(3, static_cast<int>(c));
+    // Piecewise-linear interpolation between the two neighbouring stops.
+    return glm::mix(stops[k], stops[k + 1], c - static_cast<float>(k));
+}
+
+SheetLayout sheet_layout(int panel_w, int panel_h, bool diff) {
+    SheetLayout l;
+    l.panel_w = panel_w;
+    l.panel_h = panel_h;
+    l.scale = panel_w >= 400 ? 2 : 1;
+    l.margin = 8 * l.scale;
+    l.label_band = text_height(l.scale) + 2 * l.scale;
+    l.rows = diff ? 3 : 2;
+    const int64_t m = l.margin, th = text_height(l.scale);
+    // margin, title, margin, then each row: label band, panel, margin.
+    const int64_t rows_end = 2 * m + th + l.rows * (l.label_band + int64_t{panel_h} + m);
+    l.legend_y = diff ? saturate(rows_end) : -1;
+    l.width = saturate(m + 3 * (int64_t{panel_w} + m));
+    l.height = saturate(diff ? rows_end + th + m : rows_end);
+    return l;
+}
+
+Image compare_sheet(const Scene& scene, const CompareOptions& options, std::vector<PanelResult>* panels) {
+    const int W = scene.settings.width, H = scene.settings.height;
+    if (W <= 0 || H <= 0)
+        throw InputError("compare sheet", 0, "image size " + std::to_string(W) + "x" + std::to_string(H) + " is not positive");
+    const SheetLayout L = sheet_layout(W, H, options.diff);
+    if (L.width > max_image_side || L.height > max_image_side)
+        throw InputError("compare sheet", 0,
+                         "a " + std::to_string(W) + "x" + std::to_string(H) + " panel makes a sheet larger than " +
+                             std::to_string(max_image_side) + " pixels a side; use a smaller size");
+    const int s = L.scale, frames = std::max(1, options.timing_frames);
+
+    Image sheet = make_image(L.width, L.height, sheet_background);
+    std::vector<PanelResult> results;
+
+    // One copy of the scene whose settings change per panel; one context
+    // reused by every frame (no allocation after the first).
+    Scene work = scene;
+    RenderContextPtr ctx = make_render_context();
+    std::vector<glm::vec3> linear[2][3];
+    int threads = 1;
+    std::vector<std::vector<std::string>> forms(6);  // each panel's label, longest first
+
+    for (int r = 0; r < 2; ++r) {
+        for (int c = 0; c < 3; ++c) {
+            work.settings.shading = columns[c];
+            work.settings.reflection = rows[r];
+            const EffectPlan plan = make_plan(work);
+            threads = plan.threads;
+            // The heat maps need the Blinn-Phong row and the Phong-shaded column.
+            const bool needed = options.diff && (r == 1 || c == 2);
+            std::vector<glm::vec3>* lin = needed ? &linear[r][c] : nullptr;
+            PanelResult pr;
+            Image img = render_frame(work, plan, *ctx, nullptr, lin);  // also the warm-up frame
+            std::string time;
+            if (options.timing) {
+                std::vector<double> ms;
+                for (int f = 0; f < frames; ++f) {
+                    RenderStats st;
+                    img = render_frame(work, plan, *ctx, &st, lin);
+                    ms.push_back(st.times.frame);
+                }
+                pr.median_ms = median(ms);
+                time = fmt("%.2f ms", pr.median_ms);
+            }
+            const std::string sep = time.empty() ? "" : " ";
+            pr.label = std::string(shading_names[c]) + " / " + reflection_names[r] + " refl." +
+                       (time.empty() ? "" : "  " + time);
+            forms[r * 3 + c] = {pr.label, std::string(shading_names[c]) + "/" + reflection_names[r] + sep + time,
+                                std::string(shading_initials[c]) + "/" + reflection_initials[r] + sep + time,
+                                std::string(shading_initials[c]) + "/" + reflection_initials[r]};
+            blit(sheet, img, L.panel_x(c), L.panel_y(r));
+            results.push_back(pr);
+        }
+    }
+
+    const std::vector<std::string> shown = fit_row(forms, W, s);
+    for (int k = 0; k < 6; ++k) draw_text(sheet, L.panel_x(k % 3), L.label_y(k / 3), shown[k], s, label_colour);
+
+    std::string title = "shadelab compare - " + std::to_string(W) + "x" + std::to_string(H) + ", " +
+                        std::to_string(scene.mesh.triangles.size()) + " triangles";
+    // The thread count only matters for times; without them the sheet is
+    // the same whatever the thread count.
+    if (options.timing) title += ", " + std::to_string(threads) + (threads == 1 ? " thread" : " threads");
+    draw_text(sheet, L.margin, L.title_y(),
+              fit({title, std::to_string(W) + "x" + std::to_string(H) + ", " +
+                              std::to_string(scene.mesh.triangles.size()) + " tris",
+                   std::to_string(W) + "x" + std::to_string(H)},
+                  L.width - 2 * L.margin, s),
+              s, title_colour);
+
+    if (options.diff) {
+        // Both shading differences with Blinn-Phong reflection (row 1), the
+        // reflection difference with Phong shading (column 2).
+        const std::vector<float> mag[3] = {diff_magnitude(linear[1][0], linear[1][2]),
+                                           diff_magnitude(linear[1][1], linear[1][2]),
+                                           diff_magnitude(linear[0][2], linear[1][2])};
+        const char* names[3] = {"|flat - Phong|", "|Gouraud - Phong|", "|Phong - Blinn refl.|"};
+        const char* compact_names[3] = {"|flat-Phong|", "|Gouraud-Phong|", "|Phong-Blinn|"};
+        const char* short_names[3] = {"|F-P|", "|G-P|", "|P-B refl.|"};
+        double max_d[3] = {0, 0, 0}, rmse[3] = {0, 0, 0};
+        for (int k = 0; k < 3; ++k) {
+            double sum2 = 0.0;
+            for (float v : mag[k]) {
+                max_d[k] = std::max(max_d[k], static_cast<double>(v));
+                sum2 += static_cast<double>(v) * v;
+            }
+            // Root mean square of the per-pixel magnitude over the panel.
+            rmse[k] = std::sqrt(sum2 / static_cast<double>(mag[k].size()));
+        }
+        // One colour scale for the row: white is its largest difference.
+        const double row_max = std::max(max_d[0], std::max(max_d[1], max_d[2]));
+        const float inv = row_max > 0.0 ? static_cast<float>(1.0 / row_max) : 0.0f;
+        std::vector<std::vector<std::string>> diff_forms;
+        for (int k = 0; k < 3; ++k) {
+            const int x0 = L.panel_x(k), y0 = L.panel_y(2);
+            for (int y = 0; y < H; ++y)
+                for (int x = 0; x < W; ++x) {
+                    const glm::vec3 col = heat_colour(mag[k][static_cast<size_t>(y) * W + x] * inv);
+                    uint8_t* px = sheet.at(x0 + x, y0 + y);
+                    for (int ch = 0; ch < 3; ++ch) px[ch] = encode_channel(col[ch], false);
+                }
+            PanelResult pr;
+            pr.max_diff = max_d[k];
+            const std::string mx = fmt("max %.3f", max_d[k]);
+            const std::string rm = fmt("rmse %.3f", rmse[k]);
+            pr.label = std::string(names[k]) + "  " + mx + "  " + rm;
+            diff_forms.push_back({pr.label, std::string(compact_names[k]) + " " + mx + " " + rm,
+                                  std::string(names[k]) + " " + mx, std::string(short_names[k]) + " " + mx, mx});
+            results.push_back(pr);
+        }
+        const std::vector<std::string> diff_shown = fit_row(diff_forms, W, s);
+        for (int k = 0; k < 3; ++k) draw_text(sheet, L.panel_x(k), L.label_y(2), diff_shown[k], s, label_colour);
+        // Legend: the colour map as a bar under the first heat map, its
+        // scale as text beside it. Each bar column is a 1-pixel rectangle.
+        const int th = text_height(s), bar_x = L.panel_x(0);
+        for (int x = 0; x < W; ++x)
+            fill_rect(sheet, bar_x + x, L.legend_y, bar_x + x + 1, L.legend_y + th,
+                      heat_colour(static_cast<float>(x) / static_cast<float>(std::max(1, W - 1))));
+        const std::string top = fmt("%.3f", row_max);
+        draw_text(sheet, L.panel_x(1), L.legend_y,
+                  fit({"black 0 .. white " + top + " (row max)", "0 .. " + top + " (row max)", "0 .. " + top},
+                      L.width - L.panel_x(1) - L.margin, s),
+                  s, label_colour);
+    }
+
+    if (panels) *panels = std::move(results);
+    return sheet;
+}
+
+}  // namespace shadelab

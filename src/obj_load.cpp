@@ -1,0 +1,701 @@
+// obj_load.cpp — Wavefront OBJ + MTL in, through tinyobjloader's double build.
+//
+// tinyobjloader parses the text (with triangulate=false); everything it
+// leaves unchecked is checked here: every face index is bounds-checked,
+// polygons are triangulated in their own plane (its own triangulation drops
+// triangles of concave polygons), and a cheap text pre-scan catches what
+// its number parser silently turns into 0 (`nan`, garbage) so that bad
+// coordinates and material values are reported with their line.
+#define TINYOBJLOADER_USE_DOUBLE
+#include <tiny_obj_loader.h>
+
+#include "shadelab/obj_load.hpp"
+
+#include <algorithm>
+#include <bitset>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string_view>
+#include <unordered_map>
+
+#include "shadelab/error.hpp"
+#include "shadelab/geometry.hpp"
+
+namespace shadelab {
+
+namespace {
+
+// ---------------------------------------------------------------- text helpers
+
+bool is_blank(char c) { return c == ' ' || c == '\t'; }
+
+std::string_view trim(std::string_view s) {
+    while (!s.empty() && (is_blank(s.front()) || s.front() == '\r' || s.front() == '\n')) s.remove_prefix(1);
+    while (!s.empty() && (is_blank(s.back()) || s.back() == '\r' || s.back() == '\n')) s.remove_suffix(1);
+    return s;
+}
+
+// Splits text into lines the way tinyobjloader does ("\n", "\r\n" or a lone "\r").
+template <typename F>
+void for_each_line(std::string_view text, F&& f) {
+    int line = 0;
+    size_t i = 0;
+    while (i < text.size()) {
+        size_t j = i;
+        while (j < text.size() && text[j] != '\n' && text[j] != '\r') ++j;
+        f(++line, text.substr(i, j - i));
+        if (j < text.size() && text[j] == '\r' && j + 1 < text.size() && text[j + 1] == '\n') ++j;
+        i = j + 1;
+    }
+}
+
+std::vector<std::string_view> split_blanks(std::string_view s) {
+    std::vector<std::string_view> out;
+    size_t i = 0;
+    while (i < s.size()) {
+        while (i < s.size() && is_blank(s[i])) ++i;
+        size_t j = i;
+        while (j < s.size() && !is_blank(s[j])) ++j;
+        if (j > i) out.push_back(s.substr(i, j - i));
+        i = j;
+    }
+    return out;
+}
+
+// Parses a whole token as a number (strtod syntax, also `nan`/`inf`).
+// Returns false when the token is not a number at all.
+bool parse_number(std::string_view tok, double& out) {
+    if (tok.size() > 1 && tok[0] == '+') tok.remove_prefix(1);  // from_chars rejects a leading '+'
+    const char* end = tok.data() + tok.size();
+    auto [ptr, ec] = std::from_chars(tok.data(), end, out);
+    if (ptr != end) return false;
+    if (ec == std::errc::result_out_of_range) {
+        // Overflow gives +-HUGE_VAL (not finite), underflow a tiny number: as strtod.
+        out = std::strtod(std::string(tok).c_str(), nullptr);
+        return true;
+    }
+    return ec == std::errc();
+}
+
+// The message tinyobjloader gives, on one line, and the line number it names.
+std::string one_line(const std::string& s) {
+    std::string out;
+    for_each_line(s, [&](int, std::string_view piece) {
+        piece = trim(piece);
+        // tinyobjloader ends some messages with "\n." (so the next starts with '.').
+        while (!piece.empty() && piece.front() == '.') piece = trim(piece.substr(1));
+        if (piece.empty()) return;
+        if (!out.empty()) out += "; ";
+        out += piece;
+    });
+    return out;
+}
+
+int line_number_in(const std::string& msg) {
+    for (size_t p = msg.find("line"); p != std::string::npos; p = msg.find("line", p + 4)) {
+        size_t q = p + 4;
+        while (q < msg.size() && (msg[q] == ' ' || msg[q] == ':')) ++q;
+        int n = 0;
+        auto [ptr, ec] = std::from_chars(msg.data() + q, msg.data() + msg.size(), n);
+        if (ec == std::errc() && ptr != msg.data() + q && n > 0) return n;
+    }
+    return 0;
+}
+
+
+void add_warning(std::vector<std::string>* warnings, const std::string& file, int line, const std::string& msg) {
+    if (warnings) warnings->push_back(InputError::format(file, line, msg));
+}
+
+// ---------------------------------------------------------------- file bytes
+
+// Reads a whole file. Throws InputError when it is missing or unreadable.
+std::string read_bytes(const std::string& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw InputError(path, 0, "is a directory, not an OBJ file");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, 0, std::string("cannot open file: ") + std::strerror(errno));
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    if (in.bad()) throw InputError(path, 0, "cannot read file");
+    return ss.str();
+}
+
+// Empty when the bytes look like ASCII/UTF-8 text, else why they do not.
+// A UTF-16 file parses as garbage in tinyobjloader, so it is caught up front.
+std::string encoding_problem(std::string_view bytes, int* line) {
+    *line = 0;
+    if (bytes.size() >= 2 && ((bytes[0] == '\xFF' && bytes[1] == '\xFE') || (bytes[0] == '\xFE' && bytes[1] == '\xFF')))
+        return "file is UTF-16 (byte-order mark found); save it as UTF-8 or ASCII";
+    const size_t nul = bytes.find('\0');
+    if (nul != std::string_view::npos) {
+        *line = 1 + static_cast<int>(std::count(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(nul), '\n'));
+        return "file contains NUL bytes (UTF-16 or binary?); save it as UTF-8 or ASCII text";
+    }
+    return {};
+}
+
+// Drops a UTF-8 byte-order mark, which tinyobjloader would glue onto the first keyword.
+void strip_utf8_bom(std::string& s) {
+    if (s.size() >= 3 && s.compare(0, 3, "\xEF\xBB\xBF") == 0) s.erase(0, 3);
+}
+
+// ---------------------------------------------------------------- OBJ pre-scan
+
+// Line numbers of the `v` lines and of the `f` lines with 3+ corners, in
+// file order, so a vertex or face tinyobjloader hands back by position can
+// be traced to its line.
+struct ObjLines {
+    std::vector<int> v;
+    std::vector<int> f;
+    bool has_s = false;  // some `s` statement: smoothing groups are explicit
+};
+
+// Also rejects a `v` line whose coordinates are not three finite numbers:
+// tinyobjloader would turn `nan` or garbage into 0 without a word.
+ObjLines prescan_obj(const std::string& path, std::string_view text) {
+    ObjLines lines;
+    for_each_line(text, [&](int line, std::string_view s) {
+        size_t i = 0;
+        while (i < s.size() && is_blank(s[i])) ++i;
+        if (i + 1 >= s.size() || !is_blank(s[i + 1])) return;
+        if (s[i] == 's') lines.has_s = true;
+        if (s[i] == 'f') {
+            if (split_blanks(s.substr(i + 1)).size() >= 3) lines.f.push_back(line);
+            return;
+        }
+        if (s[i] != 'v') return;
+        lines.v.push_back(line);
+        const auto tok = split_blanks(s.substr(i + 1));
+        if (tok.size() < 3) throw InputError(path, line, "vertex needs 3 coordinates (v x y z)");
+        for (size_t k = 0; k < 3; ++k) {
+            double x = 0.0;
+            if (!parse_number(tok[k], x))
+                throw InputError(path, line, "vertex coordinate '" + std::string(tok[k]) + "' is not a number");
+            if (!std::isfinite(x))
+                throw InputError(path, line, "vertex coordinate '" + std::string(tok[k]) + "' is not finite (NaN/Inf)");
+        }
+    });
+    return lines;
+}
+
+// ---------------------------------------------------------------- MTL
+
+enum MtlField { f_ka, f_kd, f_ks, f_ke, f_tf, f_ns, f_ni, f_d, f_illum, f_aniso, f_anisor, f_count };
+
+// What the MTL text says about one material beyond tinyobjloader's values.
+struct MtlNotes {
+    std::bitset<f_count> present;  // the field was given
+    std::bitset<f_count> bad;      // its value was unusable: use the default
+    std::bitset<f_count> single;   // a colour given as one number: r = g = b (MTL spec)
+};
+
+struct MtlKey {
+    std::string_view word;
+    MtlField field;
+};
+constexpr MtlKey mtl_keys[] = {
+    {"Ka", f_ka}, {"Kd", f_kd}, {"Ks", f_ks}, {"Ke", f_ke}, {"Tf", f_tf}, {"Kt", f_tf},
+    {"Ns", f_ns}, {"Ni", f_ni}, {"d", f_d}, {"Tr", f_d}, {"illum", f_illum},
+    {"aniso", f_aniso}, {"anisor", f_anisor},
+};
+
+bool is_colour(MtlField f) { return f <= f_tf; }
+
+// Why the values of one MTL statement are unusable, or empty when they are fine.
+std::string mtl_value_problem(MtlField field, std::string_view word, const std::vector<std::string_view>& vals) {
+    const size_t want = is_colour(field) ? 3 : 1;
+    if (vals.empty()) return "has no value";
+    if (is_colour(field) && vals.size() == 2) return "needs 1 or 3 numbers";
+    if (!is_colour(field) && vals.size() > 1 && word != "d") return "needs 1 number";
+    for (size_t k = 0; k < std::min(want, vals.size()); ++k) {
+        double x = 0.0;
+        const std::string v(vals[k]);
+        if (!parse_number(vals[k], x)) return "value '" + v + "' is not a number";
+        if (!std::isfinite(x)) return "value '" + v + "' is not finite";
+        if (field == f_illum && (x != std::floor(x) || x < 0 || x > 10)) return "value '" + v + "' is not an integer 0..10";
+        if ((is_colour(field) || field == f_ns) && x < 0) return "value '" + v + "' is negative";
+        if (field == f_ni && x <= 0) return "value '" + v + "' is not positive";
+        if (field == f_d && (x < 0 || x > 1)) return "value '" + v + "' is outside [0, 1]";
+    }
+    return {};
+}
+
+// Scans MTL text for the values tinyobjloader would take silently
+// (NaN, garbage, negative exponents); each is reported with its line.
+std::map<std::string, MtlNotes> scan_mtl(const std::string& path, std::string_view text,
+                                         std::vector<std::string>* warnings) {
+    std::map<std::string, MtlNotes> notes;
+    std::string current;
+    for_each_line(text, [&](int line, std::string_view s) {
+        s = trim(s);
+        const auto tok = split_blanks(s);
+        if (tok.empty() || tok[0].front() == '#') return;
+        if (tok[0] == "newmtl") {
+            current = std::string(trim(s.substr(6)));  // tinyobjloader's name: the rest of the line
+            notes[current];
+            return;
+        }
+        for (const MtlKey& key : mtl_keys) {
+            if (tok[0] != key.word) continue;
+            MtlNotes& n = notes[current];
+            n.present.set(key.field);
+            const std::vector<std::string_view> vals(tok.begin() + 1, tok.end());
+            const std::string why = mtl_value_problem(key.field, key.word, vals);
+            if (!why.empty()) {
+                n.bad.set(key.field);
+                add_warning(warnings, path, line,
+                            "material '" + current + "': " + std::string(key.word) + " " + why + "; using the default");
+            } else if (is_colour(key.field)) {
+                n.single.set(key.field, vals.size() == 1);
+            }
+        }
+    });
+    return notes;
+}
+
+// Reads the MTL files an OBJ names: relative to the OBJ's folder, through
+// tinyobjloader's MTL parser after the value scan above.
+class MtlReader : public tinyobj::MaterialReader {
+public:
+    MtlReader(std::string dir, std::vector<std::string>* warnings) : dir_(std::move(dir)), warnings_(warnings) {}
+
+    bool operator()(const std::string& name, std::vector<tinyobj::material_t>* materials,
+                    std::map<std::string, int>* names, std::string* /*warn*/, std::string* /*err*/) override {
+        const std::filesystem::path rel(name);
+        const std::string path = rel.is_absolute() || dir_.empty() ? name : (std::filesystem::path(dir_) / rel).string();
+        std::string text;
+        try {
+            text = read_bytes(path);
+        } catch (const InputError&) {
+            failed_.push_back({path, "not found or unreadable"});
+            return false;
+        }
+        int line = 0;
+        if (!encoding_problem(text, &line).empty()) {
+            failed_.push_back({path, "not ASCII/UTF-8 text (UTF-16?)"});
+            return false;
+        }
+        strip_utf8_bom(text);
+        for (auto& [mat, n] : scan_mtl(path, text, warnings_)) {
+            MtlNotes& dst = notes_[mat];
+            dst.present |= n.present;
+            dst.bad |= n.bad;
+            dst.single |= n.single;
+        }
+        std::istringstream in(text);
+        std::string warn, err;
+        tinyobj::LoadMtl(names, materials, &in, &warn, &err);
+        for (const std::string* msg : {&warn, &err})
+            for_each_line(*msg, [&](int, std::string_view m) {
+                m = trim(m);
+                if (!m.empty()) add_warning(warnings_, path, line_number_in(std::string(m)), std::string(m));
+            });
+        return true;
+    }
+
+    const MtlNotes* notes(const std::string& material) const {
+        auto it = notes_.find(material);
+        return it == notes_.end() ? nullptr : &it->second;
+    }
+    const std::vector<std::pair<std::string, std::string>>& failed() const { return failed_; }
+
+private:
+    std::string dir_;
+    std::vector<std::string>* warnings_;
+    std::map<std::string, MtlNotes> notes_;
+    std::vector<std::pair<std::string, std::string>> failed_;  // (path, why)
+};
+
+glm::vec3 colour(const double* c, bool single) {
+    return single ? glm::vec3(static_cast<float>(c[0])) : glm::vec3(glm::dvec3(c[0], c[1], c[2]));
+}
+
+bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+// One MTL record as a Material. Fields the scan marked bad, and values that
+// overflow float, take the default material's value for that field.
+Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const std::string& obj_path,
+                     std::vector<std::string>* warnings) {
+    const Material def = default_material();
+    const MtlNotes none;
+    const MtlNotes& n = notes ? *notes : none;
+    Material out;
+    out.name = m.name;
+    auto pick3 = [&](MtlField f, const double* c, glm::vec3 fallback) {
+        if (n.bad[f]) return fallback;
+        const glm::vec3 v = colour(c, n.single[f]);
+        if (finite(v)) return v;
+        add_warning(warnings, obj_path, 0, "material '" + m.name + "': a colour overflows float; using the default");
+        return fallback;
+    };
+    auto pick1 = [&](MtlField f, double x, float fallback) {
+        if (n.bad[f]) return fallback;
+        const auto v = static_cast<float>(x);
+        if (std::isfinite(v)) return v;
+        add_warning(warnings, obj_path, 0, "material '" + m.name + "': a value overflows float; using the default");
+        return fallback;
+    };
+    out.ka = pick3(f_ka, m.ambient, def.ka);
+    out.kd = pick3(f_kd, m.diffuse, def.kd);
+    out.ks = pick3(f_ks, m.specular, def.ks);
+    out.ke = pick3(f_ke, m.emission, def.ke);
+    // tinyobjloader's transmittance is 0 when Tf is absent; the Material default (1) means "no filter".
+    out.tf = n.present[f_tf] ? pick3(f_tf, m.transmittance, def.tf) : def.tf;
+    out.ns = pick1(f_ns, m.shininess, def.ns);
+    out.ni = pick1(f_ni, m.ior, def.ni);
+    out.d = pick1(f_d, m.dissolve, def.d);  // tinyobjloader already folds `Tr` in as 1 - Tr
+    out.illum = n.bad[f_illum] ? def.illum : m.illum;
+    out.aniso = pick1(f_aniso, m.anisotropy, def.aniso);
+    out.anisor = pick1(f_anisor, m.anisotropy_rotation, def.anisor);
+    return out;
+}
+
+// ---------------------------------------------------------------- tinyobjloader warnings
+
+// Turns tinyobjloader's warnings into one-line warnings naming the file.
+// Index warnings are dropped (every index is checked below, more precisely),
+// unknown materials are reported once each, dropped short faces are counted.
+void translate_warnings(const std::string& path, const std::string& warn, std::vector<std::string>* warnings,
+                        int* short_faces) {
+    std::set<std::string> unknown;
+    for_each_line(warn, [&](int, std::string_view m) {
+        m = trim(m);
+        while (!m.empty() && m.front() == '.') m = trim(m.substr(1));
+        if (m.empty()) return;
+        constexpr std::string_view mat_prefix = "material [ '", mat_suffix = "' ] not found in .mtl";
+        if (m.starts_with(mat_prefix) && m.ends_with(mat_suffix)) {
+            const std::string name(m.substr(mat_prefix.size(), m.size() - mat_prefix.size() - mat_suffix.size()));
+            if (unknown.insert(name).second)
+                add_warning(warnings, path, 0, "unknown material '" + name + "' (usemtl); its faces use the default material");
+            return;
+        }
+        if (m.starts_with("Degenerated face found")) { ++*short_faces; return; }
+        if (m.starts_with("Failed to load material file") || m.starts_with("Vertex indices out of bounds") ||
+            m.starts_with("Vertex normal indices out of bounds") ||
+            m.starts_with("Vertex texcoord indices out of bounds"))
+            return;
+        const std::string s(m);
+        add_warning(warnings, path, line_number_in(s), "tinyobjloader: " + s);
+    });
+}
+
+// ---------------------------------------------------------------- faces and vertices
+
+struct Corner {
+    int v, vn, vt;  // vn, vt: -1 when absent (or unusable)
+};
+
+struct Polygon {
+    uint32_t first, count;  // into the corner array
+    int material;           // -1: the default material
+    uint32_t group;         // smoothing group, 0 = off
+    bool file_normals;      // every corner has a valid vn index
+};
+
+// The normal a corner takes: a file `vn` (>= 0) or computed slot s (-1 - s).
+using NormalSource = int64_t;
+
+struct VertexKey {
+    int v;
+    NormalSource normal;
+    int vt;
+    bool operator==(const VertexKey&) const = default;
+};
+struct VertexKeyHash {
+    size_t operator()(const VertexKey& k) const {
+        // hash_combine (as in Boost) of the three fields.
+        uint64_t h = 1469598103934665603ull;
+        for (uint64_t x : {uint64_t(uint32_t(k.v)), uint64_t(k.normal), uint64_t(uint32_t(k.vt))}) {
+            h ^= x + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+        }
+        return static_cast<size_t>(h);
+    }
+};
+
+// A computed-normal slot: one position within one smoothing group (a real
+// group id), one flat face (kFlatFace | face), or the implicit group.
+constexpr uint64_t kFlatFace = uint64_t(1) << 32, kImplicitGroup = uint64_t(1) << 33;
+struct SlotKey {
+    int v;
+    uint64_t tag;
+    bool operator==(const SlotKey&) const = default;
+};
+struct SlotKeyHash {
+    size_t operator()(const SlotKey& k) const {
+        return std::hash<uint64_t>()(k.tag * 0x9e3779b97f4a7c15ull ^ uint64_t(uint32_t(k.v)));
+    }
+};
+
+// The fit of ModelPlacement: bbox centre to the origin, then a uniform scale
+// that puts the farthest vertex on the unit sphere.
+glm::dmat4 fit_matrix(const std::vector<double>& xyz, const std::vector<char>& used) {
+    glm::dvec3 lo(1e300), hi(-1e300);
+    for (size_t i = 0; i < used.size(); ++i)
+        if (used[i]) {
+            const glm::dvec3 p(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+            lo = glm::min(lo, p);
+            hi = glm::max(hi, p);
+        }
+    const glm::dvec3 centre = 0.5 * (lo + hi);
+    double r2 = 0.0;
+    for (size_t i = 0; i < used.size(); ++i)
+        if (used[i]) {
+            const glm::dvec3 d = glm::dvec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]) - centre;
+            r2 = std::max(r2, glm::dot(d, d));
+        }
+    const double s = r2 > 0.0 ? 1.0 / std::sqrt(r2) : 1.0;
+    glm::dmat4 m(s);  // uniform scale ...
+    m[3] = glm::dvec4(-s * centre, 1.0);  // ... after moving the centre to the origin
+    return m;
+}
+
+}  // namespace
+
+Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vector<std::string>* warnings) {
+    std::string text = read_bytes(path);
+    int bad_line = 0;
+    if (const std::string why = encoding_problem(text, &bad_line); !why.empty()) throw InputError(path, bad_line, why);
+    strip_utf8_bom(text);
+    const ObjLines lines = prescan_obj(path, text);
+
+    tinyobj::attrib_t attrib;
+    std::vector<tinyobj::shape_t> shapes;
+    std::vector<tinyobj::material_t> tmaterials;
+    std::string warn, err;
+    MtlReader reader(std::filesystem::path(path).parent_path().string(), warnings);
+    std::istringstream in(text);
+    const bool ok = tinyobj::LoadObj(&attrib, &shapes, &tmaterials, &warn, &err, &in, &reader,
+                                     /*triangulate=*/false, /*default_vcols_fallback=*/false);
+    if (!ok) {
+        const std::string msg = one_line(err);
+        throw InputError(path, line_number_in(msg), "cannot parse: " + (msg.empty() ? "tinyobjloader failed" : msg));
+    }
+    for (const auto& [mtl, why] : reader.failed())
+        add_warning(warnings, path, 0, "MTL file '" + mtl + "' " + why + "; using the default material");
+    int degenerate = 0;
+    translate_warnings(path, warn, warnings, &degenerate);
+    if (!err.empty()) add_warning(warnings, path, line_number_in(err), "tinyobjloader: " + one_line(err));
+
+    const auto nv = static_cast<int>(attrib.vertices.size() / 3);
+    const auto nn = static_cast<int>(attrib.normals.size() / 3);
+    const auto nt = static_cast<int>(attrib.texcoords.size() / 2);
+    for (size_t i = 0; i < attrib.vertices.size(); ++i)
+        if (!std::isfinite(attrib.vertices[i])) {
+            const size_t k = i / 3;
+            throw InputError(path, k < lines.v.size() ? lines.v[k] : 0, "vertex coordinate is not finite (NaN/Inf)");
+        }
+
+    // Gather polygons, bounds-checking every index: tinyobjloader resolves
+    // relative indices against whatever it has read, even an empty array.
+    std::vector<Corner> corners;
+    std::vector<Polygon> polys;
+    size_t face_ordinal = 0;
+    bool any_lines = false;
+    int missing_vn_faces = 0, bad_vt = 0;
+    for (const auto& shape : shapes) {
+        const auto& mesh = shape.mesh;
+        any_lines = any_lines || !shape.lines.indices.empty() || !shape.points.indices.empty();
+        size_t total = 0;
+        for (unsigned char c : mesh.num_face_vertices) total += c;
+        if (total != mesh.indices.size())
+            throw InputError(path, 0, "a face has more than 255 corners (tinyobjloader's limit)");
+        size_t at = 0;
+        for (size_t f = 0; f < mesh.num_face_vertices.size(); ++f, ++face_ordinal) {
+            const int line = face_ordinal < lines.f.size() ? lines.f[face_ordinal] : 0;
+            Polygon p{static_cast<uint32_t>(corners.size()), mesh.num_face_vertices[f], -1,
+                      f < mesh.smoothing_group_ids.size() ? mesh.smoothing_group_ids[f] : 0u, true};
+            const int mat = f < mesh.material_ids.size() ? mesh.material_ids[f] : -1;
+            p.material = mat >= 0 && mat < static_cast<int>(tmaterials.size()) ? mat : -1;
+            bool any_vn = false;
+            for (uint32_t k = 0; k < p.count; ++k, ++at) {
+                const tinyobj::index_t& ix = mesh.indices[at];
+                if (ix.vertex_index < 0 || ix.vertex_index >= nv)
+                    throw InputError(path, line, "face vertex index out of range (the file has " + std::to_string(nv) +
+                                                     " vertices)");
+                Corner c{ix.vertex_index, ix.normal_index, ix.texcoord_index};
+                any_vn = any_vn || c.vn != -1;
+                if (c.vn < 0 || c.vn >= nn) c.vn = -1;
+                if (c.vt != -1 && (c.vt < 0 || c.vt >= nt)) { ++bad_vt; c.vt = -1; }
+                p.file_normals = p.file_normals && c.vn >= 0;
+                corners.push_back(c);
+            }
+            if (!p.file_normals && (nn > 0 || any_vn)) ++missing_vn_faces;
+            polys.push_back(p);
+        }
+    }
+    if (polys.empty())
+        throw InputError(path, 0, any_lines ? "no faces (only lines/points)" : "no faces");
+
+    // Placement in double: fit, then the model transform.
+    std::vector<char> used(static_cast<size_t>(nv), 0);
+    for (const Corner& c : corners) used[static_cast<size_t>(c.v)] = 1;
+    const glm::dmat4 model = placement.fit ? placement.transform * fit_matrix(attrib.vertices, used) : placement.transform;
+    const glm::dmat3 linear(placement.transform);
+    const double det = glm::determinant(linear);
+    const bool normals_usable = std::isfinite(det) && det != 0.0;
+    // Normals transform with the inverse transpose (the fit is a uniform scale: no effect on directions).
+    const glm::dmat3 normal_matrix = normals_usable ? glm::transpose(glm::inverse(linear)) : glm::dmat3(1.0);
+    const bool mirror = det < 0.0;  // a mirroring transform flips the winding: swap it back
+    std::vector<glm::dvec3> world(static_cast<size_t>(nv), glm::dvec3(0.0));
+    for (size_t i = 0; i < used.size(); ++i)
+        if (used[i]) {
+            const glm::dvec4 p = model * glm::dvec4(attrib.vertices[3 * i], attrib.vertices[3 * i + 1],
+                                                    attrib.vertices[3 * i + 2], 1.0);
+            world[i] = glm::dvec3(p);
+            if (!finite(glm::vec3(world[i])))
+                throw InputError(path, i < lines.v.size() ? lines.v[i] : 0,
+                                 "the placement makes this vertex non-finite in float");
+        }
+
+    // File normals in world space; zero (unusable) when they cannot be normalised.
+    std::vector<glm::dvec3> file_normal(static_cast<size_t>(nn), glm::dvec3(0.0));
+    for (size_t i = 0; i < file_normal.size(); ++i) {
+        const glm::dvec3 n = normal_matrix * glm::dvec3(attrib.normals[3 * i], attrib.normals[3 * i + 1],
+                                                        attrib.normals[3 * i + 2]);
+        const double len = glm::length(n);
+        if (normals_usable && std::isfinite(len) && len > 0.0) file_normal[i] = n / len;
+    }
+
+    // Triangulate each polygon in its own plane (file coordinates, double).
+    struct Tri {
+        uint32_t c[3];  // corner ids
+        uint32_t poly;
+    };
+    std::vector<Tri> tris;
+    tris.reserve(polys.size() * 2);
+    std::vector<glm::dvec3> pc;
+    for (uint32_t pi = 0; pi < polys.size(); ++pi) {
+        const Polygon& p = polys[pi];
+        pc.clear();
+        for (uint32_t k = 0; k < p.count; ++k) {
+            const auto v = static_cast<size_t>(corners[p.first + k].v);
+            pc.emplace_back(attrib.vertices[3 * v], attrib.vertices[3 * v + 1], attrib.vertices[3 * v + 2]);
+        }
+        const auto local = triangulate_polygon(pc);
+        if (local.empty()) { ++degenerate; continue; }
+        for (const glm::uvec3& t : local) {
+            Tri tri{{p.first + t.x, p.first + t.y, p.first + t.z}, pi};
+            if (mirror) std::swap(tri.c[1], tri.c[2]);
+            tris.push_back(tri);
+        }
+    }
+    if (tris.empty())
+        throw InputError(path, 0, "no faces left: all " + std::to_string(degenerate) + " faces are degenerate");
+
+    // Normal source per corner: its file vn, or a computed slot shared by the
+    // corners at one position within one smoothing group (`s off`: one face).
+    // A file without any `s` statement is smooth throughout: one implicit group.
+    std::vector<NormalSource> source(corners.size(), 0);
+    std::unordered_map<SlotKey, uint32_t, SlotKeyHash> slot_of;
+    int zero_vn = 0;
+    for (uint32_t pi = 0; pi < polys.size(); ++pi) {
+        const Polygon& p = polys[pi];
+        for (uint32_t k = 0; k < p.count; ++k) {
+            const Corner& c = corners[p.first + k];
+            if (p.file_normals) {
+                if (file_normal[static_cast<size_t>(c.vn)] != glm::dvec3(0.0)) {
+                    source[p.first + k] = c.vn;
+                    continue;
+                }
+                ++zero_vn;
+            }
+            const uint64_t tag = !lines.has_s ? kImplicitGroup : p.group != 0 ? p.group : (kFlatFace | pi);
+            const auto [it, fresh] = slot_of.try_emplace(SlotKey{c.v, tag}, static_cast<uint32_t>(slot_of.size()));
+            (void)fresh;
+            source[p.first + k] = -1 - static_cast<NormalSource>(it->second);
+        }
+    }
+
+    // Area-weighted normals per slot: sum of the unnormalised face cross
+    // products (|(b-a)x(c-a)| = 2*area), in world space.
+    const size_t nslots = slot_of.size();
+    std::vector<glm::dvec3> sum(nslots, glm::dvec3(0.0)), first(nslots, glm::dvec3(0.0));
+    std::vector<double> weight(nslots, 0.0);
+    for (const Tri& t : tris) {
+        const glm::dvec3 raw = face_normal_raw(world[size_t(corners[t.c[0]].v)], world[size_t(corners[t.c[1]].v)],
+                                               world[size_t(corners[t.c[2]].v)]);
+        const double len = glm::length(raw);
+        if (!(len > 0.0) || !std::isfinite(len)) continue;  // zero area: contributes nothing
+        for (uint32_t ci : t.c) {
+            if (source[ci] >= 0) continue;
+            const auto s = static_cast<size_t>(-1 - source[ci]);
+            sum[s] += raw;
+            weight[s] += len;
+            if (first[s] == glm::dvec3(0.0)) first[s] = raw / len;
+        }
+    }
+    std::vector<glm::vec3> slot_normal(nslots, glm::vec3(0.0f, 0.0f, 1.0f));
+    for (size_t s = 0; s < nslots; ++s) {
+        const double len = glm::length(sum[s]);
+        // A sum that cancels (relative to what went in) has no direction: take the first face's normal.
+        if (std::isfinite(len) && len > 1e-12 * weight[s])
+            slot_normal[s] = glm::vec3(sum[s] / len);
+        else if (first[s] != glm::dvec3(0.0))
+            slot_normal[s] = glm::vec3(first[s]);
+    }
+
+    // Materials: the file's, then the default for faces without one.
+    Mesh out;
+    for (const auto& m : tmaterials) out.materials.push_back(to_material(m, reader.notes(m.name), path, warnings));
+    uint32_t default_index = UINT32_MAX;
+
+    // Output vertices: one per distinct (position, normal source, texcoord).
+    const bool has_tex = nt > 0;
+    int nonfinite_vt = 0;
+    std::unordered_map<VertexKey, uint32_t, VertexKeyHash> vertex_of;
+    vertex_of.reserve(corners.size());
+    auto vertex = [&](uint32_t ci) {
+        const Corner& c = corners[ci];
+        const VertexKey key{c.v, source[ci], c.vt};
+        const auto [it, fresh] = vertex_of.try_emplace(key, static_cast<uint32_t>(out.positions.size()));
+        if (fresh) {
+            out.positions.push_back(glm::vec3(world[static_cast<size_t>(c.v)]));
+            out.normals.push_back(source[ci] >= 0 ? glm::vec3(file_normal[static_cast<size_t>(source[ci])])
+                                                  : slot_normal[static_cast<size_t>(-1 - source[ci])]);
+            if (has_tex) {
+                glm::vec2 uv(0.0f);
+                if (c.vt >= 0) uv = glm::vec2(glm::dvec2(attrib.texcoords[2 * size_t(c.vt)], attrib.texcoords[2 * size_t(c.vt) + 1]));
+                if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) { ++nonfinite_vt; uv = glm::vec2(0.0f); }
+                out.texcoords.push_back(uv);
+            }
+        }
+        return it->second;
+    };
+    out.triangles.reserve(tris.size());
+    out.material_of.reserve(tris.size());
+    for (const Tri& t : tris) {
+        out.triangles.push_back({vertex(t.c[0]), vertex(t.c[1]), vertex(t.c[2])});
+        const int m = polys[t.poly].material;
+        if (m < 0 && default_index == UINT32_MAX) {
+            default_index = static_cast<uint32_t>(out.materials.size());
+            out.materials.push_back(default_material());
+        }
+        out.material_of.push_back(m >= 0 ? static_cast<uint32_t>(m) : default_index);
+    }
+
+    if (degenerate > 0)
+        add_warning(warnings, path, 0, "dropped " + std::to_string(degenerate) +
+                                           " degenerate face(s) (fewer than 3 distinct corners or zero area)");
+    if (missing_vn_faces > 0)
+        add_warning(warnings, path, 0, std::to_string(missing_vn_faces) +
+                                           " face(s) have missing or out-of-range vn indices; using computed normals for them");
+    if (zero_vn > 0)
+        add_warning(warnings, path, 0, std::to_string(zero_vn) +
+                                           " face corner(s) use a vn that cannot be normalised (zero length); using computed normals there");
+    if (bad_vt > 0)
+        add_warning(warnings, path, 0, std::to_string(bad_vt) + " texcoord index(es) out of range; using (0, 0)");
+    if (nonfinite_vt > 0)
+        add_warning(warnings, path, 0, std::to_string(nonfinite_vt) + " texcoord(s) not finite; using (0, 0)");
+    return out;
+}
+
+}  // namespace shadelab

@@ -1,0 +1,169 @@
+// raster.cpp — triangle setup and exact scanline spans (see raster.hpp).
+#include "raster.hpp"
+
+#include <cfloat>
+#include <cmath>
+
+#include "clip.hpp"
+
+namespace shadelab {
+
+namespace {
+
+// Exact integer floor(n / d) and ceil(n / d) for d > 0 (C++ division
+// truncates toward zero, which is wrong for negative n).
+inline int64_t floor_div(int64_t n, int64_t d) {
+    const int64_t q = n / d;
+    return (n % d != 0 && n < 0) ? q - 1 : q;
+}
+inline int64_t ceil_div(int64_t n, int64_t d) {
+    const int64_t q = n / d;
+    return (n % d != 0 && n > 0) ? q + 1 : q;
+}
+
+// Window coordinate of one axis in 1/256 pixel, rounded to nearest, from
+// the normalised device coordinate ndc = clip / w:
+// win = (ndc * 0.5 + 0.5) * side (OpenGL viewport transform).
+inline int32_t to_fixed(double ndc, int side) {
+    const double win = (ndc * 0.5 + 0.5) * side;
+    // fmax/fmin also map NaN to the band's low end (see raster.hpp).
+    const double clamped = std::fmin(std::fmax(win, -guard_band_pixels), side + guard_band_pixels);
+    return static_cast<int32_t>(std::llround(clamped * subpixel_one));
+}
+
+}  // namespace
+
+RasterVertex to_raster_vertex(const glm::dvec4& clip, const glm::dvec2& bary, int width, int height) {
+    // After near-plane clipping w >= near > 0 for any perspective matrix; the
+    // floor only guards the degenerate all-zero homogeneous point.
+    const double w = clip.w > 1e-300 ? clip.w : 1e-300;
+    const double q = 1.0 / w;  // perspective divide: q = 1 / w_clip
+    RasterVertex v;
+    v.x = to_fixed(clip.x * q, width);
+    v.y = to_fixed(clip.y * q, height);
+    v.q = static_cast<float>(std::fmin(q, static_cast<double>(FLT_MAX)));
+    v.b1 = static_cast<float>(bary.x);
+    v.b2 = static_cast<float>(bary.y);
+    return v;
+}
+
+bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c,
+                    int width, int height, bool cull_back, TriangleSetup& out) {
+    // Twice the signed area (2-D cross product of two edges), exact in int64
+    // (< 2^61, see raster.hpp): > 0 is counter-clockwise with y up = front.
+    const int64_t area2 = (int64_t{b.x} - a.x) * (int64_t{c.y} - a.y) -
+                          (int64_t{c.x} - a.x) * (int64_t{b.y} - a.y);
+    if (area2 == 0) return false;
+    const bool back = area2 < 0;
+    if (back && cull_back) return false;
+    // Make the corner order counter-clockwise; every corner keeps its own
+    // q, b1, b2, so the planes still describe the original triangle.
+    const RasterVertex* v[3] = {&a, back ? &c : &b, back ? &b : &c};
+    const int64_t twice_area = back ? -area2 : area2;
+
+    // Pixel x has its centre at 256x + 128: the candidates are the x with
+    // lo <= 256x + 128 <= hi, i.e. ceil((lo-128)/256) .. floor((hi-128)/256).
+    const int64_t half = subpixel_one / 2;
+    const int64_t x_lo = std::min({a.x, b.x, c.x}), x_hi = std::max({a.x, b.x, c.x});
+    const int64_t y_lo = std::min({a.y, b.y, c.y}), y_hi = std::max({a.y, b.y, c.y});
+    const int64_t xmin = std::max<int64_t>(0, ceil_div(x_lo - half, subpixel_one));
+    const int64_t xmax = std::min<int64_t>(width - 1, floor_div(x_hi - half, subpixel_one));
+    const int64_t ymin = std::max<int64_t>(0, ceil_div(y_lo - half, subpixel_one));
+    const int64_t ymax = std::min<int64_t>(height - 1, floor_div(y_hi - half, subpixel_one));
+    if (xmin > xmax || ymin > ymax) return false;
+    out.xmin = static_cast<int>(xmin), out.xmax = static_cast<int>(xmax);
+    out.ymin = static_cast<int>(ymin), out.ymax = static_cast<int>(ymax);
+    out.back_facing = back;
+
+    // Reference pixel for the float planes: the one holding the centroid,
+    // clamped to the bounds, so that dx, dy stay small where the triangle is.
+    const int64_t cx = floor_div(int64_t{a.x} + b.x + c.x, 3 * subpixel_one);
+    const int64_t cy = floor_div(int64_t{a.y} + b.y + c.y, 3 * subpixel_one);
+    out.x_ref = static_cast<int32_t>(std::clamp(cx, xmin, xmax));
+    out.y_ref = static_cast<int32_t>(std::clamp(cy, ymin, ymax));
+    const int64_t px_ref = int64_t{out.x_ref} * subpixel_one + half;
+    const int64_t py_ref = int64_t{out.y_ref} * subpixel_one + half;
+
+    const double inv_area = 1.0 / static_cast<double>(twice_area);
+    double lam[3], lam_x[3], lam_y[3];
+    for (int i = 0; i < 3; ++i) {
+        const RasterVertex& p = *v[(i + 1) % 3];
+        const RasterVertex& q = *v[(i + 2) % 3];
+        // Edge function of the directed edge p -> q (2-D cross product
+        // (q - p) x (pt - p)): E = ea*px + eb*py + ec, > 0 on the inside.
+        const int64_t ea = int64_t{p.y} - q.y;
+        const int64_t eb = int64_t{q.x} - p.x;
+        const int64_t ec = int64_t{q.y} * p.x - int64_t{q.x} * p.y;
+        // Fill rule: with y up and counter-clockwise order, a left edge runs
+        // downwards (ea > 0) and a bottom edge runs right (ea == 0, eb > 0).
+        const int64_t bias = (ea > 0 || (ea == 0 && eb > 0)) ? 0 : 1;
+        // E(256x+128, 256y+128) - bias >= 0, regrouped in pixel indices.
+        out.e_a[i] = ea * subpixel_one;
+        out.e_b[i] = eb * subpixel_one;
+        out.e_c[i] = ec + half * (ea + eb) - bias;
+        out.e_inv[i] = ea != 0 ? 1.0 / static_cast<double>(ea > 0 ? out.e_a[i] : -out.e_a[i]) : 0.0;
+        // Barycentric coordinate of corner i as an affine function of the
+        // pixel indices: lambda_i = E_i / (2 * area) (edge-function form).
+        const int64_t e_ref = ea * px_ref + eb * py_ref + ec;  // exact, |E| < 2^60
+        lam[i] = static_cast<double>(e_ref) * inv_area;
+        lam_x[i] = static_cast<double>(out.e_a[i]) * inv_area;
+        lam_y[i] = static_cast<double>(out.e_b[i]) * inv_area;
+    }
+    // Perspective-correct interpolation: q = 1/w and q*b are affine in window
+    // space (attributes linear in clip space, divided by w), so each is the
+    // barycentric blend of its corner values.
+    double f[3][3];  // [q, q*b1, q*b2][corner]
+    for (int i = 0; i < 3; ++i) {
+        const double q = v[i]->q;
+        f[0][i] = q, f[1][i] = q * v[i]->b1, f[2][i] = q * v[i]->b2;
+    }
+    float* planes[3][3] = {{&out.q0, &out.qx, &out.qy}, {&out.u0, &out.ux, &out.uy}, {&out.v0, &out.vx, &out.vy}};
+    for (int k = 0; k < 3; ++k) {
+        double p0 = 0, px = 0, py = 0;
+        for (int i = 0; i < 3; ++i) {
+            p0 += f[k][i] * lam[i];
+            px += f[k][i] * lam_x[i];
+            py += f[k][i] * lam_y[i];
+        }
+        *planes[k][0] = static_cast<float>(p0);
+        *planes[k][1] = static_cast<float>(px);
+        *planes[k][2] = static_cast<float>(py);
+    }
+    return true;
+}
+
+void row_span(const TriangleSetup& t, int y, int& x0, int& x1) {
+    // Pixel x of this row is inside edge i iff A*x + K >= 0, K = B*y + C.
+    // A > 0 (left edge) bounds x from below, A < 0 (right edge) from above,
+    // A == 0 (horizontal) lets the whole row in or out. The bound is
+    // guessed in double (error << 1 pixel once clamped to the bounds) and
+    // then corrected with the exact integer test, so no division is needed.
+    int64_t lo = t.xmin, hi = int64_t{t.xmax} + 1;  // half-open [lo, hi)
+    for (int i = 0; i < 3; ++i) {
+        const int64_t A = t.e_a[i];
+        const int64_t K = t.e_b[i] * y + t.e_c[i];
+        if (A > 0) {
+            // first covered x = ceil(-K / A)
+            double g = static_cast<double>(-K) * t.e_inv[i];
+            g = g < static_cast<double>(lo) ? static_cast<double>(lo) : (g > static_cast<double>(hi) ? static_cast<double>(hi) : g);
+            int64_t x = static_cast<int64_t>(g);
+            while (x > lo && A * (x - 1) + K >= 0) --x;
+            while (x < hi && A * x + K < 0) ++x;
+            lo = x;
+        } else if (A < 0) {
+            // first uncovered x = floor(K / -A) + 1
+            double g = static_cast<double>(K) * t.e_inv[i] + 1.0;
+            g = g < static_cast<double>(lo) ? static_cast<double>(lo) : (g > static_cast<double>(hi) ? static_cast<double>(hi) : g);
+            int64_t x = static_cast<int64_t>(g);
+            while (x < hi && A * x + K >= 0) ++x;
+            while (x > lo && A * (x - 1) + K < 0) --x;
+            hi = x;
+        } else if (K < 0) {
+            hi = lo;
+        }
+    }
+    x0 = static_cast<int>(lo);
+    x1 = static_cast<int>(hi);
+}
+
+}  // namespace shadelab

@@ -1,0 +1,169 @@
+// scene.cpp — label parsing, the default light rig, automatic framing and
+// scene loading (models merged into one world-space mesh).
+#include "shadelab/scene.hpp"
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+
+#include "shadelab/error.hpp"
+
+namespace shadelab {
+
+namespace {
+
+template <typename Enum, size_t N>
+std::optional<Enum> parse_label(const std::array<std::string_view, N>& labels, std::string_view word) {
+    for (size_t i = 0; i < N; ++i)
+        if (labels[i] == word) return static_cast<Enum>(i);
+    return std::nullopt;
+}
+
+bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+// The camera of the llvmpipe benchmark: the unit sphere around the origin,
+// seen from +Z at distance 3 (Camera's defaults).
+Camera benchmark_camera() { return Camera{}; }
+
+// Frames the sphere (centre, radius) from +Z with the benchmark's
+// proportions: eye at distance 3r, fov 45, near 0.1r, far 100r. A sphere
+// of radius r seen from distance 3r subtends asin(1/3) = 19.5 degrees of
+// half-angle, inside the 22.5 degree half of the vertical fov (a 15%
+// margin; the horizontal fov is wider for every landscape aspect). The
+// sphere spans distances [2r, 4r], well inside [0.1r, 100r]: the far/near
+// ratio stays 1000 at every scale. A sphere inside the unit sphere around
+// the origin gets exactly the benchmark camera, so a fitted model renders
+// like the reference.
+Camera frame_sphere(const glm::dvec3& centre, double radius) {
+    if (!finite(centre) || !std::isfinite(radius)) return benchmark_camera();
+    constexpr double tolerance = 1e-5;  // float rounding of fitted positions
+    if (glm::length(centre) + radius <= 1.0 + tolerance) return benchmark_camera();
+    // A zero-size scene (all vertices equal) still needs near > 0 and eye != target.
+    radius = std::max(radius, 1e-6 * std::max(1.0, glm::length(centre)));
+    Camera cam;
+    cam.target = centre;
+    cam.eye = centre + glm::dvec3(0.0, 0.0, 3.0 * radius);
+    cam.up = glm::dvec3(0.0, 1.0, 0.0);
+    cam.fov_deg = 45.0;
+    cam.near = 0.1 * radius;
+    cam.far = 100.0 * radius;
+    return cam;
+}
+
+glm::dvec3 centre_of(const Bounds& b) { return 0.5 * (b.min + b.max); }
+
+// One light of the rig, in the unit frame of the benchmark camera:
+// +X right, +Y up, +Z towards the viewer; the model's centre at the origin.
+struct RigLight {
+    glm::dvec3 offset;
+    glm::dvec3 intensity;
+};
+
+// Classic three-point lighting for a unit-size model seen from (0,0,3):
+//  key  — the main light, upper right in front, warm, brightest;
+//  fill — lower and opposite the key, cool and dim, softens key shadows;
+//  rim  — behind and above, separates the silhouette from the background.
+// Irradiance at the origin (inverse-square, I/d^2): key 14/27 = 0.52,
+// fill about 4/21 = 0.19, rim 7/33 = 0.21, so the key dominates.
+constexpr RigLight rig[] = {
+    {{3.0, 3.0, 3.0}, {14.0, 13.0, 12.0}},   // key
+    {{-4.0, 1.0, 2.0}, {3.0, 4.0, 6.0}},     // fill
+    {{1.0, 4.0, -4.0}, {7.0, 7.0, 7.5}},     // rim
+};
+
+}  // namespace
+
+std::optional<Shading> parse_shading(std::string_view word) {
+    return parse_label<Shading>(shading_labels, word);
+}
+
+std::optional<Reflection> parse_reflection(std::string_view word) {
+    return parse_label<Reflection>(reflection_labels, word);
+}
+
+// The rig follows the camera: its offsets are in the camera's frame (right,
+// up, back) around the target, scaled by s = |eye - target| / 3 so that a
+// scene framed like the benchmark (distance 3) gets the offsets as written.
+// Intensities scale by s^2 so the irradiance at the target is the same at
+// every scale (inverse-square law). Replaces any lights already present;
+// `lights_given` stays false: these lights are the default, not the user's.
+void add_default_lights(RenderSettings& settings) {
+    const Camera& cam = settings.camera;
+    glm::dvec3 right{1.0, 0.0, 0.0}, up{0.0, 1.0, 0.0}, back{0.0, 0.0, 1.0};
+    glm::dvec3 centre{0.0};  // a broken camera falls back to the benchmark frame
+    double scale = 1.0;
+    const glm::dvec3 view = cam.eye - cam.target;
+    const double dist = glm::length(view);
+    if (finite(cam.eye) && finite(cam.target) && std::isfinite(dist) && dist > 0.0) {
+        const glm::dvec3 b = view / dist;
+        const glm::dvec3 r = glm::cross(cam.up, b);  // right = up x back (right-handed camera frame)
+        const double rl = glm::length(r);
+        if (std::isfinite(rl) && rl > 1e-12) {
+            back = b;
+            right = r / rl;
+            up = glm::cross(back, right);  // true up, orthogonal to both
+            centre = cam.target;
+            scale = dist / 3.0;
+        }
+    }
+    // Guard the float conversion: a huge scene must not turn into Inf.
+    const double intensity_scale = std::min(scale * scale, static_cast<double>(FLT_MAX) / 16.0);
+    settings.point_lights.clear();
+    settings.directional_lights.clear();
+    for (const RigLight& l : rig) {
+        const glm::dvec3 world =
+            centre + scale * (l.offset.x * right + l.offset.y * up + l.offset.z * back);
+        PointLight p;
+        p.position = glm::vec3(glm::clamp(world, -static_cast<double>(FLT_MAX), static_cast<double>(FLT_MAX)));
+        p.intensity = glm::vec3(l.intensity * intensity_scale);
+        settings.point_lights.push_back(p);
+    }
+}
+
+Camera auto_camera(const Bounds& bounds) {
+    if (bounds.empty()) return benchmark_camera();
+    // Bounding sphere of the box: its centre and half its diagonal.
+    return frame_sphere(centre_of(bounds), 0.5 * glm::length(bounds.max - bounds.min));
+}
+
+Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warnings) {
+    const std::string where = !desc.source_file.empty() ? desc.source_file
+                              : !desc.models.empty()    ? desc.models.front().source_file
+                                                        : std::string("scene");
+    if (desc.models.empty())
+        throw InputError(where, 0, "the scene has no models (add a 'model path.obj' statement)");
+
+    Scene scene;
+    scene.settings = desc.settings;
+    for (const ModelRef& ref : desc.models) {
+        Mesh part;
+        try {
+            part = load_obj(ref.path, ref.placement, warnings);
+        } catch (const InputError& e) {
+            // Name the scene line too, so a user knows which `model` failed.
+            if (ref.source_line <= 0) throw;
+            throw InputError(ref.source_file, ref.source_line, std::string("model: ") + e.what());
+        }
+        append_mesh(scene.mesh, part);
+    }
+    if (scene.mesh.triangles.empty())
+        throw InputError(where, 0, "the scene's models have no triangles");
+
+    if (!scene.settings.camera_given) {
+        // The sphere around the box centre through the farthest vertex: tighter
+        // than the box's own sphere, so a fitted model (every vertex within the
+        // unit sphere) gets exactly the benchmark camera.
+        const Bounds b = mesh_bounds(scene.mesh);
+        const glm::dvec3 c = centre_of(b);
+        double r2 = 0.0;
+        for (const glm::vec3& p : scene.mesh.positions) {
+            const glm::dvec3 d = glm::dvec3(p) - c;
+            r2 = std::max(r2, glm::dot(d, d));
+        }
+        scene.settings.camera = frame_sphere(c, std::sqrt(r2));
+    }
+    if (!scene.settings.lights_given) add_default_lights(scene.settings);
+    return scene;
+}
+
+}  // namespace shadelab

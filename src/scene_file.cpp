@@ -1,0 +1,419 @@
+// scene_file.cpp — the `.scn` scene format.
+//
+// One statement per line; `#` starts a comment anywhere on a line (outside
+// a double-quoted token); blank lines are ignored; CRLF is tolerated.
+//
+//   size W H
+//   background r g b
+//   camera eye x y z target x y z up x y z fov deg near n far f
+//   model path.obj [fit] [translate x y z] [scale s] [rotate deg ax ay az]
+//   ambient r g b
+//   light point position x y z intensity r g b
+//   light directional direction x y z radiance r g b
+//   shading flat|gouraud|phong
+//   reflection phong|blinn
+//   cull on|off     two-sided on|off     srgb on|off     threads N
+//
+// Tokens are separated by blanks; a token in double quotes may hold blanks
+// (a model path such as "my models/a.obj"). Every statement is one entry of
+// the table `statements` below, and every handler is written with the few
+// readers of `Reader` (keyword, number, vec3, colour, on/off), which also
+// write every error message, so all statements report problems alike:
+//   scene.scn:3: camera: expected a number after 'fov', got 'abc'
+#include "shadelab/scene_file.hpp"
+
+#include <algorithm>
+#include <cfloat>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "shadelab/error.hpp"
+
+namespace shadelab {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// More threads than this is a typo, not a machine.
+constexpr long long max_threads = 1024;
+
+// A token as it appears in a message: quoted, control bytes escaped (so the
+// message stays one printable line) and long tokens shortened.
+std::string quote_token(std::string_view token) {
+    constexpr size_t max_shown = 40;
+    std::string s = "'";
+    for (size_t i = 0; i < token.size() && i < max_shown; ++i) {
+        const unsigned char c = static_cast<unsigned char>(token[i]);
+        if (c < 0x20 || c == 0x7f) {
+            static constexpr char hex[] = "0123456789abcdef";
+            s += "\\x";
+            s += hex[c >> 4];
+            s += hex[c & 15];
+        } else {
+            s += static_cast<char>(c);
+        }
+    }
+    if (token.size() > max_shown) s += "...";
+    return s + "'";
+}
+
+bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+// Splits one line into tokens, dropping the comment. Throws on an
+// unterminated quote.
+std::vector<std::string> tokenize(std::string_view line, const std::string& file, int line_no) {
+    std::vector<std::string> tokens;
+    size_t i = 0;
+    while (i < line.size()) {
+        if (is_blank(line[i])) { ++i; continue; }
+        if (line[i] == '#') break;
+        std::string token;
+        if (line[i] == '"') {
+            const size_t close = line.find('"', i + 1);
+            if (close == std::string_view::npos)
+                throw InputError(file, line_no, "unterminated quote in " + quote_token(line.substr(i)));
+            token = std::string(line.substr(i + 1, close - i - 1));
+            i = close + 1;
+        } else {
+            while (i < line.size() && !is_blank(line[i]) && line[i] != '#') token += line[i++];
+        }
+        tokens.push_back(std::move(token));
+    }
+    return tokens;
+}
+
+// Edit distance (Levenshtein), for "did you mean" hints.
+size_t edit_distance(std::string_view a, std::string_view b) {
+    std::vector<size_t> row(b.size() + 1);
+    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (size_t i = 1; i <= a.size(); ++i) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= b.size(); ++j) {
+            const size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+            diag = up;
+        }
+    }
+    return row[b.size()];
+}
+
+// Reads the tokens of one statement left to right. Every reader names what
+// it expected, the token before it and the token it got.
+class Reader {
+public:
+    Reader(std::vector<std::string> tokens, const std::string& file, int line)
+        : tokens_(std::move(tokens)), file_(file), line_(line) {}
+
+    const std::string& name() const { return tokens_[0]; }
+    const std::string& file() const { return file_; }
+    int line() const { return line_; }
+    bool at_end() const { return pos_ >= tokens_.size(); }
+    std::string_view peek() const { return at_end() ? std::string_view{} : tokens_[pos_]; }
+
+    [[noreturn]] void fail(const std::string& message) const {
+        throw InputError(file_, line_, name() + ": " + message);
+    }
+    [[noreturn]] void fail_expected(std::string_view what) const {
+        fail("expected " + std::string(what) + " after " + quote_token(tokens_[pos_ - 1]) + ", got " +
+             (at_end() ? std::string("end of line") : quote_token(tokens_[pos_])));
+    }
+
+    // Any next token (a path, a mode word).
+    const std::string& word(std::string_view what) {
+        if (at_end()) fail_expected(what);
+        return tokens_[pos_++];
+    }
+
+    // The fixed keyword `kw` (statements with a fixed keyword order).
+    void keyword(std::string_view kw) {
+        if (at_end() || tokens_[pos_] != kw) fail_expected(quote_token(kw));
+        ++pos_;
+    }
+
+    // A number, parsed fully, finite and within float range (every value
+    // ends up in a float or must survive the conversion to one), for which
+    // `ok` holds; `what` describes the accepted values.
+    double number(std::string_view what = "a number", bool (*ok)(double) = nullptr) {
+        if (at_end()) fail_expected(what);
+        std::string_view t = tokens_[pos_];
+        if (t.size() > 1 && t[0] == '+' && t[1] != '-' && t[1] != '+') t.remove_prefix(1);  // from_chars takes no '+'
+        double v = 0.0;
+        const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+        const bool parsed = ec == std::errc{} && end == t.data() + t.size();
+        if (!parsed) fail_expected("a number");
+        if (!std::isfinite(v) || std::fabs(v) > FLT_MAX) fail_expected("a finite number");
+        if (ok && !ok(v)) fail_expected(what);
+        ++pos_;
+        return v;
+    }
+
+    // An integer in [lo, hi], written without fraction or exponent.
+    long long integer(long long lo, long long hi, std::string_view what) {
+        if (at_end()) fail_expected(what);
+        const std::string& t = tokens_[pos_];
+        const bool plus = t.size() > 1 && t[0] == '+' && t[1] >= '0' && t[1] <= '9';
+        const char* first = t.data() + (plus ? 1 : 0);
+        long long v = 0;
+        const auto [end, ec] = std::from_chars(first, t.data() + t.size(), v);
+        if (ec != std::errc{} || end != t.data() + t.size() || v < lo || v > hi) fail_expected(what);
+        ++pos_;
+        return v;
+    }
+
+    glm::dvec3 vec3() { return {number(), number(), number()}; }
+
+    // Three components >= 0 (colours, intensities, radiance).
+    glm::vec3 colour() {
+        constexpr auto nonnegative = [](double v) { return v >= 0.0; };
+        const double r = number("a number >= 0", nonnegative);
+        const double g = number("a number >= 0", nonnegative);
+        const double b = number("a number >= 0", nonnegative);
+        return glm::vec3(static_cast<float>(r), static_cast<float>(g), static_cast<float>(b));
+    }
+
+    // "expect keyword then numbers": the common shape of every statement.
+    glm::dvec3 vec3_after(std::string_view kw) { keyword(kw); return vec3(); }
+    glm::vec3 colour_after(std::string_view kw) { keyword(kw); return colour(); }
+    double number_after(std::string_view kw, std::string_view what, bool (*ok)(double)) {
+        keyword(kw);
+        return number(what, ok);
+    }
+
+    bool on_off() {
+        const std::string& w = word("'on' or 'off'");
+        if (w == "on") return true;
+        if (w == "off") return false;
+        --pos_;
+        fail_expected("'on' or 'off'");
+    }
+
+    void finish() const {
+        if (!at_end()) fail("unexpected extra token " + quote_token(tokens_[pos_]));
+    }
+
+private:
+    std::vector<std::string> tokens_;
+    size_t pos_ = 1;  // tokens_[0] is the statement name
+    const std::string& file_;
+    int line_;
+};
+
+bool nonzero(const glm::dvec3& v) { return glm::length(v) > 0.0; }
+
+// "flat, gouraud or phong" from a label table.
+template <size_t N>
+std::string one_of(const std::array<std::string_view, N>& labels) {
+    std::string s;
+    for (size_t i = 0; i < N; ++i) {
+        if (i > 0) s += i + 1 == N ? " or " : ", ";
+        s += "'" + std::string(labels[i]) + "'";
+    }
+    return s;
+}
+
+// --- statement handlers -------------------------------------------------
+
+void read_size(Reader& r, SceneDescription& d, const std::string&) {
+    const std::string what = "an integer in 1.." + std::to_string(max_image_side) + " (max_image_side)";
+    d.settings.width = static_cast<int>(r.integer(1, max_image_side, what));
+    d.settings.height = static_cast<int>(r.integer(1, max_image_side, what));
+}
+
+void read_background(Reader& r, SceneDescription& d, const std::string&) { d.settings.background = r.colour(); }
+void read_ambient(Reader& r, SceneDescription& d, const std::string&) { d.settings.ambient = r.colour(); }
+
+void read_camera(Reader& r, SceneDescription& d, const std::string&) {
+    Camera c;
+    c.eye = r.vec3_after("eye");
+    c.target = r.vec3_after("target");
+    c.up = r.vec3_after("up");
+    c.fov_deg = r.number_after("fov", "a number of degrees in (0, 180)",
+                               [](double v) { return v > 0.0 && v < 180.0; });
+    c.near = r.number_after("near", "a number > 0", [](double v) { return v > 0.0; });
+    c.far = r.number_after("far", "a number > 0", [](double v) { return v > 0.0; });
+    if (!(c.far > c.near)) r.fail("far must be greater than near");
+    const glm::dvec3 view = c.target - c.eye;
+    if (!nonzero(view)) r.fail("eye and target must differ");
+    if (!nonzero(c.up)) r.fail("up must be a nonzero vector");
+    // |u x v| = sin(angle) for unit vectors: parallel when it is (nearly) 0.
+    if (!(glm::length(glm::cross(glm::normalize(c.up), glm::normalize(view))) >= 1e-9))
+        r.fail("up must not be parallel to the view direction (target - eye)");
+    d.settings.camera = c;
+    d.settings.camera_given = true;
+}
+
+void read_model(Reader& r, SceneDescription& d, const std::string& base_dir) {
+    ModelRef m;
+    m.source_file = r.file();
+    m.source_line = r.line();
+    const std::string& written = r.word("a model path");
+    if (written.empty()) r.fail("the model path is empty");
+    fs::path path = fs::path(written);
+    if (path.is_relative() && !base_dir.empty()) path = fs::path(base_dir) / path;
+    m.path = path.string();
+    // Each transform applies after those before it: M = T_new * M.
+    glm::dmat4& M = m.placement.transform;
+    while (!r.at_end()) {
+        const std::string& option = r.word("a model option");
+        if (option == "fit") {
+            m.placement.fit = true;  // load_obj fits before any transform
+        } else if (option == "translate") {
+            M = glm::translate(glm::dmat4(1.0), r.vec3()) * M;
+        } else if (option == "scale") {
+            const double s = r.number("a nonzero number", [](double v) { return v != 0.0; });
+            M = glm::scale(glm::dmat4(1.0), glm::dvec3(s)) * M;
+        } else if (option == "rotate") {
+            const double deg = r.number();
+            const glm::dvec3 axis = r.vec3();
+            if (!nonzero(axis)) r.fail("rotate axis must be a nonzero vector");
+            // Right-hand rule about the axis (Rodrigues rotation, as glm::rotate).
+            M = glm::rotate(glm::dmat4(1.0), glm::radians(deg), glm::normalize(axis)) * M;
+        } else {
+            r.fail("unknown option " + quote_token(option) + " (expected 'fit', 'translate', 'scale' or 'rotate')");
+        }
+        for (int col = 0; col < 4; ++col)
+            for (int row = 0; row < 4; ++row)
+                if (!std::isfinite(M[col][row])) r.fail("the transform overflows (numbers too large)");
+    }
+    d.models.push_back(std::move(m));
+}
+
+void read_light(Reader& r, SceneDescription& d, const std::string&) {
+    const std::string& kind = r.word("'point' or 'directional'");
+    if (kind == "point") {
+        PointLight l;
+        l.position = glm::vec3(r.vec3_after("position"));
+        l.intensity = r.colour_after("intensity");
+        d.settings.point_lights.push_back(l);
+    } else if (kind == "directional") {
+        DirectionalLight l;
+        const glm::dvec3 dir = r.vec3_after("direction");
+        if (!nonzero(dir)) r.fail("direction must be a nonzero vector");
+        l.direction = glm::vec3(glm::normalize(dir));  // stored as a unit vector
+        l.radiance = r.colour_after("radiance");
+        d.settings.directional_lights.push_back(l);
+    } else {
+        r.fail("expected 'point' or 'directional' after 'light', got " + quote_token(kind));
+    }
+    d.settings.lights_given = true;
+}
+
+void read_shading(Reader& r, SceneDescription& d, const std::string&) {
+    const std::string& w = r.word(one_of(shading_labels));
+    const auto s = parse_shading(w);
+    if (!s) r.fail("unknown mode " + quote_token(w) + " (expected " + one_of(shading_labels) + ")");
+    d.settings.shading = *s;
+}
+
+void read_reflection(Reader& r, SceneDescription& d, const std::string&) {
+    const std::string& w = r.word(one_of(reflection_labels));
+    const auto m = parse_reflection(w);
+    if (!m) r.fail("unknown model " + quote_token(w) + " (expected " + one_of(reflection_labels) + ")");
+    d.settings.reflection = *m;
+}
+
+void read_cull(Reader& r, SceneDescription& d, const std::string&) { d.settings.cull = r.on_off(); }
+void read_two_sided(Reader& r, SceneDescription& d, const std::string&) { d.settings.two_sided = r.on_off(); }
+void read_srgb(Reader& r, SceneDescription& d, const std::string&) { d.settings.srgb = r.on_off(); }
+
+void read_threads(Reader& r, SceneDescription& d, const std::string&) {
+    d.settings.threads = static_cast<int>(
+        r.integer(0, max_threads, "an integer in 0.." + std::to_string(max_threads) + " (0 = every core)"));
+}
+
+struct StatementKind {
+    std::string_view name;
+    void (*read)(Reader&, SceneDescription&, const std::string& base_dir);
+};
+
+constexpr StatementKind statements[] = {
+    {"size", read_size},         {"background", read_background}, {"camera", read_camera},
+    {"model", read_model},       {"ambient", read_ambient},       {"light", read_light},
+    {"shading", read_shading},   {"reflection", read_reflection}, {"cull", read_cull},
+    {"two-sided", read_two_sided}, {"srgb", read_srgb},           {"threads", read_threads},
+};
+
+std::string unknown_statement(std::string_view name) {
+    std::string message = "unknown statement " + quote_token(name);
+    const StatementKind* best = nullptr;
+    size_t best_distance = 3;  // suggest only close misspellings
+    for (const StatementKind& s : statements) {
+        const size_t dist = edit_distance(name, s.name);
+        if (dist < best_distance) { best_distance = dist; best = &s; }
+    }
+    if (best) return message + " (did you mean '" + std::string(best->name) + "'?)";
+    message += " (expected one of:";
+    for (const StatementKind& s : statements) message += " " + std::string(s.name);
+    return message + ")";
+}
+
+}  // namespace
+
+void apply_statement(SceneDescription& desc, std::string_view statement, const std::string& file,
+                     int line, const std::string& base_dir) {
+    std::vector<std::string> tokens = tokenize(statement, file, line);
+    if (tokens.empty()) return;  // blank or comment
+    for (const StatementKind& kind : statements) {
+        if (tokens[0] != kind.name) continue;
+        Reader reader(std::move(tokens), file, line);
+        kind.read(reader, desc, base_dir);
+        reader.finish();
+        return;
+    }
+    throw InputError(file, line, unknown_statement(tokens[0]));
+}
+
+SceneDescription parse_scene_text(std::string_view text, const std::string& path) {
+    SceneDescription desc;
+    desc.source_file = path;
+    const std::string base_dir = fs::path(path).parent_path().string();
+    if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte order mark
+    int line = 0;
+    while (!text.empty()) {
+        ++line;
+        const size_t nl = text.find('\n');
+        std::string_view one = text.substr(0, nl);
+        if (!one.empty() && one.back() == '\r') one.remove_suffix(1);  // CRLF
+        apply_statement(desc, one, path, line, base_dir);
+        if (nl == std::string_view::npos) break;
+        text.remove_prefix(nl + 1);
+    }
+    return desc;
+}
+
+SceneDescription parse_scene_file(const std::string& path) {
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) throw InputError(path, 0, "cannot open scene file (it is a folder)");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, 0, "cannot open scene file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (in.bad()) throw InputError(path, 0, "cannot read scene file");
+    return parse_scene_text(text.str(), path);
+}
+
+void clear_lights(RenderSettings& settings) {
+    settings.point_lights.clear();
+    settings.directional_lights.clear();
+}
+
+SceneDescription describe_lone_obj(const std::string& obj_path) {
+    SceneDescription desc;
+    desc.source_file = obj_path;
+    ModelRef m;
+    m.path = obj_path;
+    m.placement.fit = true;
+    m.source_file = obj_path;
+    m.source_line = 0;
+    desc.models.push_back(std::move(m));
+    return desc;
+}
+
+}  // namespace shadelab

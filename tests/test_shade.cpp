@@ -1,0 +1,239 @@
+// test_shade.cpp — the reflection model against hand-computed radiance,
+// and the numerically hard cases of shading.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "fast_pow.hpp"
+#include "shade.hpp"
+
+using namespace shadelab;
+
+namespace {
+
+// One point to shade, with one material, as the SoA the kernel reads.
+struct OnePoint {
+    float p[3], n[3], ka[3], kd[3], ks[3], ns;
+    ShadePoints view() const {
+        return {&p[0], &p[1], &p[2], &n[0], &n[1], &n[2], &ka[0], &ka[1], &ka[2],
+                &kd[0], &kd[1], &kd[2], &ks[0], &ks[1], &ks[2], &ns};
+    }
+};
+
+struct Lights {
+    std::vector<float> pp[3], pi[3], dd[3], dr[3];
+    LightArrays arrays(glm::vec3 eye, glm::vec3 la) {
+        LightArrays l;
+        l.point_count = static_cast<int>(pp[0].size());
+        l.directional_count = static_cast<int>(dd[0].size());
+        l.pos_x = pp[0].data(), l.pos_y = pp[1].data(), l.pos_z = pp[2].data();
+        l.int_r = pi[0].data(), l.int_g = pi[1].data(), l.int_b = pi[2].data();
+        l.dir_x = dd[0].data(), l.dir_y = dd[1].data(), l.dir_z = dd[2].data();
+        l.rad_r = dr[0].data(), l.rad_g = dr[1].data(), l.rad_b = dr[2].data();
+        l.ambient_r = la.r, l.ambient_g = la.g, l.ambient_b = la.b;
+        l.eye_x = eye.x, l.eye_y = eye.y, l.eye_z = eye.z;
+        return l;
+    }
+    void point(glm::vec3 p, glm::vec3 i) {
+        for (int c = 0; c < 3; ++c) pp[c].push_back(p[c]), pi[c].push_back(i[c]);
+    }
+    void towards(glm::vec3 d, glm::vec3 r) {
+        d = glm::normalize(d);
+        for (int c = 0; c < 3; ++c) dd[c].push_back(d[c]), dr[c].push_back(r[c]);
+    }
+};
+
+OnePoint point_at_origin_facing_z(float ns) {
+    return OnePoint{{0, 0, 0}, {0, 0, 1}, {0.1f, 0.2f, 0.3f}, {0.5f, 0.6f, 0.7f}, {0.4f, 0.4f, 0.4f}, ns};
+}
+
+glm::vec3 shade_one(const OnePoint& pt, Lights& lights, glm::vec3 eye, glm::vec3 la, Reflection r,
+                    KernelFlags flags = {Reflection::blinn, true, true, true}) {
+    flags.reflection = r;
+    float out[3];
+    const LightArrays l = lights.arrays(eye, la);
+    select_kernel(flags)(pt.view(), 1, l, &out[0], &out[1], &out[2]);
+    return {out[0], out[1], out[2]};
+}
+
+}  // namespace
+
+TEST(SpecPow, MatchesStdPowAcrossRange) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> ux(0.0f, 1.0f), un(0.0f, 200.0f);
+    for (int i = 0; i < 200000; ++i) {
+        const float x = ux(rng), n = un(rng);
+        const double want = std::pow(static_cast<double>(x), static_cast<double>(n));
+        const float got = spec_pow(x, n);
+        if (want < std::ldexp(1.0, -60)) {
+            EXPECT_LE(got, std::ldexp(1.0, -59)) << x << "^" << n;
+        } else {
+            // Float rounding of y = n*log2(x) costs a few ulps of |y| (2^-24 each).
+            const double y = std::abs(n * std::log2(static_cast<double>(x)));
+            EXPECT_NEAR(got / want, 1.0, 1e-6 + 2.5e-7 * y) << x << "^" << n;
+        }
+    }
+}
+
+TEST(SpecPow, EdgeValues) {
+    EXPECT_EQ(spec_pow(1.0f, 1e6f), 1.0f);
+    EXPECT_EQ(spec_pow(0.0f, 0.0f), 1.0f);  // as std::pow: 0^0 = 1
+    EXPECT_EQ(spec_pow(0.0f, 40.0f), 0.0f);
+    EXPECT_EQ(spec_pow(0.5f, 0.0f), 1.0f);
+    EXPECT_EQ(spec_pow(0.999f, 1e6f), 0.0f);  // would be ~1e-435: flushed, never subnormal
+    EXPECT_EQ(spec_pow(1e-40f, 2.0f), 0.0f);  // subnormal input
+    EXPECT_NEAR(spec_pow(0.5f, 2.0f), 0.25f, 1e-7f);
+    // Tiny results are exactly zero, never subnormal.
+    for (float x = 0.01f; x < 1.0f; x += 0.01f) {
+        const float r = spec_pow(x, 5000.0f);
+        EXPECT_TRUE(r == 0.0f || std::isnormal(r));
+    }
+}
+
+TEST(Reflection, LambertOnlyHandValue) {
+    // Light straight above at distance 2: E = I / r^2 = 8 / 4 = 2; N.L = 1.
+    Lights lights;
+    lights.point({0, 0, 2}, glm::vec3(8.0f));
+    OnePoint pt = point_at_origin_facing_z(10);
+    const glm::vec3 c = shade_one(pt, lights, {0, 0, 5}, glm::vec3(0.0f), Reflection::blinn,
+                                  {Reflection::blinn, false, true, false});
+    EXPECT_NEAR(c.r, 2.0f * 0.5f, 1e-6f);
+    EXPECT_NEAR(c.g, 2.0f * 0.6f, 1e-6f);
+    EXPECT_NEAR(c.b, 2.0f * 0.7f, 1e-6f);
+}
+
+TEST(Reflection, PhongAndBlinnHandValues) {
+    // Light at (1,0,1)*2, eye at (-1,0,2) direction: compute by hand in double.
+    const glm::dvec3 lp(2, 0, 2), eye(-1, 0, 2), n(0, 0, 1);
+    const double ns = 8;
+    const glm::dvec3 L = glm::normalize(lp), V = glm::normalize(eye);
+    const double r2 = glm::dot(lp, lp);
+    const double ndl = glm::dot(n, L);
+    const glm::dvec3 R = 2.0 * ndl * n - L;  // law of reflection
+    const double spec_phong = std::pow(std::max(0.0, glm::dot(R, V)), ns);
+    const glm::dvec3 H = glm::normalize(L + V);
+    const double spec_blinn = std::pow(std::max(0.0, glm::dot(n, H)), ns);
+    const double I = 5;
+    Lights lights;
+    lights.point(glm::vec3(lp), glm::vec3(static_cast<float>(I)));
+    OnePoint pt = point_at_origin_facing_z(static_cast<float>(ns));
+    const glm::vec3 la(0.5f);
+    for (Reflection r : {Reflection::phong, Reflection::blinn}) {
+        const double spec = r == Reflection::phong ? spec_phong : spec_blinn;
+        const glm::vec3 c = shade_one(pt, lights, glm::vec3(eye), la, r);
+        for (int k = 0; k < 3; ++k) {
+            const double want = pt.ka[k] * 0.5 + I / r2 * (pt.kd[k] * ndl + pt.ks[k] * spec);
+            EXPECT_NEAR(c[k], want, 2e-6 * want) << "reflection " << static_cast<int>(r) << " channel " << k;
+        }
+    }
+    EXPECT_GT(spec_blinn, spec_phong);  // same exponent: Blinn's lobe is wider
+}
+
+TEST(Reflection, BlinnUsesNormalisedHalfVector) {
+    // V = L at 60 degrees from N: H = L, so N.H = cos 60 = 0.5 exactly; the
+    // unnormalised (L+V)/2 would also be L here, so use V != L too.
+    Lights lights;
+    const glm::vec3 L = glm::normalize(glm::vec3(1, 0, 1));
+    lights.towards(L, glm::vec3(1.0f));
+    OnePoint pt = point_at_origin_facing_z(1);
+    pt.kd[0] = pt.kd[1] = pt.kd[2] = 0;
+    pt.ka[0] = pt.ka[1] = pt.ka[2] = 0;
+    const glm::vec3 eye(0, 0, 1000);  // V ~ +Z
+    const glm::vec3 c = shade_one(pt, lights, eye, glm::vec3(0.0f), Reflection::blinn);
+    const glm::vec3 H = glm::normalize(L + glm::vec3(0, 0, 1));
+    EXPECT_NEAR(c.r, 0.4f * H.z, 1e-5f);  // ns = 1: spec = N.H
+}
+
+TEST(Reflection, InverseSquareFalloff) {
+    Lights near_l, far_l;
+    near_l.point({0, 0, 1}, glm::vec3(1.0f));
+    far_l.point({0, 0, 3}, glm::vec3(1.0f));
+    OnePoint pt = point_at_origin_facing_z(10);
+    const KernelFlags diffuse_only{Reflection::blinn, false, true, false};
+    const glm::vec3 a = shade_one(pt, near_l, {0, 0, 5}, glm::vec3(0.0f), Reflection::blinn, diffuse_only);
+    const glm::vec3 b = shade_one(pt, far_l, {0, 0, 5}, glm::vec3(0.0f), Reflection::blinn, diffuse_only);
+    EXPECT_NEAR(a.r / b.r, 9.0f, 1e-4f);
+}
+
+TEST(Reflection, LightBelowSurfaceGivesNoDiffuseNoSpecular) {
+    Lights lights;
+    lights.point({0.3f, 0, -1}, glm::vec3(10.0f));
+    OnePoint pt = point_at_origin_facing_z(1);
+    for (Reflection r : {Reflection::phong, Reflection::blinn}) {
+        const glm::vec3 c = shade_one(pt, lights, {0, 0, -3}, glm::vec3(0.0f), r);
+        EXPECT_EQ(c, glm::vec3(0.0f));
+    }
+}
+
+TEST(HardCases, LightExactlyAtShadedPointIsFinite) {
+    Lights lights;
+    lights.point({0, 0, 0}, glm::vec3(10.0f));  // r = 0
+    OnePoint pt = point_at_origin_facing_z(32);
+    for (Reflection r : {Reflection::phong, Reflection::blinn}) {
+        const glm::vec3 c = shade_one(pt, lights, {0, 0, 3}, glm::vec3(0.2f), r);
+        EXPECT_TRUE(std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b));
+    }
+}
+
+TEST(HardCases, ZeroHalfVectorLEqualsMinusV) {
+    Lights lights;
+    lights.towards({0.3f, 0, 1}, glm::vec3(1.0f));
+    OnePoint pt = point_at_origin_facing_z(0);  // Ns = 0 would turn any NaN into trouble
+    const glm::vec3 eye = -glm::normalize(glm::vec3(0.3f, 0, 1)) * 4.0f;  // V = -L
+    const glm::vec3 c = shade_one(pt, lights, eye, glm::vec3(0.0f), Reflection::blinn);
+    EXPECT_TRUE(std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b));
+}
+
+TEST(HardCases, ZeroNormalGivesAmbientOnly) {
+    Lights lights;
+    lights.point({0, 0, 2}, glm::vec3(10.0f));
+    OnePoint pt = point_at_origin_facing_z(32);
+    pt.n[0] = pt.n[1] = pt.n[2] = 0.0f;
+    for (Reflection r : {Reflection::phong, Reflection::blinn}) {
+        const glm::vec3 c = shade_one(pt, lights, {0, 0, 3}, glm::vec3(1.0f), r);
+        EXPECT_NEAR(c.r, 0.1f, 1e-7f);
+        EXPECT_NEAR(c.b, 0.3f, 1e-7f);
+    }
+}
+
+TEST(HardCases, HugeAndZeroExponent) {
+    Lights lights;
+    lights.point({0, 0, 2}, glm::vec3(4.0f));
+    for (float ns : {0.0f, 1e6f}) {
+        OnePoint pt = point_at_origin_facing_z(ns);
+        for (Reflection r : {Reflection::phong, Reflection::blinn}) {
+            // Eye straight above: R.V = N.H = 1, so spec = 1 for any exponent.
+            const glm::vec3 c = shade_one(pt, lights, {0, 0, 3}, glm::vec3(0.0f), r);
+            EXPECT_NEAR(c.r, 1.0f * (0.5f + 0.4f), 1e-5f) << ns;
+            // Off the mirror direction: 0 for the huge exponent, 1 for Ns = 0.
+            const glm::vec3 d = shade_one(pt, lights, {2, 0, 1}, glm::vec3(0.0f), r);
+            const float spec = ns == 0.0f ? 1.0f : 0.0f;
+            EXPECT_NEAR(d.r, 0.5f + 0.4f * spec, 1e-5f) << ns;
+        }
+    }
+}
+
+TEST(HardCases, ReflectancesAboveOneStayFinite) {
+    Lights lights;
+    lights.point({0, 1, 2}, glm::vec3(50.0f));
+    OnePoint pt = point_at_origin_facing_z(5);
+    for (float& v : pt.kd) v = 3.0f;
+    for (float& v : pt.ks) v = 2.0f;
+    for (float& v : pt.ka) v = 4.0f;
+    const glm::vec3 c = shade_one(pt, lights, {0, 0, 3}, glm::vec3(1.0f), Reflection::phong);
+    EXPECT_GT(c.r, 1.0f);  // above 1 in linear radiance: clamped only on output
+    EXPECT_TRUE(std::isfinite(c.r));
+}
+
+TEST(HardCases, BackSideViewPhongStaysFinite) {
+    // N.V < 0 (viewer behind the interpolated normal): no NaN, no negative light.
+    Lights lights;
+    lights.point({0, 0, 2}, glm::vec3(4.0f));
+    OnePoint pt = point_at_origin_facing_z(20);
+    for (Reflection r : {Reflection::phong, Reflection::blinn}) {
+        const glm::vec3 c = shade_one(pt, lights, {0.5f, 0, -3}, glm::vec3(0.0f), r);
+        EXPECT_GE(c.r, 0.0f);
+        EXPECT_TRUE(std::isfinite(c.r));
+    }
+}
