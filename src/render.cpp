@@ -16,10 +16,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <thread>
 
 #include "clip.hpp"
 #include "encode.hpp"
+#include "parallel.hpp"
 #include "raster.hpp"
 #include "shade.hpp"
 #include "shadelab/render.hpp"
@@ -76,6 +78,7 @@ struct RenderContext {
     std::vector<uint32_t> vis_id;
     // precomputed colours (flat: per triangle; Gouraud: per vertex or per corner)
     std::vector<glm::vec3> face_front, face_back, vertex_front, vertex_back;
+    std::vector<uint32_t> face_front_rgb, face_back_rgb;  // flat: encoded bytes, bit 31 = not finite
     bool gouraud_per_corner = false;
     std::vector<uint32_t> vertex_material;
     // lights as arrays
@@ -83,26 +86,26 @@ struct RenderContext {
     std::vector<RowScratch> scratch;
     std::vector<PackedMaterial> materials;
     Image image;
+    WorkerPool pool;
+    int bin_workers = 1;
 };
 
 void RenderContextDeleter::operator()(RenderContext* c) const { delete c; }
+
+namespace {
+// Phases with less work than this run on one thread: waking the pool
+// costs more than they take.
+constexpr size_t min_parallel_items = 16384;
+
+// Runs fn(worker) on `threads` workers of the context's pool.
+template <class Fn>
+void run_workers(RenderContext& ctx, int threads, Fn&& fn) {
+    ctx.pool.run(threads, std::function<void(int)>(std::ref(fn)));
+}
+}  // namespace
 RenderContextPtr make_render_context() { return RenderContextPtr(new RenderContext()); }
 
 namespace {
-
-// Runs fn(worker) on `threads` workers (the caller is worker 0).
-template <class Fn>
-void run_workers(int threads, Fn&& fn) {
-    if (threads <= 1) {
-        fn(0);
-        return;
-    }
-    std::vector<std::thread> pool;
-    pool.reserve(threads - 1);
-    for (int t = 1; t < threads; ++t) pool.emplace_back([&fn, t] { fn(t); });
-    fn(0);
-    for (std::thread& th : pool) th.join();
-}
 
 LightArrays make_light_arrays(const Scene& scene, const EffectPlan& plan, std::vector<float>& data) {
     const RenderSettings& s = scene.settings;
@@ -203,8 +206,9 @@ void transform_vertices(FrameJob& job) {
     c.outcodes.resize(nv);
     const glm::dmat4 m = world_to_clip(job.scene.settings.camera, job.W, job.H);
     const ClipVolume volume = make_clip_volume(job.W, job.H);
-    run_workers(job.threads, [&](int t) {
-        const size_t b = nv * t / job.threads, e = nv * (t + 1) / job.threads;
+    const int workers = nv < min_parallel_items ? 1 : job.threads;
+    run_workers(c, workers, [&](int t) {
+        const size_t b = nv * t / workers, e = nv * (t + 1) / workers;
         for (size_t i = b; i < e; ++i) {
             const glm::dvec4 p = m * glm::dvec4(glm::dvec3(mesh.positions[i]), 1.0);
             c.clip[i] = p;
@@ -240,21 +244,25 @@ void clip_and_bin(FrameJob& job) {
     const Mesh& mesh = job.scene.mesh;
     const size_t nt = mesh.triangles.size();
     const int strips = (job.H + strip_rows - 1) / strip_rows;
-    c.bins.resize(job.threads);
-    c.pieces.resize(job.threads);
-    c.bin_culled.assign(job.threads, 0);
-    c.bin_clipped.assign(job.threads, 0);
-    c.bin_outside.assign(job.threads, 0);
+    // Each bin worker takes a contiguous range of triangles; strips read the
+    // workers' lists in worker order, which is input order.
+    const int workers = nt < min_parallel_items ? 1 : job.threads;
+    c.bin_workers = workers;
+    c.bins.resize(workers);
+    c.pieces.resize(workers);
+    c.bin_culled.assign(workers, 0);
+    c.bin_clipped.assign(workers, 0);
+    c.bin_outside.assign(workers, 0);
     const ClipVolume volume = make_clip_volume(job.W, job.H);
     const bool cull = job.plan.cull;
-    run_workers(job.threads, [&](int t) {
+    run_workers(c, workers, [&](int t) {
         auto& bins = c.bins[t];
         bins.resize(strips);
         for (auto& b : bins) b.clear();
         auto& pieces = c.pieces[t];
         pieces.clear();
         uint64_t culled = 0, clipped = 0, outside = 0;
-        const size_t b = nt * t / job.threads, e = nt * (t + 1) / job.threads;
+        const size_t b = nt * t / workers, e = nt * (t + 1) / workers;
         for (size_t i = b; i < e; ++i) {
             const glm::uvec3 tri = mesh.triangles[i];
             const uint32_t o0 = c.outcodes[tri.x], o1 = c.outcodes[tri.y], o2 = c.outcodes[tri.z];
@@ -309,7 +317,7 @@ void rasterize_strip(FrameJob& job, int y0, int y1) {
     float* __restrict vu = c.vis_u.data();
     float* __restrict vv = c.vis_v.data();
     uint32_t* __restrict vid = c.vis_id.data();
-    for (int t = 0; t < job.threads; ++t) {
+    for (int t = 0; t < c.bin_workers; ++t) {
         for (const uint32_t entry : c.bins[t][strip]) {
             RasterVertex a, b, d;
             uint32_t id;
@@ -416,9 +424,38 @@ inline void interpolate_run(const RenderContext& c, const Mesh& mesh, uint32_t t
     }
 }
 
+// Flat shading needs no per-pixel arithmetic at all: each covered pixel
+// copies its triangle's encoded colour.
+template <bool TwoSided>
+void flat_row(FrameJob& job, int y, uint64_t& covered, uint64_t& nonfinite) {
+    const RenderContext& c = job.ctx;
+    const int W = job.W;
+    const uint32_t* vid = c.vis_id.data() + static_cast<size_t>(y) * W;
+    uint8_t* out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
+    const uint32_t bg = uint32_t{job.background[0]} | uint32_t{job.background[1]} << 8 | uint32_t{job.background[2]} << 16;
+    const uint32_t* front = c.face_front_rgb.data();
+    const uint32_t* back = TwoSided ? c.face_back_rgb.data() : front;
+    uint64_t n = 0, bad = 0;
+    for (int x = 0; x < W; ++x) {
+        const uint32_t tag = vid[x];
+        const bool hit = tag != no_triangle;
+        const uint32_t t = tag & ~back_bit;
+        const uint32_t v = !hit ? bg : ((tag & back_bit) ? back[t] : front[t]);
+        out[3 * x] = static_cast<uint8_t>(v), out[3 * x + 1] = static_cast<uint8_t>(v >> 8),
+                out[3 * x + 2] = static_cast<uint8_t>(v >> 16);
+        n += hit;
+        bad += v >> 31;
+    }
+    covered += n;
+    nonfinite += bad;
+}
+
 template <Shading S, bool TwoSided, bool Srgb>
 void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t& nonfinite) {
     RenderContext& c = job.ctx;
+    if constexpr (S == Shading::flat) {
+        if (!job.linear) return flat_row<TwoSided>(job, y, covered, nonfinite);  // per row, not per pixel
+    }
     const Mesh& mesh = job.scene.mesh;
     const int W = job.W;
     const size_t row = static_cast<size_t>(y) * W;
@@ -498,13 +535,17 @@ void light_faces(FrameJob& job) {
     const Mesh& mesh = job.scene.mesh;
     const size_t nt = mesh.triangles.size();
     c.face_front.resize(nt);
-    if (job.plan.two_sided) c.face_back.resize(nt);
+    c.face_front_rgb.resize(nt);
+    if (job.plan.two_sided) c.face_back.resize(nt), c.face_back_rgb.resize(nt);
+    const bool srgb = job.plan.srgb;
     for (int pass = 0; pass < (job.plan.two_sided ? 2 : 1); ++pass) {
         auto& dst = pass == 0 ? c.face_front : c.face_back;
+        auto& dst_rgb = pass == 0 ? c.face_front_rgb : c.face_back_rgb;
         const float sign = pass == 0 ? 1.0f : -1.0f;
-        run_workers(job.threads, [&](int t) {
+        const int workers = nt < min_parallel_items ? 1 : job.threads;
+        run_workers(c, workers, [&](int t) {
             light_batch(
-                job.kernel, job.lights, c.scratch[t], false, nt * t / job.threads, nt * (t + 1) / job.threads,
+                job.kernel, job.lights, c.scratch[t], false, nt * t / workers, nt * (t + 1) / workers,
                 [&](size_t i, float* const* a, int k) {
                     const glm::uvec3 tri = mesh.triangles[i];
                     const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
@@ -514,7 +555,13 @@ void light_faces(FrameJob& job) {
                     a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
                     put_material(a, k, c.materials[mesh.material_of[i]]);
                 },
-                [&](size_t i, glm::vec3 col) { dst[i] = col; });
+                [&](size_t i, glm::vec3 col) {
+                    dst[i] = col;
+                    // Encoded once per triangle: the flat row loop only copies bytes.
+                    dst_rgb[i] = uint32_t{encode_channel(col.r, srgb)} | uint32_t{encode_channel(col.g, srgb)} << 8 |
+                                 uint32_t{encode_channel(col.b, srgb)} << 16 |
+                                 uint32_t{!std::isfinite(col.r + col.g + col.b)} << 31;
+                });
         });
     }
 }
@@ -539,10 +586,10 @@ void light_vertices(FrameJob& job) {
     for (int pass = 0; pass < (job.plan.two_sided ? 2 : 1); ++pass) {
         auto& dst = pass == 0 ? c.vertex_front : c.vertex_back;
         const float sign = pass == 0 ? 1.0f : -1.0f;
-        run_workers(job.threads, [&](int t) {
+        const int workers = count < min_parallel_items ? 1 : job.threads;
+        run_workers(c, workers, [&](int t) {
             light_batch(
-                job.kernel, job.lights, c.scratch[t], true, count * t / job.threads,
-                count * (t + 1) / job.threads,
+                job.kernel, job.lights, c.scratch[t], true, count * t / workers, count * (t + 1) / workers,
                 [&](size_t i, float* const* a, int k) {
                     const uint32_t v = c.gouraud_per_corner ? mesh.triangles[i / 3][i % 3] : static_cast<uint32_t>(i);
                     const uint32_t m = c.gouraud_per_corner ? mesh.material_of[i / 3] : c.vertex_material[v];
@@ -608,7 +655,7 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     t0 = Clock::now();
     clip_and_bin(job);
     st.times.clip = ms_since(t0);
-    for (int t = 0; t < threads; ++t) {
+    for (int t = 0; t < ctx.bin_workers; ++t) {
         st.triangles_culled += ctx.bin_culled[t];
         st.triangles_clipped += ctx.bin_clipped[t];
         st.triangles_outside += ctx.bin_outside[t];
@@ -625,7 +672,7 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     std::vector<double> raster_ms(threads, 0.0), shade_ms(threads, 0.0);
     std::vector<uint64_t> covered(threads, 0), nonfinite(threads, 0);
     const RowShader shade = select_row_shader(plan);
-    run_workers(threads, [&](int t) {
+    run_workers(ctx, threads, [&](int t) {
         for (int strip = next++; strip < strips; strip = next++) {
             const int y0 = strip * strip_rows, y1 = std::min(H, y0 + strip_rows);
             const auto r0 = Clock::now();

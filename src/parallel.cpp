@@ -1,0 +1,56 @@
+// parallel.cpp — the worker pool (see parallel.hpp).
+#include "parallel.hpp"
+
+namespace shadelab {
+
+WorkerPool::~WorkerPool() {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        stop_ = true;
+    }
+    start_.notify_all();
+    for (std::thread& t : threads_) t.join();
+}
+
+void WorkerPool::loop(int index) {
+    unsigned long seen = 0;
+    for (;;) {
+        const std::function<void(int)>* job;
+        {
+            std::unique_lock<std::mutex> lock(mutex_);
+            start_.wait(lock, [&] { return stop_ || (generation_ != seen && index <= active_); });
+            if (stop_) return;
+            seen = generation_;
+            job = job_;
+        }
+        (*job)(index);
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            if (--pending_ == 0) done_.notify_one();
+        }
+    }
+}
+
+void WorkerPool::run(int workers, const std::function<void(int)>& fn) {
+    if (workers <= 1) {
+        fn(0);
+        return;
+    }
+    while (static_cast<int>(threads_.size()) < workers - 1) {
+        const int index = static_cast<int>(threads_.size()) + 1;
+        threads_.emplace_back([this, index] { loop(index); });
+    }
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        job_ = &fn;
+        active_ = workers - 1;
+        pending_ = workers - 1;
+        ++generation_;
+    }
+    start_.notify_all();
+    fn(0);
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [&] { return pending_ == 0; });
+}
+
+}  // namespace shadelab

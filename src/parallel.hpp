@@ -1,0 +1,39 @@
+// parallel.hpp — a small persistent worker pool for the frame's phases.
+//
+// Threads are started once per RenderContext and reused by every phase of
+// every frame: starting threads per phase costs more than a small frame.
+// Work is always split by the caller into pieces whose result does not
+// depend on which worker runs them, so images stay bit-identical.
+#pragma once
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace shadelab {
+
+class WorkerPool {
+public:
+    WorkerPool() = default;
+    WorkerPool(const WorkerPool&) = delete;
+    WorkerPool& operator=(const WorkerPool&) = delete;
+    ~WorkerPool();
+
+    // Runs fn(w) for w in [0, workers) and waits for all; the calling thread
+    // is worker 0. Grows the pool as needed.
+    void run(int workers, const std::function<void(int)>& fn);
+
+private:
+    void loop(int index);
+    std::vector<std::thread> threads_;
+    std::mutex mutex_;
+    std::condition_variable start_, done_;
+    const std::function<void(int)>* job_ = nullptr;
+    int active_ = 0;       // workers (besides the caller) taking part in this job
+    int pending_ = 0;      // of those, still running
+    unsigned long generation_ = 0;
+    bool stop_ = false;
+};
+
+}  // namespace shadelab
