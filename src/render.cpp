@@ -530,6 +530,25 @@ RowShader select_row_shader(const EffectPlan& p) {
 }
 
 // ---- pre-pass: lighting per triangle (flat) or per vertex (Gouraud) --------
+// Lights `count` points on the pool, once with the normals as given and,
+// for two-sided lighting, once more with them flipped (sign = -1):
+// put(i, arrays, k, sign) fills slot k for point i, store(pass, i, colour)
+// keeps the result.
+template <class Put, class Store>
+void light_points(FrameJob& job, size_t count, bool clamp, Put&& put, Store&& store) {
+    RenderContext& c = job.ctx;
+    const int workers = count < min_parallel_items ? 1 : job.threads;
+    for (int pass = 0; pass < (job.plan.two_sided ? 2 : 1); ++pass) {
+        const float sign = pass == 0 ? 1.0f : -1.0f;
+        run_workers(c, workers, [&](int t) {
+            light_batch(
+                job.kernel, job.lights, c.scratch[t], clamp, count * t / workers, count * (t + 1) / workers,
+                [&](size_t i, float* const* a, int k) { put(i, a, k, sign); },
+                [&](size_t i, glm::vec3 col) { store(pass, i, col); });
+        });
+    }
+}
+
 void light_faces(FrameJob& job) {
     RenderContext& c = job.ctx;
     const Mesh& mesh = job.scene.mesh;
@@ -538,32 +557,24 @@ void light_faces(FrameJob& job) {
     c.face_front_rgb.resize(nt);
     if (job.plan.two_sided) c.face_back.resize(nt), c.face_back_rgb.resize(nt);
     const bool srgb = job.plan.srgb;
-    for (int pass = 0; pass < (job.plan.two_sided ? 2 : 1); ++pass) {
-        auto& dst = pass == 0 ? c.face_front : c.face_back;
-        auto& dst_rgb = pass == 0 ? c.face_front_rgb : c.face_back_rgb;
-        const float sign = pass == 0 ? 1.0f : -1.0f;
-        const int workers = nt < min_parallel_items ? 1 : job.threads;
-        run_workers(c, workers, [&](int t) {
-            light_batch(
-                job.kernel, job.lights, c.scratch[t], false, nt * t / workers, nt * (t + 1) / workers,
-                [&](size_t i, float* const* a, int k) {
-                    const glm::uvec3 tri = mesh.triangles[i];
-                    const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
-                    const glm::vec3 centroid = (p0 + p1 + p2) / 3.0f;
-                    const glm::vec3 n = sign * unit_face_normal(p0, p1, p2);
-                    a[PX][k] = centroid.x, a[PY][k] = centroid.y, a[PZ][k] = centroid.z;
-                    a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
-                    put_material(a, k, c.materials[mesh.material_of[i]]);
-                },
-                [&](size_t i, glm::vec3 col) {
-                    dst[i] = col;
-                    // Encoded once per triangle: the flat row loop only copies bytes.
-                    dst_rgb[i] = uint32_t{encode_channel(col.r, srgb)} | uint32_t{encode_channel(col.g, srgb)} << 8 |
-                                 uint32_t{encode_channel(col.b, srgb)} << 16 |
-                                 uint32_t{!std::isfinite(col.r + col.g + col.b)} << 31;
-                });
+    light_points(
+        job, nt, false,
+        [&](size_t i, float* const* a, int k, float sign) {
+            const glm::uvec3 tri = mesh.triangles[i];
+            const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
+            const glm::vec3 centroid = (p0 + p1 + p2) / 3.0f;
+            const glm::vec3 n = sign * unit_face_normal(p0, p1, p2);
+            a[PX][k] = centroid.x, a[PY][k] = centroid.y, a[PZ][k] = centroid.z;
+            a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
+            put_material(a, k, c.materials[mesh.material_of[i]]);
+        },
+        [&](int pass, size_t i, glm::vec3 col) {
+            (pass == 0 ? c.face_front : c.face_back)[i] = col;
+            // Encoded once per triangle: the flat row loop only copies bytes.
+            (pass == 0 ? c.face_front_rgb : c.face_back_rgb)[i] =
+                uint32_t{encode_channel(col.r, srgb)} | uint32_t{encode_channel(col.g, srgb)} << 8 |
+                uint32_t{encode_channel(col.b, srgb)} << 16 | uint32_t{!std::isfinite(col.r + col.g + col.b)} << 31;
         });
-    }
 }
 
 void light_vertices(FrameJob& job) {
@@ -583,24 +594,17 @@ void light_vertices(FrameJob& job) {
     const size_t count = c.gouraud_per_corner ? 3 * nt : nv;
     c.vertex_front.resize(count);
     if (job.plan.two_sided) c.vertex_back.resize(count);
-    for (int pass = 0; pass < (job.plan.two_sided ? 2 : 1); ++pass) {
-        auto& dst = pass == 0 ? c.vertex_front : c.vertex_back;
-        const float sign = pass == 0 ? 1.0f : -1.0f;
-        const int workers = count < min_parallel_items ? 1 : job.threads;
-        run_workers(c, workers, [&](int t) {
-            light_batch(
-                job.kernel, job.lights, c.scratch[t], true, count * t / workers, count * (t + 1) / workers,
-                [&](size_t i, float* const* a, int k) {
-                    const uint32_t v = c.gouraud_per_corner ? mesh.triangles[i / 3][i % 3] : static_cast<uint32_t>(i);
-                    const uint32_t m = c.gouraud_per_corner ? mesh.material_of[i / 3] : c.vertex_material[v];
-                    const glm::vec3 p = mesh.positions[v], n = sign * mesh.normals[v];
-                    a[PX][k] = p.x, a[PY][k] = p.y, a[PZ][k] = p.z;
-                    a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
-                    put_material(a, k, c.materials[m == no_triangle ? 0 : m]);
-                },
-                [&](size_t i, glm::vec3 col) { dst[i] = col; });
-        });
-    }
+    light_points(
+        job, count, true,
+        [&](size_t i, float* const* a, int k, float sign) {
+            const uint32_t v = c.gouraud_per_corner ? mesh.triangles[i / 3][i % 3] : static_cast<uint32_t>(i);
+            const uint32_t m = c.gouraud_per_corner ? mesh.material_of[i / 3] : c.vertex_material[v];
+            const glm::vec3 p = mesh.positions[v], n = sign * mesh.normals[v];
+            a[PX][k] = p.x, a[PY][k] = p.y, a[PZ][k] = p.z;
+            a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
+            put_material(a, k, c.materials[m == no_triangle ? 0 : m]);
+        },
+        [&](int pass, size_t i, glm::vec3 col) { (pass == 0 ? c.vertex_front : c.vertex_back)[i] = col; });
 }
 
 }  // namespace
