@@ -150,33 +150,42 @@ std::vector<glm::uvec3> triangulate_polygon(const std::vector<glm::dvec3>& corne
     return out;
 }
 
+NormalAccumulator::NormalAccumulator(size_t slots)
+    : sum_(slots, glm::dvec3(0.0)), weight_(slots, 0.0), first_(slots, glm::dvec3(0.0)) {}
+
+void NormalAccumulator::add(const glm::uvec3& slots, const glm::dvec3& a, const glm::dvec3& b,
+                            const glm::dvec3& c) {
+    // Area weighting: the raw cross product is the face normal times 2*area.
+    const glm::dvec3 raw = face_normal_raw(a, b, c);
+    const double len = glm::length(raw);
+    if (!(len > 0.0) || !std::isfinite(len)) return;  // zero area: contributes nothing
+    for (uint32_t s : {slots.x, slots.y, slots.z}) {
+        if (s >= sum_.size()) continue;
+        sum_[s] += raw;
+        weight_[s] += len;
+        if (first_[s] == glm::dvec3(0.0)) first_[s] = raw / len;
+    }
+}
+
+glm::vec3 NormalAccumulator::resolve(size_t slot) const {
+    const double len = glm::length(sum_[slot]);
+    // Cancelled when |sum| <= kRelEps * sum|raw| (kRelEps = 1e-12, the
+    // threshold both former copies used): the sum then has no direction.
+    if (std::isfinite(len) && len > kRelEps * weight_[slot]) return glm::vec3(sum_[slot] / len);
+    if (first_[slot] != glm::dvec3(0.0)) return glm::vec3(first_[slot]);
+    return glm::vec3(0.0f, 0.0f, 1.0f);
+}
+
 std::vector<glm::vec3> area_weighted_normals(const std::vector<glm::vec3>& positions,
                                              const std::vector<glm::uvec3>& triangles) {
     const size_t nv = positions.size();
-    std::vector<glm::dvec3> sum(nv, glm::dvec3(0.0));
-    std::vector<double> weight(nv, 0.0);  // sum of |contributions|, the scale for "cancelled"
-    std::vector<glm::dvec3> first(nv, glm::dvec3(0.0));
+    NormalAccumulator acc(nv);
     for (const auto& t : triangles) {
         if (t.x >= nv || t.y >= nv || t.z >= nv) continue;
-        const glm::dvec3 raw = face_normal_raw(glm::dvec3(positions[t.x]), glm::dvec3(positions[t.y]),
-                                               glm::dvec3(positions[t.z]));
-        const double len = glm::length(raw);
-        if (!(len > 0.0) || !std::isfinite(len)) continue;  // zero-area: contributes nothing
-        for (uint32_t vi : {t.x, t.y, t.z}) {
-            // Area weighting: the raw cross product is the face normal times 2*area.
-            sum[vi] += raw;
-            weight[vi] += len;
-            if (first[vi] == glm::dvec3(0.0)) first[vi] = raw / len;
-        }
+        acc.add(t, glm::dvec3(positions[t.x]), glm::dvec3(positions[t.y]), glm::dvec3(positions[t.z]));
     }
-    std::vector<glm::vec3> out(nv, glm::vec3(0.0f, 0.0f, 1.0f));
-    for (size_t i = 0; i < nv; ++i) {
-        const double len = glm::length(sum[i]);
-        if (len > kRelEps * weight[i] && std::isfinite(len))
-            out[i] = glm::vec3(sum[i] / len);
-        else if (first[i] != glm::dvec3(0.0))
-            out[i] = glm::vec3(first[i]);
-    }
+    std::vector<glm::vec3> out(nv);
+    for (size_t i = 0; i < nv; ++i) out[i] = acc.resolve(i);
     return out;
 }
 

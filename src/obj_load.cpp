@@ -615,33 +615,18 @@ Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vec
         }
     }
 
-    // Area-weighted normals per slot: sum of the unnormalised face cross
-    // products (|(b-a)x(c-a)| = 2*area), in world space.
-    const size_t nslots = slot_of.size();
-    std::vector<glm::dvec3> sum(nslots, glm::dvec3(0.0)), first(nslots, glm::dvec3(0.0));
-    std::vector<double> weight(nslots, 0.0);
+    // Area-weighted normals per slot, in world space (rules: NormalAccumulator);
+    // corners with a file vn take no part.
+    NormalAccumulator normals(slot_of.size());
     for (const Tri& t : tris) {
-        const glm::dvec3 raw = face_normal_raw(world[size_t(corners[t.c[0]].v)], world[size_t(corners[t.c[1]].v)],
-                                               world[size_t(corners[t.c[2]].v)]);
-        const double len = glm::length(raw);
-        if (!(len > 0.0) || !std::isfinite(len)) continue;  // zero area: contributes nothing
-        for (uint32_t ci : t.c) {
-            if (source[ci] >= 0) continue;
-            const auto s = static_cast<size_t>(-1 - source[ci]);
-            sum[s] += raw;
-            weight[s] += len;
-            if (first[s] == glm::dvec3(0.0)) first[s] = raw / len;
-        }
+        glm::uvec3 slots(NormalAccumulator::kNoSlot);
+        for (int k = 0; k < 3; ++k)
+            if (source[t.c[k]] < 0) slots[k] = static_cast<uint32_t>(-1 - source[t.c[k]]);
+        normals.add(slots, world[size_t(corners[t.c[0]].v)], world[size_t(corners[t.c[1]].v)],
+                    world[size_t(corners[t.c[2]].v)]);
     }
-    std::vector<glm::vec3> slot_normal(nslots, glm::vec3(0.0f, 0.0f, 1.0f));
-    for (size_t s = 0; s < nslots; ++s) {
-        const double len = glm::length(sum[s]);
-        // A sum that cancels (relative to what went in) has no direction: take the first face's normal.
-        if (std::isfinite(len) && len > 1e-12 * weight[s])
-            slot_normal[s] = glm::vec3(sum[s] / len);
-        else if (first[s] != glm::dvec3(0.0))
-            slot_normal[s] = glm::vec3(first[s]);
-    }
+    std::vector<glm::vec3> slot_normal(normals.size());
+    for (size_t s = 0; s < slot_normal.size(); ++s) slot_normal[s] = normals.resolve(s);
 
     // Materials: the file's, then the default for faces without one.
     Mesh out;

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "shadelab/geometry.hpp"
@@ -209,6 +210,38 @@ TEST(AreaWeightedNormals, UntouchedVertexGetsPlusZ) {
     const auto n = area_weighted_normals({{0, 0, 0}, {0, 1, 0}, {0, 0, 1}, {5, 5, 5}}, {{0, 1, 2}});
     EXPECT_EQ(n[0], glm::vec3(1, 0, 0));
     EXPECT_EQ(n[3], glm::vec3(0, 0, 1));
+}
+
+TEST(NormalAccumulator, SlotsSkipsAndFallbacks) {
+    NormalAccumulator acc(4);
+    EXPECT_EQ(acc.size(), 4u);
+    const glm::dvec3 o(0, 0, 0), x(1, 0, 0), y(0, 1, 0), z(0, 0, 1);
+    // Slot 0 gets +Z (area 0.5) and +X (area 2): sum (4, 0, 1).
+    acc.add({0, 1, NormalAccumulator::kNoSlot}, o, x, y);
+    acc.add({0, NormalAccumulator::kNoSlot, 99}, o, 2.0 * y, 2.0 * z);  // 99: out of range, skipped
+    // Slot 1 also gets the same face wound the other way, once per corner.
+    acc.add({1, 1, 1}, o, y, x);
+    // Zero-area and non-finite triangles contribute nothing to slot 2.
+    acc.add({2, 2, 2}, o, x, 2.0 * x);
+    const double inf = std::numeric_limits<double>::infinity();
+    acc.add({2, 2, 2}, o, glm::dvec3(inf, 0, 0), y);
+    const glm::dvec3 want = glm::normalize(glm::dvec3(4, 0, 1));
+    const glm::vec3 n0 = acc.resolve(0);
+    EXPECT_NEAR(n0.x, want.x, 1e-6);
+    EXPECT_NEAR(n0.y, want.y, 1e-6);
+    EXPECT_NEAR(n0.z, want.z, 1e-6);
+    // Slot 1: +Z once, then -Z three times (one per corner): sum -2Z, not cancelled.
+    EXPECT_EQ(acc.resolve(1), glm::vec3(0, 0, -1));
+    EXPECT_EQ(acc.resolve(2), glm::vec3(0, 0, 1));  // nothing usable: +Z
+    EXPECT_EQ(acc.resolve(3), glm::vec3(0, 0, 1));  // untouched: +Z
+}
+
+TEST(NormalAccumulator, CancelledSumUsesFirstFaceNotPlusZ) {
+    NormalAccumulator acc(1);
+    const glm::dvec3 o(0, 0, 0), x(1, 0, 0), z(0, 0, 1);
+    acc.add({0, NormalAccumulator::kNoSlot, NormalAccumulator::kNoSlot}, o, z, x);  // +Y
+    acc.add({0, NormalAccumulator::kNoSlot, NormalAccumulator::kNoSlot}, o, x, z);  // -Y
+    EXPECT_EQ(acc.resolve(0), glm::vec3(0, 1, 0));
 }
 
 double mesh_area(const Mesh& m) {

@@ -20,11 +20,37 @@ std::vector<glm::uvec3> triangulate_polygon(const std::vector<glm::dvec3>& corne
 // Unnormalised face normal (b-a)x(c-a): right-hand rule, length = 2*area.
 glm::dvec3 face_normal_raw(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c);
 
-// Area-weighted vertex normals: the sum of the unnormalised face cross
-// products of the triangles around each vertex, then normalised. A
-// zero-area triangle contributes nothing; a vertex whose sum cancels (or
-// that only touches degenerate triangles) gets the face normal of its first
-// non-degenerate triangle, or +Z when there is none. Never NaN.
+// Area-weighted normals accumulated per "slot": a slot is whatever set of
+// triangle corners shares one normal (a vertex; in the OBJ loader, one
+// position within one smoothing group). The one place these rules live:
+// - each triangle adds its unnormalised cross product (length = 2*area) to
+//   the slots of its corners, so bigger faces weigh more;
+// - a zero-area (or non-finite) triangle contributes nothing;
+// - a slot whose sum cancels relative to the total weight it received (or
+//   that received nothing) resolves to the normal of its first
+//   non-degenerate triangle, or +Z when there is none. Never NaN.
+class NormalAccumulator {
+public:
+    // A corner slot outside [0, size()) — e.g. kNoSlot — takes no part.
+    static constexpr uint32_t kNoSlot = UINT32_MAX;
+
+    explicit NormalAccumulator(size_t slots);
+    size_t size() const { return sum_.size(); }
+
+    // Adds triangle abc (wound as given) to slots.x, slots.y and slots.z.
+    void add(const glm::uvec3& slots, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c);
+
+    // The unit normal of `slot` (< size()) by the rules above.
+    glm::vec3 resolve(size_t slot) const;
+
+private:
+    std::vector<glm::dvec3> sum_;    // sum of raw cross products
+    std::vector<double> weight_;     // sum of their lengths: the scale for "cancelled"
+    std::vector<glm::dvec3> first_;  // unit normal of the first non-degenerate face, or 0
+};
+
+// Area-weighted vertex normals: NormalAccumulator with one slot per vertex.
+// A triangle with an index out of range is skipped.
 std::vector<glm::vec3> area_weighted_normals(const std::vector<glm::vec3>& positions,
                                              const std::vector<glm::uvec3>& triangles);
 
