@@ -2,13 +2,16 @@
 #include "shadelab/image.hpp"
 
 #include <array>
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <system_error>
+#include <vector>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <stb_image_write.h>
@@ -52,23 +55,69 @@ uint8_t encode_channel(float linear, bool srgb) {
     return srgb ? encode_8bit<true>(linear) : encode_8bit<false>(linear);
 }
 
+namespace {
+
+// Appends stb's encoded bytes to a buffer: encoding to memory first lets
+// every write below be checked (stbi_write_png ignores fwrite errors, so a
+// full disk would give a truncated file and report success).
+void append_bytes(void* context, void* data, int size) {
+    auto* out = static_cast<std::vector<unsigned char>*>(context);
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    out->insert(out->end(), bytes, bytes + size);
+}
+
+// Writes all of `bytes` to a new file at `tmp`, flushed to the disk;
+// returns 0 or the errno of the first failure (the file may then exist).
+int write_whole_file(const std::string& tmp, const std::vector<unsigned char>& bytes) {
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd < 0) return errno;
+    size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            const int err = n < 0 ? errno : EIO;
+            ::close(fd);
+            return err;
+        }
+        done += static_cast<size_t>(n);
+    }
+    // fsync before rename: otherwise a crash can leave the new name on an
+    // empty file on some filesystems, which is the partial PNG this avoids.
+    if (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) {
+        const int err = errno;
+        ::close(fd);
+        return err;
+    }
+    return ::close(fd) != 0 ? errno : 0;
+}
+
+}  // namespace
+
 void write_png(const std::string& path, const Image& image) {
     namespace fs = std::filesystem;
     const fs::path out(path);
+    if (path.empty() || !out.has_filename()) throw InputError(path, 0, "output path names no file");
+    if (image.width <= 0 || image.height <= 0 ||
+        image.rgb.size() != static_cast<size_t>(image.width) * image.height * 3)
+        throw InputError(path, 0, "cannot write PNG: the image is empty or inconsistent");
     std::error_code ec;
     if (out.has_parent_path()) {
         fs::create_directories(out.parent_path(), ec);
         if (ec) throw InputError(path, 0, "cannot create output folder: " + ec.message());
     }
     if (fs::is_directory(out, ec)) throw InputError(path, 0, "output path is a directory");
-    // The temporary file sits beside the target so that rename() is atomic.
-    const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-    const int ok = stbi_write_png(tmp.c_str(), image.width, image.height, 3, image.rgb.data(),
-                                  image.width * 3);
-    if (!ok) {
-        const int err = errno;
+    std::vector<unsigned char> png;
+    if (!stbi_write_png_to_func(append_bytes, &png, image.width, image.height, 3, image.rgb.data(),
+                                image.width * 3) || png.empty())
+        throw InputError(path, 0, "cannot encode PNG (out of memory?)");
+    // The temporary file sits beside the target so that rename() is atomic;
+    // pid and a counter keep concurrent writers (processes or threads) apart.
+    static std::atomic<unsigned> counter{0};
+    const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
+    if (const int err = write_whole_file(tmp, png); err != 0) {
         fs::remove(tmp, ec);
-        throw InputError(path, 0, std::string("cannot write PNG") + (err ? ": " + std::string(std::strerror(err)) : ""));
+        throw InputError(path, 0, std::string("cannot write PNG: ") + std::strerror(err));
     }
     if (std::rename(tmp.c_str(), path.c_str()) != 0) {
         const int err = errno;

@@ -102,8 +102,9 @@ std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
     }
     o << "  reflection   " << (plan.specular ? std::string(label(plan.reflection)) : std::string("none (no specular)"))
       << "\n";
-    o << "  terms        " << (plan.ambient ? "ambient " : "") << (plan.diffuse ? "diffuse " : "")
-      << (plan.specular ? "specular" : "") << "\n";
+    std::string terms = std::string(plan.ambient ? " ambient" : "") + (plan.diffuse ? " diffuse" : "") +
+                        (plan.specular ? " specular" : "");
+    o << "  terms       " << (terms.empty() ? " none (background only)" : terms) << "\n";
     o << "  lights       " << plan.active_point_lights.size() << " point, " << plan.active_directional_lights.size()
       << " directional active\n";
     o << "  faces        " << (plan.cull ? "back faces culled" : "no culling") << ", "

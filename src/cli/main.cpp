@@ -4,6 +4,7 @@
 // turned into the scene-file statement it stands for and handed to the
 // scene parser, so the CLI and the `.scn` format cannot drift apart.
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -110,6 +111,15 @@ std::string flag_to_statement(const Flag& f, const std::string& value) {
     return stmt;
 }
 
+// Applies one scene flag's statement; its errors are usage errors (exit 2).
+void apply_flag_statement(SceneDescription& desc, const std::string& flag, const std::string& stmt) {
+    try {
+        apply_statement(desc, stmt, flag, 0, ".");
+    } catch (const InputError& e) {
+        throw UsageError(flag + ": " + e.message);
+    }
+}
+
 }  // namespace
 
 std::string help_text() {
@@ -166,7 +176,11 @@ Options parse_args(int argc, char** argv) {
             value = argv[++i];
         }
         switch (f->kind) {
-            case FlagKind::output: opt.output = value; break;
+            case FlagKind::output:
+                // An empty -o would silently fall back to the default path.
+                if (value.empty()) throw UsageError("-o needs a file name, got ''");
+                opt.output = value;
+                break;
             case FlagKind::explain: opt.explain = true; break;
             case FlagKind::no_timing: opt.timing = false; break;
             case FlagKind::diff: opt.diff = true; break;
@@ -180,14 +194,24 @@ Options parse_args(int argc, char** argv) {
                 opt.frames = static_cast<int>(n);
                 break;
             }
-            case FlagKind::scene:
-                opt.scene_statements.push_back({f->name, flag_to_statement(*f, value)});
+            case FlagKind::scene: {
+                std::string stmt = flag_to_statement(*f, value);
+                // Checked here, on a scratch scene, so that a bad value is
+                // reported as bad usage before any input file is read.
+                SceneDescription scratch;
+                apply_flag_statement(scratch, f->name, stmt);
+                opt.scene_statements.push_back({f->name, std::move(stmt)});
                 break;
+            }
         }
     }
     if (opt.help) return opt;
     if (opt.command != "bench" && opt.input.empty()) throw UsageError(opt.command + ": missing INPUT (.obj or .scn)");
+    // A flag the command would ignore is a mistake worth reporting.
     if (opt.diff && opt.command != "compare") throw UsageError("--diff goes with compare");
+    if (!opt.timing && opt.command != "compare") throw UsageError("--no-timing goes with compare");
+    if (opt.explain && opt.command != "render") throw UsageError("--explain goes with render");
+    if (opt.frames > 0 && opt.command != "render") throw UsageError("--frames goes with render");
     return opt;
 }
 
@@ -217,14 +241,30 @@ SceneDescription describe(const Options& opt) {
             clear_lights(desc.settings);  // CLI lights replace the scene's
             cli_lights = true;
         }
-        try {
-            apply_statement(desc, stmt, flag, 0, ".");
-        } catch (const InputError& e) {
-            throw UsageError(flag + ": " + e.message);
-        }
+        apply_flag_statement(desc, flag, stmt);
     }
     return desc;
 }
+
+// A message as one printable line: control bytes (a newline inside a file
+// name or an argument) are written as \xNN.
+std::string one_line(std::string_view message) {
+    static constexpr char hex[] = "0123456789abcdef";
+    std::string line;
+    for (const char ch : message) {
+        const unsigned char c = static_cast<unsigned char>(ch);
+        if (c < 0x20 || c == 0x7f) {
+            line += "\\x";
+            line += hex[c >> 4];
+            line += hex[c & 15];
+        } else {
+            line += ch;
+        }
+    }
+    return line;
+}
+
+void print_error(std::string_view message) { std::fprintf(stderr, "shadelab: %s\n", one_line(message).c_str()); }
 
 void print_times(const StageTimes& t) {
     std::printf("stages (ms): load %.2f  transform %.2f  clip %.2f  rasterize %.2f  shade %.2f  write %.2f\n", t.load,
@@ -251,7 +291,7 @@ int run(const Options& opt) {
     std::vector<std::string> warnings;
     const Scene scene = load_scene(desc, &warnings);
     const double load_ms = ms_since(t_load);
-    for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", one_line(w).c_str());
     const std::string output = opt.output.empty() ? default_output(opt) : opt.output;
 
     if (opt.command == "compare") {
@@ -307,18 +347,25 @@ int run(const Options& opt) {
 
 int main_entry(int argc, char** argv) {
     try {
-        return run(parse_args(argc, argv));
+        const int status = run(parse_args(argc, argv));
+        // A report that could not be written (stdout on a full disk) is a failure too.
+        if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+            const int err = errno;
+            print_error(std::string("cannot write to standard output: ") + (err ? std::strerror(err) : "I/O error"));
+            return 1;
+        }
+        return status;
     } catch (const UsageError& e) {
-        std::fprintf(stderr, "shadelab: %s\n", e.what());
+        print_error(e.what());
         return 2;
     } catch (const InputError& e) {
-        std::fprintf(stderr, "shadelab: %s\n", e.what());
+        print_error(e.what());
         return 1;
     } catch (const std::bad_alloc&) {
-        std::fprintf(stderr, "shadelab: out of memory\n");
+        print_error("out of memory");
         return 1;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "shadelab: %s\n", e.what());
+        print_error(e.what());
         return 1;
     }
 }

@@ -1,0 +1,775 @@
+// test_cli.cpp — end-to-end tests of the shadelab command line.
+//
+// Every test runs the release binary bin/shadelab through the shell (the
+// test binary runs from the repository root), captures stdout, stderr and
+// the exit status, and checks the PNG it wrote byte by byte (signature,
+// IHDR size) and pixel by pixel (decoded with stb_image). Outputs and
+// generated inputs go to a fresh folder under testing::TempDir().
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <stb_image.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string bunny = "../shared/models/bunny/stanford-bunny.obj";
+const std::string suzanne = "../shared/models/suzanne/suzanne.obj";
+const std::string teapot = "../shared/models/teapot/teapot.obj";
+const std::string spot = "../shared/models/spot/spot_quadrangulated.obj";
+const std::string cornell = "../shared/models/cornell-box/CornellBox-Original.obj";
+const std::string nan_obj = "../shared/models/edge/test-nan.obj";
+const std::string showcase = "models/showcase.scn";
+const std::string sphere_scene = "models/coarse-sphere.scn";
+const std::string small = "--size 160x120";
+
+// Every flag of the CLI contract; --help must document each one.
+const std::vector<std::string> contract_flags = {
+    "-o",      "--size",  "--shading", "--reflection", "--background", "--ambient", "--camera",
+    "--light", "--cull",  "--two-sided", "--srgb",     "--threads",    "--explain", "--frames",
+    "--no-timing", "--diff", "--quiet", "--help"};
+
+// Single-quoted for /bin/sh (a ' inside becomes '\'').
+std::string sh_quote(const std::string& s) {
+    std::string q = "'";
+    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+}
+
+std::string read_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+void write_file(const std::string& path, std::string_view text) {
+    std::ofstream out(path, std::ios::binary);
+    out << text;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+    std::vector<std::string> lines;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    return lines;
+}
+
+bool starts_with(std::string_view s, std::string_view prefix) { return s.substr(0, prefix.size()) == prefix; }
+bool contains(std::string_view s, std::string_view part) { return s.find(part) != std::string_view::npos; }
+
+struct Result {
+    int status = -1;  // exit code; 128 + signal when killed
+    std::string out, err;
+};
+
+// A decoded PNG (RGB), plus what its header says.
+struct Png {
+    bool signature = false;
+    int ihdr_width = 0, ihdr_height = 0;  // from the IHDR bytes
+    int width = 0, height = 0;            // from the decoder
+    std::vector<uint8_t> rgb;
+    bool decoded() const { return !rgb.empty(); }
+    double mean() const {
+        double sum = 0;
+        for (uint8_t v : rgb) sum += v;
+        return rgb.empty() ? 0.0 : sum / static_cast<double>(rgb.size());
+    }
+    bool one_colour() const {
+        for (size_t i = 3; i < rgb.size(); ++i)
+            if (rgb[i] != rgb[i % 3]) return false;
+        return true;
+    }
+    const uint8_t* at(int x, int y) const { return &rgb[(static_cast<size_t>(y) * width + x) * 3]; }
+};
+
+uint32_t big_endian32(const std::string& b, size_t at) {
+    return (uint32_t(uint8_t(b[at])) << 24) | (uint32_t(uint8_t(b[at + 1])) << 16) |
+           (uint32_t(uint8_t(b[at + 2])) << 8) | uint32_t(uint8_t(b[at + 3]));
+}
+
+Png read_png(const std::string& path) {
+    Png png;
+    const std::string bytes = read_file(path);
+    static const std::string signature("\x89PNG\r\n\x1a\n", 8);
+    png.signature = bytes.size() >= 8 && bytes.compare(0, 8, signature) == 0;
+    // The first chunk must be IHDR: length, "IHDR", width, height (big-endian).
+    if (bytes.size() >= 24 && bytes.compare(12, 4, "IHDR") == 0) {
+        png.ihdr_width = static_cast<int>(big_endian32(bytes, 16));
+        png.ihdr_height = static_cast<int>(big_endian32(bytes, 20));
+    }
+    int w = 0, h = 0, n = 0;
+    unsigned char* px = stbi_load_from_memory(reinterpret_cast<const unsigned char*>(bytes.data()),
+                                              static_cast<int>(bytes.size()), &w, &h, &n, 3);
+    if (px) {
+        png.width = w;
+        png.height = h;
+        png.rgb.assign(px, px + static_cast<size_t>(w) * h * 3);
+        stbi_image_free(px);
+    }
+    return png;
+}
+
+// A PNG that is complete, of the given size and not all one colour.
+::testing::AssertionResult good_png(const std::string& path, int width, int height) {
+    if (!fs::is_regular_file(path)) return ::testing::AssertionFailure() << path << " was not written";
+    const Png png = read_png(path);
+    if (!png.signature) return ::testing::AssertionFailure() << path << " has no PNG signature";
+    if (png.ihdr_width != width || png.ihdr_height != height)
+        return ::testing::AssertionFailure() << path << " IHDR says " << png.ihdr_width << "x" << png.ihdr_height
+                                             << ", expected " << width << "x" << height;
+    if (!png.decoded() || png.width != width || png.height != height)
+        return ::testing::AssertionFailure() << path << " does not decode as a " << width << "x" << height << " PNG";
+    if (png.one_colour()) return ::testing::AssertionFailure() << path << " is all one colour";
+    return ::testing::AssertionSuccess();
+}
+
+// A failed run's stderr: exactly one line "shadelab: ..." containing every
+// one of `parts`, any other line a warning, no crash report.
+::testing::AssertionResult one_error_line(const Result& r, const std::vector<std::string>& parts = {}) {
+    int errors = 0;
+    std::string error;
+    for (const std::string& line : lines_of(r.err)) {
+        if (starts_with(line, "shadelab:")) {
+            ++errors;
+            error = line;
+        } else if (!starts_with(line, "warning: ")) {
+            return ::testing::AssertionFailure() << "unexpected stderr line: " << line << "\nstderr:\n" << r.err;
+        }
+    }
+    if (contains(r.err, "terminate called") || contains(r.err, "Sanitizer") || contains(r.err, "Aborted"))
+        return ::testing::AssertionFailure() << "crash report on stderr:\n" << r.err;
+    if (errors != 1) return ::testing::AssertionFailure() << errors << " error lines, expected 1; stderr:\n" << r.err;
+    for (const std::string& p : parts)
+        if (!contains(error, p)) return ::testing::AssertionFailure() << "'" << error << "' does not mention '" << p << "'";
+    if (contains(r.out, "wrote ")) return ::testing::AssertionFailure() << "a failed run reports a written file";
+    return ::testing::AssertionSuccess();
+}
+
+// Runs a value of the form "label NUMBER" inside `line`: the number after `label`.
+bool number_after(const std::string& line, const std::string& label, double* value) {
+    const size_t at = line.find(label);
+    if (at == std::string::npos) return false;
+    const char* begin = line.c_str() + at + label.size();
+    char* end = nullptr;
+    *value = std::strtod(begin, &end);
+    return end != begin;
+}
+
+// Reads one number at `pos` (digits and '.'), advancing `pos`.
+bool read_number(const std::string& s, size_t& pos, double* value) {
+    const size_t start = pos;
+    while (pos < s.size() && ((s[pos] >= '0' && s[pos] <= '9') || s[pos] == '.')) ++pos;
+    if (pos == start) return false;
+    *value = std::strtod(s.substr(start, pos - start).c_str(), nullptr);
+    return true;
+}
+
+bool read_literal(const std::string& s, size_t& pos, std::string_view lit) {
+    if (s.compare(pos, lit.size(), lit) != 0) return false;
+    pos += lit.size();
+    return true;
+}
+
+// Parses exactly "frames: N  median X ms  min Y ms  max Z ms".
+bool parse_frames_line(const std::string& line, int frames, double* med, double* lo, double* hi) {
+    size_t pos = 0;
+    return read_literal(line, pos, "frames: " + std::to_string(frames) + "  median ") && read_number(line, pos, med) &&
+           read_literal(line, pos, " ms  min ") && read_number(line, pos, lo) &&
+           read_literal(line, pos, " ms  max ") && read_number(line, pos, hi) && read_literal(line, pos, " ms") &&
+           pos == line.size();
+}
+
+class Cli : public ::testing::Test {
+protected:
+    void SetUp() override {
+        static std::atomic<int> counter{0};
+        dir_ = fs::path(::testing::TempDir()) /
+               ("shadelab-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+        ASSERT_TRUE(fs::exists("bin/shadelab")) << "build bin/shadelab first (make all); run from the repo root";
+    }
+    void TearDown() override {
+        std::error_code ec;
+        fs::remove_all(dir_, ec);
+    }
+
+    std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+    // Runs `prefix bin/shadelab args` through /bin/sh. `args` is shell text:
+    // callers quote paths with sh_quote where they may hold blanks.
+    Result run_with(const std::string& prefix, const std::string& args) const {
+        const std::string out = path("stdout.txt"), err = path("stderr.txt");
+        const std::string cmd = "(" + prefix + " exec bin/shadelab " + args + ") >" + sh_quote(out) + " 2>" +
+                                sh_quote(err) + " </dev/null";
+        const int raw = std::system(cmd.c_str());
+        Result r;
+        if (raw != -1 && WIFEXITED(raw)) r.status = WEXITSTATUS(raw);
+        else if (raw != -1 && WIFSIGNALED(raw)) r.status = 128 + WTERMSIG(raw);
+        r.out = read_file(out);
+        r.err = read_file(err);
+        fs::remove(out);
+        fs::remove(err);
+        return r;
+    }
+    Result run(const std::string& args) const { return run_with("", args); }
+
+    // Renders `input` with `flags` to `name` in the temp folder; expects success.
+    Png render_ok(const std::string& input, const std::string& flags, const std::string& name) const {
+        const Result r = run("render " + sh_quote(input) + " " + flags + " -o " + sh_quote(path(name)));
+        EXPECT_EQ(r.status, 0) << input << " " << flags << "\n" << r.err;
+        EXPECT_FALSE(contains(r.err, "shadelab:")) << r.err;
+        return read_png(path(name));
+    }
+
+    // The names in the temp folder other than the capture files.
+    std::vector<std::string> listing(const std::string& sub = "") const {
+        std::vector<std::string> names;
+        for (const auto& e : fs::directory_iterator(sub.empty() ? dir_ : dir_ / sub))
+            names.push_back(e.path().filename().string());
+        std::sort(names.begin(), names.end());
+        return names;
+    }
+
+    fs::path dir_;
+};
+
+// ---------------------------------------------------------------- renders
+
+TEST_F(Cli, RendersEveryModelAndTheShowcase) {
+    for (const std::string& input : {bunny, suzanne, teapot, spot, cornell, showcase}) {
+        const std::string out = path(fs::path(input).stem().string() + ".png");
+        const Result r = run("render " + input + " " + small + " -o " + sh_quote(out));
+        EXPECT_EQ(r.status, 0) << input << "\n" << r.err;
+        EXPECT_FALSE(contains(r.err, "shadelab:")) << r.err;
+        EXPECT_TRUE(contains(r.out, "wrote " + out + " (160x120")) << r.out;
+        EXPECT_TRUE(good_png(out, 160, 120)) << input;
+    }
+}
+
+TEST_F(Cli, SceneSizeStatementIsHonouredWithoutSizeFlag) {
+    const Result r = run("render " + showcase + " --quiet -o " + sh_quote(path("s.png")));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(r.out, "") << "--quiet prints nothing";
+    EXPECT_TRUE(good_png(path("s.png"), 800, 600));  // showcase.scn: size 800 600
+}
+
+TEST_F(Cli, CreatesTheOutputFolderAndUsesTheDefaultOutputName) {
+    const std::string deep = path("a/b/c/x.png");
+    const Result r = run("render " + sphere_scene + " " + small + " -o " + sh_quote(deep));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(good_png(deep, 160, 120));
+
+    // Without -o: out/<input stem>.png (and -compare for compare) under the working directory.
+    const std::string bin = fs::absolute("bin/shadelab").string();
+    const std::string scene = fs::absolute(sphere_scene).string();
+    const std::string cmd = "cd " + sh_quote(dir_.string()) + " && " + sh_quote(bin) + " render " + sh_quote(scene) +
+                            " " + small + " >/dev/null 2>&1 && " + sh_quote(bin) + " compare " + sh_quote(scene) +
+                            " " + small + " --no-timing >/dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    EXPECT_TRUE(good_png(path("out/coarse-sphere.png"), 160, 120));
+    EXPECT_TRUE(fs::is_regular_file(path("out/coarse-sphere-compare.png")));
+}
+
+TEST_F(Cli, InputPathWithBlanks) {
+    fs::create_directories(path("my models"));
+    write_file(path("my models/tri.obj"), "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n");
+    const Png png = render_ok(path("my models/tri.obj"), small, "my out.png");
+    EXPECT_TRUE(good_png(path("my out.png"), 160, 120));
+}
+
+// ---------------------------------------------------------------- compare
+
+TEST_F(Cli, CompareSheetIsReproducibleAndDiffAddsARow) {
+    const std::string base = "compare " + showcase + " " + small + " --no-timing";
+    ASSERT_EQ(run(base + " -o " + sh_quote(path("a.png"))).status, 0);
+    ASSERT_EQ(run(base + " -o " + sh_quote(path("b.png"))).status, 0);
+    ASSERT_EQ(run(base + " --threads 1 -o " + sh_quote(path("t1.png"))).status, 0);
+    const Result r2 = run(base + " --threads 2 -o " + sh_quote(path("t2.png")));
+    ASSERT_EQ(r2.status, 0) << r2.err;
+    EXPECT_EQ(std::count(r2.out.begin(), r2.out.end(), '\n'), 7) << "six panel labels and the wrote line:\n" << r2.out;
+
+    const std::string a = read_file(path("a.png"));
+    EXPECT_FALSE(a.empty());
+    EXPECT_TRUE(a == read_file(path("b.png"))) << "two runs differ";
+    EXPECT_TRUE(read_file(path("t1.png")) == read_file(path("t2.png"))) << "--threads 1 and 2 differ";
+
+    const Png sheet = read_png(path("a.png"));
+    ASSERT_TRUE(good_png(path("a.png"), sheet.ihdr_width, sheet.ihdr_height));
+    EXPECT_GE(sheet.width, 3 * 160);  // three shading columns
+    EXPECT_GE(sheet.height, 2 * 120);  // two reflection rows
+
+    // With timing (the labels then vary run to run) and the diff row.
+    const Result rd = run("compare " + showcase + " " + small + " --diff -o " + sh_quote(path("d.png")));
+    ASSERT_EQ(rd.status, 0) << rd.err;
+    const Png diff = read_png(path("d.png"));
+    ASSERT_TRUE(good_png(path("d.png"), diff.ihdr_width, diff.ihdr_height));
+    EXPECT_EQ(diff.width, sheet.width);
+    EXPECT_GE(diff.height, sheet.height + 120) << "the diff row is missing";
+}
+
+// ---------------------------------------------------------------- scene flags
+
+TEST_F(Cli, ShadingAndReflectionFlags) {
+    std::vector<std::string> images;
+    for (const char* shading : {"flat", "gouraud", "phong"}) {
+        for (const char* reflection : {"phong", "blinn"}) {
+            const std::string name = std::string(shading) + "-" + reflection + ".png";
+            const Result r = run("render " + sphere_scene + " " + small + " --explain --shading " + shading +
+                                 " --reflection " + reflection + " -o " + sh_quote(path(name)));
+            ASSERT_EQ(r.status, 0) << r.err;
+            EXPECT_TRUE(good_png(path(name), 160, 120));
+            bool shading_line = false, reflection_line = false;
+            for (const std::string& line : lines_of(r.out)) {
+                if (starts_with(line, "  shading ") && contains(line, shading)) shading_line = true;
+                if (starts_with(line, "  reflection ") && contains(line, reflection)) reflection_line = true;
+            }
+            EXPECT_TRUE(shading_line && reflection_line) << shading << "/" << reflection << ":\n" << r.out;
+            images.push_back(read_file(path(name)));
+        }
+    }
+    // images: flat/phong, flat/blinn, gouraud/phong, gouraud/blinn, phong/phong, phong/blinn.
+    // Each shading mode changes the image; so does the reflection model under
+    // Phong shading (Gouraud misses this sphere's highlight by design, see
+    // coarse-sphere.scn, so there both models may agree).
+    for (size_t r = 0; r < 2; ++r) {
+        EXPECT_TRUE(images[r] != images[2 + r]) << "flat = gouraud, reflection " << r;
+        EXPECT_TRUE(images[r] != images[4 + r]) << "flat = phong, reflection " << r;
+        EXPECT_TRUE(images[2 + r] != images[4 + r]) << "gouraud = phong, reflection " << r;
+    }
+    EXPECT_TRUE(images[4] != images[5]) << "--reflection has no effect under Phong shading";
+    for (const char* bad : {"--shading gourand", "--reflection cook-torrance", "--shading ''"}) {
+        const Result r = run("render " + sphere_scene + " " + small + " " + bad + " -o " + sh_quote(path("x.png")));
+        EXPECT_EQ(r.status, 2) << bad;
+        EXPECT_TRUE(one_error_line(r, {std::string(bad).substr(0, std::string(bad).find(' '))})) << bad;
+    }
+}
+
+TEST_F(Cli, SizeFlag) {
+    render_ok(teapot, "--size 320x200", "teapot.png");
+    EXPECT_TRUE(good_png(path("teapot.png"), 320, 200));
+    render_ok(showcase, "--size 320x200", "showcase.png");  // overrides the scene's size 800 600
+    EXPECT_TRUE(good_png(path("showcase.png"), 320, 200));
+    render_ok(sphere_scene, "--size 1x1", "one.png");
+    const Png one = read_png(path("one.png"));
+    EXPECT_TRUE(one.signature);
+    EXPECT_EQ(one.ihdr_width, 1);
+    EXPECT_EQ(one.ihdr_height, 1);
+}
+
+TEST_F(Cli, SrgbChangesTheImageAndBrightensMidTones) {
+    const Png linear = render_ok(suzanne, small, "linear.png");
+    const Png srgb = render_ok(suzanne, small + " --srgb", "srgb.png");
+    ASSERT_TRUE(linear.decoded() && srgb.decoded());
+    EXPECT_TRUE(linear.rgb != srgb.rgb) << "--srgb has no effect";
+    // The sRGB curve lies above the identity on (0, 1).
+    EXPECT_GT(srgb.mean(), linear.mean());
+}
+
+TEST_F(Cli, LightFlagReplacesTheRig) {
+    const Png rig = render_ok(bunny, small, "rig.png");
+    const Png dim = render_ok(bunny, small + " --light point:0,2,4:0.05,0.05,0.05", "dim.png");
+    ASSERT_TRUE(rig.decoded() && dim.decoded());
+    EXPECT_LT(dim.mean(), rig.mean()) << "a single dim light must be darker than the three-light rig";
+    EXPECT_FALSE(dim.one_colour());  // the ambient term still shows the model
+
+    // In a scene file too (showcase has two point lights); --light repeats.
+    const auto lights_line = [&](const std::string& flags) {
+        const Result r = run("render " + showcase + " " + small + " --explain " + flags + " -o " +
+                             sh_quote(path("l.png")));
+        EXPECT_EQ(r.status, 0) << flags << "\n" << r.err;
+        for (const std::string& line : lines_of(r.out))
+            if (starts_with(line, "  lights ")) return line;
+        return std::string("(no lights line)");
+    };
+    EXPECT_TRUE(contains(lights_line(""), "2 point, 0 directional"));
+    EXPECT_TRUE(contains(lights_line("--light point:0,1.5,1:1,1,1"), "1 point, 0 directional"));
+    EXPECT_TRUE(contains(lights_line("--light directional:0,-1,-1:1,1,1"), "0 point, 1 directional"));
+    EXPECT_TRUE(contains(lights_line("--light point:0,1.5,1:1,1,1 --light directional:0,-1,-1:1,1,1"),
+                         "1 point, 1 directional"));
+}
+
+// The "triangles: N in, M culled, ..." line of --explain.
+double culled_in(const std::string& out) {
+    for (const std::string& line : lines_of(out)) {
+        double in = 0, culled = -1;
+        if (starts_with(line, "triangles: ") && number_after(line, "triangles: ", &in) &&
+            number_after(line, "in, ", &culled))
+            return culled;
+    }
+    return -1;
+}
+
+TEST_F(Cli, CullDropsBackFaces) {
+    for (const std::string& input : {teapot, cornell}) {
+        const Result off = run("render " + input + " " + small + " --explain -o " + sh_quote(path("off.png")));
+        const Result on = run("render " + input + " " + small + " --explain --cull -o " + sh_quote(path("on.png")));
+        ASSERT_EQ(off.status, 0) << off.err;
+        ASSERT_EQ(on.status, 0) << on.err;
+        EXPECT_EQ(culled_in(off.out), 0) << off.out;
+        EXPECT_GT(culled_in(on.out), 0) << on.out;
+        EXPECT_TRUE(good_png(path("on.png"), 160, 120));
+    }
+}
+
+TEST_F(Cli, TwoSidedBackgroundAmbientCameraThreads) {
+    // --two-sided shows in the plan.
+    const Result ts = run("render " + teapot + " " + small + " --two-sided --explain -o " + sh_quote(path("ts.png")));
+    ASSERT_EQ(ts.status, 0) << ts.err;
+    EXPECT_TRUE(contains(ts.out, "two-sided lighting")) << ts.out;
+
+    // --background: a corner of the lone-OBJ frame is background.
+    const Png red = render_ok(teapot, small + " --background 1,0,0", "red.png");
+    ASSERT_TRUE(red.decoded());
+    EXPECT_EQ(red.at(0, 0)[0], 255);
+    EXPECT_EQ(red.at(0, 0)[1], 0);
+    EXPECT_EQ(red.at(0, 0)[2], 0);
+
+    // --ambient: more ambient light, a brighter image.
+    const Png dark = render_ok(teapot, small + " --ambient 0,0,0", "dark.png");
+    const Png bright = render_ok(teapot, small + " --ambient 1,1,1", "bright.png");
+    EXPECT_LT(dark.mean(), bright.mean());
+
+    // --camera: looking away from the model leaves only the background.
+    const Png away = render_ok(teapot, small + " --camera 0,0,3:0,0,6:0,1,0:45:0.1:100", "away.png");
+    ASSERT_TRUE(away.decoded());
+    EXPECT_TRUE(away.one_colour());
+    const Png close = render_ok(teapot, small + " --camera 0,0,2:0,0,0:0,1,0:45:0.1:100", "close.png");
+    EXPECT_TRUE(good_png(path("close.png"), 160, 120));
+
+    // --threads: the image does not depend on the thread count.
+    render_ok(bunny, small + " --threads 1", "t1.png");
+    render_ok(bunny, small + " --threads 2", "t2.png");
+    render_ok(bunny, small + " --threads 0", "t0.png");
+    const std::string t1 = read_file(path("t1.png"));
+    EXPECT_FALSE(t1.empty());
+    EXPECT_TRUE(t1 == read_file(path("t2.png"))) << "--threads 1 and 2 differ";
+    EXPECT_TRUE(t1 == read_file(path("t0.png"))) << "--threads 1 and 0 differ";
+}
+
+// ---------------------------------------------------------------- --explain, --frames
+
+TEST_F(Cli, ExplainPrintsThePlanAndEveryStage) {
+    const Result r = run("render " + showcase + " " + small + " --explain -o " + sh_quote(path("e.png")));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(contains(r.out, "effect plan:")) << r.out;
+    for (const char* part : {"  shading ", "  reflection ", "  lights ", "  kernel "})
+        EXPECT_TRUE(contains(r.out, part)) << part << "\n" << r.out;
+    int stage_lines = 0;
+    for (const std::string& line : lines_of(r.out)) {
+        if (!starts_with(line, "stages")) continue;
+        ++stage_lines;
+        for (const char* stage : {"load", "transform", "clip", "rasterize", "shade", "write"}) {
+            double ms = -1;
+            EXPECT_TRUE(number_after(line, std::string(stage) + " ", &ms)) << stage << " missing: " << line;
+            EXPECT_GE(ms, 0.0) << stage;
+        }
+    }
+    EXPECT_EQ(stage_lines, 1) << r.out;
+}
+
+TEST_F(Cli, FramesPrintsMedianMinMax) {
+    const Result r = run("render " + sphere_scene + " " + small + " --frames 3 -o " + sh_quote(path("f.png")));
+    ASSERT_EQ(r.status, 0) << r.err;
+    int frame_lines = 0;
+    for (const std::string& line : lines_of(r.out)) {
+        if (!starts_with(line, "frames")) continue;
+        ++frame_lines;
+        double med = -1, lo = -1, hi = -1;
+        ASSERT_TRUE(parse_frames_line(line, 3, &med, &lo, &hi)) << "'" << line << "'";
+        EXPECT_LE(0.0, lo);
+        EXPECT_LE(lo, med);
+        EXPECT_LE(med, hi);
+    }
+    EXPECT_EQ(frame_lines, 1) << r.out;
+    EXPECT_TRUE(good_png(path("f.png"), 160, 120));
+
+    // The parser itself rejects near misses.
+    double a, b, c;
+    EXPECT_TRUE(parse_frames_line("frames: 3  median 1.5 ms  min 1 ms  max 2.25 ms", 3, &a, &b, &c));
+    EXPECT_FALSE(parse_frames_line("frames: 3 median 1.5 ms  min 1 ms  max 2.25 ms", 3, &a, &b, &c));
+    EXPECT_FALSE(parse_frames_line("frames: 3  median 1.5 ms  min 1 ms  max 2.25 ms ", 3, &a, &b, &c));
+    EXPECT_FALSE(parse_frames_line("frames: 4  median 1.5 ms  min 1 ms  max 2.25 ms", 3, &a, &b, &c));
+}
+
+// ---------------------------------------------------------------- usage
+
+TEST_F(Cli, HelpDocumentsEveryFlag) {
+    for (const char* args : {"--help", "-h", "help", "render --help", "compare x.scn --help"}) {
+        const Result r = run(args);
+        EXPECT_EQ(r.status, 0) << args;
+        EXPECT_EQ(r.err, "") << args;
+        const std::vector<std::string> lines = lines_of(r.out);
+        for (const std::string& flag : contract_flags) {
+            // Each flag heads a line of the options list: "  FLAG VALUE   help".
+            const bool documented = std::any_of(lines.begin(), lines.end(), [&](const std::string& l) {
+                return starts_with(l, "  " + flag + " ") || l == "  " + flag;
+            });
+            EXPECT_TRUE(documented) << flag << " missing from " << args;
+        }
+        for (const char* word : {"render", "compare", "bench", "exit codes"}) EXPECT_TRUE(contains(r.out, word)) << word;
+    }
+    // Output that cannot be written is a failure, not a silent success.
+    if (fs::exists("/dev/full")) {
+        const int raw = std::system("bin/shadelab --help >/dev/full 2>/dev/null");
+        EXPECT_TRUE(WIFEXITED(raw) && WEXITSTATUS(raw) == 1) << "--help to a full disk";
+    }
+}
+
+TEST_F(Cli, BadUsageExitsTwoWithOneLine) {
+    const std::string o = " -o " + sh_quote(path("x.png"));
+    const std::string in = sphere_scene + " ";
+    struct Case {
+        std::string args;
+        std::string mention;  // what the message must name
+    };
+    const std::vector<Case> cases = {
+        {"", "command"},
+        {"paint " + in, "paint"},
+        {"render", "INPUT"},
+        {"render " + in + "--bogus" + o, "--bogus"},
+        {"render " + in + "-x" + o, "-x"},
+        {"render " + in + in + o, "more than one input"},
+        {"render " + in + "--diff" + o, "--diff"},
+        {"render " + in + "--no-timing" + o, "--no-timing"},
+        {"compare " + in + "--explain" + o, "--explain"},
+        {"compare " + in + "--frames 2" + o, "--frames"},
+        {"render " + in + "-o ''", "-o"},
+        {"render " + in + "--size 0x10" + o, "--size"},
+        {"render " + in + "--size 20000x10" + o, "--size"},
+        {"render " + in + "--size 10x20000" + o, "--size"},
+        {"render " + in + "--size abc" + o, "--size"},
+        {"render " + in + "--size 10" + o, "--size"},
+        {"render " + in + "--size 10x10x10" + o, "--size"},
+        {"render " + in + "--size -5x10" + o, "--size"},
+        {"render " + in + "--size 1.5x10" + o, "--size"},
+        {"render " + in + "--frames 0" + o, "--frames"},
+        {"render " + in + "--frames abc" + o, "--frames"},
+        {"render " + in + "--frames -1" + o, "--frames"},
+        {"render " + in + "--threads abc" + o, "--threads"},
+        {"render " + in + "--threads -1" + o, "--threads"},
+        {"render " + in + "--light spot:1,2,3:1,1,1" + o, "--light"},
+        {"render " + in + "--light point:1,2,3" + o, "--light"},
+        {"render " + in + "--light point:1,2,3:-1,1,1" + o, "--light"},
+        {"render " + in + "--light directional:0,0,0:1,1,1" + o, "--light"},
+        {"render " + in + "--camera 0,0,3:0,0,0" + o, "--camera"},
+        {"render " + in + "--camera 0,0,3:0,0,3:0,1,0:45:0.1:100" + o, "--camera"},
+        {"render " + in + "--camera 0,0,3:0,0,0:0,1,0:200:0.1:100" + o, "--camera"},
+        {"render " + in + "--background 1,0" + o, "--background"},
+        {"render " + in + "--ambient a,b,c" + o, "--ambient"},
+        {"bench --bogus", "--bogus"},
+        // A bad flag value is reported before the (missing) input is read.
+        {"render " + path("missing.obj") + " --size 0x10" + o, "--size"},
+        // A control byte in an argument stays on the one line.
+        {"render " + in + "\"$(printf '%s\\ny' --x)\"" + o, "--x\\x0ay"},
+    };
+    for (const Case& c : cases) {
+        const Result r = run(c.args);
+        EXPECT_EQ(r.status, 2) << c.args << "\n" << r.err;
+        EXPECT_TRUE(one_error_line(r, {c.mention})) << c.args;
+        EXPECT_FALSE(fs::exists(path("x.png"))) << c.args;
+    }
+    // A missing value, for every flag that takes one.
+    for (const char* flag : {"-o", "--size", "--shading", "--reflection", "--background", "--ambient", "--camera",
+                             "--light", "--threads", "--frames"}) {
+        const Result r = run("render " + in + flag);
+        EXPECT_EQ(r.status, 2) << flag;
+        EXPECT_TRUE(one_error_line(r, {flag, "needs a value"})) << flag;
+    }
+}
+
+// ---------------------------------------------------------------- bad input
+
+TEST_F(Cli, MissingAndUnreadableInputs) {
+    const std::string o = " " + small + " -o " + sh_quote(path("x.png"));
+    for (const std::string& input : {path("missing.obj"), path("missing.scn")}) {
+        const Result r = run("render " + sh_quote(input) + o);
+        EXPECT_EQ(r.status, 1) << input;
+        EXPECT_TRUE(one_error_line(r, {input})) << input;
+    }
+    write_file(path("notes.txt"), "hello\n");
+    Result r = run("render " + sh_quote(path("notes.txt")) + o);
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(one_error_line(r, {path("notes.txt")}));
+
+    fs::create_directories(path("folder.obj"));
+    r = run("render " + sh_quote(path("folder.obj")) + o);
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(one_error_line(r, {path("folder.obj")}));
+
+    write_file(path("empty.obj"), "");
+    r = run("render " + sh_quote(path("empty.obj")) + o);
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(one_error_line(r, {path("empty.obj"), "no faces"}));
+
+    // A scene naming a missing model: the scene's file:line and the model.
+    write_file(path("s.scn"), "size 64 48\nmodel nothere.obj\n");
+    r = run("compare " + sh_quote(path("s.scn")) + o);
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(one_error_line(r, {path("s.scn") + ":2:", "nothere.obj"}));
+    EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+TEST_F(Cli, MalformedObjNamesFileAndLine) {
+    const std::string o = " " + small + " -o " + sh_quote(path("x.png"));
+    const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    struct Case {
+        std::string name, text;
+        int line;
+    };
+    const std::vector<Case> cases = {
+        {"broken-f.obj", tri + "f 1/2/3/4 x\n", 5},
+        {"zero-index.obj", tri + "f 0 1 2\n", 5},
+        {"out-of-range.obj", tri + "f 1 2 9\n", 5},
+        {"bad-v.obj", "v 0 0 0\nv 1 zero 0\nv 0 1 0\nf 1 2 3\n", 2},
+        {"inf-v.obj", "v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n", 3},
+    };
+    for (const Case& c : cases) {
+        write_file(path(c.name), c.text);
+        const Result r = run("render " + sh_quote(path(c.name)) + o);
+        EXPECT_EQ(r.status, 1) << c.name;
+        EXPECT_TRUE(one_error_line(r, {path(c.name) + ":" + std::to_string(c.line) + ":"})) << c.name;
+    }
+    // The NaN vertex of the edge-case file: file:line of its `v nan` line.
+    int nan_line = 0, line = 0;
+    for (const std::string& l : lines_of(read_file(nan_obj))) {
+        ++line;
+        if (starts_with(l, "v ") && contains(l, "nan") && nan_line == 0) nan_line = line;
+    }
+    ASSERT_GT(nan_line, 0) << nan_obj;
+    const Result r = run("render " + nan_obj + o);
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(one_error_line(r, {nan_obj + ":" + std::to_string(nan_line) + ":"}));
+    EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+TEST_F(Cli, ObjWithoutTrianglesIsBadInput) {
+    for (const char* name : {"line-prim.obj", "points-prim.obj"}) {
+        const std::string input = std::string("../shared/models/edge/") + name;
+        const Result r = run("render " + input + " " + small + " -o " + sh_quote(path("x.png")));
+        EXPECT_EQ(r.status, 1) << name;
+        EXPECT_TRUE(one_error_line(r, {input})) << name;
+    }
+    EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+TEST_F(Cli, MissingMtlIsAWarning) {
+    write_file(path("m.obj"), "mtllib nothere.mtl\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\nusemtl red\nf 1 2 3\n");
+    const Result r = run("render " + sh_quote(path("m.obj")) + " " + small + " -o " + sh_quote(path("m.png")));
+    EXPECT_EQ(r.status, 0) << r.err;
+    bool named = false;
+    for (const std::string& line : lines_of(r.err)) {
+        EXPECT_TRUE(starts_with(line, "warning: ")) << line;
+        if (contains(line, "nothere.mtl")) named = true;
+    }
+    EXPECT_TRUE(named) << r.err;
+    EXPECT_TRUE(good_png(path("m.png"), 160, 120));
+}
+
+TEST_F(Cli, BadSceneFilesNameFileAndLine) {
+    struct Case {
+        std::string text;
+        int line;
+        std::string mention;
+    };
+    const std::string model = "model " + fs::absolute(teapot).string() + "\n";
+    const std::vector<Case> cases = {
+        {model + "size 0 10\n", 2, "size"},
+        {model + "\nsize 20000 10\n", 3, "size"},
+        {model + "size 10 16385\n", 2, "size"},
+        {model + "size 64 48\nfrobnicate 3\n", 3, "frobnicate"},
+        {"# a comment\nshading glossy\n" + model, 2, "glossy"},
+        {model + "camera eye 0 0 3 target 0 0 0 up 0 1 0 fov abc near 0.1 far 100\n", 2, "fov"},
+        {model + "light point position 1 2 3\n", 2, "intensity"},
+    };
+    int k = 0;
+    for (const Case& c : cases) {
+        const std::string scn = path("bad" + std::to_string(k++) + ".scn");
+        write_file(scn, c.text);
+        for (const char* command : {"render", "compare"}) {
+            const Result r = run(std::string(command) + " " + sh_quote(scn) + " -o " + sh_quote(path("x.png")));
+            EXPECT_EQ(r.status, 1) << c.text;
+            EXPECT_TRUE(one_error_line(r, {scn + ":" + std::to_string(c.line) + ":", c.mention})) << c.text;
+        }
+    }
+    EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+// ---------------------------------------------------------------- output
+
+TEST_F(Cli, UnwritableOutputNamesTheFileAndLeavesNothing) {
+    const std::string flags = "render " + sphere_scene + " " + small + " -o ";
+    // A folder that cannot be created.
+    Result r = run(flags + "/proc/forbidden/x.png");
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(one_error_line(r, {"/proc/forbidden/x.png"}));
+
+    // A parent that is a regular file.
+    write_file(path("plain"), "not a folder");
+    r = run(flags + sh_quote(path("plain/x.png")));
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(one_error_line(r, {path("plain/x.png")}));
+
+    // The output path is a folder.
+    fs::create_directories(path("dir.png"));
+    r = run(flags + sh_quote(path("dir.png")));
+    EXPECT_EQ(r.status, 1);
+    EXPECT_TRUE(one_error_line(r, {path("dir.png")}));
+    EXPECT_TRUE(fs::is_directory(path("dir.png")));
+    EXPECT_TRUE(fs::is_empty(path("dir.png")));
+
+    EXPECT_EQ(listing(), (std::vector<std::string>{"dir.png", "plain"})) << "a partial or temporary file was left";
+}
+
+TEST_F(Cli, FailedRunNeverReplacesAGoodPng) {
+    fs::create_directories(path("keep"));
+    const std::string target = path("keep/good.png");
+    const std::string known = "known bytes of a good PNG";
+    write_file(target, known);
+    const std::string o = " -o " + sh_quote(target);
+
+    // Bad input, bad usage, a bad scene.
+    write_file(path("bad.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n");
+    write_file(path("bad.scn"), "size 0 0\n");
+    for (const std::string& args : {"render " + sh_quote(path("bad.obj")) + o, "render " + sphere_scene + " --size 0x1" + o,
+                                    "compare " + sh_quote(path("bad.scn")) + o, "render " + nan_obj + o}) {
+        const Result r = run(args);
+        EXPECT_NE(r.status, 0) << args;
+        EXPECT_TRUE(one_error_line(r)) << args;
+        EXPECT_TRUE(read_file(target) == known) << "the good PNG was replaced: " << args;
+    }
+
+    // A write that fails part way (a file size limit stands in for a full
+    // disk): the PNG must not be truncated in place, and no temporary stays.
+    const std::string limit = "trap '' XFSZ; ulimit -f 2;";  // 1-2 KiB (sh counts 512- or 1024-byte blocks)
+    for (const std::string& args : {"render " + bunny + " --size 320x240" + o,
+                                    "compare " + bunny + " --size 160x120 --no-timing" + o}) {
+        const Result r = run_with(limit, args);
+        EXPECT_EQ(r.status, 1) << args << "\n" << r.err;
+        EXPECT_TRUE(one_error_line(r, {target})) << args;
+        EXPECT_TRUE(read_file(target) == known) << "the good PNG was replaced: " << args;
+    }
+    EXPECT_EQ(listing("keep"), std::vector<std::string>{"good.png"}) << "a temporary file was left";
+
+    // And a run that succeeds does replace it, with a whole PNG.
+    render_ok(bunny, small, "keep/good.png");
+    EXPECT_TRUE(good_png(target, 160, 120));
+    EXPECT_EQ(listing("keep"), std::vector<std::string>{"good.png"});
+}
+
+}  // namespace
