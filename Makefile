@@ -24,6 +24,7 @@ LIB_OBJ  := $(LIB_SRC:src/%.cpp=build/rel/lib/%.o)
 CLI_OBJ  := $(CLI_SRC:src/cli/%.cpp=build/rel/cli/%.o)
 TEST_OBJ := $(TEST_SRC:tests/%.cpp=build/rel/tests/%.o)
 ASAN_OBJ := $(LIB_SRC:src/%.cpp=build/asan/lib/%.o) $(TEST_SRC:tests/%.cpp=build/asan/tests/%.o)
+ASAN_CLI_OBJ := $(LIB_SRC:src/%.cpp=build/asan/lib/%.o) $(CLI_SRC:src/cli/%.cpp=build/asan/cli/%.o)
 
 .PHONY: all deps demo test test-fast bench clean
 .DELETE_ON_ERROR:
@@ -52,6 +53,9 @@ build/rel/tests/%.o: tests/%.cpp | deps
 build/asan/lib/%.o: src/%.cpp | deps
 	@mkdir -p $(@D)
 	$(CXX) $(CPPFLAGS) $(SANFLAGS) -c $< -o $@
+build/asan/cli/%.o: src/cli/%.cpp | deps
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(SANFLAGS) -c $< -o $@
 build/asan/tests/%.o: tests/%.cpp | deps
 	@mkdir -p $(@D)
 	$(CXX) $(CPPFLAGS) $(SANFLAGS) -c $< -o $@
@@ -71,10 +75,16 @@ bin/shadelab-tests-asan: $(ASAN_OBJ)
 	@mkdir -p $(@D)
 	$(CXX) $(SANFLAGS) $(ASAN_OBJ) -lgtest -lgtest_main $(LDLIBS) -o $@
 
-# Every test, optimised and then under AddressSanitizer + UBSan; the last
-# line is "N passed, N failed".
-test: all bin/shadelab-tests bin/shadelab-tests-asan
-	@tests/run_all.sh bin/shadelab-tests bin/shadelab-tests-asan
+# The CLI built with the sanitizers, for the sanitizer run of the CLI tests.
+bin/shadelab-asan: $(ASAN_CLI_OBJ)
+	@mkdir -p $(@D)
+	$(CXX) $(SANFLAGS) $(ASAN_CLI_OBJ) $(LDLIBS) -o $@
+
+# Every test, optimised and then under AddressSanitizer + UBSan (the CLI
+# tests then drive bin/shadelab-asan); the last line is "N passed, N failed"
+# summed over both runs.
+test: all bin/shadelab-tests bin/shadelab-tests-asan bin/shadelab-asan
+	@tests/run_all.sh bin/shadelab-tests bin/shadelab-tests-asan:bin/shadelab-asan
 
 # Only the optimised run (quick iteration).
 test-fast: all bin/shadelab-tests
@@ -89,4 +99,4 @@ bench: all
 clean:
 	rm -rf build lib bin
 
--include $(LIB_OBJ:.o=.d) $(CLI_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(ASAN_OBJ:.o=.d)
+-include $(LIB_OBJ:.o=.d) $(CLI_OBJ:.o=.d) $(TEST_OBJ:.o=.d) $(ASAN_OBJ:.o=.d) $(ASAN_CLI_OBJ:.o=.d)

@@ -78,13 +78,6 @@ std::vector<float> diff_magnitude(const std::vector<glm::vec3>& a, const std::ve
     return m;
 }
 
-// Median of a non-empty sample (mean of the middle two for an even count).
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 void blit(Image& sheet, const Image& panel, int x, int y) {
     for (int r = 0; r < panel.height; ++r)
         std::memcpy(sheet.at(x, y + r), panel.at(0, r), static_cast<size_t>(panel.width) * 3);
@@ -160,7 +153,7 @@ Image compare_sheet(const Scene& scene, const CompareOptions& options, std::vect
                     img = render_frame(work, plan, *ctx, &st, lin);
                     ms.push_back(st.times.frame);
                 }
-                pr.median_ms = median(ms);
+                pr.median_ms = summarize_times(ms).median;
                 time = fmt("%.2f ms", pr.median_ms);
             }
             const std::string sep = time.empty() ? "" : " ";

@@ -84,6 +84,12 @@ glm::dvec3 face_normal_raw(const glm::dvec3& a, const glm::dvec3& b, const glm::
     return glm::cross(b - a, c - a);
 }
 
+glm::vec3 unit_face_normal(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
+    const glm::dvec3 raw = face_normal_raw(glm::dvec3(a), glm::dvec3(b), glm::dvec3(c));
+    const double len = glm::length(raw);
+    return len > 0.0 && std::isfinite(len) ? glm::vec3(raw / len) : glm::vec3(0.0f);
+}
+
 std::vector<glm::uvec3> triangulate_polygon(const std::vector<glm::dvec3>& corners) {
     std::vector<glm::uvec3> out;
     const size_t n = corners.size();

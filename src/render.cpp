@@ -24,6 +24,7 @@
 #include "parallel.hpp"
 #include "raster.hpp"
 #include "shade.hpp"
+#include "shadelab/geometry.hpp"
 #include "shadelab/render.hpp"
 #include "shadelab/transform.hpp"
 
@@ -88,6 +89,8 @@ struct RenderContext {
     Image image;
     WorkerPool pool;
     int bin_workers = 1;
+    std::vector<double> raster_ms, shade_ms;       // per worker, this frame
+    std::vector<uint64_t> covered, nonfinite;      // per worker, this frame
 };
 
 void RenderContextDeleter::operator()(RenderContext* c) const { delete c; }
@@ -157,12 +160,6 @@ ShadePoints points_view(float* const* a) {
                        a[KAB], a[KDR], a[KDG], a[KDB], a[KSR], a[KSG], a[KSB], a[NS]};
 }
 
-// Unit face normal by the right-hand rule, zero for a zero-area triangle.
-inline glm::vec3 unit_face_normal(glm::vec3 a, glm::vec3 b, glm::vec3 c) {
-    const glm::vec3 n = glm::cross(b - a, c - a);
-    const float len2 = glm::dot(n, n);
-    return len2 > tiny_length2 ? n * inverse_length(len2) : glm::vec3(0.0f);
-}
 
 // Lights `count` points produced by put(k, arrays) in batches, and hands
 // each result colour (clamped to [0,1] when `clamp`) to store(k, colour).
@@ -673,8 +670,12 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     // Strips in any order on any thread: each is independent.
     const int strips = (H + strip_rows - 1) / strip_rows;
     std::atomic<int> next{0};
-    std::vector<double> raster_ms(threads, 0.0), shade_ms(threads, 0.0);
-    std::vector<uint64_t> covered(threads, 0), nonfinite(threads, 0);
+    auto& raster_ms = ctx.raster_ms;
+    auto& shade_ms = ctx.shade_ms;
+    auto& covered = ctx.covered;
+    auto& nonfinite = ctx.nonfinite;
+    raster_ms.assign(threads, 0.0), shade_ms.assign(threads, 0.0);
+    covered.assign(threads, 0), nonfinite.assign(threads, 0);
     const RowShader shade = select_row_shader(plan);
     run_workers(ctx, threads, [&](int t) {
         for (int strip = next++; strip < strips; strip = next++) {
@@ -696,6 +697,13 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     st.times.shade += pre_shade;
     st.times.frame = ms_since(t_frame);
     return image;
+}
+
+TimingSummary summarize_times(std::vector<double> ms) {
+    if (ms.empty()) return {};
+    std::sort(ms.begin(), ms.end());
+    const size_t n = ms.size();
+    return {n % 2 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2]), ms.front(), ms.back()};
 }
 
 Image render(const Scene& scene, RenderStats* stats, std::vector<glm::vec3>* linear) {

@@ -47,10 +47,14 @@ inline float blinn_phong_specular(float n_dot_l, float n_dot_h, float ns) {
     return spec_pow(std::max(n_dot_h, 0.0f), ns) * static_cast<float>(n_dot_l > 0.0f);
 }
 
-// Inverse-square falloff of a point light: E = I / r². r² is kept above
-// tiny_length2 so a light exactly at the shaded point gives a huge but
-// finite value (its direction is then zero, so it adds nothing anyway).
-inline float inverse_square_falloff(float r2) { return 1.0f / std::max(r2, tiny_length2); }
+// Inverse-square falloff of a point light: E = I / r². A light closer
+// than 1e-15 to the shaded point (r² <= tiny_length2) has no direction
+// there and adds nothing, instead of dividing by ~0.
+inline float inverse_square_falloff(float r2) { return r2 > tiny_length2 ? 1.0f / r2 : 0.0f; }
+
+// Irradiance is capped here so that E * reflectance stays finite (even for
+// a light of intensity FLT_MAX at r = 1e-15): no Inf, hence no Inf * 0 = NaN.
+inline constexpr float max_irradiance = 1e30f;
 
 // Points to shade, as a structure of arrays of length n. Normals are unit
 // length (or zero: then only ambient light remains). Materials per point.
@@ -139,9 +143,9 @@ inline void add_light(const ShadePoints& s, int n, float lx, float ly, float lz,
             g += ks_g[i] * spec;
             b += ks_b[i] * spec;
         }
-        out_r[i] += er * e * r;
-        out_g[i] += eg * e * g;
-        out_b[i] += eb * e * b;
+        out_r[i] += std::min(er * e, max_irradiance) * r;
+        out_g[i] += std::min(eg * e, max_irradiance) * g;
+        out_b[i] += std::min(eb * e, max_irradiance) * b;
     }
 }
 

@@ -1,6 +1,8 @@
 // test_cli.cpp — end-to-end tests of the shadelab command line.
 //
-// Every test runs the release binary bin/shadelab through the shell (the
+// Every test runs the CLI binary through the shell: bin/shadelab, or the
+// one named by $SHADELAB_BIN (make test points the sanitizer run at
+// bin/shadelab-asan, so the CLI itself runs under ASan/UBSan too) (the
 // test binary runs from the repository root), captures stdout, stderr and
 // the exit status, and checks the PNG it wrote byte by byte (signature,
 // IHDR size) and pixel by pixel (decoded with stb_image). Outputs and
@@ -24,6 +26,14 @@
 #include <stb_image.h>
 
 namespace fs = std::filesystem;
+
+namespace {
+// The CLI under test (see the file comment).
+std::string cli_binary() {
+    const char* env = std::getenv("SHADELAB_BIN");
+    return env && *env ? env : "bin/shadelab";
+}
+}  // namespace
 
 namespace {
 
@@ -202,7 +212,7 @@ protected:
                ("shadelab-cli-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
         fs::remove_all(dir_);
         fs::create_directories(dir_);
-        ASSERT_TRUE(fs::exists("bin/shadelab")) << "build bin/shadelab first (make all); run from the repo root";
+        ASSERT_TRUE(fs::exists(cli_binary())) << "build " << cli_binary() << " first (make all); run from the repo root";
     }
     void TearDown() override {
         std::error_code ec;
@@ -215,7 +225,7 @@ protected:
     // callers quote paths with sh_quote where they may hold blanks.
     Result run_with(const std::string& prefix, const std::string& args) const {
         const std::string out = path("stdout.txt"), err = path("stderr.txt");
-        const std::string cmd = "(" + prefix + " exec bin/shadelab " + args + ") >" + sh_quote(out) + " 2>" +
+        const std::string cmd = "(" + prefix + " exec " + cli_binary() + " " + args + ") >" + sh_quote(out) + " 2>" +
                                 sh_quote(err) + " </dev/null";
         const int raw = std::system(cmd.c_str());
         Result r;
@@ -276,7 +286,7 @@ TEST_F(Cli, CreatesTheOutputFolderAndUsesTheDefaultOutputName) {
     EXPECT_TRUE(good_png(deep, 160, 120));
 
     // Without -o: out/<input stem>.png (and -compare for compare) under the working directory.
-    const std::string bin = fs::absolute("bin/shadelab").string();
+    const std::string bin = fs::absolute(cli_binary()).string();
     const std::string scene = fs::absolute(sphere_scene).string();
     const std::string cmd = "cd " + sh_quote(dir_.string()) + " && " + sh_quote(bin) + " render " + sh_quote(scene) +
                             " " + small + " >/dev/null 2>&1 && " + sh_quote(bin) + " compare " + sh_quote(scene) +
@@ -526,7 +536,7 @@ TEST_F(Cli, HelpDocumentsEveryFlag) {
     }
     // Output that cannot be written is a failure, not a silent success.
     if (fs::exists("/dev/full")) {
-        const int raw = std::system("bin/shadelab --help >/dev/full 2>/dev/null");
+        const int raw = std::system((cli_binary() + " --help >/dev/full 2>/dev/null").c_str());
         EXPECT_TRUE(WIFEXITED(raw) && WEXITSTATUS(raw) == 1) << "--help to a full disk";
     }
 }

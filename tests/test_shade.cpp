@@ -176,6 +176,18 @@ TEST(HardCases, LightExactlyAtShadedPointIsFinite) {
     }
 }
 
+TEST(HardCases, BrightestLightAtOrNearThePointStaysFinite) {
+    for (float offset : {0.0f, 1e-16f, 1e-12f, 1e-6f}) {
+        Lights lights;
+        lights.point({offset, 0, offset}, glm::vec3(3.4e38f));  // ~FLT_MAX intensity
+        OnePoint pt = point_at_origin_facing_z(32);
+        for (Reflection r : {Reflection::phong, Reflection::blinn}) {
+            const glm::vec3 c = shade_one(pt, lights, {0, 0, 3}, glm::vec3(0.2f), r);
+            EXPECT_TRUE(std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b)) << offset;
+        }
+    }
+}
+
 TEST(HardCases, ZeroHalfVectorLEqualsMinusV) {
     Lights lights;
     lights.towards({0.3f, 0, 1}, glm::vec3(1.0f));

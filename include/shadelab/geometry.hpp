@@ -49,6 +49,10 @@ private:
     std::vector<glm::dvec3> first_;  // unit normal of the first non-degenerate face, or 0
 };
 
+// The unit face normal normalize((b-a)x(c-a)) (right-hand rule), computed
+// in double; zero for a zero-area (or non-finite) triangle, never NaN.
+glm::vec3 unit_face_normal(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c);
+
 // Area-weighted vertex normals: NormalAccumulator with one slot per vertex.
 // A triangle with an index out of range is skipped.
 std::vector<glm::vec3> area_weighted_normals(const std::vector<glm::vec3>& positions,

@@ -64,6 +64,13 @@ RenderContextPtr make_render_context();
 const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ctx,
                    RenderStats* stats = nullptr, std::vector<glm::vec3>* linear = nullptr);
 
+// Median (mean of the middle two for an even count), min and max of a
+// non-empty sample of frame times: what --frames, compare and bench print.
+struct TimingSummary {
+    double median = 0, min = 0, max = 0;
+};
+TimingSummary summarize_times(std::vector<double> ms);
+
 // Convenience: plan + context + one frame.
 Image render(const Scene& scene, RenderStats* stats = nullptr,
              std::vector<glm::vec3>* linear = nullptr);

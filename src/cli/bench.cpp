@@ -97,8 +97,12 @@ Timing time_frames(const Scene& scene, double budget_ms, int min_frames, int max
         frames.push_back({st.times.frame, st.times});
         total += st.times.frame;
     }
+    std::vector<double> ms;
+    for (const auto& f : frames) ms.push_back(f.first);
+    const TimingSummary s = summarize_times(ms);
+    // The stage split of the frame nearest the median.
     std::sort(frames.begin(), frames.end(), [](auto& a, auto& b) { return a.first < b.first; });
-    return {frames[frames.size() / 2].first, frames.front().first, frames.back().first, frames[frames.size() / 2].second};
+    return {s.median, s.min, s.max, frames[frames.size() / 2].second};
 }
 
 }  // namespace

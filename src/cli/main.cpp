@@ -56,15 +56,18 @@ const std::vector<Flag>& cli_flags() {
         {"--light", "point:X,Y,Z:R,G,B | directional:DX,DY,DZ:R,G,B", FlagKind::scene, "light", {"", "", ""},
          "a light (repeatable); CLI lights replace the scene file's lights"},
         {"--cull", nullptr, FlagKind::scene, "cull on", {}, "cull back faces (off by default)"},
+        {"--no-cull", nullptr, FlagKind::scene, "cull off", {}, "draw back faces even if the scene culls them"},
         {"--two-sided", nullptr, FlagKind::scene, "two-sided on", {}, "light back faces with the flipped normal"},
+        {"--one-sided", nullptr, FlagKind::scene, "two-sided off", {}, "one-sided lighting (the default, as OpenGL)"},
         {"--srgb", nullptr, FlagKind::scene, "srgb on", {}, "encode output with the sRGB curve (default: linear)"},
+        {"--linear", nullptr, FlagKind::scene, "srgb off", {}, "encode output linearly (x*255 rounded; the default)"},
         {"--threads", "N", FlagKind::scene, "threads", {}, "worker threads (0 = every core; the image is the same)"},
         {"--explain", nullptr, FlagKind::explain, nullptr, {}, "print the effect plan and the time of each stage"},
         {"--frames", "N", FlagKind::frames, nullptr, {},
          "render N more frames after a warm-up and print median/min/max ms (load and write excluded)"},
         {"--no-timing", nullptr, FlagKind::no_timing, nullptr, {}, "compare: leave render times out of the labels"},
         {"--diff", nullptr, FlagKind::diff, nullptr, {}, "compare: add a row of difference heat maps"},
-        {"--quiet", nullptr, FlagKind::quiet, nullptr, {}, "print nothing but errors"},
+        {"--quiet", nullptr, FlagKind::quiet, nullptr, {}, "no warnings and no 'wrote' line; errors, --explain and --frames still print"},
         {"--help", nullptr, FlagKind::help, nullptr, {}, "this text"},
     };
     return flags;
@@ -271,11 +274,6 @@ void print_times(const StageTimes& t) {
                 t.transform, t.clip, t.rasterize, t.shade, t.write);
 }
 
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 }  // namespace
 
@@ -291,7 +289,8 @@ int run(const Options& opt) {
     std::vector<std::string> warnings;
     const Scene scene = load_scene(desc, &warnings);
     const double load_ms = ms_since(t_load);
-    for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", one_line(w).c_str());
+    if (!opt.quiet)
+        for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", one_line(w).c_str());
     const std::string output = opt.output.empty() ? default_output(opt) : opt.output;
 
     if (opt.command == "compare") {
@@ -311,20 +310,20 @@ int run(const Options& opt) {
     const EffectPlan plan = make_plan(scene);
     RenderContextPtr ctx = make_render_context();
     RenderStats stats;
-    Image image = render_frame(scene, plan, *ctx, &stats);
+    const Image* image = &render_frame(scene, plan, *ctx, &stats);  // owned by ctx
     if (opt.frames > 0) {
         std::vector<double> times;
         for (int f = 0; f < opt.frames; ++f) {
             RenderStats s;
-            image = render_frame(scene, plan, *ctx, &s);
+            image = &render_frame(scene, plan, *ctx, &s);
             times.push_back(s.times.frame);
             stats = s;
         }
-        std::printf("frames: %d  median %.3f ms  min %.3f ms  max %.3f ms\n", opt.frames, median(times),
-                    *std::min_element(times.begin(), times.end()), *std::max_element(times.begin(), times.end()));
+        const TimingSummary t = summarize_times(times);
+        std::printf("frames: %d  median %.3f ms  min %.3f ms  max %.3f ms\n", opt.frames, t.median, t.min, t.max);
     }
     const auto t_write = Clock::now();
-    write_png(output, image);
+    write_png(output, *image);
     stats.times.load = load_ms;
     stats.times.write = ms_since(t_write);
     if (stats.nonfinite_pixels)
@@ -340,7 +339,7 @@ int run(const Options& opt) {
                     static_cast<unsigned long long>(stats.pixels_covered));
         print_times(stats.times);
     }
-    if (!opt.quiet) std::printf("wrote %s (%dx%d, %.2f ms per frame)\n", output.c_str(), image.width, image.height,
+    if (!opt.quiet) std::printf("wrote %s (%dx%d, %.2f ms per frame)\n", output.c_str(), image->width, image->height,
                                 stats.times.frame);
     return 0;
 }
