@@ -1,0 +1,323 @@
+// shade_rows.cpp — deferred shading of the visibility buffer, row by row,
+// and the per-triangle (flat) and per-vertex (Gouraud) lighting pre-passes.
+//
+// A row's covered pixels are packed into one span; runs of pixels showing
+// the same triangle are interpolated together; then the kernel chosen by
+// the effect plan (shade.hpp) lights the whole span from structure-of-
+// arrays scratch, and the span is encoded into the image row.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "encode.hpp"
+#include "frame.hpp"
+#include "shadelab/geometry.hpp"
+
+namespace shadelab {
+
+namespace {
+
+// Fills the material slots of a SoA block for point k.
+inline void put_material(float* const* a, int k, const PackedMaterial& m) {
+    a[KAR][k] = m.ka.r, a[KAG][k] = m.ka.g, a[KAB][k] = m.ka.b;
+    a[KDR][k] = m.kd.r, a[KDG][k] = m.kd.g, a[KDB][k] = m.kd.b;
+    a[KSR][k] = m.ks.r, a[KSG][k] = m.ks.g, a[KSB][k] = m.ks.b;
+    a[NS][k] = m.ns;
+}
+
+ShadePoints points_view(float* const* a) {
+    return ShadePoints{a[PX],  a[PY],  a[PZ],  a[NX],  a[NY],  a[NZ],  a[KAR], a[KAG],
+                       a[KAB], a[KDR], a[KDG], a[KDB], a[KSR], a[KSG], a[KSB], a[NS]};
+}
+
+
+// Lights `count` points produced by put(k, arrays) in batches, and hands
+// each result colour (clamped to [0,1] when `clamp`) to store(k, colour).
+
+template <class Put, class Store>
+void light_batch(ShadeKernel kernel, const LightArrays& lights, RowScratch& sc, bool clamp,
+                 size_t begin, size_t end, Put&& put, Store&& store) {
+    const int batch = static_cast<int>(sc.xs.size());
+    float* a[SLOTS];
+    for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
+    for (size_t base = begin; base < end; base += batch) {
+        const int n = static_cast<int>(std::min<size_t>(batch, end - base));
+        for (int k = 0; k < n; ++k) put(base + k, a, k);
+        kernel(points_view(a), n, lights, a[OR], a[OG], a[OB]);
+        for (int k = 0; k < n; ++k) {
+            glm::vec3 c(a[OR][k], a[OG][k], a[OB][k]);
+            if (clamp) c = glm::clamp(c, 0.0f, 1.0f);  // fixed-function OpenGL clamps vertex colours
+            store(base + k, c);
+        }
+    }
+}
+
+
+// The loops over a run take their arrays as __restrict parameters: g++
+// honours restrict on parameters (also once inlined), not on local
+// pointers, and without it the many arrays defeat vectorisation.
+
+// Barycentric interpolation b0*v0 + b1*v1 + b2*v2 of a vec3 over [k0, k1).
+inline void lerp_run(const float* __restrict b1s, const float* __restrict b2s, int k0, int k1, glm::vec3 v0,
+                     glm::vec3 v1, glm::vec3 v2, float* __restrict x, float* __restrict y, float* __restrict z) {
+    for (int k = k0; k < k1; ++k) {
+        const float b1 = b1s[k], b2 = b2s[k], b0 = 1.0f - b1 - b2;
+        x[k] = b0 * v0.x + b1 * v1.x + b2 * v2.x;
+        y[k] = b0 * v0.y + b1 * v1.y + b2 * v2.y;
+        z[k] = b0 * v0.z + b1 * v1.z + b2 * v2.z;
+    }
+}
+
+// Renormalises interpolated normals in place. Returns how many had
+// cancelled (zero length): those are left as zero vectors for the caller
+// to replace with the face normal, which is rarely needed and so computed
+// only then.
+inline int normalize_run(float* __restrict x, float* __restrict y, float* __restrict z, int k0, int k1) {
+    int cancelled = 0;
+    for (int k = k0; k < k1; ++k) {
+        const float len2 = x[k] * x[k] + y[k] * y[k] + z[k] * z[k];
+        const float usable = static_cast<float>(len2 > tiny_length2);  // 1 or 0
+        const float inv = inverse_length(len2) * usable;
+        x[k] *= inv;
+        y[k] *= inv;
+        z[k] *= inv;
+        cancelled += static_cast<int>(1.0f - usable);
+    }
+    return cancelled;
+}
+
+inline void fill_run(float* __restrict dst, int k0, int k1, float value) {
+    for (int k = k0; k < k1; ++k) dst[k] = value;
+}
+
+// Perspective-correct barycentrics at the covered pixels xs[0..n):
+// b = (q*b) / q, from the planes the rasterizer interpolated.
+inline void perspective_barycentrics(const int* __restrict xs, int n, const float* __restrict vq,
+                                     const float* __restrict vu, const float* __restrict vv, float* __restrict b1,
+                                     float* __restrict b2) {
+    for (int k = 0; k < n; ++k) {
+        const int x = xs[k];
+        const float inv_q = 1.0f / vq[x];
+        b1[k] = vu[x] * inv_q;
+        b2[k] = vv[x] * inv_q;
+    }
+}
+
+// Interpolates position and normal (Phong) or colour (Gouraud) over one
+// run of pixels [k0, k1) that all show triangle t: its data is loaded
+// once, the loops are plain arithmetic on arrays.
+template <Shading S, bool Back>
+inline void interpolate_run(const RenderContext& c, const Mesh& mesh, uint32_t t, int k0, int k1, float* const* a) {
+    const glm::uvec3 tri = mesh.triangles[t];
+    if constexpr (S == Shading::gouraud) {
+        const auto& cols = Back ? c.vertex_back : c.vertex_front;
+        const glm::uvec3 ci = c.gouraud_per_corner ? glm::uvec3(3 * t, 3 * t + 1, 3 * t + 2) : tri;
+        lerp_run(a[B1], a[B2], k0, k1, cols[ci.x], cols[ci.y], cols[ci.z], a[OR], a[OG], a[OB]);
+    } else {
+        const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
+        const float sign = Back ? -1.0f : 1.0f;
+        lerp_run(a[B1], a[B2], k0, k1, p0, p1, p2, a[PX], a[PY], a[PZ]);
+        lerp_run(a[B1], a[B2], k0, k1, sign * mesh.normals[tri.x], sign * mesh.normals[tri.y],
+                 sign * mesh.normals[tri.z], a[NX], a[NY], a[NZ]);
+        if (normalize_run(a[NX], a[NY], a[NZ], k0, k1) > 0) {
+            // Interpolated normals that cancel: the face normal stands in.
+            const glm::vec3 fn = sign * unit_face_normal(p0, p1, p2);
+            for (int k = k0; k < k1; ++k)
+                if (a[NX][k] == 0.0f && a[NY][k] == 0.0f && a[NZ][k] == 0.0f) a[NX][k] = fn.x, a[NY][k] = fn.y, a[NZ][k] = fn.z;
+        }
+        const PackedMaterial& m = c.materials[mesh.material_of[t]];
+        const float values[10] = {m.ka.r, m.ka.g, m.ka.b, m.kd.r, m.kd.g, m.kd.b, m.ks.r, m.ks.g, m.ks.b, m.ns};
+        for (int slot = KAR; slot <= NS; ++slot) fill_run(a[slot], k0, k1, values[slot - KAR]);
+    }
+}
+
+// Flat shading needs no per-pixel arithmetic at all: each covered pixel
+// copies its triangle's encoded colour.
+template <bool TwoSided>
+void flat_row(FrameJob& job, int y, uint64_t& covered, uint64_t& nonfinite) {
+    const RenderContext& c = job.ctx;
+    const int W = job.W;
+    const uint32_t* vid = c.vis_id.data() + static_cast<size_t>(y) * W;
+    uint8_t* out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
+    const uint32_t bg = uint32_t{job.background[0]} | uint32_t{job.background[1]} << 8 | uint32_t{job.background[2]} << 16;
+    const uint32_t* front = c.face_front_rgb.data();
+    const uint32_t* back = TwoSided ? c.face_back_rgb.data() : front;
+    uint64_t n = 0, bad = 0;
+    for (int x = 0; x < W; ++x) {
+        const uint32_t tag = vid[x];
+        const bool hit = tag != no_triangle;
+        const uint32_t t = tag & ~back_bit;
+        const uint32_t v = !hit ? bg : ((tag & back_bit) ? back[t] : front[t]);
+        out[3 * x] = static_cast<uint8_t>(v), out[3 * x + 1] = static_cast<uint8_t>(v >> 8),
+                out[3 * x + 2] = static_cast<uint8_t>(v >> 16);
+        n += hit;
+        bad += v >> 31;
+    }
+    covered += n;
+    nonfinite += bad;
+}
+
+template <Shading S, bool TwoSided, bool Srgb>
+void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t& nonfinite) {
+    RenderContext& c = job.ctx;
+    if constexpr (S == Shading::flat) {
+        if (!job.linear) return flat_row<TwoSided>(job, y, covered, nonfinite);  // per row, not per pixel
+    }
+    const Mesh& mesh = job.scene.mesh;
+    const int W = job.W;
+    const size_t row = static_cast<size_t>(y) * W;
+    const uint32_t* vid = c.vis_id.data() + row;
+    int* __restrict xs = sc.xs.data();
+    // The covered pixels of the row, compacted into one span.
+    int n = 0;
+    for (int x = 0; x < W; ++x) {
+        xs[n] = x;
+        n += vid[x] != no_triangle;
+    }
+    float* a[SLOTS];
+    for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
+    if constexpr (S == Shading::flat) {
+        for (int k = 0; k < n; ++k) {
+            const uint32_t tag = vid[xs[k]];
+            const uint32_t t = tag & ~back_bit;
+            const glm::vec3 col = TwoSided && (tag & back_bit) ? c.face_back[t] : c.face_front[t];
+            a[OR][k] = col.r, a[OG][k] = col.g, a[OB][k] = col.b;
+        }
+    } else {
+        const float* vq = c.vis_q.data() + row;
+        const float* vu = c.vis_u.data() + row;
+        const float* vv = c.vis_v.data() + row;
+        perspective_barycentrics(xs, n, vq, vu, vv, a[B1], a[B2]);
+        // Runs of pixels showing the same triangle (and side).
+        for (int k0 = 0; k0 < n;) {
+            const uint32_t tag = vid[xs[k0]];
+            int k1 = k0 + 1;
+            while (k1 < n && vid[xs[k1]] == tag) ++k1;
+            const uint32_t t = tag & ~back_bit;
+            if (TwoSided && (tag & back_bit)) interpolate_run<S, true>(c, mesh, t, k0, k1, a);
+            else interpolate_run<S, false>(c, mesh, t, k0, k1, a);
+            k0 = k1;
+        }
+        if constexpr (S == Shading::phong) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
+    }
+    covered += n;
+    // Encode: background everywhere, then the covered pixels.
+    uint8_t* out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
+    for (int x = 0; x < W; ++x) std::memcpy(out + 3 * x, job.background, 3);
+    const float *__restrict r = a[OR], *__restrict g = a[OG], *__restrict b = a[OB];
+    uint64_t bad = 0;
+    for (int k = 0; k < n; ++k) bad += !std::isfinite(r[k] + g[k] + b[k]);
+    nonfinite += bad;
+    for (int k = 0; k < n; ++k) {
+        uint8_t* px = out + 3 * xs[k];
+        px[0] = encode_8bit<Srgb>(r[k]), px[1] = encode_8bit<Srgb>(g[k]), px[2] = encode_8bit<Srgb>(b[k]);
+    }
+    if (job.linear) {
+        glm::vec3* lin = job.linear->data() + static_cast<size_t>(job.H - 1 - y) * W;
+        const glm::vec3 bg = job.scene.settings.background;
+        for (int x = 0; x < W; ++x) lin[x] = bg;
+        for (int k = 0; k < n; ++k) lin[xs[k]] = glm::vec3(r[k], g[k], b[k]);
+    }
+}
+
+template <Shading S>
+RowShader pick_row_shader(bool two_sided, bool srgb) {
+    static constexpr RowShader table[4] = {shade_row<S, false, false>, shade_row<S, false, true>,
+                                           shade_row<S, true, false>, shade_row<S, true, true>};
+    return table[(two_sided ? 2 : 0) + (srgb ? 1 : 0)];
+}
+}  // namespace
+
+RowShader select_row_shader(const EffectPlan& p) {
+    switch (p.shading) {
+        case Shading::flat: return pick_row_shader<Shading::flat>(p.two_sided, p.srgb);
+        case Shading::gouraud: return pick_row_shader<Shading::gouraud>(p.two_sided, p.srgb);
+        case Shading::phong: break;
+    }
+    return pick_row_shader<Shading::phong>(p.two_sided, p.srgb);
+}
+
+
+// ---- pre-pass: lighting per triangle (flat) or per vertex (Gouraud) --------
+// Lights `count` points on the pool, once with the normals as given and,
+// for two-sided lighting, once more with them flipped (sign = -1):
+// put(i, arrays, k, sign) fills slot k for point i, store(pass, i, colour)
+// keeps the result.
+namespace {
+template <class Put, class Store>
+void light_points(FrameJob& job, size_t count, bool clamp, Put&& put, Store&& store) {
+    RenderContext& c = job.ctx;
+    const int workers = count < min_parallel_items ? 1 : job.threads;
+    for (int pass = 0; pass < (job.plan.two_sided ? 2 : 1); ++pass) {
+        const float sign = pass == 0 ? 1.0f : -1.0f;
+        run_workers(c, workers, [&](int t) {
+            light_batch(
+                job.kernel, job.lights, c.scratch[t], clamp, count * t / workers, count * (t + 1) / workers,
+                [&](size_t i, float* const* a, int k) { put(i, a, k, sign); },
+                [&](size_t i, glm::vec3 col) { store(pass, i, col); });
+        });
+    }
+}
+
+}  // namespace
+
+void light_faces(FrameJob& job) {
+    RenderContext& c = job.ctx;
+    const Mesh& mesh = job.scene.mesh;
+    const size_t nt = mesh.triangles.size();
+    c.face_front.resize(nt);
+    c.face_front_rgb.resize(nt);
+    if (job.plan.two_sided) c.face_back.resize(nt), c.face_back_rgb.resize(nt);
+    const bool srgb = job.plan.srgb;
+    light_points(
+        job, nt, false,
+        [&](size_t i, float* const* a, int k, float sign) {
+            const glm::uvec3 tri = mesh.triangles[i];
+            const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
+            const glm::vec3 centroid = (p0 + p1 + p2) / 3.0f;
+            const glm::vec3 n = sign * unit_face_normal(p0, p1, p2);
+            a[PX][k] = centroid.x, a[PY][k] = centroid.y, a[PZ][k] = centroid.z;
+            a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
+            put_material(a, k, c.materials[mesh.material_of[i]]);
+        },
+        [&](int pass, size_t i, glm::vec3 col) {
+            (pass == 0 ? c.face_front : c.face_back)[i] = col;
+            // Encoded once per triangle: the flat row loop only copies bytes.
+            (pass == 0 ? c.face_front_rgb : c.face_back_rgb)[i] =
+                uint32_t{encode_channel(col.r, srgb)} | uint32_t{encode_channel(col.g, srgb)} << 8 |
+                uint32_t{encode_channel(col.b, srgb)} << 16 | uint32_t{!std::isfinite(col.r + col.g + col.b)} << 31;
+        });
+}
+
+void light_vertices(FrameJob& job) {
+    RenderContext& c = job.ctx;
+    const Mesh& mesh = job.scene.mesh;
+    const size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
+    // One material per vertex is the common case; a vertex shared by two
+    // materials makes us light every triangle corner instead.
+    c.vertex_material.assign(nv, no_triangle);
+    c.gouraud_per_corner = false;
+    for (size_t t = 0; t < nt && !c.gouraud_per_corner; ++t)
+        for (int k = 0; k < 3; ++k) {
+            uint32_t& vm = c.vertex_material[mesh.triangles[t][k]];
+            if (vm == no_triangle) vm = mesh.material_of[t];
+            else if (vm != mesh.material_of[t]) c.gouraud_per_corner = true;
+        }
+    const size_t count = c.gouraud_per_corner ? 3 * nt : nv;
+    c.vertex_front.resize(count);
+    if (job.plan.two_sided) c.vertex_back.resize(count);
+    light_points(
+        job, count, true,
+        [&](size_t i, float* const* a, int k, float sign) {
+            const uint32_t v = c.gouraud_per_corner ? mesh.triangles[i / 3][i % 3] : static_cast<uint32_t>(i);
+            const uint32_t m = c.gouraud_per_corner ? mesh.material_of[i / 3] : c.vertex_material[v];
+            const glm::vec3 p = mesh.positions[v], n = sign * mesh.normals[v];
+            a[PX][k] = p.x, a[PY][k] = p.y, a[PZ][k] = p.z;
+            a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
+            put_material(a, k, c.materials[m == no_triangle ? 0 : m]);
+        },
+        [&](int pass, size_t i, glm::vec3 col) { (pass == 0 ? c.vertex_front : c.vertex_back)[i] = col; });
+}
+
+
+}  // namespace shadelab
