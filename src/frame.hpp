@@ -62,6 +62,10 @@ struct RenderContext {
     std::vector<uint32_t> face_front_rgb, face_back_rgb;  // flat: encoded bytes, bit 31 = not finite
     bool gouraud_per_corner = false;
     std::vector<uint32_t> vertex_material;
+    // flat/Gouraud: which triangles some pixel shows (set after each strip
+    // is rasterized), and the triangles, vertices or corners worth lighting
+    std::vector<uint8_t> seen, seen_vertex;
+    std::vector<uint32_t> to_light;
     // lights as arrays
     std::vector<float> light_data;
     std::vector<RowScratch> scratch;
@@ -100,10 +104,14 @@ struct FrameJob {
 // The stages, one file each.
 void transform_vertices(FrameJob& job);                   // transform.cpp
 void clip_and_bin(FrameJob& job);                         // bin.cpp
-void rasterize_strip(FrameJob& job, int y0, int y1);      // zbuffer.cpp
+// zbuffer.cpp; with mark_seen, also sets ctx.seen[t] for every triangle t
+// that the strip's pixels end up showing (flat and Gouraud light only those).
+void rasterize_strip(FrameJob& job, int y0, int y1, bool mark_seen);
 using RowShader = void (*)(FrameJob&, RowScratch&, int, uint64_t&, uint64_t&);
 RowShader select_row_shader(const EffectPlan& plan);      // shade_rows.cpp
-void light_faces(FrameJob& job);                          // shade_rows.cpp (flat pre-pass)
-void light_vertices(FrameJob& job);                       // shade_rows.cpp (Gouraud pre-pass)
+// The flat and Gouraud lighting passes (shade_rows.cpp), run between
+// rasterizing and shading: they light only what ctx.seen marks.
+void light_faces(FrameJob& job);
+void light_vertices(FrameJob& job);
 
 }  // namespace shadelab

@@ -128,11 +128,6 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
         st.triangles_outside += ctx.bin_outside[t];
     }
 
-    t0 = Clock::now();
-    if (plan.shading == Shading::flat) light_faces(job);
-    if (plan.shading == Shading::gouraud) light_vertices(job);
-    const double pre_shade = ms_since(t0);
-
     // Strips in any order on any thread: each is independent.
     const int strips = (H + strip_rows - 1) / strip_rows;
     std::atomic<int> next{0};
@@ -143,24 +138,56 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     raster_ms.assign(threads, 0.0), shade_ms.assign(threads, 0.0);
     covered.assign(threads, 0), nonfinite.assign(threads, 0);
     const RowShader shade = select_row_shader(plan);
-    run_workers(ctx, threads, [&](int t) {
-        for (int strip = next++; strip < strips; strip = next++) {
-            const int y0 = strip * strip_rows, y1 = std::min(H, y0 + strip_rows);
-            const auto r0 = Clock::now();
-            rasterize_strip(job, y0, y1);
-            const auto r1 = Clock::now();
-            for (int y = y0; y < y1; ++y) shade(job, ctx.scratch[t], y, covered[t], nonfinite[t]);
-            raster_ms[t] += std::chrono::duration<double, std::milli>(r1 - r0).count();
-            shade_ms[t] += ms_since(r1);
-        }
-    });
+    // Runs raster(strip rows) and/or shade rows for every strip on the pool.
+    const auto over_strips = [&](bool raster, bool shade_rows, bool mark_seen) {
+        next = 0;
+        run_workers(ctx, threads, [&](int t) {
+            for (int strip = next++; strip < strips; strip = next++) {
+                const int y0 = strip * strip_rows, y1 = std::min(H, y0 + strip_rows);
+                const auto r0 = Clock::now();
+                if (raster) rasterize_strip(job, y0, y1, mark_seen);
+                const auto r1 = Clock::now();
+                if (shade_rows)
+                    for (int y = y0; y < y1; ++y) shade(job, ctx.scratch[t], y, covered[t], nonfinite[t]);
+                raster_ms[t] += std::chrono::duration<double, std::milli>(r1 - r0).count();
+                shade_ms[t] += ms_since(r1);
+            }
+        });
+    };
+    // Flat and Gouraud light per triangle / per vertex. On a small mesh they
+    // light everything up front (cheaper than finding what shows); on a
+    // large one they rasterize first, mark the triangles some pixel shows,
+    // and light only those. Phong shades each strip right after rasterizing
+    // it, while its part of the visibility buffer is still in cache.
+    const size_t light_items =
+        plan.shading == Shading::flat ? scene.mesh.triangles.size() : scene.mesh.positions.size();
+    const bool light_first = plan.shading != Shading::phong && light_items < min_parallel_items;
+    const bool light_seen = plan.shading != Shading::phong && !light_first;
+    // light_first: every triangle counts as seen.
+    ctx.seen.assign(plan.shading == Shading::phong ? 0 : scene.mesh.triangles.size(), light_first ? 1 : 0);
+    double light_pass = 0;
+    const auto light = [&] {
+        t0 = Clock::now();
+        if (plan.shading == Shading::flat) light_faces(job);
+        else light_vertices(job);
+        light_pass = ms_since(t0);
+        st.points_lit = ctx.to_light.size();
+    };
+    if (light_first) light();
+    if (light_seen) {
+        over_strips(true, false, true);
+        light();
+        over_strips(false, true, false);
+    } else {
+        over_strips(true, true, false);
+    }
     for (int t = 0; t < threads; ++t) {
         st.times.rasterize += raster_ms[t] / threads;
         st.times.shade += shade_ms[t] / threads;
         st.pixels_covered += covered[t];
         st.nonfinite_pixels += nonfinite[t];
     }
-    st.times.shade += pre_shade;
+    st.times.shade += light_pass;
     st.times.frame = ms_since(t_frame);
     return image;
 }

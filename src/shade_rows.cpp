@@ -34,10 +34,16 @@ ShadePoints points_view(float* const* a) {
 // Lights `count` points produced by put(k, arrays) in batches, and hands
 // each result colour (clamped to [0,1] when `clamp`) to store(k, colour).
 
+// Points are lit in batches that start at multiples of light_batch_size,
+// whatever the number of workers: a point then always sits at the same
+// place in its batch (the vectorised body or the scalar tail of the
+// kernel's loops), so its colour does not depend on the thread count.
+constexpr size_t light_batch_size = 1024;  // <= RowScratch capacity
+
 template <class Put, class Store>
 void light_batch(ShadeKernel kernel, const LightArrays& lights, RowScratch& sc, bool clamp,
                  size_t begin, size_t end, Put&& put, Store&& store) {
-    const int batch = static_cast<int>(sc.xs.size());
+    const int batch = static_cast<int>(light_batch_size);
     float* a[SLOTS];
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
     for (size_t base = begin; base < end; base += batch) {
@@ -248,11 +254,15 @@ template <class Put, class Store>
 void light_points(FrameJob& job, size_t count, bool clamp, Put&& put, Store&& store) {
     RenderContext& c = job.ctx;
     const int workers = count < min_parallel_items ? 1 : job.threads;
+    const size_t batches = (count + light_batch_size - 1) / light_batch_size;
     for (int pass = 0; pass < (job.plan.two_sided ? 2 : 1); ++pass) {
         const float sign = pass == 0 ? 1.0f : -1.0f;
         run_workers(c, workers, [&](int t) {
+            // Whole batches per worker (see light_batch_size).
+            const size_t begin = batches * t / workers * light_batch_size;
+            const size_t end = std::min(count, batches * (t + 1) / workers * light_batch_size);
             light_batch(
-                job.kernel, job.lights, c.scratch[t], clamp, count * t / workers, count * (t + 1) / workers,
+                job.kernel, job.lights, c.scratch[t], clamp, begin, end,
                 [&](size_t i, float* const* a, int k) { put(i, a, k, sign); },
                 [&](size_t i, glm::vec3 col) { store(pass, i, col); });
         });
@@ -268,22 +278,28 @@ void light_faces(FrameJob& job) {
     c.face_front.resize(nt);
     c.face_front_rgb.resize(nt);
     if (job.plan.two_sided) c.face_back.resize(nt), c.face_back_rgb.resize(nt);
+    // Only triangles that show somewhere are lit (in index order).
+    c.to_light.clear();
+    for (uint32_t t = 0; t < nt; ++t)
+        if (c.seen[t]) c.to_light.push_back(t);
     const bool srgb = job.plan.srgb;
     light_points(
-        job, nt, false,
+        job, c.to_light.size(), false,
         [&](size_t i, float* const* a, int k, float sign) {
-            const glm::uvec3 tri = mesh.triangles[i];
+            const uint32_t t = c.to_light[i];
+            const glm::uvec3 tri = mesh.triangles[t];
             const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
             const glm::vec3 centroid = (p0 + p1 + p2) / 3.0f;
             const glm::vec3 n = sign * unit_face_normal(p0, p1, p2);
             a[PX][k] = centroid.x, a[PY][k] = centroid.y, a[PZ][k] = centroid.z;
             a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
-            put_material(a, k, c.materials[mesh.material_of[i]]);
+            put_material(a, k, c.materials[mesh.material_of[t]]);
         },
         [&](int pass, size_t i, glm::vec3 col) {
-            (pass == 0 ? c.face_front : c.face_back)[i] = col;
+            const uint32_t t = c.to_light[i];
+            (pass == 0 ? c.face_front : c.face_back)[t] = col;
             // Encoded once per triangle: the flat row loop only copies bytes.
-            (pass == 0 ? c.face_front_rgb : c.face_back_rgb)[i] =
+            (pass == 0 ? c.face_front_rgb : c.face_back_rgb)[t] =
                 uint32_t{encode_channel(col.r, srgb)} | uint32_t{encode_channel(col.g, srgb)} << 8 |
                 uint32_t{encode_channel(col.b, srgb)} << 16 | uint32_t{!std::isfinite(col.r + col.g + col.b)} << 31;
         });
@@ -306,17 +322,31 @@ void light_vertices(FrameJob& job) {
     const size_t count = c.gouraud_per_corner ? 3 * nt : nv;
     c.vertex_front.resize(count);
     if (job.plan.two_sided) c.vertex_back.resize(count);
+    // Only the vertices (or corners) of triangles that show are lit.
+    c.to_light.clear();
+    if (c.gouraud_per_corner) {
+        for (uint32_t t = 0; t < nt; ++t)
+            if (c.seen[t]) c.to_light.insert(c.to_light.end(), {3 * t, 3 * t + 1, 3 * t + 2});
+    } else {
+        c.seen_vertex.assign(nv, 0);
+        for (uint32_t t = 0; t < nt; ++t)
+            if (c.seen[t])
+                for (int k = 0; k < 3; ++k) c.seen_vertex[mesh.triangles[t][k]] = 1;
+        for (uint32_t v = 0; v < nv; ++v)
+            if (c.seen_vertex[v]) c.to_light.push_back(v);
+    }
     light_points(
-        job, count, true,
+        job, c.to_light.size(), true,
         [&](size_t i, float* const* a, int k, float sign) {
-            const uint32_t v = c.gouraud_per_corner ? mesh.triangles[i / 3][i % 3] : static_cast<uint32_t>(i);
-            const uint32_t m = c.gouraud_per_corner ? mesh.material_of[i / 3] : c.vertex_material[v];
+            const uint32_t item = c.to_light[i];
+            const uint32_t v = c.gouraud_per_corner ? mesh.triangles[item / 3][item % 3] : item;
+            const uint32_t m = c.gouraud_per_corner ? mesh.material_of[item / 3] : c.vertex_material[v];
             const glm::vec3 p = mesh.positions[v], n = sign * mesh.normals[v];
             a[PX][k] = p.x, a[PY][k] = p.y, a[PZ][k] = p.z;
             a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
             put_material(a, k, c.materials[m == no_triangle ? 0 : m]);
         },
-        [&](int pass, size_t i, glm::vec3 col) { (pass == 0 ? c.vertex_front : c.vertex_back)[i] = col; });
+        [&](int pass, size_t i, glm::vec3 col) { (pass == 0 ? c.vertex_front : c.vertex_back)[c.to_light[i]] = col; });
 }
 
 

@@ -6,12 +6,34 @@
 // is strictly greater: the same order as GL_LESS on window z, and the
 // first triangle in input order wins a tie, whatever the thread count.
 #include <algorithm>
+#include <atomic>
 
 #include "frame.hpp"
 
 namespace shadelab {
 
-void rasterize_strip(FrameJob& job, int y0, int y1) {
+namespace {
+
+// Marks every triangle that a pixel of rows [y0, y1) ends up showing. Other
+// strips may mark the same triangle: relaxed atomics, order irrelevant; a
+// load first (and skipping repeats of the previous id) so that a triangle
+// seen by both cores is not written over and over (its cache line would
+// bounce between them).
+void mark_seen(RenderContext& c, int W, int y0, int y1) {
+    const uint32_t* vid = c.vis_id.data() + static_cast<size_t>(y0) * W;
+    const size_t n = static_cast<size_t>(y1 - y0) * W;
+    uint8_t* seen = c.seen.data();
+    uint32_t last = no_triangle;
+    for (size_t i = 0; i < n; ++i) {
+        const uint32_t tag = vid[i];
+        if (tag == last || tag == no_triangle) continue;
+        last = tag;
+        std::atomic_ref<uint8_t> mark(seen[tag & ~back_bit]);
+        if (!mark.load(std::memory_order_relaxed)) mark.store(1, std::memory_order_relaxed);
+    }
+}
+
+void rasterize(FrameJob& job, int y0, int y1) {
     RenderContext& c = job.ctx;
     const int W = job.W;
     const size_t first = static_cast<size_t>(y0) * W, count = static_cast<size_t>(y1 - y0) * W;
@@ -61,5 +83,11 @@ void rasterize_strip(FrameJob& job, int y0, int y1) {
     }
 }
 
+}  // namespace
+
+void rasterize_strip(FrameJob& job, int y0, int y1, bool mark) {
+    rasterize(job, y0, y1);
+    if (mark) mark_seen(job.ctx, job.W, y0, y1);
+}
 
 }  // namespace shadelab

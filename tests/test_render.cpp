@@ -253,6 +253,49 @@ TEST(Determinism, SameBytesForAnyThreadCount) {
     }
 }
 
+TEST(Determinism, LightingPassesSplitAcrossThreadsGiveTheSameBytes) {
+    // Enough triangles and vertices that the flat and Gouraud lighting
+    // passes really run on several workers (they stay on one below 16384).
+    for (Shading mode : {Shading::flat, Shading::gouraud})
+        for (bool two_sided : {false, true}) {
+            Scene s = base_scene(160, 120);
+            s.mesh = make_uv_sphere(220, 110);
+            s.settings.shading = mode;
+            s.settings.two_sided = two_sided;
+            s.settings.ambient = glm::vec3(0.1f);
+            s.settings.point_lights = {{{3, 3, 3}, {14, 13, 12}}, {{-4, 1, 2}, {3, 4, 6}}};
+            s.settings.threads = 1;
+            ASSERT_GT(s.mesh.triangles.size(), 40000u);
+            const Image one = render(s);
+            for (int threads : {2, 3, 5}) {
+                s.settings.threads = threads;
+                EXPECT_EQ(one.rgb, render(s).rgb) << label(mode) << " threads " << threads;
+            }
+        }
+}
+
+TEST(Plan, FlatAndGouraudLightOnlyWhatShows) {
+    // A large sphere (above the light-everything-first threshold) with a
+    // second one hidden behind it: the hidden one is never lit, the front
+    // one only on its visible side, and the image equals the one without it.
+    for (Shading mode : {Shading::flat, Shading::gouraud}) {
+        Scene s = base_scene(96, 96);
+        s.mesh = make_uv_sphere(200, 100);
+        s.settings.shading = mode;
+        s.settings.point_lights = {{{2, 2, 3}, glm::vec3(10.0f)}};
+        RenderStats alone_stats, both_stats;
+        const Image alone = render(s, &alone_stats);
+        const size_t items = mode == Shading::flat ? s.mesh.triangles.size() : s.mesh.positions.size();
+        EXPECT_GT(alone_stats.points_lit, 0u);
+        EXPECT_LT(alone_stats.points_lit, items * 6 / 10) << label(mode);  // about half the sphere shows
+        Mesh hidden = make_uv_sphere(200, 100);
+        for (auto& p : hidden.positions) p = p * 0.5f + glm::vec3(0, 0, -3);  // behind the first
+        append_mesh(s.mesh, hidden);
+        EXPECT_EQ(alone.rgb, render(s, &both_stats).rgb) << label(mode);
+        EXPECT_EQ(both_stats.points_lit, alone_stats.points_lit) << label(mode);
+    }
+}
+
 TEST(Plan, SimulatesOnlyWhatTheSceneCallsFor) {
     Scene s = base_scene();
     add_quad(s.mesh, -1, -1, 1, 1, 0.0f, plain(glm::vec3(0.5f)));  // Ks = 0, Ka = 0

@@ -48,6 +48,7 @@ struct RenderStats {
     uint64_t triangles_clipped = 0;  // cut by a clip plane
     uint64_t triangles_outside = 0;  // wholly outside the view volume
     uint64_t pixels_covered = 0;     // pixels with a surface after the z-buffer
+    uint64_t points_lit = 0;         // flat: triangles lit, Gouraud: vertices (or corners) lit
     uint64_t nonfinite_pixels = 0;   // NaN/Inf caught before encoding (must be 0)
 };
 

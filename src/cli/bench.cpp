@@ -135,11 +135,15 @@ int run_bench(const Options& opt) {
     if (have_bunny) rows.push_back({"bunny 69k", bun, 1920, 1080, P, 2, false, 0});
     if (!quick) {
         const std::vector<std::pair<std::string, std::function<Mesh()>>> models = {
-            {"sphere 2k", sphere(2000)}, {"sphere 50k", sphere(50000)}, {"sphere 500k", sphere(500000)}};
+            {"sphere 2k", sphere(2000)},
+            {"sphere 50k", sphere(50000)},
+            {"sphere 500k", sphere(500000)},
+            {"sphere 2M", sphere(2000000)}};
         for (const auto& [name, make] : models)
             for (const auto& [w, h] : {std::pair{640, 480}, std::pair{1920, 1080}})
                 for (Shading s : {F, G, P})
-                    for (int lights : {2, 8}) rows.push_back({name, make, w, h, s, lights, false, 0});
+                    for (int lights : {2, 8})
+                        for (bool cull : {false, true}) rows.push_back({name, make, w, h, s, lights, cull, 0});
         if (have_bunny)
             for (const auto& [w, h] : {std::pair{640, 480}, std::pair{1920, 1080}})
                 for (Shading s : {F, G, P})

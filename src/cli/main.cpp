@@ -337,6 +337,10 @@ int run(const Options& opt) {
                     static_cast<unsigned long long>(stats.triangles_clipped),
                     static_cast<unsigned long long>(stats.triangles_outside),
                     static_cast<unsigned long long>(stats.pixels_covered));
+        if (plan.shading != Shading::phong)
+            std::printf("lit: %llu %s (only those some pixel shows, on a large mesh)\n",
+                        static_cast<unsigned long long>(stats.points_lit),
+                        plan.shading == Shading::flat ? "triangles" : "vertices");
         print_times(stats.times);
     }
     if (!opt.quiet) std::printf("wrote %s (%dx%d, %.2f ms per frame)\n", output.c_str(), image->width, image->height,
