@@ -43,7 +43,10 @@ struct RowScratch {
     std::vector<float> soa;  // all arrays of ShadePoints and the outputs, one block
     float* arr(int k) { return soa.data() + static_cast<size_t>(k) * xs.size(); }
 };
-enum SoaSlot { PX, PY, PZ, NX, NY, NZ, KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, KSB, NS, OR, OG, OB, B1, B2, SLOTS };
+// Slots of RowScratch: the ShadePoints arrays, the kernel's outputs, the
+// barycentrics, and the whole row (background included) before encoding.
+enum SoaSlot { PX, PY, PZ, NX, NY, NZ, KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, KSB, NS, OR, OG, OB, B1, B2,
+               ROW_R, ROW_G, ROW_B, SLOTS };
 
 struct RenderContext {
     // per vertex

@@ -38,18 +38,20 @@ float srgb_from_linear(float x) {
     return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
 }
 
-const float* srgb_thresholds() {
-    static const auto table = [] {
-        std::array<float, 255> t{};
-        for (int k = 0; k < 255; ++k) {
-            // Inverse sRGB curve (IEC 61966-2-1) of (k + 0.5) / 255.
-            const double e = (k + 0.5) / 255.0;
-            t[k] = static_cast<float>(e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4));
-        }
-        return t;
-    }();
-    return table.data();
+namespace {
+std::array<float, 255> make_srgb_thresholds() {
+    std::array<float, 255> t{};
+    for (int k = 0; k < 255; ++k) {
+        // Inverse sRGB curve (IEC 61966-2-1) of (k + 0.5) / 255.
+        const double e = (k + 0.5) / 255.0;
+        t[k] = static_cast<float>(e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4));
+    }
+    return t;
 }
+}  // namespace
+
+// Filled before main (no encoding happens during static initialisation).
+const std::array<float, 255> srgb_thresholds = make_srgb_thresholds();
 
 uint8_t encode_channel(float linear, bool srgb) {
     return srgb ? encode_8bit<true>(linear) : encode_8bit<false>(linear);

@@ -96,16 +96,69 @@ inline void fill_run(float* __restrict dst, int k0, int k1, float value) {
     for (int k = k0; k < k1; ++k) dst[k] = value;
 }
 
-// Perspective-correct barycentrics at the covered pixels xs[0..n):
-// b = (q*b) / q, from the planes the rasterizer interpolated.
-inline void perspective_barycentrics(const int* __restrict xs, int n, const float* __restrict vq,
+// The span over the background: covered pixels take their colour, the
+// gaps between them the background.
+inline void compose_span(const uint32_t* __restrict ids, int n, const float* __restrict r, const float* __restrict g,
+                         const float* __restrict b, glm::vec3 bg, float* __restrict row_r, float* __restrict row_g,
+                         float* __restrict row_b) {
+    for (int k = 0; k < n; ++k) {
+        const bool hit = ids[k] != no_triangle;
+        row_r[k] = hit ? r[k] : bg.r;
+        row_g[k] = hit ? g[k] : bg.g;
+        row_b[k] = hit ? b[k] : bg.b;
+    }
+}
+
+// How many pixels of the span are covered, and how many of those are not finite.
+struct SpanCounts {
+    uint64_t covered, nonfinite;
+};
+inline SpanCounts count_span(const uint32_t* __restrict ids, int n, const float* __restrict r,
+                             const float* __restrict g, const float* __restrict b) {
+    int hits = 0, bad = 0;
+    for (int k = 0; k < n; ++k) {
+        const int hit = ids[k] != no_triangle;
+        hits += hit;
+        bad += hit * static_cast<int>(!std::isfinite(r[k] + g[k] + b[k]));
+    }
+    return {static_cast<uint64_t>(hits), static_cast<uint64_t>(bad)};
+}
+
+// A whole row to 8-bit RGB (encode.hpp), interleaved as the PNG wants it.
+// Not inlined: on its own g++ vectorises it (the sRGB search included),
+// inlined into shade_row it does not.
+template <bool Srgb>
+[[gnu::noinline]] void encode_row(const float* __restrict r, const float* __restrict g, const float* __restrict b, int W,
+                       uint8_t* __restrict out) {
+    for (int x = 0; x < W; ++x) {
+        out[3 * x] = encode_8bit<Srgb>(r[x]);
+        out[3 * x + 1] = encode_8bit<Srgb>(g[x]);
+        out[3 * x + 2] = encode_8bit<Srgb>(b[x]);
+    }
+}
+
+// Perspective-correct barycentrics over a span: b = (q*b) / q from the
+// planes the rasterizer interpolated; 0 where no triangle was drawn (q = 0
+// there, and the numerators are stale).
+inline void perspective_barycentrics(const uint32_t* __restrict ids, int n, const float* __restrict vq,
                                      const float* __restrict vu, const float* __restrict vv, float* __restrict b1,
                                      float* __restrict b2) {
     for (int k = 0; k < n; ++k) {
-        const int x = xs[k];
-        const float inv_q = 1.0f / vq[x];
-        b1[k] = vu[x] * inv_q;
-        b2[k] = vv[x] * inv_q;
+        const bool hit = ids[k] != no_triangle;
+        const float inv_q = 1.0f / std::max(vq[k], 1e-30f);
+        b1[k] = hit ? vu[k] * inv_q : 0.0f;
+        b2[k] = hit ? vv[k] * inv_q : 0.0f;
+    }
+}
+
+// Zero inputs for a gap of the span (no triangle there): finite, and masked
+// out when the span is laid over the background.
+template <Shading S>
+inline void clear_run(float* const* a, int k0, int k1) {
+    if constexpr (S == Shading::gouraud) {
+        for (int slot : {OR, OG, OB}) fill_run(a[slot], k0, k1, 0.0f);
+    } else {
+        for (int slot = PX; slot <= NS; ++slot) fill_run(a[slot], k0, k1, 0.0f);
     }
 }
 
@@ -149,15 +202,25 @@ void flat_row(FrameJob& job, int y, uint64_t& covered, uint64_t& nonfinite) {
     const uint32_t* front = c.face_front_rgb.data();
     const uint32_t* back = TwoSided ? c.face_back_rgb.data() : front;
     uint64_t n = 0, bad = 0;
-    for (int x = 0; x < W; ++x) {
-        const uint32_t tag = vid[x];
+    // Runs of one triangle (or of background) get one colour: each pixel is
+    // then one 4-byte store whose 4th byte the next pixel overwrites; the
+    // row's last pixel is written byte by byte so nothing spills past it.
+    for (int x0 = 0; x0 < W;) {
+        const uint32_t tag = vid[x0];
+        int x1 = x0 + 1;
+        while (x1 < W && vid[x1] == tag) ++x1;
         const bool hit = tag != no_triangle;
         const uint32_t t = tag & ~back_bit;
         const uint32_t v = !hit ? bg : ((tag & back_bit) ? back[t] : front[t]);
-        out[3 * x] = static_cast<uint8_t>(v), out[3 * x + 1] = static_cast<uint8_t>(v >> 8),
-                out[3 * x + 2] = static_cast<uint8_t>(v >> 16);
-        n += hit;
-        bad += v >> 31;
+        const int wide_end = x1 < W ? x1 : W - 1;
+        for (int x = x0; x < wide_end; ++x) std::memcpy(out + 3 * x, &v, 4);
+        if (x1 == W) {
+            uint8_t* last = out + 3 * (W - 1);
+            last[0] = static_cast<uint8_t>(v), last[1] = static_cast<uint8_t>(v >> 8), last[2] = static_cast<uint8_t>(v >> 16);
+        }
+        n += hit ? static_cast<uint64_t>(x1 - x0) : 0;
+        bad += hit && (v >> 31) ? static_cast<uint64_t>(x1 - x0) : 0;
+        x0 = x1;
     }
     covered += n;
     nonfinite += bad;
@@ -173,56 +236,56 @@ void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t
     const int W = job.W;
     const size_t row = static_cast<size_t>(y) * W;
     const uint32_t* vid = c.vis_id.data() + row;
-    int* __restrict xs = sc.xs.data();
-    // The covered pixels of the row, compacted into one span.
-    int n = 0;
-    for (int x = 0; x < W; ++x) {
-        xs[n] = x;
-        n += vid[x] != no_triangle;
-    }
+    // The span: from the first to the last covered pixel of the row. Gaps
+    // inside it are shaded too, from zero inputs, and masked out at the end:
+    // that costs less than packing the covered pixels together, and every
+    // array below is then read and written contiguously.
+    int x0 = 0, x1 = W;
+    while (x0 < W && vid[x0] == no_triangle) ++x0;
+    while (x1 > x0 && vid[x1 - 1] == no_triangle) --x1;
+    const int n = x1 - x0;
+    const uint32_t* ids = vid + x0;
     float* a[SLOTS];
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
     if constexpr (S == Shading::flat) {
         for (int k = 0; k < n; ++k) {
-            const uint32_t tag = vid[xs[k]];
+            const uint32_t tag = ids[k];
             const uint32_t t = tag & ~back_bit;
-            const glm::vec3 col = TwoSided && (tag & back_bit) ? c.face_back[t] : c.face_front[t];
+            const glm::vec3 col = tag == no_triangle                     ? glm::vec3(0.0f)
+                                  : TwoSided && (tag & back_bit) ? c.face_back[t]
+                                                                  : c.face_front[t];
             a[OR][k] = col.r, a[OG][k] = col.g, a[OB][k] = col.b;
         }
     } else {
-        const float* vq = c.vis_q.data() + row;
-        const float* vu = c.vis_u.data() + row;
-        const float* vv = c.vis_v.data() + row;
-        perspective_barycentrics(xs, n, vq, vu, vv, a[B1], a[B2]);
-        // Runs of pixels showing the same triangle (and side).
+        perspective_barycentrics(ids, n, c.vis_q.data() + row + x0, c.vis_u.data() + row + x0,
+                                 c.vis_v.data() + row + x0, a[B1], a[B2]);
+        // Runs of pixels showing the same triangle (and side), or none.
         for (int k0 = 0; k0 < n;) {
-            const uint32_t tag = vid[xs[k0]];
+            const uint32_t tag = ids[k0];
             int k1 = k0 + 1;
-            while (k1 < n && vid[xs[k1]] == tag) ++k1;
+            while (k1 < n && ids[k1] == tag) ++k1;
             const uint32_t t = tag & ~back_bit;
-            if (TwoSided && (tag & back_bit)) interpolate_run<S, true>(c, mesh, t, k0, k1, a);
+            if (tag == no_triangle) clear_run<S>(a, k0, k1);
+            else if (TwoSided && (tag & back_bit)) interpolate_run<S, true>(c, mesh, t, k0, k1, a);
             else interpolate_run<S, false>(c, mesh, t, k0, k1, a);
             k0 = k1;
         }
         if constexpr (S == Shading::phong) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
     }
-    covered += n;
-    // Encode: background everywhere, then the covered pixels.
-    uint8_t* out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
-    for (int x = 0; x < W; ++x) std::memcpy(out + 3 * x, job.background, 3);
-    const float *__restrict r = a[OR], *__restrict g = a[OG], *__restrict b = a[OB];
-    uint64_t bad = 0;
-    for (int k = 0; k < n; ++k) bad += !std::isfinite(r[k] + g[k] + b[k]);
+    // Count the covered pixels and those not finite (the invariant: must
+    // stay 0), lay the span over the background, encode the row.
+    const auto [hits, bad] = count_span(ids, n, a[OR], a[OG], a[OB]);
+    covered += hits;
     nonfinite += bad;
-    for (int k = 0; k < n; ++k) {
-        uint8_t* px = out + 3 * xs[k];
-        px[0] = encode_8bit<Srgb>(r[k]), px[1] = encode_8bit<Srgb>(g[k]), px[2] = encode_8bit<Srgb>(b[k]);
-    }
+    const glm::vec3 bg = job.scene.settings.background;
+    float *row_r = a[ROW_R], *row_g = a[ROW_G], *row_b = a[ROW_B];
+    fill_run(row_r, 0, x0, bg.r), fill_run(row_g, 0, x0, bg.g), fill_run(row_b, 0, x0, bg.b);
+    fill_run(row_r, x1, W, bg.r), fill_run(row_g, x1, W, bg.g), fill_run(row_b, x1, W, bg.b);
+    compose_span(ids, n, a[OR], a[OG], a[OB], bg, row_r + x0, row_g + x0, row_b + x0);
+    encode_row<Srgb>(row_r, row_g, row_b, W, job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3);
     if (job.linear) {
         glm::vec3* lin = job.linear->data() + static_cast<size_t>(job.H - 1 - y) * W;
-        const glm::vec3 bg = job.scene.settings.background;
-        for (int x = 0; x < W; ++x) lin[x] = bg;
-        for (int k = 0; k < n; ++k) lin[xs[k]] = glm::vec3(r[k], g[k], b[k]);
+        for (int x = 0; x < W; ++x) lin[x] = glm::vec3(row_r[x], row_g[x], row_b[x]);
     }
 }
 

@@ -33,6 +33,9 @@ void mark_seen(RenderContext& c, int W, int y0, int y1) {
     }
 }
 
+// Barycentrics: whether the shading mode needs the perspective numerators
+// (flat shading reads only the triangle id).
+template <bool Barycentrics>
 void rasterize(FrameJob& job, int y0, int y1) {
     RenderContext& c = job.ctx;
     const int W = job.W;
@@ -73,8 +76,10 @@ void rasterize(FrameJob& job, int y0, int y1) {
                     const float q = qr + s.qx * dx;
                     if (q > vq[row + x]) {
                         vq[row + x] = q;
-                        vu[row + x] = ur + s.ux * dx;
-                        vv[row + x] = vr + s.vx * dx;
+                        if constexpr (Barycentrics) {
+                            vu[row + x] = ur + s.ux * dx;
+                            vv[row + x] = vr + s.vx * dx;
+                        }
                         vid[row + x] = tag;
                     }
                 }
@@ -86,7 +91,8 @@ void rasterize(FrameJob& job, int y0, int y1) {
 }  // namespace
 
 void rasterize_strip(FrameJob& job, int y0, int y1, bool mark) {
-    rasterize(job, y0, y1);
+    if (job.plan.shading == Shading::flat) rasterize<false>(job, y0, y1);
+    else rasterize<true>(job, y0, y1);
     if (mark) mark_seen(job.ctx, job.W, y0, y1);
 }
 
