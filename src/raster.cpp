@@ -10,6 +10,10 @@ namespace shadelab {
 
 namespace {
 
+// Triangles whose bounds are narrower than this many pixels are scanned
+// pixel by pixel in row_span instead of solving for the span's ends.
+constexpr int narrow_width = 8;
+
 // Exact integer floor(n / d) and ceil(n / d) for d > 0 (C++ division
 // truncates toward zero, which is wrong for negative n).
 inline int64_t floor_div(int64_t n, int64_t d) {
@@ -101,7 +105,8 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
         out.e_a[i] = ea * subpixel_one;
         out.e_b[i] = eb * subpixel_one;
         out.e_c[i] = ec + half * (ea + eb) - bias;
-        out.e_inv[i] = ea != 0 ? 1.0 / static_cast<double>(ea > 0 ? out.e_a[i] : -out.e_a[i]) : 0.0;
+        // row_span's first guess; a narrow triangle is scanned instead.
+        out.e_inv[i] = ea != 0 && xmax - xmin >= narrow_width ? 1.0 / static_cast<double>(ea > 0 ? out.e_a[i] : -out.e_a[i]) : 0.0;
         // Barycentric coordinate of corner i as an affine function of the
         // pixel indices: lambda_i = E_i / (2 * area) (edge-function form).
         const int64_t e_ref = ea * px_ref + eb * py_ref + ec;  // exact, |E| < 2^60
@@ -133,6 +138,20 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
 }
 
 void row_span(const TriangleSetup& t, int y, int& x0, int& x1) {
+    if (t.xmax - t.xmin < narrow_width) {
+        // Narrow (most triangles of a dense mesh): test each candidate
+        // pixel against the three edges. Coverage of a row is contiguous.
+        const int64_t k0 = t.e_b[0] * y + t.e_c[0], k1 = t.e_b[1] * y + t.e_c[1], k2 = t.e_b[2] * y + t.e_c[2];
+        int first = t.xmax + 1, last = t.xmax;
+        for (int x = t.xmin; x <= t.xmax; ++x) {
+            const bool in = t.e_a[0] * x + k0 >= 0 && t.e_a[1] * x + k1 >= 0 && t.e_a[2] * x + k2 >= 0;
+            if (in && first > t.xmax) first = x;
+            if (in) last = x;
+        }
+        x0 = first;
+        x1 = first > t.xmax ? first : last + 1;
+        return;
+    }
     // Pixel x of this row is inside edge i iff A*x + K >= 0, K = B*y + C.
     // A > 0 (left edge) bounds x from below, A < 0 (right edge) from above,
     // A == 0 (horizontal) lets the whole row in or out. The bound is
