@@ -2,6 +2,7 @@
 // culling, determinism, the effect plan, transforms and output encoding.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "shadelab/geometry.hpp"
@@ -294,6 +295,43 @@ TEST(Plan, FlatAndGouraudLightOnlyWhatShows) {
         EXPECT_EQ(alone.rgb, render(s, &both_stats).rgb) << label(mode);
         EXPECT_EQ(both_stats.points_lit, alone_stats.points_lit) << label(mode);
     }
+}
+
+TEST(Rows, GapsBetweenSurfacesStayBackgroundAndPixelsDoNotDependOnTheirNeighbours) {
+    // A row is shaded from its first to its last covered pixel, gaps
+    // included, and the gaps masked: two separate quads rendered together
+    // must give each quad's own pixels and the background in between.
+    for (Shading mode : {Shading::flat, Shading::gouraud, Shading::phong})
+        for (bool srgb : {false, true}) {
+            auto scene = [&](bool left, bool right) {
+                Scene s = base_scene(120, 60);
+                s.settings.shading = mode;
+                s.settings.srgb = srgb;
+                s.settings.background = {0.2f, 0.3f, 0.4f};
+                s.settings.ambient = glm::vec3(0.1f);
+                s.settings.point_lights = {{{0, 0.5f, 1.5f}, glm::vec3(3.0f)}};
+                const Material m = plain(glm::vec3(0.6f), glm::vec3(0.5f), 20, glm::vec3(0.3f));
+                if (left) add_quad(s.mesh, -1.6f, -0.5f, -0.6f, 0.5f, 0.0f, m);
+                if (right) add_quad(s.mesh, 0.6f, -0.5f, 1.6f, 0.5f, 0.0f, m);
+                return s;
+            };
+            const Image both = render(scene(true, true)), left = render(scene(true, false)),
+                        right = render(scene(false, true));
+            uint8_t bg[3];
+            for (int c = 0; c < 3; ++c) bg[c] = encode_channel(glm::vec3(0.2f, 0.3f, 0.4f)[c], srgb);
+            int from_left = 0, from_right = 0, gap = 0;
+            for (int y = 0; y < 60; ++y)
+                for (int x = 0; x < 120; ++x) {
+                    const uint8_t *p = both.at(x, y), *l = left.at(x, y), *r = right.at(x, y);
+                    const bool in_left = !std::equal(l, l + 3, bg), in_right = !std::equal(r, r + 3, bg);
+                    const uint8_t* want = in_left ? l : (in_right ? r : bg);
+                    ASSERT_TRUE(std::equal(p, p + 3, want)) << label(mode) << " srgb " << srgb << " at " << x << "," << y;
+                    from_left += in_left, from_right += in_right, gap += !in_left && !in_right;
+                }
+            EXPECT_GT(from_left, 500);
+            EXPECT_GT(from_right, 500);
+            EXPECT_GT(gap, 1000);
+        }
 }
 
 TEST(Plan, SimulatesOnlyWhatTheSceneCallsFor) {
