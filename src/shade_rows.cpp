@@ -74,24 +74,6 @@ inline void lerp_run(const float* __restrict b1s, const float* __restrict b2s, i
     }
 }
 
-// Renormalises interpolated normals in place. Returns how many had
-// cancelled (zero length): those are left as zero vectors for the caller
-// to replace with the face normal, which is rarely needed and so computed
-// only then.
-inline int normalize_run(float* __restrict x, float* __restrict y, float* __restrict z, int k0, int k1) {
-    int cancelled = 0;
-    for (int k = k0; k < k1; ++k) {
-        const float len2 = x[k] * x[k] + y[k] * y[k] + z[k] * z[k];
-        const float usable = static_cast<float>(len2 > tiny_length2);  // 1 or 0
-        const float inv = inverse_length(len2) * usable;
-        x[k] *= inv;
-        y[k] *= inv;
-        z[k] *= inv;
-        cancelled += static_cast<int>(1.0f - usable);
-    }
-    return cancelled;
-}
-
 inline void fill_run(float* __restrict dst, int k0, int k1, float value) {
     for (int k = k0; k < k1; ++k) dst[k] = value;
 }
@@ -151,6 +133,40 @@ inline void perspective_barycentrics(const uint32_t* __restrict ids, int n, cons
     }
 }
 
+// Phong's inputs over one run of one triangle, in one loop (one loop is
+// what keeps runs of one or two pixels, the common case on dense meshes,
+// cheap): position and normal by barycentric interpolation, the normal
+// renormalised (left zero where it cancels, counted for the caller), and
+// the material broadcast.
+inline int phong_run(const float* __restrict b1s, const float* __restrict b2s, int k0, int k1, glm::vec3 p0,
+                     glm::vec3 p1, glm::vec3 p2, glm::vec3 n0, glm::vec3 n1, glm::vec3 n2, const PackedMaterial& m,
+                     float* __restrict px, float* __restrict py, float* __restrict pz, float* __restrict nx,
+                     float* __restrict ny, float* __restrict nz, float* __restrict ka_r, float* __restrict ka_g,
+                     float* __restrict ka_b, float* __restrict kd_r, float* __restrict kd_g, float* __restrict kd_b,
+                     float* __restrict ks_r, float* __restrict ks_g, float* __restrict ks_b, float* __restrict ns) {
+    const PackedMaterial mat = m;
+    int cancelled = 0;
+    for (int k = k0; k < k1; ++k) {
+        const float b1 = b1s[k], b2 = b2s[k], b0 = 1.0f - b1 - b2;
+        px[k] = b0 * p0.x + b1 * p1.x + b2 * p2.x;
+        py[k] = b0 * p0.y + b1 * p1.y + b2 * p2.y;
+        pz[k] = b0 * p0.z + b1 * p1.z + b2 * p2.z;
+        const float x = b0 * n0.x + b1 * n1.x + b2 * n2.x;
+        const float y = b0 * n0.y + b1 * n1.y + b2 * n2.y;
+        const float z = b0 * n0.z + b1 * n1.z + b2 * n2.z;
+        const float len2 = x * x + y * y + z * z;
+        const float usable = static_cast<float>(len2 > tiny_length2);  // 1 or 0
+        const float inv = inverse_length(len2) * usable;
+        nx[k] = x * inv, ny[k] = y * inv, nz[k] = z * inv;
+        cancelled += static_cast<int>(1.0f - usable);
+        ka_r[k] = mat.ka.r, ka_g[k] = mat.ka.g, ka_b[k] = mat.ka.b;
+        kd_r[k] = mat.kd.r, kd_g[k] = mat.kd.g, kd_b[k] = mat.kd.b;
+        ks_r[k] = mat.ks.r, ks_g[k] = mat.ks.g, ks_b[k] = mat.ks.b;
+        ns[k] = mat.ns;
+    }
+    return cancelled;
+}
+
 // Zero inputs for a gap of the span (no triangle there): finite, and masked
 // out when the span is laid over the background.
 template <Shading S>
@@ -175,18 +191,17 @@ inline void interpolate_run(const RenderContext& c, const Mesh& mesh, uint32_t t
     } else {
         const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
         const float sign = Back ? -1.0f : 1.0f;
-        lerp_run(a[B1], a[B2], k0, k1, p0, p1, p2, a[PX], a[PY], a[PZ]);
-        lerp_run(a[B1], a[B2], k0, k1, sign * mesh.normals[tri.x], sign * mesh.normals[tri.y],
-                 sign * mesh.normals[tri.z], a[NX], a[NY], a[NZ]);
-        if (normalize_run(a[NX], a[NY], a[NZ], k0, k1) > 0) {
+        const PackedMaterial& m = c.materials[mesh.material_of[t]];
+        const int cancelled = phong_run(a[B1], a[B2], k0, k1, p0, p1, p2, sign * mesh.normals[tri.x],
+                                        sign * mesh.normals[tri.y], sign * mesh.normals[tri.z], m, a[PX], a[PY],
+                                        a[PZ], a[NX], a[NY], a[NZ], a[KAR], a[KAG], a[KAB], a[KDR], a[KDG], a[KDB],
+                                        a[KSR], a[KSG], a[KSB], a[NS]);
+        if (cancelled > 0) {
             // Interpolated normals that cancel: the face normal stands in.
             const glm::vec3 fn = sign * unit_face_normal(p0, p1, p2);
             for (int k = k0; k < k1; ++k)
                 if (a[NX][k] == 0.0f && a[NY][k] == 0.0f && a[NZ][k] == 0.0f) a[NX][k] = fn.x, a[NY][k] = fn.y, a[NZ][k] = fn.z;
         }
-        const PackedMaterial& m = c.materials[mesh.material_of[t]];
-        const float values[10] = {m.ka.r, m.ka.g, m.ka.b, m.kd.r, m.kd.g, m.kd.b, m.ks.r, m.ks.g, m.ks.b, m.ns};
-        for (int slot = KAR; slot <= NS; ++slot) fill_run(a[slot], k0, k1, values[slot - KAR]);
     }
 }
 
