@@ -23,13 +23,24 @@ inline void covered_rows(int32_t lo, int32_t hi, int H, int& r0, int& r1) {
     r1 = std::min(r1, H - 1);
 }
 
-inline void push_to_strips(std::vector<std::vector<uint32_t>>& strips, const RasterVertex& a, const RasterVertex& b,
+// Twice the signed area in window fixed point: exact in int64 (raster.hpp).
+inline int64_t twice_signed_area(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c) {
+    return static_cast<int64_t>(b.x - a.x) * (c.y - a.y) - static_cast<int64_t>(b.y - a.y) * (c.x - a.x);
+}
+
+// Adds `entry` to every strip the triangle's bounds reach. Returns false
+// when the bounds lie wholly outside the viewport (nothing binned).
+inline bool push_to_strips(std::vector<std::vector<uint32_t>>& strips, const RasterVertex& a, const RasterVertex& b,
                            const RasterVertex& c, int W, int H, uint32_t entry) {
+    const int32_t x_lo = std::min({a.x, b.x, c.x}), x_hi = std::max({a.x, b.x, c.x});
+    const int32_t y_lo = std::min({a.y, b.y, c.y}), y_hi = std::max({a.y, b.y, c.y});
+    if (x_hi < 0 || y_hi < 0 || x_lo > int64_t{W} * subpixel_one || y_lo > int64_t{H} * subpixel_one) return false;
     int x0, x1, y0, y1;
-    covered_rows(std::min({a.x, b.x, c.x}), std::max({a.x, b.x, c.x}), W, x0, x1);
-    if (x0 > x1) return;
-    covered_rows(std::min({a.y, b.y, c.y}), std::max({a.y, b.y, c.y}), H, y0, y1);
-    for (int s = y0 / strip_rows; s <= y1 / strip_rows && y0 <= y1; ++s) strips[s].push_back(entry);
+    covered_rows(x_lo, x_hi, W, x0, x1);
+    covered_rows(y_lo, y_hi, H, y0, y1);
+    if (x0 > x1 || y0 > y1) return true;  // in the viewport, but between pixel centres
+    for (int s = y0 / strip_rows; s <= y1 / strip_rows; ++s) strips[s].push_back(entry);
+    return true;
 }
 
 }  // namespace
@@ -67,30 +78,41 @@ void clip_and_bin(FrameJob& job) {
             }
             if ((o0 | o1 | o2) == 0) {
                 const RasterVertex &va = c.window[tri.x], &vb = c.window[tri.y], &vc = c.window[tri.z];
-                // Twice the signed area in window fixed point: exact in int64.
-                const int64_t area = static_cast<int64_t>(vb.x - va.x) * (vc.y - va.y) -
-                                     static_cast<int64_t>(vb.y - va.y) * (vc.x - va.x);
+                const int64_t area = twice_signed_area(va, vb, vc);
                 if (area == 0) continue;
                 if (cull && area < 0) {
                     ++culled;
                     continue;
                 }
-                push_to_strips(bins, va, vb, vc, job.W, job.H, static_cast<uint32_t>(i));
+                outside += !push_to_strips(bins, va, vb, vc, job.W, job.H, static_cast<uint32_t>(i));
                 continue;
             }
-            ++clipped;
             const ClipVertex in[3] = {{c.clip[tri.x], {0.0, 0.0}}, {c.clip[tri.y], {1.0, 0.0}},
                                       {c.clip[tri.z], {0.0, 1.0}}};
             ClipVertex poly[max_clip_vertices];
             const int n = clip_triangle(in, volume, o0 | o1 | o2, poly);
-            if (n < 3) continue;
+            if (n < 3) {  // nothing left inside the view volume
+                ++outside;
+                continue;
+            }
             RasterVertex rv[max_clip_vertices];
             for (int k = 0; k < n; ++k) rv[k] = to_raster_vertex(poly[k].pos, poly[k].bary, job.W, job.H);
+            // The clipped polygon faces the way the triangle does: cull it
+            // (and count it) here, as a whole, like an unclipped one.
+            int64_t area = 0;
+            for (int k = 1; k + 1 < n; ++k) area += twice_signed_area(rv[0], rv[k], rv[k + 1]);
+            if (cull && area < 0) {
+                ++culled;
+                continue;
+            }
+            ++clipped;
+            bool binned = false;
             for (int k = 1; k + 1 < n; ++k) {  // the clipped polygon is convex: a fan
                 const uint32_t index = static_cast<uint32_t>(pieces.size());
                 pieces.push_back({{rv[0], rv[k], rv[k + 1]}, static_cast<uint32_t>(i)});
-                push_to_strips(bins, rv[0], rv[k], rv[k + 1], job.W, job.H, clipped_bit | index);
+                binned |= push_to_strips(bins, rv[0], rv[k], rv[k + 1], job.W, job.H, clipped_bit | index);
             }
+            outside += !binned;
         }
         c.bin_culled[t] = culled;
         c.bin_clipped[t] = clipped;

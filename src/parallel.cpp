@@ -23,9 +23,15 @@ void WorkerPool::loop(int index) {
             seen = generation_;
             job = job_;
         }
-        (*job)(index);
+        std::exception_ptr error;
+        try {
+            (*job)(index);
+        } catch (...) {
+            error = std::current_exception();
+        }
         {
             std::lock_guard<std::mutex> lock(mutex_);
+            if (error && !error_) error_ = error;
             if (--pending_ == 0) done_.notify_one();
         }
     }
@@ -45,12 +51,21 @@ void WorkerPool::run(int workers, const std::function<void(int)>& fn) {
         job_ = &fn;
         active_ = workers - 1;
         pending_ = workers - 1;
+        error_ = nullptr;
         ++generation_;
     }
     start_.notify_all();
-    fn(0);
+    std::exception_ptr mine;
+    try {
+        fn(0);
+    } catch (...) {
+        mine = std::current_exception();
+    }
+    // Always wait: the workers are still using fn.
     std::unique_lock<std::mutex> lock(mutex_);
     done_.wait(lock, [&] { return pending_ == 0; });
+    if (mine) std::rethrow_exception(mine);
+    if (error_) std::rethrow_exception(error_);
 }
 
 }  // namespace shadelab

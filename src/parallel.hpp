@@ -6,6 +6,7 @@
 // depend on which worker runs them, so images stay bit-identical.
 #pragma once
 #include <condition_variable>
+#include <exception>
 #include <functional>
 #include <mutex>
 #include <thread>
@@ -21,7 +22,9 @@ public:
     ~WorkerPool();
 
     // Runs fn(w) for w in [0, workers) and waits for all; the calling thread
-    // is worker 0. Grows the pool as needed.
+    // is worker 0. Grows the pool as needed. If any fn throws (say
+    // std::bad_alloc), run still waits for every worker, then rethrows the
+    // first exception on the calling thread.
     void run(int workers, const std::function<void(int)>& fn);
 
 private:
@@ -34,6 +37,7 @@ private:
     int pending_ = 0;      // of those, still running
     unsigned long generation_ = 0;
     bool stop_ = false;
+    std::exception_ptr error_;  // the first exception a worker threw in this job
 };
 
 }  // namespace shadelab

@@ -44,7 +44,8 @@ LightArrays make_light_arrays(const Scene& scene, const EffectPlan& plan, std::v
     float* rad[3] = {q + 3 * nd, q + 4 * nd, q + 5 * nd};
     for (int i = 0; i < np; ++i) {
         const PointLight& pl = s.point_lights[plan.active_point_lights[i]];
-        for (int c = 0; c < 3; ++c) pos[c][i] = pl.position[c], inten[c][i] = pl.intensity[c];
+        // The kernel's bounds (shade.hpp): far beyond anything visible.
+        for (int c = 0; c < 3; ++c) pos[c][i] = pl.position[c], inten[c][i] = std::min(pl.intensity[c], max_light);
     }
     for (int i = 0; i < nd; ++i) {
         const DirectionalLight& dl = s.directional_lights[plan.active_directional_lights[i]];
@@ -52,13 +53,14 @@ LightArrays make_light_arrays(const Scene& scene, const EffectPlan& plan, std::v
         const glm::dvec3 d = glm::dvec3(dl.direction);
         const double len = glm::length(d);
         const glm::dvec3 to_light = len > 0.0 ? -d / len : glm::dvec3(0.0);
-        for (int c = 0; c < 3; ++c) dir[c][i] = static_cast<float>(to_light[c]), rad[c][i] = dl.radiance[c];
+        for (int c = 0; c < 3; ++c) dir[c][i] = static_cast<float>(to_light[c]), rad[c][i] = std::min(dl.radiance[c], max_light);
     }
     l.pos_x = pos[0], l.pos_y = pos[1], l.pos_z = pos[2];
     l.int_r = inten[0], l.int_g = inten[1], l.int_b = inten[2];
     l.dir_x = dir[0], l.dir_y = dir[1], l.dir_z = dir[2];
     l.rad_r = rad[0], l.rad_g = rad[1], l.rad_b = rad[2];
-    l.ambient_r = s.ambient.r, l.ambient_g = s.ambient.g, l.ambient_b = s.ambient.b;
+    const glm::vec3 la = glm::min(s.ambient, glm::vec3(max_reflectance));
+    l.ambient_r = la.r, l.ambient_g = la.g, l.ambient_b = la.b;
     l.eye_x = static_cast<float>(s.camera.eye.x);
     l.eye_y = static_cast<float>(s.camera.eye.y);
     l.eye_z = static_cast<float>(s.camera.eye.z);
@@ -107,7 +109,8 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     ctx.materials.resize(scene.mesh.materials.size());
     for (size_t m = 0; m < scene.mesh.materials.size(); ++m) {
         const Material& mat = scene.mesh.materials[m];
-        ctx.materials[m] = {mat.ka, mat.kd, mat.ks, mat.ns};
+        const glm::vec3 cap(max_reflectance);  // the kernel's bound (shade.hpp)
+        ctx.materials[m] = {glm::min(mat.ka, cap), glm::min(mat.kd, cap), glm::min(mat.ks, cap), mat.ns};
     }
     const size_t pixels = static_cast<size_t>(W) * H;
     ctx.vis_q.resize(pixels);
@@ -172,6 +175,7 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
         else light_vertices(job);
         light_pass = ms_since(t0);
         st.points_lit = ctx.to_light.size();
+        st.lit_corners = plan.shading == Shading::gouraud && ctx.gouraud_per_corner;
     };
     if (light_first) light();
     if (light_seen) {

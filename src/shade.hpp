@@ -49,12 +49,20 @@ inline float blinn_phong_specular(float n_dot_l, float n_dot_h, float ns) {
 
 // Inverse-square falloff of a point light: E = I / r². A light closer
 // than 1e-15 to the shaded point (r² <= tiny_length2) has no direction
-// there and adds nothing, instead of dividing by ~0.
-inline float inverse_square_falloff(float r2) { return r2 > tiny_length2 ? 1.0f / r2 : 0.0f; }
+// there and adds nothing, instead of dividing by ~0; closer than 1e-11 it
+// counts as 1e-11 away (1/r² <= 1e22, see max_light below).
+inline constexpr float max_falloff = 1e22f;
+inline float inverse_square_falloff(float r2) { return r2 > tiny_length2 ? std::min(1.0f / r2, max_falloff) : 0.0f; }
 
-// Irradiance is capped here so that E * reflectance stays finite (even for
-// a light of intensity FLT_MAX at r = 1e-15): no Inf, hence no Inf * 0 = NaN.
-inline constexpr float max_irradiance = 1e30f;
+// Bounds that keep every product in the kernel finite, so that no Inf can
+// form and hence no Inf * 0 = NaN: intensities and radiances are capped at
+// max_light and reflectances (Ka, Kd, Ks) and La at max_reflectance before
+// they reach the kernel (render.cpp), so one light adds at most
+// 1e8 * 1e22 * 2e6 = 2e36; the sum is capped at max_radiance at the end.
+// All of these are far beyond anything a pixel can show.
+inline constexpr float max_light = 1e8f;
+inline constexpr float max_reflectance = 1e6f;
+inline constexpr float max_radiance = 1e30f;
 
 // Points to shade, as a structure of arrays of length n. Normals are unit
 // length (or zero: then only ambient light remains). Materials per point.
@@ -143,9 +151,9 @@ inline void add_light(const ShadePoints& s, int n, float lx, float ly, float lz,
             g += ks_g[i] * spec;
             b += ks_b[i] * spec;
         }
-        out_r[i] += std::min(er * e, max_irradiance) * r;
-        out_g[i] += std::min(eg * e, max_irradiance) * g;
-        out_b[i] += std::min(eb * e, max_irradiance) * b;
+        out_r[i] += er * e * r;
+        out_g[i] += eg * e * g;
+        out_b[i] += eb * e * b;
     }
 }
 
@@ -169,6 +177,13 @@ inline void shade_points(const ShadePoints& s, int n, const LightArrays& lights,
             add_light<R, false, Diffuse, Specular>(s, n, lights.dir_x[l], lights.dir_y[l], lights.dir_z[l],
                                                    lights.rad_r[l], lights.rad_g[l], lights.rad_b[l], lights,
                                                    out_r, out_g, out_b);
+    }
+    // Many lights at the bounds could still add up past FLT_MAX: cap the sum
+    // (all terms are >= 0, so this is the only place an Inf could appear).
+    for (int i = 0; i < n; ++i) {
+        out_r[i] = std::min(out_r[i], max_radiance);
+        out_g[i] = std::min(out_g[i], max_radiance);
+        out_b[i] = std::min(out_b[i], max_radiance);
     }
 }
 

@@ -101,7 +101,9 @@ inline SpanCounts count_span(const uint32_t* __restrict ids, int n, const float*
     for (int k = 0; k < n; ++k) {
         const int hit = ids[k] != no_triangle;
         hits += hit;
-        bad += hit * static_cast<int>(!std::isfinite(r[k] + g[k] + b[k]));
+        const int finite = static_cast<int>(std::isfinite(r[k])) & static_cast<int>(std::isfinite(g[k])) &
+                           static_cast<int>(std::isfinite(b[k]));
+        bad += hit * (1 - finite);
     }
     return {static_cast<uint64_t>(hits), static_cast<uint64_t>(bad)};
 }
@@ -379,7 +381,8 @@ void light_faces(FrameJob& job) {
             // Encoded once per triangle: the flat row loop only copies bytes.
             (pass == 0 ? c.face_front_rgb : c.face_back_rgb)[t] =
                 uint32_t{encode_channel(col.r, srgb)} | uint32_t{encode_channel(col.g, srgb)} << 8 |
-                uint32_t{encode_channel(col.b, srgb)} << 16 | uint32_t{!std::isfinite(col.r + col.g + col.b)} << 31;
+                uint32_t{encode_channel(col.b, srgb)} << 16 |
+                uint32_t{!(std::isfinite(col.r) && std::isfinite(col.g) && std::isfinite(col.b))} << 31;
         });
 }
 

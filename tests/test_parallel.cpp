@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <new>
 #include <vector>
 
 #include "parallel.hpp"
@@ -27,4 +28,22 @@ TEST(WorkerPool, ResultsAreVisibleToTheCallerAfterRun) {
     long total = 0;
     for (long p : partial) total += p;
     EXPECT_EQ(total, 100000L * 99999L / 2);
+}
+
+TEST(WorkerPool, AnExceptionInAnyWorkerReachesTheCallerAndThePoolStaysUsable) {
+    WorkerPool pool;
+    for (int thrower : {0, 1, 2}) {
+        std::atomic<int> ran{0};
+        EXPECT_THROW(pool.run(3,
+                              [&](int w) {
+                                  ran.fetch_add(1);
+                                  if (w == thrower) throw std::bad_alloc();
+                              }),
+                     std::bad_alloc)
+            << "thrower " << thrower;
+        EXPECT_EQ(ran.load(), 3);  // every worker ran, and run waited for all
+        std::atomic<int> again{0};
+        pool.run(3, [&](int) { again.fetch_add(1); });
+        EXPECT_EQ(again.load(), 3);
+    }
 }

@@ -412,6 +412,56 @@ TEST(HardCases, NoNaNReachesThePixelsFromDegenerateInput) {
         }
 }
 
+TEST(HardCases, HugeReflectancesAndLightsNeverMakeNaNOrInf) {
+    // Kd = Ks = Ka = 3e38 (finite, accepted from an MTL), a light that is zero
+    // in two channels (0 * Inf would be NaN), and La near FLT_MAX.
+    for (Shading mode : {Shading::flat, Shading::gouraud, Shading::phong}) {
+        Scene s = base_scene();
+        s.settings.shading = mode;
+        s.settings.ambient = glm::vec3(2e38f);
+        s.settings.directional_lights = {{{0, 0, -1}, {1, 0, 0}}};
+        s.settings.point_lights = {{{0, 0, 1e-3f}, glm::vec3(3e38f)}};
+        add_quad(s.mesh, -1, -1, 1, 1, 0.0f, plain(glm::vec3(3e38f), glm::vec3(3e38f), 5, glm::vec3(3e38f)));
+        RenderStats st;
+        std::vector<glm::vec3> lin;
+        render(s, &st, &lin);
+        EXPECT_EQ(st.nonfinite_pixels, 0u) << label(mode);
+        for (const glm::vec3& v : lin)
+            ASSERT_TRUE(std::isfinite(v.r) && std::isfinite(v.g) && std::isfinite(v.b)) << label(mode);
+    }
+}
+
+TEST(Stats, ClippedBackFacesAreCulledAndOffscreenTrianglesCountAsOutside) {
+    // A back-facing triangle through the near plane: culled (and counted) as
+    // a whole, exactly like one that needs no clipping.
+    Scene s = base_scene();
+    s.settings.cull = true;
+    s.settings.ambient = glm::vec3(1.0f);
+    s.mesh.positions = {{-1, -1, 2.0f}, {0, 1, 3.5f}, {1, -1, 2.0f}};  // clockwise seen from the eye, crosses near
+    s.mesh.normals.assign(3, glm::vec3(0, 0, 1));
+    s.mesh.triangles = {{0, 1, 2}};
+    s.mesh.material_of = {0};
+    s.mesh.materials = {plain(glm::vec3(0.5f), glm::vec3(0), 1, glm::vec3(1))};
+    RenderStats st;
+    render(s, &st);
+    EXPECT_EQ(st.triangles_culled, 1u);
+    EXPECT_EQ(st.triangles_clipped, 0u);
+    EXPECT_EQ(st.pixels_covered, 0u);
+    s.settings.cull = false;
+    render(s, &st);
+    EXPECT_EQ(st.triangles_clipped, 1u);
+    EXPECT_GT(st.pixels_covered, 0u);
+
+    // A sphere beside the view (inside the guard band, outside the image).
+    Scene off = base_scene();
+    off.mesh = make_uv_sphere(8, 6);
+    off.settings.camera.target = {5, 0, 0};
+    off.settings.point_lights = {{{0, 0, 3}, glm::vec3(1.0f)}};
+    render(off, &st);
+    EXPECT_EQ(st.pixels_covered, 0u);
+    EXPECT_EQ(st.triangles_outside, off.mesh.triangles.size());
+}
+
 TEST(Clipping, CameraInsideAClosedMeshCoversEveryPixel) {
     Scene s = base_scene(80, 60);
     s.mesh = make_uv_sphere(32, 16);

@@ -177,14 +177,34 @@ TEST(HardCases, LightExactlyAtShadedPointIsFinite) {
 }
 
 TEST(HardCases, BrightestLightAtOrNearThePointStaysFinite) {
+    // (render.cpp caps larger intensities at max_light before the kernel.)
     for (float offset : {0.0f, 1e-16f, 1e-12f, 1e-6f}) {
         Lights lights;
-        lights.point({offset, 0, offset}, glm::vec3(3.4e38f));  // ~FLT_MAX intensity
+        lights.point({offset, 0, offset}, glm::vec3(max_light));  // the largest intensity the kernel sees
         OnePoint pt = point_at_origin_facing_z(32);
         for (Reflection r : {Reflection::phong, Reflection::blinn}) {
             const glm::vec3 c = shade_one(pt, lights, {0, 0, 3}, glm::vec3(0.2f), r);
             EXPECT_TRUE(std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b)) << offset;
         }
+    }
+}
+
+TEST(HardCases, KernelAtItsBoundsStaysFinite) {
+    // The kernel's inputs are capped before it runs (max_light,
+    // max_reflectance; render.cpp applies them, tests/test_render.cpp checks
+    // FLT_MAX inputs end to end). At those bounds, with a light that is zero
+    // in two channels (0 * Inf would be NaN) and 300 lights whose sum
+    // overflows a float, every output stays finite.
+    Lights lights;
+    lights.towards({0, 0, 1}, {max_light, 0, 0});
+    for (int i = 0; i < 300; ++i) lights.point({0, 0, 1e-11f}, glm::vec3(max_light));
+    OnePoint pt = point_at_origin_facing_z(5);
+    for (float* v : {pt.kd, pt.ks, pt.ka})
+        for (int c = 0; c < 3; ++c) v[c] = max_reflectance;
+    for (Reflection r : {Reflection::phong, Reflection::blinn}) {
+        const glm::vec3 c = shade_one(pt, lights, {0, 0, 3}, glm::vec3(max_reflectance), r);
+        EXPECT_TRUE(std::isfinite(c.r) && std::isfinite(c.g) && std::isfinite(c.b));
+        EXPECT_EQ(c.r, max_radiance);  // the sum is capped, not Inf
     }
 }
 

@@ -44,11 +44,12 @@ struct StageTimes {
 struct RenderStats {
     StageTimes times;
     uint64_t triangles = 0;          // in the mesh
-    uint64_t triangles_culled = 0;   // back faces dropped by --cull
-    uint64_t triangles_clipped = 0;  // cut by a clip plane
-    uint64_t triangles_outside = 0;  // wholly outside the view volume
+    uint64_t triangles_culled = 0;   // back faces dropped by --cull (clipped or not)
+    uint64_t triangles_clipped = 0;  // cut by a clip plane (and drawn)
+    uint64_t triangles_outside = 0;  // wholly outside the view volume or the viewport
     uint64_t pixels_covered = 0;     // pixels with a surface after the z-buffer
-    uint64_t points_lit = 0;         // flat: triangles lit, Gouraud: vertices (or corners) lit
+    uint64_t points_lit = 0;         // flat: triangles lit, Gouraud: vertices (or corners) lit; once each
+    bool lit_corners = false;        // Gouraud lit triangle corners (a vertex shared by two materials)
     uint64_t nonfinite_pixels = 0;   // NaN/Inf caught before encoding (must be 0)
 };
 

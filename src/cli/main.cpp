@@ -326,7 +326,7 @@ int run(const Options& opt) {
     write_png(output, *image);
     stats.times.load = load_ms;
     stats.times.write = ms_since(t_write);
-    if (stats.nonfinite_pixels)
+    if (stats.nonfinite_pixels && !opt.quiet)
         std::fprintf(stderr, "warning: %llu pixels were NaN/Inf before encoding (written as 0)\n",
                      static_cast<unsigned long long>(stats.nonfinite_pixels));
     if (opt.explain) {
@@ -340,7 +340,7 @@ int run(const Options& opt) {
         if (plan.shading != Shading::phong)
             std::printf("lit: %llu %s (only those some pixel shows, on a large mesh)\n",
                         static_cast<unsigned long long>(stats.points_lit),
-                        plan.shading == Shading::flat ? "triangles" : "vertices");
+                        plan.shading == Shading::flat ? "triangles" : (stats.lit_corners ? "triangle corners" : "vertices"));
         print_times(stats.times);
     }
     if (!opt.quiet) std::printf("wrote %s (%dx%d, %.2f ms per frame)\n", output.c_str(), image->width, image->height,
