@@ -23,7 +23,9 @@ inline constexpr int strip_rows = 16;
 inline constexpr uint32_t no_triangle = 0xffffffffu;
 inline constexpr uint32_t back_bit = 0x80000000u;     // in the visibility id: drawn back-facing
 inline constexpr uint32_t clipped_bit = 0x80000000u;  // in a bin entry: index into the clipped list
-inline constexpr size_t max_triangles = 0x7fffffffu;
+// Triangle ids must fit beside the back/clipped bit (31 bits), and Gouraud's
+// per-corner index 3t + 2 must fit in 32 bits: the smaller bound wins.
+inline constexpr size_t max_triangles = 0xffffffffu / 3;
 
 // A triangle that clipping cut: its pieces carry their own corners.
 struct ClippedPiece {
