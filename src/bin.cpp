@@ -109,7 +109,14 @@ void clip_and_bin(FrameJob& job) {
             bool binned = false;
             for (int k = 1; k + 1 < n; ++k) {  // the clipped polygon is convex: a fan
                 const uint32_t index = static_cast<uint32_t>(pieces.size());
-                pieces.push_back({{rv[0], rv[k], rv[k + 1]}, static_cast<uint32_t>(i)});
+                // Snapping can flip a sliver piece: give it the polygon's
+                // orientation, so that culling and two-sided lighting treat
+                // every piece of one triangle alike (its coverage is the same).
+                const int64_t piece = twice_signed_area(rv[0], rv[k], rv[k + 1]);
+                if ((piece < 0) != (area < 0) && piece != 0)
+                    pieces.push_back({{rv[0], rv[k + 1], rv[k]}, static_cast<uint32_t>(i)});
+                else
+                    pieces.push_back({{rv[0], rv[k], rv[k + 1]}, static_cast<uint32_t>(i)});
                 binned |= push_to_strips(bins, rv[0], rv[k], rv[k + 1], job.W, job.H, clipped_bit | index);
             }
             outside += !binned;
