@@ -69,6 +69,7 @@ bin/shadelab: $(CLI_OBJ) lib/libshadelab.a
 	$(CXX) $(CXXFLAGS) $(CLI_OBJ) lib/libshadelab.a $(LDLIBS) -o $@
 
 bin/shadelab-tests: $(TEST_OBJ) lib/libshadelab.a
+	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS) $(TEST_OBJ) lib/libshadelab.a -lgtest -lgtest_main $(LDLIBS) -o $@
 
 bin/shadelab-tests-asan: $(ASAN_OBJ)
