@@ -35,13 +35,19 @@ std::string fmt(const char* format, double v) {
     return buf;
 }
 
-// The first candidate that fits `max_width` at `scale`; otherwise the last
-// one cut short until it fits (the font is proportional: measure, do not count).
+// The first candidate that fits `max_width` at `scale` (the font is
+// proportional: measure, do not count); otherwise the last one with whole
+// words dropped from its end until it fits, possibly nothing. Never cut
+// inside a word: a number cut short ("max 0." for 0.793) would misread.
 std::string fit(const std::vector<std::string>& candidates, int max_width, int scale) {
     for (const std::string& c : candidates)
         if (text_width(c, scale) <= max_width) return c;
     std::string s = candidates.back();
-    while (!s.empty() && text_width(s, scale) > max_width) s.pop_back();
+    while (!s.empty() && text_width(s, scale) > max_width) {
+        const size_t blank = s.find_last_of(' ');
+        s.erase(blank == std::string::npos ? 0 : blank);
+        while (!s.empty() && s.back() == ' ') s.pop_back();
+    }
     return s;
 }
 
@@ -215,11 +221,14 @@ Image compare_sheet(const Scene& scene, const CompareOptions& options, std::vect
                 }
             PanelResult pr;
             pr.max_diff = max_d[k];
-            const std::string mx = fmt("max %.3f", max_d[k]);
+            const std::string number = fmt("%.3f", max_d[k]);
+            const std::string mx = "max " + number;
             const std::string rm = fmt("rmse %.3f", rmse[k]);
             pr.label = std::string(names[k]) + "  " + mx + "  " + rm;
+            // Shorter forms drop whole fields: rmse, then the name, then "max".
             diff_forms.push_back({pr.label, std::string(compact_names[k]) + " " + mx + " " + rm,
-                                  std::string(names[k]) + " " + mx, std::string(short_names[k]) + " " + mx, mx});
+                                  std::string(names[k]) + " " + mx, std::string(short_names[k]) + " " + mx, mx,
+                                  number});
             results.push_back(pr);
         }
         const std::vector<std::string> diff_shown = fit_row(diff_forms, W, s);
@@ -232,7 +241,7 @@ Image compare_sheet(const Scene& scene, const CompareOptions& options, std::vect
                       heat_colour(static_cast<float>(x) / static_cast<float>(std::max(1, W - 1))));
         const std::string top = fmt("%.3f", row_max);
         draw_text(sheet, L.panel_x(1), L.legend_y,
-                  fit({"black 0 .. white " + top + " (row max)", "0 .. " + top + " (row max)", "0 .. " + top},
+                  fit({"black 0 .. white " + top + " (row max)", "0 .. " + top + " (row max)", "0 .. " + top, top},
                       L.width - L.panel_x(1) - L.margin, s),
                   s, label_colour);
     }

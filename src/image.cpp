@@ -68,11 +68,27 @@ void append_bytes(void* context, void* data, int size) {
     out->insert(out->end(), bytes, bytes + size);
 }
 
-// Writes all of `bytes` to a new file at `tmp`, flushed to the disk;
-// returns 0 or the errno of the first failure (the file may then exist).
-int write_whole_file(const std::string& tmp, const std::vector<unsigned char>& bytes) {
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-    if (fd < 0) return errno;
+// Creates a new temporary file in `folder` ("" = the working folder) and
+// returns its descriptor, its name in `tmp`, or -1 with errno set. The
+// name is short (the target's name may already be near the 255-byte
+// limit) and hidden; pid and a counter keep concurrent writers (processes
+// or threads) apart. O_EXCL: an existing name, even a planted symlink, is
+// never opened, but skipped for the next number.
+int create_temp_file(const std::filesystem::path& folder, std::string& tmp) {
+    static std::atomic<unsigned> counter{0};
+    for (int attempt = 0; attempt < 100; ++attempt) {
+        const std::string name = ".shadelab-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".tmp";
+        tmp = (folder / name).string();
+        const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd >= 0 || errno != EEXIST) return fd;
+    }
+    errno = EEXIST;
+    return -1;
+}
+
+// Writes all of `bytes` to the new file `fd`, flushed to the disk, and
+// closes it; returns 0 or the errno of the first failure.
+int write_whole_file(const int fd, const std::vector<unsigned char>& bytes) {
     size_t done = 0;
     while (done < bytes.size()) {
         const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
@@ -113,11 +129,11 @@ void write_png(const std::string& path, const Image& image) {
     if (!stbi_write_png_to_func(append_bytes, &png, image.width, image.height, 3, image.rgb.data(),
                                 image.width * 3) || png.empty())
         throw InputError(path, 0, "cannot encode PNG (out of memory?)");
-    // The temporary file sits beside the target so that rename() is atomic;
-    // pid and a counter keep concurrent writers (processes or threads) apart.
-    static std::atomic<unsigned> counter{0};
-    const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-    if (const int err = write_whole_file(tmp, png); err != 0) {
+    // The temporary file sits in the target's folder so that rename() is atomic.
+    std::string tmp;
+    const int fd = create_temp_file(out.parent_path(), tmp);
+    if (fd < 0) throw InputError(path, 0, std::string("cannot write PNG: ") + std::strerror(errno));
+    if (const int err = write_whole_file(fd, png); err != 0) {
         fs::remove(tmp, ec);
         throw InputError(path, 0, std::string("cannot write PNG: ") + std::strerror(err));
     }

@@ -20,7 +20,9 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string_view>
@@ -117,10 +119,17 @@ void add_warning(std::vector<std::string>* warnings, const std::string& file, in
 
 // ---------------------------------------------------------------- file bytes
 
-// Reads a whole file. Throws InputError when it is missing or unreadable.
+// Reads a whole file. Throws InputError when it is missing, unreadable or not
+// a regular file: a device (a symlink to /dev/zero) would be read until memory
+// runs out and a FIFO would block, so only regular files (after following
+// symlinks) are opened at all.
 std::string read_bytes(const std::string& path) {
     std::error_code ec;
-    if (std::filesystem::is_directory(path, ec)) throw InputError(path, 0, "is a directory, not an OBJ file");
+    const std::filesystem::file_status st = std::filesystem::status(path, ec);
+    if (std::filesystem::is_directory(st)) throw InputError(path, 0, "is a directory, not an OBJ file");
+    // A missing file (or one whose status cannot be read) falls through to the open, which says why.
+    if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+        throw InputError(path, 0, "not a regular file");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path, 0, std::string("cannot open file: ") + std::strerror(errno));
     std::ostringstream ss;
@@ -159,8 +168,45 @@ struct ObjLines {
     bool has_s = false;  // some `s` statement: smoothing groups are explicit
 };
 
+// Why one face index (the text between slashes) is unusable, or empty when it
+// is a whole, nonzero number within int range.
+std::string face_index_problem(std::string_view s) {
+    if (s.size() > 1 && s[0] == '+' && s[1] >= '0' && s[1] <= '9') s.remove_prefix(1);  // from_chars rejects '+'
+    int x = 0;
+    const char* end = s.data() + s.size();
+    auto [ptr, ec] = std::from_chars(s.data(), end, x);
+    if (ec == std::errc::result_out_of_range && ptr == end) return "index " + std::string(s) + " is out of range";
+    if (ec != std::errc() || ptr != end) return "index '" + std::string(s) + "' is not a whole number";
+    if (x == 0) return "zero value for face index (OBJ indices start at 1)";
+    return {};
+}
+
+// Why one `f` corner token is not v, v/vt, v//vn or v/vt/vn with usable
+// indices, or empty when it is. tinyobjloader reads each index with atoi,
+// which stops at the first non-digit (`1x` = 1, `3.7e5` = 3) and wraps
+// values beyond int (`4294967299` = 3), so the token is checked whole here.
+std::string face_corner_problem(std::string_view tok) {
+    std::vector<std::string_view> part;
+    for (size_t i = 0;;) {
+        const size_t slash = tok.find('/', i);
+        part.push_back(tok.substr(i, slash == std::string_view::npos ? std::string_view::npos : slash - i));
+        if (slash == std::string_view::npos) break;
+        i = slash + 1;
+    }
+    const bool shape_ok = part.size() <= 3 && !part.front().empty() && !part.back().empty() &&
+                          (part.size() != 2 || !part[1].empty());
+    if (!shape_ok) return "expected v, v/vt, v//vn or v/vt/vn";
+    for (size_t k = 0; k < part.size(); ++k) {
+        if (part[k].empty()) continue;  // the vt of v//vn
+        if (std::string why = face_index_problem(part[k]); !why.empty()) return why;
+    }
+    return {};
+}
+
 // Also rejects a `v` line whose coordinates are not three finite numbers:
-// tinyobjloader would turn `nan` or garbage into 0 without a word.
+// tinyobjloader would turn `nan` or garbage into 0 without a word; and an
+// `f` line with a corner that is not a valid index triple (see above).
+// `l` and `p` lines are left to tinyobjloader: only faces are drawn.
 ObjLines prescan_obj(const std::string& path, std::string_view text) {
     ObjLines lines;
     for_each_line(text, [&](int line, std::string_view s) {
@@ -169,7 +215,11 @@ ObjLines prescan_obj(const std::string& path, std::string_view text) {
         if (i + 1 >= s.size() || !is_blank(s[i + 1])) return;
         if (s[i] == 's') lines.has_s = true;
         if (s[i] == 'f') {
-            if (split_blanks(s.substr(i + 1)).size() >= 3) lines.f.push_back(line);
+            const auto tok = split_blanks(s.substr(i + 1));
+            for (std::string_view t : tok)
+                if (const std::string why = face_corner_problem(t); !why.empty())
+                    throw InputError(path, line, "face corner '" + std::string(t) + "': " + why);
+            if (tok.size() >= 3) lines.f.push_back(line);
             return;
         }
         if (s[i] != 'v') return;
@@ -189,7 +239,8 @@ ObjLines prescan_obj(const std::string& path, std::string_view text) {
 
 // ---------------------------------------------------------------- MTL
 
-enum MtlField { f_ka, f_kd, f_ks, f_ke, f_tf, f_ns, f_ni, f_d, f_illum, f_aniso, f_anisor, f_count };
+// `Tr` has its own field so that a bad `Tr` cannot spoil a good `d` (d wins).
+enum MtlField { f_ka, f_kd, f_ks, f_ke, f_tf, f_ns, f_ni, f_d, f_tr, f_illum, f_aniso, f_anisor, f_count };
 
 // What the MTL text says about one material beyond tinyobjloader's values.
 struct MtlNotes {
@@ -204,7 +255,7 @@ struct MtlKey {
 };
 constexpr MtlKey mtl_keys[] = {
     {"Ka", f_ka}, {"Kd", f_kd}, {"Ks", f_ks}, {"Ke", f_ke}, {"Tf", f_tf}, {"Kt", f_tf},
-    {"Ns", f_ns}, {"Ni", f_ni}, {"d", f_d}, {"Tr", f_d}, {"illum", f_illum},
+    {"Ns", f_ns}, {"Ni", f_ni}, {"d", f_d}, {"Tr", f_tr}, {"illum", f_illum},
     {"aniso", f_aniso}, {"anisor", f_anisor},
 };
 
@@ -224,46 +275,60 @@ std::string mtl_value_problem(MtlField field, std::string_view word, const std::
         if (field == f_illum && (x != std::floor(x) || x < 0 || x > 10)) return "value '" + v + "' is not an integer 0..10";
         if ((is_colour(field) || field == f_ns) && x < 0) return "value '" + v + "' is negative";
         if (field == f_ni && x <= 0) return "value '" + v + "' is not positive";
-        if (field == f_d && (x < 0 || x > 1)) return "value '" + v + "' is outside [0, 1]";
+        if ((field == f_d || field == f_tr) && (x < 0 || x > 1)) return "value '" + v + "' is outside [0, 1]";
     }
     return {};
 }
 
+// One material record of an MTL file, as tinyobjloader will emit it.
+struct MtlRecord {
+    std::string name;
+    int line = 0;  // of its `newmtl` (0 for the record before any)
+    MtlNotes notes;
+};
+
 // Scans MTL text for the values tinyobjloader would take silently
 // (NaN, garbage, negative exponents); each is reported with its line.
-std::map<std::string, MtlNotes> scan_mtl(const std::string& path, std::string_view text,
-                                         std::vector<std::string>* warnings) {
-    std::map<std::string, MtlNotes> notes;
-    std::string current;
+// Returns one entry per record tinyobjloader's LoadMtl appends, in its
+// order: a `newmtl` line flushes the record before it when that has a
+// name, and the end of the text always flushes the last one. So entry k
+// belongs to the k-th material that LoadMtl adds, even when names repeat.
+std::vector<MtlRecord> scan_mtl(const std::string& path, std::string_view text, std::vector<std::string>* warnings) {
+    std::vector<MtlRecord> records;
+    MtlRecord cur;
     for_each_line(text, [&](int line, std::string_view s) {
         s = trim(s);
         const auto tok = split_blanks(s);
         if (tok.empty() || tok[0].front() == '#') return;
-        if (tok[0] == "newmtl") {
-            current = std::string(trim(s.substr(6)));  // tinyobjloader's name: the rest of the line
-            notes[current];
+        // tinyobjloader's test: "newmtl" then a blank; the name is the rest of the (trimmed) line.
+        if (s.size() > 6 && s.starts_with("newmtl") && is_blank(s[6])) {
+            if (!cur.name.empty()) records.push_back(std::move(cur));
+            cur = MtlRecord{std::string(s.substr(7)), line, {}};
             return;
         }
         for (const MtlKey& key : mtl_keys) {
             if (tok[0] != key.word) continue;
-            MtlNotes& n = notes[current];
+            MtlNotes& n = cur.notes;
             n.present.set(key.field);
             const std::vector<std::string_view> vals(tok.begin() + 1, tok.end());
             const std::string why = mtl_value_problem(key.field, key.word, vals);
             if (!why.empty()) {
                 n.bad.set(key.field);
                 add_warning(warnings, path, line,
-                            "material '" + current + "': " + std::string(key.word) + " " + why + "; using the default");
+                            "material '" + cur.name + "': " + std::string(key.word) + " " + why + "; using the default");
             } else if (is_colour(key.field)) {
                 n.single.set(key.field, vals.size() == 1);
             }
         }
     });
-    return notes;
+    records.push_back(std::move(cur));
+    return records;
 }
 
 // Reads the MTL files an OBJ names: relative to the OBJ's folder, through
-// tinyobjloader's MTL parser after the value scan above.
+// tinyobjloader's MTL parser after the value scan above. Keeps the scan's
+// notes per record, indexed like tinyobjloader's materials vector (which
+// holds every record, across all MTL files, in the order read).
 class MtlReader : public tinyobj::MaterialReader {
 public:
     MtlReader(std::string dir, std::vector<std::string>* warnings) : dir_(std::move(dir)), warnings_(warnings) {}
@@ -285,15 +350,30 @@ public:
             return false;
         }
         strip_utf8_bom(text);
-        for (auto& [mat, n] : scan_mtl(path, text, warnings_)) {
-            MtlNotes& dst = notes_[mat];
-            dst.present |= n.present;
-            dst.bad |= n.bad;
-            dst.single |= n.single;
-        }
+        const std::vector<MtlRecord> records = scan_mtl(path, text, warnings_);
+        const size_t before = materials->size();
+        notes_.resize(before);  // records of earlier files (already aligned; a no-op)
         std::istringstream in(text);
         std::string warn, err;
         tinyobj::LoadMtl(names, materials, &in, &warn, &err);
+        for (size_t k = before; k < materials->size(); ++k) {
+            const tinyobj::material_t& m = (*materials)[k];
+            const size_t r = k - before;
+            // The scan mirrors LoadMtl's records; should they ever disagree, trust tinyobjloader's values.
+            const bool aligned = r < records.size() && records[r].name == m.name;
+            notes_.push_back(aligned ? std::optional<MtlNotes>(records[r].notes) : std::nullopt);
+            if (m.name.empty()) continue;
+            // tinyobjloader's name map keeps the first record of a name: `usemtl` gets that one.
+            const Where here{path, aligned ? records[r].line : 0};
+            const auto [first, fresh] = first_def_.try_emplace(m.name, here);
+            if (!fresh && warned_.insert(m.name).second) {
+                const Where& w = first->second;
+                const std::string at = w.line > 0 ? w.path + ":" + std::to_string(w.line) : w.path;
+                add_warning(warnings_, here.path, here.line,
+                            "material '" + m.name + "' is defined again (first at " + at +
+                                "); faces use the first definition");
+            }
+        }
         for (const std::string* msg : {&warn, &err})
             for_each_line(*msg, [&](int, std::string_view m) {
                 m = trim(m);
@@ -302,16 +382,22 @@ public:
         return true;
     }
 
-    const MtlNotes* notes(const std::string& material) const {
-        auto it = notes_.find(material);
-        return it == notes_.end() ? nullptr : &it->second;
+    // The scan's notes for material `index` of tinyobjloader's vector, or null when there are none.
+    const MtlNotes* notes(size_t index) const {
+        return index < notes_.size() && notes_[index] ? &*notes_[index] : nullptr;
     }
     const std::vector<std::pair<std::string, std::string>>& failed() const { return failed_; }
 
 private:
+    struct Where {
+        std::string path;
+        int line;
+    };
     std::string dir_;
     std::vector<std::string>* warnings_;
-    std::map<std::string, MtlNotes> notes_;
+    std::vector<std::optional<MtlNotes>> notes_;  // per material record, in tinyobjloader's order
+    std::map<std::string, Where> first_def_;      // the record `usemtl` resolves each name to
+    std::set<std::string> warned_;                // names already reported as defined twice
     std::vector<std::pair<std::string, std::string>> failed_;  // (path, why)
 };
 
@@ -322,7 +408,8 @@ glm::vec3 colour(const double* c, bool single) {
 bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 // One MTL record as a Material. Fields the scan marked bad, and values that
-// overflow float, take the default material's value for that field.
+// overflow float, take the default material's value for that field. Without
+// notes (the scan did not see the record) tinyobjloader's values stand.
 Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const std::string& obj_path,
                      std::vector<std::string>* warnings) {
     const Material def = default_material();
@@ -345,14 +432,19 @@ Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const 
         return fallback;
     };
     out.ka = pick3(f_ka, m.ambient, def.ka);
-    out.kd = pick3(f_kd, m.diffuse, def.kd);
+    // A record without Kd has Kd 0 (README). tinyobjloader makes it 0.6 when
+    // the record has a map_Kd, but only if no earlier record had a Kd (its
+    // flag is not reset at newmtl); texture maps are ignored here anyway.
+    out.kd = !notes || n.present[f_kd] ? pick3(f_kd, m.diffuse, def.kd) : glm::vec3(0.0f);
     out.ks = pick3(f_ks, m.specular, def.ks);
     out.ke = pick3(f_ke, m.emission, def.ke);
     // tinyobjloader's transmittance is 0 when Tf is absent; the Material default (1) means "no filter".
     out.tf = n.present[f_tf] ? pick3(f_tf, m.transmittance, def.tf) : def.tf;
     out.ns = pick1(f_ns, m.shininess, def.ns);
     out.ni = pick1(f_ni, m.ior, def.ni);
-    out.d = pick1(f_d, m.dissolve, def.d);  // tinyobjloader already folds `Tr` in as 1 - Tr
+    // tinyobjloader folds `Tr` in as 1 - Tr, and `d` wins when both are given
+    // (in either order); so only the flags of the statement that counts apply.
+    out.d = pick1(n.present[f_d] || !n.present[f_tr] ? f_d : f_tr, m.dissolve, def.d);
     out.illum = n.bad[f_illum] ? def.illum : m.illum;
     out.aniso = pick1(f_aniso, m.anisotropy, def.aniso);
     out.anisor = pick1(f_anisor, m.anisotropy_rotation, def.anisor);
@@ -436,23 +528,43 @@ struct SlotKeyHash {
 };
 
 // The fit of ModelPlacement: bbox centre to the origin, then a uniform scale
-// that puts the farthest vertex on the unit sphere.
+// that puts the farthest vertex on the unit sphere. Any finite coordinates
+// work (1e-170 or 1e300): the offsets from the centre are halved (so that
+// p - centre cannot overflow) and divided by a power of two near the largest
+// of them (exact) before they are squared, so |d|^2 neither overflows nor underflows.
 glm::dmat4 fit_matrix(const std::vector<double>& xyz, const std::vector<char>& used) {
-    glm::dvec3 lo(1e300), hi(-1e300);
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    auto at = [&](size_t i) { return glm::dvec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]); };
+    glm::dvec3 lo(kInf), hi(-kInf);
     for (size_t i = 0; i < used.size(); ++i)
         if (used[i]) {
-            const glm::dvec3 p(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
-            lo = glm::min(lo, p);
-            hi = glm::max(hi, p);
+            lo = glm::min(lo, at(i));
+            hi = glm::max(hi, at(i));
         }
-    const glm::dvec3 centre = 0.5 * (lo + hi);
-    double r2 = 0.0;
+    if (!(lo.x <= hi.x)) return glm::dmat4(1.0);  // no vertex used
+    const glm::dvec3 centre = 0.5 * lo + 0.5 * hi;  // midpoint; lo + hi could overflow
+    auto half_offset = [&](size_t i) { return 0.5 * at(i) - 0.5 * centre; };  // (p - centre) / 2
+    double big = 0.0;
     for (size_t i = 0; i < used.size(); ++i)
         if (used[i]) {
-            const glm::dvec3 d = glm::dvec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]) - centre;
+            const glm::dvec3 h = glm::abs(half_offset(i));
+            big = std::max({big, h.x, h.y, h.z});
+        }
+    if (!(big > 0.0)) {  // a single point: move it to the origin, no scale
+        glm::dmat4 m(1.0);
+        m[3] = glm::dvec4(-centre, 1.0);
+        return m;
+    }
+    const int e = std::ilogb(big);  // h / 2^e has its largest coordinate in [1, 2)
+    double r2 = 0.0;  // (largest |p - centre| / 2^(e+1))^2
+    for (size_t i = 0; i < used.size(); ++i)
+        if (used[i]) {
+            const glm::dvec3 h = half_offset(i);
+            const glm::dvec3 d(std::ldexp(h.x, -e), std::ldexp(h.y, -e), std::ldexp(h.z, -e));
             r2 = std::max(r2, glm::dot(d, d));
         }
-    const double s = r2 > 0.0 ? 1.0 / std::sqrt(r2) : 1.0;
+    // Uniform scale s = 1 / max|p - centre| = 2^-(e+1) / sqrt(r2).
+    const double s = std::ldexp(1.0 / std::sqrt(r2), -(e + 1));
     glm::dmat4 m(s);  // uniform scale ...
     m[3] = glm::dvec4(-s * centre, 1.0);  // ... after moving the centre to the origin
     return m;
@@ -630,7 +742,8 @@ Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vec
 
     // Materials: the file's, then the default for faces without one.
     Mesh out;
-    for (const auto& m : tmaterials) out.materials.push_back(to_material(m, reader.notes(m.name), path, warnings));
+    for (size_t i = 0; i < tmaterials.size(); ++i)
+        out.materials.push_back(to_material(tmaterials[i], reader.notes(i), path, warnings));
     uint32_t default_index = UINT32_MAX;
 
     // Output vertices: one per distinct (position, normal source, texcoord).

@@ -23,12 +23,16 @@
 #include "shadelab/scene_file.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <cfloat>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -124,6 +128,11 @@ public:
         fail("expected " + std::string(what) + " after " + quote_token(tokens_[pos_ - 1]) + ", got " +
              (at_end() ? std::string("end of line") : quote_token(tokens_[pos_])));
     }
+    // As fail_expected, for a token that is present, with why it does not do.
+    [[noreturn]] void fail_got(std::string_view what, std::string_view why) const {
+        fail("expected " + std::string(what) + " after " + quote_token(tokens_[pos_ - 1]) + ", got " +
+             quote_token(tokens_[pos_]) + " (" + std::string(why) + ")");
+    }
 
     // Any next token (a path, a mode word).
     const std::string& word(std::string_view what) {
@@ -146,9 +155,14 @@ public:
         if (t.size() > 1 && t[0] == '+' && t[1] != '-' && t[1] != '+') t.remove_prefix(1);  // from_chars takes no '+'
         double v = 0.0;
         const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-        const bool parsed = ec == std::errc{} && end == t.data() + t.size();
-        if (!parsed) fail_expected("a number");
-        if (!std::isfinite(v) || std::fabs(v) > FLT_MAX) fail_expected("a finite number");
+        const bool whole = end == t.data() + t.size();
+        // A well-formed number beyond double range (1e400, 1e-400) is out of
+        // range, not "not a number"; so is one beyond float range (1e39).
+        if (whole && (ec == std::errc::result_out_of_range || (ec == std::errc{} && std::isfinite(v) &&
+                                                                std::fabs(v) > FLT_MAX)))
+            fail_got("a number", "out of range: a nonzero magnitude must lie between about 5e-324 and 3.4e38");
+        if (ec != std::errc{} || !whole) fail_expected("a number");
+        if (!std::isfinite(v)) fail_expected("a finite number");
         if (ok && !ok(v)) fail_expected(what);
         ++pos_;
         return v;
@@ -205,7 +219,17 @@ private:
     int line_;
 };
 
-bool nonzero(const glm::dvec3& v) { return glm::length(v) > 0.0; }
+bool nonzero(const glm::dvec3& v) { return v.x != 0.0 || v.y != 0.0 || v.z != 0.0; }
+
+// v / |v|, or a message naming `what`: zero has no direction, and below
+// |v| = sqrt(DBL_MIN) the squared length |v|^2 = v.v underflows (to a
+// subnormal or to 0), so glm::normalize would lose precision or divide by 0.
+glm::dvec3 unit_vector(const Reader& r, const glm::dvec3& v, std::string_view what) {
+    if (!nonzero(v)) r.fail(std::string(what) + " must be a nonzero vector");
+    if (!(glm::dot(v, v) >= DBL_MIN))
+        r.fail(std::string(what) + " is too small to normalise (length below 1e-154)");
+    return glm::normalize(v);
+}
 
 // "flat, gouraud or phong" from a label table.
 template <size_t N>
@@ -241,9 +265,10 @@ void read_camera(Reader& r, SceneDescription& d, const std::string&) {
     if (!(c.far > c.near)) r.fail("far must be greater than near");
     const glm::dvec3 view = c.target - c.eye;
     if (!nonzero(view)) r.fail("eye and target must differ");
-    if (!nonzero(c.up)) r.fail("up must be a nonzero vector");
+    const glm::dvec3 view_dir = unit_vector(r, view, "the view direction (target - eye)");
+    const glm::dvec3 up_dir = unit_vector(r, c.up, "up");
     // |u x v| = sin(angle) for unit vectors: parallel when it is (nearly) 0.
-    if (!(glm::length(glm::cross(glm::normalize(c.up), glm::normalize(view))) >= 1e-9))
+    if (!(glm::length(glm::cross(up_dir, view_dir)) >= 1e-9))
         r.fail("up must not be parallel to the view direction (target - eye)");
     d.settings.camera = c;
     d.settings.camera_given = true;
@@ -271,10 +296,9 @@ void read_model(Reader& r, SceneDescription& d, const std::string& base_dir) {
             M = glm::scale(glm::dmat4(1.0), glm::dvec3(s)) * M;
         } else if (option == "rotate") {
             const double deg = r.number();
-            const glm::dvec3 axis = r.vec3();
-            if (!nonzero(axis)) r.fail("rotate axis must be a nonzero vector");
+            const glm::dvec3 axis = unit_vector(r, r.vec3(), "rotate axis");
             // Right-hand rule about the axis (Rodrigues rotation, as glm::rotate).
-            M = glm::rotate(glm::dmat4(1.0), glm::radians(deg), glm::normalize(axis)) * M;
+            M = glm::rotate(glm::dmat4(1.0), glm::radians(deg), axis) * M;
         } else {
             r.fail("unknown option " + quote_token(option) + " (expected 'fit', 'translate', 'scale' or 'rotate')");
         }
@@ -294,9 +318,7 @@ void read_light(Reader& r, SceneDescription& d, const std::string&) {
         d.settings.point_lights.push_back(l);
     } else if (kind == "directional") {
         DirectionalLight l;
-        const glm::dvec3 dir = r.vec3_after("direction");
-        if (!nonzero(dir)) r.fail("direction must be a nonzero vector");
-        l.direction = glm::vec3(glm::normalize(dir));  // stored as a unit vector
+        l.direction = glm::vec3(unit_vector(r, r.vec3_after("direction"), "direction"));  // stored as a unit vector
         l.radiance = r.colour_after("radiance");
         d.settings.directional_lights.push_back(l);
     } else {
@@ -358,6 +380,15 @@ std::string unknown_statement(std::string_view name) {
 
 void apply_statement(SceneDescription& desc, std::string_view statement, const std::string& file,
                      int line, const std::string& base_dir) {
+    // A NUL would end a model path early when it reaches open() (the file
+    // opened would not be the one written), and other control bytes are
+    // never meant; only tab (a blank) and CR (of CRLF) belong in the text.
+    for (size_t i = 0; i < statement.size(); ++i) {
+        const unsigned char c = static_cast<unsigned char>(statement[i]);
+        if ((c < 0x20 && c != '\t' && c != '\r') || c == 0x7f)
+            throw InputError(file, line, "control byte " + quote_token(statement.substr(i, 1)) + " at column " +
+                                             std::to_string(i + 1) + " (only tab and CR are allowed)");
+    }
     std::vector<std::string> tokens = tokenize(statement, file, line);
     if (tokens.empty()) return;  // blank or comment
     for (const StatementKind& kind : statements) {
@@ -389,14 +420,37 @@ SceneDescription parse_scene_text(std::string_view text, const std::string& path
 }
 
 SceneDescription parse_scene_file(const std::string& path) {
+    // Only a regular file (a symlink is followed) has an end: /dev/zero
+    // would be read until memory runs out, a FIFO would block forever.
     std::error_code ec;
-    if (fs::is_directory(path, ec)) throw InputError(path, 0, "cannot open scene file (it is a folder)");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path, 0, "cannot open scene file");
-    std::ostringstream text;
-    text << in.rdbuf();
-    if (in.bad()) throw InputError(path, 0, "cannot read scene file");
-    return parse_scene_text(text.str(), path);
+    const fs::file_status st = fs::status(path, ec);
+    if (ec || !fs::exists(st)) throw InputError(path, 0, "cannot open scene file");
+    if (fs::is_directory(st)) throw InputError(path, 0, "not a regular file (it is a folder)");
+    if (!fs::is_regular_file(st)) throw InputError(path, 0, "not a regular file");
+    // The path may change between the check and open(): O_NONBLOCK keeps a
+    // FIFO put there from blocking open(), and fstat checks what was opened.
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0) throw InputError(path, 0, std::string("cannot open scene file: ") + std::strerror(errno));
+    struct stat fst {};
+    if (::fstat(fd, &fst) != 0 || !S_ISREG(fst.st_mode)) {
+        ::close(fd);
+        throw InputError(path, 0, "not a regular file");
+    }
+    std::string text;
+    char buf[1 << 16];
+    for (;;) {
+        const ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) {
+            const int err = errno;
+            ::close(fd);
+            throw InputError(path, 0, std::string("cannot read scene file: ") + std::strerror(err));
+        }
+        if (n == 0) break;
+        text.append(buf, static_cast<size_t>(n));
+    }
+    ::close(fd);
+    return parse_scene_text(text, path);
 }
 
 void clear_lights(RenderSettings& settings) {

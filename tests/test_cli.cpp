@@ -603,7 +603,81 @@ TEST_F(Cli, BadUsageExitsTwoWithOneLine) {
     }
 }
 
+TEST_F(Cli, MalformedOptionValuesAreUsageErrors) {
+    // Each value, pasted into a statement as it was, used to pass: the scene
+    // parser read '#' as a comment, blanks and commas as separators and
+    // quotes as quoting. Every one must be refused with the flag and the value.
+    const std::string o = " -o " + sh_quote(path("x.png"));
+    const std::string in = sphere_scene + " ";
+    const std::vector<std::pair<std::string, std::string>> cases = {
+        {"--size", "64x48x"},
+        {"--size", "64x48 # junk"},
+        {"--size", "x48"},
+        {"--size", "64,48"},
+        {"--size", "64x48:1"},
+        {"--background", ",,1,,1,1,"},
+        {"--background", "1,1,1,"},
+        {"--background", "1, 1,1"},
+        {"--ambient", "1,,1"},
+        {"--ambient", "1,1,1#"},
+        {"--camera", "0,0,3:0,0,0:0,1,0:45:0.1:100:"},
+        {"--camera", "0,0,3:0,0,0:0,1,0:45:0.1:100:200"},
+        {"--camera", "0,0,3:0,0,0:0,1,0,0:45:0.1:100"},
+        {"--camera", "0,0,3::0,1,0:45:0.1:100"},
+        {"--camera", "0,0,3:0,0,0:0,1,0:45,50:0.1:100"},
+        {"--light", "point:1,2,3:4,5,6#"},
+        {"--light", "point:1,2,3:4,5,6:"},
+        {"--light", "point:1,2,3,4:4,5,6"},
+        {"--light", ":1,2,3:4,5,6"},
+        {"--light", "point,directional:1,2,3:4,5,6"},
+        {"--shading", "\"flat\""},
+        {"--shading", "'flat'"},
+        {"--shading", "flat,phong"},
+        {"--shading", "flat phong"},
+        {"--shading", ""},
+        {"--reflection", "blinn#"},
+        {"--threads", "2 "},
+        {"--threads", "1,2"},
+        {"--frames", " 5"},
+    };
+    for (const auto& [flag, value] : cases) {
+        const std::string args = "render " + in + flag + " " + sh_quote(value) + o;
+        const Result r = run(args);
+        EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
+        EXPECT_TRUE(one_error_line(r, {flag + ": bad value '" + value + "'"})) << args;
+        EXPECT_FALSE(fs::exists(path("x.png"))) << args;
+    }
+    // The well-formed values still work, with every field where it belongs.
+    const Png png = render_ok(sphere_scene,
+                              "--size 64x48 --background 1,0,0 --ambient 0,0,0 --shading flat --reflection phong "
+                              "--threads 2 --camera 0,0,3:0,0,0:0,1,0:45:0.1:100 --light directional:0,0,-1:1,1,1",
+                              "ok.png");
+    ASSERT_EQ(png.width, 64);
+    ASSERT_EQ(png.height, 48);
+    EXPECT_EQ(png.at(0, 0)[0], 255);  // the background, red
+    EXPECT_EQ(png.at(0, 0)[1], 0);
+}
+
 // ---------------------------------------------------------------- bad input
+
+TEST_F(Cli, SceneFileMustBeARegularFileWithoutControlBytes) {
+    const std::string o = " " + small + " -o " + sh_quote(path("x.png"));
+    // A symlink to a device (the review's /dev/zero read without end; the
+    // test uses /dev/null so that a regression fails instead of filling memory).
+    fs::create_symlink("/dev/null", path("dev.scn"));
+    Result r = run("render " + sh_quote(path("dev.scn")) + o);
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_TRUE(one_error_line(r, {path("dev.scn") + ": not a regular file"}));
+
+    // A NUL in a model path would load the path cut at the NUL (s.obj).
+    write_file(path("s.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    write_file(path("nul.scn"), std::string("size 8 8\nmodel s.obj\0junk\n", 26));
+    r = run("render " + sh_quote(path("nul.scn")) + o);
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_TRUE(one_error_line(r, {path("nul.scn") + ":2:", "control byte '\\x00'"}));
+    EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
 
 TEST_F(Cli, MissingAndUnreadableInputs) {
     const std::string o = " " + small + " -o " + sh_quote(path("x.png"));
@@ -744,6 +818,44 @@ TEST_F(Cli, UnwritableOutputNamesTheFileAndLeavesNothing) {
     EXPECT_TRUE(fs::is_empty(path("dir.png")));
 
     EXPECT_EQ(listing(), (std::vector<std::string>{"dir.png", "plain"})) << "a partial or temporary file was left";
+}
+
+TEST_F(Cli, LongOutputNameIsWritten) {
+    // 250 bytes: a valid name (the limit is 255), but the old temporary
+    // name "<name>.tmp-<pid>-<n>" beside it was longer than the limit.
+    const std::string name = std::string(246, 'a') + ".png";
+    render_ok(sphere_scene, small, name);
+    EXPECT_TRUE(good_png(path(name), 160, 120));
+    EXPECT_EQ(listing(), std::vector<std::string>{name}) << "a temporary file was left";
+}
+
+TEST_F(Cli, PlantedSymlinkAtTheTemporaryNameIsNotFollowed) {
+    // A symlink planted where the CLI will put its temporary file, pointing
+    // at a file it must not touch. The shell knows the pid the CLI will
+    // have ($$, kept by exec); both the old and the new temporary names are
+    // planted. The write must not go through the link.
+    fs::create_directories(path("out"));
+    write_file(path("victim"), "precious");
+    const std::string target = path("out/t.png");
+    const std::string script = "ln -s \"$1\" \"$2.tmp-$$-0\" && ln -s \"$1\" \"$3/.shadelab-$$-0.tmp\" && exec \"$4\" render "
+                               "\"$5\" --size 32x24 --quiet -o \"$2\"";
+    const std::string cmd = "sh -c " + sh_quote(script) + " sh " + sh_quote(path("victim")) + " " + sh_quote(target) +
+                            " " + sh_quote(path("out")) + " " + sh_quote(cli_binary()) + " " + sh_quote(sphere_scene) +
+                            " >" + sh_quote(path("err.txt")) + " 2>&1";
+    const int raw = std::system(cmd.c_str());
+    EXPECT_TRUE(raw != -1 && WIFEXITED(raw) && WEXITSTATUS(raw) == 0) << read_file(path("err.txt"));
+    EXPECT_EQ(read_file(path("victim")), "precious") << "the write followed the planted symlink";
+    EXPECT_TRUE(good_png(target, 32, 24));
+    EXPECT_FALSE(fs::is_symlink(fs::symlink_status(target))) << "the PNG is a renamed planted link";
+    // Nothing but the PNG and the two planted links is left in the folder.
+    std::vector<std::string> names = listing("out");
+    names.erase(std::remove_if(names.begin(), names.end(),
+                               [](const std::string& n) { return fs::path(n).extension() == ".tmp" || contains(n, ".tmp-"); }),
+                names.end());
+    EXPECT_EQ(names, std::vector<std::string>{"t.png"});
+    size_t links = 0;
+    for (const auto& e : fs::directory_iterator(path("out"))) links += fs::is_symlink(e.symlink_status());
+    EXPECT_EQ(links, 2u) << "only the two planted links";
 }
 
 TEST_F(Cli, FailedRunNeverReplacesAGoodPng) {

@@ -174,6 +174,33 @@ TEST(Triangulate, ZeroAreaPolygonsYieldNothing) {
     EXPECT_EQ(triangulate_polygon({{0, 0, 0}, {1, 0, 0}, {0.5, 1e-6, 0}}).size(), 1u);
 }
 
+TEST(Triangulate, ExtremeScalesKeepEveryTriangle) {
+    // Squared lengths under/overflow at 1e-90 and 1e160 (and offsets from
+    // the centroid overflow at 1e308), but the polygons are real: the same
+    // triangulation as at scale 1, and none called degenerate.
+    const std::vector<glm::dvec3> tri{{0.3, 0.1, 0.2}, {1.7, 0.4, -0.5}, {0.2, 1.9, 0.8}};
+    const auto poly = star(7);
+    const auto tri1 = triangulate_polygon(tri);
+    const auto poly1 = triangulate_polygon(poly);
+    ASSERT_EQ(tri1.size(), 1u);
+    for (double s : {1e-300, 1e-160, 1e-90, 1e-78, 1e140, 1e160, 1e200, 1e300}) {
+        std::vector<glm::dvec3> t = tri, p = poly;
+        for (auto& c : t) c *= s;
+        for (auto& c : p) c *= s;
+        EXPECT_EQ(triangulate_polygon(t), tri1) << s;
+        const auto got = triangulate_polygon(p);
+        EXPECT_EQ(got, poly1) << s;
+        expect_good_triangulation(poly, got);  // judged on the unscaled star
+    }
+    // Corners spanning the whole double range.
+    EXPECT_EQ(triangulate_polygon({{-1e308, -1e308, 0}, {1e308, -1e308, 0}, {0, 1e308, 0}}).size(), 1u);
+    // A real triangle far from the origin at a tiny scale, and non-finite corners give nothing.
+    EXPECT_EQ(triangulate_polygon({{1e-200, 0, 0}, {1e-200 + 1e-210, 0, 0}, {1e-200, 1e-210, 0}}).size(), 1u);
+    const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+    EXPECT_TRUE(triangulate_polygon({{0, 0, 0}, {1, 0, 0}, {0, nan, 0}}).empty());
+    EXPECT_TRUE(triangulate_polygon({{0, 0, 0}, {inf, 0, 0}, {0, 1, 0}}).empty());
+}
+
 TEST(AreaWeightedNormals, BigTriangleOutweighsSmallOne) {
     // Vertex 0 is shared by a big triangle in z=0 (normal +Z, area 50) and a
     // small one in x=0 (normal +X, area 0.5): the sum of raw normals is (1, 0, 100).

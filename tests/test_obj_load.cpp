@@ -2,6 +2,7 @@
 // files, and small generated inputs written to a temp folder.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -342,6 +343,82 @@ TEST(ObjLoadErrors, FaceIndexOutOfRange) {
     EXPECT_EQ(e.line, 4);
 }
 
+TEST(ObjLoadErrors, NonRegularFilesAreRejectedBeforeReading) {
+    const std::string dir = temp_dir();
+    // A device reads as something (/dev/null: empty, /dev/zero: endless), so
+    // only the file's kind can tell: followed through a symlink too.
+    std::filesystem::create_symlink("/dev/null", dir + "/null.obj");
+    InputError e = load_error(dir + "/null.obj");
+    ASSERT_TRUE(contains(e.message, "not a regular file")) << e.what();
+    EXPECT_EQ(e.file, dir + "/null.obj");
+    EXPECT_EQ(e.line, 0);
+    EXPECT_TRUE(contains(load_error("/dev/null").message, "not a regular file"));
+    std::filesystem::create_symlink("/dev/zero", dir + "/zero.obj");
+    EXPECT_TRUE(contains(load_error(dir + "/zero.obj").message, "not a regular file"));
+    // A FIFO would block the open forever.
+    ASSERT_EQ(mkfifo((dir + "/fifo.obj").c_str(), 0600), 0);
+    EXPECT_TRUE(contains(load_error(dir + "/fifo.obj").message, "not a regular file"));
+    // As an MTL file: the usual warning, and the default material.
+    ASSERT_EQ(mkfifo((dir + "/fifo.mtl").c_str(), 0600), 0);
+    std::filesystem::create_symlink("/dev/zero", dir + "/zero.mtl");
+    for (const char* mtl : {"fifo.mtl", "zero.mtl"}) {
+        const std::string obj = write_file(dir, "m.obj", "mtllib " + std::string(mtl) + "\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+        std::vector<std::string> w;
+        const Mesh m = load(obj, &w);
+        EXPECT_TRUE(any_warning(w, "MTL file '" + dir + "/" + mtl + "' not found or unreadable")) << mtl;
+        EXPECT_EQ(m.materials.at(0).name, "default");
+    }
+    // A symlink to a regular file is fine.
+    write_file(dir, "real.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    std::filesystem::create_symlink(dir + "/real.obj", dir + "/link.obj");
+    EXPECT_EQ(load(dir + "/link.obj").triangles.size(), 1u);
+}
+
+TEST(ObjLoadErrors, FaceCornersMustBeWholeIndices) {
+    // tinyobjloader reads indices with atoi: `4294967299` wraps to 3 and
+    // `1x`, `2junk`, `3.7e5` read as 1, 2, 3. Each must be an error naming the token.
+    const std::string dir = temp_dir();
+    const std::string head = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 5 5\nvt 0 0\nvn 0 0 1\n";
+    const struct {
+        const char* face;
+        const char* token;
+        const char* why;
+    } bad[] = {
+        {"f 1 2 4294967299", "'4294967299'", "out of range"},
+        {"f 1 2 -4294967295", "'-4294967295'", "out of range"},
+        {"f 1 2 2147483648", "'2147483648'", "out of range"},
+        {"f 1x 2junk 3.7e5", "'1x'", "not a whole number"},
+        {"f 1 2 3.7e5", "'3.7e5'", "not a whole number"},
+        {"f 1 2 3.0", "'3.0'", "not a whole number"},
+        {"f 1 2 3 # note", "'#'", "not a whole number"},
+        {"f 1/1 2/1 3/x", "'3/x'", "not a whole number"},
+        {"f 1//1 2//1 3//1x", "'3//1x'", "not a whole number"},
+        {"f 1/1/1 2/1/1 3/1/1/1", "'3/1/1/1'", "expected v, v/vt, v//vn or v/vt/vn"},
+        {"f 1 2 3/", "'3/'", "expected v"},
+        {"f 1 2 3//", "'3//'", "expected v"},
+        {"f 1 2 /3", "'/3'", "expected v"},
+        {"f 1 2 -", "'-'", "not a whole number"},
+        {"f 1 2 +-3", "'+-3'", "not a whole number"},
+        {"f 1 2 -0", "'-0'", "zero value for face index"},
+    };
+    for (const auto& b : bad) {
+        const std::string path = write_file(dir, "bad.obj", head + "# faces\n" + b.face + "\n");
+        const InputError e = load_error(path);
+        EXPECT_EQ(e.line, 8) << b.face;
+        EXPECT_TRUE(contains(e.message, std::string("face corner ") + b.token)) << b.face << " -> " << e.what();
+        EXPECT_TRUE(contains(e.message, b.why)) << b.face << " -> " << e.what();
+        EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
+    }
+    // Even on a face too short to draw.
+    EXPECT_TRUE(contains(load_error(write_file(dir, "short.obj", head + "f 1 2 3\nf 1 2x\n")).message, "'2x'"));
+    // Every valid form, relative indices and a leading '+', and lines and points (left to tinyobjloader) load.
+    const std::string ok = write_file(dir, "ok.obj",
+                                      head + "f 1 2 3\nf 1/1 2/1 3/1\nf 1//1 2//1 3//1\nf 1/1/1 2/1/1 3/1/1\n"
+                                             "f -4 -3 -2\nf +1 +2 +4\nl 1 2junk\np 3x\n");
+    std::vector<std::string> w;
+    EXPECT_EQ(load(ok, &w).triangles.size(), 6u);
+}
+
 TEST(ObjLoadErrors, PolygonBeyondTinyobjloadersLimit) {
     // tinyobjloader counts face corners in an unsigned char: a 300-gon cannot be represented.
     const std::string dir = temp_dir();
@@ -588,6 +665,43 @@ TEST(ObjLoad, FarOffModelFitsLikeTheModelAtTheOrigin) {
     expect_fitted(b);
 }
 
+TEST(ObjLoad, ExtremeScalesFitLikeScaleOne) {
+    // A triangle and a concave pentagon at scale 1e-300 .. 1e300: squared
+    // lengths there under/overflow, yet the faces are real and the fit must
+    // give the positions of the same model at scale 1.
+    const std::string dir = temp_dir();
+    const glm::dvec3 corners[] = {{0.3, 0.1, 0.2}, {1.7, 0.4, -0.5}, {0.2, 1.9, 0.8},  // triangle
+                                  {2, 0, 0},       {4, 0, 0},        {4, 2, 0},
+                                  {3, 0.5, 0},     {2, 2, 0}};  // dart: reflex corner at (3, 0.5)
+    auto write = [&](double scale) {
+        std::string text;
+        char buf[160];
+        for (const auto& p : corners) {
+            std::snprintf(buf, sizeof buf, "v %.17g %.17g %.17g\n", scale * p.x, scale * p.y, scale * p.z);
+            text += buf;
+        }
+        text += "f 1 2 3\nf 4 5 6 7 8\n";
+        std::snprintf(buf, sizeof buf, "s%g.obj", scale);
+        return write_file(dir, buf, text);
+    };
+    const Mesh ref = load(write(1.0), nullptr, true);
+    ASSERT_EQ(ref.triangles.size(), 4u);
+    for (double scale : {1e-300, 1e-160, 1e-90, 1e160, 1e300}) {
+        std::vector<std::string> w;
+        const Mesh m = load(write(scale), &w, true);
+        EXPECT_TRUE(w.empty()) << scale << ": " << w.front();
+        ASSERT_EQ(m.positions.size(), ref.positions.size()) << scale;
+        EXPECT_EQ(m.triangles, ref.triangles) << scale;
+        for (size_t i = 0; i < m.positions.size(); ++i) {
+            EXPECT_NEAR(m.positions[i].x, ref.positions[i].x, 1e-6) << scale;
+            EXPECT_NEAR(m.positions[i].y, ref.positions[i].y, 1e-6) << scale;
+            EXPECT_NEAR(m.positions[i].z, ref.positions[i].z, 1e-6) << scale;
+            EXPECT_NEAR(glm::length(m.normals[i] - ref.normals[i]), 0.0f, 1e-5f) << scale;
+        }
+        expect_fitted(m);
+    }
+}
+
 TEST(ObjLoad, PlacementTransformAndNormals) {
     const std::string dir = temp_dir();
     const std::string path = write_file(dir, "p.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 1 1 0\nf 1//1 2//1 3//1\n");
@@ -706,6 +820,100 @@ TEST(ObjLoadMtl, BadValuesWarnAndTakeDefaults) {
     EXPECT_TRUE(any_warning(w, mtl + ":12: material 'nanns': Ns"));
     for (const auto& s : w) EXPECT_EQ(s.find('\n'), std::string::npos);
     expect_well_formed(m, w);
+}
+
+TEST(ObjLoadMtl, RepeatedNameUsesTheFirstRecordOnly) {
+    // tinyobjloader keeps every record but maps a name to its first one; the
+    // value checks of a later record with that name must not touch it.
+    const std::string dir = temp_dir();
+    const std::string m1 = write_file(dir, "m1.mtl",
+                                      "newmtl a\nKd 1 0 0\nKs 0 0 0\n"
+                                      "newmtl a\nKd 0.5\nNs -3\n"
+                                      "newmtl b\nKd 0 0 1\nd 0.5\n");
+    const std::string m2 = write_file(dir, "m2.mtl",
+                                      "newmtl b\nKd 0.25\nNs abc\nd 2\n"
+                                      "newmtl c\nKd 0 1 0\nNs 5\n"
+                                      "newmtl a\nKa nan\n");
+    const std::string obj = write_file(dir, "d.obj",
+                                       "mtllib m1.mtl\nmtllib m2.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                                       "usemtl a\nf 1 2 3\nusemtl b\nf 1 3 2\nusemtl c\nf 2 1 3\n");
+    std::vector<std::string> w;
+    const Mesh m = load(obj, &w);
+    ASSERT_EQ(m.triangles.size(), 3u);
+    const Material& a = m.materials.at(m.material_of[0]);
+    EXPECT_EQ(a.name, "a");
+    EXPECT_EQ(a.kd, glm::vec3(1, 0, 0));
+    EXPECT_EQ(a.ks, glm::vec3(0.0f));
+    EXPECT_EQ(a.ka, glm::vec3(0.0f));
+    EXPECT_EQ(a.ns, 1.0f);  // left out: tinyobjloader's initial value, not the default for `Ns -3`
+    const Material& b = m.materials.at(m.material_of[1]);
+    EXPECT_EQ(b.name, "b");
+    EXPECT_EQ(b.kd, glm::vec3(0, 0, 1));
+    EXPECT_EQ(b.ns, 1.0f);
+    EXPECT_EQ(b.d, 0.5f);
+    const Material& c = m.materials.at(m.material_of[2]);
+    EXPECT_EQ(c.kd, glm::vec3(0, 1, 0));
+    EXPECT_EQ(c.ns, 5.0f);
+    // Every record is kept in file order, each with its own checks.
+    ASSERT_EQ(m.materials.size(), 6u);
+    EXPECT_EQ(m.materials[1].kd, glm::vec3(0.5f));
+    EXPECT_EQ(m.materials[1].ns, default_material().ns);
+    EXPECT_EQ(m.materials[3].kd, glm::vec3(0.25f));
+    EXPECT_EQ(m.materials[3].d, default_material().d);
+    EXPECT_EQ(m.materials[5].ka, default_material().ka);
+    // Once per repeated name, at the second definition, naming the first.
+    int repeated = 0;
+    for (const auto& s : w) repeated += contains(s, "is defined again");
+    EXPECT_EQ(repeated, 2);
+    EXPECT_TRUE(any_warning(w, m1 + ":4: material 'a' is defined again (first at " + m1 +
+                                   ":1); faces use the first definition"));
+    EXPECT_TRUE(any_warning(w, m2 + ":1: material 'b' is defined again (first at " + m1 + ":7)"));
+    EXPECT_TRUE(any_warning(w, m1 + ":6: material 'a': Ns value '-3' is negative"));
+    expect_well_formed(m, w);
+}
+
+TEST(ObjLoadMtl, MissingKdIsZeroEvenWithATextureMap) {
+    // tinyobjloader gives a map_Kd without Kd 0.6, unless an earlier record
+    // had a Kd (its flag is not reset at newmtl): either way it is 0 here.
+    const std::string dir = temp_dir();
+    const std::string tail = "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl t\nf 1 2 3\nusemtl u\nf 1 3 2\n";
+    for (const std::string mtl : {"newmtl t\nmap_Kd tex.png\nnewmtl u\nKs 1 1 1\n",
+                                  "newmtl u\nKd 0.1 0.2 0.3\nnewmtl t\nmap_Kd tex.png\n"}) {
+        write_file(dir, "t.mtl", mtl);
+        const Mesh m = load(write_file(dir, "t.obj", "mtllib t.mtl\n" + tail));
+        const Material& t = m.materials.at(m.material_of[0]);
+        ASSERT_EQ(t.name, "t");
+        EXPECT_EQ(t.kd, glm::vec3(0.0f)) << mtl;
+        const Material& u = m.materials.at(m.material_of[1]);
+        EXPECT_EQ(u.kd, u.ks.x == 1.0f ? glm::vec3(0.0f) : glm::vec3(0.1f, 0.2f, 0.3f)) << mtl;
+    }
+}
+
+TEST(ObjLoadMtl, BadTrDoesNotSpoilAGoodD) {
+    // `d` wins over `Tr` in either order; only the one that counts is checked.
+    const std::string dir = temp_dir();
+    const std::string mtl = write_file(dir, "b.mtl",
+                                       "newmtl dtr\nd 0.5\nTr abc\n"
+                                       "newmtl trd\nTr 7\nd 0.25\n"
+                                       "newmtl badd\nd abc\nTr 0.5\n"
+                                       "newmtl tr\nTr 0.75\n"
+                                       "newmtl badtr\nTr -1\n");
+    const std::string obj = write_file(dir, "b.obj",
+                                       "mtllib b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                                       "usemtl dtr\nf 1 2 3\nusemtl trd\nf 1 2 3\nusemtl badd\nf 1 2 3\n"
+                                       "usemtl tr\nf 1 2 3\nusemtl badtr\nf 1 2 3\n");
+    std::vector<std::string> w;
+    const Mesh m = load(obj, &w);
+    ASSERT_EQ(m.materials.size(), 5u);
+    EXPECT_EQ(m.materials[0].d, 0.5f);
+    EXPECT_EQ(m.materials[1].d, 0.25f);
+    EXPECT_EQ(m.materials[2].d, default_material().d);  // d wins, and it is bad
+    EXPECT_EQ(m.materials[3].d, 0.25f);                 // 1 - Tr
+    EXPECT_EQ(m.materials[4].d, default_material().d);
+    // The bad values are still reported.
+    EXPECT_TRUE(any_warning(w, mtl + ":3: material 'dtr': Tr value 'abc' is not a number"));
+    EXPECT_TRUE(any_warning(w, mtl + ":5: material 'trd': Tr value '7' is outside [0, 1]"));
+    EXPECT_TRUE(any_warning(w, mtl + ":13: material 'badtr': Tr value '-1' is outside [0, 1]"));
 }
 
 }  // namespace

@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -233,10 +235,13 @@ TEST(SceneFile, ModelTransformsApplyInWrittenOrder) {
 }
 
 TEST(SceneFile, RotateAxisIsNormalised) {
-    const SceneDescription d = parse("model a.obj rotate 90 0 0 5\n");
-    const glm::dvec4 c = d.models[0].placement.transform * glm::dvec4(1, 0, 0, 1);
-    EXPECT_NEAR(c.x, 0.0, 1e-12);
-    EXPECT_NEAR(c.y, 1.0, 1e-12);
+    // 1e-150: tiny, but its squared length 1e-300 is still a normal double.
+    const SceneDescription d = parse("model a.obj rotate 90 0 0 5\nmodel a.obj rotate 90 0 0 1e-150\n");
+    for (const ModelRef& m : d.models) {
+        const glm::dvec4 c = m.placement.transform * glm::dvec4(1, 0, 0, 1);
+        EXPECT_NEAR(c.x, 0.0, 1e-12);
+        EXPECT_NEAR(c.y, 1.0, 1e-12);
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -263,12 +268,40 @@ TEST(SceneFileErrors, NumbersMustBeFiniteAndWhole) {
     expect_bad("background nan 0 0", "background: expected a finite number after 'background', got 'nan'");
     expect_bad("background 0 inf 0", "expected a finite number after '0', got 'inf'");
     expect_bad("background 0 0 -inf", "got '-inf'");
-    expect_bad("ambient 1e39 0 0", "expected a finite number");  // beyond float range
+    expect_bad("ambient 1e39 0 0", "got '1e39' (out of range");  // beyond float range
     expect_bad("background 1.0abc 0 0", "expected a number after 'background', got '1.0abc'");
     expect_bad("background 0x10 0 0", "got '0x10'");
     expect_bad("background 1 2", "expected a number >= 0 after '2', got end of line");
     expect_bad("background 1 2 3 4", "unexpected extra token '4'");
     expect_bad("camera eye 0 0 nan target 0 0 0 up 0 1 0 fov 45 near 0.1 far 100", "got 'nan'");
+}
+
+TEST(SceneFileErrors, NumbersOutOfRangeSayOutOfRange) {
+    // Well-formed numbers beyond double range (from_chars: out of range) or
+    // beyond float range are "out of range", not "not a number".
+    for (const char* n : {"1e-400", "-1e-400", "1e400", "1e39", "-3.5e38"}) {
+        expect_bad("background 0 " + std::string(n) + " 0",
+                   "background: expected a number after '0', got '" + std::string(n) + "' (out of range");
+    }
+    expect_bad("model a.obj scale 1e-400", "after 'scale', got '1e-400' (out of range");
+    // Malformed tokens keep their message.
+    expect_bad("background 0 1e-400x 0", "expected a number after '0', got '1e-400x'");
+    expect_bad("background 0 1e 0", "expected a number after '0', got '1e'");
+    // Subnormal and float-range numbers are accepted.
+    EXPECT_EQ(parse("ambient 1e-310 3.4e38 0\n").settings.ambient.y, 3.4e38f);
+}
+
+TEST(SceneFileErrors, VectorsTooSmallToNormalise) {
+    // Nonzero, but |v|^2 underflows: not "overflows", not "nonzero vector".
+    expect_bad("model a.obj rotate 90 0 0 1e-320", "model: rotate axis is too small to normalise");
+    expect_bad("model a.obj rotate 90 1e-160 0 0", "rotate axis is too small to normalise");
+    expect_bad("light directional direction 0 1e-200 0 radiance 1 1 1", "light: direction is too small to normalise");
+    expect_bad("camera eye 0 0 3 target 0 0 0 up 0 1e-300 0 fov 45 near 0.1 far 100",
+               "camera: up is too small to normalise");
+    expect_bad("camera eye 0 0 1e-200 target 0 0 0 up 0 1 0 fov 45 near 0.1 far 100",
+               "camera: the view direction (target - eye) is too small to normalise");
+    const InputError e = parse_error("model a.obj rotate 90 0 0 1e-320\n");
+    EXPECT_EQ(std::string(e.what()).find("overflow"), std::string::npos) << e.what();
 }
 
 TEST(SceneFileErrors, ColoursMustNotBeNegative) {
@@ -344,10 +377,78 @@ TEST(SceneFileErrors, ModesSwitchesAndThreads) {
 }
 
 TEST(SceneFileErrors, ControlBytesAreEscapedInMessages) {
-    expect_bad(std::string("size \x01 2"), "got '\\x01'");
+    expect_bad(std::string("size \x01 2"), "control byte '\\x01' at column 6");
     const std::string long_token(200, 'z');
     const InputError e = parse_error("size " + long_token + " 1");
     EXPECT_LT(std::string(e.what()).size(), 150u);
+}
+
+TEST(SceneFileErrors, ControlBytesAreRejected) {
+    // A NUL inside a model path would open the path cut at the NUL.
+    static const char raw[] = "size 8 8\nmodel s.obj\0junk\n";
+    const std::string nul(raw, sizeof raw - 1);
+    try {
+        parse_scene_text(nul, "nul.scn");
+        ADD_FAILURE() << "no error for a NUL byte";
+    } catch (const InputError& e) {
+        EXPECT_EQ(std::string(e.what()), "nul.scn:2: control byte '\\x00' at column 12 (only tab and CR are allowed)");
+    }
+    for (const char c : {'\x01', '\x0b', '\x0c', '\x1b', '\x7f'}) {
+        expect_bad("model a" + std::string(1, c) + "b.obj", "control byte");
+        expect_bad("# a comment" + std::string(1, c), "control byte");  // in a comment too
+    }
+    // Tab separates tokens; CR is tolerated (CRLF, or before a comment).
+    const SceneDescription d = parse("size\t8\t4\r\nshading\tflat \r# note\r\n");
+    EXPECT_EQ(d.settings.width, 8);
+    EXPECT_EQ(d.settings.shading, Shading::flat);
+    // Bytes >= 0x80 (UTF-8 in paths) are not control bytes.
+    EXPECT_EQ(parse("model \xc3\xa9.obj\n").models.at(0).path, "\xc3\xa9.obj");
+}
+
+TEST(SceneFileErrors, NotARegularFile) {
+    const fs::path dir = fs::temp_directory_path() / ("shadelab_scene_special_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const auto expect_not_regular = [](const std::string& path) {
+        try {
+            parse_scene_file(path);
+            ADD_FAILURE() << "no error for " << path;
+        } catch (const InputError& e) {
+            EXPECT_EQ(e.file, path);
+            EXPECT_EQ(e.line, 0);
+            EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
+        }
+    };
+    // A symlink to a device is followed and the device rejected (the
+    // review's /dev/zero took the same path; /dev/null is used here so
+    // that a regression fails at once instead of filling the memory).
+    fs::create_symlink("/dev/null", dir / "null.scn");
+    expect_not_regular((dir / "null.scn").string());
+    expect_not_regular("/dev/null");
+    expect_not_regular(dir.string());  // a folder
+    // A FIFO with no writer: rejected, not waited on. In a child process
+    // with an alarm, so that a regression fails instead of hanging.
+    const fs::path fifo = dir / "fifo.scn";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    EXPECT_EXIT(
+        {
+            ::alarm(5);
+            try {
+                parse_scene_file(fifo.string());
+            } catch (const InputError& e) {
+                std::_Exit(e.line == 0 && std::string(e.what()).find("not a regular file") != std::string::npos ? 0 : 3);
+            }
+            std::_Exit(4);
+        },
+        ::testing::ExitedWithCode(0), "");
+    // A symlink to a regular scene file is followed.
+    {
+        std::ofstream out(dir / "real.scn", std::ios::binary);
+        out << "size 8 4\n";
+    }
+    fs::create_symlink("real.scn", dir / "link.scn");
+    EXPECT_EQ(parse_scene_file((dir / "link.scn").string()).settings.width, 8);
+    fs::remove_all(dir);
 }
 
 TEST(SceneFileErrors, MissingFile) {

@@ -2,6 +2,7 @@
 // the comparison sheet.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -299,6 +300,56 @@ TEST(Sheet, DiffRow) {
         }
     }
     EXPECT_GT(whites, 0);
+}
+
+// The text `s` drawn on the sheet background, w x text_height(1) pixels:
+// what a label band shows when its label is `s`.
+Image band_of(const std::string& s, int w) {
+    Image img = make_image(w, text_height(1), glm::vec3(0.02f, 0.02f, 0.025f));
+    draw_text(img, 0, 0, s, 1, glm::vec3(0.8f));
+    return img;
+}
+
+bool is_number_char(char c) { return (c >= '0' && c <= '9') || c == '.'; }
+
+// Every prefix of `s` that ends inside a number ("max 0." of "max 0.793").
+std::vector<std::string> cut_numbers(const std::string& s) {
+    std::vector<std::string> cuts;
+    for (size_t n = 1; n < s.size(); ++n)
+        if (is_number_char(s[n - 1]) && is_number_char(s[n])) cuts.push_back(s.substr(0, n));
+    return cuts;
+}
+
+TEST(Sheet, NarrowLabelsDropWholeFieldsNeverCutANumber) {
+    // At 40x30 not even "max 0.xxx" fits a heat map: the review saw "max 0."
+    // for 0.793. The label must show the whole number instead.
+    Scene scene = small_scene(1);
+    scene.settings.width = 40;
+    scene.settings.height = 30;
+    std::vector<PanelResult> panels;
+    const Image sheet = compare_sheet(scene, no_timing(true), &panels);
+    const SheetLayout L = sheet_layout(40, 30, true);
+    ASSERT_EQ(panels.size(), 9u);
+    for (int k = 0; k < 3; ++k) {
+        const PanelResult& p = panels[6 + k];
+        char number[32];
+        std::snprintf(number, sizeof number, "%.3f", p.max_diff);
+        ASSERT_GT(text_width("max " + std::string(number), 1), 40) << "the case needs a label that does not fit";
+        ASSERT_LE(text_width(number, 1), 40);
+        const Image band = crop(sheet, L.panel_x(k), L.label_y(2), 40, text_height(1));
+        for (const std::string& base : {p.label, "max " + std::string(number), std::string(number)})
+            for (const std::string& cut : cut_numbers(base))
+                EXPECT_FALSE(band.rgb == band_of(cut, 40).rgb) << "label cut to '" << cut << "' (" << p.label << ")";
+        EXPECT_TRUE(band.rgb == band_of(number, 40).rgb) << "heat map " << k << " does not show " << number;
+    }
+    // A title that cannot fit at all is left out rather than cut ("2x10" of "2x1000").
+    scene.settings.width = 2;
+    scene.settings.height = 1000;
+    const Image thin = compare_sheet(scene, no_timing(false), nullptr);
+    const SheetLayout T = sheet_layout(2, 1000, false);
+    ASSERT_GT(text_width("2x1000", 1), T.width - 2 * T.margin) << "the case needs a title that does not fit";
+    const Image title = crop(thin, T.margin, T.title_y(), T.width - 2 * T.margin, text_height(1));
+    EXPECT_TRUE(title.rgb == band_of("", T.width - 2 * T.margin).rgb) << "the title was cut";
 }
 
 TEST(Sheet, TimingLabels) {

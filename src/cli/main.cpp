@@ -32,43 +32,52 @@ struct UsageError : std::runtime_error {
 
 enum class FlagKind { output, explain, frames, no_timing, diff, quiet, help, scene };
 
-// A scene flag's value, split at ':' into groups, becomes
-// "<statement> <kw[0]> <group 0> <kw[1]> <group 1> ..." with commas as spaces.
+// A flag's value has a fixed shape: groups separated by ':', each of a
+// fixed number of fields separated by `sep` (',' or the 'x' of WxH). The
+// shape is checked before the value becomes a statement, so that blanks,
+// '#', quotes or a stray separator cannot change what the statement says.
+// A scene flag's groups then become
+// "<statement> <kw[0]> <group 0> <kw[1]> <group 1> ..." with fields as tokens.
 struct Flag {
     const char* name;
     const char* value;  // nullptr: a switch
     FlagKind kind;
     const char* statement;                 // scene statement (kind == scene)
     std::vector<const char*> keywords;     // inserted before each ':' group
+    std::vector<int> fields;               // fields per ':' group (empty: no value, or -o taken as is)
+    char sep;                              // between the fields of a group
     const char* help;
 };
 
 const std::vector<Flag>& cli_flags() {
     static const std::vector<Flag> flags = {
-        {"-o", "FILE", FlagKind::output, nullptr, {}, "output PNG (default out/<input name>.png); its folder is created"},
-        {"--size", "WxH", FlagKind::scene, "size", {}, "image size in pixels (each side 1..16384)"},
-        {"--shading", "MODE", FlagKind::scene, "shading", {}, "flat | gouraud | phong"},
-        {"--reflection", "MODEL", FlagKind::scene, "reflection", {}, "phong | blinn (Blinn-Phong)"},
-        {"--background", "R,G,B", FlagKind::scene, "background", {}, "background colour (linear)"},
-        {"--ambient", "R,G,B", FlagKind::scene, "ambient", {}, "ambient light La"},
+        {"-o", "FILE", FlagKind::output, nullptr, {}, {}, ',', "output PNG (default out/<input name>.png); its folder is created"},
+        {"--size", "WxH", FlagKind::scene, "size", {}, {2}, 'x', "image size in pixels (each side 1..16384)"},
+        {"--shading", "MODE", FlagKind::scene, "shading", {}, {1}, ',', "flat | gouraud | phong"},
+        {"--reflection", "MODEL", FlagKind::scene, "reflection", {}, {1}, ',', "phong | blinn (Blinn-Phong)"},
+        {"--background", "R,G,B", FlagKind::scene, "background", {}, {3}, ',', "background colour (linear)"},
+        {"--ambient", "R,G,B", FlagKind::scene, "ambient", {}, {3}, ',', "ambient light La"},
         {"--camera", "EX,EY,EZ:TX,TY,TZ:UX,UY,UZ:FOV:NEAR:FAR", FlagKind::scene, "camera",
-         {"eye", "target", "up", "fov", "near", "far"}, "camera: eye, target, up, vertical fov (deg), near, far"},
-        {"--light", "point:X,Y,Z:R,G,B | directional:DX,DY,DZ:R,G,B", FlagKind::scene, "light", {"", "", ""},
-         "a light (repeatable); CLI lights replace the scene file's lights"},
-        {"--cull", nullptr, FlagKind::scene, "cull on", {}, "cull back faces (off by default)"},
-        {"--no-cull", nullptr, FlagKind::scene, "cull off", {}, "draw back faces even if the scene culls them"},
-        {"--two-sided", nullptr, FlagKind::scene, "two-sided on", {}, "light back faces with the flipped normal"},
-        {"--one-sided", nullptr, FlagKind::scene, "two-sided off", {}, "one-sided lighting (the default, as OpenGL)"},
-        {"--srgb", nullptr, FlagKind::scene, "srgb on", {}, "encode output with the sRGB curve (default: linear)"},
-        {"--linear", nullptr, FlagKind::scene, "srgb off", {}, "encode output linearly (x*255 rounded; the default)"},
-        {"--threads", "N", FlagKind::scene, "threads", {}, "worker threads (0 = every core; the image is the same)"},
-        {"--explain", nullptr, FlagKind::explain, nullptr, {}, "print the effect plan and the time of each stage"},
-        {"--frames", "N", FlagKind::frames, nullptr, {},
+         {"eye", "target", "up", "fov", "near", "far"}, {3, 3, 3, 1, 1, 1}, ',',
+         "camera: eye, target, up, vertical fov (deg), near, far"},
+        // The keywords are the point light's; a directional light's are
+        // swapped in by flag_to_statement.
+        {"--light", "point:X,Y,Z:R,G,B | directional:DX,DY,DZ:R,G,B", FlagKind::scene, "light",
+         {"", "position", "intensity"}, {1, 3, 3}, ',', "a light (repeatable); CLI lights replace the scene file's lights"},
+        {"--cull", nullptr, FlagKind::scene, "cull on", {}, {}, ',', "cull back faces (off by default)"},
+        {"--no-cull", nullptr, FlagKind::scene, "cull off", {}, {}, ',', "draw back faces even if the scene culls them"},
+        {"--two-sided", nullptr, FlagKind::scene, "two-sided on", {}, {}, ',', "light back faces with the flipped normal"},
+        {"--one-sided", nullptr, FlagKind::scene, "two-sided off", {}, {}, ',', "one-sided lighting (the default, as OpenGL)"},
+        {"--srgb", nullptr, FlagKind::scene, "srgb on", {}, {}, ',', "encode output with the sRGB curve (default: linear)"},
+        {"--linear", nullptr, FlagKind::scene, "srgb off", {}, {}, ',', "encode output linearly (x*255 rounded; the default)"},
+        {"--threads", "N", FlagKind::scene, "threads", {}, {1}, ',', "worker threads (0 = every core; the image is the same)"},
+        {"--explain", nullptr, FlagKind::explain, nullptr, {}, {}, ',', "print the effect plan and the time of each stage"},
+        {"--frames", "N", FlagKind::frames, nullptr, {}, {1}, ',',
          "render N more frames after a warm-up and print median/min/max ms (load and write excluded)"},
-        {"--no-timing", nullptr, FlagKind::no_timing, nullptr, {}, "compare: leave render times out of the labels"},
-        {"--diff", nullptr, FlagKind::diff, nullptr, {}, "compare: add a row of difference heat maps"},
-        {"--quiet", nullptr, FlagKind::quiet, nullptr, {}, "no warnings and no 'wrote' line; errors, --explain and --frames still print"},
-        {"--help", nullptr, FlagKind::help, nullptr, {}, "this text"},
+        {"--no-timing", nullptr, FlagKind::no_timing, nullptr, {}, {}, ',', "compare: leave render times out of the labels"},
+        {"--diff", nullptr, FlagKind::diff, nullptr, {}, {}, ',', "compare: add a row of difference heat maps"},
+        {"--quiet", nullptr, FlagKind::quiet, nullptr, {}, {}, ',', "no warnings and no 'wrote' line; errors, --explain and --frames still print"},
+        {"--help", nullptr, FlagKind::help, nullptr, {}, {}, ',', "this text"},
     };
     return flags;
 }
@@ -79,37 +88,62 @@ const Flag* find_flag(std::string_view name) {
     return nullptr;
 }
 
-std::string replace_all(std::string s, char from, char to) {
-    std::replace(s.begin(), s.end(), from, to);
-    return s;
+std::vector<std::string> split(const std::string& s, char sep) {
+    std::vector<std::string> parts(1);
+    for (const char c : s) {
+        if (c == sep) parts.emplace_back();
+        else parts.back() += c;
+    }
+    return parts;
+}
+
+std::string plural(size_t n, const char* what) { return std::to_string(n) + " " + what + (n == 1 ? "" : "s"); }
+
+[[noreturn]] void bad_value(const Flag& f, const std::string& value, const std::string& why) {
+    throw UsageError(std::string(f.name) + ": bad value '" + value + "': " + why + " (expected " + f.value + ")");
+}
+
+// The value of `f` as its groups of fields, or a usage error naming the
+// flag, the value and what is wrong with its shape.
+std::vector<std::vector<std::string>> checked_fields(const Flag& f, const std::string& value) {
+    for (const char ch : value) {
+        const unsigned char c = static_cast<unsigned char>(ch);
+        if (c == ' ' || c == '\t') bad_value(f, value, "it contains a blank");
+        if (c < 0x20 || c == 0x7f) bad_value(f, value, "it contains a control byte");
+        if (c == '#') bad_value(f, value, "it contains '#'");
+        if (c == '"' || c == '\'') bad_value(f, value, "it contains a quote");
+    }
+    const std::vector<std::string> groups = split(value, ':');
+    if (groups.size() != f.fields.size())
+        bad_value(f, value, plural(groups.size(), "':'-separated group") + ", not " + std::to_string(f.fields.size()));
+    std::vector<std::vector<std::string>> out;
+    for (size_t g = 0; g < groups.size(); ++g) {
+        std::vector<std::string> fields = split(groups[g], f.sep);
+        const std::string where = groups.size() > 1 ? " in group " + std::to_string(g + 1) : "";
+        if (fields.size() != static_cast<size_t>(f.fields[g]))
+            bad_value(f, value, plural(fields.size(), "field") + where + ", not " + std::to_string(f.fields[g]));
+        for (const std::string& field : fields)
+            if (field.empty()) bad_value(f, value, "an empty field" + where);
+        out.push_back(std::move(fields));
+    }
+    return out;
 }
 
 // "--light point:1,2,3:4,5,6" -> "light point position 1 2 3 intensity 4 5 6"
 std::string flag_to_statement(const Flag& f, const std::string& value) {
     if (!f.value) return f.statement;
-    std::string stmt = f.statement;
-    if (std::string_view(f.name) == "--size") return stmt + " " + replace_all(value, 'x', ' ');
+    const std::vector<std::vector<std::string>> groups = checked_fields(f, value);
+    std::vector<const char*> keywords = f.keywords;
     if (std::string_view(f.name) == "--light") {
-        const size_t colon = value.find(':');
-        const std::string type = value.substr(0, colon);
-        const std::string rest = colon == std::string::npos ? "" : value.substr(colon + 1);
-        const size_t c2 = rest.find(':');
-        const bool point = type == "point";
-        const char* k1 = point ? "position" : "direction";
-        const char* k2 = point ? "intensity" : "radiance";
-        if (type != "point" && type != "directional")
+        const std::string& type = groups[0][0];
+        if (type == "directional") keywords = {"", "direction", "radiance"};
+        else if (type != "point")
             throw UsageError("--light: expected point:X,Y,Z:R,G,B or directional:DX,DY,DZ:R,G,B, got '" + value + "'");
-        return stmt + " " + type + " " + k1 + " " + replace_all(rest.substr(0, c2), ',', ' ') + " " + k2 + " " +
-               (c2 == std::string::npos ? "" : replace_all(rest.substr(c2 + 1), ',', ' '));
     }
-    if (f.keywords.empty()) return stmt + " " + replace_all(value, ',', ' ');
-    std::istringstream groups(value);
-    std::string group;
-    size_t k = 0;
-    while (std::getline(groups, group, ':')) {
-        if (k < f.keywords.size()) stmt += std::string(" ") + f.keywords[k];
-        stmt += " " + replace_all(group, ',', ' ');
-        ++k;
+    std::string stmt = f.statement;
+    for (size_t g = 0; g < groups.size(); ++g) {
+        if (g < keywords.size() && *keywords[g]) stmt += std::string(" ") + keywords[g];
+        for (const std::string& field : groups[g]) stmt += " " + field;
     }
     return stmt;
 }
@@ -190,6 +224,7 @@ Options parse_args(int argc, char** argv) {
             case FlagKind::quiet: opt.quiet = true; break;
             case FlagKind::help: opt.help = true; break;
             case FlagKind::frames: {
+                checked_fields(*f, value);  // strtol alone would skip leading blanks
                 char* end = nullptr;
                 const long n = std::strtol(value.c_str(), &end, 10);
                 if (value.empty() || *end || n < 1 || n > 100000)
