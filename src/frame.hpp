@@ -41,9 +41,9 @@ struct PackedMaterial {
 
 // Per-thread scratch for the shading of one row.
 struct RowScratch {
-    std::vector<int> xs;
-    std::vector<float> soa;  // all arrays of ShadePoints and the outputs, one block
-    float* arr(int k) { return soa.data() + static_cast<size_t>(k) * xs.size(); }
+    size_t stride = 0;       // floats per slot: the longest row (or lighting batch)
+    std::vector<float> soa;  // every SoaSlot array, one block
+    float* arr(int k) { return soa.data() + static_cast<size_t>(k) * stride; }
 };
 // Slots of RowScratch: the ShadePoints arrays, the kernel's outputs, the
 // barycentrics, and the whole row (background included) before encoding.

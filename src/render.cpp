@@ -103,7 +103,7 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     const size_t row_len = static_cast<size_t>(std::max(W, 1024));
     ctx.scratch.resize(threads);
     for (RowScratch& sc : ctx.scratch) {
-        sc.xs.resize(row_len);
+        sc.stride = row_len;
         sc.soa.resize(row_len * SLOTS);
     }
     ctx.materials.resize(scene.mesh.materials.size());
