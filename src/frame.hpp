@@ -65,8 +65,6 @@ struct RenderContext {
     // precomputed colours (flat: per triangle; Gouraud: per vertex or per corner)
     std::vector<glm::vec3> face_front, face_back, vertex_front, vertex_back;
     std::vector<uint32_t> face_front_rgb, face_back_rgb;  // flat: encoded bytes, bit 31 = not finite
-    bool gouraud_per_corner = false;
-    std::vector<uint32_t> vertex_material;
     // flat/Gouraud: which triangles some pixel shows (set after each strip
     // is rasterized), and the triangles, vertices or corners worth lighting
     std::vector<uint8_t> seen, seen_vertex;

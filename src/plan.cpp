@@ -84,6 +84,20 @@ EffectPlan make_plan(const Scene& scene) {
     if (!any_ks) plan.skipped.push_back("specular term: every Ks is zero");
     else if (!any_light) plan.skipped.push_back("specular term: no light reaches the scene");
     if (!any_light) plan.diffuse = false;
+
+    if (plan.shading == Shading::gouraud) {
+        const Mesh& mesh = scene.mesh;
+        constexpr uint32_t none = 0xffffffffu;
+        plan.vertex_material.assign(mesh.positions.size(), none);
+        for (size_t t = 0; t < mesh.triangles.size() && !plan.gouraud_per_corner; ++t)
+            for (int k = 0; k < 3; ++k) {
+                uint32_t& vm = plan.vertex_material[mesh.triangles[t][k]];
+                if (vm == none) vm = mesh.material_of[t];
+                else if (vm != mesh.material_of[t]) plan.gouraud_per_corner = true;
+            }
+        for (uint32_t& vm : plan.vertex_material) vm = vm == none ? 0 : vm;  // unused vertices: any material
+        if (plan.gouraud_per_corner) plan.vertex_material.clear();
+    }
     return plan;
 }
 
@@ -97,7 +111,11 @@ std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
     o << "  shading      " << label(plan.shading);
     switch (plan.shading) {
         case Shading::flat: o << " (lighting once per triangle at its centroid)\n"; break;
-        case Shading::gouraud: o << " (lighting per vertex, colours interpolated)\n"; break;
+        case Shading::gouraud:
+            o << (plan.gouraud_per_corner ? " (lighting per triangle corner: a vertex is shared by two materials;"
+                                            " colours interpolated)\n"
+                                          : " (lighting per vertex, colours interpolated)\n");
+            break;
         case Shading::phong: o << " (position and normal interpolated, lighting per pixel)\n"; break;
     }
     o << "  reflection   " << (plan.specular ? std::string(label(plan.reflection)) : std::string("none (no specular)"))

@@ -175,7 +175,7 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
         else light_vertices(job);
         light_pass = ms_since(t0);
         st.points_lit = ctx.to_light.size();
-        st.lit_corners = plan.shading == Shading::gouraud && ctx.gouraud_per_corner;
+        st.lit_corners = plan.shading == Shading::gouraud && plan.gouraud_per_corner;
     };
     if (light_first) light();
     if (light_seen) {

@@ -184,11 +184,13 @@ inline void clear_run(float* const* a, int k0, int k1) {
 // run of pixels [k0, k1) that all show triangle t: its data is loaded
 // once, the loops are plain arithmetic on arrays.
 template <Shading S, bool Back>
-inline void interpolate_run(const RenderContext& c, const Mesh& mesh, uint32_t t, int k0, int k1, float* const* a) {
+inline void interpolate_run(const FrameJob& job, uint32_t t, int k0, int k1, float* const* a) {
+    const RenderContext& c = job.ctx;
+    const Mesh& mesh = job.scene.mesh;
     const glm::uvec3 tri = mesh.triangles[t];
     if constexpr (S == Shading::gouraud) {
         const auto& cols = Back ? c.vertex_back : c.vertex_front;
-        const glm::uvec3 ci = c.gouraud_per_corner ? glm::uvec3(3 * t, 3 * t + 1, 3 * t + 2) : tri;
+        const glm::uvec3 ci = job.plan.gouraud_per_corner ? glm::uvec3(3 * t, 3 * t + 1, 3 * t + 2) : tri;
         lerp_run(a[B1], a[B2], k0, k1, cols[ci.x], cols[ci.y], cols[ci.z], a[OR], a[OG], a[OB]);
     } else {
         const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
@@ -249,7 +251,6 @@ void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t
     if constexpr (S == Shading::flat) {
         if (!job.linear) return flat_row<TwoSided>(job, y, covered, nonfinite);  // per row, not per pixel
     }
-    const Mesh& mesh = job.scene.mesh;
     const int W = job.W;
     const size_t row = static_cast<size_t>(y) * W;
     const uint32_t* vid = c.vis_id.data() + row;
@@ -283,8 +284,8 @@ void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t
             while (k1 < n && ids[k1] == tag) ++k1;
             const uint32_t t = tag & ~back_bit;
             if (tag == no_triangle) clear_run<S>(a, k0, k1);
-            else if (TwoSided && (tag & back_bit)) interpolate_run<S, true>(c, mesh, t, k0, k1, a);
-            else interpolate_run<S, false>(c, mesh, t, k0, k1, a);
+            else if (TwoSided && (tag & back_bit)) interpolate_run<S, true>(job, t, k0, k1, a);
+            else interpolate_run<S, false>(job, t, k0, k1, a);
             k0 = k1;
         }
         if constexpr (S == Shading::phong) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
@@ -390,22 +391,15 @@ void light_vertices(FrameJob& job) {
     RenderContext& c = job.ctx;
     const Mesh& mesh = job.scene.mesh;
     const size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
-    // One material per vertex is the common case; a vertex shared by two
-    // materials makes us light every triangle corner instead.
-    c.vertex_material.assign(nv, no_triangle);
-    c.gouraud_per_corner = false;
-    for (size_t t = 0; t < nt && !c.gouraud_per_corner; ++t)
-        for (int k = 0; k < 3; ++k) {
-            uint32_t& vm = c.vertex_material[mesh.triangles[t][k]];
-            if (vm == no_triangle) vm = mesh.material_of[t];
-            else if (vm != mesh.material_of[t]) c.gouraud_per_corner = true;
-        }
-    const size_t count = c.gouraud_per_corner ? 3 * nt : nv;
+    // Per vertex, or per triangle corner when some vertex is shared by two
+    // materials (the plan decided, see make_plan).
+    const bool per_corner = job.plan.gouraud_per_corner;
+    const size_t count = per_corner ? 3 * nt : nv;
     c.vertex_front.resize(count);
     if (job.plan.two_sided) c.vertex_back.resize(count);
     // Only the vertices (or corners) of triangles that show are lit.
     c.to_light.clear();
-    if (c.gouraud_per_corner) {
+    if (per_corner) {
         for (uint32_t t = 0; t < nt; ++t)
             if (c.seen[t]) c.to_light.insert(c.to_light.end(), {3 * t, 3 * t + 1, 3 * t + 2});
     } else {
@@ -420,12 +414,12 @@ void light_vertices(FrameJob& job) {
         job, c.to_light.size(), true,
         [&](size_t i, float* const* a, int k, float sign) {
             const uint32_t item = c.to_light[i];
-            const uint32_t v = c.gouraud_per_corner ? mesh.triangles[item / 3][item % 3] : item;
-            const uint32_t m = c.gouraud_per_corner ? mesh.material_of[item / 3] : c.vertex_material[v];
+            const uint32_t v = per_corner ? mesh.triangles[item / 3][item % 3] : item;
+            const uint32_t m = per_corner ? mesh.material_of[item / 3] : job.plan.vertex_material[v];
             const glm::vec3 p = mesh.positions[v], n = sign * mesh.normals[v];
             a[PX][k] = p.x, a[PY][k] = p.y, a[PZ][k] = p.z;
             a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
-            put_material(a, k, c.materials[m == no_triangle ? 0 : m]);
+            put_material(a, k, c.materials[m]);
         },
         [&](int pass, size_t i, glm::vec3 col) { (pass == 0 ? c.vertex_front : c.vertex_back)[c.to_light[i]] = col; });
 }

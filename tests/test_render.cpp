@@ -334,6 +334,34 @@ TEST(Rows, GapsBetweenSurfacesStayBackgroundAndPixelsDoNotDependOnTheirNeighbour
         }
 }
 
+TEST(ShadingModes, GouraudLightsCornersWhenAVertexIsSharedByTwoMaterials) {
+    // Two triangles of a quad share two vertices but not a material: each
+    // must keep its own colour (a per-vertex colour would blend them).
+    Scene s = base_scene();
+    s.settings.shading = Shading::gouraud;
+    s.settings.ambient = glm::vec3(1.0f);
+    add_quad(s.mesh, -1, -1, 1, 1, 0.0f, plain(glm::vec3(0), glm::vec3(0), 1, {1, 0, 0}));
+    s.mesh.materials.push_back(plain(glm::vec3(0), glm::vec3(0), 1, {0, 0, 1}));
+    s.mesh.material_of[1] = 1;  // same vertices, other material
+    const EffectPlan plan = make_plan(s);
+    EXPECT_TRUE(plan.gouraud_per_corner);
+    RenderStats st;
+    const Image img = render(s, &st);
+    EXPECT_TRUE(st.lit_corners);
+    int red = 0, blue = 0, mixed = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const uint8_t* p = img.at(x, y);
+            if (p[0] == 0 && p[1] == 0 && p[2] == 0) continue;  // background
+            red += p[0] == 255 && p[2] == 0;
+            blue += p[2] == 255 && p[0] == 0;
+            mixed += p[0] != 0 && p[2] != 0;
+        }
+    EXPECT_GT(red, 100);
+    EXPECT_GT(blue, 100);
+    EXPECT_EQ(mixed, 0);
+}
+
 TEST(Plan, SimulatesOnlyWhatTheSceneCallsFor) {
     Scene s = base_scene();
     add_quad(s.mesh, -1, -1, 1, 1, 0.0f, plain(glm::vec3(0.5f)));  // Ks = 0, Ka = 0

@@ -27,6 +27,11 @@ struct EffectPlan {
     std::vector<uint32_t> active_point_lights;        // indices into settings
     std::vector<uint32_t> active_directional_lights;  // indices into settings
     std::vector<std::string> skipped;                 // why each skipped effect/light was dropped
+    // Gouraud: the material of each vertex, or, when some vertex is shared by
+    // triangles of two materials (it then has no single colour), lighting
+    // per triangle corner instead. A property of the mesh, found once here.
+    bool gouraud_per_corner = false;
+    std::vector<uint32_t> vertex_material;
     int threads = 1;
 };
 
