@@ -13,15 +13,6 @@
 namespace shadelab {
 
 namespace {
-// Pixel rows whose centres lie within [lo, hi] (window fixed point).
-inline void covered_rows(int32_t lo, int32_t hi, int H, int& r0, int& r1) {
-    // centre of row r is r*256 + 128; r0 = ceil((lo-128)/256), r1 = floor((hi-128)/256)
-    const int64_t half = subpixel_one / 2;
-    r0 = static_cast<int>(-((-(static_cast<int64_t>(lo) - half)) >> subpixel_bits));
-    r1 = static_cast<int>((static_cast<int64_t>(hi) - half) >> subpixel_bits);
-    r0 = std::max(r0, 0);
-    r1 = std::min(r1, H - 1);
-}
 
 // Twice the signed area in window fixed point: exact in int64 (raster.hpp).
 inline int64_t twice_signed_area(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c) {
@@ -35,11 +26,11 @@ inline bool push_to_strips(std::vector<std::vector<uint32_t>>& strips, const Ras
     const int32_t x_lo = std::min({a.x, b.x, c.x}), x_hi = std::max({a.x, b.x, c.x});
     const int32_t y_lo = std::min({a.y, b.y, c.y}), y_hi = std::max({a.y, b.y, c.y});
     if (x_hi < 0 || y_hi < 0 || x_lo > int64_t{W} * subpixel_one || y_lo > int64_t{H} * subpixel_one) return false;
-    int x0, x1, y0, y1;
-    covered_rows(x_lo, x_hi, W, x0, x1);
-    covered_rows(y_lo, y_hi, H, y0, y1);
+    int64_t x0, x1, y0, y1;
+    pixel_centre_range(x_lo, x_hi, W, x0, x1);
+    pixel_centre_range(y_lo, y_hi, H, y0, y1);
     if (x0 > x1 || y0 > y1) return true;  // in the viewport, but between pixel centres
-    for (int s = y0 / strip_rows; s <= y1 / strip_rows; ++s) strips[s].push_back(entry);
+    for (int64_t s = y0 / strip_rows; s <= y1 / strip_rows; ++s) strips[s].push_back(entry);
     return true;
 }
 

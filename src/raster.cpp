@@ -14,15 +14,11 @@ namespace {
 // pixel by pixel in row_span instead of solving for the span's ends.
 constexpr int narrow_width = 8;
 
-// Exact integer floor(n / d) and ceil(n / d) for d > 0 (C++ division
-// truncates toward zero, which is wrong for negative n).
+// Exact integer floor(n / d) for d > 0 (C++ division truncates toward
+// zero, which is wrong for negative n).
 inline int64_t floor_div(int64_t n, int64_t d) {
     const int64_t q = n / d;
     return (n % d != 0 && n < 0) ? q - 1 : q;
-}
-inline int64_t ceil_div(int64_t n, int64_t d) {
-    const int64_t q = n / d;
-    return (n % d != 0 && n > 0) ? q + 1 : q;
 }
 
 // Window coordinate of one axis in 1/256 pixel, rounded to nearest, from
@@ -65,15 +61,13 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
     const RasterVertex* v[3] = {&a, back ? &c : &b, back ? &b : &c};
     const int64_t twice_area = back ? -area2 : area2;
 
-    // Pixel x has its centre at 256x + 128: the candidates are the x with
-    // lo <= 256x + 128 <= hi, i.e. ceil((lo-128)/256) .. floor((hi-128)/256).
+    // The candidate pixels: those whose centres lie within the bounds.
     const int64_t half = subpixel_one / 2;
     const int64_t x_lo = std::min({a.x, b.x, c.x}), x_hi = std::max({a.x, b.x, c.x});
     const int64_t y_lo = std::min({a.y, b.y, c.y}), y_hi = std::max({a.y, b.y, c.y});
-    const int64_t xmin = std::max<int64_t>(0, ceil_div(x_lo - half, subpixel_one));
-    const int64_t xmax = std::min<int64_t>(width - 1, floor_div(x_hi - half, subpixel_one));
-    const int64_t ymin = std::max<int64_t>(0, ceil_div(y_lo - half, subpixel_one));
-    const int64_t ymax = std::min<int64_t>(height - 1, floor_div(y_hi - half, subpixel_one));
+    int64_t xmin, xmax, ymin, ymax;
+    pixel_centre_range(x_lo, x_hi, width, xmin, xmax);
+    pixel_centre_range(y_lo, y_hi, height, ymin, ymax);
     if (xmin > xmax || ymin > ymax) return false;
     out.xmin = static_cast<int>(xmin), out.xmax = static_cast<int>(xmax);
     out.ymin = static_cast<int>(ymin), out.ymax = static_cast<int>(ymax);

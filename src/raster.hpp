@@ -45,6 +45,17 @@ struct RasterVertex {
 // capped at FLT_MAX, so the result is always finite.
 RasterVertex to_raster_vertex(const glm::dvec4& clip, const glm::dvec2& bary, int width, int height);
 
+// The pixels of one axis whose centres (256 p + 128 in fixed point) lie in
+// [lo, hi], clamped to [0, side - 1]: first..last, empty when first > last.
+// Triangle setup and binning both bound triangles with it.
+inline void pixel_centre_range(int64_t lo, int64_t hi, int side, int64_t& first, int64_t& last) {
+    const int64_t half = subpixel_one / 2;
+    // ceil((lo - half) / 256) and floor((hi - half) / 256), exact for
+    // negative values too (arithmetic shifts round towards -infinity).
+    first = std::max<int64_t>(0, -((half - lo) >> subpixel_bits));
+    last = std::min<int64_t>(side - 1, (hi - half) >> subpixel_bits);
+}
+
 // Everything the span loop needs for one triangle.
 struct TriangleSetup {
     // Edge i (opposite corner i of the counter-clockwise-ordered triangle)
