@@ -51,20 +51,7 @@ constexpr long long max_threads = 1024;
 // message stays one printable line) and long tokens shortened.
 std::string quote_token(std::string_view token) {
     constexpr size_t max_shown = 40;
-    std::string s = "'";
-    for (size_t i = 0; i < token.size() && i < max_shown; ++i) {
-        const unsigned char c = static_cast<unsigned char>(token[i]);
-        if (c < 0x20 || c == 0x7f) {
-            static constexpr char hex[] = "0123456789abcdef";
-            s += "\\x";
-            s += hex[c >> 4];
-            s += hex[c & 15];
-        } else {
-            s += static_cast<char>(c);
-        }
-    }
-    if (token.size() > max_shown) s += "...";
-    return s + "'";
+    return "'" + printable(token.substr(0, max_shown)) + (token.size() > max_shown ? "...'" : "'");
 }
 
 bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }

@@ -5,8 +5,28 @@
 #pragma once
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace shadelab {
+
+// Text as one printable line: control bytes (a newline or NUL inside a
+// file name, a token or an argument) become \xNN. Every message that
+// quotes user input goes through it.
+inline std::string printable(std::string_view text) {
+    static constexpr char hex[] = "0123456789abcdef";
+    std::string out;
+    for (const char ch : text) {
+        const unsigned char c = static_cast<unsigned char>(ch);
+        if (c < 0x20 || c == 0x7f) {
+            out += "\\x";
+            out += hex[c >> 4];
+            out += hex[c & 15];
+        } else {
+            out += ch;
+        }
+    }
+    return out;
+}
 
 struct InputError : std::runtime_error {
     std::string file;

@@ -284,25 +284,8 @@ SceneDescription describe(const Options& opt) {
     return desc;
 }
 
-// A message as one printable line: control bytes (a newline inside a file
-// name or an argument) are written as \xNN.
-std::string one_line(std::string_view message) {
-    static constexpr char hex[] = "0123456789abcdef";
-    std::string line;
-    for (const char ch : message) {
-        const unsigned char c = static_cast<unsigned char>(ch);
-        if (c < 0x20 || c == 0x7f) {
-            line += "\\x";
-            line += hex[c >> 4];
-            line += hex[c & 15];
-        } else {
-            line += ch;
-        }
-    }
-    return line;
-}
 
-void print_error(std::string_view message) { std::fprintf(stderr, "shadelab: %s\n", one_line(message).c_str()); }
+void print_error(std::string_view message) { std::fprintf(stderr, "shadelab: %s\n", printable(message).c_str()); }
 
 void print_times(const StageTimes& t) {
     std::printf("stages (ms): load %.2f  transform %.2f  clip %.2f  rasterize %.2f  shade %.2f  write %.2f\n", t.load,
@@ -325,7 +308,7 @@ int run(const Options& opt) {
     const Scene scene = load_scene(desc, &warnings);
     const double load_ms = ms_since(t_load);
     if (!opt.quiet)
-        for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", one_line(w).c_str());
+        for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", printable(w).c_str());
     const std::string output = opt.output.empty() ? default_output(opt) : opt.output;
 
     if (opt.command == "compare") {
