@@ -16,7 +16,6 @@
 #include <chrono>
 #include <stdexcept>
 
-#include "encode.hpp"
 #include "frame.hpp"
 
 namespace shadelab {
@@ -94,10 +93,9 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     FrameJob job{scene, plan, ctx, W, H, threads, nullptr, {}, image, linear, {}};
     job.kernel = select_kernel({plan.reflection, plan.ambient, plan.diffuse, plan.specular});
     job.lights = make_light_arrays(scene, plan, ctx.light_data);
-    const auto encode_bg = [&](float x) { return plan.srgb ? encode_8bit<true>(x) : encode_8bit<false>(x); };
-    job.background[0] = encode_bg(s.background.r);
-    job.background[1] = encode_bg(s.background.g);
-    job.background[2] = encode_bg(s.background.b);
+    job.background[0] = encode_channel(s.background.r, plan.srgb);
+    job.background[1] = encode_channel(s.background.g, plan.srgb);
+    job.background[2] = encode_channel(s.background.b, plan.srgb);
 
     // Scratch for one row (or one batch of 1024 vertices) per thread.
     const size_t row_len = static_cast<size_t>(std::max(W, 1024));
