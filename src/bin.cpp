@@ -14,11 +14,6 @@ namespace shadelab {
 
 namespace {
 
-// Twice the signed area in window fixed point: exact in int64 (raster.hpp).
-inline int64_t twice_signed_area(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c) {
-    return static_cast<int64_t>(b.x - a.x) * (c.y - a.y) - static_cast<int64_t>(b.y - a.y) * (c.x - a.x);
-}
-
 // Adds `entry` to every strip the triangle's bounds reach. Returns false
 // when the bounds lie wholly outside the viewport (nothing binned).
 inline bool push_to_strips(std::vector<std::vector<uint32_t>>& strips, const RasterVertex& a, const RasterVertex& b,

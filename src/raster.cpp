@@ -51,8 +51,7 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
                     int width, int height, bool cull_back, TriangleSetup& out) {
     // Twice the signed area (2-D cross product of two edges), exact in int64
     // (< 2^61, see raster.hpp): > 0 is counter-clockwise with y up = front.
-    const int64_t area2 = (int64_t{b.x} - a.x) * (int64_t{c.y} - a.y) -
-                          (int64_t{c.x} - a.x) * (int64_t{b.y} - a.y);
+    const int64_t area2 = twice_signed_area(a, b, c);
     if (area2 == 0) return false;
     const bool back = area2 < 0;
     if (back && cull_back) return false;

@@ -45,6 +45,13 @@ struct RasterVertex {
 // capped at FLT_MAX, so the result is always finite.
 RasterVertex to_raster_vertex(const glm::dvec4& clip, const glm::dvec2& bary, int width, int height);
 
+// Twice the signed area of a window-space triangle (2-D cross product of two
+// edges), exact in int64 (see the bound above): > 0 is counter-clockwise
+// with y up, i.e. front-facing.
+inline int64_t twice_signed_area(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c) {
+    return (int64_t{b.x} - a.x) * (int64_t{c.y} - a.y) - (int64_t{c.x} - a.x) * (int64_t{b.y} - a.y);
+}
+
 // The pixels of one axis whose centres (256 p + 128 in fixed point) lie in
 // [lo, hi], clamped to [0, side - 1]: first..last, empty when first > last.
 // Triangle setup and binning both bound triangles with it.
