@@ -59,3 +59,13 @@ inline float spec_pow(float x, float n) {
 }
 
 }  // namespace shadelab
+
+namespace shadelab {
+
+// e^(-x) for x >= 0 (Ward's lobe), by the same 2^y; below 2^-64 exactly 0.
+inline float exp_neg(float x) {
+    const float y = -std::max(x, 0.0f) * 1.4426950408889634f;  // log2(e)
+    return exp2_approx(std::max(y, -64.0f)) * static_cast<float>(y > -64.0f);
+}
+
+}  // namespace shadelab

@@ -6,6 +6,7 @@
 // every buffer between frames, FrameJob is one frame's read-only inputs.
 #pragma once
 #include <cstdint>
+#include <array>
 #include <functional>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "parallel.hpp"
 #include "raster.hpp"
 #include "shade.hpp"
+#include "shadelab/bvh.hpp"
 #include "shadelab/render.hpp"
 
 namespace shadelab {
@@ -35,20 +37,66 @@ struct ClippedPiece {
 
 // A material's shading terms only, contiguous: what the gather reads.
 struct PackedMaterial {
-    glm::vec3 ka, kd, ks;
+    glm::vec3 ka, kd, ks;  // ks already times the lobe's normalisation (--normalized)
     float ns;
+    // the extended kernel's terms
+    glm::vec3 kt, ke;
+    float ke_both;
+    float alpha_t, alpha_b;           // Ward; 0 = isotropic
+    float cos_rot, sin_rot;           // anisor: the tangent turned about the normal
+};
+
+// How a material sends rays on (mirror, glass, dissolve), per material.
+enum class RayKind : uint8_t { none, mirror, fresnel_mirror, glass };
+struct SurfaceOptics {
+    RayKind kind = RayKind::none;
+    glm::vec3 ks{0.0f};   // mirror: the reflected fraction; Fresnel mirror: its normal-incidence value
+    float ni = 1.0f;      // glass: index of refraction
+    glm::vec3 tf{1.0f};   // glass: transmission filter
+    float d = 1.0f;       // dissolve: 1 - d passes straight through
+};
+
+// Slots of a SoA block: the ShadePoints arrays (those after NS only for
+// the extended kernel), the kernel's outputs, the barycentrics, the whole
+// row (background included) before encoding, and what shadow and
+// secondary rays need: geometric normal, visibility, light sample
+// positions and weights, where the point is seen from.
+enum SoaSlot { PX, PY, PZ, NX, NY, NZ, KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, KSB, NS,
+               TX, TY, TZ, ALT, ALB, KTR, KTG, KTB, KER, KEG, KEB, KEBOTH,
+               OR, OG, OB, B1, B2, ROW_R, ROW_G, ROW_B,
+               GX, GY, GZ, VIS, LPX, LPY, LPZ, LW, EX, EY, EZ, SLOTS };
+// Per-point integer slots: the seed of its sample sequence, its triangle
+// (no_triangle: none), its material.
+enum IdSlot { SEED, TRI, MAT, ID_SLOTS };
+
+// A ray waiting to be traced (mirror, glass, dissolve), with the share of
+// its pixel's radiance it carries.
+struct PendingRay {
+    glm::vec3 origin, dir, weight;
+    uint32_t pixel, ignore, seed;
+};
+
+// A surface a secondary ray found (or a primary point that sends rays on).
+struct RaySurface {
+    glm::vec3 p, n, g;  // position, shading normal, geometric (front) normal
+    glm::vec3 dir;      // the unit direction the surface is seen along
+    uint32_t triangle, material, pixel, seed;
+    glm::vec3 weight;   // the share of the pixel's radiance it stands for
 };
 
 // Per-thread scratch for the shading of one row.
 struct RowScratch {
     size_t stride = 0;       // floats per slot: the longest row (or lighting batch)
     std::vector<float> soa;  // every SoaSlot array, one block
+    std::vector<uint32_t> ids;  // every IdSlot array
     float* arr(int k) { return soa.data() + static_cast<size_t>(k) * stride; }
+    uint32_t* id(int k) { return ids.data() + static_cast<size_t>(k) * stride; }
+    // secondary rays: the hits of one depth are shaded as a SoA block too
+    std::vector<float> hit_soa;
+    std::vector<uint32_t> hit_ids;
+    std::vector<PendingRay> rays, next_rays;
+    std::vector<RaySurface> surfaces;  // the hits of one chunk of rays
 };
-// Slots of RowScratch: the ShadePoints arrays, the kernel's outputs, the
-// barycentrics, and the whole row (background included) before encoding.
-enum SoaSlot { PX, PY, PZ, NX, NY, NZ, KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, KSB, NS, OR, OG, OB, B1, B2,
-               ROW_R, ROW_G, ROW_B, SLOTS };
 
 struct RenderContext {
     // per vertex
@@ -73,6 +121,18 @@ struct RenderContext {
     std::vector<float> light_data;
     std::vector<RowScratch> scratch;
     std::vector<PackedMaterial> materials;
+    std::vector<SurfaceOptics> optics;
+    // The BVH, built when the plan first needs it and kept while the mesh
+    // it was built for is the one rendered.
+    Bvh bvh;
+    const Mesh* bvh_mesh = nullptr;
+    size_t bvh_triangles = 0;
+    std::vector<float> shadowed_light_data;
+    std::vector<uint64_t> rays_shadow, rays_secondary;   // per worker, this frame
+    std::vector<std::array<uint64_t, max_depth_limit + 2>> rays_by_depth;
+    // per worker, per traced light (shadowed point, shadowed directional, area)
+    std::vector<std::vector<uint64_t>> light_ray_count;
+    std::vector<std::vector<double>> light_ray_ms;
     Image image;
     WorkerPool pool;
     int bin_workers = 1;
@@ -91,16 +151,25 @@ inline void run_workers(RenderContext& ctx, int threads, Fn&& fn) {
     ctx.pool.run(threads, std::function<void(int)>(std::ref(fn)));
 }
 
+struct FrameJob;
+// The traced lighting of n points of a SoA block (direct_light.cpp): every
+// light with its shadow rays and area-light samples. Chosen once per frame.
+using TracedLighting = void (*)(const FrameJob&, float* const* a, const uint32_t* const* ids, int n, int worker);
+
 struct FrameJob {
     const Scene& scene;
     const EffectPlan& plan;
     RenderContext& ctx;
     int W, H, threads;
     ShadeKernel kernel;
-    LightArrays lights;
+    LightArrays lights;           // plain lights: no shadow rays
     Image& image;
     std::vector<glm::vec3>* linear;
     uint8_t background[3];
+    // the traced path (plan.traced)
+    TracedLighting traced = nullptr;
+    LightArrays shadowed;         // point and directional lights that cast shadows
+    const Bvh* bvh = nullptr;
 };
 
 
@@ -110,11 +179,16 @@ void clip_and_bin(FrameJob& job);                         // bin.cpp
 // zbuffer.cpp; with mark_seen, also sets ctx.seen[t] for every triangle t
 // that the strip's pixels end up showing (flat and Gouraud light only those).
 void rasterize_strip(FrameJob& job, int y0, int y1, bool mark_seen);
-using RowShader = void (*)(FrameJob&, RowScratch&, int, uint64_t&, uint64_t&);
+using RowShader = void (*)(FrameJob&, RowScratch&, int y, uint64_t& covered, uint64_t& nonfinite, int worker);
 RowShader select_row_shader(const EffectPlan& plan);      // shade_rows.cpp
 // The flat and Gouraud lighting passes (shade_rows.cpp), run between
 // rasterizing and shading: they light only what ctx.seen marks.
 void light_faces(FrameJob& job);
 void light_vertices(FrameJob& job);
+TracedLighting select_traced_lighting(const EffectPlan& plan);   // direct_light.cpp
+// Mirror, glass and dissolve rays from the n points of a primary span
+// (secondary.cpp): adds what they bring to the span's radiance.
+void trace_secondary(const FrameJob& job, RowScratch& sc, float* const* a, const uint32_t* const* ids, int n,
+                     int worker);
 
 }  // namespace shadelab

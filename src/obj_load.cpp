@@ -448,6 +448,8 @@ Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const 
     out.illum = n.bad[f_illum] ? def.illum : m.illum;
     out.aniso = pick1(f_aniso, m.anisotropy, def.aniso);
     out.anisor = pick1(f_anisor, m.anisotropy_rotation, def.anisor);
+    // Tf on a non-transparent model (illum 0-2): a thin translucent surface.
+    if (n.present[f_tf] && out.illum <= 2) out.kt = out.tf;
     return out;
 }
 

@@ -33,13 +33,16 @@ EffectPlan make_plan(const Scene& scene) {
     plan.two_sided = s.two_sided;
     plan.cull = s.cull;
     plan.srgb = s.srgb;
+    plan.normalized = s.normalized;
+    plan.fresnel = s.fresnel;
+    plan.max_depth = s.max_depth;
     const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     plan.threads = s.threads > 0 ? s.threads : static_cast<int>(hw);
 
     // Which material terms exist at all (only materials some triangle uses).
     std::vector<char> used(scene.mesh.materials.size(), 0);
     for (uint32_t m : scene.mesh.material_of) used[m] = 1;
-    bool any_ka = false, any_kd = false, any_ks = false;
+    bool any_ka = false, any_kd = false, any_ks = false, any_extended = false, any_rays = false;
     float max_reflectance = 0.0f;
     for (size_t m = 0; m < used.size(); ++m) {
         if (!used[m]) continue;
@@ -47,7 +50,10 @@ EffectPlan make_plan(const Scene& scene) {
         any_ka |= any_positive(mat.ka);
         any_kd |= any_positive(mat.kd);
         any_ks |= any_positive(mat.ks);
-        max_reflectance = std::max(max_reflectance, max_component(mat.kd) + max_component(mat.ks));
+        max_reflectance = std::max(max_reflectance, max_component(mat.kd) + max_component(mat.ks) +
+                                                        max_component(mat.kt));
+        any_extended |= mat.aniso > 0.0f || any_positive(mat.kt) || any_positive(mat.ke);
+        any_rays |= (mat.illum >= 3 && mat.illum <= 7) || mat.d < 1.0f;
     }
     plan.ambient = any_ka && any_positive(s.ambient);
     if (!plan.ambient) plan.skipped.push_back(any_ka ? "ambient term: La is zero" : "ambient term: every Ka is zero");
@@ -68,22 +74,59 @@ EffectPlan make_plan(const Scene& scene) {
             if (d2 > 0.0 && max_component(l.intensity) * max_reflectance / d2 < invisible_radiance)
                 why = "too far to change any pixel";
         }
-        if (why.empty()) plan.active_point_lights.push_back(i);
-        else plan.skipped.push_back("point light " + std::to_string(i) + ": " + why);
+        if (why.empty()) {
+            plan.active_point_lights.push_back(i);
+            plan.point_light_shadows.push_back(s.shadows && l.shadows);
+        } else {
+            plan.skipped.push_back("point light " + std::to_string(i) + ": " + why);
+        }
     }
     for (uint32_t i = 0; i < s.directional_lights.size(); ++i) {
         const DirectionalLight& l = s.directional_lights[i];
         std::string why;
         if (!any_positive(l.radiance)) why = "zero radiance";
         else if (!any_reflective) why = "no material reflects light (Kd = Ks = 0)";
-        if (why.empty()) plan.active_directional_lights.push_back(i);
-        else plan.skipped.push_back("directional light " + std::to_string(i) + ": " + why);
+        if (why.empty()) {
+            plan.active_directional_lights.push_back(i);
+            plan.directional_light_shadows.push_back(s.shadows && l.shadows);
+        } else {
+            plan.skipped.push_back("directional light " + std::to_string(i) + ": " + why);
+        }
     }
-    const bool any_light = !plan.active_point_lights.empty() || !plan.active_directional_lights.empty();
+    for (uint32_t i = 0; i < s.area_lights.size(); ++i) {
+        const AreaLight& l = s.area_lights[i];
+        std::string why;
+        const float area = light_area(l);
+        if (!any_positive(l.radiance)) why = "zero radiance";
+        else if (!(area > 0.0f)) why = "zero area";
+        else if (!any_reflective) why = "no material reflects light (Kd = Ks = 0)";
+        if (why.empty()) {
+            plan.active_area_lights.push_back(i);
+            plan.area_light_samples.push_back(s.light_samples > 0 ? s.light_samples : l.samples);
+            plan.area_light_shadows.push_back(s.shadows && l.shadows);
+        } else {
+            plan.skipped.push_back("area light " + std::to_string(i) + ": " + why);
+        }
+    }
+    const bool any_light = !plan.active_point_lights.empty() || !plan.active_directional_lights.empty() ||
+                           !plan.active_area_lights.empty();
     plan.specular = any_ks && any_light;
     if (!any_ks) plan.skipped.push_back("specular term: every Ks is zero");
     else if (!any_light) plan.skipped.push_back("specular term: no light reaches the scene");
     if (!any_light) plan.diffuse = false;
+
+    // The traced path: only what the scene calls for.
+    const auto any_set = [](const std::vector<uint8_t>& v) { return std::find(v.begin(), v.end(), 1) != v.end(); };
+    plan.shadows = any_set(plan.point_light_shadows) || any_set(plan.directional_light_shadows) ||
+                   any_set(plan.area_light_shadows);
+    plan.extended = any_extended;
+    plan.secondary = any_rays && s.max_depth > 0 && s.shading == Shading::phong;
+    if (any_rays && !plan.secondary)
+        plan.skipped.push_back(s.max_depth == 0 ? "mirror/glass rays: max-depth is 0"
+                                                : "mirror/glass rays: traced per pixel, with Phong shading only");
+    if (!s.shadows) plan.skipped.push_back("shadow rays: shadows are off");
+    plan.traced = plan.shadows || plan.extended || plan.secondary || !plan.active_area_lights.empty();
+    plan.needs_bvh = plan.shadows || plan.secondary;
 
     if (plan.shading == Shading::gouraud) {
         const Mesh& mesh = scene.mesh;
@@ -125,11 +168,36 @@ std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
     o << "  terms       " << (terms.empty() ? " none (background only)" : terms) << "\n";
     o << "  lights       " << plan.active_point_lights.size() << " point, " << plan.active_directional_lights.size()
       << " directional active\n";
+    if (!plan.active_area_lights.empty()) {
+        o << "  area lights  " << plan.active_area_lights.size() << " active:";
+        for (size_t j = 0; j < plan.active_area_lights.size(); ++j) {
+            const AreaLight& l = s.area_lights[plan.active_area_lights[j]];
+            o << " " << (l.shape == AreaShape::rect ? "rect" : l.shape == AreaShape::disk ? "disk" : "triangle") << "("
+              << plan.area_light_samples[j] << " samples" << (plan.area_light_shadows[j] ? ", soft shadows" : "")
+              << ")";
+            if (j >= 7 && plan.active_area_lights.size() > 9) {
+                o << " ... and " << plan.active_area_lights.size() - j - 1 << " more";
+                break;
+            }
+        }
+        o << "\n";
+    }
+    o << "  shadows      " << (plan.shadows ? "shadow rays against the BVH" : "none") << "\n";
+    if (plan.secondary)
+        o << "  rays         mirror/glass/dissolve, up to depth " << plan.max_depth << ", Fresnel "
+          << label(plan.fresnel) << "\n";
+    o << "  lobes        " << (plan.normalized ? "energy-normalised" : "plain (OpenGL)")
+      << (plan.extended ? "; extended kernel (anisotropic Ward / translucent / emissive materials)" : "") << "\n";
     o << "  faces        " << (plan.cull ? "back faces culled" : "no culling") << ", "
       << (plan.two_sided ? "two-sided lighting" : "one-sided lighting") << "\n";
     o << "  output       " << (plan.srgb ? "sRGB" : "linear") << " 8-bit\n";
-    o << "  kernel       shade_points<" << label(plan.reflection) << ", ambient=" << plan.ambient
-      << ", diffuse=" << plan.diffuse << ", specular=" << plan.specular << ">\n";
+    if (plan.traced)
+        o << "  kernel       traced_lighting<" << label(plan.reflection) << ", normalized=" << plan.normalized
+          << ", extended=" << plan.extended << "> (direct_light.cpp)\n";
+    else
+        o << "  kernel       shade_points<" << label(plan.reflection) << ", ambient=" << plan.ambient
+          << ", diffuse=" << plan.diffuse << ", specular=" << plan.specular << ", normalized=" << plan.normalized
+          << ">\n";
     for (const std::string& why : plan.skipped) o << "  skipped      " << why << "\n";
     return o.str();
 }

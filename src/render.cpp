@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 #include "frame.hpp"
@@ -27,10 +28,20 @@ double ms_since(Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-LightArrays make_light_arrays(const Scene& scene, const EffectPlan& plan, std::vector<float>& data) {
+// The active lights whose "casts shadows" flag equals `shadowed`.
+std::vector<uint32_t> lights_with(const std::vector<uint32_t>& active, const std::vector<uint8_t>& shadows,
+                                  bool shadowed) {
+    std::vector<uint32_t> out;
+    for (size_t i = 0; i < active.size(); ++i)
+        if (static_cast<bool>(shadows[i]) == shadowed) out.push_back(active[i]);
+    return out;
+}
+
+LightArrays make_light_arrays(const Scene& scene, const std::vector<uint32_t>& points,
+                              const std::vector<uint32_t>& directionals, std::vector<float>& data) {
     const RenderSettings& s = scene.settings;
-    const int np = static_cast<int>(plan.active_point_lights.size());
-    const int nd = static_cast<int>(plan.active_directional_lights.size());
+    const int np = static_cast<int>(points.size());
+    const int nd = static_cast<int>(directionals.size());
     data.assign(static_cast<size_t>(6) * (np + nd) + 1, 0.0f);
     float* p = data.data();
     LightArrays l;
@@ -42,12 +53,12 @@ LightArrays make_light_arrays(const Scene& scene, const EffectPlan& plan, std::v
     float* dir[3] = {q, q + nd, q + 2 * nd};
     float* rad[3] = {q + 3 * nd, q + 4 * nd, q + 5 * nd};
     for (int i = 0; i < np; ++i) {
-        const PointLight& pl = s.point_lights[plan.active_point_lights[i]];
+        const PointLight& pl = s.point_lights[points[i]];
         // The kernel's bounds (shade.hpp): far beyond anything visible.
         for (int c = 0; c < 3; ++c) pos[c][i] = pl.position[c], inten[c][i] = std::min(pl.intensity[c], max_light);
     }
     for (int i = 0; i < nd; ++i) {
-        const DirectionalLight& dl = s.directional_lights[plan.active_directional_lights[i]];
+        const DirectionalLight& dl = s.directional_lights[directionals[i]];
         // The kernel wants the unit vector towards the light.
         const glm::dvec3 d = glm::dvec3(dl.direction);
         const double len = glm::length(d);
@@ -64,6 +75,58 @@ LightArrays make_light_arrays(const Scene& scene, const EffectPlan& plan, std::v
     l.eye_y = static_cast<float>(s.camera.eye.y);
     l.eye_z = static_cast<float>(s.camera.eye.z);
     return l;
+}
+
+// A material's terms as the kernels read them, within the kernel's bounds
+// (shade.hpp).
+PackedMaterial pack_material(const Material& mat, const EffectPlan& plan) {
+    const glm::vec3 cap(max_reflectance);
+    PackedMaterial m{};
+    m.ka = glm::min(mat.ka, cap), m.kd = glm::min(mat.kd, cap), m.ks = glm::min(mat.ks, cap), m.ns = mat.ns;
+    if (plan.normalized)
+        m.ks = glm::min(m.ks * (plan.reflection == Reflection::phong ? phong_normalization(mat.ns)
+                                                                   : blinn_phong_normalization(mat.ns)),
+                        cap);
+    m.kt = glm::min(mat.kt, cap);
+    m.ke = glm::min(mat.ke, glm::vec3(max_light));
+    m.ke_both = mat.emits_both_sides ? 1.0f : 0.0f;
+    if (mat.aniso > 0.0f) {
+        const WardAlphas a = ward_alphas(mat.ns, mat.aniso);
+        m.alpha_t = a.along, m.alpha_b = a.across;
+        // anisor in [0,1] turns the brushing direction by up to a full turn.
+        const double turn = 2.0 * 3.14159265358979323846 * static_cast<double>(mat.anisor);
+        m.cos_rot = static_cast<float>(std::cos(turn)), m.sin_rot = static_cast<float>(std::sin(turn));
+    } else {
+        m.cos_rot = 1.0f;
+    }
+    return m;
+}
+
+// What a material does with rays (README, "Materials"): MTL illum 3 is a
+// mirror, 5 a Fresnel mirror, 4, 6 and 7 glass; d < 1 lets 1 - d through.
+SurfaceOptics surface_optics(const Material& mat) {
+    SurfaceOptics o;
+    o.kind = mat.illum == 3   ? RayKind::mirror
+             : mat.illum == 5 ? RayKind::fresnel_mirror
+             : (mat.illum == 4 || mat.illum == 6 || mat.illum == 7) ? RayKind::glass
+                                                                    : RayKind::none;
+    o.ks = glm::clamp(mat.ks, 0.0f, 1.0f);
+    o.ni = std::isfinite(mat.ni) && mat.ni > 0.0f ? mat.ni : 1.0f;
+    o.tf = glm::clamp(mat.tf, 0.0f, 1.0f);
+    o.d = std::isfinite(mat.d) ? std::clamp(mat.d, 0.0f, 1.0f) : 1.0f;
+    return o;
+}
+
+// The BVH over the scene's triangles: built the first time a plan needs
+// it, then kept for later frames of the same mesh.
+void ensure_bvh(const Scene& scene, RenderContext& ctx, RenderStats& st) {
+    if (ctx.bvh_mesh == &scene.mesh && ctx.bvh_triangles == scene.mesh.triangles.size()) return;
+    const auto t0 = Clock::now();
+    ctx.bvh = build_bvh(scene.mesh.positions, scene.mesh.triangles);
+    ctx.bvh_mesh = &scene.mesh;
+    ctx.bvh_triangles = scene.mesh.triangles.size();
+    st.bvh_built = true;
+    st.bvh_ms = ms_since(t0);
 }
 
 
@@ -90,9 +153,28 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     if (scene.mesh.triangles.size() > max_triangles) throw std::length_error("too many triangles");
 
     const int threads = std::max(1, plan.threads);
-    FrameJob job{scene, plan, ctx, W, H, threads, nullptr, {}, image, linear, {}};
+    FrameJob job{scene, plan, ctx, W, H, threads, nullptr, {}, image, linear, {}, nullptr, {}, nullptr};
     job.kernel = select_kernel({plan.reflection, plan.ambient, plan.diffuse, plan.specular});
-    job.lights = make_light_arrays(scene, plan, ctx.light_data);
+    job.lights = make_light_arrays(scene, lights_with(plan.active_point_lights, plan.point_light_shadows, false),
+                                   lights_with(plan.active_directional_lights, plan.directional_light_shadows, false),
+                                   ctx.light_data);
+    const std::vector<uint32_t> shadowed_points = lights_with(plan.active_point_lights, plan.point_light_shadows, true);
+    const std::vector<uint32_t> shadowed_dirs =
+        lights_with(plan.active_directional_lights, plan.directional_light_shadows, true);
+    const size_t traced_lights = shadowed_points.size() + shadowed_dirs.size() + plan.active_area_lights.size();
+    if (plan.traced) {
+        job.traced = select_traced_lighting(plan);
+        job.shadowed = make_light_arrays(scene, shadowed_points, shadowed_dirs, ctx.shadowed_light_data);
+    }
+    ctx.light_ray_count.assign(threads, std::vector<uint64_t>(traced_lights, 0));
+    ctx.light_ray_ms.assign(threads, std::vector<double>(traced_lights, 0.0));
+    if (plan.needs_bvh) {
+        ensure_bvh(scene, ctx, st);
+        job.bvh = &ctx.bvh;
+        st.bvh_nodes = ctx.bvh.node_count();
+    }
+    ctx.rays_shadow.assign(threads, 0), ctx.rays_secondary.assign(threads, 0);
+    ctx.rays_by_depth.assign(threads, {});
     job.background[0] = encode_channel(s.background.r, plan.srgb);
     job.background[1] = encode_channel(s.background.g, plan.srgb);
     job.background[2] = encode_channel(s.background.b, plan.srgb);
@@ -103,12 +185,14 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     for (RowScratch& sc : ctx.scratch) {
         sc.stride = row_len;
         sc.soa.resize(row_len * SLOTS);
+        if (plan.traced) sc.ids.resize(row_len * ID_SLOTS);
+        if (plan.secondary) sc.hit_soa.resize(row_len * SLOTS), sc.hit_ids.resize(row_len * ID_SLOTS);
     }
     ctx.materials.resize(scene.mesh.materials.size());
+    ctx.optics.resize(scene.mesh.materials.size());
     for (size_t m = 0; m < scene.mesh.materials.size(); ++m) {
-        const Material& mat = scene.mesh.materials[m];
-        const glm::vec3 cap(max_reflectance);  // the kernel's bound (shade.hpp)
-        ctx.materials[m] = {glm::min(mat.ka, cap), glm::min(mat.kd, cap), glm::min(mat.ks, cap), mat.ns};
+        ctx.materials[m] = pack_material(scene.mesh.materials[m], plan);
+        ctx.optics[m] = surface_optics(scene.mesh.materials[m]);
     }
     const size_t pixels = static_cast<size_t>(W) * H;
     ctx.vis_q.resize(pixels);
@@ -149,7 +233,7 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
                 if (raster) rasterize_strip(job, y0, y1, mark_seen);
                 const auto r1 = Clock::now();
                 if (shade_rows)
-                    for (int y = y0; y < y1; ++y) shade(job, ctx.scratch[t], y, covered[t], nonfinite[t]);
+                    for (int y = y0; y < y1; ++y) shade(job, ctx.scratch[t], y, covered[t], nonfinite[t], t);
                 raster_ms[t] += std::chrono::duration<double, std::milli>(r1 - r0).count();
                 shade_ms[t] += ms_since(r1);
             }
@@ -190,6 +274,20 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
         st.nonfinite_pixels += nonfinite[t];
     }
     st.times.shade += light_pass;
+    st.rays_by_depth.assign(plan.secondary ? plan.max_depth : 0, 0);
+    for (int t = 0; t < threads; ++t) {
+        st.shadow_rays += ctx.rays_shadow[t];
+        st.secondary_rays += ctx.rays_secondary[t];
+        for (size_t d = 0; d < st.rays_by_depth.size(); ++d) st.rays_by_depth[d] += ctx.rays_by_depth[t][d + 1];
+    }
+    if (plan.traced) {
+        for (uint32_t i : shadowed_points) st.light_rays.push_back({"point light " + std::to_string(i)});
+        for (uint32_t i : shadowed_dirs) st.light_rays.push_back({"directional light " + std::to_string(i)});
+        for (uint32_t i : plan.active_area_lights) st.light_rays.push_back({"area light " + std::to_string(i)});
+        for (size_t l = 0; l < traced_lights; ++l)
+            for (int t = 0; t < threads; ++t)
+                st.light_rays[l].rays += ctx.light_ray_count[t][l], st.light_rays[l].ms += ctx.light_ray_ms[t][l] / threads;
+    }
     st.times.frame = ms_since(t_frame);
     return image;
 }

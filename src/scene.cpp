@@ -1,6 +1,7 @@
 // scene.cpp — label parsing, the default light rig, automatic framing and
 // scene loading (models merged into one world-space mesh).
 #include "shadelab/scene.hpp"
+#include "shadelab/geometry.hpp"
 
 #include <algorithm>
 #include <cfloat>
@@ -79,6 +80,10 @@ std::optional<Shading> parse_shading(std::string_view word) {
 
 std::optional<Reflection> parse_reflection(std::string_view word) {
     return parse_label<Reflection>(reflection_labels, word);
+}
+
+std::optional<FresnelModel> parse_fresnel(std::string_view word) {
+    return parse_label<FresnelModel>(fresnel_labels, word);
 }
 
 // The rig follows the camera: its offsets are in the camera's frame (right,
@@ -163,6 +168,14 @@ Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warning
         scene.settings.camera = frame_sphere(c, std::sqrt(r2));
     }
     if (!scene.settings.lights_given) add_default_lights(scene.settings);
+    // The scene file's rect/disk lights get geometry after the mesh lights
+    // are found, so that they are not taken for mesh lights too.
+    const size_t scene_lights = scene.settings.area_lights.size();
+    add_mesh_lights(scene, warnings, where);
+    add_light_geometry(scene, scene_lights);
+    bool anisotropic = false;
+    for (const Material& m : scene.mesh.materials) anisotropic |= m.aniso > 0.0f;
+    if (anisotropic) scene.mesh.tangents = vertex_tangents(scene.mesh);
     return scene;
 }
 

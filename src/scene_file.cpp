@@ -10,6 +10,11 @@
 //   ambient r g b
 //   light point position x y z intensity r g b
 //   light directional direction x y z radiance r g b
+//   light rect corner x y z edge1 x y z edge2 x y z radiance r g b
+//   light disk center x y z normal x y z radius r radiance r g b
+//     (point/directional: [shadows off]; rect/disk also [samples N] [two-sided])
+//   shadows on|off   max-depth N   fresnel none|schlick|exact
+//   normalized on|off   light-samples N
 //   shading flat|gouraud|phong
 //   reflection phong|blinn
 //   cull on|off     two-sided on|off     srgb on|off     threads N
@@ -296,20 +301,68 @@ void read_model(Reader& r, SceneDescription& d, const std::string& base_dir) {
     d.models.push_back(std::move(m));
 }
 
+// The options that may follow any light: "shadows off" and, for area
+// lights, "samples N" and "two-sided".
+struct LightOptions {
+    bool shadows = true, two_sided = false;
+    int samples = 16;
+};
+LightOptions read_light_options(Reader& r, bool area) {
+    LightOptions o;
+    while (!r.at_end()) {
+        const std::string& option = r.word("a light option");
+        if (option == "shadows") {
+            o.shadows = r.on_off();
+        } else if (area && option == "samples") {
+            o.samples = static_cast<int>(r.integer(1, max_light_samples,
+                                                   "an integer in 1.." + std::to_string(max_light_samples)));
+        } else if (area && option == "two-sided") {
+            o.two_sided = true;
+        } else {
+            r.fail("unknown option " + quote_token(option) +
+                   (area ? " (expected 'samples', 'two-sided' or 'shadows')" : " (expected 'shadows')"));
+        }
+    }
+    return o;
+}
+
 void read_light(Reader& r, SceneDescription& d, const std::string&) {
-    const std::string& kind = r.word("'point' or 'directional'");
+    const std::string& kind = r.word("'point', 'directional', 'rect' or 'disk'");
     if (kind == "point") {
         PointLight l;
         l.position = glm::vec3(r.vec3_after("position"));
         l.intensity = r.colour_after("intensity");
+        l.shadows = read_light_options(r, false).shadows;
         d.settings.point_lights.push_back(l);
     } else if (kind == "directional") {
         DirectionalLight l;
         l.direction = glm::vec3(unit_vector(r, r.vec3_after("direction"), "direction"));  // stored as a unit vector
         l.radiance = r.colour_after("radiance");
+        l.shadows = read_light_options(r, false).shadows;
         d.settings.directional_lights.push_back(l);
+    } else if (kind == "rect" || kind == "disk") {
+        AreaLight l;
+        if (kind == "rect") {
+            l.shape = AreaShape::rect;
+            l.corner = glm::vec3(r.vec3_after("corner"));
+            const glm::dvec3 e1 = r.vec3_after("edge1"), e2 = r.vec3_after("edge2");
+            // |e1 x e2| is the area: zero means the edges are parallel (or zero).
+            const glm::dvec3 n = glm::cross(e1, e2);
+            if (!(glm::dot(n, n) > 0.0) || !std::isfinite(glm::dot(n, n)))
+                r.fail("edge1 and edge2 must be nonzero, not parallel, and their area finite");
+            l.edge1 = glm::vec3(e1), l.edge2 = glm::vec3(e2);
+        } else {
+            l.shape = AreaShape::disk;
+            l.center = glm::vec3(r.vec3_after("center"));
+            l.normal = glm::vec3(unit_vector(r, r.vec3_after("normal"), "normal"));
+            l.radius = static_cast<float>(r.number_after("radius", "a number > 0", [](double v) { return v > 0.0; }));
+        }
+        l.radiance = r.colour_after("radiance");
+        const LightOptions o = read_light_options(r, true);
+        l.samples = o.samples, l.two_sided = o.two_sided, l.shadows = o.shadows;
+        d.settings.area_lights.push_back(l);
     } else {
-        r.fail("expected 'point' or 'directional' after 'light', got " + quote_token(kind));
+        r.fail("expected 'point', 'directional', 'rect' or 'disk' after 'light', got " + quote_token(kind));
     }
     d.settings.lights_given = true;
 }
@@ -332,6 +385,26 @@ void read_cull(Reader& r, SceneDescription& d, const std::string&) { d.settings.
 void read_two_sided(Reader& r, SceneDescription& d, const std::string&) { d.settings.two_sided = r.on_off(); }
 void read_srgb(Reader& r, SceneDescription& d, const std::string&) { d.settings.srgb = r.on_off(); }
 
+void read_shadows(Reader& r, SceneDescription& d, const std::string&) { d.settings.shadows = r.on_off(); }
+void read_normalized(Reader& r, SceneDescription& d, const std::string&) { d.settings.normalized = r.on_off(); }
+
+void read_max_depth(Reader& r, SceneDescription& d, const std::string&) {
+    d.settings.max_depth = static_cast<int>(
+        r.integer(0, max_depth_limit, "an integer in 0.." + std::to_string(max_depth_limit) + " (bounces)"));
+}
+
+void read_light_samples(Reader& r, SceneDescription& d, const std::string&) {
+    d.settings.light_samples = static_cast<int>(r.integer(
+        0, max_light_samples, "an integer in 0.." + std::to_string(max_light_samples) + " (0 = each light's own)"));
+}
+
+void read_fresnel(Reader& r, SceneDescription& d, const std::string&) {
+    const std::string& w = r.word(one_of(fresnel_labels));
+    const auto f = parse_fresnel(w);
+    if (!f) r.fail("unknown model " + quote_token(w) + " (expected " + one_of(fresnel_labels) + ")");
+    d.settings.fresnel = *f;
+}
+
 void read_threads(Reader& r, SceneDescription& d, const std::string&) {
     d.settings.threads = static_cast<int>(
         r.integer(0, max_threads, "an integer in 0.." + std::to_string(max_threads) + " (0 = every core)"));
@@ -347,6 +420,8 @@ constexpr StatementKind statements[] = {
     {"model", read_model},       {"ambient", read_ambient},       {"light", read_light},
     {"shading", read_shading},   {"reflection", read_reflection}, {"cull", read_cull},
     {"two-sided", read_two_sided}, {"srgb", read_srgb},           {"threads", read_threads},
+    {"shadows", read_shadows},   {"max-depth", read_max_depth},   {"fresnel", read_fresnel},
+    {"normalized", read_normalized}, {"light-samples", read_light_samples},
 };
 
 std::string unknown_statement(std::string_view name) {
@@ -443,6 +518,7 @@ SceneDescription parse_scene_file(const std::string& path) {
 void clear_lights(RenderSettings& settings) {
     settings.point_lights.clear();
     settings.directional_lights.clear();
+    settings.area_lights.clear();
 }
 
 SceneDescription describe_lone_obj(const std::string& obj_path) {

@@ -7,10 +7,12 @@
 // arrays scratch, and the span is encoded into the image row.
 #include <algorithm>
 #include <cmath>
+#include <array>
 #include <cstring>
 
 #include "encode.hpp"
 #include "frame.hpp"
+#include "shadelab/area_light.hpp"
 #include "shadelab/geometry.hpp"
 
 namespace shadelab {
@@ -23,6 +25,43 @@ inline void put_material(float* const* a, int k, const PackedMaterial& m) {
     a[KDR][k] = m.kd.r, a[KDG][k] = m.kd.g, a[KDB][k] = m.kd.b;
     a[KSR][k] = m.ks.r, a[KSG][k] = m.ks.g, a[KSB][k] = m.ks.b;
     a[NS][k] = m.ns;
+}
+
+// The extended kernel's material slots, and the integer slots, of point k.
+inline void put_extended(float* const* a, uint32_t* const* ids, int k, const PackedMaterial& m, uint32_t material,
+                         uint32_t triangle, uint32_t seed) {
+    a[ALT][k] = m.alpha_t, a[ALB][k] = m.alpha_b;
+    a[KTR][k] = m.kt.r, a[KTG][k] = m.kt.g, a[KTB][k] = m.kt.b;
+    a[KER][k] = m.ke.r, a[KEG][k] = m.ke.g, a[KEB][k] = m.ke.b;
+    a[KEBOTH][k] = m.ke_both;
+    ids[SEED][k] = seed, ids[TRI][k] = triangle, ids[MAT][k] = material;
+}
+
+// The brushing direction at a point: the interpolated tangent turned by
+// the material's anisor about the normal, made orthogonal to the normal.
+inline glm::vec3 brushing_tangent(glm::vec3 t, glm::vec3 n, const PackedMaterial& m) {
+    const glm::vec3 turned = m.cos_rot * t + m.sin_rot * glm::cross(n, t);
+    const glm::vec3 in_plane = turned - n * glm::dot(n, turned);
+    const float len2 = glm::dot(in_plane, in_plane);
+    return len2 > tiny_length2 ? in_plane * inverse_length(len2) : fallback_tangent(n);
+}
+
+inline std::array<uint32_t*, ID_SLOTS> ids_of(RowScratch& sc) {
+    std::array<uint32_t*, ID_SLOTS> ids{};
+    for (int k = 0; k < ID_SLOTS; ++k) ids[k] = sc.id(k);
+    return ids;
+}
+
+// The traced path's inputs for a point lit by the flat or Gouraud
+// pre-pass: geometric normal = the normal used, seed = the point's index.
+inline void put_traced_point(const FrameJob& job, float* const* a, uint32_t* const* ids, int k, uint32_t material,
+                             uint32_t triangle, uint32_t index, glm::vec3 n, glm::vec3 tangent) {
+    const PackedMaterial& m = job.ctx.materials[material];
+    a[GX][k] = n.x, a[GY][k] = n.y, a[GZ][k] = n.z;
+    a[EX][k] = job.lights.eye_x, a[EY][k] = job.lights.eye_y, a[EZ][k] = job.lights.eye_z;
+    put_extended(a, ids, k, m, material, triangle, hash_seed(index, 0x9e3779b9u, 1));
+    const glm::vec3 t = m.alpha_t > 0.0f ? brushing_tangent(tangent, n, m) : glm::vec3(0.0f);
+    a[TX][k] = t.x, a[TY][k] = t.y, a[TZ][k] = t.z;
 }
 
 ShadePoints points_view(float* const* a) {
@@ -41,15 +80,19 @@ ShadePoints points_view(float* const* a) {
 constexpr size_t light_batch_size = 1024;  // <= RowScratch capacity
 
 template <class Put, class Store>
-void light_batch(ShadeKernel kernel, const LightArrays& lights, RowScratch& sc, bool clamp,
-                 size_t begin, size_t end, Put&& put, Store&& store) {
+void light_batch(const FrameJob& job, RowScratch& sc, int worker, bool clamp, size_t begin, size_t end, Put&& put,
+                 Store&& store) {
     const int batch = static_cast<int>(light_batch_size);
     float* a[SLOTS];
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
+    uint32_t* ids[ID_SLOTS] = {};
+    if (job.traced)
+        for (int k = 0; k < ID_SLOTS; ++k) ids[k] = sc.id(k);
     for (size_t base = begin; base < end; base += batch) {
         const int n = static_cast<int>(std::min<size_t>(batch, end - base));
-        for (int k = 0; k < n; ++k) put(base + k, a, k);
-        kernel(points_view(a), n, lights, a[OR], a[OG], a[OB]);
+        for (int k = 0; k < n; ++k) put(base + k, a, ids, k);
+        if (job.traced) job.traced(job, a, ids, n, worker);
+        else job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
         for (int k = 0; k < n; ++k) {
             glm::vec3 c(a[OR][k], a[OG][k], a[OB][k]);
             if (clamp) c = glm::clamp(c, 0.0f, 1.0f);  // fixed-function OpenGL clamps vertex colours
@@ -179,10 +222,42 @@ inline void clear_run(float* const* a, int k0, int k1) {
         for (int slot = PX; slot <= NS; ++slot) fill_run(a[slot], k0, k1, 0.0f);
     }
 }
+inline void clear_traced_run(float* const* a, uint32_t* const* ids, int k0, int k1) {
+    for (int slot = TX; slot <= KEBOTH; ++slot) fill_run(a[slot], k0, k1, 0.0f);
+    for (int slot : {GX, GY, GZ, EX, EY, EZ}) fill_run(a[slot], k0, k1, 0.0f);
+    for (int k = k0; k < k1; ++k) ids[SEED][k] = 0, ids[TRI][k] = no_triangle, ids[MAT][k] = 0;
+}
 
 // Interpolates position and normal (Phong) or colour (Gouraud) over one
 // run of pixels [k0, k1) that all show triangle t: its data is loaded
 // once, the loops are plain arithmetic on arrays.
+// The traced path's extra inputs over a run of triangle t: geometric
+// normal, tangent, the extended material terms, seed, triangle, material.
+template <bool Back>
+void traced_inputs(const FrameJob& job, uint32_t t, int k0, int k1, int x0, int y, float* const* a,
+                   uint32_t* const* ids) {
+    const Mesh& mesh = job.scene.mesh;
+    const glm::uvec3 tri = mesh.triangles[t];
+    const float sign = Back ? -1.0f : 1.0f;
+    const glm::vec3 g = sign * unit_face_normal(mesh.positions[tri.x], mesh.positions[tri.y], mesh.positions[tri.z]);
+    const uint32_t material = mesh.material_of[t];
+    const PackedMaterial& m = job.ctx.materials[material];
+    const bool tangents = m.alpha_t > 0.0f && !mesh.tangents.empty();
+    const LightArrays& l = job.lights;
+    for (int k = k0; k < k1; ++k) {
+        a[GX][k] = g.x, a[GY][k] = g.y, a[GZ][k] = g.z;
+        a[EX][k] = l.eye_x, a[EY][k] = l.eye_y, a[EZ][k] = l.eye_z;
+        put_extended(a, ids, k, m, material, t, hash_seed(static_cast<uint32_t>(x0 + k), static_cast<uint32_t>(y), 0));
+        glm::vec3 tangent(0.0f);
+        if (tangents) {
+            const float b1 = a[B1][k], b2 = a[B2][k], b0 = 1.0f - b1 - b2;
+            tangent = brushing_tangent(b0 * mesh.tangents[tri.x] + b1 * mesh.tangents[tri.y] + b2 * mesh.tangents[tri.z],
+                                       glm::vec3(a[NX][k], a[NY][k], a[NZ][k]), m);
+        }
+        a[TX][k] = tangent.x, a[TY][k] = tangent.y, a[TZ][k] = tangent.z;
+    }
+}
+
 template <Shading S, bool Back>
 inline void interpolate_run(const FrameJob& job, uint32_t t, int k0, int k1, float* const* a) {
     const RenderContext& c = job.ctx;
@@ -245,8 +320,8 @@ void flat_row(FrameJob& job, int y, uint64_t& covered, uint64_t& nonfinite) {
     nonfinite += bad;
 }
 
-template <Shading S, bool TwoSided, bool Srgb>
-void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t& nonfinite) {
+template <Shading S, bool TwoSided, bool Srgb, bool Traced = false>
+void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t& nonfinite, int worker) {
     RenderContext& c = job.ctx;
     if constexpr (S == Shading::flat) {
         if (!job.linear) return flat_row<TwoSided>(job, y, covered, nonfinite);  // per row, not per pixel
@@ -283,12 +358,23 @@ void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t
             int k1 = k0 + 1;
             while (k1 < n && ids[k1] == tag) ++k1;
             const uint32_t t = tag & ~back_bit;
+            const bool back = TwoSided && (tag & back_bit);
             if (tag == no_triangle) clear_run<S>(a, k0, k1);
-            else if (TwoSided && (tag & back_bit)) interpolate_run<S, true>(job, t, k0, k1, a);
+            else if (back) interpolate_run<S, true>(job, t, k0, k1, a);
             else interpolate_run<S, false>(job, t, k0, k1, a);
+            if constexpr (Traced) {
+                if (tag == no_triangle) clear_traced_run(a, ids_of(sc).data(), k0, k1);
+                else if (back) traced_inputs<true>(job, t, k0, k1, x0, y, a, ids_of(sc).data());
+                else traced_inputs<false>(job, t, k0, k1, x0, y, a, ids_of(sc).data());
+            }
             k0 = k1;
         }
-        if constexpr (S == Shading::phong) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
+        if constexpr (S == Shading::phong && !Traced) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
+        if constexpr (Traced) {
+            const auto id = ids_of(sc);
+            job.traced(job, a, id.data(), n, worker);
+            if (job.plan.secondary) trace_secondary(job, sc, a, id.data(), n, worker);
+        }
     }
     // Count the covered pixels and those not finite (the invariant: must
     // stay 0), lay the span over the background, encode the row.
@@ -307,10 +393,10 @@ void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t
     }
 }
 
-template <Shading S>
+template <Shading S, bool Traced = false>
 RowShader pick_row_shader(bool two_sided, bool srgb) {
-    static constexpr RowShader table[4] = {shade_row<S, false, false>, shade_row<S, false, true>,
-                                           shade_row<S, true, false>, shade_row<S, true, true>};
+    static constexpr RowShader table[4] = {shade_row<S, false, false, Traced>, shade_row<S, false, true, Traced>,
+                                           shade_row<S, true, false, Traced>, shade_row<S, true, true, Traced>};
     return table[(two_sided ? 2 : 0) + (srgb ? 1 : 0)];
 }
 }  // namespace
@@ -321,6 +407,7 @@ RowShader select_row_shader(const EffectPlan& p) {
         case Shading::gouraud: return pick_row_shader<Shading::gouraud>(p.two_sided, p.srgb);
         case Shading::phong: break;
     }
+    if (p.traced) return pick_row_shader<Shading::phong, true>(p.two_sided, p.srgb);
     return pick_row_shader<Shading::phong>(p.two_sided, p.srgb);
 }
 
@@ -343,8 +430,8 @@ void light_points(FrameJob& job, size_t count, bool clamp, Put&& put, Store&& st
             const size_t begin = batches * t / workers * light_batch_size;
             const size_t end = std::min(count, batches * (t + 1) / workers * light_batch_size);
             light_batch(
-                job.kernel, job.lights, c.scratch[t], clamp, begin, end,
-                [&](size_t i, float* const* a, int k) { put(i, a, k, sign); },
+                job, c.scratch[t], t, clamp, begin, end,
+                [&](size_t i, float* const* a, uint32_t* const* ids, int k) { put(i, a, ids, k, sign); },
                 [&](size_t i, glm::vec3 col) { store(pass, i, col); });
         });
     }
@@ -366,7 +453,7 @@ void light_faces(FrameJob& job) {
     const bool srgb = job.plan.srgb;
     light_points(
         job, c.to_light.size(), false,
-        [&](size_t i, float* const* a, int k, float sign) {
+        [&](size_t i, float* const* a, uint32_t* const* ids, int k, float sign) {
             const uint32_t t = c.to_light[i];
             const glm::uvec3 tri = mesh.triangles[t];
             const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
@@ -374,7 +461,9 @@ void light_faces(FrameJob& job) {
             const glm::vec3 n = sign * unit_face_normal(p0, p1, p2);
             a[PX][k] = centroid.x, a[PY][k] = centroid.y, a[PZ][k] = centroid.z;
             a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
-            put_material(a, k, c.materials[mesh.material_of[t]]);
+            const uint32_t m = mesh.material_of[t];
+            put_material(a, k, c.materials[m]);
+            if (job.traced) put_traced_point(job, a, ids, k, m, t, t, n, mesh.tangents.empty() ? glm::vec3(0.0f) : mesh.tangents[tri.x]);
         },
         [&](int pass, size_t i, glm::vec3 col) {
             const uint32_t t = c.to_light[i];
@@ -412,7 +501,7 @@ void light_vertices(FrameJob& job) {
     }
     light_points(
         job, c.to_light.size(), true,
-        [&](size_t i, float* const* a, int k, float sign) {
+        [&](size_t i, float* const* a, uint32_t* const* ids, int k, float sign) {
             const uint32_t item = c.to_light[i];
             const uint32_t v = per_corner ? mesh.triangles[item / 3][item % 3] : item;
             const uint32_t m = per_corner ? mesh.material_of[item / 3] : job.plan.vertex_material[v];
@@ -420,6 +509,11 @@ void light_vertices(FrameJob& job) {
             a[PX][k] = p.x, a[PY][k] = p.y, a[PZ][k] = p.z;
             a[NX][k] = n.x, a[NY][k] = n.y, a[NZ][k] = n.z;
             put_material(a, k, c.materials[m]);
+            // A vertex has no one triangle: its shadow rays leave along its
+            // normal (the offset alone keeps them off the surface).
+            if (job.traced)
+                put_traced_point(job, a, ids, k, m, per_corner ? item / 3 : no_triangle, item, n,
+                                 mesh.tangents.empty() ? glm::vec3(0.0f) : mesh.tangents[v]);
         },
         [&](int pass, size_t i, glm::vec3 col) { (pass == 0 ? c.vertex_front : c.vertex_back)[c.to_light[i]] = col; });
 }

@@ -185,7 +185,8 @@ TEST(SceneFile, LineNumbersCountBlankAndCommentLinesAndCrlf) {
     } catch (const InputError& e) {
         EXPECT_EQ(std::string(e.what()), "dir/s.scn:5: unknown statement 'bogus' (expected one of: size "
                                          "background camera model ambient light shading reflection "
-                                         "cull two-sided srgb threads)");
+                                         "cull two-sided srgb threads shadows max-depth fresnel normalized "
+                                         "light-samples)");
     }
 }
 
@@ -349,11 +350,12 @@ TEST(SceneFileErrors, Model) {
 }
 
 TEST(SceneFileErrors, Lights) {
-    expect_bad("light spot position 0 0 0", "light: expected 'point' or 'directional' after 'light', got 'spot'");
-    expect_bad("light", "expected 'point' or 'directional' after 'light', got end of line");
+    expect_bad("light spot position 0 0 0",
+               "light: expected 'point', 'directional', 'rect' or 'disk' after 'light', got 'spot'");
+    expect_bad("light", "expected 'point', 'directional', 'rect' or 'disk' after 'light', got end of line");
     expect_bad("light point 0 0 0 intensity 1 1 1", "expected 'position' after 'point', got '0'");
     expect_bad("light point position 0 0 0 1 1 1", "expected 'intensity' after '0', got '1'");
-    expect_bad("light point position 0 0 0 intensity 1 1 1 2", "unexpected extra token '2'");
+    expect_bad("light point position 0 0 0 intensity 1 1 1 2", "unknown option '2' (expected 'shadows')");
     expect_bad("light directional direction 0 0 0 radiance 1 1 1", "direction must be a nonzero vector");
     expect_bad("light directional position 0 0 1 radiance 1 1 1", "expected 'direction' after 'directional'");
     expect_bad("light directional direction 0 0 1 intensity 1 1 1", "expected 'radiance' after '1', got 'intensity'");

@@ -63,6 +63,14 @@ std::vector<glm::vec3> area_weighted_normals(const std::vector<glm::vec3>& posit
 // 2*segments*(rings-1) triangles. One default material.
 Mesh make_uv_sphere(int segments, int rings);
 
+// Per-vertex unit tangents (the direction of increasing u, dP/du, made
+// orthogonal to the vertex normal), for anisotropic highlights. Where a
+// vertex has no usable texture coordinates the fallback is the direction
+// around the world Y axis, normalize(Y x n) (a part turned on a lathe),
+// or around X where n is parallel to Y.
+std::vector<glm::vec3> vertex_tangents(const Mesh& mesh);
+glm::vec3 fallback_tangent(glm::vec3 n);
+
 // Picks segments/rings (rings = segments/2) so that the sphere has about
 // `triangles` triangles.
 Mesh make_uv_sphere_with_about(int64_t triangles);

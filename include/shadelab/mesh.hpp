@@ -10,9 +10,10 @@
 
 namespace shadelab {
 
-// An MTL material. The renderer of the core issue uses ka, kd, ks and ns;
-// the other fields are kept from the MTL record for the optics and
-// area-light work (Ni, d, Tf, illum, Ke, aniso/anisor).
+// An MTL material. `illum` picks the effects (README, "Materials"):
+// 0-1 diffuse, 2 glossy, 3 mirror, 5 Fresnel mirror, 4/6/7 glass (Ni, Tf);
+// Ke emits (a mesh light), aniso/anisor make the highlight anisotropic,
+// kt (Tf on an illum 0-2 material) lets light through a thin surface.
 struct Material {
     std::string name = "default";
     glm::vec3 ka{0.8f};   // ambient reflectance (default: = kd)
@@ -26,6 +27,8 @@ struct Material {
     int illum = 2;        // MTL illumination model
     float aniso = 0.0f;   // anisotropy (MTL PBR extension)
     float anisor = 0.0f;  // anisotropy rotation
+    glm::vec3 kt{0.0f};   // diffuse transmittance of a thin translucent surface
+    bool emits_both_sides = false;  // Ke shows from behind too (two-sided area lights)
 };
 
 // The default material where an OBJ names none (or names a missing one).
@@ -35,6 +38,8 @@ struct Mesh {
     std::vector<glm::vec3> positions;     // per vertex, world space
     std::vector<glm::vec3> normals;       // per vertex, unit length
     std::vector<glm::vec2> texcoords;     // per vertex; empty when the mesh has none
+    std::vector<glm::vec3> tangents;      // per vertex unit tangent; filled by load_scene only
+                                          // when some material is anisotropic (append_mesh drops it)
     std::vector<glm::uvec3> triangles;    // counter-clockwise = front (right-hand rule)
     std::vector<uint32_t> material_of;    // per triangle, index into materials
     std::vector<Material> materials;      // never empty once a mesh has triangles

@@ -26,6 +26,22 @@ struct EffectPlan {
     bool srgb = false;
     std::vector<uint32_t> active_point_lights;        // indices into settings
     std::vector<uint32_t> active_directional_lights;  // indices into settings
+    std::vector<uint8_t> point_light_shadows, directional_light_shadows;  // per active light: casts shadows
+    std::vector<uint32_t> active_area_lights;         // indices into settings.area_lights
+    std::vector<int> area_light_samples;              // per active area light
+    std::vector<uint8_t> area_light_shadows;          // per active area light
+    // The traced path (direct_light.cpp, secondary.cpp): taken when the
+    // scene needs shadow rays, area lights, emission, translucent or
+    // anisotropic materials, or mirror/glass rays; otherwise the plain
+    // kernel runs and no BVH exists.
+    bool shadows = false;     // some active light casts shadows
+    bool extended = false;    // the extended kernel: anisotropic, translucent or emissive materials
+    bool normalized = false;  // energy-normalised lobes
+    bool secondary = false;   // mirror, glass or dissolve rays (Phong shading only)
+    bool traced = false;      // any of the above, or area lights
+    bool needs_bvh = false;   // shadows or secondary rays
+    FresnelModel fresnel = FresnelModel::exact;
+    int max_depth = 4;
     std::vector<std::string> skipped;                 // why each skipped effect/light was dropped
     // Gouraud: the material of each vertex, or, when some vertex is shared by
     // triangles of two materials (it then has no single colour), lighting
@@ -46,6 +62,14 @@ struct StageTimes {
     double frame = 0;  // wall time of the whole frame (transform..shade)
 };
 
+// One light of the traced path: its shadow rays this frame and the time
+// spent on it (rays and shading), summed over threads.
+struct LightRayStats {
+    std::string name;
+    uint64_t rays = 0;
+    double ms = 0;
+};
+
 struct RenderStats {
     StageTimes times;
     uint64_t triangles = 0;          // in the mesh
@@ -56,6 +80,14 @@ struct RenderStats {
     uint64_t points_lit = 0;         // flat: triangles lit, Gouraud: vertices (or corners) lit; once each
     bool lit_corners = false;        // Gouraud lit triangle corners (a vertex shared by two materials)
     uint64_t nonfinite_pixels = 0;   // NaN/Inf caught before encoding (must be 0)
+    // the traced path
+    bool bvh_built = false;          // this frame built the BVH (else reused or none)
+    double bvh_ms = 0;               // its build time (when built)
+    uint64_t bvh_nodes = 0;
+    uint64_t shadow_rays = 0;
+    uint64_t secondary_rays = 0;
+    std::vector<uint64_t> rays_by_depth;  // secondary rays per depth 1..max_depth
+    std::vector<LightRayStats> light_rays;  // per shadowed or area light
 };
 
 // Reusable buffers between frames (no allocation after the first frame).

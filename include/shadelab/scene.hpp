@@ -11,6 +11,7 @@
 
 #include <glm/glm.hpp>
 
+#include "shadelab/area_light.hpp"
 #include "shadelab/mesh.hpp"
 #include "shadelab/obj_load.hpp"
 
@@ -18,14 +19,21 @@ namespace shadelab {
 
 enum class Shading { flat, gouraud, phong };
 enum class Reflection { phong, blinn };
+// How mirrors (illum 5) and glass (illum 7) weight reflection against
+// transmission: angle-independent (the normal-incidence value), Schlick's
+// approximation, or the exact Fresnel equations.
+enum class FresnelModel { none, schlick, exact };
 
 // Label tables: the words the scene file, the CLI, --help and --explain use.
 inline constexpr std::array<std::string_view, 3> shading_labels = {"flat", "gouraud", "phong"};
 inline constexpr std::array<std::string_view, 2> reflection_labels = {"phong", "blinn"};
+inline constexpr std::array<std::string_view, 3> fresnel_labels = {"none", "schlick", "exact"};
 inline std::string_view label(Shading s) { return shading_labels[static_cast<int>(s)]; }
 inline std::string_view label(Reflection r) { return reflection_labels[static_cast<int>(r)]; }
+inline std::string_view label(FresnelModel f) { return fresnel_labels[static_cast<int>(f)]; }
 std::optional<Shading> parse_shading(std::string_view word);
 std::optional<Reflection> parse_reflection(std::string_view word);
+std::optional<FresnelModel> parse_fresnel(std::string_view word);
 
 // OpenGL conventions: right-handed world, the camera looks down -Z of its
 // own frame, vertical field of view in degrees, projection as glm::perspective.
@@ -42,6 +50,7 @@ struct Camera {
 struct PointLight {
     glm::vec3 position{0.0f};
     glm::vec3 intensity{1.0f};
+    bool shadows = true;  // casts shadows when the scene has them on
 };
 
 // A directional light: `direction` is the way the light travels (from the
@@ -49,10 +58,13 @@ struct PointLight {
 struct DirectionalLight {
     glm::vec3 direction{0.0f, 0.0f, -1.0f};
     glm::vec3 radiance{1.0f};
+    bool shadows = true;
 };
 
 // Limits on what a render may ask for (documented in the README).
 inline constexpr int max_image_side = 16384;
+inline constexpr int max_light_samples = 4096;  // per area light and shaded point
+inline constexpr int max_depth_limit = 16;       // mirror/glass bounces
 
 struct RenderSettings {
     int width = 800, height = 600;
@@ -62,12 +74,18 @@ struct RenderSettings {
     glm::vec3 ambient{0.2f};    // La (OpenGL's default global ambient)
     std::vector<PointLight> point_lights;
     std::vector<DirectionalLight> directional_lights;
+    std::vector<AreaLight> area_lights;  // rect, disk (scene file) and Ke mesh lights (load_scene)
     bool lights_given = false;  // false: use the default three-light rig
     Shading shading = Shading::phong;
     Reflection reflection = Reflection::blinn;
     bool cull = false;       // cull back faces
     bool two_sided = false;  // light back faces with the flipped normal
     bool srgb = false;       // sRGB transfer curve on output (else linear)
+    bool shadows = false;    // trace shadow rays (lights may opt out one by one)
+    int max_depth = 4;       // mirror/glass reflection and refraction bounces
+    FresnelModel fresnel = FresnelModel::exact;
+    bool normalized = false;  // energy-normalised specular lobes (see README)
+    int light_samples = 0;    // > 0: overrides every area light's sample count
     int threads = 0;         // 0 = every core
 };
 
@@ -99,6 +117,17 @@ void add_default_lights(RenderSettings& settings);
 
 // A camera that frames `bounds` (looking down -Z from +Z, fov 45).
 Camera auto_camera(const Bounds& bounds);
+
+// Area lights (lights.cpp). Mesh lights: every triangle whose material has
+// Ke > 0 becomes a triangle light appended to settings.area_lights (at
+// most max_mesh_lights, the most powerful; each gets its share of
+// mesh_light_sample_budget samples, at most 16). Light geometry: the first
+// `count` area lights (the scene file's rect and disk lights) get emissive
+// triangles, so they are seen.
+inline constexpr size_t max_mesh_lights = 256;
+inline constexpr int mesh_light_sample_budget = 64;
+void add_mesh_lights(Scene& scene, std::vector<std::string>* warnings, const std::string& where);
+void add_light_geometry(Scene& scene, size_t count);
 
 // Loads every model of `desc` and completes the settings: an automatic
 // camera when none was given, the default rig when no light was given.

@@ -70,6 +70,12 @@ const std::vector<Flag>& cli_flags() {
         {"--one-sided", nullptr, FlagKind::scene, "two-sided off", {}, {}, ',', "one-sided lighting (the default, as OpenGL)"},
         {"--srgb", nullptr, FlagKind::scene, "srgb on", {}, {}, ',', "encode output with the sRGB curve (default: linear)"},
         {"--linear", nullptr, FlagKind::scene, "srgb off", {}, {}, ',', "encode output linearly (x*255 rounded; the default)"},
+        {"--shadows", nullptr, FlagKind::scene, "shadows on", {}, {}, ',', "trace shadow rays (hard for point lights, soft for area lights)"},
+        {"--no-shadows", nullptr, FlagKind::scene, "shadows off", {}, {}, ',', "no shadow rays (the default)"},
+        {"--max-depth", "N", FlagKind::scene, "max-depth", {}, {1}, ',', "mirror/glass bounces, 0..16 (default 4)"},
+        {"--fresnel", "MODEL", FlagKind::scene, "fresnel", {}, {1}, ',', "none | schlick | exact (default): mirror/glass reflectance"},
+        {"--normalized", nullptr, FlagKind::scene, "normalized on", {}, {}, ',', "energy-normalised specular lobes"},
+        {"--light-samples", "N", FlagKind::scene, "light-samples", {}, {1}, ',', "samples per area light and point (0 = each light's own)"},
         {"--threads", "N", FlagKind::scene, "threads", {}, {1}, ',', "worker threads (0 = every core; the image is the same)"},
         {"--explain", nullptr, FlagKind::explain, nullptr, {}, {}, ',', "print the effect plan and the time of each stage"},
         {"--frames", "N", FlagKind::frames, nullptr, {}, {1}, ',',
@@ -287,6 +293,12 @@ SceneDescription describe(const Options& opt) {
 
 void print_error(std::string_view message) { std::fprintf(stderr, "shadelab: %s\n", printable(message).c_str()); }
 
+std::string format_ms(double ms) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f ms", ms);
+    return buf;
+}
+
 void print_times(const StageTimes& t) {
     std::printf("stages (ms): load %.2f  transform %.2f  clip %.2f  rasterize %.2f  shade %.2f  write %.2f\n", t.load,
                 t.transform, t.clip, t.rasterize, t.shade, t.write);
@@ -359,6 +371,21 @@ int run(const Options& opt) {
             std::printf("lit: %llu %s (only those some pixel shows, on a large mesh)\n",
                         static_cast<unsigned long long>(stats.points_lit),
                         plan.shading == Shading::flat ? "triangles" : (stats.lit_corners ? "triangle corners" : "vertices"));
+        if (plan.needs_bvh)
+            std::printf("bvh: %llu nodes over %llu triangles, %s\n", static_cast<unsigned long long>(stats.bvh_nodes),
+                        static_cast<unsigned long long>(stats.triangles),
+                        stats.bvh_built ? ("built in " + format_ms(stats.bvh_ms)).c_str() : "reused");
+        if (plan.traced) {
+            std::printf("rays: %llu shadow, %llu secondary", static_cast<unsigned long long>(stats.shadow_rays),
+                        static_cast<unsigned long long>(stats.secondary_rays));
+            for (size_t d = 0; d < stats.rays_by_depth.size(); ++d)
+                std::printf("%sdepth %zu: %llu", d == 0 ? " (" : ", ", d + 1,
+                            static_cast<unsigned long long>(stats.rays_by_depth[d]));
+            std::printf("%s\n", stats.rays_by_depth.empty() ? "" : ")");
+            for (const LightRayStats& l : stats.light_rays)
+                std::printf("  %-24s %llu shadow rays, %s\n", l.name.c_str(), static_cast<unsigned long long>(l.rays),
+                            format_ms(l.ms).c_str());
+        }
         print_times(stats.times);
     }
     if (!opt.quiet) std::printf("wrote %s (%dx%d, %.2f ms per frame)\n", output.c_str(), image->width, image->height,

@@ -1,0 +1,103 @@
+// area_light.hpp — area lights: geometry, sampling, sample weights, irradiance.
+//
+// Units. Each element dA of an area light with (uniform, Lambertian) radiance
+// Le acts as a point light of intensity Le·cosθ_light·dA, so a diffuse
+// receiver sees Kd·E with E = ∫ Le cosθ_receiver dω the irradiance. A light
+// shrunk to a point tends to a point light of intensity Le·A seen head-on.
+//
+// Degenerate lights (zero or non-finite area — edge1 ∥ edge2, radius <= 0, a
+// zero disk normal, NaN coordinates — or non-finite radiance) contribute 0
+// everywhere; nothing here returns NaN or Inf.
+#pragma once
+#include <cstdint>
+
+#include <glm/glm.hpp>
+
+namespace shadelab {
+
+enum class AreaShape { rect, disk, triangle };
+
+struct AreaLight {
+    AreaShape shape = AreaShape::rect;
+    // rect: corner + s*edge1 + t*edge2 (s, t in [0,1]);
+    // triangle: corner, corner+edge1, corner+edge2.
+    glm::vec3 corner{0}, edge1{1, 0, 0}, edge2{0, 1, 0};
+    glm::vec3 center{0}, normal{0, 0, 1};  // disk (normal need not be unit)
+    float radius = 1;                      // disk
+    glm::vec3 radiance{1};
+    int samples = 16;
+    // One-sided lights emit only to the side of their normal
+    // (rect, triangle: normalize(edge1 × edge2); disk: normalize(normal)).
+    bool two_sided = false;
+    bool shadows = true;  // per-light shadow switch (the renderer uses it)
+};
+
+// Area in world units². Computed in double; 0 for a degenerate light, and
+// also below 1/FLT_MAX (so 1/area always fits a float); clamped to FLT_MAX.
+float light_area(const AreaLight& light);
+
+// Unit emitting normal (see AreaLight::two_sided). +Z for a light whose
+// normal is undefined (degenerate), never NaN.
+glm::vec3 light_normal(const AreaLight& light);
+
+// A point on the light, its unit normal, and the density by area it was drawn
+// with. pdf_area == 0 marks a degenerate light: such samples weigh 0.
+struct LightSample {
+    glm::vec3 position;
+    glm::vec3 normal;
+    float pdf_area;  // 1/area for uniform sampling
+};
+
+// Uniform by area from (u1, u2) in [0,1)²: rect bilinear; disk through the
+// Shirley–Chiu concentric map; triangle through the sqrt parametrisation.
+LightSample sample_light(const AreaLight& light, float u1, float u2);
+
+// Stratified 2-D sample i of n in [0,1)², jittered by hash_seed(seed, i, ·).
+// Strata all have area 1/n, so the sample mean stays unbiased:
+// - rows = the largest divisor of n with rows <= sqrt(n) when n/rows <= 2*rows
+//   (an exact cols×rows grid, cols = n/rows: n = 16 → 4×4, 8 → 4×2, 12 → 4×3);
+//   otherwise rows = floor(sqrt(n)) and the n cells are dealt out as evenly as
+//   possible: the first n % rows rows hold ceil(n/rows) cells, the others
+//   floor(n/rows) (n = 7 → rows of 4 and 3);
+// - a row of c cells has height c/n, rows stack from y = 0 in order, and its
+//   cells have width 1/c; sample i is the i-th cell counting row by row.
+// i is taken modulo n; n < 1 counts as 1.
+glm::vec2 stratified_sample(int i, int n, uint32_t seed);
+
+// MurmurHash3 (x86_32) of the three words: a well-mixed seed for per-pixel,
+// per-light sample sequences. Images are reproducible and independent of the
+// thread count when seeds depend only on (pixel x, pixel y, light / bounce).
+uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c);
+
+// The weight of one of n samples at receiver point p:
+//   G = cosθ_light / r² / pdf_area / n,
+// cosθ_light = max(0, n_l·(p - y)/r) (|·| when two_sided), r = |p - y|, so
+// Σ Le·G·cosθ_receiver over the n samples estimates E. Bound: a sample
+// stands for a patch of area 1/(pdf_area·n) and G is its solid angle, which
+// cannot exceed the hemisphere, so G is capped at 2π (this only matters
+// closer to the sample than about the patch size). r = 0 (p is the sample
+// point, on the light's surface where the light is seen edge-on), n < 1 and
+// pdf_area <= 0 give 0.
+float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, int n);
+
+// Monte Carlo estimate of E at p (unit receiver normal n_r; the receiver is
+// one-sided: light below its tangent plane counts 0) from N stratified
+// samples: Le · Σ G·max(0, cosθ_receiver). Not shadowed.
+glm::vec3 estimate_irradiance(const AreaLight& light, glm::vec3 p, glm::vec3 n_r, int N, uint32_t seed);
+
+// Closed-form E at p (receiver normal n_r; one-sided receiver), unshadowed.
+// rect, triangle: Lambert's polygon formula on the polygon clipped against
+//   the receiver's tangent plane — exact for every p (up to rounding).
+// disk: exact (the irradiance vector of a disk from the differential-element
+//   form factors to a parallel and to a perpendicular disk, Howell's catalogue)
+//   whenever the whole disk is above the receiver's tangent plane, which covers
+//   every parallel-plane configuration; a disk straddling the tangent plane
+//   goes through the clipped polygon formula on the inscribed and the
+//   circumscribed 4096-gon: E lies between the two (irradiance grows with the
+//   emitting set) and their mean is returned, off by at most half their gap
+//   (the rim sliver, relative width (π/4096)²/2 ≈ 3e-7).
+// A point in the light's plane gets 0 (the light is seen edge-on) — also on
+// the light itself, where E jumps to π·Le just in front.
+glm::vec3 irradiance_closed_form(const AreaLight& light, glm::vec3 p, glm::vec3 n_r);
+
+}  // namespace shadelab

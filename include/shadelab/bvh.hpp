@@ -1,0 +1,105 @@
+// bvh.hpp — the ray-tracing acceleration structure: a bounding volume
+// hierarchy over a mesh's triangles, watertight ray/triangle intersection
+// and self-intersection-free secondary ray origins. Shared by mirrors/glass
+// (reflected and refracted rays) and shadows (occlusion rays).
+#pragma once
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace shadelab {
+
+// A ray origin + t * dir for 0 < t < tmax. dir need not be unit length; t is
+// in units of dir. `ignore` names one mesh triangle the ray never hits (the
+// one it leaves), or kNoTriangle. A ray whose origin or dir is not finite,
+// or whose dir is zero, hits nothing.
+inline constexpr uint32_t kNoTriangle = 0xffffffffu;
+struct Ray {
+    glm::vec3 origin{0.0f};
+    glm::vec3 dir{0.0f, 0.0f, 1.0f};
+    float tmax = INFINITY;
+    uint32_t ignore = kNoTriangle;
+};
+
+// The hit point is origin + t * dir = b0 * v0 + b1 * v1 + b2 * v2 with
+// b0 = 1 - b1 - b2, (v0, v1, v2) the triangle's vertices in mesh order.
+// `triangle` indexes the mesh's triangle list.
+struct RayHit {
+    float t = INFINITY;
+    uint32_t triangle = kNoTriangle;
+    float b1 = 0.0f, b2 = 0.0f;
+};
+
+// One node, 32 bytes (two per cache line). Children are adjacent:
+// an interior node's are nodes[first] and nodes[first + 1], split on `axis`
+// (the left child holds the lower centroids). A leaf (count > 0) holds the
+// triangles first .. first + count - 1 of Bvh::triangles.
+struct BvhNode {
+    glm::vec3 lo;      // bounds min
+    uint32_t first;    // interior: left child; leaf: first triangle
+    glm::vec3 hi;      // bounds max
+    uint16_t count;    // triangles in a leaf; 0 for an interior node
+    uint16_t axis;     // interior: split axis 0..2 (traversal visits the near child first)
+};
+static_assert(sizeof(BvhNode) == 32, "BvhNode is two per 64-byte cache line");
+
+// A triangle's vertices, copied in BVH order so that traversal reads them
+// contiguously instead of chasing mesh indices.
+struct BvhTriangle {
+    glm::vec3 v0, v1, v2;
+};
+
+// The leaves are at most this large; the tree is at most kBvhMaxDepth deep,
+// so traversal's fixed stack never overflows.
+inline constexpr int kBvhMaxLeaf = 4;
+inline constexpr int kBvhMaxDepth = 64;
+
+struct Bvh {
+    std::vector<BvhNode> nodes;              // nodes[0] is the root; empty when nothing can be hit
+    std::vector<BvhTriangle> triangles;      // in leaf order
+    std::vector<uint32_t> triangle_ids;      // mesh triangle index of triangles[i]
+    double build_ms = 0.0;                   // wall time of build_bvh (not part of the tree)
+
+    size_t node_count() const { return nodes.size(); }
+    size_t triangle_count() const { return triangles.size(); }
+    bool empty() const { return nodes.empty(); }
+};
+
+// SAH binned build (16 bins per axis over the centroid bounds, leaves of at
+// most kBvhMaxLeaf triangles). Deterministic: the same input gives the same
+// tree bit for bit. Left out of the tree (they can never be hit): triangles
+// with an index out of range, with a NaN or infinite vertex, or of zero
+// area (the double-precision cross product of two edges is exactly zero).
+Bvh build_bvh(const std::vector<glm::vec3>& positions, const std::vector<glm::uvec3>& triangles);
+
+// The nearest hit with 0 < t < ray.tmax. Equal t is broken by the lower mesh
+// triangle index, so the answer never depends on the traversal order (and
+// equals a brute-force loop over intersect_triangle).
+bool intersect_closest(const Bvh& bvh, const Ray& ray, RayHit& hit);
+
+// Whether any triangle is hit with 0 < t < ray.tmax (shadow rays); stops at
+// the first one found.
+bool occluded(const Bvh& bvh, const Ray& ray);
+
+// The watertight ray/triangle test (Woop, Benthin & Wald 2013), both faces.
+// On a hit sets t (0 < t < ray.tmax) and the barycentrics b1, b2 of b and c;
+// otherwise leaves them alone. A ray through an edge or vertex shared by two
+// triangles hits at least one of them; zero-area triangles never hit.
+// ray.ignore is not looked at (it names a mesh triangle, this has none).
+bool intersect_triangle(const Ray& ray, glm::vec3 a, glm::vec3 b, glm::vec3 c, float& t, float& b1,
+                        float& b2);
+
+// A new ray origin for a ray leaving the surface at p (a hit point, best
+// computed from barycentrics) to the side geometric_normal points to
+// (Wächter & Binder 2019, Ray Tracing Gems ch. 6): p moved 256 * n integer
+// ULPs per coordinate, or by 2^-16 * n absolutely where |p| < 2^-5 (the ULPs
+// there are too fine for the rounding error of the hit point). The normal
+// need not be unit length; a zero or non-finite normal returns p unchanged.
+// Note the absolute offset: geometry finer than ~1e-4 near the origin is
+// stepped over (the constants assume a scene of size ~1 or larger there).
+glm::vec3 offset_ray_origin(glm::vec3 p, glm::vec3 geometric_normal);
+
+}  // namespace shadelab

@@ -1,0 +1,229 @@
+// optics.hpp — reflection, refraction and Fresnel reflectance at a smooth
+// interface between two lossless dielectrics (issue 3).
+//
+// Conventions shared by every function here:
+// - d is the incident direction, pointing TOWARDS the surface; n is the
+//   surface normal on either side (it is flipped internally to face d's
+//   side where that matters). Neither needs unit length: vectors are scaled
+//   by their largest |component| before normalising, so any finite
+//   magnitude (1e-300 .. 1e300, subnormal components, signed zeros) gives
+//   the same unit result.
+// - n_i is the refractive index on d's side, n_t the one across.
+// - cos_i is cos θi in [0, 1]; values outside are clamped, NaN counts as 0.
+// - "No interface": an index that is not finite and > 0 (NaN, ±inf, 0,
+//   negative), or n_i == n_t, means there is no optical boundary: nothing
+//   is reflected (R = 0, T = 1, Schlick 0) and refraction passes d straight
+//   through. reflect_dir does not look at indices.
+// - Directions that are zero or non-finite: reflect_dir returns the zero
+//   vector, refract_dir returns nullopt / false.
+// - NaN is never returned.
+//
+// Each formula lives once, as a template in optics_detail below, shared by
+// the double API (src/optics.cpp) and the float overloads for hot loops
+// (inline here: no allocation, no virtual calls, no std::optional).
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include <glm/glm.hpp>
+
+namespace shadelab {
+
+// Fresnel reflectances (R) and transmittances (T) as fractions of power,
+// for light polarised parallel (∥, p) and perpendicular (⊥, s) to the plane
+// of incidence, and unpolarised (r = (r_par + r_perp)/2). t_* = 1 − r_*.
+struct Fresnel {
+    double r_par, r_perp, t_par, t_perp, r, t;
+};
+
+// cos²θt for the transmitted ray, from cos θi and eta = n_i / n_t.
+// Negative means total internal reflection. Exact (bit for bit cos_i²) when
+// eta = 1; exactly 1 at normal incidence for any eta (also 0 and +inf).
+// cos_i is clamped to [0, 1]; a NaN or negative eta is treated as 1.
+double cos2_transmitted(double cos_i, double eta);
+
+// Mirror direction of d about n (unit), or the zero vector if d or n is
+// zero or non-finite.
+glm::dvec3 reflect_dir(glm::dvec3 d, glm::dvec3 n);
+
+// Refracted direction (unit) of d through the interface with normal n,
+// or nullopt on total internal reflection or a zero / non-finite d or n.
+// No interface (see above): d normalised. Exactly grazing d (d·n = 0) has
+// no "d's side": the transmitted ray then leaves on the side opposite n as given.
+std::optional<glm::dvec3> refract_dir(glm::dvec3 d, glm::dvec3 n, double n_i, double n_t);
+
+// Exact Fresnel reflectance/transmittance at incidence cos_i. Total
+// internal reflection: every r = 1, every t = 0.
+Fresnel fresnel_exact(double cos_i, double n_i, double n_t);
+
+// Schlick's approximation of the unpolarised reflectance. Leaving the
+// denser medium (n_i > n_t) it is evaluated at cos θt, as the curve is only
+// valid in the angle on the rarer side; 1 under total internal reflection.
+double fresnel_schlick(double cos_i, double n_i, double n_t);
+
+namespace optics_detail {
+
+template <class T>
+using Vec3 = glm::vec<3, T, glm::defaultp>;
+
+// An index usable for an interface: finite and > 0 (NaN fails both tests).
+template <class T>
+bool valid_index(T n) {
+    return n > T(0) && n <= std::numeric_limits<T>::max();
+}
+
+// cos in [0, 1]; NaN goes to 0.
+template <class T>
+T clamp_cos(T c) {
+    return c > T(0) ? (c < T(1) ? c : T(1)) : T(0);
+}
+
+// v / |v| without over- or underflow: divide by the largest |component|
+// first, so the squared length lies in [1, 3]. False for zero / non-finite.
+template <class T>
+bool unit_vector(Vec3<T> v, Vec3<T>& out) {
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return false;
+    const T m = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    if (!(m > T(0))) return false;
+    const Vec3<T> w = v / m;
+    out = w / std::sqrt(glm::dot(w, w));
+    return true;
+}
+
+// Snell's law: n_i sin θi = n_t sin θt  ⇒  cos²θt = 1 − η² sin²θi (η = n_i/n_t).
+// Written as cos²θi + (1 − η²) sin²θi: for η = 1 the factor (1 − η²) is
+// exactly 0, so the result is cos²θi bit for bit (the textbook form rounds
+// 1 − sin²θi and does not give it back). (1 − η)(1 + η) is accurate near
+// η = 1 (1 − η is exact there, Sterbenz) and (1 − c)(1 + c) near normal
+// incidence. s² = 0 returns 1 directly so that η = +inf never meets 0·inf.
+template <class T>
+T cos2_transmitted(T cos_i, T eta) {
+    const T c = clamp_cos(cos_i);
+    if (!(eta >= T(0))) eta = T(1);
+    const T s2 = (T(1) - c) * (T(1) + c);  // sin²θi
+    if (s2 == T(0)) return T(1);
+    return c * c + (T(1) - eta) * (T(1) + eta) * s2;
+}
+
+// The two indices of an interface, divided by the larger so that products
+// with them cannot overflow (the smaller may underflow to 0: a ratio beyond
+// the range of T, handled as its limit).
+template <class T>
+struct Interface {
+    bool present;  // false: no interface (invalid index or n_i == n_t)
+    T si, st;      // n_i / max, n_t / max, in [0, 1]
+    T eta;         // n_i / n_t; 0 or +inf only for ratios beyond the range of T
+};
+
+template <class T>
+Interface<T> make_interface(T n_i, T n_t) {
+    if (!valid_index(n_i) || !valid_index(n_t) || n_i == n_t) return {false, T(1), T(1), T(1)};
+    const T eta = n_i / n_t;
+    if (eta == T(1)) return {false, T(1), T(1), T(1)};
+    const T m = std::max(n_i, n_t);
+    return {true, n_i / m, n_t / m, eta};
+}
+
+// Fresnel equations (one polarisation, lossless dielectric): R = ((a − b)/(a + b))²
+// with (a, b) = (n_i cos θi, n_t cos θt) for ⊥ and (n_t cos θi, n_i cos θt) for ∥.
+// These cosine forms have no 0/0 at normal incidence (unlike the sin/tan
+// forms). a = b = 0 only at grazing incidence with a vanishing scaled
+// index: its limit, R = 1.
+template <class T>
+T fresnel_reflectance(T a, T b) {
+    const T sum = a + b;
+    if (!(sum > T(0))) return T(1);
+    const T r = (a - b) / sum;
+    return r * r;
+}
+
+template <class T>
+struct Polarised {
+    T par, perp;  // R∥, R⊥
+};
+
+template <class T>
+Polarised<T> fresnel_polarised(T cos_i, const Interface<T>& f) {
+    if (!f.present) return {T(0), T(0)};
+    const T c = clamp_cos(cos_i);
+    const T cos2_t = cos2_transmitted(c, f.eta);
+    if (cos2_t < T(0)) return {T(1), T(1)};  // total internal reflection
+    const T ct = std::sqrt(cos2_t);
+    return {fresnel_reflectance(f.st * c, f.si * ct), fresnel_reflectance(f.si * c, f.st * ct)};
+}
+
+template <class T>
+T schlick(T cos_i, const Interface<T>& f) {
+    if (!f.present) return T(0);
+    T c = clamp_cos(cos_i);
+    if (f.eta > T(1)) {  // leaving the denser medium: use the angle on the rarer side
+        const T cos2_t = cos2_transmitted(c, f.eta);
+        if (cos2_t < T(0)) return T(1);  // total internal reflection
+        c = std::sqrt(cos2_t);
+    }
+    const T r0 = fresnel_reflectance(f.si, f.st);  // Fresnel at normal incidence
+    const T m = T(1) - c;
+    const T m2 = m * m;
+    // Schlick's approximation: R ≈ R0 + (1 − R0)(1 − cos θ)^5
+    return r0 + (T(1) - r0) * (m2 * m2 * m);
+}
+
+template <class T>
+Vec3<T> reflect(Vec3<T> d, Vec3<T> n) {
+    Vec3<T> du, nu, out(T(0));
+    if (!unit_vector(d, du) || !unit_vector(n, nu)) return out;
+    // Law of reflection: r = d − 2 (d·n) n (angle of reflection = angle of incidence)
+    const Vec3<T> r = du - (T(2) * glm::dot(du, nu)) * nu;
+    unit_vector(r, out);  // |r| = 1 up to rounding; this removes the rounding
+    return out;
+}
+
+template <class T>
+bool refract(Vec3<T> d, Vec3<T> n, T n_i, T n_t, Vec3<T>& out) {
+    Vec3<T> du, nu;
+    if (!unit_vector(d, du) || !unit_vector(n, nu)) return false;
+    const Interface<T> f = make_interface(n_i, n_t);
+    T dn = glm::dot(du, nu);
+    if (!f.present || std::abs(dn) >= T(1)) {  // no interface / normal incidence: undeviated
+        out = du;
+        return true;
+    }
+    if (dn > T(0)) {  // face the normal towards d's side
+        nu = -nu;
+        dn = -dn;
+    }
+    const T c = clamp_cos(-dn);
+    const T cos2_t = cos2_transmitted(c, f.eta);
+    if (cos2_t < T(0)) return false;  // total internal reflection
+    // d = −cos θi n + tangential part (length sin θi). The transmitted ray is
+    // −cos θt n + η · tangential part (Snell); multiplied through by n_t/max
+    // so that no factor can overflow: t ∝ n_i (d + cos θi n) − n_t cos θt n.
+    const Vec3<T> t = f.si * (du + c * nu) - (f.st * std::sqrt(cos2_t)) * nu;
+    if (!unit_vector(t, out)) out = du;  // t = 0 cannot happen for a present interface
+    return true;
+}
+
+}  // namespace optics_detail
+
+// Float overloads for the renderer's hot loops: the same formulas in float.
+inline glm::vec3 reflect_dir(glm::vec3 d, glm::vec3 n) { return optics_detail::reflect(d, n); }
+
+// True and `out` = unit refracted direction, or false (out untouched) on
+// total internal reflection or a zero / non-finite d or n.
+inline bool refract_dir(glm::vec3 d, glm::vec3 n, float n_i, float n_t, glm::vec3& out) {
+    return optics_detail::refract(d, n, n_i, n_t, out);
+}
+
+// Unpolarised exact Fresnel reflectance R = (R∥ + R⊥)/2.
+inline float fresnel_exact_r(float cos_i, float n_i, float n_t) {
+    const auto p = optics_detail::fresnel_polarised(cos_i, optics_detail::make_interface(n_i, n_t));
+    return 0.5f * (p.par + p.perp);
+}
+
+inline float fresnel_schlick(float cos_i, float n_i, float n_t) {
+    return optics_detail::schlick(cos_i, optics_detail::make_interface(n_i, n_t));
+}
+
+}  // namespace shadelab

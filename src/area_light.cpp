@@ -1,0 +1,397 @@
+// area_light.cpp — area lights: geometry, sampling, sample weights, irradiance.
+//
+// Everything is computed in double: squares and cross products of any finite
+// float fit a double, so huge and tiny scenes neither overflow nor underflow.
+#include "shadelab/area_light.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cfloat>
+#include <cmath>
+#include <numbers>
+
+namespace shadelab {
+
+namespace {
+
+using glm::dvec3;
+constexpr double kPi = std::numbers::pi;
+
+// Below this area 1/area would not fit a float: the light is degenerate.
+constexpr double kMinArea = 1.0 / double(FLT_MAX);
+
+// Sides of the polygons that stand in for a disk straddling the horizon.
+constexpr int kDiskPolygonSides = 4096;
+
+bool finite3(const dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+// The light's geometry in double: unit emitting normal and area, or !ok.
+struct Shape {
+    bool ok = false;
+    double area = 0;
+    dvec3 normal{0, 0, 1};
+};
+
+Shape shape_of(const AreaLight& light) {
+    Shape s;
+    if (light.shape == AreaShape::disk) {
+        const dvec3 n(light.normal);
+        const double len = glm::length(n), r = light.radius;
+        if (!(len > 0) || !std::isfinite(len) || !finite3(dvec3(light.center))) return s;
+        s.normal = n / len;
+        s.area = kPi * r * r;
+        s.ok = r > 0 && std::isfinite(s.area) && s.area >= kMinArea;
+        return s;
+    }
+    const dvec3 c = glm::cross(dvec3(light.edge1), dvec3(light.edge2));
+    const double len = glm::length(c);
+    if (!(len > 0) || !std::isfinite(len) || !finite3(dvec3(light.corner))) return s;
+    s.normal = c / len;
+    s.area = light.shape == AreaShape::rect ? len : 0.5 * len;
+    s.ok = s.area >= kMinArea;
+    return s;
+}
+
+// Shirley–Chiu concentric map of [0,1)² onto the unit disk (area-preserving).
+glm::dvec2 concentric_disk(double u1, double u2) {
+    const double a = 2 * u1 - 1, b = 2 * u2 - 1;
+    if (a == 0 && b == 0) return {0, 0};
+    double r, phi;
+    if (std::abs(a) > std::abs(b)) {
+        r = a;
+        phi = kPi / 4 * (b / a);
+    } else {
+        r = b;
+        phi = kPi / 2 - kPi / 4 * (a / b);
+    }
+    return {r * std::cos(phi), r * std::sin(phi)};
+}
+
+// Orthonormal basis (t, b) with t × b = n for unit n (Duff et al. 2017,
+// "Building an orthonormal basis, revisited": branchless, no singularity).
+void orthonormal_basis(const dvec3& n, dvec3& t, dvec3& b) {
+    const double sign = std::copysign(1.0, n.z);
+    const double a = -1.0 / (sign + n.z);
+    const double k = n.x * n.y * a;
+    t = {1 + sign * n.x * n.x * a, sign * k, -sign * n.x};
+    b = {k, sign + n.y * n.y * a, -n.y};
+}
+
+// [0,1) from the top 24 bits of a hash: exact in a float.
+double unit_from_hash(uint32_t h) { return double(h >> 8) * 0x1p-24; }
+
+// The float nearest t, nudged so that lo <= x*den < hi still holds after rounding
+// (the products are exact in double for the sizes stratified_sample uses).
+float keep_in_stratum(double t, double lo, double hi, double den) {
+    float x = float(t);
+    if (double(x) * den >= hi) x = std::nextafter(x, -1.0f);
+    if (double(x) * den < lo) x = std::nextafter(x, 2.0f);
+    return x;
+}
+
+int64_t isqrt(int64_t n) {
+    int64_t s = int64_t(std::sqrt(double(n)));
+    while (s * s > n) --s;
+    while ((s + 1) * (s + 1) <= n) ++s;
+    return s;
+}
+
+// Row layout of stratified_sample (see the header): `rows` rows, the first
+// `extra` of them with cols+1 cells, the others with cols.
+struct RowLayout {
+    int64_t rows, cols, extra;
+};
+
+RowLayout row_layout(int64_t n) {
+    const int64_t s = isqrt(n);
+    for (int64_t d = s; d >= 1 && 2 * d * d >= n; --d)
+        if (n % d == 0) return {d, n / d, 0};
+    return {s, n / s, n % s};
+}
+
+// Lambert's polygon irradiance formula, one edge: Θ (n_r · Γ) with Θ the
+// angle between the directions a and b (atan2 form: accurate also for tiny
+// angles, where acos loses half the digits) and Γ = normalize(a × b).
+double lambert_edge(const dvec3& a, const dvec3& b, const dvec3& n_r) {
+    const double la = glm::length(a), lb = glm::length(b);
+    if (!(la > 0) || !(lb > 0)) return 0;
+    const dvec3 ua = a / la, ub = b / lb;
+    const dvec3 c = glm::cross(ua, ub);
+    const double s = glm::length(c);
+    if (!(s > 0)) return 0;
+    return std::atan2(s, glm::dot(ua, ub)) * (glm::dot(n_r, c) / s);
+}
+
+// Sums lambert_edge over a closed polygon given vertex by vertex (relative
+// to the receiver point), without storing it.
+class LambertSum {
+public:
+    explicit LambertSum(const dvec3& n_r) : n_(n_r) {}
+    void add(const dvec3& q) {
+        if (count_++ == 0) first_ = q;
+        else sum_ += lambert_edge(prev_, q, n_);
+        prev_ = q;
+    }
+    double close() const { return count_ > 1 ? sum_ + lambert_edge(prev_, first_, n_) : 0.0; }
+
+private:
+    dvec3 n_, first_{0}, prev_{0};
+    double sum_ = 0;
+    int count_ = 0;
+};
+
+// Sutherland–Hodgman clipping of a streamed closed polygon against the half
+// space n·q >= 0 (the receiver's tangent plane), feeding the kept polygon on.
+class HorizonClip {
+public:
+    HorizonClip(const dvec3& n_r, LambertSum& out) : n_(n_r), out_(out) {}
+    void add(const dvec3& q) {
+        const double d = glm::dot(n_, q);
+        if (count_++ == 0) {
+            first_ = q;
+            dfirst_ = d;
+            if (d >= 0) out_.add(q);
+        } else {
+            edge(prev_, dprev_, q, d);
+            if (d >= 0) out_.add(q);
+        }
+        prev_ = q;
+        dprev_ = d;
+    }
+    double close() {
+        if (count_ > 1) edge(prev_, dprev_, first_, dfirst_);
+        return out_.close();
+    }
+
+private:
+    void edge(const dvec3& a, double da, const dvec3& b, double db) {
+        if ((da >= 0) != (db >= 0)) out_.add(a + (b - a) * (da / (da - db)));
+    }
+    dvec3 n_, first_{0}, prev_{0};
+    double dfirst_ = 0, dprev_ = 0;
+    int count_ = 0;
+    LambertSum& out_;
+};
+
+// The sign of the side of the light's plane p is on, or 0 when p sees no
+// emission (in the plane, or behind a one-sided light).
+double emitting_side(const AreaLight& light, const Shape& s, const dvec3& on_light, const dvec3& p) {
+    const double h = glm::dot(s.normal, p - on_light);
+    if (h == 0 || !std::isfinite(h) || (!light.two_sided && h < 0)) return 0;
+    return h > 0 ? 1.0 : -1.0;
+}
+
+// E/Le from the clipped-polygon sum: a polygon wound counter-clockwise about
+// the normal pointing to p gives a negative sum, hence -side.
+double polygon_factor(double side, double sum) { return std::max(0.0, -side * 0.5 * sum); }
+
+// E/Le of a rect or triangle.
+double polygon_irradiance(const AreaLight& light, const Shape& s, const dvec3& p, const dvec3& n_r) {
+    const dvec3 c(light.corner), e1(light.edge1), e2(light.edge2);
+    const double side = emitting_side(light, s, c, p);
+    if (side == 0) return 0;
+    LambertSum sum(n_r);
+    HorizonClip clip(n_r, sum);
+    clip.add(c - p);
+    clip.add(c + e1 - p);
+    if (light.shape == AreaShape::rect) clip.add(c + e1 + e2 - p);
+    clip.add(c + e2 - p);
+    return polygon_factor(side, clip.close());
+}
+
+// E/Le of the regular n-gon with circumradius rho inscribed in the disk's
+// plane (centre c relative to p), clipped against the horizon.
+double disk_polygon(const dvec3& c_rel, const dvec3& t, const dvec3& b, double rho, double side, const dvec3& n_r) {
+    LambertSum sum(n_r);
+    HorizonClip clip(n_r, sum);
+    for (int k = 0; k < kDiskPolygonSides; ++k) {
+        const double phi = 2 * kPi * k / kDiskPolygonSides;
+        clip.add(c_rel + rho * (std::cos(phi) * t + std::sin(phi) * b));
+    }
+    return polygon_factor(side, clip.close());
+}
+
+// Differential element to a disk (Howell's catalogue), at height h above the
+// disk's plane and radial offset a from its axis, radius r (any common unit):
+// the element parallel to the disk (F_par) and perpendicular to it, facing
+// the axis (F_perp). Written without cancellation:
+// D = sqrt((h²+a²+r²)² - 4a²r²) = sqrt((h²+(a-r)²)(h²+(a+r)²)),
+// F_par = r²(D + h² + r² - a²) / (D(D+S)), F_perp = 2ahr² / (D(D+S)), S = h²+a²+r².
+void disk_form_factors(double h, double a, double r, double& f_par, double& f_perp) {
+    const double m = std::max({h, a, r});
+    h /= m, a /= m, r /= m;  // scale-free: keeps every square in range
+    const double h2 = h * h, a2 = a * a, r2 = r * r;
+    const double S = h2 + a2 + r2;
+    const double D = std::sqrt((h2 + (a - r) * (a - r)) * (h2 + (a + r) * (a + r)));
+    const double num = a2 <= h2 + r2 ? D + h2 + r2 - a2 : 4 * a2 * h2 / (D + a2 - h2 - r2);
+    const double den = D * (D + S);
+    f_par = r2 * num / den;
+    f_perp = 2 * a * h * r2 / den;
+}
+
+// E/Le of a disk.
+double disk_irradiance(const AreaLight& light, const Shape& s, const dvec3& p, const dvec3& n_r) {
+    const dvec3 c(light.center);
+    const double side = emitting_side(light, s, c, p);
+    if (side == 0) return 0;
+    const double r = light.radius;
+    const dvec3 w = p - c;
+    // Height of the disk's centre above the receiver's tangent plane, and
+    // how far the rim reaches up and down from there.
+    const double centre_up = -glm::dot(n_r, w);
+    const double cos_nn = glm::dot(n_r, s.normal);
+    const double reach = r * std::sqrt(std::max(0.0, 1 - cos_nn * cos_nn));
+    if (centre_up + reach <= 0) return 0;  // wholly below the horizon
+    if (centre_up - reach >= 0) {
+        // Wholly above: E = Le·n_r·Φ with Φ = ∫ ω dω the disk's irradiance vector.
+        const double h = glm::dot(s.normal, w);
+        const dvec3 radial = w - h * s.normal;
+        const double a = glm::length(radial);
+        double f_par, f_perp;
+        disk_form_factors(std::abs(h), a, r, f_par, f_perp);
+        dvec3 phi = -side * f_par * s.normal;
+        if (a > 0) phi -= f_perp * (radial / a);
+        return std::max(0.0, kPi * glm::dot(n_r, phi));
+    }
+    dvec3 t, b;
+    orthonormal_basis(s.normal, t, b);
+    const double inner = disk_polygon(c - p, t, b, r, side, n_r);
+    const double outer = disk_polygon(c - p, t, b, r / std::cos(kPi / kDiskPolygonSides), side, n_r);
+    return 0.5 * (inner + outer);
+}
+
+// The receiver normal as a unit double vector, or false.
+bool unit_receiver(glm::vec3 n_r, dvec3& out) {
+    const dvec3 n(n_r);
+    const double len = glm::length(n);
+    if (!(len > 0) || !std::isfinite(len)) return false;
+    out = n / len;
+    return true;
+}
+
+bool finite_radiance(const AreaLight& light) { return finite3(dvec3(light.radiance)); }
+
+// Le·f, clamped to the float range (a huge radiance must not become Inf).
+glm::vec3 scaled_radiance(const AreaLight& light, double f) {
+    const dvec3 e = dvec3(light.radiance) * f;
+    return glm::vec3(glm::clamp(e, dvec3(-FLT_MAX), dvec3(FLT_MAX)));
+}
+
+}  // namespace
+
+float light_area(const AreaLight& light) {
+    const Shape s = shape_of(light);
+    return s.ok ? float(std::min(s.area, double(FLT_MAX))) : 0.0f;
+}
+
+glm::vec3 light_normal(const AreaLight& light) { return glm::vec3(shape_of(light).normal); }
+
+LightSample sample_light(const AreaLight& light, float u1, float u2) {
+    const Shape s = shape_of(light);
+    const glm::vec3 n(s.normal);
+    const bool disk = light.shape == AreaShape::disk;
+    if (!s.ok) {
+        const glm::vec3 anchor = disk ? light.center : light.corner;
+        return {finite3(dvec3(anchor)) ? anchor : glm::vec3(0), n, 0.0f};
+    }
+    const float pdf = float(1.0 / std::min(s.area, double(FLT_MAX)));
+    const double a = u1, b = u2;
+    dvec3 y;
+    if (disk) {
+        dvec3 t, bt;
+        orthonormal_basis(s.normal, t, bt);
+        const glm::dvec2 d = concentric_disk(a, b);
+        y = dvec3(light.center) + double(light.radius) * (d.x * t + d.y * bt);
+    } else if (light.shape == AreaShape::rect) {
+        y = dvec3(light.corner) + a * dvec3(light.edge1) + b * dvec3(light.edge2);
+    } else {
+        // Uniform triangle sampling: barycentrics (1-√u1, √u1(1-u2), √u1·u2).
+        const double su = std::sqrt(a);
+        y = dvec3(light.corner) + su * (1 - b) * dvec3(light.edge1) + su * b * dvec3(light.edge2);
+    }
+    return {glm::vec3(y), n, pdf};
+}
+
+glm::vec2 stratified_sample(int i, int n, uint32_t seed) {
+    const int64_t count = std::max(n, 1);
+    const int64_t idx = ((int64_t(i) % count) + count) % count;
+    const RowLayout L = row_layout(count);
+    const int64_t wide = L.extra * (L.cols + 1);  // cells in the rows with cols+1 cells
+    int64_t start, cells;
+    if (idx < wide) {
+        cells = L.cols + 1;
+        start = idx / cells * cells;
+    } else {
+        cells = L.cols;
+        start = wide + (idx - wide) / cells * cells;
+    }
+    const int64_t col = idx - start;
+    const double jx = unit_from_hash(hash_seed(seed, uint32_t(idx), 0u));
+    const double jy = unit_from_hash(hash_seed(seed, uint32_t(idx), 1u));
+    const double x = (double(col) + jx) / double(cells);
+    const double y = (double(start) + jy * double(cells)) / double(count);
+    return {keep_in_stratum(x, double(col), double(col + 1), double(cells)),
+            keep_in_stratum(y, double(start), double(start + cells), double(count))};
+}
+
+uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c) {
+    // MurmurHash3_x86_32 body over three 32-bit blocks, seed 0, then its fmix32.
+    uint32_t h = 0;
+    for (uint32_t k : {a, b, c}) {
+        k *= 0xcc9e2d51u;
+        k = std::rotl(k, 15);
+        k *= 0x1b873593u;
+        h ^= k;
+        h = std::rotl(h, 13);
+        h = h * 5 + 0xe6546b64u;
+    }
+    h ^= 12u;  // length in bytes
+    h ^= h >> 16;
+    h *= 0x85ebca6bu;
+    h ^= h >> 13;
+    h *= 0xc2b2ae35u;
+    h ^= h >> 16;
+    return h;
+}
+
+float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, int n) {
+    if (n < 1 || !(s.pdf_area > 0) || !std::isfinite(s.pdf_area)) return 0.0f;
+    const dvec3 d = dvec3(p) - dvec3(s.position);
+    const double r2 = glm::dot(d, d);
+    if (!(r2 > 0) || !std::isfinite(r2)) return 0.0f;
+    const double r = std::sqrt(r2);
+    const double c = glm::dot(dvec3(s.normal), d) / r;
+    const double cos_l = std::min(1.0, light.two_sided ? std::abs(c) : std::max(0.0, c));
+    if (!(cos_l > 0)) return 0.0f;
+    // Area-to-solid-angle conversion (inverse-square law): dω = cosθ_light dA / r²,
+    // dA = 1/(pdf·n) per sample; capped at the hemisphere's 2π.
+    const double g = cos_l / (r2 * double(s.pdf_area) * double(n));
+    return float(std::min(g, 2 * kPi));
+}
+
+glm::vec3 estimate_irradiance(const AreaLight& light, glm::vec3 p, glm::vec3 n_r, int N, uint32_t seed) {
+    dvec3 nr;
+    if (N < 1 || !finite3(dvec3(p)) || !unit_receiver(n_r, nr) || !finite_radiance(light)) return glm::vec3(0);
+    double sum = 0;
+    for (int i = 0; i < N; ++i) {
+        const glm::vec2 u = stratified_sample(i, N, seed);
+        const LightSample s = sample_light(light, u.x, u.y);
+        const double g = sample_weight(light, s, p, N);
+        if (g == 0) continue;
+        const dvec3 d = dvec3(s.position) - dvec3(p);
+        const double r = glm::length(d);
+        sum += g * std::max(0.0, glm::dot(nr, d) / r);  // Lambert's cosine law at the receiver
+    }
+    return scaled_radiance(light, sum);
+}
+
+glm::vec3 irradiance_closed_form(const AreaLight& light, glm::vec3 p, glm::vec3 n_r) {
+    dvec3 nr;
+    const Shape s = shape_of(light);
+    if (!s.ok || !finite3(dvec3(p)) || !unit_receiver(n_r, nr) || !finite_radiance(light)) return glm::vec3(0);
+    const double f = light.shape == AreaShape::disk ? disk_irradiance(light, s, dvec3(p), nr)
+                                                    : polygon_irradiance(light, s, dvec3(p), nr);
+    return scaled_radiance(light, f);
+}
+
+}  // namespace shadelab

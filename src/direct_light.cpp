@@ -1,0 +1,162 @@
+// direct_light.cpp — direct lighting with visibility, the traced path.
+//
+//   L_r = Σ_k f_r(ω_o, ω_k) · v(p, ω_k) · L_k · cosθ_k
+//
+// v is the visibility from the shaded point to light k: one shadow ray
+// against the BVH per point and light (hard shadows), or per area-light
+// sample (soft shadows). An area light is an integral over its surface,
+// estimated with N stratified samples per point (area_light.hpp gives the
+// samples and their geometric term). The rays are the scalar part; the
+// reflection itself is the same vectorised kernel as the plain path
+// (shade.hpp), fed the visibility and the sample positions as arrays.
+#include <algorithm>
+#include <chrono>
+
+#include "frame.hpp"
+#include "shadelab/area_light.hpp"
+
+namespace shadelab {
+
+namespace {
+
+// Shadow rays stop this fraction short of the light: a sample on an area
+// light lies on the light's own triangles, which must not block it.
+constexpr float shadow_ray_end = 1.0f - 1e-4f;
+
+ShadePoints extended_view(float* const* a) {
+    ShadePoints s{a[PX],  a[PY],  a[PZ],  a[NX],  a[NY],  a[NZ],  a[KAR], a[KAG],
+                  a[KAB], a[KDR], a[KDG], a[KDB], a[KSR], a[KSG], a[KSB], a[NS]};
+    s.tx = a[TX], s.ty = a[TY], s.tz = a[TZ];
+    s.alpha_t = a[ALT], s.alpha_b = a[ALB];
+    s.kt_r = a[KTR], s.kt_g = a[KTG], s.kt_b = a[KTB];
+    s.ke_r = a[KER], s.ke_g = a[KEG], s.ke_b = a[KEB];
+    s.ke_both = a[KEBOTH];
+    s.ex = a[EX], s.ey = a[EY], s.ez = a[EZ];
+    return s;
+}
+
+glm::vec3 load3(float* const* a, int slot, int k) { return {a[slot][k], a[slot + 1][k], a[slot + 2][k]}; }
+
+// Whether point k needs light from direction `l` at all: lit from the
+// front, or translucent (lit from behind too). Other points skip the ray.
+template <bool Extended>
+bool wants_light(float* const* a, int k, glm::vec3 l) {
+    const float n_dot_l = glm::dot(load3(a, NX, k), l);
+    if constexpr (Extended) return n_dot_l > 0.0f || a[KTR][k] + a[KTG][k] + a[KTB][k] > 0.0f;
+    return n_dot_l > 0.0f;
+}
+
+// A shadow ray from point k to `target` (tmax = 1 reaches it) or, when
+// `to_infinity`, along `target` as a direction. It leaves the surface on
+// the side it travels to (offset along the geometric normal, Wächter-Binder).
+bool reaches(const Bvh& bvh, float* const* a, const uint32_t* const* ids, int k, glm::vec3 target, bool to_infinity) {
+    const glm::vec3 p = load3(a, PX, k);
+    glm::vec3 g = load3(a, GX, k);
+    const glm::vec3 towards = to_infinity ? target : target - p;
+    if (glm::dot(g, towards) < 0.0f) g = -g;
+    Ray ray;
+    ray.origin = offset_ray_origin(p, g);
+    ray.dir = to_infinity ? target : target - ray.origin;
+    ray.tmax = to_infinity ? INFINITY : shadow_ray_end;
+    ray.ignore = ids[TRI][k];
+    return !occluded(bvh, ray);
+}
+
+template <Reflection R, bool Normalized, bool Extended>
+void traced_lighting(const FrameJob& job, float* const* a, const uint32_t* const* ids, int n, int worker) {
+    const ShadePoints s = extended_view(a);
+    float *out_r = a[OR], *out_g = a[OG], *out_b = a[OB];
+    ambient_and_emission<true, Extended, true>(s, n, job.lights, out_r, out_g, out_b);
+    add_lights<R, true, true, Normalized, Extended, true>(s, n, job.lights, out_r, out_g, out_b);
+
+    const Bvh* bvh = job.bvh;  // null when no light casts shadows
+    uint64_t rays = 0;
+    std::vector<uint64_t>& light_rays = job.ctx.light_ray_count[worker];
+    std::vector<double>& light_ms = job.ctx.light_ray_ms[worker];
+    using Clock = std::chrono::steady_clock;
+    float* vis = a[VIS];
+    // Point and directional lights with hard shadows: the visibility (0 or
+    // 1) is the per-point weight of the kernel.
+    const LightArrays& sh = job.shadowed;
+    for (int l = 0; l < sh.point_count + sh.directional_count; ++l) {
+        const auto t0 = Clock::now();
+        const uint64_t rays_before = rays;
+        const bool point = l < sh.point_count;
+        const int i = point ? l : l - sh.point_count;
+        const glm::vec3 at = point ? glm::vec3(sh.pos_x[i], sh.pos_y[i], sh.pos_z[i])
+                                   : glm::vec3(sh.dir_x[i], sh.dir_y[i], sh.dir_z[i]);
+        for (int k = 0; k < n; ++k) {
+            const glm::vec3 l_dir = point ? at - load3(a, PX, k) : at;
+            const bool wanted = wants_light<Extended>(a, k, l_dir);
+            rays += wanted;
+            vis[k] = wanted && reaches(*bvh, a, ids, k, at, !point) ? 1.0f : 0.0f;
+        }
+        LightSource src;
+        src.lx = at.x, src.ly = at.y, src.lz = at.z, src.weight = vis;
+        if (point) {
+            src.er = sh.int_r[i], src.eg = sh.int_g[i], src.eb = sh.int_b[i];
+            add_light<R, LightKind::weighted_point, true, true, Normalized, Extended, true>(s, n, src, job.lights, out_r,
+                                                                                      out_g, out_b);
+        } else {
+            src.er = sh.rad_r[i], src.eg = sh.rad_g[i], src.eb = sh.rad_b[i];
+            add_light<R, LightKind::weighted_directional, true, true, Normalized, Extended, true>(s, n, src, job.lights,
+                                                                                            out_r, out_g, out_b);
+        }
+        light_rays[l] += rays - rays_before;
+        light_ms[l] += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    }
+    // Area lights: N stratified samples per point, each a point on the
+    // light with its geometric term (and, with shadows, its shadow ray).
+    const std::vector<AreaLight>& area = job.scene.settings.area_lights;
+    for (size_t j = 0; j < job.plan.active_area_lights.size(); ++j) {
+        const auto t0 = Clock::now();
+        const uint64_t rays_before = rays;
+        const uint32_t li = job.plan.active_area_lights[j];
+        const AreaLight& light = area[li];
+        const int samples = job.plan.area_light_samples[j];
+        const bool shadows = job.plan.area_light_shadows[j];
+        float *sx = a[LPX], *sy = a[LPY], *sz = a[LPZ], *w = a[LW];
+        for (int smp = 0; smp < samples; ++smp) {
+            for (int k = 0; k < n; ++k) {
+                const glm::vec2 u = stratified_sample(smp, samples, hash_seed(ids[SEED][k], li, 0x5eed));
+                const LightSample ls = sample_light(light, u.x, u.y);
+                const glm::vec3 p = load3(a, PX, k);
+                float weight = sample_weight(light, ls, p, samples);
+                if (weight > 0.0f && shadows) {
+                    const bool wanted = wants_light<Extended>(a, k, ls.position - p);
+                    rays += wanted;
+                    if (!wanted || !reaches(*bvh, a, ids, k, ls.position, false)) weight = 0.0f;
+                }
+                sx[k] = ls.position.x, sy[k] = ls.position.y, sz[k] = ls.position.z;
+                w[k] = weight;
+            }
+            LightSource src;
+            src.sx = sx, src.sy = sy, src.sz = sz, src.weight = w;
+            const glm::vec3 le = glm::min(light.radiance, glm::vec3(max_light));
+            src.er = le.r, src.eg = le.g, src.eb = le.b;
+            add_light<R, LightKind::sampled, true, true, Normalized, Extended, true>(s, n, src, job.lights, out_r, out_g,
+                                                                               out_b);
+        }
+        const size_t slot = static_cast<size_t>(sh.point_count + sh.directional_count) + j;
+        light_rays[slot] += rays - rays_before;
+        light_ms[slot] += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    }
+    cap_radiance(n, out_r, out_g, out_b);
+    job.ctx.rays_shadow[worker] += rays;
+}
+
+template <Reflection R>
+TracedLighting pick(bool normalized, bool extended) {
+    static constexpr TracedLighting table[4] = {traced_lighting<R, false, false>, traced_lighting<R, false, true>,
+                                                traced_lighting<R, true, false>, traced_lighting<R, true, true>};
+    return table[(normalized ? 2 : 0) + (extended ? 1 : 0)];
+}
+
+}  // namespace
+
+TracedLighting select_traced_lighting(const EffectPlan& plan) {
+    return plan.reflection == Reflection::phong ? pick<Reflection::phong>(plan.normalized, plan.extended)
+                                                : pick<Reflection::blinn>(plan.normalized, plan.extended);
+}
+
+}  // namespace shadelab

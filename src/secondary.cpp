@@ -1,0 +1,226 @@
+// secondary.cpp — mirror, glass and dissolve rays (Whitted-style), traced
+// from the rasterised primary hits against the BVH.
+//
+// A row's rays are traced one depth at a time: all rays of depth d are
+// intersected, their hits gathered into a SoA block and lit by the same
+// traced lighting as the primary span (direct_light.cpp), then the hits
+// that are mirrors or glass spawn the rays of depth d + 1. Each ray carries
+// the share of its pixel's radiance it stands for (its weight), so a hit
+// adds weight × radiance to its pixel, and an escaping ray weight ×
+// background. The order of the work depends on the row alone, never on
+// the threads, so images are the same for any thread count.
+//
+//   mirror (illum 3):          reflect, weight Ks
+//   Fresnel mirror (illum 5):  reflect, weight F(θ) with F(0) = Ks per channel
+//   glass (illum 4, 6, 7):     reflect with F(θ), refract (Snell) with (1 - F)·Tf
+//   dissolve d < 1:            the surface counts d, a straight ray carries 1 - d
+// F is --fresnel: exact, Schlick, or none (the normal-incidence value at
+// every angle); total internal reflection always reflects everything.
+#include <algorithm>
+#include <cmath>
+
+#include "frame.hpp"
+#include "shadelab/area_light.hpp"
+#include "shadelab/geometry.hpp"
+#include "shadelab/optics.hpp"
+
+namespace shadelab {
+
+namespace {
+
+// Rays carrying less than this of their pixel are not traced: below a
+// quarter of an 8-bit step for any radiance up to 1.
+constexpr float min_ray_weight = 1e-3f;
+
+float max3(glm::vec3 v) { return std::max(v.x, std::max(v.y, v.z)); }
+
+// The reflected fraction at incidence cos_i from n_i into n_t, by the
+// model the user picked.
+float fresnel_weight(FresnelModel model, float cos_i, float n_i, float n_t) {
+    switch (model) {
+        case FresnelModel::exact: return fresnel_exact_r(cos_i, n_i, n_t);
+        case FresnelModel::schlick: return fresnel_schlick(cos_i, n_i, n_t);
+        case FresnelModel::none: break;
+    }
+    return fresnel_exact_r(1.0f, n_i, n_t);  // R0, angle independent
+}
+
+// A Fresnel mirror's reflectance per channel: the dielectric whose
+// normal-incidence reflectance is Ks, R0 = ((n-1)/(n+1))², n = (1+√R0)/(1-√R0).
+glm::vec3 fresnel_mirror_weight(FresnelModel model, float cos_i, glm::vec3 r0) {
+    glm::vec3 out;
+    for (int c = 0; c < 3; ++c) {
+        const float s = std::sqrt(std::clamp(r0[c], 0.0f, 0.998f));
+        out[c] = r0[c] >= 0.998f ? 1.0f : fresnel_weight(model, cos_i, 1.0f, (1.0f + s) / (1.0f - s));
+    }
+    return out;
+}
+
+using Surface = RaySurface;
+
+void push_ray(RowScratch& sc, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight, const Surface& s, uint32_t depth) {
+    if (max3(weight) < min_ray_weight) return;
+    sc.next_rays.push_back({origin, dir, weight, s.pixel, s.triangle, hash_seed(s.seed, depth, 0x51ed)});
+}
+
+// The rays a surface sends on, and the factor its own radiance keeps (d).
+float spawn_rays(const FrameJob& job, RowScratch& sc, const Surface& s, uint32_t next_depth) {
+    const SurfaceOptics& o = job.ctx.optics[s.material];
+    const bool rays = next_depth <= static_cast<uint32_t>(job.plan.max_depth);
+    const glm::vec3 w = s.weight * o.d;
+    // Both normals turned to face the incoming ray.
+    const bool entering = glm::dot(s.dir, s.g) < 0.0f;
+    const glm::vec3 gf = entering ? s.g : -s.g;
+    glm::vec3 nf = glm::dot(s.dir, s.n) < 0.0f ? s.n : -s.n;
+    if (glm::dot(nf, gf) <= 0.0f) nf = gf;  // an interpolated normal past the surface: the face stands in
+    const float cos_i = std::clamp(-glm::dot(s.dir, nf), 0.0f, 1.0f);
+    if (rays && o.d < 1.0f)  // dissolve: straight on through
+        push_ray(sc, offset_ray_origin(s.p, -gf), s.dir, s.weight * (1.0f - o.d), s, next_depth);
+    if (!rays || o.kind == RayKind::none) return o.d;
+    // The law of reflection, kept on the side the ray came from.
+    glm::vec3 r = reflect_dir(s.dir, nf);
+    if (glm::dot(r, gf) <= 0.0f) r = reflect_dir(s.dir, gf);
+    const glm::vec3 r_origin = offset_ray_origin(s.p, gf);
+    if (o.kind == RayKind::mirror) {
+        push_ray(sc, r_origin, r, w * o.ks, s, next_depth);
+    } else if (o.kind == RayKind::fresnel_mirror) {
+        push_ray(sc, r_origin, r, w * fresnel_mirror_weight(job.plan.fresnel, cos_i, o.ks), s, next_depth);
+    } else {
+        // Glass in air: entering through the front face, leaving through the back.
+        const float n_i = entering ? 1.0f : o.ni, n_t = entering ? o.ni : 1.0f;
+        glm::vec3 t;
+        const bool refracts = refract_dir(s.dir, nf, n_i, n_t, t) && glm::dot(t, gf) < 0.0f;
+        const float f = refracts ? fresnel_weight(job.plan.fresnel, cos_i, n_i, n_t) : 1.0f;  // TIR: all reflects
+        push_ray(sc, r_origin, r, w * f, s, next_depth);
+        if (refracts) push_ray(sc, offset_ray_origin(s.p, -gf), t, w * (1.0f - f) * o.tf, s, next_depth);
+    }
+    return o.d;
+}
+
+// Fills slot k of the hit block with the surface the ray found.
+void put_hit(const FrameJob& job, float* const* h, uint32_t* const* hid, int k, const PendingRay& ray,
+             const RayHit& hit, Surface& s) {
+    const Mesh& mesh = job.scene.mesh;
+    const RenderContext& c = job.ctx;
+    const glm::uvec3 tri = mesh.triangles[hit.triangle];
+    const float b1 = hit.b1, b2 = hit.b2, b0 = 1.0f - b1 - b2;
+    const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
+    s.p = b0 * p0 + b1 * p1 + b2 * p2;
+    s.g = unit_face_normal(p0, p1, p2);
+    glm::vec3 n = b0 * mesh.normals[tri.x] + b1 * mesh.normals[tri.y] + b2 * mesh.normals[tri.z];
+    const float len2 = glm::dot(n, n);
+    n = len2 > tiny_length2 ? n * inverse_length(len2) : s.g;
+    s.n = n;
+    s.dir = ray.dir;
+    s.triangle = hit.triangle;
+    s.material = mesh.material_of[hit.triangle];
+    s.pixel = ray.pixel;
+    s.seed = ray.seed;
+    s.weight = ray.weight;
+    // Lit as seen from the ray: back faces lit from behind when the scene is
+    // two-sided, and always for glass (its inside is seen through it).
+    const bool back = glm::dot(ray.dir, s.g) > 0.0f;
+    const bool flip = back && (job.plan.two_sided || c.optics[s.material].kind == RayKind::glass);
+    const glm::vec3 ln = flip ? -n : n, lg = flip ? -s.g : s.g;
+    const PackedMaterial& m = c.materials[s.material];
+    h[PX][k] = s.p.x, h[PY][k] = s.p.y, h[PZ][k] = s.p.z;
+    h[NX][k] = ln.x, h[NY][k] = ln.y, h[NZ][k] = ln.z;
+    h[GX][k] = lg.x, h[GY][k] = lg.y, h[GZ][k] = lg.z;
+    h[EX][k] = ray.origin.x, h[EY][k] = ray.origin.y, h[EZ][k] = ray.origin.z;
+    h[KAR][k] = m.ka.r, h[KAG][k] = m.ka.g, h[KAB][k] = m.ka.b;
+    h[KDR][k] = m.kd.r, h[KDG][k] = m.kd.g, h[KDB][k] = m.kd.b;
+    h[KSR][k] = m.ks.r, h[KSG][k] = m.ks.g, h[KSB][k] = m.ks.b;
+    h[NS][k] = m.ns;
+    h[ALT][k] = m.alpha_t, h[ALB][k] = m.alpha_b;
+    h[KTR][k] = m.kt.r, h[KTG][k] = m.kt.g, h[KTB][k] = m.kt.b;
+    h[KER][k] = m.ke.r, h[KEG][k] = m.ke.g, h[KEB][k] = m.ke.b;
+    h[KEBOTH][k] = m.ke_both;
+    glm::vec3 t(0.0f);
+    if (m.alpha_t > 0.0f) {
+        const glm::vec3 raw = mesh.tangents.empty()
+                                  ? fallback_tangent(ln)
+                                  : b0 * mesh.tangents[tri.x] + b1 * mesh.tangents[tri.y] + b2 * mesh.tangents[tri.z];
+        const glm::vec3 turned = m.cos_rot * raw + m.sin_rot * glm::cross(ln, raw);
+        const glm::vec3 in_plane = turned - ln * glm::dot(ln, turned);
+        const float l2 = glm::dot(in_plane, in_plane);
+        t = l2 > tiny_length2 ? in_plane * inverse_length(l2) : fallback_tangent(ln);
+    }
+    h[TX][k] = t.x, h[TY][k] = t.y, h[TZ][k] = t.z;
+    hid[SEED][k] = s.seed, hid[TRI][k] = s.triangle, hid[MAT][k] = s.material;
+}
+
+}  // namespace
+
+void trace_secondary(const FrameJob& job, RowScratch& sc, float* const* a, const uint32_t* const* ids, int n,
+                     int worker) {
+    RenderContext& c = job.ctx;
+    const Mesh& mesh = job.scene.mesh;
+    sc.next_rays.clear();
+    // Depth 0: the primary points of the span.
+    for (int k = 0; k < n; ++k) {
+        const uint32_t t = ids[TRI][k];
+        if (t == no_triangle) continue;
+        const uint32_t m = ids[MAT][k];
+        const SurfaceOptics& o = c.optics[m];
+        if (o.kind == RayKind::none && o.d >= 1.0f) continue;
+        Surface s;
+        s.p = glm::vec3(a[PX][k], a[PY][k], a[PZ][k]);
+        s.n = glm::vec3(a[NX][k], a[NY][k], a[NZ][k]);
+        const glm::uvec3 tri = mesh.triangles[t];
+        s.g = unit_face_normal(mesh.positions[tri.x], mesh.positions[tri.y], mesh.positions[tri.z]);
+        const glm::vec3 eye(a[EX][k], a[EY][k], a[EZ][k]);
+        const glm::vec3 view = s.p - eye;
+        const float vlen2 = glm::dot(view, view);
+        if (!(vlen2 > tiny_length2)) continue;
+        s.dir = view * inverse_length(vlen2);
+        s.triangle = t, s.material = m, s.pixel = static_cast<uint32_t>(k), s.seed = ids[SEED][k];
+        s.weight = glm::vec3(1.0f);
+        const float keep = spawn_rays(job, sc, s, 1);
+        a[OR][k] *= keep, a[OG][k] *= keep, a[OB][k] *= keep;
+    }
+    const glm::vec3 bg = job.scene.settings.background;
+    const size_t chunk = sc.stride;
+    float* h[SLOTS];
+    for (int k = 0; k < SLOTS; ++k) h[k] = sc.hit_soa.data() + static_cast<size_t>(k) * chunk;
+    uint32_t* hid[ID_SLOTS];
+    for (int k = 0; k < ID_SLOTS; ++k) hid[k] = sc.hit_ids.data() + static_cast<size_t>(k) * chunk;
+    std::vector<RaySurface>& found = sc.surfaces;
+    for (uint32_t depth = 1; !sc.next_rays.empty(); ++depth) {
+        std::swap(sc.rays, sc.next_rays);
+        sc.next_rays.clear();
+        c.rays_by_depth[worker][depth] += sc.rays.size();
+        c.rays_secondary[worker] += sc.rays.size();
+        for (size_t base = 0; base < sc.rays.size(); base += chunk) {
+            const size_t end = std::min(sc.rays.size(), base + chunk);
+            found.clear();
+            int m = 0;
+            for (size_t i = base; i < end; ++i) {
+                const PendingRay& ray = sc.rays[i];
+                Ray r;
+                r.origin = ray.origin, r.dir = ray.dir, r.ignore = ray.ignore;
+                RayHit hit;
+                if (!intersect_closest(*job.bvh, r, hit)) {
+                    // Escaped: the background, as the primary rays see it.
+                    a[OR][ray.pixel] += ray.weight.r * bg.r;
+                    a[OG][ray.pixel] += ray.weight.g * bg.g;
+                    a[OB][ray.pixel] += ray.weight.b * bg.b;
+                    continue;
+                }
+                found.emplace_back();
+                put_hit(job, h, hid, m++, ray, hit, found.back());
+            }
+            if (m == 0) continue;
+            job.traced(job, h, hid, m, worker);
+            for (int k = 0; k < m; ++k) {
+                const Surface& s = found[k];
+                const float keep = spawn_rays(job, sc, s, depth + 1);
+                const glm::vec3 w = s.weight * keep;
+                a[OR][s.pixel] = std::min(a[OR][s.pixel] + w.r * h[OR][k], max_radiance);
+                a[OG][s.pixel] = std::min(a[OG][s.pixel] + w.g * h[OG][k], max_radiance);
+                a[OB][s.pixel] = std::min(a[OB][s.pixel] + w.b * h[OB][k], max_radiance);
+            }
+        }
+    }
+}
+
+}  // namespace shadelab
