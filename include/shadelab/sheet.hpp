@@ -34,7 +34,8 @@ struct CompareOptions {
 struct PanelResult {
     std::string label;
     double median_ms = 0;
-    double max_diff = 0;  // against the reference panel of its row (diff row)
+    double max_diff = 0;  // against the reference panel of its row (diff row; sweeps: every panel)
+    double rmse = 0;      // sweeps: against the last value
 };
 
 // Where everything sits on a comparison sheet whose panels are
@@ -46,7 +47,8 @@ struct SheetLayout {
     int scale = 1;       // text zoom: 2 when a panel is >= 400 px wide
     int margin = 0;      // around and between panels
     int label_band = 0;  // one text line plus a gap, above every panel
-    int rows = 2;        // 3 with the diff row
+    int columns = 3;     // panels per row
+    int rows = 2;        // rendered rows, plus 1 with the diff row
     int legend_y = -1;   // top of the heat-map legend line (-1: no diff row)
     int width = 0, height = 0;
     int title_y() const { return margin; }
@@ -54,7 +56,7 @@ struct SheetLayout {
     int panel_x(int col) const { return margin + col * (panel_w + margin); }
     int panel_y(int row) const { return label_y(row) + label_band; }
 };
-SheetLayout sheet_layout(int panel_w, int panel_h, bool diff);
+SheetLayout sheet_layout(int panel_w, int panel_h, bool diff, int columns = 3, int panel_rows = 2);
 
 // The heat-map colour map: t in [0,1] (clamped; NaN = 0) through black,
 // blue, red, yellow, white at t = 0, 1/4, 1/2, 3/4, 1; linear RGB.
@@ -70,5 +72,19 @@ glm::vec3 heat_colour(float t);
 // when the panel size is not positive or the sheet would exceed
 // max_image_side.
 Image compare_sheet(const Scene& scene, const CompareOptions& options, std::vector<PanelResult>* panels);
+
+// A sweep over one knob (compare --fresnel none,schlick,exact,
+// --light-samples 1,4,16,64,256, --max-depth 0,1,2,4): one panel per value,
+// each labelled with the value, its time (median) and its error against
+// the LAST value (the most accurate one asked for): RMSE and max of the
+// per-pixel max-over-channels difference of the clamped linear radiance.
+// With `diff`, a row of heat maps of those differences. `panels` gets one
+// result per value (max_diff and rmse filled), then the heat maps.
+struct SweepValue {
+    std::string label;        // e.g. "schlick", "16 samples"
+    RenderSettings settings;  // the scene's settings with the knob set
+};
+Image sweep_sheet(const Scene& scene, const std::string& knob, const std::vector<SweepValue>& values,
+                  const CompareOptions& options, std::vector<PanelResult>* panels);
 
 }  // namespace shadelab

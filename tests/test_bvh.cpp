@@ -1,0 +1,639 @@
+// test_bvh.cpp — the BVH against brute force, watertightness of the
+// triangle test, robust ray origins, determinism and degenerate inputs.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <random>
+#include <tuple>
+
+#include "shadelab/bvh.hpp"
+#include "shadelab/geometry.hpp"
+
+namespace shadelab {
+namespace {
+
+struct Soup {
+    std::vector<glm::vec3> positions;
+    std::vector<glm::uvec3> triangles;
+};
+
+// Merges vertices that agree to within `grid` (make_uv_sphere has seam and
+// pole duplicates that differ by ~1e-16: sin(2 pi) and sin(pi) are not 0),
+// so the mesh is closed exactly and watertightness can be demanded.
+Soup weld(const std::vector<glm::vec3>& positions, const std::vector<glm::uvec3>& triangles, double grid) {
+    Soup out;
+    std::map<std::tuple<long long, long long, long long>, uint32_t> index;
+    std::vector<uint32_t> remap(positions.size());
+    for (size_t i = 0; i < positions.size(); ++i) {
+        const glm::dvec3 p(positions[i]);
+        const auto key = std::make_tuple(std::llround(p.x / grid), std::llround(p.y / grid), std::llround(p.z / grid));
+        const auto [it, fresh] = index.emplace(key, static_cast<uint32_t>(out.positions.size()));
+        if (fresh) out.positions.push_back(positions[i]);
+        remap[i] = it->second;
+    }
+    for (const glm::uvec3& t : triangles) out.triangles.push_back({remap[t.x], remap[t.y], remap[t.z]});
+    return out;
+}
+
+Soup welded_sphere(int segments, int rings, float radius, glm::vec3 centre) {
+    Mesh m = make_uv_sphere(segments, rings);
+    for (glm::vec3& p : m.positions) p = centre + radius * p;
+    return weld(m.positions, m.triangles, 1e-6 * radius);
+}
+
+// The surface of the cube [lo, lo + size]^3, each face an n x n grid of
+// quads (two triangles each), vertices shared between faces.
+Soup grid_cube(int n, glm::vec3 lo, float size) {
+    std::vector<glm::vec3> pos;
+    std::vector<glm::uvec3> tri;
+    for (int axis = 0; axis < 3; ++axis) {
+        for (int side = 0; side < 2; ++side) {
+            const auto base = static_cast<uint32_t>(pos.size());
+            for (int i = 0; i <= n; ++i) {
+                for (int j = 0; j <= n; ++j) {
+                    glm::vec3 p;
+                    p[axis] = lo[axis] + size * side;
+                    p[(axis + 1) % 3] = lo[(axis + 1) % 3] + size * static_cast<float>(i) / n;
+                    p[(axis + 2) % 3] = lo[(axis + 2) % 3] + size * static_cast<float>(j) / n;
+                    pos.push_back(p);
+                }
+            }
+            auto at = [&](int i, int j) { return base + static_cast<uint32_t>(i * (n + 1) + j); };
+            for (int i = 0; i < n; ++i) {
+                for (int j = 0; j < n; ++j) {
+                    tri.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+                    tri.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+                }
+            }
+        }
+    }
+    return weld(pos, tri, 1e-9 * size);
+}
+
+// The reference: every triangle, lowest index first, so ties in t go to the
+// lower index as intersect_closest promises.
+bool brute_closest(const Soup& s, const Ray& ray, RayHit& hit) {
+    bool found = false;
+    for (size_t i = 0; i < s.triangles.size(); ++i) {
+        if (i == ray.ignore) continue;
+        const glm::uvec3 t = s.triangles[i];
+        float tt, b1, b2;
+        if (!intersect_triangle(ray, s.positions[t.x], s.positions[t.y], s.positions[t.z], tt, b1, b2)) continue;
+        if (found && !(tt < hit.t)) continue;
+        hit = {tt, static_cast<uint32_t>(i), b1, b2};
+        found = true;
+    }
+    return found;
+}
+
+bool finite3(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+glm::vec3 random_unit(std::mt19937& rng) {
+    std::normal_distribution<float> g;
+    for (;;) {
+        const glm::vec3 v(g(rng), g(rng), g(rng));
+        if (glm::dot(v, v) > 1e-6f) return glm::normalize(v);
+    }
+}
+
+// The hit point from barycentrics (the accurate way: error relative to the
+// vertices, not to the ray's travel).
+glm::vec3 hit_point(const Soup& s, const RayHit& h) {
+    const glm::uvec3 t = s.triangles[h.triangle];
+    const glm::dvec3 a(s.positions[t.x]), b(s.positions[t.y]), c(s.positions[t.z]);
+    return glm::vec3((1.0 - h.b1 - h.b2) * a + double(h.b1) * b + double(h.b2) * c);
+}
+
+glm::vec3 face_normal(const Soup& s, uint32_t triangle) {
+    const glm::uvec3 t = s.triangles[triangle];
+    return unit_face_normal(s.positions[t.x], s.positions[t.y], s.positions[t.z]);
+}
+
+// Checks the tree's invariants: every valid triangle in exactly one leaf,
+// node bounds enclose their children and triangles, depth within the stack.
+void check_structure(const Bvh& bvh, size_t expected_triangles) {
+    ASSERT_EQ(bvh.triangles.size(), expected_triangles);
+    ASSERT_EQ(bvh.triangle_ids.size(), expected_triangles);
+    if (expected_triangles == 0) {
+        EXPECT_EQ(bvh.node_count(), 0u);
+        return;
+    }
+    std::vector<int> seen(bvh.triangles.size(), 0);
+    struct Item { uint32_t node; int depth; };
+    std::vector<Item> todo{{0, 0}};
+    int max_depth = 0;
+    auto inside = [](const BvhNode& n, glm::vec3 p) {
+        return glm::all(glm::lessThanEqual(n.lo, p)) && glm::all(glm::lessThanEqual(p, n.hi));
+    };
+    while (!todo.empty()) {
+        const Item it = todo.back();
+        todo.pop_back();
+        ASSERT_LT(it.node, bvh.node_count());
+        const BvhNode& n = bvh.nodes[it.node];
+        max_depth = std::max(max_depth, it.depth);
+        if (n.count > 0) {
+            ASSERT_LE(n.count, kBvhMaxLeaf);
+            for (uint32_t i = n.first; i < n.first + n.count; ++i) {
+                ASSERT_LT(i, bvh.triangles.size());
+                ++seen[i];
+                EXPECT_TRUE(inside(n, bvh.triangles[i].v0) && inside(n, bvh.triangles[i].v1) &&
+                            inside(n, bvh.triangles[i].v2));
+            }
+            continue;
+        }
+        ASSERT_LT(n.axis, 3);
+        for (uint32_t c = n.first; c < n.first + 2; ++c) {
+            ASSERT_LT(c, bvh.node_count());
+            EXPECT_TRUE(inside(n, bvh.nodes[c].lo) && inside(n, bvh.nodes[c].hi));
+            todo.push_back({c, it.depth + 1});
+        }
+    }
+    EXPECT_LT(max_depth, kBvhMaxDepth);
+    for (int k : seen) EXPECT_EQ(k, 1);
+    // A full binary tree: 2 leaves - 1 nodes, at most 2 n - 1.
+    size_t leaves = 0;
+    for (const BvhNode& n : bvh.nodes) leaves += n.count > 0;
+    EXPECT_EQ(bvh.node_count(), 2 * leaves - 1);
+}
+
+// Rays in random directions from random points in [lo, hi], and rays aimed
+// exactly at vertices and at points on edges (the cases a non-watertight
+// test loses).
+std::vector<Ray> probe_rays(const Soup& s, std::mt19937& rng, glm::vec3 lo, glm::vec3 hi, int count) {
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::uniform_int_distribution<size_t> pick(0, s.triangles.size() - 1);
+    std::vector<Ray> rays;
+    for (int i = 0; i < count; ++i) {
+        Ray r;
+        r.origin = lo + glm::vec3(u(rng), u(rng), u(rng)) * (hi - lo);
+        const glm::uvec3 t = s.triangles[pick(rng)];
+        const glm::vec3 a = s.positions[t.x], b = s.positions[t.y];
+        switch (i % 4) {
+            case 0: r.dir = random_unit(rng); break;
+            case 1: r.dir = a - r.origin; break;                     // through a vertex
+            case 2: r.dir = 0.5f * a + 0.5f * b - r.origin; break;   // through an edge's midpoint
+            default: {
+                const float w = u(rng);
+                r.dir = (1.0f - w) * a + w * b - r.origin;            // through a random edge point
+            }
+        }
+        rays.push_back(r);
+    }
+    return rays;
+}
+
+// ---------------------------------------------------------------------------
+
+TEST(BvhLayout, NodeIs32BytesWithoutPadding) {
+    static_assert(sizeof(BvhNode) == 32);
+    static_assert(std::is_trivially_copyable_v<BvhNode>);
+    EXPECT_EQ(offsetof(BvhNode, first), 12u);
+    EXPECT_EQ(offsetof(BvhNode, hi), 16u);
+    EXPECT_EQ(offsetof(BvhNode, count) + sizeof(uint16_t) + sizeof(uint16_t), 32u);
+}
+
+TEST(BvhTriangle, HitGivesTAndBarycentrics) {
+    const glm::vec3 a(0, 0, 0), b(4, 0, 0), c(0, 2, 0);
+    Ray r{{1, 0.5f, 3}, {0, 0, -2}};
+    float t = -1, b1 = -1, b2 = -1;
+    ASSERT_TRUE(intersect_triangle(r, a, b, c, t, b1, b2));
+    EXPECT_FLOAT_EQ(t, 1.5f);      // t in units of dir: 3 / 2
+    EXPECT_FLOAT_EQ(b1, 0.25f);    // x = 4 b1
+    EXPECT_FLOAT_EQ(b2, 0.25f);    // y = 2 b2
+    // Both faces; the range is exclusive at both ends.
+    r = {{1, 0.5f, -3}, {0, 0, 1}};
+    EXPECT_TRUE(intersect_triangle(r, a, b, c, t, b1, b2));
+    EXPECT_FLOAT_EQ(t, 3.0f);
+    r.tmax = 3.0f;
+    EXPECT_FALSE(intersect_triangle(r, a, b, c, t, b1, b2));
+    r = {{1, 0.5f, 0}, {0, 0, 1}};  // starts on the triangle: t = 0 is no hit
+    EXPECT_FALSE(intersect_triangle(r, a, b, c, t, b1, b2));
+    r = {{3, 1.5f, 1}, {0, 0, -1}};  // beside the hypotenuse
+    EXPECT_FALSE(intersect_triangle(r, a, b, c, t, b1, b2));
+}
+
+TEST(BvhTriangle, SharedEdgeAndVertexNeverSlipThrough) {
+    // A fan of six triangles around a shared centre vertex, in random tilted
+    // planes at random scales and places; rays from random origins aimed at
+    // the centre or at points of the shared spokes (as float arithmetic gives
+    // them: on or beside the edge) must hit at least one triangle.
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    int tested = 0;
+    for (int k = 0; k < 6000; ++k) {
+        const glm::vec3 ex = random_unit(rng), ey = glm::normalize(glm::cross(ex, random_unit(rng)));
+        const float scale = std::pow(10.0f, u(rng) * 6);
+        // Off the origin by up to 10 times the size (further, and float
+        // rounding of the vertices would fold the fan visibly).
+        const glm::vec3 o = scale * glm::vec3(u(rng) * 10, u(rng) * 10, u(rng) * 10);
+        auto P = [&](float x, float y) { return o + scale * (x * ex + y * ey); };
+        const glm::vec3 m = P(0.1f * u(rng), 0.1f * u(rng));
+        std::array<glm::vec3, 6> ring;
+        for (int i = 0; i < 6; ++i) {
+            const float a = 1.047f * i + 0.3f * u(rng);
+            ring[i] = P(std::cos(a), std::sin(a));
+        }
+        const float w = (u(rng) + 1) / 2;
+        const glm::vec3 target = k % 3 == 0 ? m : (1 - w) * m + w * ring[k % 6];
+        Ray r;
+        r.origin = target + scale * 3.0f * random_unit(rng);
+        r.dir = target - r.origin;
+        const glm::vec3 d = glm::normalize(r.dir);
+        int hits = 0;
+        bool grazing = false;
+        for (int i = 0; i < 6; ++i) {
+            const glm::vec3 &b = ring[i], &c = ring[(i + 1) % 6];
+            // A ray (nearly) in the plane may miss them all; no other may.
+            grazing |= std::abs(glm::dot(d, unit_face_normal(m, b, c))) < 1e-3f;
+            float t, b1, b2;
+            hits += intersect_triangle(r, m, b, c, t, b1, b2);
+        }
+        if (grazing) continue;
+        ++tested;
+        EXPECT_GE(hits, 1) << "ray slipped through the fan, k=" << k;
+    }
+    EXPECT_GT(tested, 5000);
+}
+
+TEST(BvhTriangle, ExactlyOnEdgeHitsBothAndZeroAreaNever) {
+    const glm::vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0), d(1, 1, 0);
+    float t, b1, b2;
+    Ray r{{0.5f, 0.5f, 1}, {0, 0, -1}};  // exactly on the diagonal b-c
+    EXPECT_TRUE(intersect_triangle(r, a, b, c, t, b1, b2));
+    EXPECT_TRUE(intersect_triangle(r, b, d, c, t, b1, b2));
+    r = {{1, 0, 1}, {0, 0, -1}};  // exactly on the vertex b
+    EXPECT_TRUE(intersect_triangle(r, a, b, c, t, b1, b2));
+    EXPECT_TRUE(intersect_triangle(r, b, d, c, t, b1, b2));
+    EXPECT_FLOAT_EQ(b1, 0.0f);
+    // Zero area: repeated vertex, collinear vertices — from any direction.
+    std::mt19937 rng(3);
+    for (int k = 0; k < 200; ++k) {
+        r = {{0.5f, 0.25f, 0}, random_unit(rng)};
+        r.origin -= r.dir;
+        EXPECT_FALSE(intersect_triangle(r, a, b, b, t, b1, b2));
+        EXPECT_FALSE(intersect_triangle(r, a, glm::vec3(1, 0.5f, 0), glm::vec3(3, 1.5f, 0), t, b1, b2));
+    }
+}
+
+TEST(BvhTriangle, BadRaysHitNothing) {
+    const glm::vec3 a(-1, -1, 0), b(1, -1, 0), c(0, 1, 0);
+    float t = 7, b1 = 7, b2 = 7;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (const Ray& r : {Ray{{0, 0, 1}, {0, 0, 0}}, Ray{{0, 0, 1}, {0, 0, -0.0f}}, Ray{{0, 0, 1}, {nan, 0, -1}},
+                         Ray{{nan, 0, 1}, {0, 0, -1}}, Ray{{0, 0, 1}, {0, 0, -INFINITY}},
+                         Ray{{0, 0, 1}, {0, 0, -1}, nan}, Ray{{0, 0, 1}, {0, 0, -1}, -1.0f}}) {
+        EXPECT_FALSE(intersect_triangle(r, a, b, c, t, b1, b2));
+    }
+    EXPECT_EQ(t, 7.0f);  // untouched on a miss
+    // A subnormal direction still hits, at a huge but finite t.
+    Ray r{{0, 0, 1e-30f}, {0, 0, -1e-44f}};
+    ASSERT_TRUE(intersect_triangle(r, a, b, c, t, b1, b2));
+    EXPECT_TRUE(std::isfinite(t) && t > 1e13f);
+}
+
+TEST(BvhBruteForce, ClosestAndOccludedMatchOnManyRays) {
+    // A sphere, a cube inside it and a soup of random triangles crossing both.
+    Soup s = welded_sphere(24, 12, 2.0f, {0, 0, 0});
+    const Soup cube = grid_cube(3, {-0.7f, -0.5f, -0.6f}, 1.1f);
+    for (const glm::uvec3& t : cube.triangles) {
+        const auto base = static_cast<uint32_t>(s.positions.size());
+        s.triangles.push_back({base + t.x, base + t.y, base + t.z});
+    }
+    s.positions.insert(s.positions.end(), cube.positions.begin(), cube.positions.end());
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-2.5f, 2.5f);
+    for (int i = 0; i < 300; ++i) {
+        const auto base = static_cast<uint32_t>(s.positions.size());
+        const glm::vec3 c(u(rng), u(rng), u(rng));
+        for (int k = 0; k < 3; ++k) s.positions.push_back(c + 0.3f * random_unit(rng));
+        s.triangles.push_back({base, base + 1, base + 2});
+    }
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    check_structure(bvh, s.triangles.size());
+    std::uniform_real_distribution<float> tm(0.1f, 6.0f);
+    std::uniform_int_distribution<uint32_t> any(0, static_cast<uint32_t>(s.triangles.size() - 1));
+    int hits = 0;
+    for (Ray r : probe_rays(s, rng, glm::vec3(-3), glm::vec3(3), 6000)) {
+        if (any(rng) % 3 == 0) r.tmax = tm(rng) * glm::length(r.dir);
+        if (any(rng) % 4 == 0) r.ignore = any(rng);
+        RayHit got{}, want{};
+        const bool g = intersect_closest(bvh, r, got);
+        const bool w = brute_closest(s, r, want);
+        ASSERT_EQ(g, w);
+        ASSERT_EQ(occluded(bvh, r), w);
+        if (!g) continue;
+        ++hits;
+        ASSERT_EQ(got.triangle, want.triangle);
+        ASSERT_EQ(got.t, want.t);
+        ASSERT_EQ(got.b1, want.b1);
+        ASSERT_EQ(got.b2, want.b2);
+        ASSERT_NE(got.triangle, r.ignore);
+    }
+    EXPECT_GT(hits, 3000);
+}
+
+TEST(BvhWatertight, RaysFromInsideClosedMeshesNeverEscape) {
+    struct Case { const char* name; Soup mesh; glm::vec3 lo, hi; };
+    const glm::vec3 far(1e6f, -1e6f, 1e6f);
+    std::vector<Case> cases;
+    cases.push_back({"sphere", welded_sphere(64, 32, 1.0f, {0, 0, 0}), glm::vec3(-0.55f), glm::vec3(0.55f)});
+    cases.push_back({"cube", grid_cube(1, glm::vec3(-1), 2.0f), glm::vec3(-0.999f), glm::vec3(0.999f)});
+    cases.push_back({"fine cube", grid_cube(16, {-0.3f, 0.1f, -2.0f}, 3.0f), {-0.29f, 0.11f, -1.99f},
+                     {2.69f, 3.09f, 0.99f}});
+    cases.push_back({"cube at 1e6", grid_cube(8, far, 64.0f), far + 0.1f, far + 63.9f});
+    cases.push_back({"sphere at 1e6", welded_sphere(48, 24, 100.0f, far), far - 50.0f, far + 50.0f});
+    std::mt19937 rng(5);
+    for (const Case& c : cases) {
+        const Bvh bvh = build_bvh(c.mesh.positions, c.mesh.triangles);
+        int escaped = 0, total = 0;
+        for (const Ray& r : probe_rays(c.mesh, rng, c.lo, c.hi, 20000)) {
+            RayHit h;
+            const bool hit = intersect_closest(bvh, r, h);
+            escaped += !hit || !occluded(bvh, r);
+            ++total;
+            if (hit) {
+                ASSERT_TRUE(std::isfinite(h.t) && h.t > 0);
+            }
+        }
+        EXPECT_EQ(escaped, 0) << c.name << ": " << escaped << " of " << total << " rays escaped";
+    }
+}
+
+TEST(BvhOffset, GrazingRaysLeavingASurfaceReHitNothing) {
+    // Convex meshes at three scales: a ray leaving a face outwards lies
+    // strictly outside that face's plane, so it cannot hit the mesh again —
+    // unless its origin is not really above the surface (acne).
+    std::mt19937 rng(9);
+    for (const float scale : {1e-6f, 1.0f, 1e6f}) {
+        for (const glm::vec3 centre : {glm::vec3(0), glm::vec3(3, -2, 1) * scale}) {
+            const Soup s = welded_sphere(32, 16, scale, centre);
+            const Bvh bvh = build_bvh(s.positions, s.triangles);
+            int rehit = 0, rehit_ignoring = 0, hits = 0;
+            for (int i = 0; i < 3000; ++i) {
+                // Hit the sphere from outside.
+                Ray in;
+                in.origin = centre + 3.0f * scale * random_unit(rng);
+                in.dir = centre + 0.5f * scale * random_unit(rng) - in.origin;
+                RayHit h;
+                if (!intersect_closest(bvh, in, h)) continue;
+                ++hits;
+                const glm::vec3 n = face_normal(s, h.triangle);
+                const glm::vec3 p = hit_point(s, h);
+                // Leave at a grazing angle: a tangent plus a tiny outward part.
+                const glm::vec3 tangent = glm::normalize(glm::cross(n, random_unit(rng)));
+                const float lift = std::pow(10.0f, -1.0f - 4.0f * std::uniform_real_distribution<float>(0, 1)(rng));
+                Ray out;
+                out.origin = offset_ray_origin(p, n);
+                out.dir = tangent + lift * n;
+                ASSERT_TRUE(finite3(out.origin));
+                rehit += occluded(bvh, out);
+                out.ignore = h.triangle;
+                rehit_ignoring += occluded(bvh, out);
+                // And straight back out along the normal.
+                out.dir = n;
+                out.ignore = kNoTriangle;
+                rehit += occluded(bvh, out);
+            }
+            EXPECT_GT(hits, 2000);
+            EXPECT_EQ(rehit, 0) << "scale " << scale;
+            EXPECT_EQ(rehit_ignoring, 0) << "scale " << scale;
+        }
+    }
+}
+
+TEST(BvhOffset, WithoutTheOffsetRaysDoReHit) {
+    // The test above can fail: from the raw hit point, grazing rays re-hit
+    // the surface they start on.
+    std::mt19937 rng(10);
+    const Soup s = welded_sphere(32, 16, 1e6f, {2e6f, 0, 0});
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    int rehit = 0;
+    for (int i = 0; i < 2000; ++i) {
+        Ray in{{2e6f, 0, 0}, random_unit(rng)};
+        in.origin += 3e6f * in.dir;
+        in.dir = -in.dir;
+        RayHit h;
+        if (!intersect_closest(bvh, in, h)) continue;
+        const glm::vec3 n = face_normal(s, h.triangle);
+        Ray out{hit_point(s, h), glm::normalize(glm::cross(n, random_unit(rng))) + 1e-4f * n};
+        rehit += occluded(bvh, out);
+    }
+    EXPECT_GT(rehit, 20);
+}
+
+TEST(BvhOffset, ContactShadowIsNotLost) {
+    // A wall standing on a floor. A point on the floor right next to the
+    // wall, the light behind the wall just above the floor: the offset origin
+    // must stay below the wall's top and in front of it.
+    for (const float scale : {1.0f, 1e6f}) {
+        for (const glm::vec3 at : {glm::vec3(0), glm::vec3(1, 2, 1) * scale}) {
+            Soup s;
+            const float L = 10 * scale, H = scale;
+            s.positions = {at + glm::vec3(-L, -L, 0), at + glm::vec3(L, -L, 0), at + glm::vec3(L, L, 0),
+                           at + glm::vec3(-L, L, 0),  // floor z = at.z
+                           at + glm::vec3(0, -L, 0), at + glm::vec3(0, L, 0), at + glm::vec3(0, L, H),
+                           at + glm::vec3(0, -L, H)};  // wall x = at.x, touching the floor
+            s.triangles = {{0, 1, 2}, {0, 2, 3}, {4, 5, 6}, {4, 6, 7}};
+            const Bvh bvh = build_bvh(s.positions, s.triangles);
+            std::mt19937 rng(2);
+            std::uniform_real_distribution<float> u(0.0f, 1.0f);
+            int lit = 0;
+            for (int i = 0; i < 500; ++i) {
+                // Hit the floor from above at x in (0, 0.01) scale.
+                const glm::vec3 target = at + glm::vec3(0.01f * scale * (0.05f + u(rng)), (u(rng) - 0.5f) * L, 0);
+                Ray down{target + glm::vec3(0.3f, 0.1f, 1.0f) * scale, glm::vec3(-0.3f, -0.1f, -1.0f) * scale};
+                RayHit h;
+                ASSERT_TRUE(intersect_closest(bvh, down, h));
+                ASSERT_LT(h.triangle, 2u);
+                const glm::vec3 p = hit_point(s, h);
+                const glm::vec3 light = at + glm::vec3(-0.5f * scale, p.y - at.y, 0.2f * H);
+                Ray shadow{offset_ray_origin(p, {0, 0, 1}), {}, 1.0f, h.triangle};
+                shadow.dir = light - shadow.origin;
+                lit += !occluded(bvh, shadow);
+            }
+            EXPECT_EQ(lit, 0) << "scale " << scale;
+        }
+    }
+}
+
+TEST(BvhOffset, MovesAlongTheNormalAndIsSafe) {
+    const glm::vec3 p(1.5f, -2.0f, 0.01f);
+    const glm::vec3 q = offset_ray_origin(p, {0, 0, 1});
+    EXPECT_EQ(q.x, p.x);
+    EXPECT_EQ(q.y, p.y);
+    EXPECT_GT(q.z, p.z);
+    const glm::vec3 r = offset_ray_origin(p, {-3, 4, 0});  // not unit: normalised
+    EXPECT_LT(r.x, p.x);
+    EXPECT_GT(r.y, p.y);  // -2 moves towards 0
+    EXPECT_EQ(r.z, p.z);
+    EXPECT_EQ(offset_ray_origin(p, glm::vec3(0)), p);
+    EXPECT_EQ(offset_ray_origin(p, glm::vec3(NAN, 0, 1)), p);
+    // A subnormal normal is normalised like any other.
+    EXPECT_EQ(offset_ray_origin(p, glm::vec3(1e-40f, 0, 0)), offset_ray_origin(p, {1, 0, 0}));
+    const glm::vec3 big = offset_ray_origin(glm::vec3(FLT_MAX), {1, 1, 1});
+    EXPECT_TRUE(finite3(big));
+}
+
+TEST(BvhDeterminism, TwoBuildsAreBitIdentical) {
+    const Mesh m = make_uv_sphere_with_about(20000);
+    std::vector<glm::vec3> pos = m.positions;
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<float> u(-1e-3f, 1e-3f);
+    for (glm::vec3& p : pos) p += glm::vec3(u(rng), u(rng), u(rng));  // no symmetric ties to hide behind
+    const Bvh a = build_bvh(pos, m.triangles), b = build_bvh(pos, m.triangles);
+    ASSERT_EQ(a.node_count(), b.node_count());
+    ASSERT_EQ(a.triangle_count(), b.triangle_count());
+    EXPECT_EQ(std::memcmp(a.nodes.data(), b.nodes.data(), a.node_count() * sizeof(BvhNode)), 0);
+    EXPECT_EQ(std::memcmp(a.triangles.data(), b.triangles.data(), a.triangle_count() * sizeof(BvhTriangle)), 0);
+    EXPECT_EQ(a.triangle_ids, b.triangle_ids);
+    check_structure(a, m.triangles.size());
+}
+
+TEST(BvhDegenerate, EmptyOneCollinearNanHuge) {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    Ray down{{0.2f, 0.2f, 5}, {0, 0, -1}};
+    RayHit h;
+    // Empty.
+    Bvh e = build_bvh({}, {});
+    EXPECT_TRUE(e.empty());
+    EXPECT_FALSE(intersect_closest(e, down, h));
+    EXPECT_FALSE(occluded(e, down));
+    // One triangle.
+    std::vector<glm::vec3> pos{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    Bvh one = build_bvh(pos, {{0, 1, 2}});
+    check_structure(one, 1);
+    ASSERT_TRUE(intersect_closest(one, down, h));
+    EXPECT_EQ(h.triangle, 0u);
+    EXPECT_FLOAT_EQ(h.t, 5.0f);
+    down.ignore = 0;
+    EXPECT_FALSE(intersect_closest(one, down, h));
+    EXPECT_FALSE(occluded(one, down));
+    down.ignore = kNoTriangle;
+    // All collinear or repeated: nothing in the tree, nothing hit.
+    std::vector<glm::vec3> line;
+    std::vector<glm::uvec3> tris;
+    for (int i = 0; i < 50; ++i) line.push_back({float(i), 2.0f * i, 3.0f * i});
+    for (uint32_t i = 0; i + 2 < 50; ++i) tris.push_back({i, i + 1, i + 2}), tris.push_back({i, i, i + 1});
+    Bvh col = build_bvh(line, tris);
+    EXPECT_TRUE(col.empty());
+    std::mt19937 rng(4);
+    for (int i = 0; i < 100; ++i) EXPECT_FALSE(occluded(col, {glm::vec3(10, 20, 30) - random_unit(rng) * 5.0f, random_unit(rng)}));
+    // A NaN vertex, an infinite one, an index out of range: those triangles
+    // are left out, the rest work.
+    pos = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {nan, 0, 0}, {0, INFINITY, 0}};
+    Bvh bad = build_bvh(pos, {{3, 1, 2}, {0, 4, 2}, {0, 1, 9}, {0, 1, 2}});
+    check_structure(bad, 1);
+    ASSERT_TRUE(intersect_closest(bad, down, h));
+    EXPECT_EQ(h.triangle, 3u);
+    for (const BvhNode& n : bad.nodes) EXPECT_TRUE(finite3(n.lo) && finite3(n.hi));
+    // Coordinates of 1e30 (products overflow float; edge functions do not).
+    pos = {{-1e30f, -1e30f, 1e30f}, {3e30f, -1e30f, 1e30f}, {-1e30f, 3e30f, 1e30f}, {-3e38f, -3e38f, -3e38f},
+           {3e38f, -3e38f, -3e38f}, {0, 3e38f, -3e38f}};
+    Bvh huge = build_bvh(pos, {{0, 1, 2}, {3, 4, 5}});
+    check_structure(huge, 2);
+    ASSERT_TRUE(intersect_closest(huge, {{0, 0, 0}, {0, 0, 1}}, h));
+    EXPECT_EQ(h.triangle, 0u);
+    EXPECT_FLOAT_EQ(h.t, 1e30f);
+    EXPECT_FLOAT_EQ(h.b1, 0.25f);
+    EXPECT_FLOAT_EQ(h.b2, 0.25f);
+    ASSERT_TRUE(intersect_closest(huge, {{0, 0, 0}, {0, 0, -1}}, h));
+    EXPECT_EQ(h.triangle, 1u);
+    EXPECT_FLOAT_EQ(h.t, 3e38f);
+    // Many identical triangles (coincident centroids: the median fallback).
+    std::vector<glm::uvec3> same(1000, glm::uvec3(0, 1, 2));
+    pos = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    Bvh stack = build_bvh(pos, same);
+    check_structure(stack, 1000);
+    ASSERT_TRUE(intersect_closest(stack, down, h));
+    EXPECT_EQ(h.triangle, 0u);
+}
+
+TEST(BvhTies, EqualTGoesToTheLowerIndexWhateverTheOrder) {
+    // Copies of one triangle among others: the lowest copy index wins, for
+    // every ray and whatever the mesh order (which changes the tree).
+    std::mt19937 rng(8);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    Soup s;
+    for (int i = 0; i < 400; ++i) {
+        const auto base = static_cast<uint32_t>(s.positions.size());
+        const glm::vec3 c(u(rng) * 3, u(rng) * 3, u(rng) * 3);
+        for (int k = 0; k < 3; ++k) s.positions.push_back(c + 0.4f * random_unit(rng));
+        s.triangles.push_back({base, base + 1, base + 2});
+    }
+    const glm::uvec3 copy = s.triangles[17];
+    for (int k = 0; k < 5; ++k) s.triangles.push_back(copy);
+    s.triangles.push_back({copy.y, copy.z, copy.x});  // the same triangle, rotated
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    const glm::vec3 a = s.positions[copy.x], b = s.positions[copy.y], c = s.positions[copy.z];
+    int ties = 0;
+    for (int i = 0; i < 500; ++i) {
+        const float w1 = (u(rng) + 1) / 3, w2 = (u(rng) + 1) / 3;
+        const glm::vec3 target = a + w1 * (b - a) + w2 * (c - a);
+        Ray r{target + 5.0f * random_unit(rng), {}};
+        r.dir = target - r.origin;
+        RayHit got, want;
+        const bool g = intersect_closest(bvh, r, got);
+        ASSERT_EQ(g, brute_closest(s, r, want));
+        if (!g) continue;
+        EXPECT_EQ(got.triangle, want.triangle);
+        if (got.triangle == 17) ++ties;
+        EXPECT_NE(got.triangle, 400u);
+    }
+    EXPECT_GT(ties, 100);
+}
+
+TEST(BvhPerf, BuildAndTraceBigSpheres) {
+    // Measures (printed) and checks the trees; the 1M build only runs
+    // optimised (it takes long under the sanitizers).
+#if defined(__SANITIZE_ADDRESS__)
+    const std::vector<int64_t> sizes{100000};
+#else
+    const std::vector<int64_t> sizes{100000, 1000000};
+#endif
+    for (const int64_t n : sizes) {
+        const Mesh m = make_uv_sphere_with_about(n);
+        const Bvh bvh = build_bvh(m.positions, m.triangles);
+        check_structure(bvh, m.triangles.size());
+        std::printf("[ BvhPerf  ] %zu triangles: build %.1f ms, %zu nodes\n", m.triangles.size(), bvh.build_ms,
+                    bvh.node_count());
+        if (n != 100000) continue;
+        std::mt19937 rng(12);
+        std::vector<Ray> rays;
+        for (int i = 0; i < 200000; ++i) {
+            Ray r;
+            r.origin = (i % 2 ? 0.9f : 3.0f) * random_unit(rng);  // half inside, half outside
+            r.dir = random_unit(rng);
+            rays.push_back(r);
+        }
+        const auto t0 = std::chrono::steady_clock::now();
+        int inside_hits = 0, hits = 0;
+        for (size_t i = 0; i < rays.size(); ++i) {
+            RayHit h;
+            const bool hit = intersect_closest(bvh, rays[i], h);
+            hits += hit;
+            inside_hits += hit && i % 2;
+        }
+        const auto t1 = std::chrono::steady_clock::now();
+        int blocked = 0;
+        for (const Ray& r : rays) blocked += occluded(bvh, r);
+        const auto t2 = std::chrono::steady_clock::now();
+        const double sc = std::chrono::duration<double>(t1 - t0).count(), so = std::chrono::duration<double>(t2 - t1).count();
+        std::printf("[ BvhPerf  ] closest %.2f Mrays/s, occluded %.2f Mrays/s (1 thread)\n", rays.size() / sc * 1e-6,
+                    rays.size() / so * 1e-6);
+        EXPECT_EQ(blocked, hits);
+        EXPECT_EQ(inside_hits, static_cast<int>(rays.size() / 2));  // every ray from inside hits
+        const Soup s{m.positions, m.triangles};
+        for (size_t i = 0; i < 300; ++i) {
+            RayHit got, want;
+            ASSERT_EQ(intersect_closest(bvh, rays[i], got), brute_closest(s, rays[i], want));
+        }
+    }
+}
+
+}  // namespace
+}  // namespace shadelab
