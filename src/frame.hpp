@@ -7,6 +7,7 @@
 #pragma once
 #include <cstdint>
 #include <array>
+#include <atomic>
 #include <functional>
 #include <vector>
 
@@ -137,6 +138,9 @@ struct RenderContext {
     WorkerPool pool;
     int bin_workers = 1;
     std::vector<double> raster_ms, shade_ms;       // per worker, this frame
+    // progress of the frame being rendered, for a progress bar on another thread
+    std::atomic<int> strips_shaded{0};
+    std::atomic<int> strips_total{0};
     std::vector<uint64_t> covered, nonfinite;      // per worker, this frame
 };
 

@@ -223,6 +223,8 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     raster_ms.assign(threads, 0.0), shade_ms.assign(threads, 0.0);
     covered.assign(threads, 0), nonfinite.assign(threads, 0);
     const RowShader shade = select_row_shader(plan);
+    ctx.strips_shaded = 0;
+    ctx.strips_total = strips;
     // Runs raster(strip rows) and/or shade rows for every strip on the pool.
     const auto over_strips = [&](bool raster, bool shade_rows, bool mark_seen) {
         next = 0;
@@ -232,8 +234,10 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
                 const auto r0 = Clock::now();
                 if (raster) rasterize_strip(job, y0, y1, mark_seen);
                 const auto r1 = Clock::now();
-                if (shade_rows)
+                if (shade_rows) {
                     for (int y = y0; y < y1; ++y) shade(job, ctx.scratch[t], y, covered[t], nonfinite[t], t);
+                    ctx.strips_shaded.fetch_add(1, std::memory_order_relaxed);
+                }
                 raster_ms[t] += std::chrono::duration<double, std::milli>(r1 - r0).count();
                 shade_ms[t] += ms_since(r1);
             }
@@ -290,6 +294,11 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     }
     st.times.frame = ms_since(t_frame);
     return image;
+}
+
+double frame_progress(const RenderContext& ctx) {
+    const int total = ctx.strips_total.load(std::memory_order_relaxed);
+    return total > 0 ? std::min(1.0, ctx.strips_shaded.load(std::memory_order_relaxed) / static_cast<double>(total)) : 0.0;
 }
 
 TimingSummary summarize_times(std::vector<double> ms) {

@@ -103,6 +103,11 @@ RenderContextPtr make_render_context();
 const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ctx,
                    RenderStats* stats = nullptr, std::vector<glm::vec3>* linear = nullptr);
 
+// How far the frame being rendered with `ctx` is, in [0, 1]: the share of
+// its strips shaded so far. Safe to call from another thread while
+// render_frame runs (a progress bar); 0 before the first frame starts.
+double frame_progress(const RenderContext& ctx);
+
 // Median (mean of the middle two for an even count), min and max of a
 // non-empty sample of frame times: what --frames, compare and bench print.
 struct TimingSummary {

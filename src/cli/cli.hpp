@@ -13,6 +13,9 @@ struct Options {
     bool explain = false, timing = true, diff = false, quiet = false, help = false, bench_quick = false;
     int frames = 0;
     std::vector<std::pair<std::string, std::string>> scene_statements;  // (flag, statement)
+    // compare over one knob: --fresnel none,schlick,exact and the like
+    std::string sweep_flag;
+    std::vector<std::pair<std::string, std::string>> sweep;  // (value, statement)
 };
 
 std::string help_text();

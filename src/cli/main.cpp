@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "progress.hpp"
 #include "shadelab/error.hpp"
 #include "shadelab/render.hpp"
 #include "shadelab/scene_file.hpp"
@@ -72,10 +73,13 @@ const std::vector<Flag>& cli_flags() {
         {"--linear", nullptr, FlagKind::scene, "srgb off", {}, {}, ',', "encode output linearly (x*255 rounded; the default)"},
         {"--shadows", nullptr, FlagKind::scene, "shadows on", {}, {}, ',', "trace shadow rays (hard for point lights, soft for area lights)"},
         {"--no-shadows", nullptr, FlagKind::scene, "shadows off", {}, {}, ',', "no shadow rays (the default)"},
-        {"--max-depth", "N", FlagKind::scene, "max-depth", {}, {1}, ',', "mirror/glass bounces, 0..16 (default 4)"},
-        {"--fresnel", "MODEL", FlagKind::scene, "fresnel", {}, {1}, ',', "none | schlick | exact (default): mirror/glass reflectance"},
+        {"--max-depth", "N", FlagKind::scene, "max-depth", {}, {1}, ',',
+         "mirror/glass bounces, 0..16 (default 4); compare: a list sweeps it"},
+        {"--fresnel", "MODEL", FlagKind::scene, "fresnel", {}, {1}, ',',
+         "none | schlick | exact (default): mirror/glass reflectance; compare: a list or 'all' sweeps it"},
         {"--normalized", nullptr, FlagKind::scene, "normalized on", {}, {}, ',', "energy-normalised specular lobes"},
-        {"--light-samples", "N", FlagKind::scene, "light-samples", {}, {1}, ',', "samples per area light and point (0 = each light's own)"},
+        {"--light-samples", "N", FlagKind::scene, "light-samples", {}, {1}, ',',
+         "samples per area light and point (0 = each light's own); compare: a list (1,4,16,64) sweeps it"},
         {"--threads", "N", FlagKind::scene, "threads", {}, {1}, ',', "worker threads (0 = every core; the image is the same)"},
         {"--explain", nullptr, FlagKind::explain, nullptr, {}, {}, ',', "print the effect plan and the time of each stage"},
         {"--frames", "N", FlagKind::frames, nullptr, {}, {1}, ',',
@@ -152,6 +156,22 @@ std::string flag_to_statement(const Flag& f, const std::string& value) {
         for (const std::string& field : groups[g]) stmt += " " + field;
     }
     return stmt;
+}
+
+// compare --fresnel none,schlick,exact | all, --light-samples 1,4,16,
+// --max-depth 0,1,2,4: a list of values for one knob is a sweep.
+constexpr std::string_view sweep_flags[] = {"--fresnel", "--light-samples", "--max-depth"};
+bool is_sweep(const Flag& f, const std::string& value) {
+    const bool knob = std::find(std::begin(sweep_flags), std::end(sweep_flags), f.name) != std::end(sweep_flags);
+    return knob && (value.find(',') != std::string::npos || (std::string_view(f.name) == "--fresnel" && value == "all"));
+}
+std::vector<std::string> sweep_values(const Flag& f, const std::string& value) {
+    if (value == "all") return {"none", "schlick", "exact"};
+    std::vector<std::string> values = split(value, ',');
+    for (const std::string& v : values)
+        if (v.empty()) bad_value(f, value, "an empty value in the list");
+    if (values.size() > 8) bad_value(f, value, "more than 8 values to compare");
+    return values;
 }
 
 // Applies one scene flag's statement; its errors are usage errors (exit 2).
@@ -239,6 +259,18 @@ Options parse_args(int argc, char** argv) {
                 break;
             }
             case FlagKind::scene: {
+                if (opt.command == "compare" && is_sweep(*f, value)) {
+                    if (!opt.sweep_flag.empty())
+                        throw UsageError("compare sweeps one knob at a time: " + opt.sweep_flag + " and " + f->name);
+                    opt.sweep_flag = f->name;
+                    for (const std::string& v : sweep_values(*f, value)) {
+                        std::string stmt = flag_to_statement(*f, v);
+                        SceneDescription scratch;
+                        apply_flag_statement(scratch, f->name, stmt);
+                        opt.sweep.push_back({v, std::move(stmt)});
+                    }
+                    break;
+                }
                 std::string stmt = flag_to_statement(*f, value);
                 // Checked here, on a scratch scene, so that a bad value is
                 // reported as bad usage before any input file is read.
@@ -291,6 +323,12 @@ SceneDescription describe(const Options& opt) {
 }
 
 
+std::string sweep_label(const std::string& flag, const std::string& value) {
+    if (flag == "--light-samples") return value + (value == "1" ? " sample" : " samples");
+    if (flag == "--max-depth") return "depth " + value;
+    return value;
+}
+
 void print_error(std::string_view message) { std::fprintf(stderr, "shadelab: %s\n", printable(message).c_str()); }
 
 std::string format_ms(double ms) {
@@ -328,7 +366,16 @@ int run(const Options& opt) {
         co.timing = opt.timing;
         co.diff = opt.diff;
         std::vector<PanelResult> panels;
-        const Image sheet = compare_sheet(scene, co, &panels);
+        std::vector<SweepValue> values;
+        for (const auto& [value, stmt] : opt.sweep) {
+            // The knob's statement applied to the loaded scene's settings.
+            SceneDescription d;
+            d.settings = scene.settings;
+            apply_flag_statement(d, opt.sweep_flag, stmt);
+            values.push_back({sweep_label(opt.sweep_flag, value), d.settings});
+        }
+        const Image sheet = values.empty() ? compare_sheet(scene, co, &panels)
+                                           : sweep_sheet(scene, opt.sweep_flag.substr(2), values, co, &panels);
         write_png(output, sheet);
         if (!opt.quiet) {
             for (const PanelResult& p : panels) std::printf("  %s\n", p.label.c_str());
@@ -340,7 +387,11 @@ int run(const Options& opt) {
     const EffectPlan plan = make_plan(scene);
     RenderContextPtr ctx = make_render_context();
     RenderStats stats;
-    const Image* image = &render_frame(scene, plan, *ctx, &stats);  // owned by ctx
+    const Image* image = nullptr;
+    {
+        const ProgressBar bar(*ctx, !opt.quiet);
+        image = &render_frame(scene, plan, *ctx, &stats);  // owned by ctx
+    }
     if (opt.frames > 0) {
         std::vector<double> times;
         for (int f = 0; f < opt.frames; ++f) {
