@@ -45,3 +45,7 @@ fi
 # Comparison sheets: flat / Gouraud / Phong shading x Phong / Blinn-Phong reflection.
 run out/coarse-sphere-compare.png compare models/coarse-sphere.scn --diff
 run out/showcase-compare.png compare models/showcase.scn
+
+# Sweeps of one knob: Fresnel models on the optics scene, light samples on the area-lit box.
+run out/optics-fresnel.png compare models/optics.scn --fresnel all --size 400x300
+run out/cornell-samples.png compare models/cornell-area.scn --light-samples 1,4,16,64 --size 240x240
