@@ -51,7 +51,8 @@ const std::string small = "--size 160x120";
 const std::vector<std::string> contract_flags = {
     "-o",      "--size",  "--shading", "--reflection", "--background", "--ambient", "--camera",
     "--light", "--cull",  "--two-sided", "--srgb",     "--threads",    "--explain", "--frames",
-    "--no-timing", "--diff", "--quiet", "--help"};
+    "--no-timing", "--diff", "--quiet", "--help", "--shadows", "--no-shadows", "--max-depth", "--fresnel",
+    "--normalized", "--light-samples"};
 
 // Single-quoted for /bin/sh (a ' inside becomes '\'').
 std::string sh_quote(const std::string& s) {
@@ -895,3 +896,103 @@ TEST_F(Cli, FailedRunNeverReplacesAGoodPng) {
 }
 
 }  // namespace
+
+// ---- the traced path from the command line (issues 3 and 5) ----------------
+
+TEST_F(Cli, ShadowsFlagCastsRaysAndExplainShowsThem) {
+    const std::string scene = "models/hard-shadows.scn";
+    const Result off = run("render " + scene + " --size 120x80 --no-shadows --explain -o " + sh_quote(path("n.png")));
+    ASSERT_EQ(off.status, 0) << off.err;
+    EXPECT_FALSE(contains(off.out, "bvh:")) << off.out;  // no shadows, no mirrors: no BVH at all
+    const Result on = run("render " + scene + " --size 120x80 --explain -o " + sh_quote(path("s.png")));
+    ASSERT_EQ(on.status, 0) << on.err;
+    EXPECT_TRUE(contains(on.out, "bvh: ")) << on.out;
+    EXPECT_TRUE(contains(on.out, "shadow rays against the BVH")) << on.out;
+    double rays = 0;
+    EXPECT_TRUE(number_after(on.out, "rays: ", &rays)) << on.out;
+    EXPECT_GT(rays, 0);
+    for (const char* light : {"point light 0", "point light 1", "point light 2"})
+        EXPECT_TRUE(contains(on.out, light)) << on.out;
+    EXPECT_NE(read_file(path("n.png")), read_file(path("s.png")));
+}
+
+TEST_F(Cli, OpticsFlagsChangeTheImage) {
+    const std::string scene = "models/optics.scn";
+    const std::string base = "render " + scene + " --size 96x72 --light-samples 1 ";
+    ASSERT_EQ(run(base + "-o " + sh_quote(path("exact.png"))).status, 0);
+    ASSERT_EQ(run(base + "--fresnel schlick -o " + sh_quote(path("schlick.png"))).status, 0);
+    ASSERT_EQ(run(base + "--max-depth 0 -o " + sh_quote(path("d0.png"))).status, 0);
+    ASSERT_EQ(run(base + "--normalized -o " + sh_quote(path("norm.png"))).status, 0);
+    const std::string exact = read_file(path("exact.png"));
+    EXPECT_NE(exact, read_file(path("schlick.png")));
+    EXPECT_NE(exact, read_file(path("d0.png")));
+    EXPECT_NE(exact, read_file(path("norm.png")));
+    const Result d0 = run(base + "--max-depth 0 --explain -o " + sh_quote(path("d0b.png")));
+    EXPECT_TRUE(contains(d0.out, "mirror/glass rays: max-depth is 0")) << d0.out;
+}
+
+TEST_F(Cli, TracedFlagsRejectBadValues) {
+    for (const char* bad : {"--max-depth 17", "--max-depth -1", "--fresnel fast", "--light-samples 5000",
+                            "--light-samples x"}) {
+        SCOPED_TRACE(bad);
+        const Result r = run(std::string("render ") + showcase + " " + bad + " -o " + sh_quote(path("x.png")));
+        EXPECT_EQ(r.status, 2) << r.err;
+        EXPECT_TRUE(one_error_line(r));
+    }
+}
+
+TEST_F(Cli, CompareSweepsOneKnob) {
+    const Result r = run("compare models/optics.scn --size 64x48 --no-timing --fresnel all -o " + sh_quote(path("f.png")));
+    ASSERT_EQ(r.status, 0) << r.err;
+    const std::vector<std::string> lines = lines_of(r.out);
+    ASSERT_GE(lines.size(), 3u) << r.out;
+    EXPECT_TRUE(starts_with(lines[0], "  none")) << r.out;
+    EXPECT_TRUE(starts_with(lines[1], "  schlick")) << r.out;
+    EXPECT_TRUE(contains(lines[1], "rmse")) << r.out;
+    EXPECT_TRUE(starts_with(lines[2], "  exact")) << r.out;
+    EXPECT_TRUE(contains(lines[2], "reference")) << r.out;
+    const Result again = run("compare models/optics.scn --size 64x48 --no-timing --fresnel all -o " + sh_quote(path("g.png")));
+    ASSERT_EQ(again.status, 0);
+    EXPECT_EQ(read_file(path("f.png")), read_file(path("g.png")));  // reproducible without timing
+
+    const Result samples = run("compare models/cornell-area.scn --size 48x48 --light-samples 1,4,16 --diff -o " +
+                               sh_quote(path("l.png")));
+    ASSERT_EQ(samples.status, 0) << samples.err;
+    EXPECT_TRUE(contains(samples.out, "1 sample ")) << samples.out;
+    EXPECT_TRUE(contains(samples.out, "16 samples")) << samples.out;
+    // Errors against the last value fall as the sample count grows.
+    double e1 = 0, e4 = 0;
+    const std::vector<std::string> sl = lines_of(samples.out);
+    ASSERT_TRUE(number_after(sl[0], "rmse ", &e1)) << samples.out;
+    ASSERT_TRUE(number_after(sl[1], "rmse ", &e4)) << samples.out;
+    EXPECT_GT(e1, e4);
+
+    const Result two = run("compare " + showcase + " --fresnel all --max-depth 0,1 -o " + sh_quote(path("t.png")));
+    EXPECT_EQ(two.status, 2);
+    EXPECT_TRUE(contains(two.err, "one knob at a time")) << two.err;
+    const Result empty = run("compare " + showcase + " --max-depth 0,,1 -o " + sh_quote(path("u.png")));
+    EXPECT_EQ(empty.status, 2);
+    EXPECT_TRUE(one_error_line(empty));
+}
+
+TEST_F(Cli, ProgressBarOnlyOnATerminal) {
+    // A render of a second or more: the area light with many samples, one thread.
+    const std::string args = "render models/cornell-area.scn --size 160x160 --light-samples 256 --threads 1 -o ";
+    const Result piped = run(args + sh_quote(path("p.png")));
+    ASSERT_EQ(piped.status, 0) << piped.err;
+    EXPECT_EQ(piped.err, "");  // nothing but the result in pipes and logs
+    if (std::system("command -v script >/dev/null 2>&1") != 0) GTEST_SKIP() << "no script(1) for a pseudo-terminal";
+    // script(1) runs the CLI on a pseudo-terminal: stderr is then a terminal.
+    const auto on_terminal = [&](const std::string& extra) {
+        const std::string inner = cli_binary() + " " + args + sh_quote(path("q.png")) + extra;
+        const std::string log = path("tty.txt");
+        const std::string cmd = "script -qec " + sh_quote(inner) + " /dev/null >" + sh_quote(log) + " 2>&1 </dev/null";
+        EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+        return read_file(log);
+    };
+    const std::string tty = on_terminal("");
+    EXPECT_TRUE(contains(tty, "% ")) << tty;
+    EXPECT_TRUE(contains(tty, "s left")) << tty;
+    const std::string quiet = on_terminal(" --quiet");
+    EXPECT_FALSE(contains(quiet, "s left")) << quiet;
+}

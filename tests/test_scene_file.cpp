@@ -718,3 +718,87 @@ TEST(Scene, LoadSceneMergesModelsAndKeepsGivenCameraAndLights) {
 }
 
 }  // namespace
+
+// ---- statements of the traced path -----------------------------------------
+
+TEST(SceneFileTraced, AreaLightsAndTheirOptions) {
+    const SceneDescription d = parse(
+        "light rect corner 0 2 0 edge1 1 0 0 edge2 0 0 1 radiance 5 4 3 samples 9 two-sided shadows off\n"
+        "light disk center 0 1 0 normal 0 -2 0 radius 0.5 radiance 1 1 1\n"
+        "light point position 1 2 3 intensity 1 1 1 shadows off\n");
+    ASSERT_EQ(d.settings.area_lights.size(), 2u);
+    const AreaLight& r = d.settings.area_lights[0];
+    EXPECT_EQ(r.shape, AreaShape::rect);
+    EXPECT_EQ(r.samples, 9);
+    EXPECT_TRUE(r.two_sided);
+    EXPECT_FALSE(r.shadows);
+    EXPECT_EQ(r.radiance, glm::vec3(5, 4, 3));
+    // e1 x e2 = (1,0,0) x (0,0,1) = (0,-1,0): it emits downwards.
+    EXPECT_NEAR(light_normal(r).y, -1.0f, 1e-6f);
+    const AreaLight& k = d.settings.area_lights[1];
+    EXPECT_EQ(k.shape, AreaShape::disk);
+    EXPECT_EQ(k.samples, 16);
+    EXPECT_FALSE(k.two_sided);
+    EXPECT_TRUE(k.shadows);
+    EXPECT_FLOAT_EQ(k.radius, 0.5f);
+    EXPECT_NEAR(k.normal.y, -1.0f, 1e-6f);  // stored normalised
+    ASSERT_EQ(d.settings.point_lights.size(), 1u);
+    EXPECT_FALSE(d.settings.point_lights[0].shadows);
+    EXPECT_TRUE(d.settings.lights_given);
+}
+
+TEST(SceneFileTraced, SettingsStatements) {
+    const SceneDescription d = parse("shadows on\nmax-depth 7\nfresnel schlick\nnormalized on\nlight-samples 33\n");
+    EXPECT_TRUE(d.settings.shadows);
+    EXPECT_EQ(d.settings.max_depth, 7);
+    EXPECT_EQ(d.settings.fresnel, FresnelModel::schlick);
+    EXPECT_TRUE(d.settings.normalized);
+    EXPECT_EQ(d.settings.light_samples, 33);
+    const SceneDescription def = parse("size 4 4\n");
+    EXPECT_FALSE(def.settings.shadows);
+    EXPECT_EQ(def.settings.max_depth, 4);
+    EXPECT_EQ(def.settings.fresnel, FresnelModel::exact);
+    EXPECT_FALSE(def.settings.normalized);
+    EXPECT_EQ(def.settings.light_samples, 0);
+}
+
+TEST(SceneFileTracedErrors, EachNamesWhatIsWrong) {
+    expect_bad("light rect corner 0 0 0 edge1 1 0 0 edge2 2 0 0 radiance 1 1 1", "not parallel");
+    expect_bad("light rect corner 0 0 0 edge1 0 0 0 edge2 0 1 0 radiance 1 1 1", "nonzero");
+    expect_bad("light rect corner 0 0 0 edge1 1 0 0 radiance 1 1 1", "expected 'edge2'");
+    expect_bad("light disk center 0 0 0 normal 0 0 0 radius 1 radiance 1 1 1", "normal must be a nonzero vector");
+    expect_bad("light disk center 0 0 0 normal 0 1 0 radius 0 radiance 1 1 1", "a number > 0");
+    expect_bad("light disk center 0 0 0 normal 0 1 0 radius 1 radiance 1 -1 1", "a number >= 0");
+    expect_bad("light rect corner 0 0 0 edge1 1 0 0 edge2 0 1 0 radiance 1 1 1 samples 0", "an integer in 1..4096");
+    expect_bad("light rect corner 0 0 0 edge1 1 0 0 edge2 0 1 0 radiance 1 1 1 glow", "unknown option 'glow'");
+    expect_bad("light point position 0 0 0 intensity 1 1 1 samples 4", "unknown option 'samples' (expected 'shadows')");
+    expect_bad("light point position 0 0 0 intensity 1 1 1 shadows maybe", "expected 'on' or 'off'");
+    expect_bad("shadows", "expected 'on' or 'off'");
+    expect_bad("max-depth 17", "an integer in 0..16");
+    expect_bad("fresnel fast", "unknown model 'fast' (expected 'none', 'schlick' or 'exact')");
+    expect_bad("light-samples -1", "an integer in 0..4096");
+    expect_bad("normalized yes", "expected 'on' or 'off'");
+}
+
+TEST(SceneFileTraced, RectAndDiskLightsGetGeometryAndKeTrianglesBecomeLights) {
+    const fs::path dir = fs::path(::testing::TempDir()) / ("shadelab-traced-" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    {
+        std::ofstream(dir / "e.mtl") << "newmtl glow\nKd 0 0 0\nKe 2 2 2\nnewmtl dull\nKd 0.5 0.5 0.5\n";
+        std::ofstream(dir / "e.obj") << "mtllib e.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"
+                                        "usemtl glow\nf 1 2 3\nusemtl dull\nf 1 3 4\n";
+        std::ofstream(dir / "s.scn") << "model e.obj\n"
+                                        "light rect corner 0 2 0 edge1 1 0 0 edge2 0 0 1 radiance 1 1 1\n"
+                                        "light disk center 0 3 0 normal 0 -1 0 radius 1 radiance 1 1 1\n";
+    }
+    std::vector<std::string> warnings;
+    const Scene scene = load_scene(parse_scene_file((dir / "s.scn").string()), &warnings);
+    // rect + disk from the file, then the one Ke triangle as a mesh light.
+    ASSERT_EQ(scene.settings.area_lights.size(), 3u);
+    EXPECT_EQ(scene.settings.area_lights[2].shape, AreaShape::triangle);
+    EXPECT_EQ(scene.settings.area_lights[2].radiance, glm::vec3(2.0f));
+    // 2 model triangles + 2 for the rect + a 64-triangle fan for the disk.
+    EXPECT_EQ(scene.mesh.triangles.size(), 2u + 2u + 64u);
+    EXPECT_TRUE(scene.settings.point_lights.empty());  // area lights replace the default rig
+    fs::remove_all(dir);
+}
