@@ -15,6 +15,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string_view>
 #include <stdexcept>
 
 #include "frame.hpp"
@@ -129,6 +132,18 @@ void ensure_bvh(const Scene& scene, RenderContext& ctx, RenderStats& st) {
     st.bvh_ms = ms_since(t0);
 }
 
+
+// The invariant "no NaN or Inf reaches the framebuffer" is counted on every
+// frame (RenderStats::nonfinite_pixels). With SHADELAB_CHECK_INVARIANTS set
+// (make test sets it for both test runs) a frame that breaks it aborts with
+// a message, so no test can pass over one silently.
+bool invariants_checked() {
+    static const bool on = [] {
+        const char* e = std::getenv("SHADELAB_CHECK_INVARIANTS");
+        return e && *e && std::string_view(e) != "0";
+    }();
+    return on;
+}
 
 }  // namespace
 
@@ -293,6 +308,11 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
                 st.light_rays[l].rays += ctx.light_ray_count[t][l], st.light_rays[l].ms += ctx.light_ray_ms[t][l] / threads;
     }
     st.times.frame = ms_since(t_frame);
+    if (st.nonfinite_pixels > 0 && invariants_checked()) {
+        std::fprintf(stderr, "shadelab: invariant broken: %llu pixels were NaN/Inf before encoding\n",
+                     static_cast<unsigned long long>(st.nonfinite_pixels));
+        std::abort();
+    }
     return image;
 }
 
