@@ -407,6 +407,37 @@ bool intersect_triangle(const Ray& ray, glm::vec3 a, glm::vec3 b, glm::vec3 c, f
     return hit_sheared(s, a, b, c, ray.tmax, t, b1, b2);
 }
 
+namespace {
+
+// The traversal both queries share: visits the leaves whose boxes the ray
+// enters before limit() (near child first: the left child holds the lower
+// centroids); visit(i) tests triangle slot i and returns true to stop.
+// The stack is fixed: the build keeps every leaf shallower than
+// kBvhMaxDepth and each level pushes at most one node.
+template <class Limit, class Visit>
+void traverse(const Bvh& bvh, const RayBox& r, Limit&& limit, Visit&& visit) {
+    uint32_t stack[kBvhMaxDepth];
+    int top = 0;
+    uint32_t at = 0;
+    for (;;) {
+        const BvhNode& node = bvh.nodes[at];
+        if (hit_box(node, r, limit())) {
+            if (node.count == 0) {
+                const uint32_t near = node.first + r.neg[node.axis];
+                stack[top++] = node.first + (1u - r.neg[node.axis]);
+                at = near;
+                continue;
+            }
+            for (uint32_t i = node.first, end = node.first + node.count; i < end; ++i)
+                if (visit(i)) return;
+        }
+        if (top == 0) return;
+        at = stack[--top];
+    }
+}
+
+}  // namespace
+
 bool intersect_closest(const Bvh& bvh, const Ray& ray, RayHit& hit) {
     RayShear s;
     if (bvh.nodes.empty() || !make_shear(ray, s)) return false;
@@ -414,40 +445,22 @@ bool intersect_closest(const Bvh& bvh, const Ray& ray, RayHit& hit) {
     bool found = false;
     RayHit best;
     best.t = ray.tmax;
-    // Fixed stack: the build keeps every leaf shallower than kBvhMaxDepth and
-    // each level pushes at most one node.
-    uint32_t stack[kBvhMaxDepth];
-    int top = 0;
-    uint32_t at = 0;
-    for (;;) {
-        const BvhNode& node = bvh.nodes[at];
-        if (hit_box(node, r, best.t)) {
-            if (node.count == 0) {
-                // Near child first: the left child holds the lower centroids.
-                const uint32_t near = node.first + r.neg[node.axis];
-                stack[top++] = node.first + (1u - r.neg[node.axis]);
-                at = near;
-                continue;
-            }
-            for (uint32_t i = node.first, end = node.first + node.count; i < end; ++i) {
-                const uint32_t id = bvh.triangle_ids[i];
-                if (id == ray.ignore) continue;
-                const BvhTriangle& tri = bvh.triangles[i];
-                // After a hit, t == best.t is still taken (the tie rule below),
-                // so the exclusive limit is the next float up.
-                const float limit = found ? std::nextafter(best.t, INFINITY) : ray.tmax;
-                float t, b1, b2;
-                if (!hit_sheared(s, tri.v0, tri.v1, tri.v2, limit, t, b1, b2)) continue;
-                // Ties in t go to the lower triangle index: the result does
-                // not depend on the order the leaves are visited in.
-                if (found && !(t < best.t || (t == best.t && id < best.triangle))) continue;
-                best = {t, id, b1, b2};
-                found = true;
-            }
-        }
-        if (top == 0) break;
-        at = stack[--top];
-    }
+    traverse(bvh, r, [&] { return best.t; }, [&](uint32_t i) {
+        const uint32_t id = bvh.triangle_ids[i];
+        if (id == ray.ignore) return false;
+        const BvhTriangle& tri = bvh.triangles[i];
+        // After a hit, t == best.t is still taken (the tie rule below),
+        // so the exclusive limit is the next float up.
+        const float limit = found ? std::nextafter(best.t, INFINITY) : ray.tmax;
+        float t, b1, b2;
+        if (!hit_sheared(s, tri.v0, tri.v1, tri.v2, limit, t, b1, b2)) return false;
+        // Ties in t go to the lower triangle index: the result does
+        // not depend on the order the leaves are visited in.
+        if (found && !(t < best.t || (t == best.t && id < best.triangle))) return false;
+        best = {t, id, b1, b2};
+        found = true;
+        return false;
+    });
     if (found) hit = best;
     return found;
 }
@@ -456,29 +469,15 @@ bool occluded(const Bvh& bvh, const Ray& ray) {
     RayShear s;
     if (bvh.nodes.empty() || !make_shear(ray, s)) return false;
     const RayBox r = make_box_ray(ray);
-    uint32_t stack[kBvhMaxDepth];
-    int top = 0;
-    uint32_t at = 0;
-    for (;;) {
-        const BvhNode& node = bvh.nodes[at];
-        if (hit_box(node, r, ray.tmax)) {
-            if (node.count == 0) {
-                const uint32_t near = node.first + r.neg[node.axis];
-                stack[top++] = node.first + (1u - r.neg[node.axis]);
-                at = near;
-                continue;
-            }
-            for (uint32_t i = node.first, end = node.first + node.count; i < end; ++i) {
-                if (bvh.triangle_ids[i] == ray.ignore) continue;
-                const BvhTriangle& tri = bvh.triangles[i];
-                float t, b1, b2;
-                if (hit_sheared(s, tri.v0, tri.v1, tri.v2, ray.tmax, t, b1, b2)) return true;
-            }
-        }
-        if (top == 0) break;
-        at = stack[--top];
-    }
-    return false;
+    bool blocked = false;
+    traverse(bvh, r, [&] { return ray.tmax; }, [&](uint32_t i) {
+        if (bvh.triangle_ids[i] == ray.ignore) return false;
+        const BvhTriangle& tri = bvh.triangles[i];
+        float t, b1, b2;
+        blocked = hit_sheared(s, tri.v0, tri.v1, tri.v2, ray.tmax, t, b1, b2);
+        return blocked;  // any hit ends the search
+    });
+    return blocked;
 }
 
 // ---------------------------------------------------------------------------

@@ -20,6 +20,7 @@
 #include <cmath>
 
 #include "frame.hpp"
+#include "shade_inputs.hpp"
 #include "shadelab/area_light.hpp"
 #include "shadelab/geometry.hpp"
 #include "shadelab/optics.hpp"
@@ -127,26 +128,15 @@ void put_hit(const FrameJob& job, float* const* h, uint32_t* const* hid, int k, 
     h[NX][k] = ln.x, h[NY][k] = ln.y, h[NZ][k] = ln.z;
     h[GX][k] = lg.x, h[GY][k] = lg.y, h[GZ][k] = lg.z;
     h[EX][k] = ray.origin.x, h[EY][k] = ray.origin.y, h[EZ][k] = ray.origin.z;
-    h[KAR][k] = m.ka.r, h[KAG][k] = m.ka.g, h[KAB][k] = m.ka.b;
-    h[KDR][k] = m.kd.r, h[KDG][k] = m.kd.g, h[KDB][k] = m.kd.b;
-    h[KSR][k] = m.ks.r, h[KSG][k] = m.ks.g, h[KSB][k] = m.ks.b;
-    h[NS][k] = m.ns;
-    h[ALT][k] = m.alpha_t, h[ALB][k] = m.alpha_b;
-    h[KTR][k] = m.kt.r, h[KTG][k] = m.kt.g, h[KTB][k] = m.kt.b;
-    h[KER][k] = m.ke.r, h[KEG][k] = m.ke.g, h[KEB][k] = m.ke.b;
-    h[KEBOTH][k] = m.ke_both;
+    put_material(h, k, m);
+    put_extended(h, hid, k, m, s.material, s.triangle, s.seed);
     glm::vec3 t(0.0f);
-    if (m.alpha_t > 0.0f) {
-        const glm::vec3 raw = mesh.tangents.empty()
-                                  ? fallback_tangent(ln)
-                                  : b0 * mesh.tangents[tri.x] + b1 * mesh.tangents[tri.y] + b2 * mesh.tangents[tri.z];
-        const glm::vec3 turned = m.cos_rot * raw + m.sin_rot * glm::cross(ln, raw);
-        const glm::vec3 in_plane = turned - ln * glm::dot(ln, turned);
-        const float l2 = glm::dot(in_plane, in_plane);
-        t = l2 > tiny_length2 ? in_plane * inverse_length(l2) : fallback_tangent(ln);
-    }
+    if (m.alpha_t > 0.0f)
+        t = brushing_tangent(mesh.tangents.empty() ? fallback_tangent(ln)
+                                                   : b0 * mesh.tangents[tri.x] + b1 * mesh.tangents[tri.y] +
+                                                         b2 * mesh.tangents[tri.z],
+                             ln, m);
     h[TX][k] = t.x, h[TY][k] = t.y, h[TZ][k] = t.z;
-    hid[SEED][k] = s.seed, hid[TRI][k] = s.triangle, hid[MAT][k] = s.material;
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 
 #include "encode.hpp"
 #include "frame.hpp"
+#include "shade_inputs.hpp"
 #include "shadelab/area_light.hpp"
 #include "shadelab/geometry.hpp"
 
@@ -19,32 +20,8 @@ namespace shadelab {
 
 namespace {
 
-// Fills the material slots of a SoA block for point k.
-inline void put_material(float* const* a, int k, const PackedMaterial& m) {
-    a[KAR][k] = m.ka.r, a[KAG][k] = m.ka.g, a[KAB][k] = m.ka.b;
-    a[KDR][k] = m.kd.r, a[KDG][k] = m.kd.g, a[KDB][k] = m.kd.b;
-    a[KSR][k] = m.ks.r, a[KSG][k] = m.ks.g, a[KSB][k] = m.ks.b;
-    a[NS][k] = m.ns;
-}
 
-// The extended kernel's material slots, and the integer slots, of point k.
-inline void put_extended(float* const* a, uint32_t* const* ids, int k, const PackedMaterial& m, uint32_t material,
-                         uint32_t triangle, uint32_t seed) {
-    a[ALT][k] = m.alpha_t, a[ALB][k] = m.alpha_b;
-    a[KTR][k] = m.kt.r, a[KTG][k] = m.kt.g, a[KTB][k] = m.kt.b;
-    a[KER][k] = m.ke.r, a[KEG][k] = m.ke.g, a[KEB][k] = m.ke.b;
-    a[KEBOTH][k] = m.ke_both;
-    ids[SEED][k] = seed, ids[TRI][k] = triangle, ids[MAT][k] = material;
-}
 
-// The brushing direction at a point: the interpolated tangent turned by
-// the material's anisor about the normal, made orthogonal to the normal.
-inline glm::vec3 brushing_tangent(glm::vec3 t, glm::vec3 n, const PackedMaterial& m) {
-    const glm::vec3 turned = m.cos_rot * t + m.sin_rot * glm::cross(n, t);
-    const glm::vec3 in_plane = turned - n * glm::dot(n, turned);
-    const float len2 = glm::dot(in_plane, in_plane);
-    return len2 > tiny_length2 ? in_plane * inverse_length(len2) : fallback_tangent(n);
-}
 
 inline std::array<uint32_t*, ID_SLOTS> ids_of(RowScratch& sc) {
     std::array<uint32_t*, ID_SLOTS> ids{};
