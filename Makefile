@@ -81,11 +81,67 @@ bin/shadelab-asan: $(ASAN_CLI_OBJ)
 	@mkdir -p $(@D)
 	$(CXX) $(SANFLAGS) $(ASAN_CLI_OBJ) $(LDLIBS) -o $@
 
+# ---------------------------------------------------------------- fuzzing (hostile input)
+# libFuzzer targets for the scene parser and the OBJ/MTL loader, built with
+# clang and ASan+UBSan into build/fuzz/. `make fuzz` builds and runs each for
+# FUZZ_SECONDS; `make test` runs them too (each counts as one test).
+# The seed corpus is copied from models/ and ../shared/models/edge/ at run
+# time; an OBJ seed is "OBJ text, NUL, its MTL text" (tests/fuzz/fuzz_obj.cpp).
+FUZZ_PACKAGES := clang-14 libclang-rt-14-dev
+FUZZ_CXX      := clang++-14
+FUZZ_SECONDS  ?= 30
+FUZZ_FLAGS    := -std=c++20 -O1 -g -pthread $(MATH) -Wall -Wextra -Werror \
+                 -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+FUZZ_NAMES    := scene obj
+FUZZ_LIB_OBJ  := $(LIB_SRC:src/%.cpp=build/fuzz/lib/%.o)
+FUZZ_BINS     := $(FUZZ_NAMES:%=bin/fuzz_%)
+# tests/run_all.sh runs an argument fuzz:BIN:CORPUS:SEEDS as one libFuzzer run.
+FUZZ_RUNS     := $(foreach n,$(FUZZ_NAMES),fuzz:bin/fuzz_$(n):build/fuzz/corpus/$(n):build/fuzz/seed/$(n))
+EDGE_MODELS   := ../shared/models/edge
+
+.PHONY: fuzz fuzz-deps fuzz-seeds
+.SECONDARY: $(FUZZ_LIB_OBJ) $(FUZZ_NAMES:%=build/fuzz/fuzz_%.o)  # keep the objects: rebuild only what changed
+
+fuzz-deps:
+	@missing=""; for p in $(FUZZ_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=""; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+
+build/fuzz/lib/%.o: src/%.cpp | deps fuzz-deps
+	@mkdir -p $(@D)
+	$(FUZZ_CXX) $(CPPFLAGS) $(FUZZ_FLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+build/fuzz/%.o: tests/fuzz/%.cpp | deps fuzz-deps
+	@mkdir -p $(@D)
+	$(FUZZ_CXX) $(CPPFLAGS) $(FUZZ_FLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+bin/fuzz_%: build/fuzz/fuzz_%.o $(FUZZ_LIB_OBJ)
+	@mkdir -p $(@D)
+	$(FUZZ_CXX) $(FUZZ_FLAGS) -fsanitize=fuzzer $^ $(LDLIBS) -o $@
+
+# Seeds: the scene files; each OBJ with its MTL appended after a NUL, its
+# mtllib renamed to the in.mtl the target writes.
+fuzz-seeds:
+	@rm -rf build/fuzz/seed && mkdir -p build/fuzz/seed/scene build/fuzz/seed/obj
+	@cp models/*.scn build/fuzz/seed/scene/
+	@for f in models/*.obj $(wildcard $(EDGE_MODELS)/*.obj); do \
+	  d=$$(dirname $$f); mtl=$$(sed -n 's/^mtllib[ \t]*//p' $$f | tr -d '\r' | head -1); \
+	  { sed 's/^mtllib.*/mtllib in.mtl/' $$f; printf '\0'; [ -n "$$mtl" ] && cat "$$d/$$mtl" 2>/dev/null; true; } \
+	    > build/fuzz/seed/obj/$$(basename $$f); \
+	done
+
+fuzz: $(FUZZ_BINS) fuzz-seeds
+	@FUZZ_SECONDS=$(FUZZ_SECONDS) tests/run_all.sh $(FUZZ_RUNS)
+
+-include $(FUZZ_LIB_OBJ:.o=.d) $(FUZZ_NAMES:%=build/fuzz/fuzz_%.d)
+# ---------------------------------------------------------------- end of fuzzing
+
 # Every test, optimised and then under AddressSanitizer + UBSan (the CLI
 # tests then drive bin/shadelab-asan); the last line is "N passed, N failed"
 # summed over both runs.
-test: all bin/shadelab-tests bin/shadelab-tests-asan bin/shadelab-asan
-	@tests/run_all.sh bin/shadelab-tests bin/shadelab-tests-asan:bin/shadelab-asan
+test: all bin/shadelab-tests bin/shadelab-tests-asan bin/shadelab-asan $(FUZZ_BINS) fuzz-seeds
+	@FUZZ_SECONDS=$(FUZZ_SECONDS) tests/run_all.sh bin/shadelab-tests bin/shadelab-tests-asan:bin/shadelab-asan $(FUZZ_RUNS)
 
 # Only the optimised run (quick iteration).
 test-fast: all bin/shadelab-tests

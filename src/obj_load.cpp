@@ -30,6 +30,7 @@
 
 #include "shadelab/error.hpp"
 #include "shadelab/geometry.hpp"
+#include "shadelab/limits.hpp"
 
 namespace shadelab {
 
@@ -113,8 +114,10 @@ int line_number_in(const std::string& msg) {
 }
 
 
+// Warnings quote the file's own text (values, material names, tinyobjloader's
+// messages): printable() keeps each one printable line (error.hpp).
 void add_warning(std::vector<std::string>* warnings, const std::string& file, int line, const std::string& msg) {
-    if (warnings) warnings->push_back(InputError::format(file, line, msg));
+    if (warnings) warnings->push_back(printable(InputError::format(file, line, msg)));
 }
 
 // ---------------------------------------------------------------- file bytes
@@ -175,8 +178,8 @@ std::string face_index_problem(std::string_view s) {
     int x = 0;
     const char* end = s.data() + s.size();
     auto [ptr, ec] = std::from_chars(s.data(), end, x);
-    if (ec == std::errc::result_out_of_range && ptr == end) return "index " + std::string(s) + " is out of range";
-    if (ec != std::errc() || ptr != end) return "index '" + std::string(s) + "' is not a whole number";
+    if (ec == std::errc::result_out_of_range && ptr == end) return "index " + printable(s) + " is out of range";
+    if (ec != std::errc() || ptr != end) return "index '" + printable(s) + "' is not a whole number";
     if (x == 0) return "zero value for face index (OBJ indices start at 1)";
     return {};
 }
@@ -218,7 +221,7 @@ ObjLines prescan_obj(const std::string& path, std::string_view text) {
             const auto tok = split_blanks(s.substr(i + 1));
             for (std::string_view t : tok)
                 if (const std::string why = face_corner_problem(t); !why.empty())
-                    throw InputError(path, line, "face corner '" + std::string(t) + "': " + why);
+                    throw InputError(path, line, "face corner '" + printable(t) + "': " + why);
             if (tok.size() >= 3) lines.f.push_back(line);
             return;
         }
@@ -229,9 +232,9 @@ ObjLines prescan_obj(const std::string& path, std::string_view text) {
         for (size_t k = 0; k < 3; ++k) {
             double x = 0.0;
             if (!parse_number(tok[k], x))
-                throw InputError(path, line, "vertex coordinate '" + std::string(tok[k]) + "' is not a number");
+                throw InputError(path, line, "vertex coordinate '" + printable(tok[k]) + "' is not a number");
             if (!std::isfinite(x))
-                throw InputError(path, line, "vertex coordinate '" + std::string(tok[k]) + "' is not finite (NaN/Inf)");
+                throw InputError(path, line, "vertex coordinate '" + printable(tok[k]) + "' is not finite (NaN/Inf)");
         }
     });
     return lines;
@@ -261,6 +264,18 @@ constexpr MtlKey mtl_keys[] = {
 
 bool is_colour(MtlField f) { return f <= f_tf; }
 
+// Why one number is not a usable value of `field`, or empty when it is: the
+// one statement of each field's valid range, used by the text scan (with the
+// line) and again on the values tinyobjloader hands back (to_material).
+std::string mtl_range_problem(MtlField field, double x) {
+    if (!std::isfinite(x)) return "is not finite";
+    if (field == f_illum && (x != std::floor(x) || x < 0 || x > 10)) return "is not an integer 0..10";
+    if ((is_colour(field) || field == f_ns) && x < 0) return "is negative";
+    if (field == f_ni && x <= 0) return "is not positive";
+    if ((field == f_d || field == f_tr || field == f_aniso) && (x < 0 || x > 1)) return "is outside [0, 1]";
+    return {};
+}
+
 // Why the values of one MTL statement are unusable, or empty when they are fine.
 std::string mtl_value_problem(MtlField field, std::string_view word, const std::vector<std::string_view>& vals) {
     const size_t want = is_colour(field) ? 3 : 1;
@@ -271,11 +286,7 @@ std::string mtl_value_problem(MtlField field, std::string_view word, const std::
         double x = 0.0;
         const std::string v(vals[k]);
         if (!parse_number(vals[k], x)) return "value '" + v + "' is not a number";
-        if (!std::isfinite(x)) return "value '" + v + "' is not finite";
-        if (field == f_illum && (x != std::floor(x) || x < 0 || x > 10)) return "value '" + v + "' is not an integer 0..10";
-        if ((is_colour(field) || field == f_ns) && x < 0) return "value '" + v + "' is negative";
-        if (field == f_ni && x <= 0) return "value '" + v + "' is not positive";
-        if ((field == f_d || field == f_tr) && (x < 0 || x > 1)) return "value '" + v + "' is outside [0, 1]";
+        if (const std::string why = mtl_range_problem(field, x); !why.empty()) return "value '" + v + "' " + why;
     }
     return {};
 }
@@ -417,19 +428,25 @@ Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const 
     const MtlNotes& n = notes ? *notes : none;
     Material out;
     out.name = m.name;
+    // The scan flags bad text with its line; values it did not see (a record
+    // it could not align) or that overflow float are checked here again,
+    // against the same ranges, so a bad value never reaches the shader.
+    auto unusable = [&](MtlField f, double x) {
+        std::string why = mtl_range_problem(f, x);
+        if (why.empty() && !std::isfinite(static_cast<float>(x))) why = "overflows float";
+        if (!why.empty())
+            add_warning(warnings, obj_path, 0, "material '" + m.name + "': a value " + why + "; using the default");
+        return !why.empty();
+    };
     auto pick3 = [&](MtlField f, const double* c, glm::vec3 fallback) {
         if (n.bad[f]) return fallback;
-        const glm::vec3 v = colour(c, n.single[f]);
-        if (finite(v)) return v;
-        add_warning(warnings, obj_path, 0, "material '" + m.name + "': a colour overflows float; using the default");
-        return fallback;
+        for (int k = 0; k < 3; ++k)
+            if (unusable(f, c[n.single[f] ? 0 : k])) return fallback;
+        return colour(c, n.single[f]);
     };
     auto pick1 = [&](MtlField f, double x, float fallback) {
-        if (n.bad[f]) return fallback;
-        const auto v = static_cast<float>(x);
-        if (std::isfinite(v)) return v;
-        add_warning(warnings, obj_path, 0, "material '" + m.name + "': a value overflows float; using the default");
-        return fallback;
+        if (n.bad[f] || unusable(f, x)) return fallback;
+        return static_cast<float>(x);
     };
     out.ka = pick3(f_ka, m.ambient, def.ka);
     // A record without Kd has Kd 0 (README). tinyobjloader makes it 0.6 when
@@ -445,7 +462,7 @@ Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const 
     // tinyobjloader folds `Tr` in as 1 - Tr, and `d` wins when both are given
     // (in either order); so only the flags of the statement that counts apply.
     out.d = pick1(n.present[f_d] || !n.present[f_tr] ? f_d : f_tr, m.dissolve, def.d);
-    out.illum = n.bad[f_illum] ? def.illum : m.illum;
+    out.illum = n.bad[f_illum] || unusable(f_illum, m.illum) ? def.illum : m.illum;
     out.aniso = pick1(f_aniso, m.anisotropy, def.aniso);
     out.anisor = pick1(f_anisor, m.anisotropy_rotation, def.anisor);
     return out;
@@ -578,6 +595,10 @@ Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vec
     if (const std::string why = encoding_problem(text, &bad_line); !why.empty()) throw InputError(path, bad_line, why);
     strip_utf8_bom(text);
     const ObjLines lines = prescan_obj(path, text);
+    // Each face is at least one triangle: refuse a too-large model before tinyobjloader allocates for it.
+    if (lines.f.size() > max_scene_triangles)
+        throw InputError(path, 0, "has " + std::to_string(lines.f.size()) + " faces; a scene may have at most " +
+                                      std::to_string(max_scene_triangles) + " triangles (max_scene_triangles)");
 
     tinyobj::attrib_t attrib;
     std::vector<tinyobj::shape_t> shapes;
@@ -589,7 +610,7 @@ Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vec
                                      /*triangulate=*/false, /*default_vcols_fallback=*/false);
     if (!ok) {
         const std::string msg = one_line(err);
-        throw InputError(path, line_number_in(msg), "cannot parse: " + (msg.empty() ? "tinyobjloader failed" : msg));
+        throw InputError(path, line_number_in(msg), "cannot parse: " + (msg.empty() ? "tinyobjloader failed" : printable(msg)));
     }
     for (const auto& [mtl, why] : reader.failed())
         add_warning(warnings, path, 0, "MTL file '" + mtl + "' " + why + "; using the default material");
@@ -611,11 +632,12 @@ Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vec
     std::vector<Corner> corners;
     std::vector<Polygon> polys;
     size_t face_ordinal = 0;
-    bool any_lines = false;
+    size_t line_elements = 0, point_vertices = 0;  // `l` and `p`: read by tinyobjloader, never drawn
     int missing_vn_faces = 0, bad_vt = 0;
     for (const auto& shape : shapes) {
         const auto& mesh = shape.mesh;
-        any_lines = any_lines || !shape.lines.indices.empty() || !shape.points.indices.empty();
+        line_elements += shape.lines.num_line_vertices.size();
+        point_vertices += shape.points.indices.size();
         size_t total = 0;
         for (unsigned char c : mesh.num_face_vertices) total += c;
         if (total != mesh.indices.size())
@@ -645,7 +667,13 @@ Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vec
         }
     }
     if (polys.empty())
-        throw InputError(path, 0, any_lines ? "no faces (only lines/points)" : "no faces");
+        throw InputError(path, 0, line_elements + point_vertices > 0
+                                      ? "no faces (only lines/points, which are not drawn): nothing to render"
+                                      : "no faces: nothing to render");
+    if (line_elements + point_vertices > 0)
+        add_warning(warnings, path, 0, "ignored " + std::to_string(line_elements) + " line (l) and " +
+                                           std::to_string(point_vertices) +
+                                           " point (p) element(s): only faces are drawn");
 
     // Placement in double: fit, then the model transform.
     std::vector<char> used(static_cast<size_t>(nv), 0);

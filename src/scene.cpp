@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "shadelab/error.hpp"
+#include "shadelab/limits.hpp"
 
 namespace shadelab {
 
@@ -133,6 +134,9 @@ Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warning
     if (desc.models.empty())
         throw InputError(where, 0, "the scene has no models (add a 'model path.obj' statement)");
 
+    // Limits (limits.hpp): the image alone before any model is read, the
+    // whole render after each model is merged; both before the frame allocates.
+    check_render_limits(desc.settings, 0, 0, where);
     Scene scene;
     scene.settings = desc.settings;
     for (const ModelRef& ref : desc.models) {
@@ -145,6 +149,7 @@ Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warning
             throw InputError(ref.source_file, ref.source_line, std::string("model: ") + e.what());
         }
         append_mesh(scene.mesh, part);
+        check_render_limits(scene.settings, scene.mesh.positions.size(), scene.mesh.triangles.size(), where);
     }
     if (scene.mesh.triangles.empty())
         throw InputError(where, 0, "the scene's models have no triangles");

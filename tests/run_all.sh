@@ -3,10 +3,32 @@
 # ../shared/models/ by that relative path), and ends with one line
 # "N passed, N failed" summed over all of them. An argument TEST:CLI runs
 # TEST with SHADELAB_BIN=CLI (the CLI binary the end-to-end tests drive).
+# An argument fuzz:BIN:CORPUS:SEEDS runs the libFuzzer target BIN for
+# $FUZZ_SECONDS (default 30; 0 only replays them) over CORPUS (kept, grows)
+# and SEEDS; the run counts as one test, failed on any crash, leak or
+# sanitizer report (the corpus grows across runs; `make clean` resets it).
 set -u
 cd "$(dirname "$0")/.." || exit 2
 passed=0; failed=0; status=0
 for arg in "$@"; do
+    if [ "${arg%%:*}" = fuzz ]; then
+        IFS=: read -r _ bin corpus seeds <<< "$arg"
+        secs=${FUZZ_SECONDS:-30}
+        limit=-max_total_time=$secs
+        [ "$secs" = 0 ] && limit=-runs=0  # 0: only replay the corpus and seeds
+        echo "== $bin (libFuzzer, $secs s)"
+        mkdir -p "$corpus" build/fuzz/crashes
+        log=build/fuzz/$(basename "$bin").log
+        if "$bin" "$limit" -timeout=20 -rss_limit_mb=2048 -max_len=16384 \
+               -print_final_stats=0 -artifact_prefix="build/fuzz/crashes/$(basename "$bin")-" \
+               "$corpus" "$seeds" >"$log" 2>&1; then
+            passed=$((passed + 1)); grep -E '^Done|^#[0-9]+.*DONE' "$log" | tail -1
+        else
+            failed=$((failed + 1)); status=1
+            tail -40 "$log"; echo "$bin: FAILED (full log: $log; input kept in build/fuzz/crashes/)"
+        fi
+        continue
+    fi
     bin=${arg%%:*}
     cli=bin/shadelab
     [ "$arg" != "$bin" ] && cli=${arg#*:}

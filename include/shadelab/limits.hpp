@@ -1,0 +1,39 @@
+// limits.hpp — what one render may ask for, checked before anything is allocated.
+// The README's "Limits" section documents these numbers; each limit is one
+// constant here (the image side is max_image_side in scene.hpp).
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "shadelab/scene.hpp"
+
+namespace shadelab {
+
+// Triangles in one scene (all models together). The frame's id encoding
+// allows more (frame.hpp); in practice the memory budget binds first.
+inline constexpr uint64_t max_scene_triangles = 100'000'000;
+
+// Bytes a render may need for its frame buffers plus its per-vertex and
+// per-triangle buffers (see estimate_render_bytes): 8 GiB.
+inline constexpr uint64_t render_memory_budget = uint64_t{8} << 30;
+
+// Deepest chain of secondary rays (reflection/refraction) a render may ask
+// for; a `--max-depth N` must lie in 0..max_trace_depth.
+inline constexpr int max_trace_depth = 16;
+
+// An upper estimate of the bytes a render of a `width` x `height` image of a
+// mesh with `vertices` and `triangles` needs on `threads` threads: the mesh,
+// the frame's per-pixel buffers (visibility buffer and image), its
+// per-vertex and per-triangle buffers in the costliest shading mode, and
+// per-thread row scratch. Saturates instead of overflowing.
+uint64_t estimate_render_bytes(uint64_t width, uint64_t height, uint64_t vertices, uint64_t triangles,
+                               uint64_t threads);
+
+// Throws InputError naming `where` when the settings' image is larger than
+// max_image_side, when `triangles` exceeds max_scene_triangles, or when the
+// estimate exceeds render_memory_budget; the message is one line with the
+// numbers. threads = 0 counts every core, as RenderSettings does.
+void check_render_limits(const RenderSettings& settings, uint64_t vertices, uint64_t triangles,
+                         const std::string& where);
+
+}  // namespace shadelab

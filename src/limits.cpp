@@ -1,0 +1,85 @@
+// limits.cpp — the render-size estimate and the check against the limits.
+#include "shadelab/limits.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <limits>
+#include <thread>
+
+#include "frame.hpp"
+#include "shadelab/error.hpp"
+
+namespace shadelab {
+
+static_assert(max_scene_triangles <= max_triangles, "the frame's id encoding must hold every allowed triangle");
+static_assert(max_trace_depth >= 4, "the default reflection depth (4) must be allowed");
+
+namespace {
+
+constexpr uint64_t saturated = std::numeric_limits<uint64_t>::max();
+
+// a * b and a + b, saturating at 2^64 - 1 (a 100k x 100k x huge estimate stays "too big").
+uint64_t mul(uint64_t a, uint64_t b) { return a != 0 && b > saturated / a ? saturated : a * b; }
+uint64_t add(uint64_t a, uint64_t b) { return b > saturated - a ? saturated : a + b; }
+
+template <class V>
+constexpr uint64_t elem() { return sizeof(typename V::value_type); }
+
+// The buffers of RenderContext (frame.hpp) and Mesh, by element size, so the
+// estimate follows the types when they change.
+constexpr uint64_t bytes_per_pixel =
+    3 /* Image::rgb */ + elem<decltype(RenderContext::vis_q)>() + elem<decltype(RenderContext::vis_u)>() +
+    elem<decltype(RenderContext::vis_v)>() + elem<decltype(RenderContext::vis_id)>();
+constexpr uint64_t bytes_per_vertex =
+    elem<decltype(Mesh::positions)>() + elem<decltype(Mesh::normals)>() + elem<decltype(Mesh::texcoords)>() +
+    elem<decltype(RenderContext::clip)>() + elem<decltype(RenderContext::window)>() +
+    elem<decltype(RenderContext::outcodes)>() + elem<decltype(RenderContext::seen_vertex)>() +
+    2 * elem<decltype(RenderContext::vertex_front)>() /* front and back */ +
+    elem<decltype(RenderContext::to_light)>() + elem<decltype(EffectPlan::vertex_material)>();
+// Per triangle, in the costliest mode: Gouraud lit per corner, two-sided
+// (3 corners x front and back colours, 3 corner entries to light); flat
+// needs less (one colour and one encoded colour per side).
+constexpr uint64_t bytes_per_triangle =
+    elem<decltype(Mesh::triangles)>() + elem<decltype(Mesh::material_of)>() +
+    sizeof(uint32_t) /* one bin entry, at least */ + elem<decltype(RenderContext::seen)>() +
+    std::max(2 * (elem<decltype(RenderContext::face_front)>() + elem<decltype(RenderContext::face_front_rgb)>()),
+             3 * (2 * elem<decltype(RenderContext::vertex_front)>() + elem<decltype(RenderContext::to_light)>()));
+constexpr uint64_t scratch_bytes_per_row_pixel = SLOTS * sizeof(float);
+
+std::string gib(uint64_t bytes) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.1f GiB", static_cast<double>(bytes) / static_cast<double>(uint64_t{1} << 30));
+    return buf;
+}
+
+}  // namespace
+
+uint64_t estimate_render_bytes(uint64_t width, uint64_t height, uint64_t vertices, uint64_t triangles,
+                               uint64_t threads) {
+    uint64_t bytes = mul(mul(width, height), bytes_per_pixel);
+    bytes = add(bytes, mul(vertices, bytes_per_vertex));
+    bytes = add(bytes, mul(triangles, bytes_per_triangle));
+    // Row scratch: each thread holds one row (at least 1024 entries, render.cpp).
+    return add(bytes, mul(mul(std::max(threads, uint64_t{1}), std::max<uint64_t>(width, 1024)),
+                          scratch_bytes_per_row_pixel));
+}
+
+void check_render_limits(const RenderSettings& s, uint64_t vertices, uint64_t triangles, const std::string& where) {
+    const std::string size = std::to_string(s.width) + "x" + std::to_string(s.height);
+    if (s.width < 1 || s.height < 1 || s.width > max_image_side || s.height > max_image_side)
+        throw InputError(where, 0, "image size " + size + " is outside 1.." + std::to_string(max_image_side) +
+                                       " pixels a side (max_image_side)");
+    if (triangles > max_scene_triangles)
+        throw InputError(where, 0, "the scene has " + std::to_string(triangles) + " triangles; the limit is " +
+                                       std::to_string(max_scene_triangles) + " (max_scene_triangles)");
+    const uint64_t threads = s.threads > 0 ? static_cast<uint64_t>(s.threads) : std::thread::hardware_concurrency();
+    const uint64_t need = estimate_render_bytes(static_cast<uint64_t>(s.width), static_cast<uint64_t>(s.height),
+                                                vertices, triangles, threads);
+    if (need > render_memory_budget)
+        throw InputError(where, 0, "the render needs about " + gib(need) + " (" + size + " pixels, " +
+                                       std::to_string(vertices) + " vertices, " + std::to_string(triangles) +
+                                       " triangles); the budget is " + gib(render_memory_budget) +
+                                       " (render_memory_budget)");
+}
+
+}  // namespace shadelab
