@@ -397,5 +397,32 @@ TEST(HostileFuzzCrashers, AnisoOutsideTheUnitIntervalWarnsAndUsesZero) {
     EXPECT_TRUE(w.empty());
 }
 
+// fuzz_obj, third finding: a vertex at z = 1e81 above a unit triangle in
+// z = 0, fitted. The fit shrinks the triangle to 2e-81 across (its offsets
+// around the centre stay exact), its cross product to 4e-162, and
+// |n|^2 = 1e-323 is a subnormal with a few bits: its normal came out 4% off
+// unit length. Lengths are now taken after an exact power-of-two scaling.
+TEST(HostileFuzzCrashers, TinyFaceBesideAHugeOneKeepsUnitNormalsWhenFitted) {
+    const std::string dir = temp_dir();
+    // |cross|^2 lands deep in the subnormals (1e-321 .. 1e-323) for these.
+    for (const std::string far : {"5e80", "7e80", "1e81", "1.3e81"}) {
+        const std::string path =
+            write_file(dir, "far.obj", kTriangle + "v 0 0 " + far + "\nf 1 2 3\nf 1 2 4\n");
+        std::vector<std::string> w;
+        ModelPlacement fit;
+        fit.fit = true;
+        const Mesh m = load_obj(path, fit, &w);
+        // The sliver 1 2 4 is dropped as degenerate (relative to its 3e82 edge),
+        // but its far corner still sets the fit; the small face keeps +z normals.
+        ASSERT_EQ(m.triangles.size(), 1u) << far;
+        EXPECT_EQ(w.size(), 1u) << testing::PrintToString(w);
+        for (const glm::vec3& n : m.normals) {
+            ASSERT_TRUE(std::isfinite(n.x) && std::isfinite(n.y) && std::isfinite(n.z)) << far;
+            EXPECT_NEAR(glm::length(n), 1.0f, 1e-6f) << far;
+            EXPECT_NEAR(n.z, 1.0f, 1e-6f) << far;
+        }
+    }
+}
+
 }  // namespace
 }  // namespace shadelab

@@ -6,6 +6,7 @@
 // A load must either give a mesh that keeps every invariant the renderer
 // relies on (mesh.hpp), with one-line warnings, or throw InputError with a
 // one-line message. Anything else aborts, so libFuzzer keeps the input.
+#include <sanitizer/common_interface_defs.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -25,17 +26,21 @@ namespace {
 
 using namespace shadelab;
 
-[[noreturn]] void broken(const char* what) {
-    std::fprintf(stderr, "fuzz_obj: invariant broken: %s\n", what);
-    std::abort();
-}
-
 std::string& dir() {
     static std::string d;
     return d;
 }
 
-void remove_dir() { std::filesystem::remove_all(dir()); }
+void remove_dir() {
+    std::error_code ec;
+    if (!dir().empty()) std::filesystem::remove_all(dir(), ec);
+}
+
+[[noreturn]] void broken(const char* what) {
+    std::fprintf(stderr, "fuzz_obj: invariant broken: %s\n", what);
+    remove_dir();  // abort() skips atexit
+    std::abort();
+}
 
 void write(const std::string& path, std::string_view bytes) {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -88,13 +93,19 @@ void check(const Mesh& m) {
 
 }  // namespace
 
+// The temporary folder: in /dev/shm where there is one (memory: writing two
+// files per input is the target's main cost on a disk), else $TMPDIR or /tmp.
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
     const char* tmp = std::getenv("TMPDIR");
-    std::string templ = std::string(tmp && *tmp ? tmp : "/tmp") + "/shadelab-fuzz-obj-XXXXXX";
-    if (!mkdtemp(templ.data())) broken("cannot make a temporary folder");
-    dir() = templ;
-    std::atexit(remove_dir);
-    return 0;
+    for (const std::string& base : {std::string("/dev/shm"), std::string(tmp && *tmp ? tmp : "/tmp")}) {
+        std::string templ = base + "/shadelab-fuzz-obj-XXXXXX";
+        if (!mkdtemp(templ.data())) continue;
+        dir() = templ;
+        std::atexit(remove_dir);
+        __sanitizer_set_death_callback(remove_dir);  // a sanitizer report ends the run too
+        return 0;
+    }
+    broken("cannot make a temporary folder");
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
