@@ -12,7 +12,7 @@
 namespace shadelab {
 
 static_assert(max_scene_triangles <= max_triangles, "the frame's id encoding must hold every allowed triangle");
-static_assert(max_trace_depth >= 4, "the default reflection depth (4) must be allowed");
+static_assert(max_depth_limit >= RenderSettings{}.max_depth, "the default reflection depth must be allowed");
 
 namespace {
 

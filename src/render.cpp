@@ -21,6 +21,7 @@
 #include <stdexcept>
 
 #include "frame.hpp"
+#include "shadelab/limits.hpp"
 
 namespace shadelab {
 
@@ -166,6 +167,8 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
     st = RenderStats{};
     st.triangles = scene.mesh.triangles.size();
     if (scene.mesh.triangles.size() > max_triangles) throw std::length_error("too many triangles");
+    // load_scene checks this too; a library caller may have built the scene itself.
+    check_render_limits(s, scene.mesh.positions.size(), scene.mesh.triangles.size(), "render");
 
     const int threads = std::max(1, plan.threads);
     FrameJob job{scene, plan, ctx, W, H, threads, nullptr, {}, image, linear, {}, nullptr, {}, nullptr};

@@ -34,7 +34,7 @@ for arg in "$@"; do
     [ "$arg" != "$bin" ] && cli=${arg#*:}
     echo "== $bin (CLI: $cli)"
     log=$(mktemp)
-    SHADELAB_BIN=$cli ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    SHADELAB_BIN=$cli SHADELAB_CHECK_INVARIANTS=1 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
         "$bin" --gtest_brief=1 2>&1 | tee "$log"
     rc=${PIPESTATUS[0]}
     p=$(sed -n 's/^\[  PASSED  \] \([0-9]*\) test.*/\1/p' "$log" | tail -1)

@@ -174,10 +174,13 @@ TEST(HostileLimits, SceneFileRefusesAHundredThousandPixelSide) {
     EXPECT_TRUE(contains(e.message, "max_image_side")) << e.message;
 }
 
-TEST(HostileLimits, TraceDepthLimitAllowsTheDefaultDepthAndIsBounded) {
-    // A later --max-depth checks against this; the optics issue's default is 4.
-    EXPECT_GE(max_trace_depth, 4);
-    EXPECT_LE(max_trace_depth, 64);  // a ray tree of depth d may cost 2^d rays per pixel
+TEST(HostileLimits, TraceDepthIsBoundedByTheSceneParser) {
+    // 2^d rays per pixel in the worst case: the bound is checked where the
+    // depth is read, so no render ever sees a deeper one.
+    EXPECT_EQ(parse_scene_text("max-depth 16\n", "d.scn").settings.max_depth, max_depth_limit);
+    const InputError e = error_of([] { parse_scene_text("max-depth 17\n", "d.scn"); });
+    EXPECT_EQ(e.line, 1);
+    EXPECT_TRUE(contains(e.message, "0..16")) << e.message;
 }
 
 // ---------------------------------------------------------------- OBJ read silently wrong or empty

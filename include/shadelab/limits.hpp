@@ -1,6 +1,8 @@
 // limits.hpp — what one render may ask for, checked before anything is allocated.
 // The README's "Limits" section documents these numbers; each limit is one
-// constant here (the image side is max_image_side in scene.hpp).
+// constant here (the image side is max_image_side, the ray depth
+// max_depth_limit and the light samples max_light_samples, in scene.hpp,
+// next to the settings they bound).
 #pragma once
 #include <cstdint>
 #include <string>
@@ -17,9 +19,8 @@ inline constexpr uint64_t max_scene_triangles = 100'000'000;
 // per-triangle buffers (see estimate_render_bytes): 8 GiB.
 inline constexpr uint64_t render_memory_budget = uint64_t{8} << 30;
 
-// Deepest chain of secondary rays (reflection/refraction) a render may ask
-// for; a `--max-depth N` must lie in 0..max_trace_depth.
-inline constexpr int max_trace_depth = 16;
+// The deepest chain of secondary rays (reflection/refraction) a render may
+// ask for is max_depth_limit (scene.hpp): `max-depth N` must lie in 0..16.
 
 // An upper estimate of the bytes a render of a `width` x `height` image of a
 // mesh with `vertices` and `triangles` needs on `threads` threads: the mesh,
