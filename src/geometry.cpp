@@ -307,10 +307,6 @@ Mesh make_plane() {
     return mesh;
 }
 
-}  // namespace shadelab
-
-namespace shadelab {
-
 glm::vec3 fallback_tangent(glm::vec3 n) {
     glm::vec3 t = glm::cross(glm::vec3(0.0f, 1.0f, 0.0f), n);
     if (glm::dot(t, t) < 1e-12f) t = glm::cross(glm::vec3(1.0f, 0.0f, 0.0f), n);

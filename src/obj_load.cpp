@@ -591,7 +591,8 @@ glm::dmat4 fit_matrix(const std::vector<double>& xyz, const std::vector<char>& u
 
 }  // namespace
 
-Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vector<std::string>* warnings) {
+Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vector<std::string>* warnings,
+              WorldOrigin* origin) {
     std::string text = read_bytes(path);
     int bad_line = 0;
     if (const std::string why = encoding_problem(text, &bad_line); !why.empty()) throw InputError(path, bad_line, why);
@@ -688,11 +689,26 @@ Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vec
     const glm::dmat3 normal_matrix = normals_usable ? glm::transpose(glm::inverse(linear)) : glm::dmat3(1.0);
     const bool mirror = det < 0.0;  // a mirroring transform flips the winding: swap it back
     std::vector<glm::dvec3> world(static_cast<size_t>(nv), glm::dvec3(0.0));
+    glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
     for (size_t i = 0; i < used.size(); ++i)
         if (used[i]) {
             const glm::dvec4 p = model * glm::dvec4(attrib.vertices[3 * i], attrib.vertices[3 * i + 1],
                                                     attrib.vertices[3 * i + 2], 1.0);
             world[i] = glm::dvec3(p);
+            lo = glm::min(lo, world[i]), hi = glm::max(hi, world[i]);
+        }
+    if (origin && !origin->chosen) {
+        origin->chosen = true;
+        const glm::dvec3 centre = 0.5 * (lo + hi);
+        const glm::dvec3 size = hi - lo;
+        const double extent = std::max(size.x, std::max(size.y, size.z));
+        const double distance = std::max(std::fabs(centre.x), std::max(std::fabs(centre.y), std::fabs(centre.z)));
+        if (std::isfinite(distance) && std::isfinite(extent) && distance > 1024.0 * extent) origin->at = centre;
+    }
+    const glm::dvec3 shift = origin ? origin->at : glm::dvec3(0.0);
+    for (size_t i = 0; i < used.size(); ++i)
+        if (used[i]) {
+            world[i] -= shift;  // in double, before any float rounding (see WorldOrigin)
             if (!finite(glm::vec3(world[i])))
                 throw InputError(path, i < lines.v.size() ? lines.v[i] : 0,
                                  "the placement makes this vertex non-finite in float");

@@ -151,6 +151,9 @@ std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
     o << "  image        " << s.width << "x" << s.height << ", " << plan.threads << " thread(s)\n";
     o << "  geometry     " << scene.mesh.triangles.size() << " triangles, " << scene.mesh.positions.size()
       << " vertices, " << scene.mesh.materials.size() << " material(s)\n";
+    if (scene.world_origin != glm::dvec3(0.0))
+        o << "  world origin moved to (" << scene.world_origin.x << ", " << scene.world_origin.y << ", "
+          << scene.world_origin.z << ") for float precision\n";
     o << "  shading      " << label(plan.shading);
     switch (plan.shading) {
         case Shading::flat: o << " (lighting once per triangle at its centroid)\n"; break;

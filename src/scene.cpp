@@ -73,6 +73,18 @@ constexpr RigLight rig[] = {
     {{1.0, 4.0, -4.0}, {7.0, 7.0, 7.5}},     // rim
 };
 
+// Everything positioned in world space, moved by -by (the scene's world
+// origin moved to `by`).
+void shift_world(RenderSettings& s, const glm::dvec3& by) {
+    s.camera.eye -= by;
+    s.camera.target -= by;
+    for (PointLight& l : s.point_lights) l.position = glm::vec3(glm::dvec3(l.position) - by);
+    for (AreaLight& l : s.area_lights) {
+        l.corner = glm::vec3(glm::dvec3(l.corner) - by);
+        l.center = glm::vec3(glm::dvec3(l.center) - by);
+    }
+}
+
 }  // namespace
 
 std::optional<Shading> parse_shading(std::string_view word) {
@@ -144,10 +156,11 @@ Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warning
     check_render_limits(desc.settings, 0, 0, where);
     Scene scene;
     scene.settings = desc.settings;
+    WorldOrigin origin;
     for (const ModelRef& ref : desc.models) {
         Mesh part;
         try {
-            part = load_obj(ref.path, ref.placement, warnings);
+            part = load_obj(ref.path, ref.placement, warnings, &origin);
         } catch (const InputError& e) {
             // Name the scene line too, so a user knows which `model` failed.
             if (ref.source_line <= 0) throw;
@@ -159,6 +172,9 @@ Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warning
     if (scene.mesh.triangles.empty())
         throw InputError(where, 0, "the scene's models have no triangles");
 
+    // Camera and lights move with the world origin, in double (WorldOrigin).
+    scene.world_origin = origin.at;
+    if (origin.at != glm::dvec3(0.0)) shift_world(scene.settings, origin.at);
     if (!scene.settings.camera_given) {
         // The sphere around the box centre through the farthest vertex: tighter
         // than the box's own sphere, so a fitted model (every vertex within the

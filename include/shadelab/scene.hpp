@@ -109,6 +109,9 @@ struct SceneDescription {
 struct Scene {
     RenderSettings settings;
     Mesh mesh;
+    // Where the world's origin was moved for float precision (WorldOrigin,
+    // obj_load.hpp): the mesh, camera and lights are relative to it.
+    glm::dvec3 world_origin{0.0};
 };
 
 // The default three-light rig (key, fill, rim) for a scene of unit size
