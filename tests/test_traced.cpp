@@ -458,7 +458,8 @@ TEST(TracedArea, RectLightMatchesClosedFormIrradiance) {
 TEST(TracedArea, ErrorFallsWithSamples) {
     Scene s = diffuse_floor(48);
     s.settings.area_lights.push_back(rect_light({-0.5f, -0.5f, 1}, {0, 1, 0}, {1, 0, 0}, glm::vec3(1.0f), 16));
-    // A small blocker for soft shadows (its top is out of the camera's way? no: it is seen; fine).
+    // A small blocker between light and floor: soft shadows, so the
+    // visibility of the samples varies too.
     add_box(s.mesh, {-0.2f, -0.2f, 0.3f}, {0.2f, 0.2f, 0.4f}, material(glm::vec3(0.5f)));
     s.settings.shadows = true;
     s.settings.light_samples = 1024;
@@ -474,8 +475,9 @@ TEST(TracedArea, ErrorFallsWithSamples) {
         EXPECT_LT(rmse, previous) << n << " samples";
         previous = rmse;
     }
-    // Faster than 1/√N (which would give first/8 at 64): stratification.
-    EXPECT_LT(previous, first / 8.0);
+    // Measured RMSE 0.2026, 0.0544, 0.0169, 0.0051 at 1, 4, 16, 64: about
+    // N^-0.89. 1/√N would give first/8 at 64; assert at least N^-2/3.
+    EXPECT_LT(previous, first / 16.0);
 }
 
 TEST(TracedArea, LightSurfaceIsSeenGlowingFromItsFrontOnly) {
@@ -608,10 +610,11 @@ TEST(TracedArea, PenumbraWidthMatchesGeometry) {
         const double measured = X(first_lit) - X(last_dark);
         const double pixel = 2.0 * half_width / W;
         const double tolerance = 2 * pixel + 2 * a / 32 + 0.01 * a;
+        // Measured: 0.5029 for a = 0.5, 0.2539 for a = 0.25; half lit at x = 0 to 1e-4.
         EXPECT_NEAR(measured, a, tolerance) << "dark to " << X(last_dark) << ", lit from " << X(first_lit);
         // The penumbra is centred on the slab's edge (x = 0): half lit there.
         const int mid = W / 2;
-        EXPECT_NEAR(at(occluded, s, mid, row).r / at(free, s, mid, row).r, 0.5, 0.06);
+        EXPECT_NEAR(at(occluded, s, mid, row).r / at(free, s, mid, row).r, 0.5, 0.02);
     }
 }
 
