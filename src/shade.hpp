@@ -72,7 +72,7 @@ inline constexpr float max_radiance = 1e30f;
 //   Blinn-Phong:  f = Ks (n+2)(n+4)/(8π(2^(-n/2)+n)) (N·H)^n -> its π multiple
 // (Sloan & Hoffman's exact factor for Blinn-Phong with the cosine; the
 // popular (n+8)/(8π) only approximates it). Both are checked by
-// integration over the hemisphere in tests/test_shade.cpp.
+// integration over the hemisphere in tests/test_energy.cpp.
 inline float phong_normalization(float ns) { return 0.5f * (ns + 2.0f); }
 inline float blinn_phong_normalization(float ns) {
     const double n = ns;
