@@ -134,6 +134,9 @@ struct RenderContext {
     std::vector<std::vector<uint64_t>> light_ray_count;
     std::vector<std::vector<double>> light_ray_ms;
     Image image;
+    // --aa N: the N x N samples of every pixel (rendered at N x size) before the box filter
+    Image aa_image;
+    std::vector<glm::vec3> aa_samples;
     WorkerPool pool;
     int bin_workers = 1;
     std::vector<double> raster_ms, shade_ms;       // per worker, this frame
@@ -156,6 +159,11 @@ struct FrameJob;
 // light with its shadow rays and area-light samples. Chosen once per frame.
 using TracedLighting = void (*)(const FrameJob&, float* const* a, const uint32_t* const* ids, int n, int worker);
 
+// The barycentrics (b1, b2) of the n pixels of a row span that starts at
+// visibility-buffer index `first`: perspective-correct or affine in screen
+// space (--interp), chosen once per frame, never per pixel.
+using BarycentricFn = void (*)(const FrameJob&, const uint32_t* ids, int n, size_t first, float* b1, float* b2);
+
 struct FrameJob {
     const Scene& scene;
     const EffectPlan& plan;
@@ -170,8 +178,18 @@ struct FrameJob {
     TracedLighting traced = nullptr;
     LightArrays shadowed;         // point and directional lights that cast shadows
     const Bvh* bvh = nullptr;
+    BarycentricFn barycentrics = nullptr;
 };
 
+
+// Lights and materials as the kernels read them (render.cpp): the active
+// point and directional lights `points`, `directionals` as arrays (stored
+// in `data`), capped at the kernel's bounds; a material's terms likewise.
+// Shared with the analytic references (reference.cpp), so they shade with
+// exactly the renderer's inputs.
+LightArrays make_light_arrays(const Scene& scene, const std::vector<uint32_t>& points,
+                              const std::vector<uint32_t>& directionals, std::vector<float>& data);
+PackedMaterial pack_material(const Material& mat, const EffectPlan& plan);
 
 // The stages, one file each.
 void transform_vertices(FrameJob& job);                   // transform.cpp
@@ -181,6 +199,7 @@ void clip_and_bin(FrameJob& job);                         // bin.cpp
 void rasterize_strip(FrameJob& job, int y0, int y1, bool mark_seen);
 using RowShader = void (*)(FrameJob&, RowScratch&, int y, uint64_t& covered, uint64_t& nonfinite, int worker);
 RowShader select_row_shader(const EffectPlan& plan);      // shade_rows.cpp
+BarycentricFn select_barycentrics(const EffectPlan& plan);  // shade_rows.cpp
 // The flat and Gouraud lighting passes (shade_rows.cpp), run between
 // rasterizing and shading: they light only what ctx.seen marks.
 void light_faces(FrameJob& job);

@@ -36,6 +36,8 @@ EffectPlan make_plan(const Scene& scene) {
     plan.normalized = s.normalized;
     plan.fresnel = s.fresnel;
     plan.max_depth = s.max_depth;
+    plan.interp = s.interp;
+    plan.aa = std::clamp(s.aa, 1, max_aa);
     const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
     plan.threads = s.threads > 0 ? s.threads : static_cast<int>(hw);
 
@@ -190,6 +192,12 @@ std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
       << (plan.extended ? "; extended kernel (anisotropic Ward / translucent / emissive materials)" : "") << "\n";
     o << "  faces        " << (plan.cull ? "back faces culled" : "no culling") << ", "
       << (plan.two_sided ? "two-sided lighting" : "one-sided lighting") << "\n";
+    o << "  interpolate  " << label(plan.interp)
+      << (plan.interp == Interpolation::affine ? " (screen-space barycentrics, wrong on tilted surfaces; for teaching)\n"
+                                               : " (perspective-correct barycentrics)\n");
+    if (plan.aa > 1)
+        o << "  aa           " << plan.aa << "x" << plan.aa << " samples per pixel (regular grid at sub-pixel centres,"
+          << " box filter): rendered at " << s.width * plan.aa << "x" << s.height * plan.aa << "\n";
     o << "  output       " << (plan.srgb ? "sRGB" : "linear") << " 8-bit\n";
     if (plan.traced)
         o << "  kernel       traced_lighting<" << label(plan.reflection) << ", normalized=" << plan.normalized

@@ -18,6 +18,7 @@
 #include <stdexcept>
 
 #include "frame.hpp"
+#include "shadelab/error.hpp"
 
 namespace shadelab {
 
@@ -36,6 +37,8 @@ std::vector<uint32_t> lights_with(const std::vector<uint32_t>& active, const std
         if (static_cast<bool>(shadows[i]) == shadowed) out.push_back(active[i]);
     return out;
 }
+
+}  // namespace
 
 LightArrays make_light_arrays(const Scene& scene, const std::vector<uint32_t>& points,
                               const std::vector<uint32_t>& directionals, std::vector<float>& data) {
@@ -102,6 +105,8 @@ PackedMaterial pack_material(const Material& mat, const EffectPlan& plan) {
     return m;
 }
 
+namespace {
+
 // What a material does with rays (README, "Materials"): MTL illum 3 is a
 // mirror, 5 a Fresnel mirror, 4, 6 and 7 glass; d < 1 lets 1 - d through.
 SurfaceOptics surface_optics(const Material& mat) {
@@ -136,25 +141,24 @@ void RenderContextDeleter::operator()(RenderContext* c) const { delete c; }
 RenderContextPtr make_render_context() { return RenderContextPtr(new RenderContext()); }
 
 
-const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ctx, RenderStats* stats,
-                          std::vector<glm::vec3>* linear) {
-    const auto t_frame = Clock::now();
+namespace {
+
+// One frame of W x H samples (the image size, or N times it for --aa N)
+// into `image` (and `linear`).
+void render_samples(const Scene& scene, const EffectPlan& plan, RenderContext& ctx, int W, int H, Image& image,
+                    RenderStats& st, std::vector<glm::vec3>* linear) {
     const RenderSettings& s = scene.settings;
-    const int W = s.width, H = s.height;
-    Image& image = ctx.image;
     image.width = W;
     image.height = H;
     image.rgb.resize(static_cast<size_t>(W) * H * 3);
     if (linear) linear->resize(static_cast<size_t>(W) * H);
-    RenderStats local;
-    RenderStats& st = stats ? *stats : local;
-    st = RenderStats{};
     st.triangles = scene.mesh.triangles.size();
     if (scene.mesh.triangles.size() > max_triangles) throw std::length_error("too many triangles");
 
     const int threads = std::max(1, plan.threads);
     FrameJob job{scene, plan, ctx, W, H, threads, nullptr, {}, image, linear, {}, nullptr, {}, nullptr};
     job.kernel = select_kernel({plan.reflection, plan.ambient, plan.diffuse, plan.specular});
+    job.barycentrics = select_barycentrics(plan);
     job.lights = make_light_arrays(scene, lights_with(plan.active_point_lights, plan.point_light_shadows, false),
                                    lights_with(plan.active_directional_lights, plan.directional_light_shadows, false),
                                    ctx.light_data);
@@ -288,8 +292,57 @@ const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderCont
             for (int t = 0; t < threads; ++t)
                 st.light_rays[l].rays += ctx.light_ray_count[t][l], st.light_rays[l].ms += ctx.light_ray_ms[t][l] / threads;
     }
+}
+
+// The box filter of N x N supersampling: each output pixel is the mean of
+// the N x N samples of its block (a regular grid at the sub-pixel centres
+// (x + (i + 0.5)/N, y + (j + 0.5)/N)), in linear radiance, then encoded.
+void box_filter(const std::vector<glm::vec3>& samples, int N, int W, int H, bool srgb, Image& image,
+                std::vector<glm::vec3>* linear) {
+    image.width = W;
+    image.height = H;
+    image.rgb.resize(static_cast<size_t>(W) * H * 3);
+    if (linear) linear->resize(static_cast<size_t>(W) * H);
+    const size_t sw = static_cast<size_t>(W) * N;
+    const float inv = 1.0f / static_cast<float>(N * N);
+    for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+            glm::vec3 sum(0.0f);
+            for (int j = 0; j < N; ++j) {
+                const glm::vec3* row = samples.data() + (static_cast<size_t>(y) * N + j) * sw + static_cast<size_t>(x) * N;
+                for (int i = 0; i < N; ++i) sum += row[i];
+            }
+            const glm::vec3 mean = sum * inv;
+            uint8_t* out = image.at(x, y);
+            for (int c = 0; c < 3; ++c) out[c] = encode_channel(mean[c], srgb);
+            if (linear) (*linear)[static_cast<size_t>(y) * W + x] = mean;
+        }
+}
+
+}  // namespace
+
+const Image& render_frame(const Scene& scene, const EffectPlan& plan, RenderContext& ctx, RenderStats* stats,
+                          std::vector<glm::vec3>* linear) {
+    const auto t_frame = Clock::now();
+    const RenderSettings& s = scene.settings;
+    RenderStats local;
+    RenderStats& st = stats ? *stats : local;
+    st = RenderStats{};
+    const int N = std::max(1, plan.aa);
+    if (N == 1) {
+        render_samples(scene, plan, ctx, s.width, s.height, ctx.image, st, linear);
+    } else {
+        const long long w = static_cast<long long>(s.width) * N, h = static_cast<long long>(s.height) * N;
+        if (w > max_image_side || h > max_image_side)
+            throw InputError("aa " + std::to_string(N), 0,
+                             "the supersampled image would be " + std::to_string(w) +
+                                 "x" + std::to_string(h) + ", beyond max_image_side " +
+                                 std::to_string(max_image_side) + " per side (lower the size or aa)");
+        render_samples(scene, plan, ctx, static_cast<int>(w), static_cast<int>(h), ctx.aa_image, st, &ctx.aa_samples);
+        box_filter(ctx.aa_samples, N, s.width, s.height, plan.srgb, ctx.image, linear);
+    }
     st.times.frame = ms_since(t_frame);
-    return image;
+    return ctx.image;
 }
 
 TimingSummary summarize_times(std::vector<double> ms) {

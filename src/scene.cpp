@@ -86,6 +86,10 @@ std::optional<FresnelModel> parse_fresnel(std::string_view word) {
     return parse_label<FresnelModel>(fresnel_labels, word);
 }
 
+std::optional<Interpolation> parse_interpolation(std::string_view word) {
+    return parse_label<Interpolation>(interpolation_labels, word);
+}
+
 // The rig follows the camera: its offsets are in the camera's frame (right,
 // up, back) around the target, scaled by s = |eye - target| / 3 so that a
 // scene framed like the benchmark (distance 3) gets the offsets as written.

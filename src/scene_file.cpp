@@ -15,6 +15,7 @@
 //     (point/directional: [shadows off]; rect/disk also [samples N] [two-sided])
 //   shadows on|off   max-depth N   fresnel none|schlick|exact
 //   normalized on|off   light-samples N
+//   interp perspective|affine   aa N
 //   shading flat|gouraud|phong
 //   reflection phong|blinn
 //   cull on|off     two-sided on|off     srgb on|off     threads N
@@ -236,10 +237,34 @@ std::string one_of(const std::array<std::string_view, N>& labels) {
 
 // --- statement handlers -------------------------------------------------
 
+// The supersampled image (size x aa) must fit max_image_side too; checked
+// by whichever of `size` and `aa` comes second, so the message names it.
+void check_supersampled_size(const Reader& r, const RenderSettings& s) {
+    const long long w = static_cast<long long>(s.width) * s.aa, h = static_cast<long long>(s.height) * s.aa;
+    if (w > max_image_side || h > max_image_side)
+        r.fail("with aa " + std::to_string(s.aa) + " the supersampled image would be " + std::to_string(w) + "x" +
+               std::to_string(h) + ", beyond max_image_side " + std::to_string(max_image_side) +
+               " per side (lower the size or aa)");
+}
+
 void read_size(Reader& r, SceneDescription& d, const std::string&) {
     const std::string what = "an integer in 1.." + std::to_string(max_image_side) + " (max_image_side)";
     d.settings.width = static_cast<int>(r.integer(1, max_image_side, what));
     d.settings.height = static_cast<int>(r.integer(1, max_image_side, what));
+    check_supersampled_size(r, d.settings);
+}
+
+void read_aa(Reader& r, SceneDescription& d, const std::string&) {
+    d.settings.aa = static_cast<int>(
+        r.integer(1, max_aa, "an integer in 1.." + std::to_string(max_aa) + " (N x N samples per pixel)"));
+    check_supersampled_size(r, d.settings);
+}
+
+void read_interp(Reader& r, SceneDescription& d, const std::string&) {
+    const std::string& w = r.word(one_of(interpolation_labels));
+    const auto i = parse_interpolation(w);
+    if (!i) r.fail("unknown interpolation " + quote_token(w) + " (expected " + one_of(interpolation_labels) + ")");
+    d.settings.interp = *i;
 }
 
 void read_background(Reader& r, SceneDescription& d, const std::string&) { d.settings.background = r.colour(); }
@@ -422,6 +447,7 @@ constexpr StatementKind statements[] = {
     {"two-sided", read_two_sided}, {"srgb", read_srgb},           {"threads", read_threads},
     {"shadows", read_shadows},   {"max-depth", read_max_depth},   {"fresnel", read_fresnel},
     {"normalized", read_normalized}, {"light-samples", read_light_samples},
+    {"interp", read_interp},     {"aa", read_aa},
 };
 
 std::string unknown_statement(std::string_view name) {

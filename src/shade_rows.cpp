@@ -178,6 +178,42 @@ inline void perspective_barycentrics(const uint32_t* __restrict ids, int n, cons
     }
 }
 
+void perspective_span(const FrameJob& job, const uint32_t* ids, int n, size_t first, float* b1, float* b2) {
+    const RenderContext& c = job.ctx;
+    perspective_barycentrics(ids, n, c.vis_q.data() + first, c.vis_u.data() + first, c.vis_v.data() + first, b1, b2);
+}
+
+// Affine (screen-space) barycentrics, for teaching. The planes the
+// rasterizer interpolated are q·b_i = λ_i·q_i, where λ_i are the pixel's
+// barycentrics in the projected (screen-space) triangle and q_i = 1/w_i
+// its corners' depth keys; so λ_i = (q·b_i)·w_i, with w_i the clip w of
+// the original triangle's corners (one multiply, no division by w ≈ 0).
+// A clipped triangle keeps the λ of its original triangle; extrapolation
+// beyond a corner behind the eye is clamped so it stays finite.
+void affine_span(const FrameJob& job, const uint32_t* ids, int n, size_t first, float* __restrict b1,
+                 float* __restrict b2) {
+    const RenderContext& c = job.ctx;
+    const float* __restrict vu = c.vis_u.data() + first;
+    const float* __restrict vv = c.vis_v.data() + first;
+    constexpr double bound = 1e6;
+    for (int k0 = 0; k0 < n;) {
+        const uint32_t tag = ids[k0];
+        int k1 = k0 + 1;
+        while (k1 < n && ids[k1] == tag) ++k1;
+        if (tag == no_triangle) {
+            fill_run(b1, k0, k1, 0.0f), fill_run(b2, k0, k1, 0.0f);
+        } else {
+            const glm::uvec3 tri = job.scene.mesh.triangles[tag & ~back_bit];
+            const double w1 = std::clamp(c.clip[tri.y].w, -bound, bound), w2 = std::clamp(c.clip[tri.z].w, -bound, bound);
+            for (int k = k0; k < k1; ++k) {
+                b1[k] = static_cast<float>(std::clamp(static_cast<double>(vu[k]) * w1, -bound, bound));
+                b2[k] = static_cast<float>(std::clamp(static_cast<double>(vv[k]) * w2, -bound, bound));
+            }
+        }
+        k0 = k1;
+    }
+}
+
 // Phong's inputs over one run of one triangle, in one loop (one loop is
 // what keeps runs of one or two pixels, the common case on dense meshes,
 // cheap): position and normal by barycentric interpolation, the normal
@@ -350,8 +386,7 @@ void shade_row(FrameJob& job, RowScratch& sc, int y, uint64_t& covered, uint64_t
             a[OR][k] = col.r, a[OG][k] = col.g, a[OB][k] = col.b;
         }
     } else {
-        perspective_barycentrics(ids, n, c.vis_q.data() + row + x0, c.vis_u.data() + row + x0,
-                                 c.vis_v.data() + row + x0, a[B1], a[B2]);
+        job.barycentrics(job, ids, n, row + x0, a[B1], a[B2]);
         // Runs of pixels showing the same triangle (and side), or none.
         for (int k0 = 0; k0 < n;) {
             const uint32_t tag = ids[k0];
@@ -400,6 +435,10 @@ RowShader pick_row_shader(bool two_sided, bool srgb) {
     return table[(two_sided ? 2 : 0) + (srgb ? 1 : 0)];
 }
 }  // namespace
+
+BarycentricFn select_barycentrics(const EffectPlan& p) {
+    return p.interp == Interpolation::affine ? affine_span : perspective_span;
+}
 
 RowShader select_row_shader(const EffectPlan& p) {
     switch (p.shading) {

@@ -42,6 +42,8 @@ struct EffectPlan {
     bool needs_bvh = false;   // shadows or secondary rays
     FresnelModel fresnel = FresnelModel::exact;
     int max_depth = 4;
+    Interpolation interp = Interpolation::perspective;  // chosen once per frame (select_barycentrics)
+    int aa = 1;               // N x N supersampling: rendered at N x size, N x N blocks averaged
     std::vector<std::string> skipped;                 // why each skipped effect/light was dropped
     // Gouraud: the material of each vertex, or, when some vertex is shared by
     // triangles of two materials (it then has no single colour), lighting

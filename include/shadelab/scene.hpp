@@ -23,17 +23,24 @@ enum class Reflection { phong, blinn };
 // transmission: angle-independent (the normal-incidence value), Schlick's
 // approximation, or the exact Fresnel equations.
 enum class FresnelModel { none, schlick, exact };
+// How attributes are interpolated across a triangle: perspective-correct
+// (b = (q·b)/q, the default) or affine in screen space (for teaching: the
+// cheap, wrong-on-tilted-surfaces interpolation of early software renderers).
+enum class Interpolation { perspective, affine };
 
 // Label tables: the words the scene file, the CLI, --help and --explain use.
 inline constexpr std::array<std::string_view, 3> shading_labels = {"flat", "gouraud", "phong"};
 inline constexpr std::array<std::string_view, 2> reflection_labels = {"phong", "blinn"};
 inline constexpr std::array<std::string_view, 3> fresnel_labels = {"none", "schlick", "exact"};
+inline constexpr std::array<std::string_view, 2> interpolation_labels = {"perspective", "affine"};
 inline std::string_view label(Shading s) { return shading_labels[static_cast<int>(s)]; }
 inline std::string_view label(Reflection r) { return reflection_labels[static_cast<int>(r)]; }
 inline std::string_view label(FresnelModel f) { return fresnel_labels[static_cast<int>(f)]; }
+inline std::string_view label(Interpolation i) { return interpolation_labels[static_cast<int>(i)]; }
 std::optional<Shading> parse_shading(std::string_view word);
 std::optional<Reflection> parse_reflection(std::string_view word);
 std::optional<FresnelModel> parse_fresnel(std::string_view word);
+std::optional<Interpolation> parse_interpolation(std::string_view word);
 
 // OpenGL conventions: right-handed world, the camera looks down -Z of its
 // own frame, vertical field of view in degrees, projection as glm::perspective.
@@ -65,6 +72,9 @@ struct DirectionalLight {
 inline constexpr int max_image_side = 16384;
 inline constexpr int max_light_samples = 4096;  // per area light and shaded point
 inline constexpr int max_depth_limit = 16;       // mirror/glass bounces
+// Supersampling: N x N samples per pixel, N in 1..max_aa; the supersampled
+// image (width*N x height*N) must also fit max_image_side per side.
+inline constexpr int max_aa = 16;
 
 struct RenderSettings {
     int width = 800, height = 600;
@@ -86,6 +96,8 @@ struct RenderSettings {
     FresnelModel fresnel = FresnelModel::exact;
     bool normalized = false;  // energy-normalised specular lobes (see README)
     int light_samples = 0;    // > 0: overrides every area light's sample count
+    Interpolation interp = Interpolation::perspective;
+    int aa = 1;               // N x N supersampling, box filter (1 = one sample at the pixel centre)
     int threads = 0;         // 0 = every core
 };
 

@@ -76,6 +76,8 @@ const std::vector<Flag>& cli_flags() {
         {"--fresnel", "MODEL", FlagKind::scene, "fresnel", {}, {1}, ',', "none | schlick | exact (default): mirror/glass reflectance"},
         {"--normalized", nullptr, FlagKind::scene, "normalized on", {}, {}, ',', "energy-normalised specular lobes"},
         {"--light-samples", "N", FlagKind::scene, "light-samples", {}, {1}, ',', "samples per area light and point (0 = each light's own)"},
+        {"--interp", "MODE", FlagKind::scene, "interp", {}, {1}, ',', "perspective (default) | affine: attribute interpolation (affine is for teaching)"},
+        {"--aa", "N", FlagKind::scene, "aa", {}, {1}, ',', "N x N supersampling per pixel, box filter, N = 1..16 (default 1)"},
         {"--threads", "N", FlagKind::scene, "threads", {}, {1}, ',', "worker threads (0 = every core; the image is the same)"},
         {"--explain", nullptr, FlagKind::explain, nullptr, {}, {}, ',', "print the effect plan and the time of each stage"},
         {"--frames", "N", FlagKind::frames, nullptr, {}, {1}, ',',
