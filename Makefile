@@ -26,7 +26,7 @@ TEST_OBJ := $(TEST_SRC:tests/%.cpp=build/rel/tests/%.o)
 ASAN_OBJ := $(LIB_SRC:src/%.cpp=build/asan/lib/%.o) $(TEST_SRC:tests/%.cpp=build/asan/tests/%.o)
 ASAN_CLI_OBJ := $(LIB_SRC:src/%.cpp=build/asan/lib/%.o) $(CLI_SRC:src/cli/%.cpp=build/asan/cli/%.o)
 
-.PHONY: all deps demo test test-fast bench clean
+.PHONY: all deps demo test test-fast bench report clean
 .DELETE_ON_ERROR:
 MAKEFLAGS += -j$(shell nproc)
 
@@ -96,6 +96,9 @@ demo: all
 
 bench: all
 	bin/shadelab bench
+
+report: all
+	bin/shadelab report
 
 clean:
 	rm -rf build lib bin

@@ -173,7 +173,9 @@ std::string help_text() {
          "usage:\n"
          "  shadelab render INPUT [options]    render an OBJ or a .scn scene to PNG\n"
          "  shadelab compare INPUT [options]   a labelled sheet: flat/Gouraud/Phong shading x Phong/Blinn-Phong\n"
-         "  shadelab bench [--quick]           the benchmark table (make bench)\n\n"
+         "  shadelab bench [--quick]           the benchmark table (make bench)\n"
+         "  shadelab report [--quick] [-o DIR] the accuracy/cost report: DIR/accuracy.md and accuracy.png\n"
+         "                                     (default DIR out/report; make report)\n\n"
          "INPUT is a Wavefront .obj (fitted to the unit sphere, automatic camera, three-light rig)\n"
          "or a .scn scene file (see README). Scene flags override the scene file.\n\noptions:\n";
     for (const Flag& f : cli_flags()) {
@@ -189,7 +191,7 @@ std::string help_text() {
 
 Options parse_args(int argc, char** argv) {
     Options opt;
-    if (argc < 2) throw UsageError("missing command (render, compare or bench); see --help");
+    if (argc < 2) throw UsageError("missing command (render, compare, bench or report); see --help");
     int i = 1;
     const std::string first = argv[1];
     if (first == "--help" || first == "-h" || first == "help") {
@@ -197,8 +199,8 @@ Options parse_args(int argc, char** argv) {
         return opt;
     }
     opt.command = first;
-    if (opt.command != "render" && opt.command != "compare" && opt.command != "bench")
-        throw UsageError("unknown command '" + opt.command + "' (render, compare or bench); see --help");
+    if (opt.command != "render" && opt.command != "compare" && opt.command != "bench" && opt.command != "report")
+        throw UsageError("unknown command '" + opt.command + "' (render, compare, bench or report); see --help");
     ++i;
     for (; i < argc; ++i) {
         const std::string arg = argv[i];
@@ -206,6 +208,19 @@ Options parse_args(int argc, char** argv) {
             if (arg == "--quick") opt.bench_quick = true;
             else if (arg == "--help" || arg == "-h") opt.help = true;
             else throw UsageError("bench: unknown argument '" + arg + "'");
+            continue;
+        }
+        if (opt.command == "report") {
+            if (arg == "--quick") {
+                opt.bench_quick = true;
+            } else if (arg == "-o") {
+                if (i + 1 >= argc || !*argv[i + 1]) throw UsageError("report: -o needs a folder");
+                opt.output = argv[++i];
+            } else if (arg == "--help" || arg == "-h") {
+                opt.help = true;
+            } else {
+                throw UsageError("report: unknown argument '" + arg + "'");
+            }
             continue;
         }
         if (arg.empty() || arg[0] != '-' || arg == "-") {
@@ -252,7 +267,7 @@ Options parse_args(int argc, char** argv) {
         }
     }
     if (opt.help) return opt;
-    if (opt.command != "bench" && opt.input.empty()) throw UsageError(opt.command + ": missing INPUT (.obj or .scn)");
+    if (opt.command != "bench" && opt.command != "report" && opt.input.empty()) throw UsageError(opt.command + ": missing INPUT (.obj or .scn)");
     // A flag the command would ignore is a mistake worth reporting.
     if (opt.diff && opt.command != "compare") throw UsageError("--diff goes with compare");
     if (!opt.timing && opt.command != "compare") throw UsageError("--no-timing goes with compare");
@@ -315,6 +330,7 @@ int run(const Options& opt) {
         return 0;
     }
     if (opt.command == "bench") return run_bench(opt);
+    if (opt.command == "report") return run_report(opt);
 
     const auto t_load = Clock::now();
     const SceneDescription desc = describe(opt);

@@ -1,0 +1,58 @@
+// reference.hpp — reference images for the accuracy report (report.hpp).
+//
+// Each reference sends one camera ray through every pixel centre (the
+// rasterizer's sample point), finds the exact surface point and normal the
+// ray sees, and shades it with the renderer's own kernel (src/shade.hpp,
+// the plain kernel of the scene's effect plan, with the same lights and
+// packed materials): only the visibility differs from the renderer, never
+// the reflection model. Unshadowed; primary rays only (no mirrors or glass).
+// Images are linear radiance, row 0 at the top, width x height.
+#pragma once
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "shadelab/scene.hpp"
+
+namespace shadelab {
+
+using LinearImage = std::vector<glm::vec3>;
+
+// The camera ray through the centre of pixel (x, row) (row 0 at the top),
+// inverting glm::perspective and glm::lookAt in double. `dir` is unit length.
+struct CameraRay {
+    glm::dvec3 origin, dir;
+};
+CameraRay primary_ray(const RenderSettings& settings, int x, int row);
+
+// The exact sphere (centre, radius) in `material` (an index into
+// scene.mesh.materials), shaded per pixel at the ray–sphere intersection
+// with the true normal (p - centre)/radius; nothing else in the scene is seen.
+LinearImage sphere_reference(const Scene& scene, glm::dvec3 centre, double radius, uint32_t material);
+
+// The exact rectangle corner + s·edge1 + t·edge2 (s, t in [0,1]; normal
+// normalize(edge1 × edge2)) in `material`, shaded per pixel at the
+// ray–plane intersection.
+LinearImage rectangle_reference(const Scene& scene, glm::dvec3 corner, glm::dvec3 edge1, glm::dvec3 edge2,
+                                uint32_t material);
+
+// The same rectangle under the scene's area lights, from the closed-form
+// irradiance (area_light.hpp irradiance_closed_form): at each point the
+// kernel sees one light along the normal carrying E, so it returns
+// Ka·La + Kd·E. Exact for a Lambertian receiver (Ks = 0), which is what the
+// light-sample knob renders; point and directional lights are ignored.
+LinearImage irradiance_reference(const Scene& scene, glm::dvec3 corner, glm::dvec3 edge1, glm::dvec3 edge2,
+                                 uint32_t material);
+
+// The double-precision reference of the float pipeline: every pixel's ray
+// is intersected with every triangle of scene.mesh in double (Möller–
+// Trumbore; nearest hit, both sides), the hit point and the Phong-
+// interpolated normal are computed in double and recentred on the eye
+// (as are the lights) before they become the kernel's float inputs, so
+// the float kernel sees small, well-conditioned numbers. Covers visibility,
+// interpolation and position differences; not the kernel's own float
+// arithmetic (relative error ~1e-6 on such inputs). Brute force: meant for
+// meshes of a few thousand triangles.
+LinearImage mesh_reference_double(const Scene& scene);
+
+}  // namespace shadelab

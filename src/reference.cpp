@@ -1,0 +1,227 @@
+// reference.cpp — reference images: exact visibility, the renderer's kernel.
+//
+// Every reference here is "a camera ray per pixel centre, an exact hit,
+// then shade.hpp": the hit points are packed into the same ShadePoints
+// structure of arrays the renderer fills, with the same packed materials
+// and light arrays (render.cpp), and lit by the kernel the effect plan
+// selects. So a difference between a reference and a render is a
+// difference of visibility and interpolation, never of the reflection model.
+#include "shadelab/reference.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "frame.hpp"
+#include "shadelab/area_light.hpp"
+#include "shadelab/geometry.hpp"
+#include "shadelab/render.hpp"
+#include "shadelab/transform.hpp"
+
+namespace shadelab {
+
+namespace {
+
+struct Hit {
+    bool hit = false;
+    glm::dvec3 p{0.0}, n{0.0};
+    uint32_t material = 0;
+};
+
+// The scene's settings seen from `origin`: camera and lights moved by
+// -origin in double, so that positions near a far-away scene become small
+// numbers before they are rounded to float.
+RenderSettings recentred(const RenderSettings& s, glm::dvec3 origin) {
+    RenderSettings r = s;
+    r.camera.eye -= origin;
+    r.camera.target -= origin;
+    for (PointLight& l : r.point_lights) l.position = glm::vec3(glm::dvec3(l.position) - origin);
+    return r;
+}
+
+// The kernel the renderer's plain path would use for this scene.
+ShadeKernel plain_kernel(const EffectPlan& plan) {
+    return select_kernel({plan.reflection, plan.ambient, plan.diffuse, plan.specular});
+}
+
+// Shades hit_at(x, row) for every pixel, a row at a time, through the
+// kernel; pixels without a hit get the background. Positions are passed
+// to the kernel relative to `origin`.
+template <class HitFn>
+LinearImage shade_pixels(const Scene& scene, glm::dvec3 origin, HitFn&& hit_at) {
+    const RenderSettings& s = scene.settings;
+    const int W = s.width, H = s.height;
+    const EffectPlan plan = make_plan(scene);
+    const ShadeKernel kernel = plain_kernel(plan);
+    Scene moved;
+    moved.settings = recentred(s, origin);
+    std::vector<float> light_data;
+    const LightArrays lights =
+        make_light_arrays(moved, plan.active_point_lights, plan.active_directional_lights, light_data);
+    std::vector<PackedMaterial> materials;
+    for (const Material& m : scene.mesh.materials) materials.push_back(pack_material(m, plan));
+    if (materials.empty()) materials.push_back(pack_material(default_material(), plan));
+
+    constexpr int slots = 19;  // the 16 ShadePoints arrays and the 3 outputs
+    std::vector<float> soa(static_cast<size_t>(slots) * W);
+    float* a[slots];
+    for (int k = 0; k < slots; ++k) a[k] = soa.data() + static_cast<size_t>(k) * W;
+    const ShadePoints points{a[0], a[1], a[2],  a[3],  a[4],  a[5],  a[6],  a[7],
+                             a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15]};
+    std::vector<uint8_t> covered(W);
+    LinearImage out(static_cast<size_t>(W) * H);
+    for (int row = 0; row < H; ++row) {
+        for (int x = 0; x < W; ++x) {
+            const Hit h = hit_at(x, row);
+            covered[x] = h.hit;
+            const glm::vec3 p = h.hit ? glm::vec3(h.p - origin) : glm::vec3(0.0f);
+            const glm::vec3 n = h.hit ? glm::vec3(h.n) : glm::vec3(0.0f);
+            const PackedMaterial& m = materials[std::min<size_t>(h.material, materials.size() - 1)];
+            a[0][x] = p.x, a[1][x] = p.y, a[2][x] = p.z, a[3][x] = n.x, a[4][x] = n.y, a[5][x] = n.z;
+            a[6][x] = m.ka.r, a[7][x] = m.ka.g, a[8][x] = m.ka.b;
+            a[9][x] = m.kd.r, a[10][x] = m.kd.g, a[11][x] = m.kd.b;
+            a[12][x] = m.ks.r, a[13][x] = m.ks.g, a[14][x] = m.ks.b, a[15][x] = m.ns;
+        }
+        kernel(points, W, lights, a[16], a[17], a[18]);
+        for (int x = 0; x < W; ++x)
+            out[static_cast<size_t>(row) * W + x] = covered[x] ? glm::vec3(a[16][x], a[17][x], a[18][x]) : s.background;
+    }
+    return out;
+}
+
+// Ray–plane intersection with the rectangle corner + s·e1 + t·e2.
+Hit hit_rectangle(const CameraRay& ray, glm::dvec3 corner, glm::dvec3 e1, glm::dvec3 e2, uint32_t material) {
+    const glm::dvec3 n = glm::normalize(glm::cross(e1, e2));
+    const double denom = glm::dot(ray.dir, n);
+    if (!(std::abs(denom) > 1e-300)) return {};
+    const double t = glm::dot(corner - ray.origin, n) / denom;
+    if (!(t > 0.0)) return {};
+    const glm::dvec3 p = ray.origin + t * ray.dir, d = p - corner;
+    const double s = glm::dot(d, e1) / glm::dot(e1, e1), u = glm::dot(d, e2) / glm::dot(e2, e2);
+    if (s < 0.0 || s > 1.0 || u < 0.0 || u > 1.0) return {};
+    return {true, p, n, material};
+}
+
+}  // namespace
+
+CameraRay primary_ray(const RenderSettings& s, int x, int row) {
+    const Camera& c = s.camera;
+    // Window coordinates of the pixel centre (y up), then NDC, then the
+    // view-space direction glm::perspective maps there (at z = -1).
+    const double wx = x + 0.5, wy = (s.height - 1 - row) + 0.5;
+    const double ndc_x = 2.0 * wx / s.width - 1.0, ndc_y = 2.0 * wy / s.height - 1.0;
+    const double tan_half = std::tan(glm::radians(c.fov_deg) * 0.5);
+    const double aspect = static_cast<double>(s.width) / s.height;
+    const glm::dvec3 dir_view(ndc_x * tan_half * aspect, ndc_y * tan_half, -1.0);
+    const glm::dmat3 to_world = glm::dmat3(glm::inverse(view_matrix(c)));
+    return {c.eye, glm::normalize(to_world * dir_view)};
+}
+
+LinearImage sphere_reference(const Scene& scene, glm::dvec3 centre, double radius, uint32_t material) {
+    const RenderSettings& s = scene.settings;
+    return shade_pixels(scene, glm::dvec3(0.0), [&](int x, int row) -> Hit {
+        // Ray–sphere: |o + t d - c|² = r², d unit: t = -b ± sqrt(b² - (|o-c|² - r²)).
+        const CameraRay ray = primary_ray(s, x, row);
+        const glm::dvec3 oc = ray.origin - centre;
+        const double b = glm::dot(oc, ray.dir), cc = glm::dot(oc, oc) - radius * radius;
+        const double disc = b * b - cc;
+        if (!(disc >= 0.0)) return {};
+        const double root = std::sqrt(disc);
+        const double t = -b - root > 0.0 ? -b - root : -b + root;
+        if (!(t > 0.0)) return {};
+        const glm::dvec3 p = ray.origin + t * ray.dir;
+        return {true, p, (p - centre) / radius, material};
+    });
+}
+
+LinearImage rectangle_reference(const Scene& scene, glm::dvec3 corner, glm::dvec3 edge1, glm::dvec3 edge2,
+                                uint32_t material) {
+    const RenderSettings& s = scene.settings;
+    return shade_pixels(scene, glm::dvec3(0.0), [&](int x, int row) {
+        return hit_rectangle(primary_ray(s, x, row), corner, edge1, edge2, material);
+    });
+}
+
+LinearImage irradiance_reference(const Scene& scene, glm::dvec3 corner, glm::dvec3 edge1, glm::dvec3 edge2,
+                                 uint32_t material) {
+    const RenderSettings& s = scene.settings;
+    const int W = s.width, H = s.height;
+    const EffectPlan plan = make_plan(scene);
+    // The kernel with the diffuse term on (the area lights make it so).
+    const ShadeKernel kernel = select_kernel({plan.reflection, plan.ambient, true, plan.specular});
+    const Material& mat = scene.mesh.materials.empty() ? default_material()
+                                                       : scene.mesh.materials[std::min<size_t>(material, scene.mesh.materials.size() - 1)];
+    const PackedMaterial m = pack_material(mat, plan);
+    LinearImage out(static_cast<size_t>(W) * H, s.background);
+    for (int row = 0; row < H; ++row)
+        for (int x = 0; x < W; ++x) {
+            const Hit h = hit_rectangle(primary_ray(s, x, row), corner, edge1, edge2, material);
+            if (!h.hit) continue;
+            const glm::vec3 p(h.p), n(h.n);
+            glm::vec3 e(0.0f);
+            for (uint32_t i : plan.active_area_lights) e += irradiance_closed_form(s.area_lights[i], p, n);
+            // One light straight along the normal carrying E: the kernel's
+            // Lambert term then gives Kd·E, its ambient term Ka·La.
+            const float zero = 0.0f;
+            LightArrays l{};
+            l.point_count = 0, l.directional_count = 1;
+            l.pos_x = l.pos_y = l.pos_z = l.int_r = l.int_g = l.int_b = &zero;
+            l.dir_x = &n.x, l.dir_y = &n.y, l.dir_z = &n.z;
+            l.rad_r = &e.r, l.rad_g = &e.g, l.rad_b = &e.b;
+            const glm::vec3 la = glm::min(s.ambient, glm::vec3(max_reflectance));
+            l.ambient_r = la.r, l.ambient_g = la.g, l.ambient_b = la.b;
+            l.eye_x = static_cast<float>(s.camera.eye.x), l.eye_y = static_cast<float>(s.camera.eye.y),
+            l.eye_z = static_cast<float>(s.camera.eye.z);
+            const ShadePoints pt{&p.x,    &p.y,    &p.z,    &n.x,    &n.y,    &n.z,    &m.ka.r, &m.ka.g,
+                                 &m.ka.b, &m.kd.r, &m.kd.g, &m.kd.b, &m.ks.r, &m.ks.g, &m.ks.b, &m.ns};
+            glm::vec3 c;
+            kernel(pt, 1, l, &c.r, &c.g, &c.b);
+            out[static_cast<size_t>(row) * W + x] = c;
+        }
+    return out;
+}
+
+LinearImage mesh_reference_double(const Scene& scene) {
+    const RenderSettings& s = scene.settings;
+    const Mesh& mesh = scene.mesh;
+    std::vector<glm::dvec3> pos(mesh.positions.begin(), mesh.positions.end());
+    // A bounding sphere: rays that miss it skip the triangles.
+    const Bounds b = mesh_bounds(mesh);
+    const glm::dvec3 centre = b.empty() ? glm::dvec3(0.0) : 0.5 * (b.min + b.max);
+    double radius = 0.0;
+    for (const glm::dvec3& p : pos) radius = std::max(radius, glm::length(p - centre));
+    return shade_pixels(scene, s.camera.eye, [&](int x, int row) -> Hit {
+        const CameraRay ray = primary_ray(s, x, row);
+        const glm::dvec3 oc = ray.origin - centre;
+        const double bb = glm::dot(oc, ray.dir);
+        if (bb * bb - (glm::dot(oc, oc) - radius * radius) < 0.0) return {};
+        double best = INFINITY, bu = 0.0, bv = 0.0;
+        size_t best_t = 0;
+        for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+            // Möller–Trumbore: o + t d = (1-u-v) v0 + u v1 + v v2.
+            const glm::uvec3 tri = mesh.triangles[t];
+            const glm::dvec3 v0 = pos[tri.x], e1 = pos[tri.y] - v0, e2 = pos[tri.z] - v0;
+            const glm::dvec3 pv = glm::cross(ray.dir, e2);
+            const double det = glm::dot(e1, pv);
+            if (!(std::abs(det) > 1e-300)) continue;
+            const double inv = 1.0 / det;
+            const glm::dvec3 tv = ray.origin - v0;
+            const double u = glm::dot(tv, pv) * inv;
+            if (u < 0.0 || u > 1.0) continue;
+            const glm::dvec3 qv = glm::cross(tv, e1);
+            const double v = glm::dot(ray.dir, qv) * inv;
+            if (v < 0.0 || u + v > 1.0) continue;
+            const double d = glm::dot(e2, qv) * inv;
+            if (d > 0.0 && d < best) best = d, bu = u, bv = v, best_t = t;
+        }
+        if (!(best < INFINITY)) return {};
+        const glm::uvec3 tri = mesh.triangles[best_t];
+        const glm::dvec3 p = (1.0 - bu - bv) * pos[tri.x] + bu * pos[tri.y] + bv * pos[tri.z];
+        glm::dvec3 n = (1.0 - bu - bv) * glm::dvec3(mesh.normals[tri.x]) + bu * glm::dvec3(mesh.normals[tri.y]) +
+                       bv * glm::dvec3(mesh.normals[tri.z]);
+        const double len = glm::length(n);
+        n = len > 1e-300 ? n / len : glm::dvec3(unit_face_normal(mesh.positions[tri.x], mesh.positions[tri.y], mesh.positions[tri.z]));
+        return {true, p, n, mesh.material_of[best_t]};
+    });
+}
+
+}  // namespace shadelab

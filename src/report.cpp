@@ -1,0 +1,535 @@
+// report.cpp — the accuracy report: the knobs table, timing, errors, the plot.
+//
+// Adding a knob is adding one entry to accuracy_knobs(): its scene, its
+// settings as scene-file statements, and its reference. Everything else
+// (timing, errors, the markdown table, the plot) is shared.
+#include "shadelab/report.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "shadelab/error.hpp"
+#include "shadelab/geometry.hpp"
+#include "shadelab/optics.hpp"
+#include "shadelab/scene_file.hpp"
+#include "shadelab/sheet.hpp"
+
+namespace shadelab {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+std::string fmt(const char* format, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, format, v);
+    return buf;
+}
+
+// Renders `scene` once (the image that is measured), then times frames.
+struct Rendered {
+    LinearImage image;
+    TimingSummary ms;
+    int frames = 0;
+};
+Rendered render_and_time(const Scene& scene, const ReportOptions& o) {
+    const EffectPlan plan = make_plan(scene);
+    RenderContextPtr ctx = make_render_context();
+    Rendered r;
+    render_frame(scene, plan, *ctx, nullptr, &r.image);  // also the warm-up: buffers sized, caches warm
+    std::vector<double> times;
+    double total = 0;
+    while (static_cast<int>(times.size()) < o.max_frames &&
+           (static_cast<int>(times.size()) < o.min_frames || total < o.budget_ms)) {
+        RenderStats st;
+        render_frame(scene, plan, *ctx, &st);
+        times.push_back(st.times.frame);
+        total += st.times.frame;
+    }
+    r.ms = summarize_times(times);
+    r.frames = static_cast<int>(times.size());
+    return r;
+}
+
+// ---- scenes -----------------------------------------------------------------
+
+RenderSettings base_settings(int w, int h, glm::dvec3 eye, glm::dvec3 target) {
+    RenderSettings s;
+    s.width = w, s.height = h;
+    s.camera.eye = eye, s.camera.target = target;
+    s.camera.fov_deg = 45, s.camera.near = 0.1, s.camera.far = 100;
+    s.camera_given = true;
+    s.lights_given = true;
+    s.background = {0.05f, 0.05f, 0.1f};
+    s.ambient = glm::vec3(0.1f);
+    s.shading = Shading::phong;
+    s.reflection = Reflection::blinn;
+    return s;
+}
+
+Material glossy(glm::vec3 kd, glm::vec3 ks, float ns) {
+    Material m;
+    m.name = "glossy";
+    m.kd = kd, m.ka = kd, m.ks = ks, m.ns = ns;
+    return m;
+}
+
+void one_material(Mesh& mesh, const Material& m) {
+    mesh.materials = {m};
+    mesh.material_of.assign(mesh.triangles.size(), 0);
+}
+
+// A rectangle corner + s·e1 + t·e2 as cells x cells quads (two triangles
+// each, counter-clockwise about e1 × e2); with two materials, a checker.
+Mesh grid(glm::dvec3 corner, glm::dvec3 e1, glm::dvec3 e2, int cells, std::vector<Material> materials) {
+    Mesh m;
+    const glm::vec3 n(glm::normalize(glm::cross(e1, e2)));
+    for (int j = 0; j <= cells; ++j)
+        for (int i = 0; i <= cells; ++i) {
+            m.positions.push_back(glm::vec3(corner + e1 * (double(i) / cells) + e2 * (double(j) / cells)));
+            m.normals.push_back(n);
+        }
+    const auto at = [cells](int i, int j) { return static_cast<uint32_t>(j * (cells + 1) + i); };
+    for (int j = 0; j < cells; ++j)
+        for (int i = 0; i < cells; ++i) {
+            const uint32_t mat = materials.size() > 1 ? static_cast<uint32_t>((i + j) % 2) : 0u;
+            m.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+            m.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+            m.material_of.insert(m.material_of.end(), {mat, mat});
+        }
+    m.materials = std::move(materials);
+    return m;
+}
+
+Mesh moved(Mesh mesh, glm::dvec3 offset, double scale = 1.0) {
+    for (glm::vec3& p : mesh.positions) p = glm::vec3(glm::dvec3(p) * scale + offset);
+    return mesh;
+}
+
+// The glossy sphere of the shading, anti-aliasing and reflection knobs.
+const Material sphere_material = glossy({0.8f, 0.35f, 0.2f}, glm::vec3(0.6f), 40.0f);
+
+Scene sphere_scene(int size, int64_t triangles, float ns = 40.0f) {
+    Scene s;
+    s.settings = base_settings(size, size, {0, 0, 3}, {0, 0, 0});
+    s.settings.point_lights = {{{3, 3, 3}, {14, 13, 12}}, {{-4, 1, 2}, {3, 4, 6}}};
+    s.mesh = make_uv_sphere_with_about(triangles);
+    Material m = sphere_material;
+    m.ns = ns;
+    one_material(s.mesh, m);
+    return s;
+}
+
+// A floor seen at a grazing angle, lit by a point light just above it:
+// the pool of light shows where interpolated positions go wrong.
+const glm::dvec3 floor_corner{-1.5, -0.6, -5.0}, floor_e1{3.0, 0.0, 0.0}, floor_e2{0.0, 0.0, 6.0};
+Scene floor_scene(int size, int cells) {
+    Scene s;
+    s.settings = base_settings(size, size, {0, 0.2, 3}, {0, -0.4, -1});
+    s.settings.point_lights = {{{0.3f, -0.3f, -1.0f}, {0.6f, 0.6f, 0.5f}}};
+    s.mesh = grid(floor_corner, floor_e2, floor_e1, cells, {glossy({0.7f, 0.7f, 0.6f}, glm::vec3(0.5f), 30.0f)});
+    return s;
+}
+
+// A glass sphere in front of a checker floor and a mirror (illum 7 and 3).
+Scene glass_scene(int size) {
+    Scene s;
+    s.settings = base_settings(size, size, {0, 0.6, 3.2}, {0, -0.3, 0});
+    s.settings.point_lights = {{{2, 3, 3}, {14, 13, 12}}, {{-3, 2, 1}, {3, 3, 4}}};
+    s.settings.ambient = glm::vec3(0.15f);
+    Material dark = glossy({0.1f, 0.1f, 0.12f}, glm::vec3(0.2f), 20.0f), light = glossy({0.8f, 0.8f, 0.75f}, glm::vec3(0.2f), 20.0f);
+    s.mesh = grid({-3, -1, 2}, {6, 0, 0}, {0, 0, -6}, 8, {dark, light});
+    Mesh glass = moved(make_uv_sphere_with_about(1280), {0, -0.2, 0}, 0.8);
+    Material g = glossy(glm::vec3(0.0f), glm::vec3(0.6f), 200.0f);
+    g.name = "glass", g.ka = glm::vec3(0.0f), g.illum = 7, g.ni = 1.5f, g.tf = glm::vec3(0.98f);
+    one_material(glass, g);
+    append_mesh(s.mesh, glass);
+    Mesh mirror = grid({-2, -1, -2.5}, {4, 0, 0}, {0, 3, 0}, 1, {});
+    Material mm = glossy(glm::vec3(0.05f), glm::vec3(0.9f), 100.0f);
+    mm.name = "mirror", mm.illum = 3;
+    one_material(mirror, mm);
+    append_mesh(s.mesh, mirror);
+    return s;
+}
+
+// A diffuse floor under one rectangular area light (no ambient, Ks = 0):
+// its radiance is Kd·E with E known in closed form.
+const glm::dvec3 lit_corner{-2.0, -1.0, 1.0}, lit_e1{4.0, 0.0, 0.0}, lit_e2{0.0, 0.0, -5.0};
+Scene area_scene(int size) {
+    Scene s;
+    s.settings = base_settings(size, size, {0, 1.2, 3}, {0, -1, -1});
+    s.settings.ambient = glm::vec3(0.0f);
+    AreaLight l;
+    l.shape = AreaShape::rect;
+    l.corner = {-0.6f, 0.2f, -1.8f}, l.edge1 = {1.2f, 0, 0}, l.edge2 = {0, 0, 0.8f};  // emits down: e1 x e2 = -Y
+    l.radiance = glm::vec3(2.0f);
+    l.shadows = false;
+    s.settings.area_lights = {l};
+    s.mesh = grid(lit_corner, lit_e1, lit_e2, 1, {glossy({0.8f, 0.8f, 0.8f}, glm::vec3(0.0f), 1.0f)});
+    s.mesh.materials[0].ka = glm::vec3(0.0f);
+    return s;
+}
+
+// The float pipeline far from the origin: a glossy sphere, its camera and
+// its lights all moved by `offset` along x (the positions are rounded to
+// float there, as a CAD or GIS export would be).
+Scene far_scene(int size, double offset) {
+    const glm::dvec3 o(offset, 0.0, 0.0);
+    Scene s;
+    s.settings = base_settings(size, size, o + glm::dvec3(0, 0, 3), o);
+    s.settings.point_lights = {{glm::vec3(o + glm::dvec3(3, 3, 3)), {14, 13, 12}},
+                               {glm::vec3(o + glm::dvec3(-4, 1, 2)), {3, 4, 6}}};
+    s.mesh = moved(make_uv_sphere_with_about(1280), o);
+    one_material(s.mesh, sphere_material);
+    return s;
+}
+
+// stb_easy_font draws ASCII only: the plot's legend spells × and – plainly.
+std::string ascii(const std::string& text) {
+    std::string out;
+    for (size_t i = 0; i < text.size(); ++i) {
+        if (text.compare(i, 2, "\xC3\x97") == 0) out += 'x', i += 1;         // ×
+        else if (text.compare(i, 3, "\xE2\x80\x93") == 0) out += '-', i += 2;  // –
+        else if (static_cast<unsigned char>(text[i]) < 0x80) out += text[i];
+    }
+    return out;
+}
+
+std::string count_label(int64_t n) { return n >= 1000 ? std::to_string((n + 500) / 1000) + "k" : std::to_string(n); }
+
+}  // namespace
+
+// ---- measuring ----------------------------------------------------------------
+
+ErrorStats image_error(const LinearImage& image, const LinearImage& reference) {
+    if (image.size() != reference.size()) throw std::invalid_argument("image_error: the images differ in size");
+    double sum = 0, worst = 0;
+    for (size_t i = 0; i < image.size(); ++i)
+        for (int c = 0; c < 3; ++c) {
+            const double a = std::clamp(static_cast<double>(image[i][c]), 0.0, 1.0);
+            const double b = std::clamp(static_cast<double>(reference[i][c]), 0.0, 1.0);
+            // std::clamp keeps a NaN: count it as the largest possible error.
+            const double d = std::isnan(a) || std::isnan(b) ? 1.0 : std::abs(a - b);
+            sum += d * d;
+            worst = std::max(worst, d);
+        }
+    ErrorStats e;
+    const double n = 3.0 * static_cast<double>(std::max<size_t>(image.size(), 1));
+    e.rmse = std::sqrt(sum / n);
+    e.max_abs = worst;
+    // PSNR with peak 1 (linear colour in [0, 1]).
+    e.psnr = e.rmse > 0.0 ? -20.0 * std::log10(e.rmse) : INFINITY;
+    return e;
+}
+
+double log_log_slope(const std::vector<double>& x, const std::vector<double>& y) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    int n = 0;
+    for (size_t i = 0; i < std::min(x.size(), y.size()); ++i) {
+        if (!(x[i] > 0.0) || !(y[i] > 0.0)) continue;
+        const double lx = std::log(x[i]), ly = std::log(y[i]);
+        sx += lx, sy += ly, sxx += lx * lx, sxy += lx * ly, ++n;
+    }
+    const double den = n * sxx - sx * sx;
+    return n >= 2 && den > 0.0 ? (n * sxy - sx * sy) / den : 0.0;
+}
+
+void apply_statements(Scene& scene, const std::string& statements, const std::string& where) {
+    SceneDescription d;
+    d.settings = scene.settings;
+    size_t start = 0;
+    while (start <= statements.size()) {
+        const size_t end = std::min(statements.find(';', start), statements.size());
+        apply_statement(d, std::string_view(statements).substr(start, end - start), where, 0, "");
+        start = end + 1;
+    }
+    scene.settings = d.settings;
+}
+
+KnobResult run_knob(const Knob& knob, const ReportOptions& o) {
+    KnobResult result;
+    result.name = knob.name;
+    result.reference = knob.reference;
+    std::map<int, Scene> scenes;  // built once per variant
+    const auto scene_of = [&](int v) -> const Scene& {
+        auto it = scenes.find(v);
+        if (it == scenes.end()) it = scenes.emplace(v, knob.scene(v)).first;
+        return it->second;
+    };
+    std::map<int, LinearImage> references;
+    double reference_total = 0;
+    const auto reference_of = [&](int v) -> const LinearImage& {
+        const int rv = knob.reference_scene < 0 ? v : knob.reference_scene;
+        auto it = references.find(rv);
+        if (it != references.end()) return it->second;
+        Scene ref = scene_of(rv);
+        ref.settings.threads = o.threads;
+        apply_statements(ref, knob.reference_statements, knob.name + " (reference)");
+        const auto t0 = Clock::now();
+        LinearImage image;
+        if (knob.reference_image) image = knob.reference_image(ref);
+        else render(ref, nullptr, &image);
+        reference_total += ms_since(t0);
+        return references.emplace(rv, std::move(image)).first->second;
+    };
+    for (const KnobSetting& setting : knob.settings) {
+        Scene scene = scene_of(setting.scene);
+        scene.settings.threads = o.threads;
+        apply_statements(scene, setting.statements, knob.name + ": " + setting.label);
+        const Rendered r = render_and_time(scene, o);
+        SettingResult row;
+        row.label = setting.label;
+        row.x = setting.x;
+        row.frames = r.frames;
+        row.ms = r.ms;
+        row.error = image_error(r.image, reference_of(setting.scene));
+        result.rows.push_back(row);
+    }
+    result.reference_images = static_cast<int>(references.size());
+    result.reference_ms = references.empty() ? 0.0 : reference_total / static_cast<double>(references.size());
+    double cheapest = INFINITY;
+    for (const SettingResult& r : result.rows) cheapest = std::min(cheapest, r.ms.median);
+    for (SettingResult& r : result.rows) r.vs_cheapest = cheapest > 0.0 ? r.ms.median / cheapest : 1.0;
+    if (knob.fit_slope) {
+        std::vector<double> xs, ys;
+        for (const SettingResult& r : result.rows) xs.push_back(r.x), ys.push_back(r.error.rmse);
+        result.has_slope = true;
+        result.slope = log_log_slope(xs, ys);
+    }
+    if (knob.extra) result.extra = knob.extra();
+    return result;
+}
+
+std::string knob_markdown(const KnobResult& k) {
+    std::string s = "### " + k.name + "\n\n";
+    double cheapest = INFINITY;
+    for (const SettingResult& r : k.rows) cheapest = std::min(cheapest, r.ms.median);
+    s += "Reference: " + k.reference + " (" + fmt("%.1f", k.reference_ms) + " ms per reference image";
+    if (cheapest > 0.0 && cheapest < INFINITY) s += ", " + fmt("%.1f", k.reference_ms / cheapest) + "x the cheapest setting";
+    s += ").\n\n";
+    s += "| setting | median ms (min–max) | RMSE | max abs error | PSNR dB | time vs cheapest |\n";
+    s += "|---|---|---|---|---|---|\n";
+    for (const SettingResult& r : k.rows) {
+        s += "| " + r.label + " | " + fmt("%.2f", r.ms.median) + " (" + fmt("%.2f", r.ms.min) + "–" +
+             fmt("%.2f", r.ms.max) + ") | " + fmt("%.3g", r.error.rmse) + " | " + fmt("%.3g", r.error.max_abs) + " | " +
+             (std::isfinite(r.error.psnr) ? fmt("%.1f", r.error.psnr) : std::string("∞ (equal)")) + " | " +
+             fmt("%.2f", r.vs_cheapest) + "x |\n";
+    }
+    if (k.has_slope)
+        s += "\nFitted convergence slope (least squares, log RMSE against log samples): **" + fmt("%.2f", k.slope) +
+             "**. Plain Monte Carlo converges as N^-0.5; stratified sampling of a smooth integrand falls faster.\n";
+    if (!k.extra.empty()) s += "\n" + k.extra;
+    return s + "\n";
+}
+
+std::string schlick_error_markdown(double n) {
+    std::string s = "Schlick's approximation against the exact Fresnel equations (unpolarised R), index 1 : " +
+                    fmt("%.2f", n) + ":\n\n";
+    s += "| θi (deg) | R exact, 1→n | Schlick | abs error | R exact, n→1 | Schlick | abs error |\n|---|---|---|---|---|---|---|\n";
+    const double deg = 3.14159265358979323846 / 180.0;
+    for (double a : {0.0, 10.0, 20.0, 30.0, 40.0, 41.0, 50.0, 60.0, 70.0, 80.0, 85.0, 89.0}) {
+        const double c = std::cos(a * deg);
+        const double ri = fresnel_exact(c, 1.0, n).r, si = fresnel_schlick(c, 1.0, n);
+        const double ro = fresnel_exact(c, n, 1.0).r, so = fresnel_schlick(c, n, 1.0);
+        s += "| " + fmt("%.0f", a) + " | " + fmt("%.4f", ri) + " | " + fmt("%.4f", si) + " | " + fmt("%.4f", std::abs(si - ri)) +
+             " | " + fmt("%.4f", ro) + " | " + fmt("%.4f", so) + " | " + fmt("%.4f", std::abs(so - ro)) + " |\n";
+    }
+    // The largest error over every 0.001 degree, each way.
+    double worst_in = 0, at_in = 0, worst_out = 0, at_out = 0;
+    for (int i = 0; i <= 90000; ++i) {
+        const double a = i * 0.001, c = std::cos(a * deg);
+        const double ei = std::abs(fresnel_schlick(c, 1.0, n) - fresnel_exact(c, 1.0, n).r);
+        const double eo = std::abs(fresnel_schlick(c, n, 1.0) - fresnel_exact(c, n, 1.0).r);
+        if (ei > worst_in) worst_in = ei, at_in = a;
+        if (eo > worst_out) worst_out = eo, at_out = a;
+    }
+    s += "\nLargest error over all angles (every 0.001°): " + fmt("%.4f", worst_in) + " at " + fmt("%.1f", at_in) +
+         "° going into the denser medium, " + fmt("%.4f", worst_out) + " at " + fmt("%.1f", at_out) +
+         "° coming out of it (Schlick uses cos θt there; beyond the critical angle both are 1).\n";
+    return s;
+}
+
+// ---- the knobs ----------------------------------------------------------------
+
+std::vector<Knob> accuracy_knobs(int size) {
+    const int half = std::max(8, size / 2);
+    std::vector<Knob> knobs;
+
+    // 1. Shading mode x tessellation, against the exact sphere.
+    {
+        static const int64_t tessellations[] = {80, 320, 1280, 5120, 20480, 81920};
+        Knob k;
+        k.name = "1. Shading mode × tessellation (Blinn-Phong sphere)";
+        k.reference = "the exact sphere, shaded per pixel at the ray–sphere hit with the true normal (reference.cpp)";
+        k.scene = [size](int v) { return sphere_scene(size, tessellations[v]); };
+        for (const char* mode : {"flat", "gouraud", "phong"})
+            for (int v = 0; v < 6; ++v) {
+                const auto tris = static_cast<int64_t>(make_uv_sphere_with_about(tessellations[v]).triangles.size());
+                k.settings.push_back({std::string(mode) + ", " + count_label(tris) + " triangles", v,
+                                      std::string("shading ") + mode, static_cast<double>(tris)});
+            }
+        k.reference_image = [](const Scene& s) { return sphere_reference(s, glm::dvec3(0.0), 1.0, 0); };
+        knobs.push_back(std::move(k));
+    }
+    // 2. Perspective-correct against affine interpolation on a tilted floor.
+    {
+        Knob k;
+        k.name = "2. Perspective-correct vs affine interpolation (tilted floor, Phong shading)";
+        k.reference = "the exact floor, shaded per pixel at the ray–plane hit (reference.cpp)";
+        k.scene = [size](int v) { return floor_scene(size, v == 0 ? 1 : 8); };
+        k.settings = {{"perspective, 2 triangles", 0, "interp perspective"},
+                      {"affine, 2 triangles", 0, "interp affine"},
+                      {"perspective, 128 triangles", 1, "interp perspective"},
+                      {"affine, 128 triangles", 1, "interp affine"},
+                      {"gouraud perspective, 128 triangles", 1, "interp perspective; shading gouraud"},
+                      {"gouraud affine, 128 triangles", 1, "interp affine; shading gouraud"}};
+        k.reference_image = [](const Scene& s) { return rectangle_reference(s, floor_corner, floor_e2, floor_e1, 0); };
+        knobs.push_back(std::move(k));
+    }
+    // 3. Anti-aliasing.
+    {
+        Knob k;
+        k.name = "3. Anti-aliasing: N×N supersampling, box filter (sphere edge, " + std::to_string(half) + "×" +
+                 std::to_string(half) + ")";
+        k.reference = "the same render with aa 16 (256 samples per pixel)";
+        k.scene = [half](int) { return sphere_scene(half, 5120); };
+        for (int n : {1, 2, 4, 8})
+            k.settings.push_back({"aa " + std::to_string(n) + " (" + std::to_string(n * n) + " samples)", 0,
+                                  "aa " + std::to_string(n), static_cast<double>(n * n)});
+        k.reference_statements = "aa 16";
+        knobs.push_back(std::move(k));
+    }
+    // 4. Phong against Blinn-Phong at matched highlight size.
+    {
+        Knob k;
+        k.name = "4. Reflection model: Phong vs Blinn-Phong at matched highlight size (5k-triangle sphere)";
+        k.reference = "the same render with Phong reflection, Ns 20";
+        k.scene = [size](int v) { return sphere_scene(size, 5120, v == 0 ? 20.0f : 80.0f); };
+        k.settings = {{"phong, Ns 20", 0, "reflection phong"},
+                      {"blinn, Ns 80 (4x: matched)", 1, "reflection blinn"},
+                      {"blinn, Ns 20 (same exponent)", 0, "reflection blinn"}};
+        k.reference_statements = "reflection phong";
+        knobs.push_back(std::move(k));
+    }
+    // 5. Float pipeline against the double-precision reference path.
+    {
+        static const double offsets[] = {0.0, 1e3, 1e4, 1e5};
+        Knob k;
+        k.name = "5. Number precision: the float pipeline vs a double-precision path (1280-triangle sphere far from the origin)";
+        k.reference = "the same mesh intersected per pixel in double, hit point and normal in double, recentred on the eye "
+                      "before the float kernel (reference.cpp mesh_reference_double; brute force)";
+        k.scene = [size](int v) { return far_scene(size, offsets[v]); };
+        k.settings = {{"float pipeline, at the origin", 0, ""},
+                      {"float pipeline, 1e3 from the origin", 1, ""},
+                      {"float pipeline, 1e4 from the origin", 2, ""},
+                      {"float pipeline, 1e5 from the origin", 3, ""}};
+        k.reference_scene = -1;
+        k.reference_image = [](const Scene& s) { return mesh_reference_double(s); };
+        knobs.push_back(std::move(k));
+    }
+    // 6. Fresnel models on glass.
+    {
+        Knob k;
+        k.name = "6. Fresnel: none / Schlick / exact (glass sphere, mirror, checker floor; max-depth 4)";
+        k.reference = "the same render with exact Fresnel";
+        k.scene = [size](int) { return glass_scene(size); };
+        k.settings = {{"fresnel none", 0, "fresnel none"},
+                      {"fresnel schlick", 0, "fresnel schlick"},
+                      {"fresnel exact", 0, "fresnel exact"}};
+        k.reference_statements = "fresnel exact";
+        k.extra = [] { return schlick_error_markdown(1.5); };
+        knobs.push_back(std::move(k));
+    }
+    // 7. Reflection / refraction depth.
+    {
+        Knob k;
+        k.name = "7. Reflection and refraction depth (glass sphere, mirror, checker floor)";
+        k.reference = "the same render with max-depth 16 (max_depth_limit)";
+        k.scene = [size](int) { return glass_scene(size); };
+        for (int d : {0, 1, 2, 3, 4, 6, 8})
+            k.settings.push_back({"max-depth " + std::to_string(d), 0, "max-depth " + std::to_string(d), double(d)});
+        k.reference_statements = "max-depth 16";
+        knobs.push_back(std::move(k));
+    }
+    // 8. Area-light samples against the closed-form irradiance.
+    {
+        Knob k;
+        k.name = "8. Area-light samples per point (diffuse floor under a rectangular light, " + std::to_string(half) +
+                 "×" + std::to_string(half) + ")";
+        k.reference = "Kd·E with E the closed-form irradiance of the rectangle (area_light.hpp irradiance_closed_form) "
+                      "at the exact ray–plane hit (reference.cpp)";
+        k.scene = [half](int) { return area_scene(half); };
+        for (int n : {1, 4, 16, 64, 256, 1024})
+            k.settings.push_back({std::to_string(n) + " samples", 0, "light-samples " + std::to_string(n), double(n)});
+        k.reference_image = [](const Scene& s) { return irradiance_reference(s, lit_corner, lit_e1, lit_e2, 0); };
+        k.fit_slope = true;
+        knobs.push_back(std::move(k));
+    }
+    return knobs;
+}
+
+// ---- the plot -------------------------------------------------------------------
+
+Image error_time_plot(const std::vector<KnobResult>& results, int width, int height) {
+    Image img = make_image(width, height, glm::vec3(1.0f));
+    const int left = 64, right = 250, top = 34, bottom = 46;
+    const int x0 = left, x1 = width - right, y0 = top, y1 = height - bottom;
+    // Decade ranges that hold every plotted point.
+    double tmin = INFINITY, tmax = -INFINITY, emin = INFINITY, emax = -INFINITY;
+    for (const KnobResult& k : results)
+        for (const SettingResult& r : k.rows)
+            if (r.error.rmse > 0.0 && r.ms.median > 0.0) {
+                tmin = std::min(tmin, std::log10(r.ms.median)), tmax = std::max(tmax, std::log10(r.ms.median));
+                emin = std::min(emin, std::log10(r.error.rmse)), emax = std::max(emax, std::log10(r.error.rmse));
+            }
+    if (!(tmin <= tmax)) tmin = 0, tmax = 1, emin = -3, emax = 0;
+    tmin = std::floor(tmin), tmax = std::max(std::ceil(tmax), tmin + 1);
+    emin = std::floor(emin), emax = std::max(std::ceil(emax), emin + 1);
+    const auto px = [&](double lt) { return static_cast<float>(x0 + (lt - tmin) / (tmax - tmin) * (x1 - x0)); };
+    const auto py = [&](double le) { return static_cast<float>(y1 - (le - emin) / (emax - emin) * (y1 - y0)); };
+    const glm::vec3 grey(0.85f), ink(0.1f);
+    for (double t = tmin; t <= tmax + 1e-9; t += 1) {
+        draw_line(img, {px(t), float(y0)}, {px(t), float(y1)}, 1.0f, grey);
+        const std::string l = "1e" + fmt("%.0f", t) + " ms";
+        draw_text(img, static_cast<int>(px(t)) - text_width(l, 1) / 2, y1 + 6, l, 1, ink);
+    }
+    for (double e = emin; e <= emax + 1e-9; e += 1) {
+        draw_line(img, {float(x0), py(e)}, {float(x1), py(e)}, 1.0f, grey);
+        const std::string l = "1e" + fmt("%.0f", e);
+        draw_text(img, x0 - 6 - text_width(l, 1), static_cast<int>(py(e)) - text_height(1) / 2, l, 1, ink);
+    }
+    draw_line(img, {float(x0), float(y1)}, {float(x1), float(y1)}, 1.5f, ink);
+    draw_line(img, {float(x0), float(y0)}, {float(x0), float(y1)}, 1.5f, ink);
+    draw_text(img, x0, 10, "accuracy and its cost: RMSE (linear colour) against median frame time, log-log", 1, ink);
+    draw_text(img, (x0 + x1) / 2 - text_width("median time per frame (ms)", 1) / 2, height - 18,
+              "median time per frame (ms)", 1, ink);
+    draw_text(img, 4, y0 - 16, "RMSE", 1, ink);
+    static const glm::vec3 palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.4f, 0.85f}, {0.1f, 0.6f, 0.2f},
+                                        {0.75f, 0.45f, 0.0f}, {0.55f, 0.1f, 0.7f}, {0.0f, 0.6f, 0.6f},
+                                        {0.4f, 0.4f, 0.4f},  {0.9f, 0.3f, 0.6f}};
+    for (size_t k = 0; k < results.size(); ++k) {
+        const glm::vec3 c = palette[k % 8];
+        std::vector<std::pair<double, double>> pts;
+        for (const SettingResult& r : results[k].rows)
+            if (r.error.rmse > 0.0 && r.ms.median > 0.0) pts.push_back({std::log10(r.ms.median), std::log10(r.error.rmse)});
+        std::sort(pts.begin(), pts.end());
+        for (size_t i = 0; i < pts.size(); ++i) {
+            const float x = px(pts[i].first), y = py(pts[i].second);
+            fill_rect(img, static_cast<int>(x) - 2, static_cast<int>(y) - 2, static_cast<int>(x) + 3, static_cast<int>(y) + 3, c);
+            if (i > 0) draw_line(img, {px(pts[i - 1].first), py(pts[i - 1].second)}, {x, y}, 1.5f, c);
+        }
+        // Legend: the knob's number and the start of its name.
+        const int ly = y0 + 4 + static_cast<int>(k) * 16;
+        fill_rect(img, x1 + 12, ly, x1 + 24, ly + 8, c);
+        std::string name = ascii(results[k].name.substr(0, results[k].name.find(" (")));
+        if (name.size() > 36) name = name.substr(0, 35) + ".";
+        draw_text(img, x1 + 30, ly, name, 1, ink);
+    }
+    return img;
+}
+
+}  // namespace shadelab
