@@ -51,7 +51,7 @@ const std::string small = "--size 160x120";
 const std::vector<std::string> contract_flags = {
     "-o",      "--size",  "--shading", "--reflection", "--background", "--ambient", "--camera",
     "--light", "--cull",  "--two-sided", "--srgb",     "--threads",    "--explain", "--frames",
-    "--no-timing", "--diff", "--quiet", "--help"};
+    "--no-timing", "--diff", "--quiet", "--help", "--interp", "--aa"};
 
 // Single-quoted for /bin/sh (a ' inside becomes '\'').
 std::string sh_quote(const std::string& s) {
@@ -892,6 +892,62 @@ TEST_F(Cli, FailedRunNeverReplacesAGoodPng) {
     render_ok(bunny, small, "keep/good.png");
     EXPECT_TRUE(good_png(target, 160, 120));
     EXPECT_EQ(listing("keep"), std::vector<std::string>{"good.png"});
+}
+
+// ---------------------------------------------------------------- report, --aa, --interp
+
+TEST_F(Cli, AaAndInterpFlags) {
+    const Png plain = render_ok(sphere_scene, small, "plain.png");
+    const Png aa1 = render_ok(sphere_scene, small + " --aa 1 --interp perspective", "aa1.png");
+    EXPECT_EQ(aa1.rgb, plain.rgb);
+    const Png aa2 = render_ok(sphere_scene, small + " --aa 2", "aa2.png");
+    EXPECT_EQ(aa2.width, 160);
+    EXPECT_NE(aa2.rgb, plain.rgb);
+    const Result explain = run("render " + sphere_scene + " " + small + " --aa 2 --interp affine --explain -o " +
+                               sh_quote(path("e.png")));
+    EXPECT_EQ(explain.status, 0) << explain.err;
+    EXPECT_TRUE(contains(explain.out, "interpolate  affine")) << explain.out;
+    EXPECT_TRUE(contains(explain.out, "rendered at 320x240")) << explain.out;
+}
+
+TEST_F(Cli, AaAndInterpBadValues) {
+    const struct {
+        const char* args;
+        const char* needle;
+    } cases[] = {
+        {"--aa 0", "shadelab: --aa: aa: expected an integer in 1..16"},
+        {"--aa 17", "expected an integer in 1..16"},
+        {"--aa 2,2", "--aa: bad value '2,2'"},
+        {"--interp sideways", "shadelab: --interp: interp: unknown interpolation 'sideways'"},
+        {"--size 2000x100 --aa 16", "shadelab: --aa: aa: with aa 16 the supersampled image would be 32000x1600"},
+        {"--aa 16 --size 2000x100", "shadelab: --size: size: with aa 16 the supersampled image would be 32000x1600"},
+    };
+    for (const auto& c : cases) {
+        const Result r = run("render " + sphere_scene + " " + c.args + " -o " + sh_quote(path("bad.png")));
+        EXPECT_EQ(r.status, 2) << c.args;
+        EXPECT_TRUE(contains(r.err, c.needle)) << c.args << ": " << r.err;
+        EXPECT_FALSE(fs::exists(path("bad.png")));
+    }
+}
+
+TEST_F(Cli, ReportQuickWritesTablesAndPlot) {
+    const Result r = run("report --quick --quiet -o " + sh_quote(path("rep")));
+    ASSERT_EQ(r.status, 0) << r.err;
+    const std::string md = read_file(path("rep/accuracy.md"));
+    EXPECT_TRUE(starts_with(md, "# Accuracy and its cost")) << md.substr(0, 200);
+    for (const char* part : {"### 1. Shading mode", "### 2. Perspective-correct vs affine", "### 3. Anti-aliasing",
+                             "### 4. Reflection model", "### 5. Number precision", "### 6. Fresnel",
+                             "### 7. Reflection and refraction depth", "### 8. Area-light samples",
+                             "Fitted convergence slope", "Largest error over all angles", "Reference: "})
+        EXPECT_TRUE(contains(md, part)) << part;
+    EXPECT_FALSE(contains(md, "nan")) << "no NaN in the tables";
+    const Png plot = read_png(path("rep/accuracy.png"));
+    EXPECT_TRUE(plot.decoded());
+    EXPECT_EQ(plot.width, 900);
+    const Result bad = run("report --bogus");
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_TRUE(contains(bad.err, "report: unknown argument '--bogus'")) << bad.err;
+    EXPECT_EQ(run("report -o").status, 2);
 }
 
 }  // namespace

@@ -174,7 +174,8 @@ std::string help_text() {
          "  shadelab render INPUT [options]    render an OBJ or a .scn scene to PNG\n"
          "  shadelab compare INPUT [options]   a labelled sheet: flat/Gouraud/Phong shading x Phong/Blinn-Phong\n"
          "  shadelab bench [--quick]           the benchmark table (make bench)\n"
-         "  shadelab report [--quick] [-o DIR] the accuracy/cost report: DIR/accuracy.md and accuracy.png\n"
+         "  shadelab report [--quick] [--quiet] [-o DIR]\n"
+         "                                     the accuracy/cost report: DIR/accuracy.md and accuracy.png\n"
          "                                     (default DIR out/report; make report)\n\n"
          "INPUT is a Wavefront .obj (fitted to the unit sphere, automatic camera, three-light rig)\n"
          "or a .scn scene file (see README). Scene flags override the scene file.\n\noptions:\n";
@@ -213,6 +214,8 @@ Options parse_args(int argc, char** argv) {
         if (opt.command == "report") {
             if (arg == "--quick") {
                 opt.bench_quick = true;
+            } else if (arg == "--quiet") {
+                opt.quiet = true;
             } else if (arg == "-o") {
                 if (i + 1 >= argc || !*argv[i + 1]) throw UsageError("report: -o needs a folder");
                 opt.output = argv[++i];
