@@ -54,8 +54,8 @@ struct Knob {
 };
 
 struct ReportOptions {
-    int min_frames = 5, max_frames = 15;  // timed frames per setting, after one warm-up frame
-    double budget_ms = 300;              // stop adding frames past this total (once min_frames are in)
+    int min_frames = 7, max_frames = 31;  // timed frames per setting, after one warm-up frame
+    double budget_ms = 600;              // stop adding frames past this total (once min_frames are in)
     int threads = 0;                     // 0 = every core
 };
 
