@@ -73,8 +73,14 @@ void check_render_limits(const RenderSettings& s, uint64_t vertices, uint64_t tr
         throw InputError(where, 0, "the scene has " + std::to_string(triangles) + " triangles; the limit is " +
                                        std::to_string(max_scene_triangles) + " (max_scene_triangles)");
     const uint64_t threads = s.threads > 0 ? static_cast<uint64_t>(s.threads) : std::thread::hardware_concurrency();
-    const uint64_t need = estimate_render_bytes(static_cast<uint64_t>(s.width), static_cast<uint64_t>(s.height),
-                                                vertices, triangles, threads);
+    // Supersampling renders aa x aa samples per pixel and keeps their
+    // linear radiance for the box filter.
+    const uint64_t aa = static_cast<uint64_t>(std::max(s.aa, 1));
+    const uint64_t samples_w = mul(static_cast<uint64_t>(s.width), aa), samples_h = mul(static_cast<uint64_t>(s.height), aa);
+    uint64_t need = estimate_render_bytes(samples_w, samples_h, vertices, triangles, threads);
+    if (aa > 1)
+        need = add(need, add(mul(mul(samples_w, samples_h), elem<decltype(RenderContext::aa_samples)>()),
+                             mul(mul(static_cast<uint64_t>(s.width), static_cast<uint64_t>(s.height)), 3)));
     if (need > render_memory_budget)
         throw InputError(where, 0, "the render needs about " + gib(need) + " (" + size + " pixels, " +
                                        std::to_string(vertices) + " vertices, " + std::to_string(triangles) +

@@ -142,10 +142,11 @@ struct LightArrays {
 };
 
 // What the plan switches on; one instantiation of the kernel each.
+// Every field must be given (no defaults): -Wmissing-field-initializers
+// then catches a caller that forgets one.
 struct KernelFlags {
     Reflection reflection;
-    bool ambient, diffuse, specular;
-    bool normalized = false;
+    bool ambient, diffuse, specular, normalized;
 };
 
 // How a light's direction and strength reach a point:

@@ -49,7 +49,7 @@ OnePoint point_at_origin_facing_z(float ns) {
 }
 
 glm::vec3 shade_one(const OnePoint& pt, Lights& lights, glm::vec3 eye, glm::vec3 la, Reflection r,
-                    KernelFlags flags = {Reflection::blinn, true, true, true}) {
+                    KernelFlags flags = {Reflection::blinn, true, true, true, false}) {
     flags.reflection = r;
     float out[3];
     const LightArrays l = lights.arrays(eye, la);
@@ -97,7 +97,7 @@ TEST(Reflection, LambertOnlyHandValue) {
     lights.point({0, 0, 2}, glm::vec3(8.0f));
     OnePoint pt = point_at_origin_facing_z(10);
     const glm::vec3 c = shade_one(pt, lights, {0, 0, 5}, glm::vec3(0.0f), Reflection::blinn,
-                                  {Reflection::blinn, false, true, false});
+                                  {Reflection::blinn, false, true, false, false});
     EXPECT_NEAR(c.r, 2.0f * 0.5f, 1e-6f);
     EXPECT_NEAR(c.g, 2.0f * 0.6f, 1e-6f);
     EXPECT_NEAR(c.b, 2.0f * 0.7f, 1e-6f);
@@ -150,7 +150,7 @@ TEST(Reflection, InverseSquareFalloff) {
     near_l.point({0, 0, 1}, glm::vec3(1.0f));
     far_l.point({0, 0, 3}, glm::vec3(1.0f));
     OnePoint pt = point_at_origin_facing_z(10);
-    const KernelFlags diffuse_only{Reflection::blinn, false, true, false};
+    const KernelFlags diffuse_only{Reflection::blinn, false, true, false, false};
     const glm::vec3 a = shade_one(pt, near_l, {0, 0, 5}, glm::vec3(0.0f), Reflection::blinn, diffuse_only);
     const glm::vec3 b = shade_one(pt, far_l, {0, 0, 5}, glm::vec3(0.0f), Reflection::blinn, diffuse_only);
     EXPECT_NEAR(a.r / b.r, 9.0f, 1e-4f);

@@ -998,3 +998,35 @@ TEST(TracedTranslucent, ThinSurfaceWithTfGlowsWhenLitFromBehind) {
         for (int k = 0; k < 3; ++k) EXPECT_NEAR(c[k], expected[k], 1e-5f) << k;
     }
 }
+
+// The plain kernel and the traced one must agree on every lobe: a glossy
+// floor under an unoccluded light renders the same with shadows off (plain
+// path) and on (traced path), for both reflection models, plain and
+// energy-normalised. (The plain path once dropped --normalized's cosθ.)
+TEST(TracedConsistency, PlainAndTracedKernelsAgreeOnEveryLobe) {
+    for (Reflection r : {Reflection::phong, Reflection::blinn})
+        for (bool normalized : {false, true}) {
+            SCOPED_TRACE(std::string(label(r)) + (normalized ? " normalized" : " plain"));
+            Scene s = base_scene(48, 36);
+            look(s, {0, 2, 3}, {0, 0, 0}, {0, 1, 0}, 50);
+            add_quad(s.mesh, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, material({0.3f, 0.3f, 0.3f}, {0.6f, 0.6f, 0.6f}, 20.0f), 4);
+            s.settings.point_lights = {point_light({0.5f, 1.5f, 0.5f}, {3, 3, 3})};
+            s.settings.reflection = r;
+            s.settings.normalized = normalized;
+            RenderStats plain_stats, traced_stats;
+            const Linear plain = render_linear(s, &plain_stats);
+            s.settings.shadows = true;
+            const Linear traced = render_linear(s, &traced_stats);
+            EXPECT_EQ(plain_stats.shadow_rays, 0u);
+            EXPECT_GT(traced_stats.shadow_rays, 0u);
+            EXPECT_LT(max_abs_diff(plain, traced), 1e-5f);
+        }
+    // And --normalized changes the plain image (the factor and the cosθ both apply).
+    Scene s = base_scene(48, 36);
+    look(s, {0, 2, 3}, {0, 0, 0}, {0, 1, 0}, 50);
+    add_quad(s.mesh, {-2, 0, 2}, {4, 0, 0}, {0, 0, -4}, material({0.3f, 0.3f, 0.3f}, {0.6f, 0.6f, 0.6f}, 20.0f), 4);
+    s.settings.point_lights = {point_light({0.5f, 1.5f, 0.5f}, {3, 3, 3})};
+    const Linear a = render_linear(s);
+    s.settings.normalized = true;
+    EXPECT_GT(max_abs_diff(a, render_linear(s)), 0.05f);
+}

@@ -80,6 +80,8 @@ const std::vector<Flag>& cli_flags() {
         {"--normalized", nullptr, FlagKind::scene, "normalized on", {}, {}, ',', "energy-normalised specular lobes"},
         {"--light-samples", "N", FlagKind::scene, "light-samples", {}, {1}, ',',
          "samples per area light and point (0 = each light's own); compare: a list (1,4,16,64) sweeps it"},
+        {"--interp", "MODE", FlagKind::scene, "interp", {}, {1}, ',', "perspective (default) | affine: attribute interpolation (affine is for teaching)"},
+        {"--aa", "N", FlagKind::scene, "aa", {}, {1}, ',', "N x N supersampling per pixel, box filter, N = 1..16 (default 1)"},
         {"--threads", "N", FlagKind::scene, "threads", {}, {1}, ',', "worker threads (0 = every core; the image is the same)"},
         {"--explain", nullptr, FlagKind::explain, nullptr, {}, {}, ',', "print the effect plan and the time of each stage"},
         {"--frames", "N", FlagKind::frames, nullptr, {}, {1}, ',',
@@ -191,7 +193,10 @@ std::string help_text() {
          "usage:\n"
          "  shadelab render INPUT [options]    render an OBJ or a .scn scene to PNG\n"
          "  shadelab compare INPUT [options]   a labelled sheet: flat/Gouraud/Phong shading x Phong/Blinn-Phong\n"
-         "  shadelab bench [--quick]           the benchmark table (make bench)\n\n"
+         "  shadelab bench [--quick]           the benchmark table (make bench)\n"
+         "  shadelab report [--quick] [--quiet] [-o DIR]\n"
+         "                                     the accuracy/cost report: DIR/accuracy.md and accuracy.png\n"
+         "                                     (default DIR out/report; make report)\n\n"
          "INPUT is a Wavefront .obj (fitted to the unit sphere, automatic camera, three-light rig)\n"
          "or a .scn scene file (see README). Scene flags override the scene file.\n\noptions:\n";
     for (const Flag& f : cli_flags()) {
@@ -207,7 +212,7 @@ std::string help_text() {
 
 Options parse_args(int argc, char** argv) {
     Options opt;
-    if (argc < 2) throw UsageError("missing command (render, compare or bench); see --help");
+    if (argc < 2) throw UsageError("missing command (render, compare, bench or report); see --help");
     int i = 1;
     const std::string first = argv[1];
     if (first == "--help" || first == "-h" || first == "help") {
@@ -215,8 +220,8 @@ Options parse_args(int argc, char** argv) {
         return opt;
     }
     opt.command = first;
-    if (opt.command != "render" && opt.command != "compare" && opt.command != "bench")
-        throw UsageError("unknown command '" + opt.command + "' (render, compare or bench); see --help");
+    if (opt.command != "render" && opt.command != "compare" && opt.command != "bench" && opt.command != "report")
+        throw UsageError("unknown command '" + opt.command + "' (render, compare, bench or report); see --help");
     ++i;
     for (; i < argc; ++i) {
         const std::string arg = argv[i];
@@ -224,6 +229,21 @@ Options parse_args(int argc, char** argv) {
             if (arg == "--quick") opt.bench_quick = true;
             else if (arg == "--help" || arg == "-h") opt.help = true;
             else throw UsageError("bench: unknown argument '" + arg + "'");
+            continue;
+        }
+        if (opt.command == "report") {
+            if (arg == "--quick") {
+                opt.bench_quick = true;
+            } else if (arg == "--quiet") {
+                opt.quiet = true;
+            } else if (arg == "-o") {
+                if (i + 1 >= argc || !*argv[i + 1]) throw UsageError("report: -o needs a folder");
+                opt.output = argv[++i];
+            } else if (arg == "--help" || arg == "-h") {
+                opt.help = true;
+            } else {
+                throw UsageError("report: unknown argument '" + arg + "'");
+            }
             continue;
         }
         if (arg.empty() || arg[0] != '-' || arg == "-") {
@@ -282,7 +302,7 @@ Options parse_args(int argc, char** argv) {
         }
     }
     if (opt.help) return opt;
-    if (opt.command != "bench" && opt.input.empty()) throw UsageError(opt.command + ": missing INPUT (.obj or .scn)");
+    if (opt.command != "bench" && opt.command != "report" && opt.input.empty()) throw UsageError(opt.command + ": missing INPUT (.obj or .scn)");
     // A flag the command would ignore is a mistake worth reporting.
     if (opt.diff && opt.command != "compare") throw UsageError("--diff goes with compare");
     if (!opt.timing && opt.command != "compare") throw UsageError("--no-timing goes with compare");
@@ -351,6 +371,7 @@ int run(const Options& opt) {
         return 0;
     }
     if (opt.command == "bench") return run_bench(opt);
+    if (opt.command == "report") return run_report(opt);
 
     const auto t_load = Clock::now();
     const SceneDescription desc = describe(opt);
