@@ -77,7 +77,20 @@ struct Row {
     int lights;
     bool cull;
     double llvmpipe_ms;  // 0: no floor for this row
+    std::string effect = "";                 // the traced rows: what the scene adds
+    std::function<void(Scene&)> add = {};    // ... and how
 };
+
+// The traced rows' scene: the 2k sphere standing on a floor, so shadows
+// and reflections have something to fall on.
+Mesh sphere_on_floor() {
+    Mesh m = make_uv_sphere_with_about(2000);
+    Mesh floor = make_plane();  // 2 x 2 in z = 0: turn it into y = -1, 8 x 8
+    for (glm::vec3& p : floor.positions) p = glm::vec3(4.0f * p.x, -1.0f, -4.0f * p.y);
+    for (glm::vec3& n : floor.normals) n = glm::vec3(0.0f, 1.0f, 0.0f);
+    append_mesh(m, floor);
+    return m;
+}
 
 struct Timing {
     double median, min, max;
@@ -149,6 +162,30 @@ int run_bench(const Options& opt) {
                 for (Shading s : {F, G, P})
                     for (bool cull : {false, true}) rows.push_back({"bunny 69k", bun, w, h, s, 2, cull, 0});
         for (Shading s : {F, G, P}) rows.push_back({"full-image triangle", full, 640, 480, s, 8, false, 0});
+        // What the traced path costs, against the same scene on the plain path.
+        const auto floor_scene = [] { return sphere_on_floor(); };
+        const auto rect = [](bool shadows) {
+            return [shadows](Scene& s) {
+                AreaLight l;
+                l.corner = {-1.0f, 3.0f, -1.0f}, l.edge1 = {2.0f, 0.0f, 0.0f}, l.edge2 = {0.0f, 0.0f, 2.0f};  // emits down
+                l.radiance = glm::vec3(3.0f);
+                s.settings.point_lights.clear();
+                s.settings.area_lights = {l};
+                s.settings.shadows = shadows;
+            };
+        };
+        const auto shadows = [](Scene& s) { s.settings.shadows = true; };
+        const auto glass = [](Scene& s) {  // the sphere (all but the floor's 2 triangles) in glass
+            Material g = s.mesh.materials[0];
+            g.illum = 7, g.ni = 1.5f, g.kd = g.ka = glm::vec3(0.0f);
+            s.mesh.materials.push_back(g);
+            for (size_t t = 0; t + 2 < s.mesh.triangles.size(); ++t) s.mesh.material_of[t] = 1;
+        };
+        rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 2, false, 0, "plain"});
+        rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 2, false, 0, "hard shadows", shadows});
+        rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 0, false, 0, "rect light 16", rect(false)});
+        rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 0, false, 0, "rect 16 + soft shadows", rect(true)});
+        rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 2, false, 0, "glass sphere, depth 4", glass});
     }
 
     std::printf("shadelab bench: Blinn-Phong, eye (0,0,3), fov 45, 2 threads; median over repeated frames\n");
@@ -161,17 +198,19 @@ int run_bench(const Options& opt) {
             mesh = row.mesh();
             last_mesh_name = row.name;
         }
-        const Scene scene = bench_scene(mesh, row.w, row.h, row.shading, row.lights, row.cull, 2);
+        Scene scene = bench_scene(mesh, row.w, row.h, row.shading, row.lights, row.cull, 2);
+        if (row.add) row.add(scene);
         const bool big = mesh.triangles.size() > 400000;
         const Timing t = time_frames(scene, quick ? 150 : 400, big ? 3 : 5, quick ? 10 : 40);
         const double pixels = static_cast<double>(row.w) * row.h;
         char floor[32] = "";
         if (row.llvmpipe_ms > 0) std::snprintf(floor, sizeof floor, "%.1f %.1fx", row.llvmpipe_ms, row.llvmpipe_ms / t.median);
-        std::printf("%-20s %9zu %9.0f %-7s %3d %4s %8.2f (%5.2f-%6.2f) %8.1f %8.1f %9s  %.2f %.2f %.2f %.2f\n",
+        std::printf("%-20s %9zu %9.0f %-7s %3d %4s %8.2f (%5.2f-%6.2f) %8.1f %8.1f %9s  %.2f %.2f %.2f %.2f%s%s\n",
                     row.name.c_str(), scene.mesh.triangles.size(), pixels, std::string(label(row.shading)).c_str(),
                     row.lights, row.cull ? "on" : "off", t.median, t.min, t.max,
                     scene.mesh.triangles.size() / (t.median * 1e3), pixels / (t.median * 1e3), floor,
-                    t.stages.transform, t.stages.clip, t.stages.rasterize, t.stages.shade);
+                    t.stages.transform, t.stages.clip, t.stages.rasterize, t.stages.shade,
+                    row.effect.empty() ? "" : "  ", row.effect.c_str());
         std::fflush(stdout);
     }
     std::printf("llvmpipe column: its median ms and how many times faster shadelab is (> 1x = faster)\n");
