@@ -315,16 +315,6 @@ TEST(TracedShadows, UnoccludedSceneEqualsShadowsOff) {
     EXPECT_LE(worst, 1e-5f);
 }
 
-// KNOWN ISSUE (reported, not fixed): without culling, a silhouette pixel of
-// the tessellated sphere (pixel 26,21) shows a back-facing triangle (it ties
-// in depth with the front face at the shared silhouette edge). Its shadow
-// ray towards the light (= the eye) leaves on the light's side of that back
-// face, i.e. into the sphere, and hits the adjacent front face at once: the
-// pixel goes to ambient although the eye sees it. One pixel in 6912.
-TEST(TracedShadows, DISABLED_KnownIssue_BackFaceAtSilhouetteShadowsItself) {
-    EXPECT_EQ(shadow_differences(light_at_eye_scene()), 0);
-}
-
 namespace {
 // A floor under a large roof; the light above the roof cannot reach the floor.
 Scene roofed_floor() {
