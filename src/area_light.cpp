@@ -286,36 +286,64 @@ float light_area(const AreaLight& light) {
 
 glm::vec3 light_normal(const AreaLight& light) { return glm::vec3(shape_of(light).normal); }
 
-LightSample sample_light(const AreaLight& light, float u1, float u2) {
+PreparedLight prepare_light(const AreaLight& light) {
     const Shape s = shape_of(light);
-    const glm::vec3 n(s.normal);
+    PreparedLight p;
+    p.shape = light.shape;
+    p.two_sided = light.two_sided;
+    p.normal = glm::vec3(s.normal);
     const bool disk = light.shape == AreaShape::disk;
     if (!s.ok) {
         const glm::vec3 anchor = disk ? light.center : light.corner;
-        return {finite3(dvec3(anchor)) ? anchor : glm::vec3(0), n, 0.0f};
+        p.origin = finite3(dvec3(anchor)) ? dvec3(anchor) : dvec3(0);
+        return p;
     }
-    const float pdf = float(1.0 / std::min(s.area, double(FLT_MAX)));
-    const double a = u1, b = u2;
-    dvec3 y;
+    p.ok = true;
+    p.pdf_area = float(1.0 / std::min(s.area, double(FLT_MAX)));
     if (disk) {
         dvec3 t, bt;
         orthonormal_basis(s.normal, t, bt);
+        p.origin = dvec3(light.center);
+        p.a = double(light.radius) * t, p.b = double(light.radius) * bt;
+    } else {
+        p.origin = dvec3(light.corner);
+        p.a = dvec3(light.edge1), p.b = dvec3(light.edge2);
+    }
+    return p;
+}
+
+LightSample sample_light(const PreparedLight& light, float u1, float u2) {
+    if (!light.ok) return {glm::vec3(light.origin), light.normal, 0.0f};
+    const double a = u1, b = u2;
+    dvec3 y;
+    if (light.shape == AreaShape::disk) {
         const glm::dvec2 d = concentric_disk(a, b);
-        y = dvec3(light.center) + double(light.radius) * (d.x * t + d.y * bt);
+        y = light.origin + d.x * light.a + d.y * light.b;
     } else if (light.shape == AreaShape::rect) {
-        y = dvec3(light.corner) + a * dvec3(light.edge1) + b * dvec3(light.edge2);
+        y = light.origin + a * light.a + b * light.b;
     } else {
         // Uniform triangle sampling: barycentrics (1-√u1, √u1(1-u2), √u1·u2).
         const double su = std::sqrt(a);
-        y = dvec3(light.corner) + su * (1 - b) * dvec3(light.edge1) + su * b * dvec3(light.edge2);
+        y = light.origin + su * (1 - b) * light.a + su * b * light.b;
     }
-    return {glm::vec3(y), n, pdf};
+    return {glm::vec3(y), light.normal, light.pdf_area};
 }
 
-glm::vec2 stratified_sample(int i, int n, uint32_t seed) {
+LightSample sample_light(const AreaLight& light, float u1, float u2) {
+    return sample_light(prepare_light(light), u1, u2);
+}
+
+StrataLayout strata_layout(int n) {
     const int64_t count = std::max(n, 1);
-    const int64_t idx = ((int64_t(i) % count) + count) % count;
     const RowLayout L = row_layout(count);
+    return {count, L.rows, L.cols, L.extra};
+}
+
+glm::vec2 stratified_sample(int i, int n, uint32_t seed) { return stratified_sample(strata_layout(n), i, seed); }
+
+glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) {
+    const int64_t count = L.count;
+    const int64_t idx = ((int64_t(i) % count) + count) % count;
     const int64_t wide = L.extra * (L.cols + 1);  // cells in the rows with cols+1 cells
     int64_t start, cells;
     if (idx < wide) {
@@ -354,19 +382,27 @@ uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c) {
     return h;
 }
 
-float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, int n) {
+float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 p, int n) {
     if (n < 1 || !(s.pdf_area > 0) || !std::isfinite(s.pdf_area)) return 0.0f;
     const dvec3 d = dvec3(p) - dvec3(s.position);
     const double r2 = glm::dot(d, d);
     if (!(r2 > 0) || !std::isfinite(r2)) return 0.0f;
     const double r = std::sqrt(r2);
-    const double c = glm::dot(dvec3(s.normal), d) / r;
-    const double cos_l = std::min(1.0, light.two_sided ? std::abs(c) : std::max(0.0, c));
-    if (!(cos_l > 0)) return 0.0f;
+    // r·cosθ_light = n_l·d; cosθ_light = min(1, that / r), kept as one
+    // division below (this runs once per sample and shaded point).
+    const double c = glm::dot(dvec3(s.normal), d);
+    const double r_cos_l = std::min(r, light.two_sided ? std::abs(c) : std::max(0.0, c));
+    if (!(r_cos_l > 0)) return 0.0f;
     // Area-to-solid-angle conversion (inverse-square law): dω = cosθ_light dA / r²,
     // dA = 1/(pdf·n) per sample; capped at the hemisphere's 2π.
-    const double g = cos_l / (r2 * double(s.pdf_area) * double(n));
+    const double g = r_cos_l / (r * r2 * double(s.pdf_area) * double(n));
     return float(std::min(g, 2 * kPi));
+}
+
+float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, int n) {
+    PreparedLight sided;  // only two_sided is read
+    sided.two_sided = light.two_sided;
+    return sample_weight(sided, s, p, n);
 }
 
 glm::vec3 estimate_irradiance(const AreaLight& light, glm::vec3 p, glm::vec3 n_r, int N, uint32_t seed) {

@@ -63,7 +63,7 @@ bool reaches(const Bvh& bvh, float* const* a, const uint32_t* const* ids, int k,
 }
 
 template <Reflection R, bool Normalized, bool Extended>
-void traced_lighting(const FrameJob& job, float* const* a, const uint32_t* const* ids, int n, int worker) {
+void traced_lighting(const FrameJob& job, float* const* a, uint32_t* const* ids, int n, int worker) {
     const ShadePoints s = extended_view(a);
     float *out_r = a[OR], *out_g = a[OG], *out_b = a[OB];
     ambient_and_emission<true, Extended, true>(s, n, job.lights, out_r, out_g, out_b);
@@ -115,13 +115,19 @@ void traced_lighting(const FrameJob& job, float* const* a, const uint32_t* const
         const AreaLight& light = area[li];
         const int samples = job.plan.area_light_samples[j];
         const bool shadows = job.plan.area_light_shadows[j];
+        // Once per light and span, not per sample: its shape, its strata,
+        // each point's sequence.
+        const PreparedLight prepared = prepare_light(light);
+        const StrataLayout strata = strata_layout(samples);
+        uint32_t* seed = ids[LIGHT_SEED];
+        for (int k = 0; k < n; ++k) seed[k] = hash_seed(ids[SEED][k], li, 0x5eed);
         float *sx = a[LPX], *sy = a[LPY], *sz = a[LPZ], *w = a[LW];
         for (int smp = 0; smp < samples; ++smp) {
             for (int k = 0; k < n; ++k) {
-                const glm::vec2 u = stratified_sample(smp, samples, hash_seed(ids[SEED][k], li, 0x5eed));
-                const LightSample ls = sample_light(light, u.x, u.y);
+                const glm::vec2 u = stratified_sample(strata, smp, seed[k]);
+                const LightSample ls = sample_light(prepared, u.x, u.y);
                 const glm::vec3 p = load3(a, PX, k);
-                float weight = sample_weight(light, ls, p, samples);
+                float weight = sample_weight(prepared, ls, p, samples);
                 if (weight > 0.0f && shadows) {
                     const bool wanted = wants_light<Extended>(a, k, ls.position - p);
                     rays += wanted;

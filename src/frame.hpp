@@ -67,8 +67,8 @@ enum SoaSlot { PX, PY, PZ, NX, NY, NZ, KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, K
                OR, OG, OB, B1, B2, ROW_R, ROW_G, ROW_B,
                GX, GY, GZ, VIS, LPX, LPY, LPZ, LW, EX, EY, EZ, SLOTS };
 // Per-point integer slots: the seed of its sample sequence, its triangle
-// (no_triangle: none), its material.
-enum IdSlot { SEED, TRI, MAT, ID_SLOTS };
+// (no_triangle: none), its material, and scratch for the seed of one light.
+enum IdSlot { SEED, TRI, MAT, LIGHT_SEED, ID_SLOTS };
 
 // A ray waiting to be traced (mirror, glass, dissolve), with the share of
 // its pixel's radiance it carries.
@@ -161,7 +161,7 @@ inline void run_workers(RenderContext& ctx, int threads, Fn&& fn) {
 struct FrameJob;
 // The traced lighting of n points of a SoA block (direct_light.cpp): every
 // light with its shadow rays and area-light samples. Chosen once per frame.
-using TracedLighting = void (*)(const FrameJob&, float* const* a, const uint32_t* const* ids, int n, int worker);
+using TracedLighting = void (*)(const FrameJob&, float* const* a, uint32_t* const* ids, int n, int worker);
 
 // The barycentrics (b1, b2) of the n pixels of a row span that starts at
 // visibility-buffer index `first`: perspective-correct or affine in screen

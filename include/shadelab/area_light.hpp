@@ -52,6 +52,22 @@ struct LightSample {
 // Shirley–Chiu concentric map; triangle through the sqrt parametrisation.
 LightSample sample_light(const AreaLight& light, float u1, float u2);
 
+// What sampling needs of a light that does not change from sample to sample
+// (its area, normal, pdf and, for a disk, its tangent basis), worked out
+// once: the renderer prepares each light once per span and draws millions
+// of samples from it. The AreaLight overloads prepare and then sample.
+struct PreparedLight {
+    AreaShape shape = AreaShape::rect;
+    bool ok = false;           // false: degenerate, every sample weighs 0
+    bool two_sided = false;
+    glm::dvec3 origin{0.0};    // rect/triangle: corner; disk: centre
+    glm::dvec3 a{0.0}, b{0.0}; // rect/triangle: the edges; disk: the tangent basis times the radius
+    glm::vec3 normal{0.0f, 0.0f, 1.0f};
+    float pdf_area = 0.0f;
+};
+PreparedLight prepare_light(const AreaLight& light);
+LightSample sample_light(const PreparedLight& light, float u1, float u2);
+
 // Stratified 2-D sample i of n in [0,1)², jittered by hash_seed(seed, i, ·).
 // Strata all have area 1/n, so the sample mean stays unbiased:
 // - rows = the largest divisor of n with rows <= sqrt(n) when n/rows <= 2*rows
@@ -63,6 +79,14 @@ LightSample sample_light(const AreaLight& light, float u1, float u2);
 //   cells have width 1/c; sample i is the i-th cell counting row by row.
 // i is taken modulo n; n < 1 counts as 1.
 glm::vec2 stratified_sample(int i, int n, uint32_t seed);
+
+// The layout of n strata (as above), worked out once for many samples;
+// stratified_sample(i, n, seed) is stratified_sample(strata_layout(n), i, seed).
+struct StrataLayout {
+    int64_t count = 1, rows = 1, cols = 1, extra = 0;
+};
+StrataLayout strata_layout(int n);
+glm::vec2 stratified_sample(const StrataLayout& layout, int i, uint32_t seed);
 
 // MurmurHash3 (x86_32) of the three words: a well-mixed seed for per-pixel,
 // per-light sample sequences. Images are reproducible and independent of the
@@ -79,6 +103,7 @@ uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c);
 // point, on the light's surface where the light is seen edge-on), n < 1 and
 // pdf_area <= 0 give 0.
 float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, int n);
+float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 p, int n);
 
 // Monte Carlo estimate of E at p (unit receiver normal n_r; the receiver is
 // one-sided: light below its tangent plane counts 0) from N stratified
