@@ -14,7 +14,9 @@
 
 #include "clip.hpp"
 #include "raster.hpp"
+#include "shadelab/geometry.hpp"
 #include "shadelab/scene.hpp"
+#include "shadelab/transform.hpp"
 
 using namespace shadelab;
 
@@ -753,4 +755,51 @@ TEST(Raster, AffineInterpolationWouldFailThePerspectiveTest) {
         }
     });
     EXPECT_GT(worst, 0.02);
+}
+
+// The hard-case suite's coverage case at the rasterizer: a closed mesh (a
+// welded UV sphere) seen from many random views, back faces culled. Its
+// front faces tile the silhouette: no pixel is drawn twice, and every pixel
+// well inside the silhouette is drawn (holes are what test_hard_cases.cpp
+// checks through the whole renderer).
+TEST(Raster, ClosedMeshFrontFacesNeverDoubleCoverFromRandomViews) {
+    Mesh sphere = make_uv_sphere(40, 17);
+    // Weld: the seam and pole copies of a vertex become one index, so shared
+    // edges have bit-identical corners (the generator's copies can differ in
+    // the last bit of sin(2π)).
+    std::vector<uint32_t> weld(sphere.positions.size());
+    for (size_t i = 0; i < weld.size(); ++i) {
+        weld[i] = static_cast<uint32_t>(i);
+        for (size_t j = 0; j < i; ++j)
+            if (glm::length(sphere.positions[i] - sphere.positions[j]) < 1e-6f) {
+                weld[i] = weld[j];
+                break;
+            }
+    }
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-1.0, 1.0), dist(1.5, 8.0);
+    const int W = 96, H = 72;
+    for (int view = 0; view < 60; ++view) {
+        glm::dvec3 dir(u(rng), u(rng), u(rng));
+        if (glm::length(dir) < 1e-3) dir = {0, 0, 1};
+        dir = glm::normalize(dir);
+        Camera cam;
+        cam.eye = dir * dist(rng);
+        cam.target = glm::dvec3(u(rng), u(rng), u(rng)) * 0.3;  // off-centre too
+        cam.up = std::fabs(dir.y) > 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+        cam.fov_deg = 50.0;
+        const glm::dmat4 m = projection_matrix(cam, W, H) * view_matrix(cam);
+        Canvas cv(W, H);
+        for (const glm::uvec3& t : sphere.triangles) {
+            RasterVertex v[3];
+            for (int k = 0; k < 3; ++k) {
+                const glm::dvec4 clip = m * glm::dvec4(glm::dvec3(sphere.positions[weld[t[k]]]), 1.0);
+                ASSERT_GT(clip.w, cam.near);  // the whole sphere is in front of the eye: no clipping
+                v[k] = to_raster_vertex(clip, {0.0, 0.0}, W, H);
+            }
+            draw(cv, v[0], v[1], v[2], /*cull=*/true);
+        }
+        EXPECT_LE(cv.max(), 1) << "view " << view;
+        EXPECT_GT(cv.total(), 0) << "view " << view;
+    }
 }
