@@ -14,6 +14,19 @@ namespace shadelab {
 
 namespace {
 
+// A back face loses a depth tie to a front face. On a closed mesh the two
+// meet at every silhouette edge with the same q there; a back face that won
+// the tie would show a point the eye cannot see (and its shadow ray would
+// leave into the mesh and darken the pixel). Scaling its q plane by
+// 1 - 2^-20 puts it a few float steps behind wherever the two are equal up
+// to rounding; surfaces really apart by more than a millionth of their
+// distance keep their order. The q·b planes scale with it, so the
+// barycentrics b = (q·b)/q stay what they were.
+constexpr float back_face_depth_scale = 1.0f - 0x1p-20f;
+inline void lose_depth_ties(TriangleSetup& s) {
+    for (float* plane : {&s.q0, &s.qx, &s.qy, &s.u0, &s.ux, &s.uy, &s.v0, &s.vx, &s.vy}) *plane *= back_face_depth_scale;
+}
+
 // Marks every triangle that a pixel of rows [y0, y1) ends up showing. Other
 // strips may mark the same triangle: relaxed atomics, order irrelevant; a
 // load first (and skipping repeats of the previous id) so that a triangle
@@ -65,6 +78,7 @@ void rasterize(FrameJob& job, int y0, int y1) {
             }
             TriangleSetup s;
             if (!setup_triangle(a, b, d, W, job.H, cull, s)) continue;
+            if (s.back_facing) lose_depth_ties(s);
             const uint32_t tag = id | (s.back_facing ? back_bit : 0u);
             raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
                 // Depth test "less" on window z is "greater" on q = 1/w: same order.

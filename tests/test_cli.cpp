@@ -1033,7 +1033,7 @@ TEST_F(Cli, CompareSweepsOneKnob) {
 
 TEST_F(Cli, ProgressBarOnlyOnATerminal) {
     // A render of a second or more: the area light with many samples, one thread.
-    const std::string args = "render models/cornell-area.scn --size 160x160 --light-samples 256 --threads 1 -o ";
+    const std::string args = "render models/cornell-area.scn --size 160x160 --light-samples 640 --threads 1 -o ";
     const Result piped = run(args + sh_quote(path("p.png")));
     ASSERT_EQ(piped.status, 0) << piped.err;
     EXPECT_EQ(piped.err, "");  // nothing but the result in pipes and logs

@@ -1020,3 +1020,15 @@ TEST(TracedConsistency, PlainAndTracedKernelsAgreeOnEveryLobe) {
     s.settings.normalized = true;
     EXPECT_GT(max_abs_diff(a, render_linear(s)), 0.05f);
 }
+
+// Without culling the silhouette's back faces tie in depth with the front
+// faces at their shared edges; they lose the tie (zbuffer.cpp), so no pixel
+// shows a point the eye cannot see, and shadows from a light at the eye
+// change nothing.
+TEST(TracedShadows, SilhouetteBackFacesLoseDepthTiesSoShadowsMatchWithoutCulling) {
+    Scene s = light_at_eye_scene();
+    s.settings.cull = false;
+    float worst = 1;
+    EXPECT_EQ(shadow_differences(s, &worst), 0);
+    EXPECT_LE(worst, 1e-5f);
+}

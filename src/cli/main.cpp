@@ -193,6 +193,7 @@ std::string help_text() {
          "usage:\n"
          "  shadelab render INPUT [options]    render an OBJ or a .scn scene to PNG\n"
          "  shadelab compare INPUT [options]   a labelled sheet: flat/Gouraud/Phong shading x Phong/Blinn-Phong\n"
+         "                                     (or one knob swept: --fresnel all, --light-samples 1,4,16, --max-depth 0,2,4)\n"
          "  shadelab bench [--quick]           the benchmark table (make bench)\n"
          "  shadelab report [--quick] [--quiet] [-o DIR]\n"
          "                                     the accuracy/cost report: DIR/accuracy.md and accuracy.png\n"
