@@ -32,14 +32,19 @@ MAKEFLAGS += -j$(shell nproc)
 
 all: deps lib/libshadelab.a bin/shadelab
 
-# Install what a fresh Debian/Ubuntu machine lacks (a no-op when all is there).
-deps:
-	@missing=""; for p in $(PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+# Install what a fresh Debian/Ubuntu machine lacks of the packages $(1) (a
+# no-op when all is there): dpkg -s to check, apt-get through sudo when not root.
+define install_missing
+	@missing=""; for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing:$$missing"; \
 	  if [ "$$(id -u)" = 0 ]; then SUDO=""; else SUDO=sudo; fi; \
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
 	fi
+endef
+
+deps:
+	$(call install_missing,$(PACKAGES))
 
 build/rel/lib/%.o: src/%.cpp | deps
 	@mkdir -p $(@D)
@@ -103,12 +108,7 @@ EDGE_MODELS   := ../shared/models/edge
 .SECONDARY: $(FUZZ_LIB_OBJ) $(FUZZ_NAMES:%=build/fuzz/fuzz_%.o)  # keep the objects: rebuild only what changed
 
 fuzz-deps:
-	@missing=""; for p in $(FUZZ_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
-	if [ -n "$$missing" ]; then \
-	  echo "installing:$$missing"; \
-	  if [ "$$(id -u)" = 0 ]; then SUDO=""; else SUDO=sudo; fi; \
-	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
-	fi
+	$(call install_missing,$(FUZZ_PACKAGES))
 
 build/fuzz/lib/%.o: src/%.cpp | deps fuzz-deps
 	@mkdir -p $(@D)
