@@ -3,6 +3,7 @@
 // Everything is computed in double: squares and cross products of any finite
 // float fit a double, so huge and tiny scenes neither overflow nor underflow.
 #include "shadelab/area_light.hpp"
+#include "basics.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -23,7 +24,6 @@ constexpr double kMinArea = 1.0 / double(FLT_MAX);
 // Sides of the polygons that stand in for a disk straddling the horizon.
 constexpr int kDiskPolygonSides = 4096;
 
-bool finite3(const dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 // The light's geometry in double: unit emitting normal and area, or !ok.
 struct Shape {
@@ -37,7 +37,7 @@ Shape shape_of(const AreaLight& light) {
     if (light.shape == AreaShape::disk) {
         const dvec3 n(light.normal);
         const double len = glm::length(n), r = light.radius;
-        if (!(len > 0) || !std::isfinite(len) || !finite3(dvec3(light.center))) return s;
+        if (!(len > 0) || !std::isfinite(len) || !all_finite(dvec3(light.center))) return s;
         s.normal = n / len;
         s.area = kPi * r * r;
         s.ok = r > 0 && std::isfinite(s.area) && s.area >= kMinArea;
@@ -45,7 +45,7 @@ Shape shape_of(const AreaLight& light) {
     }
     const dvec3 c = glm::cross(dvec3(light.edge1), dvec3(light.edge2));
     const double len = glm::length(c);
-    if (!(len > 0) || !std::isfinite(len) || !finite3(dvec3(light.corner))) return s;
+    if (!(len > 0) || !std::isfinite(len) || !all_finite(dvec3(light.corner))) return s;
     s.normal = c / len;
     s.area = light.shape == AreaShape::rect ? len : 0.5 * len;
     s.ok = s.area >= kMinArea;
@@ -269,7 +269,7 @@ bool unit_receiver(glm::vec3 n_r, dvec3& out) {
     return true;
 }
 
-bool finite_radiance(const AreaLight& light) { return finite3(dvec3(light.radiance)); }
+bool finite_radiance(const AreaLight& light) { return all_finite(dvec3(light.radiance)); }
 
 // Le·f, clamped to the float range (a huge radiance must not become Inf).
 glm::vec3 scaled_radiance(const AreaLight& light, double f) {
@@ -295,7 +295,7 @@ PreparedLight prepare_light(const AreaLight& light) {
     const bool disk = light.shape == AreaShape::disk;
     if (!s.ok) {
         const glm::vec3 anchor = disk ? light.center : light.corner;
-        p.origin = finite3(dvec3(anchor)) ? dvec3(anchor) : dvec3(0);
+        p.origin = all_finite(dvec3(anchor)) ? dvec3(anchor) : dvec3(0);
         return p;
     }
     p.ok = true;
@@ -407,7 +407,7 @@ float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, i
 
 glm::vec3 estimate_irradiance(const AreaLight& light, glm::vec3 p, glm::vec3 n_r, int N, uint32_t seed) {
     dvec3 nr;
-    if (N < 1 || !finite3(dvec3(p)) || !unit_receiver(n_r, nr) || !finite_radiance(light)) return glm::vec3(0);
+    if (N < 1 || !all_finite(dvec3(p)) || !unit_receiver(n_r, nr) || !finite_radiance(light)) return glm::vec3(0);
     double sum = 0;
     for (int i = 0; i < N; ++i) {
         const glm::vec2 u = stratified_sample(i, N, seed);
@@ -424,7 +424,7 @@ glm::vec3 estimate_irradiance(const AreaLight& light, glm::vec3 p, glm::vec3 n_r
 glm::vec3 irradiance_closed_form(const AreaLight& light, glm::vec3 p, glm::vec3 n_r) {
     dvec3 nr;
     const Shape s = shape_of(light);
-    if (!s.ok || !finite3(dvec3(p)) || !unit_receiver(n_r, nr) || !finite_radiance(light)) return glm::vec3(0);
+    if (!s.ok || !all_finite(dvec3(p)) || !unit_receiver(n_r, nr) || !finite_radiance(light)) return glm::vec3(0);
     const double f = light.shape == AreaShape::disk ? disk_irradiance(light, s, dvec3(p), nr)
                                                     : polygon_irradiance(light, s, dvec3(p), nr);
     return scaled_radiance(light, f);

@@ -12,6 +12,7 @@
 // defined) or with products that are exact (two floats multiplied in
 // double), which contraction cannot change.
 #include "shadelab/bvh.hpp"
+#include "basics.hpp"
 
 #include <algorithm>
 #include <array>
@@ -45,13 +46,12 @@ struct RayShear {
     double sz;       // z' = z / dir_kz, so that z' of the hit is t
 };
 
-bool finite3(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 // False for a ray that can hit nothing: non-finite origin or dir, zero dir,
 // NaN or non-positive tmax.
 bool make_shear(const Ray& ray, RayShear& s) {
     const glm::vec3 d = ray.dir;
-    if (!finite3(ray.origin) || !finite3(d) || !(ray.tmax > 0.0f)) return false;
+    if (!all_finite(ray.origin) || !all_finite(d) || !(ray.tmax > 0.0f)) return false;
     const glm::vec3 ad = glm::abs(d);
     // Largest component; ties go to the lower axis (any fixed rule would do).
     s.kz = ad.x >= ad.y ? (ad.x >= ad.z ? 0 : 2) : (ad.y >= ad.z ? 1 : 2);
@@ -148,7 +148,7 @@ inline bool hit_sheared(const RayShear& s, const glm::vec3& a, const glm::vec3& 
 }
 
 bool hittable(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) {
-    return finite3(a) && finite3(b) && finite3(c) && !zero_area(a, b, c);
+    return all_finite(a) && all_finite(b) && all_finite(c) && !zero_area(a, b, c);
 }
 
 // ---------------------------------------------------------------------------
@@ -397,7 +397,7 @@ Bvh build_bvh(const std::vector<glm::vec3>& positions, const std::vector<glm::uv
             todo.push_back({child, task.begin, task.begin + left, task.depth + 1});
         }
     }
-    bvh.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    bvh.build_ms = ms_since(start);
     return bvh;
 }
 
@@ -515,7 +515,7 @@ glm::vec3 offset_ray_origin(glm::vec3 p, glm::vec3 geometric_normal) {
     // tiny nor a huge normal under/overflows.
     const glm::vec3 an = glm::abs(geometric_normal);
     const float m = std::max({an.x, an.y, an.z});
-    if (!(m > 0.0f) || !std::isfinite(m) || !finite3(p)) return p;
+    if (!(m > 0.0f) || !std::isfinite(m) || !all_finite(p)) return p;
     const glm::vec3 n = glm::normalize(glm::dvec3(geometric_normal) / static_cast<double>(m));
     glm::vec3 out;
     for (int i = 0; i < 3; ++i) {

@@ -1,5 +1,6 @@
 // clip.cpp — Sutherland–Hodgman clipping in homogeneous clip space.
 #include "clip.hpp"
+#include "basics.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,10 +13,6 @@ namespace {
 // scale): the half-space test dot(p, c) >= 0.
 inline double plane_distance(const glm::dvec4& plane, const glm::dvec4& c) {
     return plane.x * c.x + plane.y * c.y + plane.z * c.z + plane.w * c.w;
-}
-
-inline bool finite4(const glm::dvec4& v) {
-    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::isfinite(v.w);
 }
 
 // A convex polygon cut by one plane can gain at most one corner, but with
@@ -111,7 +108,7 @@ int clip_triangle(const ClipVertex tri[3], const ClipVolume& volume, uint32_t pl
                   ClipVertex out[max_clip_vertices]) {
     // Garbage in (a NaN or infinite coordinate) would only spread NaN.
     for (int i = 0; i < 3; ++i)
-        if (!finite4(tri[i].pos)) return 0;
+        if (!all_finite(tri[i].pos)) return 0;
     ClipVertex buf[2][scratch_vertices];
     ClipVertex* cur = buf[0];
     ClipVertex* nxt = buf[1];

@@ -13,6 +13,7 @@
 #include "shadelab/error.hpp"
 #include "shadelab/render.hpp"
 #include "shadelab/sheet.hpp"
+#include "basics.hpp"
 
 namespace shadelab {
 
@@ -29,11 +30,7 @@ constexpr std::array<const char*, 3> shading_initials = {"F", "G", "P"};
 constexpr std::array<const char*, 2> reflection_names = {"Phong", "Blinn"};
 constexpr std::array<const char*, 2> reflection_initials = {"P", "B"};
 
-std::string fmt(const char* format, double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, format, v);
-    return buf;
-}
+const auto fmt = format_number;
 
 // The first candidate that fits `max_width` at `scale` (the font is
 // proportional: measure, do not count); otherwise the last one with whole

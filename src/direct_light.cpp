@@ -14,6 +14,7 @@
 
 #include "frame.hpp"
 #include "shadelab/area_light.hpp"
+#include "basics.hpp"
 
 namespace shadelab {
 
@@ -73,7 +74,6 @@ void traced_lighting(const FrameJob& job, float* const* a, uint32_t* const* ids,
     uint64_t rays = 0;
     std::vector<uint64_t>& light_rays = job.ctx.light_ray_count[worker];
     std::vector<double>& light_ms = job.ctx.light_ray_ms[worker];
-    using Clock = std::chrono::steady_clock;
     float* vis = a[VIS];
     // Point and directional lights with hard shadows: the visibility (0 or
     // 1) is the per-point weight of the kernel.
@@ -103,7 +103,7 @@ void traced_lighting(const FrameJob& job, float* const* a, uint32_t* const* ids,
                                                                                             out_r, out_g, out_b);
         }
         light_rays[l] += rays - rays_before;
-        light_ms[l] += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        light_ms[l] += ms_since(t0);
     }
     // Area lights: N stratified samples per point, each a point on the
     // light with its geometric term (and, with shadows, its shadow ray).
@@ -145,7 +145,7 @@ void traced_lighting(const FrameJob& job, float* const* a, uint32_t* const* ids,
         }
         const size_t slot = static_cast<size_t>(sh.point_count + sh.directional_count) + j;
         light_rays[slot] += rays - rays_before;
-        light_ms[slot] += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        light_ms[slot] += ms_since(t0);
     }
     cap_radiance(n, out_r, out_g, out_b);
     job.ctx.rays_shadow[worker] += rays;

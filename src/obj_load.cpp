@@ -31,6 +31,7 @@
 #include "shadelab/error.hpp"
 #include "shadelab/geometry.hpp"
 #include "shadelab/limits.hpp"
+#include "basics.hpp"
 
 namespace shadelab {
 
@@ -416,7 +417,6 @@ glm::vec3 colour(const double* c, bool single) {
     return single ? glm::vec3(static_cast<float>(c[0])) : glm::vec3(glm::dvec3(c[0], c[1], c[2]));
 }
 
-bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 // One MTL record as a Material. Fields the scan marked bad, and values that
 // overflow float, take the default material's value for that field. Without
@@ -709,7 +709,7 @@ Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vec
     for (size_t i = 0; i < used.size(); ++i)
         if (used[i]) {
             world[i] -= shift;  // in double, before any float rounding (see WorldOrigin)
-            if (!finite(glm::vec3(world[i])))
+            if (!all_finite(glm::vec3(world[i])))
                 throw InputError(path, i < lines.v.size() ? lines.v[i] : 0,
                                  "the placement makes this vertex non-finite in float");
         }

@@ -23,15 +23,11 @@
 #include "frame.hpp"
 #include "shadelab/limits.hpp"
 #include "shadelab/error.hpp"
+#include "basics.hpp"
 
 namespace shadelab {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 // The active lights whose "casts shadows" flag equals `shadowed`.
 std::vector<uint32_t> lights_with(const std::vector<uint32_t>& active, const std::vector<uint8_t>& shadows,

@@ -16,19 +16,13 @@
 #include "shadelab/optics.hpp"
 #include "shadelab/scene_file.hpp"
 #include "shadelab/sheet.hpp"
+#include "basics.hpp"
 
 namespace shadelab {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
-
-std::string fmt(const char* format, double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, format, v);
-    return buf;
-}
+const auto fmt = format_number;
 
 // Renders `scene` once (the image that is measured), then times frames.
 struct Rendered {

@@ -9,6 +9,7 @@
 
 #include "shadelab/error.hpp"
 #include "shadelab/limits.hpp"
+#include "basics.hpp"
 
 namespace shadelab {
 
@@ -21,7 +22,6 @@ std::optional<Enum> parse_label(const std::array<std::string_view, N>& labels, s
     return std::nullopt;
 }
 
-bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 // The camera of the llvmpipe benchmark: the unit sphere around the origin,
 // seen from +Z at distance 3 (Camera's defaults).
@@ -37,7 +37,7 @@ Camera benchmark_camera() { return Camera{}; }
 // the origin gets exactly the benchmark camera, so a fitted model renders
 // like the reference.
 Camera frame_sphere(const glm::dvec3& centre, double radius) {
-    if (!finite(centre) || !std::isfinite(radius)) return benchmark_camera();
+    if (!all_finite(centre) || !std::isfinite(radius)) return benchmark_camera();
     constexpr double tolerance = 1e-5;  // float rounding of fitted positions
     if (glm::length(centre) + radius <= 1.0 + tolerance) return benchmark_camera();
     // A zero-size scene (all vertices equal) still needs near > 0 and eye != target.
@@ -116,7 +116,7 @@ void add_default_lights(RenderSettings& settings) {
     double scale = 1.0;
     const glm::dvec3 view = cam.eye - cam.target;
     const double dist = glm::length(view);
-    if (finite(cam.eye) && finite(cam.target) && std::isfinite(dist) && dist > 0.0) {
+    if (all_finite(cam.eye) && all_finite(cam.target) && std::isfinite(dist) && dist > 0.0) {
         const glm::dvec3 b = view / dist;
         const glm::dvec3 r = glm::cross(cam.up, b);  // right = up x back (right-handed camera frame)
         const double rl = glm::length(r);

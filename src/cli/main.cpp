@@ -19,13 +19,11 @@
 #include "shadelab/render.hpp"
 #include "shadelab/scene_file.hpp"
 #include "shadelab/sheet.hpp"
+#include "basics.hpp"
 
 namespace shadelab::cli {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 struct UsageError : std::runtime_error {
     using std::runtime_error::runtime_error;
@@ -352,11 +350,7 @@ std::string sweep_label(const std::string& flag, const std::string& value) {
 
 void print_error(std::string_view message) { std::fprintf(stderr, "shadelab: %s\n", printable(message).c_str()); }
 
-std::string format_ms(double ms) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.2f ms", ms);
-    return buf;
-}
+std::string format_ms(double ms) { return format_number("%.2f ms", ms); }
 
 void print_times(const StageTimes& t) {
     std::printf("stages (ms): load %.2f  transform %.2f  clip %.2f  rasterize %.2f  shade %.2f  write %.2f\n", t.load,
