@@ -341,7 +341,15 @@ StrataLayout strata_layout(int n) {
 
 glm::vec2 stratified_sample(int i, int n, uint32_t seed) { return stratified_sample(strata_layout(n), i, seed); }
 
-glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) {
+namespace {
+
+// Where sample i of a layout lies: its row (start, cells) and column. The
+// same for every point that draws sample i; only the jitter differs.
+struct Stratum {
+    int64_t idx, count, start, cells, col;
+};
+
+Stratum stratum_of(const StrataLayout& L, int i) {
     const int64_t count = L.count;
     const int64_t idx = ((int64_t(i) % count) + count) % count;
     const int64_t wide = L.extra * (L.cols + 1);  // cells in the rows with cols+1 cells
@@ -353,14 +361,21 @@ glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) {
         cells = L.cols;
         start = wide + (idx - wide) / cells * cells;
     }
-    const int64_t col = idx - start;
-    const double jx = unit_from_hash(hash_seed(seed, uint32_t(idx), 0u));
-    const double jy = unit_from_hash(hash_seed(seed, uint32_t(idx), 1u));
-    const double x = (double(col) + jx) / double(cells);
-    const double y = (double(start) + jy * double(cells)) / double(count);
-    return {keep_in_stratum(x, double(col), double(col + 1), double(cells)),
-            keep_in_stratum(y, double(start), double(start + cells), double(count))};
+    return {idx, count, start, cells, idx - start};
 }
+
+glm::vec2 jittered(const Stratum& s, uint32_t seed) {
+    const double jx = unit_from_hash(hash_seed(seed, uint32_t(s.idx), 0u));
+    const double jy = unit_from_hash(hash_seed(seed, uint32_t(s.idx), 1u));
+    const double x = (double(s.col) + jx) / double(s.cells);
+    const double y = (double(s.start) + jy * double(s.cells)) / double(s.count);
+    return {keep_in_stratum(x, double(s.col), double(s.col + 1), double(s.cells)),
+            keep_in_stratum(y, double(s.start), double(s.start + s.cells), double(s.count))};
+}
+
+}  // namespace
+
+glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) { return jittered(stratum_of(L, i), seed); }
 
 uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c) {
     // MurmurHash3_x86_32 body over three 32-bit blocks, seed 0, then its fmix32.
@@ -428,6 +443,23 @@ glm::vec3 irradiance_closed_form(const AreaLight& light, glm::vec3 p, glm::vec3 
     const double f = light.shape == AreaShape::disk ? disk_irradiance(light, s, dvec3(p), nr)
                                                     : polygon_irradiance(light, s, dvec3(p), nr);
     return scaled_radiance(light, f);
+}
+
+}  // namespace shadelab
+
+namespace shadelab {
+
+void sample_light_span(const PreparedLight& light, const StrataLayout& layout, int i, int n, const uint32_t* seeds,
+                       const float* px, const float* py, const float* pz, float* sx, float* sy, float* sz,
+                       float* weight) {
+    const Stratum stratum = stratum_of(layout, i);
+    const int samples = static_cast<int>(layout.count);
+    for (int k = 0; k < n; ++k) {
+        const glm::vec2 u = jittered(stratum, seeds[k]);
+        const LightSample ls = sample_light(light, u.x, u.y);
+        weight[k] = sample_weight(light, ls, glm::vec3(px[k], py[k], pz[k]), samples);
+        sx[k] = ls.position.x, sy[k] = ls.position.y, sz[k] = ls.position.z;
+    }
 }
 
 }  // namespace shadelab

@@ -123,19 +123,15 @@ void traced_lighting(const FrameJob& job, float* const* a, uint32_t* const* ids,
         for (int k = 0; k < n; ++k) seed[k] = hash_seed(ids[SEED][k], li, 0x5eed);
         float *sx = a[LPX], *sy = a[LPY], *sz = a[LPZ], *w = a[LW];
         for (int smp = 0; smp < samples; ++smp) {
-            for (int k = 0; k < n; ++k) {
-                const glm::vec2 u = stratified_sample(strata, smp, seed[k]);
-                const LightSample ls = sample_light(prepared, u.x, u.y);
-                const glm::vec3 p = load3(a, PX, k);
-                float weight = sample_weight(prepared, ls, p, samples);
-                if (weight > 0.0f && shadows) {
-                    const bool wanted = wants_light<Extended>(a, k, ls.position - p);
+            sample_light_span(prepared, strata, smp, n, seed, a[PX], a[PY], a[PZ], sx, sy, sz, w);
+            if (shadows)
+                for (int k = 0; k < n; ++k) {
+                    if (!(w[k] > 0.0f)) continue;
+                    const glm::vec3 y(sx[k], sy[k], sz[k]);
+                    const bool wanted = wants_light<Extended>(a, k, y - load3(a, PX, k));
                     rays += wanted;
-                    if (!wanted || !reaches(*bvh, a, ids, k, ls.position, false)) weight = 0.0f;
+                    if (!wanted || !reaches(*bvh, a, ids, k, y, false)) w[k] = 0.0f;
                 }
-                sx[k] = ls.position.x, sy[k] = ls.position.y, sz[k] = ls.position.z;
-                w[k] = weight;
-            }
             LightSource src;
             src.sx = sx, src.sy = sy, src.sz = sz, src.weight = w;
             const glm::vec3 le = glm::min(light.radiance, glm::vec3(max_light));

@@ -105,6 +105,15 @@ uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c);
 float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, int n);
 float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 p, int n);
 
+// Sample i of `layout` (layout.count samples in all) for n receiver points
+// at once, one seed each: sx/sy/sz get the points on the light and weight
+// the sample_weight of each. The same numbers as n calls of
+// stratified_sample, sample_light and sample_weight; the stratum is found
+// once for the span (the renderer's hot loop).
+void sample_light_span(const PreparedLight& light, const StrataLayout& layout, int i, int n, const uint32_t* seeds,
+                       const float* px, const float* py, const float* pz, float* sx, float* sy, float* sz,
+                       float* weight);
+
 // Monte Carlo estimate of E at p (unit receiver normal n_r; the receiver is
 // one-sided: light below its tangent plane counts 0) from N stratified
 // samples: Le · Σ G·max(0, cosθ_receiver). Not shadowed.
