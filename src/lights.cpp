@@ -27,31 +27,27 @@ Material emitter_material(const AreaLight& l, size_t index) {
     return m;
 }
 
-// Any unit vector orthogonal to the unit vector n.
-glm::vec3 orthogonal(glm::vec3 n) {
-    const glm::vec3 a = std::fabs(n.x) < 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
-    return glm::normalize(glm::cross(n, a));
-}
-
 // The light's surface as triangles, counter-clockwise seen from the side it
-// emits to (so its front face is its emitting side).
+// emits to (so its front face is its emitting side). The disk is traced
+// with the tangent basis its sampling uses (prepare_light, area_light.cpp).
 Mesh light_geometry(const AreaLight& l, size_t index) {
     Mesh m;
     const glm::vec3 n = light_normal(l);
     if (l.shape == AreaShape::disk) {
         constexpr int segments = 64;
-        const glm::vec3 u = orthogonal(n), v = glm::cross(n, u);  // u x v = n
+        const PreparedLight disk = prepare_light(l);  // a, b: radius times a basis with a x b along n
         m.positions.push_back(l.center);
         for (int i = 0; i < segments; ++i) {
-            const double a = 2.0 * std::numbers::pi * i / segments;
-            m.positions.push_back(l.center + l.radius * (static_cast<float>(std::cos(a)) * u +
-                                                         static_cast<float>(std::sin(a)) * v));
+            const double t = 2.0 * std::numbers::pi * i / segments;
+            m.positions.push_back(glm::vec3(disk.origin + std::cos(t) * disk.a + std::sin(t) * disk.b));
         }
         for (uint32_t i = 0; i < segments; ++i) m.triangles.push_back({0, 1 + i, 1 + (i + 1) % segments});
-    } else {
+    } else if (l.shape == AreaShape::rect) {
         m.positions = {l.corner, l.corner + l.edge1, l.corner + l.edge1 + l.edge2, l.corner + l.edge2};
         m.triangles = {{0, 1, 2}, {0, 2, 3}};
-        if (l.shape == AreaShape::triangle) m.positions.pop_back(), m.triangles.pop_back(), m.positions[2] = l.corner + l.edge2;
+    } else {
+        m.positions = {l.corner, l.corner + l.edge1, l.corner + l.edge2};
+        m.triangles = {{0, 1, 2}};
     }
     m.normals.assign(m.positions.size(), n);
     m.material_of.assign(m.triangles.size(), 0);
