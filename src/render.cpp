@@ -15,6 +15,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <cstdio>
 #include <cstdlib>
 #include <string_view>
@@ -97,7 +98,7 @@ PackedMaterial pack_material(const Material& mat, const EffectPlan& plan) {
         const WardAlphas a = ward_alphas(mat.ns, mat.aniso);
         m.alpha_t = a.along, m.alpha_b = a.across;
         // anisor in [0,1] turns the brushing direction by up to a full turn.
-        const double turn = 2.0 * 3.14159265358979323846 * static_cast<double>(mat.anisor);
+        const double turn = 2.0 * std::numbers::pi * static_cast<double>(mat.anisor);
         m.cos_rot = static_cast<float>(std::cos(turn)), m.sin_rot = static_cast<float>(std::sin(turn));
     } else {
         m.cos_rot = 1.0f;
@@ -126,12 +127,11 @@ SurfaceOptics surface_optics(const Material& mat) {
 // it, then kept for later frames of the same mesh.
 void ensure_bvh(const Scene& scene, RenderContext& ctx, RenderStats& st) {
     if (ctx.bvh_mesh == &scene.mesh && ctx.bvh_triangles == scene.mesh.triangles.size()) return;
-    const auto t0 = Clock::now();
     ctx.bvh = build_bvh(scene.mesh.positions, scene.mesh.triangles);
     ctx.bvh_mesh = &scene.mesh;
     ctx.bvh_triangles = scene.mesh.triangles.size();
     st.bvh_built = true;
-    st.bvh_ms = ms_since(t0);
+    st.bvh_ms = ctx.bvh.build_ms;  // build_bvh times itself
 }
 
 
