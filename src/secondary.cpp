@@ -130,12 +130,7 @@ void put_hit(const FrameJob& job, float* const* h, uint32_t* const* hid, int k, 
     h[EX][k] = ray.origin.x, h[EY][k] = ray.origin.y, h[EZ][k] = ray.origin.z;
     put_material(h, k, m);
     put_extended(h, hid, k, m, s.material, s.triangle, s.seed);
-    glm::vec3 t(0.0f);
-    if (m.alpha_t > 0.0f)
-        t = brushing_tangent(mesh.tangents.empty() ? fallback_tangent(ln)
-                                                   : b0 * mesh.tangents[tri.x] + b1 * mesh.tangents[tri.y] +
-                                                         b2 * mesh.tangents[tri.z],
-                             ln, m);
+    const glm::vec3 t = tangent_at(mesh, tri, b0, b1, b2, ln, m);
     h[TX][k] = t.x, h[TY][k] = t.y, h[TZ][k] = t.z;
 }
 

@@ -35,4 +35,17 @@ inline glm::vec3 brushing_tangent(glm::vec3 t, glm::vec3 n, const PackedMaterial
     return len2 > tiny_length2 ? in_plane * inverse_length(len2) : fallback_tangent(n);
 }
 
+// The brushing tangent at barycentrics (b0, b1, b2) of triangle `tri` with
+// shading normal n: the vertex tangents interpolated (or, on a mesh
+// without them, the fallback of vertex_tangents), turned by anisor. Zero
+// for an isotropic material, which never reads it.
+inline glm::vec3 tangent_at(const Mesh& mesh, glm::uvec3 tri, float b0, float b1, float b2, glm::vec3 n,
+                            const PackedMaterial& m) {
+    if (!(m.alpha_t > 0.0f)) return glm::vec3(0.0f);
+    const glm::vec3 raw = mesh.tangents.empty()
+                              ? fallback_tangent(n)
+                              : b0 * mesh.tangents[tri.x] + b1 * mesh.tangents[tri.y] + b2 * mesh.tangents[tri.z];
+    return brushing_tangent(raw, n, m);
+}
+
 }  // namespace shadelab

@@ -255,18 +255,13 @@ void traced_inputs(const FrameJob& job, uint32_t t, int k0, int k1, int x0, int 
     const glm::vec3 g = sign * unit_face_normal(mesh.positions[tri.x], mesh.positions[tri.y], mesh.positions[tri.z]);
     const uint32_t material = mesh.material_of[t];
     const PackedMaterial& m = job.ctx.materials[material];
-    const bool tangents = m.alpha_t > 0.0f && !mesh.tangents.empty();
     const LightArrays& l = job.lights;
     for (int k = k0; k < k1; ++k) {
         a[GX][k] = g.x, a[GY][k] = g.y, a[GZ][k] = g.z;
         a[EX][k] = l.eye_x, a[EY][k] = l.eye_y, a[EZ][k] = l.eye_z;
         put_extended(a, ids, k, m, material, t, hash_seed(static_cast<uint32_t>(x0 + k), static_cast<uint32_t>(y), 0));
-        glm::vec3 tangent(0.0f);
-        if (tangents) {
-            const float b1 = a[B1][k], b2 = a[B2][k], b0 = 1.0f - b1 - b2;
-            tangent = brushing_tangent(b0 * mesh.tangents[tri.x] + b1 * mesh.tangents[tri.y] + b2 * mesh.tangents[tri.z],
-                                       glm::vec3(a[NX][k], a[NY][k], a[NZ][k]), m);
-        }
+        const float b1 = a[B1][k], b2 = a[B2][k];
+        const glm::vec3 tangent = tangent_at(mesh, tri, 1.0f - b1 - b2, b1, b2, glm::vec3(a[NX][k], a[NY][k], a[NZ][k]), m);
         a[TX][k] = tangent.x, a[TY][k] = tangent.y, a[TZ][k] = tangent.z;
     }
 }
