@@ -235,6 +235,18 @@ std::string one_of(const std::array<std::string_view, N>& labels) {
     return s;
 }
 
+// A word of a label table, as its enum value (parse: the table's parser);
+// `noun` names what is unknown in the message ("unknown mode 'x' (expected
+// 'flat', 'gouraud' or 'phong')").
+template <class E, size_t N>
+E read_label(Reader& r, const std::array<std::string_view, N>& labels, std::optional<E> (*parse)(std::string_view),
+             std::string_view noun) {
+    const std::string& w = r.word(one_of(labels));
+    const std::optional<E> value = parse(w);
+    if (!value) r.fail("unknown " + std::string(noun) + " " + quote_token(w) + " (expected " + one_of(labels) + ")");
+    return *value;
+}
+
 // --- statement handlers -------------------------------------------------
 
 // The supersampled image (size x aa) must fit max_image_side too; checked
@@ -261,10 +273,7 @@ void read_aa(Reader& r, SceneDescription& d, const std::string&) {
 }
 
 void read_interp(Reader& r, SceneDescription& d, const std::string&) {
-    const std::string& w = r.word(one_of(interpolation_labels));
-    const auto i = parse_interpolation(w);
-    if (!i) r.fail("unknown interpolation " + quote_token(w) + " (expected " + one_of(interpolation_labels) + ")");
-    d.settings.interp = *i;
+    d.settings.interp = read_label(r, interpolation_labels, parse_interpolation, "interpolation");
 }
 
 void read_background(Reader& r, SceneDescription& d, const std::string&) { d.settings.background = r.colour(); }
@@ -393,17 +402,11 @@ void read_light(Reader& r, SceneDescription& d, const std::string&) {
 }
 
 void read_shading(Reader& r, SceneDescription& d, const std::string&) {
-    const std::string& w = r.word(one_of(shading_labels));
-    const auto s = parse_shading(w);
-    if (!s) r.fail("unknown mode " + quote_token(w) + " (expected " + one_of(shading_labels) + ")");
-    d.settings.shading = *s;
+    d.settings.shading = read_label(r, shading_labels, parse_shading, "mode");
 }
 
 void read_reflection(Reader& r, SceneDescription& d, const std::string&) {
-    const std::string& w = r.word(one_of(reflection_labels));
-    const auto m = parse_reflection(w);
-    if (!m) r.fail("unknown model " + quote_token(w) + " (expected " + one_of(reflection_labels) + ")");
-    d.settings.reflection = *m;
+    d.settings.reflection = read_label(r, reflection_labels, parse_reflection, "model");
 }
 
 void read_cull(Reader& r, SceneDescription& d, const std::string&) { d.settings.cull = r.on_off(); }
@@ -424,10 +427,7 @@ void read_light_samples(Reader& r, SceneDescription& d, const std::string&) {
 }
 
 void read_fresnel(Reader& r, SceneDescription& d, const std::string&) {
-    const std::string& w = r.word(one_of(fresnel_labels));
-    const auto f = parse_fresnel(w);
-    if (!f) r.fail("unknown model " + quote_token(w) + " (expected " + one_of(fresnel_labels) + ")");
-    d.settings.fresnel = *f;
+    d.settings.fresnel = read_label(r, fresnel_labels, parse_fresnel, "model");
 }
 
 void read_threads(Reader& r, SceneDescription& d, const std::string&) {
