@@ -8,6 +8,8 @@
 
 #include <glm/glm.hpp>
 
+#include "shadelab/texture.hpp"
+
 namespace shadelab {
 
 // "No triangle": what a pixel that shows nothing, a ray that hits nothing
@@ -33,7 +35,18 @@ struct Material {
     float anisor = 0.0f;  // anisotropy rotation
     glm::vec3 kt{0.0f};   // diffuse transmittance of a thin translucent surface
     bool emits_both_sides = false;  // Ke shows from behind too (two-sided area lights)
+    // Texture maps (README, "Textures"): each multiplies its constant (map_Kd
+    // times Kd, ...); map_d is a cut-out (alpha below alpha_cutoff is a hole);
+    // bump is a height map, norm a tangent-space normal map.
+    TextureMap map_ka, map_kd, map_ks, map_ns, map_d, map_ke, bump, norm;
+    bool textured() const {
+        return map_ka.present() || map_kd.present() || map_ks.present() || map_ns.present() || map_d.present() ||
+               map_ke.present() || bump.present() || norm.present();
+    }
 };
+
+// map_d: a fragment whose alpha is below this is not drawn (a cut-out).
+inline constexpr float alpha_cutoff = 0.5f;
 
 // The default material where an OBJ names none (or names a missing one).
 inline Material default_material() { return Material{}; }
@@ -47,6 +60,7 @@ struct Mesh {
     std::vector<glm::uvec3> triangles;    // counter-clockwise = front (right-hand rule)
     std::vector<uint32_t> material_of;    // per triangle, index into materials
     std::vector<Material> materials;      // never empty once a mesh has triangles
+    std::vector<SharedTexture> textures;  // what the materials' maps index (decoded once, shared)
 };
 
 // Appends src to dst, renumbering vertex and material indices.

@@ -31,7 +31,14 @@ void append_mesh(Mesh& dst, const Mesh& src) {
     for (const auto& t : src.triangles) dst.triangles.push_back(t + glm::uvec3(dv));
     dst.material_of.reserve(dst.material_of.size() + src.material_of.size());
     for (uint32_t m : src.material_of) dst.material_of.push_back(m + dm);
-    dst.materials.insert(dst.materials.end(), src.materials.begin(), src.materials.end());
+    // Texture indices move by the textures already there.
+    const int dt = static_cast<int>(dst.textures.size());
+    for (Material m : src.materials) {
+        for (TextureMap* map : {&m.map_ka, &m.map_kd, &m.map_ks, &m.map_ns, &m.map_d, &m.map_ke, &m.bump, &m.norm})
+            if (map->present()) map->texture += dt;
+        dst.materials.push_back(std::move(m));
+    }
+    dst.textures.insert(dst.textures.end(), src.textures.begin(), src.textures.end());
 }
 
 Bounds mesh_bounds(const Mesh& mesh) {
