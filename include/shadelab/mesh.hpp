@@ -57,6 +57,8 @@ struct Mesh {
     std::vector<glm::vec2> texcoords;     // per vertex; empty when the mesh has none
     std::vector<glm::vec3> tangents;      // per vertex unit tangent; filled by load_scene only
                                           // when some material is anisotropic (append_mesh drops it)
+    std::vector<glm::vec4> tangent_frames;  // per vertex: unit tangent (xyz) and handedness (w = ±1) for
+                                          // normal maps; filled by load_scene only when a material has one
     std::vector<glm::uvec3> triangles;    // counter-clockwise = front (right-hand rule)
     std::vector<uint32_t> material_of;    // per triangle, index into materials
     std::vector<Material> materials;      // never empty once a mesh has triangles

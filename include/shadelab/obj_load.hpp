@@ -21,4 +21,12 @@ namespace shadelab {
 Mesh load_obj(const std::string& path, const ModelPlacement& placement,
               std::vector<std::string>* warnings, WorldOrigin* origin = nullptr);
 
+// Reads material `name` (the first one when `name` is empty) of an MTL
+// file, with its texture maps, whose textures are appended to `textures`
+// (the material's maps index them). Throws InputError naming the file when
+// it cannot be read or has no such material. For `model ... material
+// FILE.mtl[:NAME]` (a model whose OBJ names no material).
+Material load_material(const std::string& mtl_path, const std::string& name, std::vector<SharedTexture>& textures,
+                       std::vector<std::string>* warnings);
+
 }  // namespace shadelab

@@ -40,6 +40,10 @@ struct EffectPlan {
     FresnelModel fresnel = FresnelModel::exact;
     int max_depth = 4;
     Interpolation interp = Interpolation::perspective;  // chosen once per frame (select_barycentrics)
+    // Texture maps (texture.hpp): only when a used material has one.
+    bool textured = false;    // a colour, bump or normal map: the textured row shaders
+    bool cutout = false;      // a map_d: the rasterizer's alpha test
+    std::vector<uint32_t> used_textures;  // indices into mesh.textures, for --explain
     int aa = 1;               // N x N supersampling: rendered at N x size, N x N blocks averaged
     std::vector<std::string> skipped;                 // why each skipped effect/light was dropped
     // Gouraud: the material of each vertex, or, when some vertex is shared by

@@ -119,12 +119,26 @@ struct RenderSettings {
     Interpolation interp = Interpolation::perspective;
     int aa = 1;               // N x N supersampling, box filter (1 = one sample at the pixel centre)
     int threads = 0;         // 0 = every core
+    TextureFilter filter = TextureFilter::trilinear;  // texture maps (texture.hpp)
+    int anisotropy = max_anisotropy;                   // probes at most, for `filter anisotropic`
 };
+
+// A material bound to a model from an MTL file (`model ... material
+// FILE.mtl[:NAME]`, --material): it replaces the model's own materials.
+struct MaterialBinding {
+    std::string mtl_path;  // empty: none
+    std::string name;      // empty: the file's first material
+    bool given() const { return !mtl_path.empty(); }
+};
+// "FILE.mtl:NAME" or "FILE.mtl" (split after the last ".mtl:"); the path
+// relative to `base_dir` unless absolute.
+MaterialBinding parse_material_binding(std::string_view text, const std::string& base_dir);
 
 // One `model` statement.
 struct ModelRef {
     std::string path;  // as resolved (relative to the scene file)
     ModelPlacement placement;
+    MaterialBinding material;
     std::string source_file;  // where the statement was (for messages)
     int source_line = 0;
 };

@@ -32,6 +32,7 @@ struct Params {
     // (flag, statement): each scene flag as the scene-file statement it stands
     // for, checked on a scratch scene, applied in order to the input's scene.
     std::vector<std::pair<std::string, std::string>> scene_statements;
+    std::string material;    // --material FILE.mtl[:NAME] (empty: none)
     std::string sweep_flag;  // compare over one knob: "--fresnel" and the like (empty: no sweep)
     std::vector<SweepStep> sweep;
 };

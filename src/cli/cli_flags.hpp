@@ -11,7 +11,7 @@
 
 namespace shadelab::cli {
 
-enum class FlagKind { output, explain, frames, no_timing, diff, quiet, help, scene };
+enum class FlagKind { output, explain, frames, no_timing, diff, quiet, help, material, scene };
 
 // A flag's value has a fixed shape: groups separated by ':', each of a
 // fixed number of fields separated by `sep` (',' or the 'x' of WxH). The

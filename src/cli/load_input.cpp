@@ -34,6 +34,9 @@ SceneDescription describe(const Params& p) {
         // one, where it can still clash with the file (aa against size).
         apply_flag_statement(desc, flag, stmt);
     }
+    // --material binds to every model (relative to the working folder).
+    if (!p.material.empty())
+        for (ModelRef& m : desc.models) m.material = parse_material_binding(p.material, "");
     return desc;
 }
 

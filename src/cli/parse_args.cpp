@@ -97,6 +97,10 @@ void apply_flag(const Flag& f, const std::string& value, Params& p) {
         case FlagKind::quiet: p.quiet = true; break;
         case FlagKind::help: p.help = true; break;
         case FlagKind::frames: p.frames = parse_frames(f, value); break;
+        case FlagKind::material:
+            if (value.empty()) throw UsageError("--material needs an MTL file, got ''");
+            p.material = value;
+            break;
         case FlagKind::scene:
             if (p.command == "compare" && is_sweep(f, value)) add_sweep(f, value, p);
             else p.scene_statements.push_back({f.name, checked_statement(f, value)});

@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <atomic>
 
+#include "raster/screen_gradients.hpp"
+#include "scene/texture_filter.hpp"
+
 namespace shadelab {
 
 void VisibilityBuffer::resize(int w, int h) {
@@ -37,9 +40,48 @@ void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, int W, 
     });
 }
 
+// The alpha of a map_d texel: the image's alpha channel when it has one,
+// else its (grey or red) value.
+inline float cutout_alpha(const Texture& tex, glm::vec4 texel) {
+    return tex.channels == 2 || tex.channels == 4 ? texel.a : texel.r;
+}
+
+// draw_triangle for a triangle with a cut-out: the same depth test, and a
+// fragment that passes it is kept only where the map_d alpha reaches
+// alpha_cutoff (its footprint from the exact screen derivatives).
+void draw_cutout_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, const AlphaCutouts& cut,
+                          const ClipSpaceVertices& vertices, VisibilityBuffer& vis) {
+    const Mesh& mesh = *cut.mesh;
+    const uint32_t t = tag & ~back_bit;
+    const glm::uvec3 tri = mesh.triangles[t];
+    const TextureMap& map = mesh.materials[mesh.material_of[t]].map_d;
+    const Texture& tex = *mesh.textures[map.texture];
+    const ScreenGradients g = screen_gradients(vertices.clip[tri.x], vertices.clip[tri.y], vertices.clip[tri.z],
+                                               vis.width, vis.height);
+    glm::vec2 uv0(0.0f), e1(0.0f), e2(0.0f);
+    if (!mesh.texcoords.empty())
+        uv0 = mesh.texcoords[tri.x], e1 = mesh.texcoords[tri.y] - uv0, e2 = mesh.texcoords[tri.z] - uv0;
+    const int W = vis.width;
+    raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
+        const PlaneRow row_planes = planes_at_row(s, y);
+        const size_t row = static_cast<size_t>(y) * W;
+        for (int x = x0; x < x1; ++x) {
+            const float dx = static_cast<float>(x - s.x_ref);
+            const float q = row_planes.q + s.qx * dx;
+            if (!(q > vis.q[row + x])) continue;
+            const float qb1 = row_planes.qb1 + s.ux * dx, qb2 = row_planes.qb2 + s.vx * dx;
+            const float b1 = qb1 * inverse_depth_key(q), b2 = qb2 * inverse_depth_key(q);
+            const BarycentricDerivatives d = barycentric_derivatives(g, q, b1, b2);
+            const UvFootprint f{uv0 + b1 * e1 + b2 * e2, d.b1x * e1 + d.b2x * e2, d.b1y * e1 + d.b2y * e2};
+            if (!(cutout_alpha(tex, sample_texture(tex, map, f, cut.filter, cut.anisotropy)) >= alpha_cutoff)) continue;
+            vis.q[row + x] = q, vis.qb1[row + x] = qb1, vis.qb2[row + x] = qb2, vis.tag[row + x] = tag;
+        }
+    });
+}
+
 template <bool Barycentrics>
 void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& vertices,
-               int strip, VisibilityBuffer& vis) {
+               int strip, const AlphaCutouts& cut, VisibilityBuffer& vis) {
     const int W = vis.width;
     const int y0 = strip * strip_rows, y1 = std::min(vis.height, y0 + strip_rows);
     const size_t first = static_cast<size_t>(y0) * W, count = static_cast<size_t>(y1 - y0) * W;
@@ -47,11 +89,18 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
     std::fill_n(vis.tag.data() + first, count, no_triangle);
     float *vq = vis.q.data(), *vu = vis.qb1.data(), *vv = vis.qb2.data();
     uint32_t* vid = vis.tag.data();
+    // A cut-out triangle takes draw_cutout_triangle: one branch per triangle.
+    const auto draw = [&](const TriangleSetup& s, uint32_t tag) {
+        if (cut.mesh && cut.by_material[cut.mesh->material_of[tag & ~back_bit]])
+            draw_cutout_triangle(s, tag, y0, y1, cut, vertices, vis);
+        else
+            draw_triangle<Barycentrics>(s, tag, y0, y1, W, vq, vu, vv, vid);
+    };
     for (int t = 0; t < bins.workers; ++t) {
         const BinnedRange& r = bins.ranges[t];
         for (const uint32_t entry : r.strips[strip]) {
             if (!(entry & local_bit)) {
-                draw_triangle<Barycentrics>(r.setups[entry], r.tags[entry], y0, y1, W, vq, vu, vv, vid);
+                draw(r.setups[entry], r.tags[entry]);
                 continue;
             }
             // A triangle within this strip: its one setup is made here.
@@ -60,8 +109,7 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
             window_corners(vertices, triangles[index], c);
             TriangleSetup s;
             uint32_t tag;
-            if (set_up_triangle(c[0], c[1], c[2], bins.width, bins.height, bins.cull, index, s, tag))
-                draw_triangle<Barycentrics>(s, tag, y0, y1, W, vq, vu, vv, vid);
+            if (set_up_triangle(c[0], c[1], c[2], bins.width, bins.height, bins.cull, index, s, tag)) draw(s, tag);
         }
     }
 }
@@ -69,9 +117,19 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
 }  // namespace
 
 void rasterize_strip(const Bins& bins, const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& vertices,
-                     int strip, bool barycentrics, VisibilityBuffer& vis) {
-    if (barycentrics) rasterize<true>(bins, triangles, vertices, strip, vis);
-    else rasterize<false>(bins, triangles, vertices, strip, vis);
+                     int strip, bool barycentrics, const AlphaCutouts& cutouts, VisibilityBuffer& vis) {
+    if (barycentrics) rasterize<true>(bins, triangles, vertices, strip, cutouts, vis);
+    else rasterize<false>(bins, triangles, vertices, strip, cutouts, vis);
+}
+
+AlphaCutouts alpha_cutouts(const Mesh& mesh, TextureFilter filter, int anisotropy) {
+    AlphaCutouts cut;
+    cut.filter = filter, cut.anisotropy = anisotropy;
+    cut.by_material.resize(mesh.materials.size());
+    bool any = false;
+    for (size_t m = 0; m < mesh.materials.size(); ++m) any |= (cut.by_material[m] = mesh.materials[m].map_d.present());
+    if (any) cut.mesh = &mesh;
+    return cut;
 }
 
 // A load first (and skipping repeats of the previous tag) so that a

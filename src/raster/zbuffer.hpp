@@ -25,12 +25,26 @@ struct VisibilityBuffer {
     void resize(int w, int h);
 };
 
+// Alpha cut-outs (map_d, mesh.hpp): a fragment of a triangle whose
+// material has a map_d is drawn only where that map's alpha is at least
+// alpha_cutoff, so what lies behind shows through the holes (as an OpenGL
+// alpha test before the depth write). Built once per frame, only when some
+// used material has a map_d.
+struct AlphaCutouts {
+    const Mesh* mesh = nullptr;          // null: no cut-outs this frame
+    std::vector<uint8_t> by_material;    // 1: the material has a map_d
+    TextureFilter filter = TextureFilter::trilinear;
+    int anisotropy = max_anisotropy;
+};
+// The cut-outs of `mesh`'s materials (mesh null when none has a map_d).
+AlphaCutouts alpha_cutouts(const Mesh& mesh, TextureFilter filter, int anisotropy);
+
 // Rasterizes strip `strip` (rows strip_rows·strip ..) of `bins` into `vis`;
 // `triangles` and `vertices` are what the bins were made from (the strip's
 // local triangles are set up from them). Without `barycentrics` (flat
 // shading reads only the tags) the numerators are left stale.
 void rasterize_strip(const Bins& bins, const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& vertices,
-                     int strip, bool barycentrics, VisibilityBuffer& vis);
+                     int strip, bool barycentrics, const AlphaCutouts& cutouts, VisibilityBuffer& vis);
 
 // Sets seen[t] for every triangle t that a pixel of rows [y0, y1) shows
 // (flat and Gouraud light only those). Other strips may mark the same

@@ -36,6 +36,7 @@ struct RenderContext {
     ClipSpaceVertices vertices;
     Bins bins;
     VisibilityBuffer vis;
+    AlphaCutouts cutouts;  // the frame's map_d materials (empty when none)
     LitColours lit;
     std::vector<RowScratch> scratch;       // per worker
     std::vector<ShadeCounters> counters;   // per worker

@@ -1,5 +1,6 @@
 // plan.cpp — the effect plan: simulate only what the scene calls for.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -28,10 +29,21 @@ constexpr double invisible_radiance = 1e-7;
 // What the used materials (those some triangle uses) contain at all.
 struct MaterialTerms {
     bool ka = false, kd = false, ks = false, extended = false, rays = false;
+    bool textured = false, cutout = false;
+    std::vector<uint32_t> textures;  // used by some used material, in index order
     // The most any material sends back of the light falling on it
     // (max Kd + max Ks + max Kt): bounds what a far light can add.
     float brightest_response = 0.0f;
 };
+
+std::array<const TextureMap*, 8> maps_of(const Material& m) {
+    return {&m.map_ka, &m.map_kd, &m.map_ks, &m.map_ns, &m.map_d, &m.map_ke, &m.bump, &m.norm};
+}
+int count_maps(const Material& m) {
+    int n = 0;
+    for (const TextureMap* map : maps_of(m)) n += map->present();
+    return n;
+}
 
 MaterialTerms scan_materials(const Mesh& mesh) {
     std::vector<char> used(mesh.materials.size(), 0);
@@ -47,7 +59,13 @@ MaterialTerms scan_materials(const Mesh& mesh) {
                                                                   max_component(mat.kt));
         t.extended |= mat.aniso > 0.0f || any_positive(mat.kt) || any_positive(mat.ke);
         t.rays |= ray_kind(mat) != RayKind::none || mat.d < 1.0f;
+        t.cutout |= mat.map_d.present();
+        t.textured |= mat.textured() && !(mat.map_d.present() && count_maps(mat) == 1);
+        for (const TextureMap* map : maps_of(mat))
+            if (map->present()) t.textures.push_back(static_cast<uint32_t>(map->texture));
     }
+    std::sort(t.textures.begin(), t.textures.end());
+    t.textures.erase(std::unique(t.textures.begin(), t.textures.end()), t.textures.end());
     return t;
 }
 
@@ -171,9 +189,31 @@ EffectPlan make_plan(const Scene& scene) {
     plan_lights(scene, terms, plan);
     plan_terms(scene.settings, terms, plan);
     plan_traced_path(scene.settings, terms, plan);
+    plan.textured = terms.textured, plan.cutout = terms.cutout, plan.used_textures = terms.textures;
     if (plan.shading == Shading::gouraud) plan_vertex_materials(scene.mesh, plan);
     return plan;
 }
+
+namespace {
+
+// --explain: each texture a used material reads, and the filter.
+void describe_textures(const EffectPlan& plan, const Scene& scene, std::ostream& o) {
+    if (plan.used_textures.empty()) return;
+    const RenderSettings& s = scene.settings;
+    o << "  textures     " << plan.used_textures.size() << ", filter " << label(s.filter);
+    if (s.filter == TextureFilter::anisotropic) o << " (up to " << s.anisotropy << " probes)";
+    if (plan.cutout) o << "; map_d cut-outs in the rasterizer (alpha below " << alpha_cutoff << " is a hole)";
+    o << "\n";
+    for (const uint32_t i : plan.used_textures) {
+        const Texture& t = *scene.mesh.textures[i];
+        const MipLevel& top = t.levels.front();
+        o << "    " << t.path << ": " << top.width << "x" << top.height << ", " << t.channels << " channel(s), "
+          << t.bits << "-bit " << (t.encoding == TexelEncoding::srgb ? "sRGB" : "linear") << ", " << t.levels.size()
+          << " mip level(s), " << (t.bytes() + (1 << 19)) / (1 << 20) << " MB\n";
+    }
+}
+
+}  // namespace
 
 std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
     const RenderSettings& s = scene.settings;
@@ -231,6 +271,11 @@ std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
         o << "  aa           " << plan.aa << "x" << plan.aa << " samples per pixel (regular grid at sub-pixel centres,"
           << " box filter): rendered at " << s.width * plan.aa << "x" << s.height * plan.aa << "\n";
     o << "  output       " << (plan.srgb ? "sRGB" : "linear") << " 8-bit\n";
+    describe_textures(plan, scene, o);
+    if (plan.textured)
+        o << "  textured     row shaders with texture maps (" << label(plan.shading)
+          << (plan.shading == Shading::phong ? ": every map per pixel)\n"
+                                             : ": diffuse x map_Kd + specular per pixel, as GL_MODULATE)\n");
     if (plan.traced)
         o << "  kernel       traced_lighting<" << label(plan.reflection) << ", normalized=" << plan.normalized
           << ", extended=" << plan.extended << "> (direct_light.cpp)\n";

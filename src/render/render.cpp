@@ -68,6 +68,7 @@ ShadeOptions shade_options(const EffectPlan& plan) {
     o.two_sided = plan.two_sided, o.srgb = plan.srgb;
     o.traced = plan.traced, o.extended = plan.extended, o.normalized = plan.normalized;
     o.secondary = plan.secondary, o.gouraud_per_corner = plan.gouraud_per_corner;
+    o.textured = plan.textured;
     o.fresnel = plan.fresnel, o.max_depth = plan.max_depth, o.interp = plan.interp;
     return o;
 }
@@ -163,13 +164,14 @@ void run_geometry(const Scene& scene, const EffectPlan& plan, RenderContext& ctx
 // any thread (each is independent); marks the triangles seen when asked.
 void over_strips(const ShadeFrame& frame, RenderContext& ctx, bool raster, bool shade, bool mark) {
     const int strips = strip_count(frame.H);
-    const bool barycentrics = frame.opt.shading != Shading::flat;  // flat reads only the tags
+    // Untextured flat shading reads only the tags.
+    const bool barycentrics = frame.opt.shading != Shading::flat || frame.opt.textured;
     std::atomic<int> next{0};
     run_workers(ctx.pool, frame.threads, [&](int t) {
         for (int strip = next++; strip < strips; strip = next++) {
             const int y0 = strip * strip_rows, y1 = std::min(frame.H, y0 + strip_rows);
             const auto r0 = Clock::now();
-            if (raster) rasterize_strip(ctx.bins, frame.mesh.triangles, ctx.vertices, strip, barycentrics, ctx.vis);
+            if (raster) rasterize_strip(ctx.bins, frame.mesh.triangles, ctx.vertices, strip, barycentrics, ctx.cutouts, ctx.vis);
             if (mark) mark_seen(ctx.vis, y0, y1, ctx.lit.seen);
             const auto r1 = Clock::now();
             if (shade) {
@@ -256,6 +258,7 @@ void render_samples(const Scene& scene, const EffectPlan& plan, RenderContext& c
     const Bvh* bvh = plan.needs_bvh ? &ensure_bvh(scene, ctx.bvh, st) : nullptr;
     prepare_arenas(scene, plan, ctx, W, threads, lights.traced_count(plan));
     ctx.vis.resize(W, H);
+    ctx.cutouts = plan.cutout ? alpha_cutouts(scene.mesh, scene.settings.filter, scene.settings.anisotropy) : AlphaCutouts{};
     const ShadeFrame frame = shade_frame(scene, plan, ctx, lights, bvh, threads, W, H, image, linear);
     run_geometry(scene, plan, ctx, threads, W, H, st);
     const double light_ms = run_pixels(scene, plan, frame, ctx, st);

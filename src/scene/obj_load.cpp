@@ -12,6 +12,7 @@
 #include "shadelab/obj_load.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bitset>
 #include <charconv>
 #include <cmath>
@@ -32,6 +33,7 @@
 #include "shadelab/geometry.hpp"
 #include "shadelab/limits.hpp"
 #include "base/basics.hpp"
+#include "scene/mtl_maps.hpp"
 
 namespace shadelab {
 
@@ -251,6 +253,8 @@ struct MtlNotes {
     std::bitset<f_count> present;  // the field was given
     std::bitset<f_count> bad;      // its value was unusable: use the default
     std::bitset<f_count> single;   // a colour given as one number: r = g = b (MTL spec)
+    std::array<int, map_slot_count> map_line{};  // the line of each map statement (mtl_maps.hpp)
+    std::string mtl_path;                        // the MTL file the record is in
 };
 
 struct MtlKey {
@@ -318,6 +322,7 @@ std::vector<MtlRecord> scan_mtl(const std::string& path, std::string_view text, 
             cur = MtlRecord{std::string(s.substr(7)), line, {}};
             return;
         }
+        if (const auto slot = map_slot_of(tok[0])) cur.notes.map_line[static_cast<int>(*slot)] = line;
         for (const MtlKey& key : mtl_keys) {
             if (tok[0] != key.word) continue;
             MtlNotes& n = cur.notes;
@@ -334,6 +339,7 @@ std::vector<MtlRecord> scan_mtl(const std::string& path, std::string_view text, 
         }
     });
     records.push_back(std::move(cur));
+    for (MtlRecord& r : records) r.notes.mtl_path = path;
     return records;
 }
 
@@ -452,7 +458,10 @@ Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const 
     // A record without Kd has Kd 0 (README). tinyobjloader makes it 0.6 when
     // the record has a map_Kd, but only if no earlier record had a Kd (its
     // flag is not reset at newmtl); texture maps are ignored here anyway.
-    out.kd = !notes || n.present[f_kd] ? pick3(f_kd, m.diffuse, def.kd) : glm::vec3(0.0f);
+    // With a map_Kd and no Kd, the texture shows as it is (Kd 1): what the
+    // file's author sees in the tools that wrote it.
+    const glm::vec3 no_kd(m.diffuse_texname.empty() ? 0.0f : 1.0f);
+    out.kd = !notes || n.present[f_kd] ? pick3(f_kd, m.diffuse, def.kd) : no_kd;
     out.ks = pick3(f_ks, m.specular, def.ks);
     out.ke = pick3(f_ke, m.emission, def.ke);
     // tinyobjloader's transmittance is 0 when Tf is absent; the Material default (1) means "no filter".
@@ -467,6 +476,35 @@ Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const 
     out.anisor = pick1(f_anisor, m.anisotropy_rotation, def.anisor);
     // Tf on a non-transparent model (illum 0-2): a thin translucent surface.
     if (n.present[f_tf] && out.illum <= 2) out.kt = out.tf;
+    return out;
+}
+
+// The map statements of one MTL record, as tinyobjloader parsed them.
+std::vector<MapStatement> map_statements(const tinyobj::material_t& m, const MtlNotes* notes) {
+    const std::pair<MapSlot, std::pair<const std::string*, const tinyobj::texture_option_t*>> maps[] = {
+        {MapSlot::ka, {&m.ambient_texname, &m.ambient_texopt}},
+        {MapSlot::kd, {&m.diffuse_texname, &m.diffuse_texopt}},
+        {MapSlot::ks, {&m.specular_texname, &m.specular_texopt}},
+        {MapSlot::ns, {&m.specular_highlight_texname, &m.specular_highlight_texopt}},
+        {MapSlot::d, {&m.alpha_texname, &m.alpha_texopt}},
+        {MapSlot::ke, {&m.emissive_texname, &m.emissive_texopt}},
+        {MapSlot::bump, {&m.bump_texname, &m.bump_texopt}},
+        {MapSlot::norm, {&m.normal_texname, &m.normal_texopt}},
+    };
+    std::vector<MapStatement> out;
+    for (const auto& [slot, named] : maps) {
+        const auto& [name, opt] = named;
+        const int line = notes ? notes->map_line[static_cast<int>(slot)] : 0;
+        if (name->empty() && line == 0) continue;  // no such statement
+        TextureMap options;
+        options.offset = glm::vec2(glm::dvec2(opt->origin_offset[0], opt->origin_offset[1]));
+        options.scale = glm::vec2(glm::dvec2(opt->scale[0], opt->scale[1]));
+        options.clamp = opt->clamp;
+        options.bump_multiplier = static_cast<float>(opt->bump_multiplier);
+        if (!all_finite(options.offset) || !all_finite(options.scale) || !std::isfinite(options.bump_multiplier))
+            options.offset = glm::vec2(0.0f), options.scale = glm::vec2(1.0f), options.bump_multiplier = 1.0f;
+        out.push_back({slot, *name, options, notes ? notes->mtl_path : std::string(), line});
+    }
     return out;
 }
 
@@ -960,6 +998,26 @@ void warn_repairs(const std::string& path, const Repairs& r, std::vector<std::st
 
 }  // namespace
 
+Material load_material(const std::string& mtl_path, const std::string& name, std::vector<SharedTexture>& textures,
+                       std::vector<std::string>* warnings) {
+    MtlReader reader("", warnings);
+    std::vector<tinyobj::material_t> materials;
+    std::map<std::string, int> names;
+    std::string warn, err;
+    if (!reader(mtl_path, &materials, &names, &warn, &err))
+        throw InputError(mtl_path, 0, reader.failed().empty() ? "unreadable" : reader.failed().front().second);
+    for (size_t i = 0; i < materials.size(); ++i) {
+        if (!name.empty() && materials[i].name != name) continue;
+        Material m = to_material(materials[i], reader.notes(i), mtl_path, warnings);
+        TextureCache cache;
+        for (const MapStatement& st : map_statements(materials[i], reader.notes(i)))
+            attach_map(m, st, cache, textures, warnings);
+        return m;
+    }
+    throw InputError(mtl_path, 0, name.empty() ? std::string("defines no material")
+                                               : "defines no material '" + name + "'");
+}
+
 Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vector<std::string>* warnings,
               WorldOrigin* origin) {
     const ObjText obj = read_obj_text(path);
@@ -972,8 +1030,13 @@ Mesh load_obj(const std::string& path, const ModelPlacement& placement, std::vec
     const std::vector<glm::vec3> slot_normal = slot_normals(tris, sources, faces.corners, placed.world);
 
     Mesh out;
-    for (size_t i = 0; i < parsed.materials.size(); ++i)
-        out.materials.push_back(to_material(parsed.materials[i], reader.notes(i), path, warnings));
+    TextureCache textures;
+    for (size_t i = 0; i < parsed.materials.size(); ++i) {
+        Material m = to_material(parsed.materials[i], reader.notes(i), path, warnings);
+        for (const MapStatement& st : map_statements(parsed.materials[i], reader.notes(i)))
+            attach_map(m, st, textures, out.textures, warnings);
+        out.materials.push_back(std::move(m));
+    }
     VertexMaker vertex(parsed, faces, placed, sources, slot_normal, out);
     emit_triangles(tris, faces, vertex, out);
     warn_repairs(path, {parsed.degenerate, faces.missing_vn_faces, sources.zero_vn, faces.bad_vt, vertex.nonfinite_vt()},

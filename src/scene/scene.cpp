@@ -6,12 +6,14 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
+#include <filesystem>
 
 #include "shadelab/error.hpp"
 #include "shadelab/limits.hpp"
 #include "shadelab/obj_load.hpp"
 #include "base/basics.hpp"
 #include "scene/lights.hpp"
+#include "scene/tangent_frame.hpp"
 
 namespace shadelab {
 
@@ -150,6 +152,37 @@ Camera auto_camera(const Bounds& bounds) {
     return frame_sphere(centre_of(bounds), 0.5 * glm::length(bounds.max - bounds.min));
 }
 
+MaterialBinding parse_material_binding(std::string_view text, const std::string& base_dir) {
+    MaterialBinding b;
+    std::string_view path = text;
+    for (const std::string_view ext : {".mtl:", ".MTL:"}) {
+        const size_t at = text.rfind(ext);
+        if (at != std::string_view::npos && at + ext.size() <= text.size()) {
+            path = text.substr(0, at + ext.size() - 1);
+            b.name = std::string(text.substr(at + ext.size()));
+            break;
+        }
+    }
+    const std::filesystem::path p{std::string(path)};
+    b.mtl_path = p.is_relative() && !base_dir.empty() && !path.empty() ? (std::filesystem::path(base_dir) / p).string()
+                                                                        : p.string();
+    return b;
+}
+
+namespace {
+
+// `model ... material FILE.mtl[:NAME]`: the MTL's material replaces every
+// material of the model (its textures come with it).
+void bind_material(Mesh& part, const ModelRef& ref, std::vector<std::string>* warnings) {
+    std::vector<SharedTexture> textures;
+    Material m = load_material(ref.material.mtl_path, ref.material.name, textures, warnings);
+    part.materials.assign(1, std::move(m));
+    part.textures = std::move(textures);
+    std::fill(part.material_of.begin(), part.material_of.end(), 0u);
+}
+
+}  // namespace
+
 Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warnings) {
     const std::string where = !desc.source_file.empty() ? desc.source_file
                               : !desc.models.empty()    ? desc.models.front().source_file
@@ -167,6 +200,7 @@ Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warning
         Mesh part;
         try {
             part = load_obj(ref.path, ref.placement, warnings, &origin);
+            if (ref.material.given()) bind_material(part, ref, warnings);
         } catch (const InputError& e) {
             // Name the scene line too, so a user knows which `model` failed.
             if (ref.source_line <= 0) throw;
@@ -203,6 +237,9 @@ Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warning
     bool anisotropic = false;
     for (const Material& m : scene.mesh.materials) anisotropic |= m.aniso > 0.0f;
     if (anisotropic) scene.mesh.tangents = vertex_tangents(scene.mesh);
+    bool normal_mapped = false;
+    for (const Material& m : scene.mesh.materials) normal_mapped |= m.norm.present();
+    if (normal_mapped) scene.mesh.tangent_frames = vertex_tangent_frames(scene.mesh);
     return scene;
 }
 

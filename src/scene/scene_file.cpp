@@ -7,6 +7,7 @@
 //   background r g b
 //   camera eye x y z target x y z up x y z fov deg near n far f
 //   model path.obj [fit] [translate x y z] [scale s] [rotate deg ax ay az]
+//                  [material FILE.mtl[:NAME]]
 //   ambient r g b
 //   light point position x y z intensity r g b
 //   light directional direction x y z radiance r g b
@@ -19,6 +20,7 @@
 //   shading flat|gouraud|phong
 //   reflection phong|blinn
 //   cull on|off     two-sided on|off     srgb on|off     threads N
+//   filter nearest|bilinear|trilinear|anisotropic   anisotropy N
 //
 // Tokens are separated by blanks; a token in double quotes may hold blanks
 // (a model path such as "my models/a.obj"). Every statement is one entry of
@@ -325,8 +327,13 @@ void read_model(Reader& r, SceneDescription& d, const std::string& base_dir) {
             const glm::dvec3 axis = unit_vector(r, r.vec3(), "rotate axis");
             // Right-hand rule about the axis (Rodrigues rotation, as glm::rotate).
             M = glm::rotate(glm::dmat4(1.0), glm::radians(deg), axis) * M;
+        } else if (option == "material") {
+            const std::string& binding = r.word("FILE.mtl[:NAME]");
+            m.material = parse_material_binding(binding, base_dir);
+            if (!m.material.given()) r.fail("material: the MTL path is empty");
         } else {
-            r.fail("unknown option " + quote_token(option) + " (expected 'fit', 'translate', 'scale' or 'rotate')");
+            r.fail("unknown option " + quote_token(option) +
+                   " (expected 'fit', 'translate', 'scale', 'rotate' or 'material')");
         }
         for (int col = 0; col < 4; ++col)
             for (int row = 0; row < 4; ++row)
@@ -430,6 +437,15 @@ void read_fresnel(Reader& r, SceneDescription& d, const std::string&) {
     d.settings.fresnel = read_label(r, fresnel_labels, parse_fresnel, "model");
 }
 
+void read_filter(Reader& r, SceneDescription& d, const std::string&) {
+    d.settings.filter = read_label(r, filter_labels, parse_filter, "filter");
+}
+
+void read_anisotropy(Reader& r, SceneDescription& d, const std::string&) {
+    d.settings.anisotropy = static_cast<int>(r.integer(
+        1, max_anisotropy, "an integer in 1.." + std::to_string(max_anisotropy) + " (probes of the anisotropic filter)"));
+}
+
 void read_threads(Reader& r, SceneDescription& d, const std::string&) {
     d.settings.threads = static_cast<int>(
         r.integer(0, max_threads, "an integer in 0.." + std::to_string(max_threads) + " (0 = every core)"));
@@ -447,7 +463,8 @@ constexpr StatementKind statements[] = {
     {"two-sided", read_two_sided}, {"srgb", read_srgb},           {"threads", read_threads},
     {"shadows", read_shadows},   {"max-depth", read_max_depth},   {"fresnel", read_fresnel},
     {"normalized", read_normalized}, {"light-samples", read_light_samples},
-    {"interp", read_interp},     {"aa", read_aa},
+    {"interp", read_interp},     {"aa", read_aa},                 {"filter", read_filter},
+    {"anisotropy", read_anisotropy},
 };
 
 std::string unknown_statement(std::string_view name) {

@@ -15,6 +15,7 @@
 #include "shade/direct_light.hpp"
 #include "shade/secondary.hpp"
 #include "shade/shade_inputs.hpp"
+#include "shade/texture_inputs.hpp"
 #include "scene/area_light.hpp"
 #include "shadelab/geometry.hpp"
 
@@ -274,7 +275,7 @@ void traced_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, int x0, in
     }
 }
 
-template <Shading S, bool Back>
+template <Shading S, bool Back, bool Textured>
 inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, float* const* a) {
     const Mesh& mesh = job.mesh;
     const glm::uvec3 tri = mesh.triangles[t];
@@ -282,6 +283,10 @@ inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, f
         const auto& cols = Back ? job.lit.vertex_back : job.lit.vertex_front;
         const glm::uvec3 ci = job.opt.gouraud_per_corner ? glm::uvec3(3 * t, 3 * t + 1, 3 * t + 2) : tri;
         lerp_run(a[B1], a[B2], k0, k1, cols[ci.x], cols[ci.y], cols[ci.z], a[OR], a[OG], a[OB]);
+        if constexpr (Textured) {
+            const auto& spec = Back ? job.lit.vertex_spec_back : job.lit.vertex_spec_front;
+            lerp_run(a[B1], a[B2], k0, k1, spec[ci.x], spec[ci.y], spec[ci.z], a[KSR], a[KSG], a[KSB]);
+        }
     } else {
         const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
         const float sign = Back ? -1.0f : 1.0f;
@@ -334,26 +339,60 @@ void flat_row(const ShadeFrame& job, int y, uint64_t& covered, uint64_t& nonfini
     nonfinite += bad;
 }
 
+// Flat shading of a textured frame: each run takes its triangle's diffuse
+// and specular colours, the diffuse modulated per pixel by map_Kd.
+template <bool TwoSided>
+void flat_textured_run(const ShadeFrame& job, uint32_t tag, int k0, int k1, size_t first, float* const* a) {
+    const uint32_t t = tag & ~back_bit;
+    const bool back = TwoSided && (tag & back_bit);
+    const glm::vec3 d = back ? job.lit.face_back[t] : job.lit.face_front[t];
+    const glm::vec3 sp = back ? job.lit.face_spec_back[t] : job.lit.face_spec_front[t];
+    fill_run(a[OR], k0, k1, d.r), fill_run(a[OG], k0, k1, d.g), fill_run(a[OB], k0, k1, d.b);
+    fill_run(a[KSR], k0, k1, sp.r), fill_run(a[KSG], k0, k1, sp.g), fill_run(a[KSB], k0, k1, sp.b);
+    modulate_run(job, t, k0, k1, first, a);
+}
+
+// Flat shading: each pixel its triangle's colour (lit once per triangle).
+template <bool TwoSided, bool Textured>
+void flat_span(const ShadeFrame& job, float* const* a, const uint32_t* ids, int n, size_t first) {
+    if constexpr (Textured) barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
+    for (int k0 = 0; k0 < n;) {
+        const uint32_t tag = ids[k0];
+        int k1 = k0 + 1;
+        while (k1 < n && ids[k1] == tag) ++k1;
+        const uint32_t t = tag & ~back_bit;
+        if (Textured && tag != no_triangle) {
+            flat_textured_run<TwoSided>(job, tag, k0, k1, first, a);
+        } else {
+            const glm::vec3 col = tag == no_triangle             ? glm::vec3(0.0f)
+                                  : TwoSided && (tag & back_bit) ? job.lit.face_back[t]
+                                                                 : job.lit.face_front[t];
+            fill_run(a[OR], k0, k1, col.r), fill_run(a[OG], k0, k1, col.g), fill_run(a[OB], k0, k1, col.b);
+        }
+        k0 = k1;
+    }
+}
+
+// One run [k0, k1) of triangle t (seen from the back when Back): the
+// interpolated inputs, then what the texture maps change.
+template <Shading S, bool Back, bool Textured>
+inline void run_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t first, float* const* a) {
+    interpolate_run<S, Back, Textured>(job, t, k0, k1, a);
+    if constexpr (Textured && S == Shading::gouraud) modulate_run(job, t, k0, k1, first, a);
+    if constexpr (Textured && S == Shading::phong) texture_phong_run(job, t, k0, k1, first, a, job.opt.extended);
+}
+
 // Lights the span's n pixels into its OR, OG, OB slots: flat copies each
 // triangle's colour, Gouraud interpolates the vertex colours, Phong
 // interpolates position and normal and runs the kernel; the traced path
 // adds its inputs, lights with rays and traces mirror/glass rays.
-template <Shading S, bool TwoSided, bool Traced>
+template <Shading S, bool TwoSided, bool Traced, bool Textured>
 void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int n, int x0, int y, int worker) {
     float* a[SLOTS];
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
-    if constexpr (S == Shading::flat) {
-        for (int k = 0; k < n; ++k) {
-            const uint32_t tag = ids[k];
-            const uint32_t t = tag & ~back_bit;
-            const glm::vec3 col = tag == no_triangle             ? glm::vec3(0.0f)
-                                  : TwoSided && (tag & back_bit) ? job.lit.face_back[t]
-                                                                 : job.lit.face_front[t];
-            a[OR][k] = col.r, a[OG][k] = col.g, a[OB][k] = col.b;
-        }
-        return;
-    }
-    barycentrics_of_span(job, ids, n, static_cast<size_t>(y) * job.W + x0, a[B1], a[B2]);
+    const size_t first = static_cast<size_t>(y) * job.W + x0;
+    if constexpr (S == Shading::flat) return flat_span<TwoSided, Textured>(job, a, ids, n, first);
+    barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
     std::array<uint32_t*, ID_SLOTS> id{};  // the integer slots: the traced path only has them
     if constexpr (Traced) id = ids_of(sc);
     // Runs of pixels showing the same triangle (and side), or none.
@@ -364,8 +403,8 @@ void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
         const uint32_t t = tag & ~back_bit;
         const bool back = TwoSided && (tag & back_bit);
         if (tag == no_triangle) clear_run<S>(a, k0, k1);
-        else if (back) interpolate_run<S, true>(job, t, k0, k1, a);
-        else interpolate_run<S, false>(job, t, k0, k1, a);
+        else if (back) run_inputs<S, true, Textured>(job, t, k0, k1, first, a);
+        else run_inputs<S, false, Textured>(job, t, k0, k1, first, a);
         if constexpr (Traced) {
             if (tag == no_triangle) clear_traced_run(a, id.data(), k0, k1);
             else if (back) traced_inputs<true>(job, t, k0, k1, x0, y, a, id.data());
@@ -404,9 +443,9 @@ void finish_row(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     }
 }
 
-template <Shading S, bool TwoSided, bool Srgb, bool Traced>
+template <Shading S, bool TwoSided, bool Srgb, bool Traced, bool Textured>
 void shade_row(const ShadeFrame& job, RowScratch& sc, int y, ShadeCounters& count, int worker) {
-    if constexpr (S == Shading::flat) {
+    if constexpr (S == Shading::flat && !Textured) {
         if (!job.linear) return flat_row<TwoSided>(job, y, count.covered, count.nonfinite);  // per row, not per pixel
     }
     const int W = job.W;
@@ -418,36 +457,44 @@ void shade_row(const ShadeFrame& job, RowScratch& sc, int y, ShadeCounters& coun
     int x0 = 0, x1 = W;
     while (x0 < W && vid[x0] == no_triangle) ++x0;
     while (x1 > x0 && vid[x1 - 1] == no_triangle) --x1;
-    light_span<S, TwoSided, Traced>(job, sc, vid + x0, x1 - x0, x0, y, worker);
+    light_span<S, TwoSided, Traced, Textured>(job, sc, vid + x0, x1 - x0, x0, y, worker);
     finish_row<Srgb>(job, sc, vid + x0, x0, x1, y, count);
 }
 
-template <Shading S, bool TwoSided, bool Srgb, bool Traced>
+template <Shading S, bool TwoSided, bool Srgb, bool Traced, bool Textured>
 void shade_rows_as(const ShadeFrame& job, int y0, int y1, int worker) {
-    for (int y = y0; y < y1; ++y) shade_row<S, TwoSided, Srgb, Traced>(job, job.scratch[worker], y, job.counters[worker], worker);
+    for (int y = y0; y < y1; ++y)
+        shade_row<S, TwoSided, Srgb, Traced, Textured>(job, job.scratch[worker], y, job.counters[worker], worker);
 }
 
 // The frame's options as template arguments: one specialised row shader
-// per shading mode, sidedness, encoding and path (traced is Phong only).
-template <Shading S, bool Traced>
+// per shading mode, sidedness, encoding, path (traced is Phong only) and
+// texturing.
+template <Shading S, bool Traced, bool Textured>
 void shade_rows_in(const ShadeFrame& job, int y0, int y1, int worker) {
     const bool two = job.opt.two_sided, srgb = job.opt.srgb;
-    if (two && srgb) shade_rows_as<S, true, true, Traced>(job, y0, y1, worker);
-    else if (two) shade_rows_as<S, true, false, Traced>(job, y0, y1, worker);
-    else if (srgb) shade_rows_as<S, false, true, Traced>(job, y0, y1, worker);
-    else shade_rows_as<S, false, false, Traced>(job, y0, y1, worker);
+    if (two && srgb) shade_rows_as<S, true, true, Traced, Textured>(job, y0, y1, worker);
+    else if (two) shade_rows_as<S, true, false, Traced, Textured>(job, y0, y1, worker);
+    else if (srgb) shade_rows_as<S, false, true, Traced, Textured>(job, y0, y1, worker);
+    else shade_rows_as<S, false, false, Traced, Textured>(job, y0, y1, worker);
+}
+
+template <bool Textured>
+void shade_rows_textured(const ShadeFrame& job, int y0, int y1, int worker) {
+    switch (job.opt.shading) {
+        case Shading::flat: return shade_rows_in<Shading::flat, false, Textured>(job, y0, y1, worker);
+        case Shading::gouraud: return shade_rows_in<Shading::gouraud, false, Textured>(job, y0, y1, worker);
+        case Shading::phong: break;
+    }
+    if (job.opt.traced) shade_rows_in<Shading::phong, true, Textured>(job, y0, y1, worker);
+    else shade_rows_in<Shading::phong, false, Textured>(job, y0, y1, worker);
 }
 
 }  // namespace
 
 void shade_rows(const ShadeFrame& job, int y0, int y1, int worker) {
-    switch (job.opt.shading) {
-        case Shading::flat: return shade_rows_in<Shading::flat, false>(job, y0, y1, worker);
-        case Shading::gouraud: return shade_rows_in<Shading::gouraud, false>(job, y0, y1, worker);
-        case Shading::phong: break;
-    }
-    if (job.opt.traced) shade_rows_in<Shading::phong, true>(job, y0, y1, worker);
-    else shade_rows_in<Shading::phong, false>(job, y0, y1, worker);
+    if (job.opt.textured) shade_rows_textured<true>(job, y0, y1, worker);
+    else shade_rows_textured<false>(job, y0, y1, worker);
 }
 
 // ---- pre-pass: lighting per triangle (flat) or per vertex (Gouraud) --------
@@ -474,19 +521,25 @@ void light_points(const ShadeFrame& job, size_t count, bool clamp, Put&& put, St
     }
 }
 
-}  // namespace
+// Which part of the light a pre-pass computes: all of it, or (textured
+// frames, OpenGL's separate specular colour) the ambient + diffuse part
+// and the specular part apart.
+enum class LightPart { all, diffuse, specular };
 
-void light_faces(const ShadeFrame& job) {
+// Zeroes, in slot k, the terms that do not belong to `part`.
+void keep_part(float* const* a, int k, LightPart part, bool traced) {
+    if (part == LightPart::diffuse) a[KSR][k] = a[KSG][k] = a[KSB][k] = 0.0f;
+    if (part != LightPart::specular) return;
+    a[KAR][k] = a[KAG][k] = a[KAB][k] = 0.0f;
+    a[KDR][k] = a[KDG][k] = a[KDB][k] = 0.0f;
+    if (traced) a[KTR][k] = a[KTG][k] = a[KTB][k] = a[KER][k] = a[KEG][k] = a[KEB][k] = 0.0f;
+}
+
+void light_face_part(const ShadeFrame& job, LightPart part) {
     const Mesh& mesh = job.mesh;
-    const size_t nt = mesh.triangles.size();
-    job.lit.face_front.resize(nt);
-    job.lit.face_front_rgb.resize(nt);
-    if (job.opt.two_sided) job.lit.face_back.resize(nt), job.lit.face_back_rgb.resize(nt);
-    // Only triangles that show somewhere are lit (in index order).
-    job.lit.to_light.clear();
-    for (uint32_t t = 0; t < nt; ++t)
-        if (job.lit.seen[t]) job.lit.to_light.push_back(t);
     const bool srgb = job.opt.srgb;
+    auto& front = part == LightPart::specular ? job.lit.face_spec_front : job.lit.face_front;
+    auto& back = part == LightPart::specular ? job.lit.face_spec_back : job.lit.face_back;
     light_points(
         job, job.lit.to_light.size(), false,
         [&](size_t i, float* const* a, uint32_t* const* ids, int k, float sign) {
@@ -500,10 +553,11 @@ void light_faces(const ShadeFrame& job) {
             const uint32_t m = mesh.material_of[t];
             put_material(a, k, job.materials[m]);
             if (job.opt.traced) put_traced_point(job, a, ids, k, m, t, t, n, mesh.tangents.empty() ? glm::vec3(0.0f) : mesh.tangents[tri.x]);
+            keep_part(a, k, part, job.opt.traced);
         },
         [&](int pass, size_t i, glm::vec3 col) {
             const uint32_t t = job.lit.to_light[i];
-            (pass == 0 ? job.lit.face_front : job.lit.face_back)[t] = col;
+            (pass == 0 ? front : back)[t] = col;
             // Encoded once per triangle: the flat row loop only copies bytes.
             (pass == 0 ? job.lit.face_front_rgb : job.lit.face_back_rgb)[t] =
                 uint32_t{encode_channel(col.r, srgb)} | uint32_t{encode_channel(col.g, srgb)} << 8 |
@@ -512,28 +566,33 @@ void light_faces(const ShadeFrame& job) {
         });
 }
 
-void light_vertices(const ShadeFrame& job) {
-    const Mesh& mesh = job.mesh;
-    const size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
-    // Per vertex, or per triangle corner when some vertex is shared by two
-    // materials (the plan decided, see make_plan).
-    const bool per_corner = job.opt.gouraud_per_corner;
-    const size_t count = per_corner ? 3 * nt : nv;
-    job.lit.vertex_front.resize(count);
-    if (job.opt.two_sided) job.lit.vertex_back.resize(count);
-    // Only the vertices (or corners) of triangles that show are lit.
-    job.lit.to_light.clear();
-    if (per_corner) {
-        for (uint32_t t = 0; t < nt; ++t)
-            if (job.lit.seen[t]) job.lit.to_light.insert(job.lit.to_light.end(), {3 * t, 3 * t + 1, 3 * t + 2});
-    } else {
-        job.lit.seen_vertex.assign(nv, 0);
-        for (uint32_t t = 0; t < nt; ++t)
-            if (job.lit.seen[t])
-                for (int k = 0; k < 3; ++k) job.lit.seen_vertex[mesh.triangles[t][k]] = 1;
-        for (uint32_t v = 0; v < nv; ++v)
-            if (job.lit.seen_vertex[v]) job.lit.to_light.push_back(v);
+}  // namespace
+
+void light_faces(const ShadeFrame& job) {
+    const size_t nt = job.mesh.triangles.size();
+    job.lit.face_front.resize(nt);
+    job.lit.face_front_rgb.resize(nt);
+    if (job.opt.two_sided) job.lit.face_back.resize(nt), job.lit.face_back_rgb.resize(nt);
+    if (job.opt.textured) {
+        job.lit.face_spec_front.resize(nt);
+        if (job.opt.two_sided) job.lit.face_spec_back.resize(nt);
     }
+    // Only triangles that show somewhere are lit (in index order).
+    job.lit.to_light.clear();
+    for (uint32_t t = 0; t < nt; ++t)
+        if (job.lit.seen[t]) job.lit.to_light.push_back(t);
+    if (!job.opt.textured) return light_face_part(job, LightPart::all);
+    light_face_part(job, LightPart::diffuse);
+    light_face_part(job, LightPart::specular);
+}
+
+namespace {
+
+void light_vertex_part(const ShadeFrame& job, LightPart part) {
+    const Mesh& mesh = job.mesh;
+    const bool per_corner = job.opt.gouraud_per_corner;
+    auto& front = part == LightPart::specular ? job.lit.vertex_spec_front : job.lit.vertex_front;
+    auto& back = part == LightPart::specular ? job.lit.vertex_spec_back : job.lit.vertex_back;
     light_points(
         job, job.lit.to_light.size(), true,
         [&](size_t i, float* const* a, uint32_t* const* ids, int k, float sign) {
@@ -549,9 +608,45 @@ void light_vertices(const ShadeFrame& job) {
             if (job.opt.traced)
                 put_traced_point(job, a, ids, k, m, per_corner ? item / 3 : no_triangle, item, n,
                                  mesh.tangents.empty() ? glm::vec3(0.0f) : mesh.tangents[v]);
+            keep_part(a, k, part, job.opt.traced);
         },
-        [&](int pass, size_t i, glm::vec3 col) { (pass == 0 ? job.lit.vertex_front : job.lit.vertex_back)[job.lit.to_light[i]] = col; });
+        [&](int pass, size_t i, glm::vec3 col) { (pass == 0 ? front : back)[job.lit.to_light[i]] = col; });
 }
 
+// The vertices (or corners) of the triangles that show, into lit.to_light.
+void list_vertices_to_light(const ShadeFrame& job) {
+    const Mesh& mesh = job.mesh;
+    const size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
+    job.lit.to_light.clear();
+    if (job.opt.gouraud_per_corner) {
+        for (uint32_t t = 0; t < nt; ++t)
+            if (job.lit.seen[t]) job.lit.to_light.insert(job.lit.to_light.end(), {3 * t, 3 * t + 1, 3 * t + 2});
+        return;
+    }
+    job.lit.seen_vertex.assign(nv, 0);
+    for (uint32_t t = 0; t < nt; ++t)
+        if (job.lit.seen[t])
+            for (int k = 0; k < 3; ++k) job.lit.seen_vertex[mesh.triangles[t][k]] = 1;
+    for (uint32_t v = 0; v < nv; ++v)
+        if (job.lit.seen_vertex[v]) job.lit.to_light.push_back(v);
+}
+
+}  // namespace
+
+void light_vertices(const ShadeFrame& job) {
+    // Per vertex, or per triangle corner when some vertex is shared by two
+    // materials (the plan decided, see make_plan).
+    const size_t count = job.opt.gouraud_per_corner ? 3 * job.mesh.triangles.size() : job.mesh.positions.size();
+    job.lit.vertex_front.resize(count);
+    if (job.opt.two_sided) job.lit.vertex_back.resize(count);
+    if (job.opt.textured) {
+        job.lit.vertex_spec_front.resize(count);
+        if (job.opt.two_sided) job.lit.vertex_spec_back.resize(count);
+    }
+    list_vertices_to_light(job);
+    if (!job.opt.textured) return light_vertex_part(job, LightPart::all);
+    light_vertex_part(job, LightPart::diffuse);
+    light_vertex_part(job, LightPart::specular);
+}
 
 }  // namespace shadelab

@@ -40,6 +40,7 @@ struct ShadeOptions {
     bool normalized = false;  // energy-normalised lobes
     bool secondary = false;   // mirror, glass or dissolve rays
     bool gouraud_per_corner = false;
+    bool textured = false;    // some material has a colour, bump or normal map (texture_inputs.hpp)
     FresnelModel fresnel = FresnelModel::exact;
     int max_depth = 0;
     Interpolation interp = Interpolation::perspective;
@@ -57,6 +58,9 @@ struct AreaLightPlan {
 // vertex (or per corner), and which triangles/vertices are worth lighting.
 struct LitColours {
     std::vector<glm::vec3> face_front, face_back, vertex_front, vertex_back;
+    // Textured frames: the specular part apart (the above then hold ambient +
+    // diffuse only), as OpenGL's separate specular colour.
+    std::vector<glm::vec3> face_spec_front, face_spec_back, vertex_spec_front, vertex_spec_back;
     std::vector<uint32_t> face_front_rgb, face_back_rgb;  // flat: encoded bytes, bit 31 = not finite
     std::vector<uint8_t> seen, seen_vertex;
     std::vector<uint32_t> to_light;
