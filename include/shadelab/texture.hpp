@@ -67,4 +67,8 @@ struct TextureMap {
 
 using SharedTexture = std::shared_ptr<const Texture>;
 
+// A texture made from linear RGBA texels (width x height, row 0 at the
+// bottom), with its mip chain: for generated scenes (make bench, tests).
+SharedTexture texture_from_texels(int width, int height, std::vector<glm::vec4> texels, const std::string& name);
+
 }  // namespace shadelab

@@ -15,6 +15,7 @@
 #include "shadelab/geometry.hpp"
 #include "shadelab/obj_load.hpp"
 #include "shadelab/render.hpp"
+#include "shadelab/texture.hpp"
 
 namespace shadelab::cli {
 
@@ -199,6 +200,46 @@ void add_traced_rows(std::vector<Row>& rows) {
     rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 2, false, 0, "glass sphere, depth 4", glass});
 }
 
+// A 1024 x 1024 checkerboard with a colour ramp (so no two mip levels
+// agree), repeated 8 times across the full-image triangle.
+SharedTexture bench_texture() {
+    const int n = 1024;
+    std::vector<glm::vec4> texels(static_cast<size_t>(n) * n);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+            const float check = ((x / 64) ^ (y / 64)) & 1 ? 1.0f : 0.25f;
+            texels[static_cast<size_t>(y) * n + x] = glm::vec4(check, check * x / n, check * y / n, 1.0f);
+        }
+    return texture_from_texels(n, n, std::move(texels), "bench checker 1024x1024");
+}
+
+// What texturing costs: the full-image triangle with map_Kd, head-on, and
+// a floor seen at a grazing angle, where the anisotropic filter works.
+void add_texture_rows(std::vector<Row>& rows) {
+    const auto textured = [](TextureFilter filter, bool grazing) {
+        return [filter, grazing](Scene& s) {
+            Mesh& m = s.mesh;
+            m.texcoords.clear();
+            for (const glm::vec3& p : m.positions) m.texcoords.push_back(glm::vec2(p.x, p.y) * (8.0f / 12.0f));
+            m.textures = {bench_texture()};
+            m.materials[0].map_kd.texture = 0;
+            s.settings.filter = filter;
+            if (grazing) s.settings.camera.eye = {0.0, -2.6, 0.5}, s.settings.camera.up = {0.0, 0.0, 1.0};
+        };
+    };
+    const auto plain_grazing = [](Scene& s) { s.settings.camera.eye = {0.0, -2.6, 0.5}, s.settings.camera.up = {0.0, 0.0, 1.0}; };
+    rows.push_back({"full-image triangle", full, 1920, 1080, P, 2, false, 0, "untextured"});
+    rows.push_back({"full-image triangle", full, 1920, 1080, P, 2, false, 0, "map_Kd trilinear",
+                    textured(TextureFilter::trilinear, false)});
+    rows.push_back({"full-image triangle", full, 1920, 1080, P, 2, false, 0, "map_Kd anisotropic 16",
+                    textured(TextureFilter::anisotropic, false)});
+    rows.push_back({"full-image triangle", full, 1920, 1080, P, 2, false, 0, "grazing, untextured", plain_grazing});
+    rows.push_back({"full-image triangle", full, 1920, 1080, P, 2, false, 0, "grazing, map_Kd trilinear",
+                    textured(TextureFilter::trilinear, true)});
+    rows.push_back({"full-image triangle", full, 1920, 1080, P, 2, false, 0, "grazing, map_Kd anisotropic 16",
+                    textured(TextureFilter::anisotropic, true)});
+}
+
 void print_header() {
     std::printf("shadelab bench: Blinn-Phong, eye (0,0,3), fov 45, 2 threads; median over repeated frames\n");
     std::printf("%-20s %9s %9s %-7s %3s %4s %22s %8s %8s %9s  %s\n", "scene", "tris", "pixels", "shading", "L",
@@ -229,6 +270,7 @@ int run_bench(const Params& params) {
     if (!quick) {
         add_matrix_rows(rows, have_bunny);
         add_traced_rows(rows);
+        add_texture_rows(rows);
     }
     print_header();
     // Consecutive rows share a mesh: it is built once per run of rows.

@@ -23,6 +23,7 @@
 
 #include "shade/direct_light.hpp"
 #include "shade/shade_inputs.hpp"
+#include "shade/texture_inputs.hpp"
 #include "scene/area_light.hpp"
 #include "shadelab/geometry.hpp"
 #include "shadelab/optics.hpp"
@@ -131,6 +132,7 @@ void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, int k
     h[EX][k] = ray.origin.x, h[EY][k] = ray.origin.y, h[EZ][k] = ray.origin.z;
     put_material(h, k, m);
     put_extended(h, hid, k, m, s.material, s.triangle, s.seed);
+    if (job.opt.textured) texture_hit(job, hit.triangle, b1, b2, h, k);
     const glm::vec3 t = tangent_at(mesh, tri, b0, b1, b2, ln, m);
     h[TX][k] = t.x, h[TY][k] = t.y, h[TZ][k] = t.z;
 }

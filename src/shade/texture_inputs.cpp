@@ -17,14 +17,18 @@ struct RunFootprint {
     ScreenGradients g;
 };
 
-RunFootprint run_footprint(const ShadeFrame& job, glm::uvec3 tri) {
+RunFootprint run_uvs(const Mesh& mesh, glm::uvec3 tri) {
     RunFootprint r;
-    const Mesh& mesh = job.mesh;
     if (!mesh.texcoords.empty()) {
         r.uv0 = mesh.texcoords[tri.x];
         r.e1 = mesh.texcoords[tri.y] - r.uv0;
         r.e2 = mesh.texcoords[tri.z] - r.uv0;
     }
+    return r;
+}
+
+RunFootprint run_footprint(const ShadeFrame& job, glm::uvec3 tri) {
+    RunFootprint r = run_uvs(job.mesh, tri);
     const auto& clip = job.vertices.clip;
     r.g = screen_gradients(clip[tri.x], clip[tri.y], clip[tri.z], job.W, job.H);
     return r;
@@ -66,6 +70,32 @@ void bend_normal(const ShadeFrame& job, const Material& m, glm::uvec3 tri, const
 
 }  // namespace
 
+namespace {
+
+// The UV derivatives of triangle t when a bump or normal map needs them.
+UvDerivatives bend_frame(const Mesh& mesh, const Material& m, glm::uvec3 tri) {
+    if (!(m.norm.present() || m.bump.present()) || mesh.texcoords.empty()) return {};
+    return uv_derivatives(glm::dvec3(mesh.positions[tri.x]), glm::dvec3(mesh.positions[tri.y]),
+                          glm::dvec3(mesh.positions[tri.z]), glm::dvec2(mesh.texcoords[tri.x]),
+                          glm::dvec2(mesh.texcoords[tri.y]), glm::dvec2(mesh.texcoords[tri.z]));
+}
+
+// Every map of material m at point k (footprint f, barycentrics b1, b2).
+void texture_point(const ShadeFrame& job, const Material& m, glm::uvec3 tri, const UvDerivatives& duv,
+                   const UvFootprint& f, float b1, float b2, float* const* a, int k, bool extended) {
+    // Without a map_Ka the ambient is modulated by map_Kd too, as
+    // GL_MODULATE does in the Gouraud and flat modes.
+    const glm::vec3 kd = m.map_kd.present() ? glm::vec3(texel(job, m.map_kd, f)) : glm::vec3(1.0f);
+    scale3(a, KDR, KDG, KDB, k, kd);
+    scale3(a, KAR, KAG, KAB, k, m.map_ka.present() ? glm::vec3(texel(job, m.map_ka, f)) : kd);
+    if (m.map_ks.present()) scale3(a, KSR, KSG, KSB, k, glm::vec3(texel(job, m.map_ks, f)));
+    if (m.map_ns.present()) a[NS][k] *= texel(job, m.map_ns, f).r;
+    if (extended && m.map_ke.present()) scale3(a, KER, KEG, KEB, k, glm::vec3(texel(job, m.map_ke, f)));
+    if (m.norm.present() || m.bump.present()) bend_normal(job, m, tri, duv, f, b1, b2, a, k);
+}
+
+}  // namespace
+
 void texture_phong_run(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t first, float* const* a,
                        bool extended) {
     const Mesh& mesh = job.mesh;
@@ -73,23 +103,22 @@ void texture_phong_run(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t
     if (!m.textured()) return;
     const glm::uvec3 tri = mesh.triangles[t];
     const RunFootprint r = run_footprint(job, tri);
-    const bool bends = m.norm.present() || m.bump.present();
-    const UvDerivatives duv = bends && !mesh.texcoords.empty()
-                                  ? uv_derivatives(glm::dvec3(mesh.positions[tri.x]), glm::dvec3(mesh.positions[tri.y]),
-                                                   glm::dvec3(mesh.positions[tri.z]), glm::dvec2(mesh.texcoords[tri.x]),
-                                                   glm::dvec2(mesh.texcoords[tri.y]), glm::dvec2(mesh.texcoords[tri.z]))
-                                  : UvDerivatives{};
+    const UvDerivatives duv = bend_frame(mesh, m, tri);
     const float* q = job.vis.q.data() + first;
     for (int k = k0; k < k1; ++k) {
         const float b1 = a[B1][k], b2 = a[B2][k];
-        const UvFootprint f = footprint_at(r, q[k], b1, b2);
-        if (m.map_kd.present()) scale3(a, KDR, KDG, KDB, k, glm::vec3(texel(job, m.map_kd, f)));
-        if (m.map_ka.present()) scale3(a, KAR, KAG, KAB, k, glm::vec3(texel(job, m.map_ka, f)));
-        if (m.map_ks.present()) scale3(a, KSR, KSG, KSB, k, glm::vec3(texel(job, m.map_ks, f)));
-        if (m.map_ns.present()) a[NS][k] *= texel(job, m.map_ns, f).r;
-        if (extended && m.map_ke.present()) scale3(a, KER, KEG, KEB, k, glm::vec3(texel(job, m.map_ke, f)));
-        if (bends) bend_normal(job, m, tri, duv, f, b1, b2, a, k);
+        texture_point(job, m, tri, duv, footprint_at(r, q[k], b1, b2), b1, b2, a, k, extended);
     }
+}
+
+void texture_hit(const ShadeFrame& job, uint32_t t, float b1, float b2, float* const* a, int k) {
+    const Mesh& mesh = job.mesh;
+    const Material& m = mesh.materials[mesh.material_of[t]];
+    if (!m.textured()) return;
+    const glm::uvec3 tri = mesh.triangles[t];
+    const RunFootprint r = run_uvs(mesh, tri);
+    const UvFootprint f{r.uv0 + b1 * r.e1 + b2 * r.e2, glm::vec2(0.0f), glm::vec2(0.0f)};
+    texture_point(job, m, tri, bend_frame(mesh, m, tri), f, b1, b2, a, k, job.opt.extended);
 }
 
 void modulate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t first, float* const* a) {

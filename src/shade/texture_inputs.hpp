@@ -26,6 +26,11 @@ namespace shadelab {
 void texture_phong_run(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t first, float* const* a,
                        bool extended);
 
+// A secondary ray's hit at barycentrics (b1, b2) of triangle t, slot k:
+// the same maps with a point footprint (rays carry no differentials, so
+// the finest level is read).
+void texture_hit(const ShadeFrame& job, uint32_t t, float b1, float b2, float* const* a, int k);
+
 // Gouraud and flat: pixel k of [k0, k1) becomes diffuse * texel + specular,
 // with diffuse in OR..OB and specular in KSR..KSB (the texel is map_Kd's,
 // 1 for a material without one).
