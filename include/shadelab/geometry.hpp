@@ -67,7 +67,8 @@ Mesh make_uv_sphere(int segments, int rings);
 // orthogonal to the vertex normal), for anisotropic highlights. Where a
 // vertex has no usable texture coordinates the fallback is the direction
 // around the world Y axis, normalize(Y x n) (a part turned on a lathe),
-// or around X where n is parallel to Y.
+// or around X where n is parallel to Y. (The xyz of the tangent frames of
+// src/scene/tangent_frame.hpp, which also carry the handedness.)
 std::vector<glm::vec3> vertex_tangents(const Mesh& mesh);
 glm::vec3 fallback_tangent(glm::vec3 n);
 

@@ -26,6 +26,8 @@ Image make_image(int width, int height, glm::vec3 fill_linear);
 // first. NaN encodes as 0.
 uint8_t encode_channel(float linear, bool srgb);
 float srgb_from_linear(float linear);
+// The inverse: an sRGB-encoded value in [0, 1] to linear (exact curve).
+double linear_from_srgb(double encoded);
 
 // Writes a PNG through stb_image_write: to a temporary file beside `path`,
 // then renamed over it, so a failed run never leaves a truncated PNG. The

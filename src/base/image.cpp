@@ -38,14 +38,14 @@ float srgb_from_linear(float x) {
     return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
 }
 
+// The inverse sRGB curve (IEC 61966-2-1), exact (in double): what an
+// 8-bit threshold below and a texture's sRGB texel decode to.
+double linear_from_srgb(double e) { return e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4); }
+
 namespace {
 std::array<float, 255> make_srgb_thresholds() {
     std::array<float, 255> t{};
-    for (int k = 0; k < 255; ++k) {
-        // Inverse sRGB curve (IEC 61966-2-1) of (k + 0.5) / 255.
-        const double e = (k + 0.5) / 255.0;
-        t[k] = static_cast<float>(e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4));
-    }
+    for (int k = 0; k < 255; ++k) t[k] = static_cast<float>(linear_from_srgb((k + 0.5) / 255.0));
     return t;
 }
 }  // namespace

@@ -337,35 +337,6 @@ glm::vec3 fallback_tangent(glm::vec3 n) {
     return len2 > 0.0f && std::isfinite(len2) ? t / std::sqrt(len2) : glm::vec3(1.0f, 0.0f, 0.0f);
 }
 
-std::vector<glm::vec3> vertex_tangents(const Mesh& mesh) {
-    const size_t nv = mesh.positions.size();
-    std::vector<glm::dvec3> sum(nv, glm::dvec3(0.0));
-    if (mesh.texcoords.size() == nv) {
-        for (const glm::uvec3& t : mesh.triangles) {
-            const glm::dvec3 p0(mesh.positions[t.x]), p1(mesh.positions[t.y]), p2(mesh.positions[t.z]);
-            const glm::dvec2 w0(mesh.texcoords[t.x]), w1(mesh.texcoords[t.y]), w2(mesh.texcoords[t.z]);
-            const glm::dvec3 e1 = p1 - p0, e2 = p2 - p0;
-            const glm::dvec2 d1 = w1 - w0, d2 = w2 - w0;
-            // Solve e1 = d1.u dP/du + d1.v dP/dv, e2 likewise, for dP/du.
-            const double det = d1.x * d2.y - d2.x * d1.y;
-            if (!(std::fabs(det) > 1e-20)) continue;  // no usable UV mapping on this triangle
-            const glm::dvec3 dpdu = (d2.y * e1 - d1.y * e2) / det;
-            // Weighted by the triangle's area in space, like the normals.
-            const double area = 0.5 * glm::length(glm::cross(e1, e2));
-            const double len = glm::length(dpdu);
-            if (!(len > 0.0) || !std::isfinite(len) || !std::isfinite(area)) continue;
-            for (int k = 0; k < 3; ++k) sum[t[k]] += dpdu * (area / len);
-        }
-    }
-    std::vector<glm::vec3> out(nv);
-    for (size_t v = 0; v < nv; ++v) {
-        const glm::dvec3 n(mesh.normals[v]);
-        // Gram-Schmidt: the tangent must lie in the shading plane.
-        const glm::dvec3 t = sum[v] - n * glm::dot(n, sum[v]);
-        const double len = glm::length(t);
-        out[v] = len > 1e-12 && std::isfinite(len) ? glm::vec3(t / len) : fallback_tangent(mesh.normals[v]);
-    }
-    return out;
-}
+// vertex_tangents is in tangent_frame.cpp: the xyz of the tangent frames.
 
 }  // namespace shadelab

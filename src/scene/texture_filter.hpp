@@ -21,4 +21,22 @@ struct UvFootprint {
 glm::vec4 sample_texture(const Texture& texture, const TextureMap& map, const UvFootprint& f, TextureFilter filter,
                          int max_aniso = max_anisotropy);
 
+// The level of detail `sample_texture` uses for `filter`: lambda = log2 of
+// the footprint's size in texels of level 0 (clamped to [0, levels - 1]),
+// and for anisotropic filtering the probe count and the major axis in
+// (s, t) (after -s) that the probes span; one probe and a zero axis
+// otherwise. max_aniso is clamped to [1, max_anisotropy].
+struct TextureLod {
+    float lambda = 0.0f;
+    int probes = 1;
+    glm::vec2 axis{0.0f};
+};
+TextureLod texture_lod(const Texture& texture, const TextureMap& map, const UvFootprint& f, TextureFilter filter,
+                       int max_aniso = max_anisotropy);
+
+// The gradient (dh/du, dh/dv) of a bump map's height (its red channel) at
+// `uv`: central differences of bilinear reads one texel of level 0 apart,
+// through the map's -o/-s, times its -bm. Zero where it is not finite.
+glm::vec2 height_gradient(const Texture& texture, const TextureMap& map, glm::vec2 uv);
+
 }  // namespace shadelab
