@@ -135,7 +135,7 @@ TEST(HostileLimits, HugeImageIsRefusedBeforeAnyModelIsRead) {
     SceneDescription desc;
     desc.source_file = "huge.scn";
     desc.settings = sized(100000, 100000);
-    desc.models.push_back({"/nonexistent/model.obj", {}, "huge.scn", 3});
+    desc.models.push_back({"/nonexistent/model.obj", {}, "huge.scn", 3, {}});
     std::vector<std::string> w;
     const InputError e = error_of([&] { load_scene(desc, &w); });
     EXPECT_EQ(e.file, "huge.scn");
@@ -152,7 +152,7 @@ TEST(HostileLimits, LoadSceneChecksTheMergedMeshAgainstTheBudget) {
     SceneDescription desc;
     desc.source_file = dir + "/s.scn";
     desc.settings = sized(max_image_side, max_image_side, 8);
-    desc.models.push_back({write_file(dir, "t.obj", kTriangle + "f 1 2 3\n"), {}, desc.source_file, 1});
+    desc.models.push_back({write_file(dir, "t.obj", kTriangle + "f 1 2 3\n"), {}, desc.source_file, 1, {}});
     std::vector<std::string> w;
     const Scene scene = load_scene(desc, &w);
     EXPECT_EQ(scene.mesh.triangles.size(), 1u);

@@ -121,7 +121,7 @@ TEST(Textured, WindowsPathsSpacesAndMissingImages) {
     EXPECT_TRUE(mesh.materials[0].map_kd.present());
     EXPECT_EQ(mesh.textures[0]->levels[0].width, 2);
     ASSERT_EQ(warnings.size(), 1u);
-    EXPECT_NE(warnings[0].find("quad.mtl:4"), std::string::npos) << warnings[0];
+    EXPECT_NE(warnings[0].find("quad.mtl:6"), std::string::npos) << warnings[0];
     EXPECT_NE(warnings[0].find("map_Ks"), std::string::npos) << warnings[0];
     EXPECT_NE(warnings[0].find("constant"), std::string::npos) << warnings[0];
     EXPECT_FALSE(mesh.materials[1].map_ks.present());

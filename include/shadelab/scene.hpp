@@ -138,9 +138,9 @@ MaterialBinding parse_material_binding(std::string_view text, const std::string&
 struct ModelRef {
     std::string path;  // as resolved (relative to the scene file)
     ModelPlacement placement;
-    MaterialBinding material;
     std::string source_file;  // where the statement was (for messages)
     int source_line = 0;
+    MaterialBinding material;  // `material FILE.mtl[:NAME]` (none by default)
 };
 
 // A scene file (or a lone OBJ) before its models are loaded.
