@@ -968,10 +968,10 @@ TEST(TracedAniso, WardAlphasAndLobeNarrowAlongTheBrushing) {
 
 // 7. Translucent ------------------------------------------------------
 
-TEST(TracedTranslucent, ThinSurfaceWithTfGlowsWhenLitFromBehind) {
+TEST(TracedTranslucent, ThinSurfaceWithTranslucencyGlowsWhenLitFromBehind) {
     TempDir dir("translucent");
     dir.write("leaf.mtl",
-              "newmtl leaf\nKa 0.5 0.5 0.5\nKd 0.5 0.5 0.5\nKs 0 0 0\nTf 0.6 0.8 0.3\nillum 2\n"
+              "newmtl leaf\nKa 0.5 0.5 0.5\nKd 0.5 0.5 0.5\nKs 0 0 0\ntranslucency 0.6 0.8 0.3\nillum 2\n"
               "newmtl opaque\nKa 0.5 0.5 0.5\nKd 0.5 0.5 0.5\nKs 0 0 0\nillum 2\n");
     for (bool tf : {true, false}) {
         SCOPED_TRACE(tf);

@@ -19,7 +19,8 @@ inline constexpr uint32_t no_triangle = 0xffffffffu;
 // An MTL material. `illum` picks the effects (README, "Materials"):
 // 0-1 diffuse, 2 glossy, 3 mirror, 5 Fresnel mirror, 4/6/7 glass (Ni, Tf);
 // Ke emits (a mesh light), aniso/anisor make the highlight anisotropic,
-// kt (Tf on an illum 0-2 material) lets light through a thin surface.
+// kt (MTL `translucency`, shadelab's own key) lets light through a thin
+// surface. Tf never sets kt: exporters write `Tf 1 1 1` on opaque materials.
 struct Material {
     std::string name = "default";
     glm::vec3 ka{0.8f};   // ambient reflectance (default: = kd)
@@ -28,7 +29,7 @@ struct Material {
     float ns = 32.0f;     // specular exponent (Phong / Blinn-Phong)
     float ni = 1.0f;      // index of refraction
     float d = 1.0f;       // dissolve (opacity)
-    glm::vec3 tf{1.0f};   // transmission filter
+    glm::vec3 tf{1.0f};   // transmission filter of glass (refraction only)
     glm::vec3 ke{0.0f};   // emission
     int illum = 2;        // MTL illumination model
     float aniso = 0.0f;   // anisotropy (MTL PBR extension)

@@ -244,7 +244,10 @@ ObjLines prescan_obj(const std::string& path, std::string_view text) {
 // ---------------------------------------------------------------- MTL
 
 // `Tr` has its own field so that a bad `Tr` cannot spoil a good `d` (d wins).
-enum MtlField { f_ka, f_kd, f_ks, f_ke, f_tf, f_ns, f_ni, f_d, f_tr, f_illum, f_aniso, f_anisor, f_count };
+// f_kt is `translucency`, shadelab's own key (other readers ignore it): Tf
+// cannot say "translucent" since exporters write `Tf 1 1 1` on opaque
+// materials. The colours come first (is_colour).
+enum MtlField { f_ka, f_kd, f_ks, f_ke, f_tf, f_kt, f_ns, f_ni, f_d, f_tr, f_illum, f_aniso, f_anisor, f_count };
 
 // What the MTL text says about one material beyond tinyobjloader's values.
 struct MtlNotes {
@@ -259,11 +262,11 @@ struct MtlKey {
 };
 constexpr MtlKey mtl_keys[] = {
     {"Ka", f_ka}, {"Kd", f_kd}, {"Ks", f_ks}, {"Ke", f_ke}, {"Tf", f_tf}, {"Kt", f_tf},
-    {"Ns", f_ns}, {"Ni", f_ni}, {"d", f_d}, {"Tr", f_tr}, {"illum", f_illum},
+    {"translucency", f_kt}, {"Ns", f_ns}, {"Ni", f_ni}, {"d", f_d}, {"Tr", f_tr}, {"illum", f_illum},
     {"aniso", f_aniso}, {"anisor", f_anisor},
 };
 
-bool is_colour(MtlField f) { return f <= f_tf; }
+bool is_colour(MtlField f) { return f <= f_kt; }
 
 // Why one number is not a usable value of `field`, or empty when it is: the
 // one statement of each field's valid range, used by the text scan (with the
@@ -417,6 +420,29 @@ glm::vec3 colour(const double* c, bool single) {
     return single ? glm::vec3(static_cast<float>(c[0])) : glm::vec3(glm::dvec3(c[0], c[1], c[2]));
 }
 
+// The value of a key tinyobjloader does not know (kept as text): one number
+// (grey, copied to all three) or three, as the scan reads them; none when
+// it is not that shape. Range checks are to_material's, as for every colour.
+std::optional<glm::dvec3> colour_text(const std::string& text) {
+    const auto tok = split_blanks(text);
+    if (tok.size() != 1 && tok.size() < 3) return std::nullopt;
+    glm::dvec3 c(0.0);
+    for (size_t k = 0; k < 3; ++k)
+        if (!parse_number(tok[tok.size() == 1 ? 0 : k], c[static_cast<int>(k)])) return std::nullopt;
+    return c;
+}
+
+// The `translucency` of a record (shadelab's key, so tinyobjloader keeps it
+// as an unknown parameter), when given and not already flagged by the scan.
+std::optional<glm::dvec3> translucency_of(const tinyobj::material_t& m, const MtlNotes& n, const std::string& obj_path,
+                                          std::vector<std::string>* warnings) {
+    const auto t = m.unknown_parameter.find("translucency");
+    if (t == m.unknown_parameter.end() || n.bad[f_kt]) return std::nullopt;
+    const auto c = colour_text(t->second);
+    if (!c) add_warning(warnings, obj_path, 0, "material '" + m.name + "': translucency needs 1 or 3 numbers; using the default");
+    return c;
+}
+
 
 // One MTL record as a Material. Fields the scan marked bad, and values that
 // overflow float, take the default material's value for that field. Without
@@ -465,8 +491,9 @@ Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const 
     out.illum = n.bad[f_illum] || unusable(f_illum, m.illum) ? def.illum : m.illum;
     out.aniso = pick1(f_aniso, m.anisotropy, def.aniso);
     out.anisor = pick1(f_anisor, m.anisotropy_rotation, def.anisor);
-    // Tf on a non-transparent model (illum 0-2): a thin translucent surface.
-    if (n.present[f_tf] && out.illum <= 2) out.kt = out.tf;
+    // Tf is only the glass filter (exporters write `Tf 1 1 1` on opaque
+    // materials): a thin translucent sheet says `translucency` instead.
+    if (const auto c = translucency_of(m, n, obj_path, warnings)) out.kt = pick3(f_kt, &c->x, def.kt);
     return out;
 }
 

@@ -80,7 +80,7 @@ void check(const Mesh& m) {
     for (const uint32_t k : m.material_of)
         if (k >= m.materials.size()) broken("material index out of range");
     for (const Material& mat : m.materials) {
-        for (const glm::vec3& c : {mat.ka, mat.kd, mat.ks, mat.ke, mat.tf})
+        for (const glm::vec3& c : {mat.ka, mat.kd, mat.ks, mat.ke, mat.tf, mat.kt})
             if (!finite(c) || !nonnegative(c)) broken("material colour");
         if (!std::isfinite(mat.ns) || mat.ns < 0.0f) broken("material Ns");
         if (!std::isfinite(mat.ni) || mat.ni <= 0.0f) broken("material Ni");
