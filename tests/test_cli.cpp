@@ -962,6 +962,14 @@ TEST_F(Cli, ReportQuickWritesTablesAndPlot) {
     const Png plot = read_png(path("rep/accuracy.png"));
     EXPECT_TRUE(plot.decoded());
     EXPECT_EQ(plot.width, 900);
+    // The same plot as SVG, beside the PNG, its text as text.
+    const std::string svg = read_file(path("rep/accuracy.svg"));
+    EXPECT_TRUE(starts_with(svg, "<?xml")) << svg.substr(0, 100);
+    EXPECT_TRUE(contains(svg, "viewBox=\"0 0 900 " + std::to_string(plot.height) + "\""));
+    EXPECT_TRUE(contains(svg, "data-series=\"knob 1: flat shading\""));
+    EXPECT_TRUE(contains(svg, ">time per frame (ms"));
+    EXPECT_TRUE(svg.ends_with("</svg>\n"));
+    EXPECT_TRUE(contains(md, "(accuracy.svg)"));
     const Result bad = run("report --bogus");
     EXPECT_EQ(bad.status, 2);
     EXPECT_TRUE(contains(bad.err, "report: unknown argument '--bogus'")) << bad.err;

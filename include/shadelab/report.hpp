@@ -6,7 +6,7 @@
 // statements). run_knob renders every setting, times repeated frames and
 // measures the error of the first frame against the reference; the CLI
 // (`shadelab report`, src/cli/report_command.cpp) runs accuracy_knobs() and writes
-// out/report/accuracy.md and accuracy.png.
+// out/report/accuracy.md, accuracy.png and accuracy.svg (the same plot).
 #pragma once
 #include <functional>
 #include <string>
@@ -36,6 +36,10 @@ struct KnobSetting {
     int scene = 0;           // the scene variant (Knob::scene's argument)
     std::string statements;  // scene-file statements applied to it, separated by ';'
     double x = 0;            // the setting's value, for Knob::fit_slope (e.g. samples per point)
+    // The plot's line this setting is a point of: the settings of a knob
+    // that differ in one quantity (flat shading at 80, 320, ... triangles).
+    // Empty: the knob's one line.
+    std::string series{};
 };
 
 struct Knob {
@@ -60,6 +64,7 @@ struct ReportOptions {
 
 struct SettingResult {
     std::string label;
+    std::string series;  // KnobSetting::series
     double x = 0;
     int frames = 0;
     TimingSummary ms;
@@ -97,9 +102,23 @@ std::string schlick_error_markdown(double n);
 // at half that).
 std::vector<Knob> accuracy_knobs(int size = 256);
 
-// Error (RMSE, log) against median time (log), one line per knob, drawn
-// by the renderer's own rasterizer (sheet.hpp); settings with zero error
-// cannot sit on a log axis and are left out.
+// One line of the plot: the rows of knob `knob` with series `name`, in the
+// knob's order (its quantity rising, so the line traces the trade-off),
+// each (median ms, RMSE). Rows with zero error cannot sit on a log axis and
+// are counted in left_out instead; a series with no points is not drawn.
+struct PlotSeries {
+    size_t knob = 0;
+    std::string name;
+    std::vector<glm::dvec2> points;
+    int left_out = 0;
+};
+std::vector<PlotSeries> plot_series(const std::vector<KnobResult>& results);
+
+// Error (RMSE, log) against median time per frame (log): one line per
+// series, a colour per knob, a dash and marker per series of a knob, tick
+// values, axis titles and a legend. The PNG (drawn by the renderer's own
+// rasterizer) and the SVG come from one layout (src/report/plot.cpp).
 Image error_time_plot(const std::vector<KnobResult>& results, int width, int height);
+std::string error_time_svg(const std::vector<KnobResult>& results, int width, int height);
 
 }  // namespace shadelab

@@ -162,7 +162,8 @@ std::string help_text() {
          "                                     (or one knob swept: --fresnel all, --light-samples 1,4,16, --max-depth 0,2,4)\n"
          "  shadelab bench [--quick]           the benchmark table (make bench)\n"
          "  shadelab report [--quick] [--quiet] [-o DIR]\n"
-         "                                     the accuracy/cost report: DIR/accuracy.md and accuracy.png\n"
+         "                                     the accuracy/cost report: DIR/accuracy.md, accuracy.png\n"
+         "                                     and accuracy.svg (the plot as vector graphics)\n"
          "                                     (default DIR out/report; make report)\n\n"
          "INPUT is a Wavefront .obj (fitted to the unit sphere, automatic camera, three-light rig)\n"
          "or a .scn scene file (see README). Scene flags override the scene file.\n\noptions:\n";

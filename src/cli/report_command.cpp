@@ -1,7 +1,8 @@
 // report_command.cpp — `shadelab report` (make report): the accuracy/cost report.
 //
 // Runs every knob of accuracy_knobs() (src/report/report.cpp) and writes
-// DIR/accuracy.md (the tables) and DIR/accuracy.png (error against time).
+// DIR/accuracy.md (the tables), DIR/accuracy.png (error against time) and
+// DIR/accuracy.svg (the same plot as vector graphics).
 // --quick renders small images with fewer frames (for tests).
 #include <algorithm>
 #include <cstdio>
@@ -15,6 +16,20 @@
 #include "shadelab/threads.hpp"
 
 namespace shadelab::cli {
+
+namespace {
+
+// The plot's size in pixels (the SVG's too): room for the legend at the right.
+constexpr int plot_width = 900, plot_height = 600;
+
+void write_text(const std::string& path, const std::string& text) {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) throw InputError(path, 0, "cannot write the report");
+}
+
+}  // namespace
 
 int run_report(const Params& opt) {
     const Stopwatch watch;
@@ -38,24 +53,20 @@ int run_report(const Params& opt) {
                   "unless a knob says otherwise. Each time is the median (min–max) of %d..%d frames after one warm-up "
                   "frame. Errors are per channel of the linear radiance clamped to [0, 1], against the reference "
                   "named under each table: RMSE, the largest absolute error, and PSNR = 20·log10(1/RMSE). "
-                  "\"time vs cheapest\" is the median over the smallest median of the knob. Whole report: %.0f s.\n\n"
-                  "![error against time](accuracy.png)\n\n",
+                  "\"time vs cheapest\" is the median over the smallest median of the knob. Whole report: %.0f s.\n\n",
                   cores, size, size, ro.min_frames, ro.max_frames, total_s);
     md += head;
+    md += "![error against time](accuracy.png) (also as vector graphics: [accuracy.svg](accuracy.svg))\n\n";
     for (const KnobResult& r : results) md += knob_markdown(r);
 
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
-    const std::string md_path = dir + "/accuracy.md", png_path = dir + "/accuracy.png";
-    {
-        std::ofstream out(md_path, std::ios::binary | std::ios::trunc);
-        out << md;
-        out.flush();
-        if (!out) throw InputError(md_path, 0, "cannot write the report");
-    }
-    write_png(png_path, error_time_plot(results, 900, 520));
+    const std::string md_path = dir + "/accuracy.md", png_path = dir + "/accuracy.png", svg_path = dir + "/accuracy.svg";
+    write_text(md_path, md);
+    write_png(png_path, error_time_plot(results, plot_width, plot_height));
+    write_text(svg_path, error_time_svg(results, plot_width, plot_height));
     if (!opt.quiet) {
-        std::printf("wrote %s\nwrote %s\n", md_path.c_str(), png_path.c_str());
+        std::printf("wrote %s\nwrote %s\nwrote %s\n", md_path.c_str(), png_path.c_str(), svg_path.c_str());
         std::printf("report: %zu knobs in %.1f s\n", results.size(), total_s);
     }
     return 0;

@@ -1,4 +1,4 @@
-// report.cpp — the accuracy report: the knobs table, timing, errors, the plot.
+// report.cpp — the accuracy report: the knobs table, timing, errors (the plot: plot.cpp).
 //
 // Adding a knob is one function returning its Knob (its scene, its settings
 // as scene-file statements, and its reference) and one line in
@@ -17,8 +17,6 @@
 #include "shadelab/geometry.hpp"
 #include "shadelab/optics.hpp"
 #include "shadelab/scene_file.hpp"
-#include "shadelab/sheet.hpp"
-#include "report/text.hpp"
 #include "base/basics.hpp"
 
 namespace shadelab {
@@ -185,17 +183,6 @@ Scene far_scene(int size, double offset) {
     return s;
 }
 
-// stb_easy_font draws ASCII only: the plot's legend spells × and – plainly.
-std::string ascii(const std::string& text) {
-    std::string out;
-    for (size_t i = 0; i < text.size(); ++i) {
-        if (text.compare(i, 2, "\xC3\x97") == 0) out += 'x', i += 1;         // ×
-        else if (text.compare(i, 3, "\xE2\x80\x93") == 0) out += '-', i += 2;  // –
-        else if (static_cast<unsigned char>(text[i]) < 0x80) out += text[i];
-    }
-    return out;
-}
-
 std::string count_label(int64_t n) { return n >= 1000 ? std::to_string((n + 500) / 1000) + "k" : std::to_string(n); }
 
 }  // namespace
@@ -282,6 +269,7 @@ KnobResult run_knob(const Knob& knob, const ReportOptions& o) {
         SettingResult row;
         row.label = setting.label;
         row.x = setting.x;
+        row.series = setting.series;
         row.frames = r.frames;
         row.ms = r.ms;
         row.error = image_error(r.image, reference_of(setting.scene));
@@ -368,11 +356,12 @@ Knob shading_knob(int size) {
     k.name = "1. Shading mode × tessellation (Blinn-Phong sphere)";
     k.reference = "the exact sphere, shaded per pixel at the ray–sphere hit with the true normal (reference.cpp)";
     k.scene = [size](int v) { return sphere_scene(size, tessellations[v]); };
-    for (const char* mode : {"flat", "gouraud", "phong"})
+    static const char* const modes[][2] = {{"flat", "flat shading"}, {"gouraud", "Gouraud shading"}, {"phong", "Phong shading"}};
+    for (const auto& [mode, series] : modes)
         for (int v = 0; v < 6; ++v) {
             const auto tris = static_cast<int64_t>(make_uv_sphere_with_about(tessellations[v]).triangles.size());
             k.settings.push_back({std::string(mode) + ", " + count_label(tris) + " triangles", v,
-                                  std::string("shading ") + mode, static_cast<double>(tris)});
+                                  std::string("shading ") + mode, static_cast<double>(tris), series});
         }
     k.reference_image = [](const Scene& s) { return sphere_reference(s, glm::dvec3(0.0), 1.0, 0); };
     return k;
@@ -384,12 +373,13 @@ Knob interpolation_knob(int size) {
     k.name = "2. Perspective-correct vs affine interpolation (tilted floor, Phong shading)";
     k.reference = "the exact floor, shaded per pixel at the ray–plane hit (reference.cpp)";
     k.scene = [size](int v) { return floor_scene(size, v == 0 ? 1 : 8); };
-    k.settings = {{"perspective, 2 triangles", 0, "interp perspective"},
-                  {"affine, 2 triangles", 0, "interp affine"},
-                  {"perspective, 128 triangles", 1, "interp perspective"},
-                  {"affine, 128 triangles", 1, "interp affine"},
-                  {"gouraud perspective, 128 triangles", 1, "interp perspective; shading gouraud"},
-                  {"gouraud affine, 128 triangles", 1, "interp affine; shading gouraud"}};
+    k.settings = {{"perspective, 2 triangles", 0, "interp perspective", 2, "Phong, perspective"},
+                  {"affine, 2 triangles", 0, "interp affine", 2, "Phong, affine"},
+                  {"perspective, 128 triangles", 1, "interp perspective", 128, "Phong, perspective"},
+                  {"affine, 128 triangles", 1, "interp affine", 128, "Phong, affine"},
+                  {"gouraud perspective, 128 triangles", 1, "interp perspective; shading gouraud", 128,
+                   "Gouraud, perspective"},
+                  {"gouraud affine, 128 triangles", 1, "interp affine; shading gouraud", 128, "Gouraud, affine"}};
     k.reference_image = [](const Scene& s) { return rectangle_reference(s, floor_corner, floor_e2, floor_e1, 0); };
     return k;
 }
@@ -414,9 +404,10 @@ Knob reflection_knob(int size) {
     k.name = "4. Reflection model: Phong vs Blinn-Phong at matched highlight size (5k-triangle sphere)";
     k.reference = "the same render with Phong reflection, Ns 20";
     k.scene = [size](int v) { return sphere_scene(size, 5120, v == 0 ? 20.0f : 80.0f); };
-    k.settings = {{"phong, Ns 20", 0, "reflection phong"},
-                  {"blinn, Ns 80 (4x: matched)", 1, "reflection blinn"},
-                  {"blinn, Ns 20 (same exponent)", 0, "reflection blinn"}};
+    // Three alternatives, not one quantity rising: a series (a lone point) each.
+    k.settings = {{"phong, Ns 20", 0, "reflection phong", 0, "Phong, Ns 20"},
+                  {"blinn, Ns 80 (4x: matched)", 1, "reflection blinn", 0, "Blinn-Phong, Ns 80 (matched)"},
+                  {"blinn, Ns 20 (same exponent)", 0, "reflection blinn", 0, "Blinn-Phong, Ns 20"}};
     k.reference_statements = "reflection phong";
     return k;
 }
@@ -493,66 +484,6 @@ std::vector<Knob> accuracy_knobs(int size) {
     knobs.push_back(depth_knob(size));
     knobs.push_back(light_samples_knob(half));
     return knobs;
-}
-
-// ---- the plot -------------------------------------------------------------------
-
-Image error_time_plot(const std::vector<KnobResult>& results, int width, int height) {
-    Image img = make_image(width, height, glm::vec3(1.0f));
-    const int left = 64, right = 250, top = 34, bottom = 46;
-    const int x0 = left, x1 = width - right, y0 = top, y1 = height - bottom;
-    // Decade ranges that hold every plotted point.
-    double tmin = INFINITY, tmax = -INFINITY, emin = INFINITY, emax = -INFINITY;
-    for (const KnobResult& k : results)
-        for (const SettingResult& r : k.rows)
-            if (r.error.rmse > 0.0 && r.ms.median > 0.0) {
-                tmin = std::min(tmin, std::log10(r.ms.median)), tmax = std::max(tmax, std::log10(r.ms.median));
-                emin = std::min(emin, std::log10(r.error.rmse)), emax = std::max(emax, std::log10(r.error.rmse));
-            }
-    if (!(tmin <= tmax)) tmin = 0, tmax = 1, emin = -3, emax = 0;
-    tmin = std::floor(tmin), tmax = std::max(std::ceil(tmax), tmin + 1);
-    emin = std::floor(emin), emax = std::max(std::ceil(emax), emin + 1);
-    const auto px = [&](double lt) { return static_cast<float>(x0 + (lt - tmin) / (tmax - tmin) * (x1 - x0)); };
-    const auto py = [&](double le) { return static_cast<float>(y1 - (le - emin) / (emax - emin) * (y1 - y0)); };
-    const glm::vec3 grey(0.85f), ink(0.1f);
-    for (double t = tmin; t <= tmax + 1e-9; t += 1) {
-        draw_line(img, {px(t), float(y0)}, {px(t), float(y1)}, 1.0f, grey);
-        const std::string l = "1e" + fmt("%.0f", t) + " ms";
-        draw_text(img, static_cast<int>(px(t)) - text_width(l, 1) / 2, y1 + 6, l, 1, ink);
-    }
-    for (double e = emin; e <= emax + 1e-9; e += 1) {
-        draw_line(img, {float(x0), py(e)}, {float(x1), py(e)}, 1.0f, grey);
-        const std::string l = "1e" + fmt("%.0f", e);
-        draw_text(img, x0 - 6 - text_width(l, 1), static_cast<int>(py(e)) - text_height(1) / 2, l, 1, ink);
-    }
-    draw_line(img, {float(x0), float(y1)}, {float(x1), float(y1)}, 1.5f, ink);
-    draw_line(img, {float(x0), float(y0)}, {float(x0), float(y1)}, 1.5f, ink);
-    draw_text(img, x0, 10, "accuracy and its cost: RMSE (linear colour) against median frame time, log-log", 1, ink);
-    draw_text(img, (x0 + x1) / 2 - text_width("median time per frame (ms)", 1) / 2, height - 18,
-              "median time per frame (ms)", 1, ink);
-    draw_text(img, 4, y0 - 16, "RMSE", 1, ink);
-    static const glm::vec3 palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.4f, 0.85f}, {0.1f, 0.6f, 0.2f},
-                                        {0.75f, 0.45f, 0.0f}, {0.55f, 0.1f, 0.7f}, {0.0f, 0.6f, 0.6f},
-                                        {0.4f, 0.4f, 0.4f},  {0.9f, 0.3f, 0.6f}};
-    for (size_t k = 0; k < results.size(); ++k) {
-        const glm::vec3 c = palette[k % 8];
-        std::vector<std::pair<double, double>> pts;
-        for (const SettingResult& r : results[k].rows)
-            if (r.error.rmse > 0.0 && r.ms.median > 0.0) pts.push_back({std::log10(r.ms.median), std::log10(r.error.rmse)});
-        std::sort(pts.begin(), pts.end());
-        for (size_t i = 0; i < pts.size(); ++i) {
-            const float x = px(pts[i].first), y = py(pts[i].second);
-            fill_rect(img, static_cast<int>(x) - 2, static_cast<int>(y) - 2, static_cast<int>(x) + 3, static_cast<int>(y) + 3, c);
-            if (i > 0) draw_line(img, {px(pts[i - 1].first), py(pts[i - 1].second)}, {x, y}, 1.5f, c);
-        }
-        // Legend: the knob's number and the start of its name.
-        const int ly = y0 + 4 + static_cast<int>(k) * 16;
-        fill_rect(img, x1 + 12, ly, x1 + 24, ly + 8, c);
-        std::string name = ascii(results[k].name.substr(0, results[k].name.find(" (")));
-        if (name.size() > 36) name = name.substr(0, 35) + ".";
-        draw_text(img, x1 + 30, ly, name, 1, ink);
-    }
-    return img;
 }
 
 }  // namespace shadelab

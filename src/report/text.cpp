@@ -175,4 +175,10 @@ void draw_line(Image& image, glm::vec2 a, glm::vec2 b, float width, glm::vec3 co
     fill_convex(image, p, colour);
 }
 
+void fill_polygon(Image& image, const glm::vec2* corners, int count, glm::vec3 colour) {
+    Poly p;
+    for (int i = 0; i < std::min(count, max_poly); ++i) p.p[p.n++] = glm::dvec2(corners[i]);
+    fill_convex(image, p, colour);
+}
+
 }  // namespace shadelab

@@ -21,5 +21,8 @@ int text_height(int scale);
 // through the rasterizer: for sheets and plots.
 void fill_rect(Image& image, int x0, int y0, int x1, int y1, glm::vec3 colour);
 void draw_line(Image& image, glm::vec2 a, glm::vec2 b, float width, glm::vec3 colour);
+// A filled convex polygon of up to 8 corners (either winding; more are
+// ignored): the plot's markers.
+void fill_polygon(Image& image, const glm::vec2* corners, int count, glm::vec3 colour);
 
 }  // namespace shadelab
