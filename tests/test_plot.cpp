@@ -167,3 +167,12 @@ TEST(Plot, FigureSvgWritesEachPrimitive) {
     EXPECT_EQ(img.at(18, 3)[0], 255);
     EXPECT_EQ(img.at(18, 3)[1], 255);
 }
+
+TEST(Plot, TickLabelsPastFourDigitsUseAShortExponent) {
+    KnobResult k;
+    k.name = "tiny errors";
+    k.rows = {row("", 1.0, 3e-6), row("", 2.0, 5e-5)};
+    const std::string svg = error_time_svg({k}, 600, 400);
+    for (const char* label : {">1e-6</text>", ">1e-5</text>", ">0.0001</text>", ">2</text>", ">5</text>"})
+        EXPECT_NE(svg.find(label), std::string::npos) << label;
+}

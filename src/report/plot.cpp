@@ -61,9 +61,9 @@ Axes make_axes(const std::vector<PlotSeries>& series, int width, int height) {
     return a;
 }
 
-// m·10^e as a person writes it: 0.002, 50, 1000; 1e-6 and 2e+07 beyond four digits.
+// m·10^e as a person writes it: 0.002, 50, 1000; 1e-6 and 2e7 beyond four digits.
 std::string tick_label(int m, int e) {
-    if (e < -4 || e > 4) return format_number("%.0e", m * std::pow(10.0, e));
+    if (e < -4 || e > 4) return std::to_string(m) + "e" + std::to_string(e);
     if (e >= 0) return format_number("%.0f", m * std::pow(10.0, e));
     return format_number(("%." + std::to_string(-e) + "f").c_str(), m * std::pow(10.0, e));
 }
