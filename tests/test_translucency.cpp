@@ -1,9 +1,9 @@
 // test_translucency.cpp — `Tf` is the glass filter only; thin translucent
 // sheets say `translucency` (shadelab's MTL key).
 //
-// Exporters (3ds Max, the McGuire Cornell box) write `Tf 1 1 1` on opaque
-// materials. When Tf on illum 0-2 meant "translucent", a light above a
-// closed box shone through its ceiling; these tests keep that fixed.
+// Exporters (3ds Max, for one) write `Tf 1 1 1` on opaque materials. When
+// Tf on illum 0-2 meant "translucent", a light above a closed box shone
+// through its ceiling; these tests keep that fixed.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -71,6 +71,10 @@ TEST(Translucency, TheKeySetsTheDiffuseTransmittance) {
     const Material grey = load_material(scratch.path(), "translucency 0.4\n", &w);
     EXPECT_TRUE(w.empty()) << testing::PrintToString(w);
     EXPECT_EQ(grey.kt, glm::vec3(0.4f));  // one number: r = g = b, as for every MTL colour
+    // CRLF line ends and blanks around the values (the McGuire files have both).
+    const Material crlf = load_material(scratch.path(), "  translucency\t0.5  0.25 0.125  \r\nillum 2\r\n", &w);
+    EXPECT_TRUE(w.empty()) << testing::PrintToString(w);
+    EXPECT_EQ(crlf.kt, glm::vec3(0.5f, 0.25f, 0.125f));
 }
 
 TEST(Translucency, BadValuesWarnWithTheLineAndTakeTheDefault) {

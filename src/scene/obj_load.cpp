@@ -254,6 +254,10 @@ struct MtlNotes {
     std::bitset<f_count> present;  // the field was given
     std::bitset<f_count> bad;      // its value was unusable: use the default
     std::bitset<f_count> single;   // a colour given as one number: r = g = b (MTL spec)
+    // `translucency` as read by the scan: tinyobjloader keeps unknown keys
+    // only as text, split at the first space (so `translucency<TAB>0.5 ...`
+    // would lose its name there).
+    glm::dvec3 translucency{0.0};
 };
 
 struct MtlKey {
@@ -333,6 +337,8 @@ std::vector<MtlRecord> scan_mtl(const std::string& path, std::string_view text, 
                             "material '" + cur.name + "': " + std::string(key.word) + " " + why + "; using the default");
             } else if (is_colour(key.field)) {
                 n.single.set(key.field, vals.size() == 1);
+                if (key.field == f_kt)  // valid numbers (checked above), last statement wins as for every key
+                    for (int k = 0; k < 3; ++k) parse_number(vals[vals.size() == 1 ? 0 : k], n.translucency[k]);
             }
         }
     });
@@ -420,29 +426,6 @@ glm::vec3 colour(const double* c, bool single) {
     return single ? glm::vec3(static_cast<float>(c[0])) : glm::vec3(glm::dvec3(c[0], c[1], c[2]));
 }
 
-// The value of a key tinyobjloader does not know (kept as text): one number
-// (grey, copied to all three) or three, as the scan reads them; none when
-// it is not that shape. Range checks are to_material's, as for every colour.
-std::optional<glm::dvec3> colour_text(const std::string& text) {
-    const auto tok = split_blanks(text);
-    if (tok.size() != 1 && tok.size() < 3) return std::nullopt;
-    glm::dvec3 c(0.0);
-    for (size_t k = 0; k < 3; ++k)
-        if (!parse_number(tok[tok.size() == 1 ? 0 : k], c[static_cast<int>(k)])) return std::nullopt;
-    return c;
-}
-
-// The `translucency` of a record (shadelab's key, so tinyobjloader keeps it
-// as an unknown parameter), when given and not already flagged by the scan.
-std::optional<glm::dvec3> translucency_of(const tinyobj::material_t& m, const MtlNotes& n, const std::string& obj_path,
-                                          std::vector<std::string>* warnings) {
-    const auto t = m.unknown_parameter.find("translucency");
-    if (t == m.unknown_parameter.end() || n.bad[f_kt]) return std::nullopt;
-    const auto c = colour_text(t->second);
-    if (!c) add_warning(warnings, obj_path, 0, "material '" + m.name + "': translucency needs 1 or 3 numbers; using the default");
-    return c;
-}
-
 
 // One MTL record as a Material. Fields the scan marked bad, and values that
 // overflow float, take the default material's value for that field. Without
@@ -493,7 +476,7 @@ Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const 
     out.anisor = pick1(f_anisor, m.anisotropy_rotation, def.anisor);
     // Tf is only the glass filter (exporters write `Tf 1 1 1` on opaque
     // materials): a thin translucent sheet says `translucency` instead.
-    if (const auto c = translucency_of(m, n, obj_path, warnings)) out.kt = pick3(f_kt, &c->x, def.kt);
+    if (n.present[f_kt]) out.kt = pick3(f_kt, &n.translucency.x, def.kt);
     return out;
 }
 
