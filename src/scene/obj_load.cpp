@@ -251,13 +251,13 @@ enum MtlField { f_ka, f_kd, f_ks, f_ke, f_tf, f_kt, f_ns, f_ni, f_d, f_tr, f_ill
 
 // What the MTL text says about one material beyond tinyobjloader's values.
 struct MtlNotes {
-    std::bitset<f_count> present;  // the field was given
-    std::bitset<f_count> bad;      // its value was unusable: use the default
-    std::bitset<f_count> single;   // a colour given as one number: r = g = b (MTL spec)
     // `translucency` as read by the scan: tinyobjloader keeps unknown keys
     // only as text, split at the first space (so `translucency<TAB>0.5 ...`
     // would lose its name there).
     glm::dvec3 translucency{0.0};
+    std::bitset<f_count> present;  // the field was given
+    std::bitset<f_count> bad;      // its value was unusable: use the default
+    std::bitset<f_count> single;   // a colour given as one number: r = g = b (MTL spec)
 };
 
 struct MtlKey {
