@@ -246,10 +246,17 @@ ObjLines prescan_obj(const std::string& path, std::string_view text) {
 // ---------------------------------------------------------------- MTL
 
 // `Tr` has its own field so that a bad `Tr` cannot spoil a good `d` (d wins).
-enum MtlField { f_ka, f_kd, f_ks, f_ke, f_tf, f_ns, f_ni, f_d, f_tr, f_illum, f_aniso, f_anisor, f_count };
+// f_kt is `translucency`, shadelab's own key (other readers ignore it): Tf
+// cannot say "translucent" since exporters write `Tf 1 1 1` on opaque
+// materials. The colours come first (is_colour).
+enum MtlField { f_ka, f_kd, f_ks, f_ke, f_tf, f_kt, f_ns, f_ni, f_d, f_tr, f_illum, f_aniso, f_anisor, f_count };
 
 // What the MTL text says about one material beyond tinyobjloader's values.
 struct MtlNotes {
+    // `translucency` as read by the scan: tinyobjloader keeps unknown keys
+    // only as text, split at the first space (so `translucency<TAB>0.5 ...`
+    // would lose its name there).
+    glm::dvec3 translucency{0.0};
     std::bitset<f_count> present;  // the field was given
     std::bitset<f_count> bad;      // its value was unusable: use the default
     std::bitset<f_count> single;   // a colour given as one number: r = g = b (MTL spec)
@@ -263,11 +270,11 @@ struct MtlKey {
 };
 constexpr MtlKey mtl_keys[] = {
     {"Ka", f_ka}, {"Kd", f_kd}, {"Ks", f_ks}, {"Ke", f_ke}, {"Tf", f_tf}, {"Kt", f_tf},
-    {"Ns", f_ns}, {"Ni", f_ni}, {"d", f_d}, {"Tr", f_tr}, {"illum", f_illum},
+    {"translucency", f_kt}, {"Ns", f_ns}, {"Ni", f_ni}, {"d", f_d}, {"Tr", f_tr}, {"illum", f_illum},
     {"aniso", f_aniso}, {"anisor", f_anisor},
 };
 
-bool is_colour(MtlField f) { return f <= f_tf; }
+bool is_colour(MtlField f) { return f <= f_kt; }
 
 // Why one number is not a usable value of `field`, or empty when it is: the
 // one statement of each field's valid range, used by the text scan (with the
@@ -335,6 +342,8 @@ std::vector<MtlRecord> scan_mtl(const std::string& path, std::string_view text, 
                             "material '" + cur.name + "': " + std::string(key.word) + " " + why + "; using the default");
             } else if (is_colour(key.field)) {
                 n.single.set(key.field, vals.size() == 1);
+                if (key.field == f_kt)  // valid numbers (checked above), last statement wins as for every key
+                    for (int k = 0; k < 3; ++k) parse_number(vals[vals.size() == 1 ? 0 : k], n.translucency[k]);
             }
         }
     });
@@ -474,8 +483,9 @@ Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const 
     out.illum = n.bad[f_illum] || unusable(f_illum, m.illum) ? def.illum : m.illum;
     out.aniso = pick1(f_aniso, m.anisotropy, def.aniso);
     out.anisor = pick1(f_anisor, m.anisotropy_rotation, def.anisor);
-    // Tf on a non-transparent model (illum 0-2): a thin translucent surface.
-    if (n.present[f_tf] && out.illum <= 2) out.kt = out.tf;
+    // Tf is only the glass filter (exporters write `Tf 1 1 1` on opaque
+    // materials): a thin translucent sheet says `translucency` instead.
+    if (n.present[f_kt]) out.kt = pick3(f_kt, &n.translucency.x, def.kt);
     return out;
 }
 
