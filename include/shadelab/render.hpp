@@ -36,6 +36,7 @@ struct RenderStats {
     uint64_t triangles_culled = 0;   // back faces dropped by --cull (clipped or not)
     uint64_t triangles_clipped = 0;  // cut by a clip plane (and drawn)
     uint64_t triangles_outside = 0;  // wholly outside the view volume or the viewport
+    uint64_t triangles_zero_area = 0;  // no area on screen: seen edge-on (or degenerate)
     uint64_t pixels_covered = 0;     // pixels with a surface after the z-buffer
     uint64_t points_lit = 0;         // flat: triangles lit, Gouraud: vertices (or corners) lit; once each
     bool lit_corners = false;        // Gouraud lit triangle corners (a vertex shared by two materials)
@@ -49,6 +50,11 @@ struct RenderStats {
     std::vector<uint64_t> rays_by_depth;  // secondary rays per depth 1..max_depth
     std::vector<LightRayStats> light_rays;  // per shadowed or area light
 };
+
+// Why a frame drew nothing, from its triangle counts (nothing_drawn.cpp):
+// one line such as "nothing drawn: the model lies outside the view (all 12
+// triangles)"; empty when some pixel was covered.
+std::string nothing_drawn(const RenderStats& stats);
 
 // Reusable buffers between frames (no allocation after the first frame).
 struct RenderContext;

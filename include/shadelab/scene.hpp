@@ -47,20 +47,27 @@ enum class FresnelModel { none, schlick, exact };
 // (b = (q·b)/q, the default) or affine in screen space (for teaching: the
 // cheap, wrong-on-tilted-surfaces interpolation of early software renderers).
 enum class Interpolation { perspective, affine };
+// Which world axis points up in the model (y: OpenGL and most OBJ exports;
+// z: CAD and 3ds Max exports, whose ground is the XY plane). It turns the
+// automatic camera and the default light rig, never a given camera.
+enum class UpAxis { x, y, z };
 
 // Label tables: the words the scene file, the CLI, --help and --explain use.
 inline constexpr std::array<std::string_view, 3> shading_labels = {"flat", "gouraud", "phong"};
 inline constexpr std::array<std::string_view, 2> reflection_labels = {"phong", "blinn"};
 inline constexpr std::array<std::string_view, 3> fresnel_labels = {"none", "schlick", "exact"};
 inline constexpr std::array<std::string_view, 2> interpolation_labels = {"perspective", "affine"};
+inline constexpr std::array<std::string_view, 3> up_axis_labels = {"x", "y", "z"};
 inline std::string_view label(Shading s) { return shading_labels[static_cast<int>(s)]; }
 inline std::string_view label(Reflection r) { return reflection_labels[static_cast<int>(r)]; }
 inline std::string_view label(FresnelModel f) { return fresnel_labels[static_cast<int>(f)]; }
 inline std::string_view label(Interpolation i) { return interpolation_labels[static_cast<int>(i)]; }
+inline std::string_view label(UpAxis a) { return up_axis_labels[static_cast<int>(a)]; }
 std::optional<Shading> parse_shading(std::string_view word);
 std::optional<Reflection> parse_reflection(std::string_view word);
 std::optional<FresnelModel> parse_fresnel(std::string_view word);
 std::optional<Interpolation> parse_interpolation(std::string_view word);
+std::optional<UpAxis> parse_up_axis(std::string_view word);
 
 // OpenGL conventions: right-handed world, the camera looks down -Z of its
 // own frame, vertical field of view in degrees, projection as glm::perspective.
@@ -101,6 +108,7 @@ struct RenderSettings {
     glm::vec3 background{0.05f, 0.05f, 0.1f};
     Camera camera;
     bool camera_given = false;  // false: frame the scene automatically
+    UpAxis up_axis = UpAxis::y;  // how the automatic camera stands (not a given camera)
     glm::vec3 ambient{0.2f};    // La (OpenGL's default global ambient)
     std::vector<PointLight> point_lights;
     std::vector<DirectionalLight> directional_lights;
@@ -150,8 +158,12 @@ struct Scene {
 // around the origin seen from `camera`.
 void add_default_lights(RenderSettings& settings);
 
-// A camera that frames `bounds` (looking down -Z from +Z, fov 45).
-Camera auto_camera(const Bounds& bounds);
+// A camera that frames `bounds`, fov 45: looking horizontally with
+// `up_axis` up on screen (up-axis y: down -Z from +Z, as always; z: along
+// +Y from the -Y side; x: down -Z with +X up). A planar model (one box
+// extent under 1% of the largest, the others not) is seen face-on instead,
+// along its thin axis from the + side (src/scene/framing.cpp).
+Camera auto_camera(const Bounds& bounds, UpAxis up_axis = UpAxis::y);
 
 // Loads every model of `desc` and completes the settings: an automatic
 // camera when none was given, the default rig when no light was given.

@@ -67,6 +67,8 @@ const std::vector<Flag>& cli_flags() {
         {"--interp", "MODE", FlagKind::scene, "interp", {}, {1}, ',', "perspective (default) | affine: attribute interpolation (affine is for teaching)"},
         {"--aa", "N", FlagKind::scene, "aa", {}, {1}, ',', "N x N supersampling per pixel, box filter, N = 1..16 (default 1)"},
         {"--threads", "N", FlagKind::scene, "threads", {}, {1}, ',', "worker threads (0 = every core; the image is the same)"},
+        {"--up-axis", "AXIS", FlagKind::scene, "up-axis", {}, {1}, ',',
+         "x | y (default) | z: the model's up; turns the automatic camera and lights (z: CAD, 3ds Max)"},
         {"--explain", nullptr, FlagKind::explain, nullptr, {}, {}, ',', "print the effect plan and the time of each stage"},
         {"--frames", "N", FlagKind::frames, nullptr, {}, {1}, ',',
          "render N more frames after a warm-up and print median/min/max ms (load and write excluded)"},

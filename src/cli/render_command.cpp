@@ -8,6 +8,7 @@
 #include "cli/load_input.hpp"
 #include "cli/progress.hpp"
 #include "cli/stopwatch.hpp"
+#include "shadelab/error.hpp"
 #include "shadelab/render.hpp"
 
 namespace shadelab::cli {
@@ -41,9 +42,9 @@ const Image& render_frames(const Params& p, const Scene& scene, const EffectPlan
 
 // --explain, after the plan: what happened to the triangles, what was lit.
 void print_counts(const EffectPlan& plan, const RenderStats& stats) {
-    std::printf("triangles: %llu in, %llu culled, %llu clipped, %llu outside; %llu pixels covered\n",
+    std::printf("triangles: %llu in, %llu culled, %llu clipped, %llu outside, %llu zero-area; %llu pixels covered\n",
                 ull(stats.triangles), ull(stats.triangles_culled), ull(stats.triangles_clipped),
-                ull(stats.triangles_outside), ull(stats.pixels_covered));
+                ull(stats.triangles_outside), ull(stats.triangles_zero_area), ull(stats.pixels_covered));
     if (plan.shading != Shading::phong)
         std::printf("lit: %llu %s (only those some pixel shows, on a large mesh)\n", ull(stats.points_lit),
                     plan.shading == Shading::flat ? "triangles" : (stats.lit_corners ? "triangle corners" : "vertices"));
@@ -90,6 +91,10 @@ int run_render(const Params& p) {
     if (stats.nonfinite_pixels && !p.quiet)
         std::fprintf(stderr, "warning: %llu pixels were NaN/Inf before encoding (written as 0)\n",
                      ull(stats.nonfinite_pixels));
+    // An empty picture is still written (it is what was asked for), but said.
+    const std::string nothing = nothing_drawn(stats);
+    if (!nothing.empty() && !p.quiet)
+        std::fprintf(stderr, "warning: %s: %s\n", printable(p.input).c_str(), nothing.c_str());
     if (p.explain) print_explain(plan, scene, stats);
     if (!p.quiet)
         std::printf("wrote %s (%dx%d, %.2f ms per frame)\n", p.output.c_str(), image.width, image.height,

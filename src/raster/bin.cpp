@@ -51,7 +51,10 @@ void bin_unclipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, i
     RasterVertex c[3];
     window_corners(v, tri, c);
     const int64_t area = twice_signed_area(c[0], c[1], c[2]);
-    if (area == 0) return;
+    if (area == 0) {
+        ++r.zero_area;
+        return;
+    }
     if (cull && area < 0) {
         ++r.culled;
         return;
@@ -88,6 +91,10 @@ void bin_clipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, uin
         ++r.culled;
         return;
     }
+    if (area == 0) {  // seen edge-on: no piece covers a pixel
+        ++r.zero_area;
+        return;
+    }
     ++r.clipped;
     bool binned = false;
     for (int k = 1; k + 1 < n; ++k) {
@@ -109,7 +116,7 @@ void reset(BinnedRange& r, int strips) {
     r.tags.clear();
     r.strips.resize(strips);
     for (auto& s : r.strips) s.clear();
-    r.culled = r.clipped = r.outside = 0;
+    r.culled = r.clipped = r.outside = r.zero_area = 0;
 }
 
 }  // namespace

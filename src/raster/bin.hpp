@@ -45,6 +45,7 @@ struct BinnedRange {
     std::vector<uint32_t> tags;
     std::vector<std::vector<uint32_t>> strips;
     uint64_t culled = 0, clipped = 0, outside = 0;
+    uint64_t zero_area = 0;  // no area on screen (seen edge-on, or degenerate)
 };
 
 struct Bins {

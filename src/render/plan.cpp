@@ -5,6 +5,7 @@
 
 #include "shadelab/plan.hpp"
 #include "scene/area_light.hpp"
+#include "scene/framing.hpp"
 #include "shade/material.hpp"
 #include "shadelab/threads.hpp"
 
@@ -175,6 +176,19 @@ EffectPlan make_plan(const Scene& scene) {
     return plan;
 }
 
+// How the camera was chosen: given (up-axis leaves it alone), or automatic
+// for the up axis, face-on when the model is planar (scene/framing.hpp).
+namespace {
+std::string describe_camera(const Scene& scene) {
+    const RenderSettings& s = scene.settings;
+    const std::string up = "up-axis " + std::string(label(s.up_axis));
+    if (s.camera_given) return "given (" + up + " turns only the automatic camera)";
+    const int thin = thin_axis(mesh_bounds(scene.mesh));
+    return "automatic, " + up +
+           (thin >= 0 ? std::string(", face-on along ") + "xyz"[thin] + " (a planar model)" : std::string());
+}
+}  // namespace
+
 std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
     const RenderSettings& s = scene.settings;
     std::ostringstream o;
@@ -182,6 +196,7 @@ std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
     o << "  image        " << s.width << "x" << s.height << ", " << plan.threads << " thread(s)\n";
     o << "  geometry     " << scene.mesh.triangles.size() << " triangles, " << scene.mesh.positions.size()
       << " vertices, " << scene.mesh.materials.size() << " material(s)\n";
+    o << "  camera       " << describe_camera(scene) << "\n";
     if (scene.world_origin != glm::dvec3(0.0))
         o << "  world origin moved to (" << scene.world_origin.x << ", " << scene.world_origin.y << ", "
           << scene.world_origin.z << ") for float precision\n";

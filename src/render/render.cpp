@@ -156,6 +156,7 @@ void run_geometry(const Scene& scene, const EffectPlan& plan, RenderContext& ctx
     for (int t = 0; t < ctx.bins.workers; ++t) {
         const BinnedRange& r = ctx.bins.ranges[t];
         st.triangles_culled += r.culled, st.triangles_clipped += r.clipped, st.triangles_outside += r.outside;
+        st.triangles_zero_area += r.zero_area;
     }
 }
 

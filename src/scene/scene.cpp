@@ -1,5 +1,6 @@
-// scene.cpp — label parsing, the default light rig, automatic framing and
-// scene loading (models merged into one world-space mesh).
+// scene.cpp — label parsing, the default light rig and scene loading
+// (models merged into one world-space mesh; the automatic camera is
+// framing.cpp's).
 #include "shadelab/scene.hpp"
 #include "shadelab/geometry.hpp"
 
@@ -11,6 +12,7 @@
 #include "shadelab/limits.hpp"
 #include "shadelab/obj_load.hpp"
 #include "base/basics.hpp"
+#include "scene/framing.hpp"
 #include "scene/lights.hpp"
 
 namespace shadelab {
@@ -24,35 +26,6 @@ std::optional<Enum> parse_label(const std::array<std::string_view, N>& labels, s
     return std::nullopt;
 }
 
-
-// The camera of the llvmpipe benchmark: the unit sphere around the origin,
-// seen from +Z at distance 3 (Camera's defaults).
-Camera benchmark_camera() { return Camera{}; }
-
-// Frames the sphere (centre, radius) from +Z with the benchmark's
-// proportions: eye at distance 3r, fov 45, near 0.1r, far 100r. A sphere
-// of radius r seen from distance 3r subtends asin(1/3) = 19.5 degrees of
-// half-angle, inside the 22.5 degree half of the vertical fov (a 15%
-// margin; the horizontal fov is wider for every landscape aspect). The
-// sphere spans distances [2r, 4r], well inside [0.1r, 100r]: the far/near
-// ratio stays 1000 at every scale. A sphere inside the unit sphere around
-// the origin gets exactly the benchmark camera, so a fitted model renders
-// like the reference.
-Camera frame_sphere(const glm::dvec3& centre, double radius) {
-    if (!all_finite(centre) || !std::isfinite(radius)) return benchmark_camera();
-    constexpr double tolerance = 1e-5;  // float rounding of fitted positions
-    if (glm::length(centre) + radius <= 1.0 + tolerance) return benchmark_camera();
-    // A zero-size scene (all vertices equal) still needs near > 0 and eye != target.
-    radius = std::max(radius, 1e-6 * std::max(1.0, glm::length(centre)));
-    Camera cam;
-    cam.target = centre;
-    cam.eye = centre + glm::dvec3(0.0, 0.0, 3.0 * radius);
-    cam.up = glm::dvec3(0.0, 1.0, 0.0);
-    cam.fov_deg = 45.0;
-    cam.near = 0.1 * radius;
-    cam.far = 100.0 * radius;
-    return cam;
-}
 
 glm::dvec3 centre_of(const Bounds& b) { return 0.5 * (b.min + b.max); }
 
@@ -105,6 +78,8 @@ std::optional<Interpolation> parse_interpolation(std::string_view word) {
     return parse_label<Interpolation>(interpolation_labels, word);
 }
 
+std::optional<UpAxis> parse_up_axis(std::string_view word) { return parse_label<UpAxis>(up_axis_labels, word); }
+
 // The rig follows the camera: its offsets are in the camera's frame (right,
 // up, back) around the target, scaled by s = |eye - target| / 3 so that a
 // scene framed like the benchmark (distance 3) gets the offsets as written.
@@ -142,12 +117,6 @@ void add_default_lights(RenderSettings& settings) {
         p.intensity = glm::vec3(l.intensity * intensity_scale);
         settings.point_lights.push_back(p);
     }
-}
-
-Camera auto_camera(const Bounds& bounds) {
-    if (bounds.empty()) return benchmark_camera();
-    // Bounding sphere of the box: its centre and half its diagonal.
-    return frame_sphere(centre_of(bounds), 0.5 * glm::length(bounds.max - bounds.min));
 }
 
 Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warnings) {
@@ -192,7 +161,7 @@ Scene load_scene(const SceneDescription& desc, std::vector<std::string>* warning
             const glm::dvec3 d = glm::dvec3(p) - c;
             r2 = std::max(r2, glm::dot(d, d));
         }
-        scene.settings.camera = frame_sphere(c, std::sqrt(r2));
+        scene.settings.camera = frame_sphere(c, std::sqrt(r2), view_axes(b, scene.settings.up_axis));
     }
     if (!scene.settings.lights_given) add_default_lights(scene.settings);
     // The scene file's rect/disk lights get geometry after the mesh lights

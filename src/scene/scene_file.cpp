@@ -16,6 +16,7 @@
 //   shadows on|off   max-depth N   fresnel none|schlick|exact
 //   normalized on|off   light-samples N
 //   interp perspective|affine   aa N
+//   up-axis x|y|z   (turns the automatic camera, not a `camera` statement)
 //   shading flat|gouraud|phong
 //   reflection phong|blinn
 //   cull on|off     two-sided on|off     srgb on|off     threads N
@@ -276,6 +277,10 @@ void read_interp(Reader& r, SceneDescription& d, const std::string&) {
     d.settings.interp = read_label(r, interpolation_labels, parse_interpolation, "interpolation");
 }
 
+void read_up_axis(Reader& r, SceneDescription& d, const std::string&) {
+    d.settings.up_axis = read_label(r, up_axis_labels, parse_up_axis, "axis");
+}
+
 void read_background(Reader& r, SceneDescription& d, const std::string&) { d.settings.background = r.colour(); }
 void read_ambient(Reader& r, SceneDescription& d, const std::string&) { d.settings.ambient = r.colour(); }
 
@@ -448,6 +453,7 @@ constexpr StatementKind statements[] = {
     {"shadows", read_shadows},   {"max-depth", read_max_depth},   {"fresnel", read_fresnel},
     {"normalized", read_normalized}, {"light-samples", read_light_samples},
     {"interp", read_interp},     {"aa", read_aa},
+    {"up-axis", read_up_axis},
 };
 
 std::string unknown_statement(std::string_view name) {
