@@ -187,10 +187,12 @@ TEST_F(Framing, EdgeOn66GonIsSeenFaceOn) {
 
 TEST_F(Framing, Gis10GonIsSeenFaceOn) {
     write_file(path("parcel.obj"), gis_10_gon_obj());
-    expect_drawn(render("parcel.obj"), read_png(path("out.png")));
+    Result r = render("parcel.obj");  // before reading the PNG: arguments are unordered
+    expect_drawn(r, read_png(path("out.png")));
     // Unfitted in a scene too (far from the origin: the general rule).
     write_file(path("parcel.scn"), "model parcel.obj\n");
-    expect_drawn(render("parcel.scn"), read_png(path("out.png")));
+    r = render("parcel.scn");
+    expect_drawn(r, read_png(path("out.png")));
     const Scene scene = load_scene(parse_scene_file(path("parcel.scn")), nullptr);
     const Camera& c = scene.settings.camera;
     EXPECT_GT(c.eye.y, c.target.y);  // looking down -Y at the parcel
@@ -369,14 +371,15 @@ TEST_F(Framing, ModelOutsideTheViewIsSaid) {
 
 TEST_F(Framing, EveryTriangleCulledIsSaid) {
     write_file(path("sq.obj"), inverted_square_obj());
-    expect_drawn(render("sq.obj"), read_png(path("out.png")));  // without --cull the back face is drawn
-    const Result r = render("sq.obj", "--cull");
+    Result r = render("sq.obj");  // without --cull the back face is drawn
+    expect_drawn(r, read_png(path("out.png")));
+    r = render("sq.obj", "--cull");
     expect_nothing_drawn(r, path("sq.obj"), "culled", read_png(path("out.png")));
     // --quiet leaves the warning out, not the picture.
-    const Result quiet = render("sq.obj", "--cull --quiet");
+    const Result quiet = run("render " + path("sq.obj") + " --cull --quiet --size 16x12 -o " + path("q.png"));
     EXPECT_EQ(quiet.status, 0);
     EXPECT_EQ(quiet.err, "");
-    EXPECT_TRUE(fs::exists(path("out.png")));
+    EXPECT_TRUE(fs::exists(path("q.png")));
 }
 
 // The loader refuses a model without faces (an error, exit 1), so an
