@@ -221,6 +221,15 @@ TEST(FramingCamera, PlanarBoxesAreSeenAlongTheirThinAxis) {
     const Camera thick = auto_camera(box({-5, -5, 2}, {5, 5, 2.1}));
     EXPECT_EQ(thick.up, glm::dvec3(0, 1, 0));
     EXPECT_EQ(glm::normalize(thick.eye - thick.target), glm::dvec3(0, 0, 1));
+    // Upright for each up axis (not planar): from +Z with +X up, from -Y with +Z up.
+    const Camera x_up = auto_camera(box({-5, -5, -5}, {5, 5, 5}), UpAxis::x);
+    EXPECT_EQ(x_up.up, glm::dvec3(1, 0, 0));
+    EXPECT_GT(x_up.eye.z, 5.0);
+    const Camera z_up = auto_camera(box({-5, -5, -5}, {5, 5, 5}), UpAxis::z);
+    EXPECT_EQ(z_up.up, glm::dvec3(0, 0, 1));
+    EXPECT_LT(z_up.eye.y, -5.0);
+    EXPECT_EQ(z_up.eye.x, 0.0);
+    EXPECT_EQ(z_up.eye.z, 0.0);
     const Camera needle = auto_camera(box({-5, 0, 0}, {5, 0.01, 0.01}));
     EXPECT_EQ(needle.eye.x, needle.target.x);
     EXPECT_GT(needle.eye.z, needle.target.z);
@@ -332,6 +341,8 @@ TEST_F(Framing, UpAxisLeavesAGivenCameraAlone) {
     ASSERT_EQ(run("render " + path("a.scn") + " --size 80x60 -o " + path("a.png")).status, 0);
     ASSERT_EQ(run("render " + path("b.scn") + " --size 80x60 -o " + path("b.png")).status, 0);
     EXPECT_EQ(read_file(path("a.png")), read_file(path("b.png")));
+    const Result r = run("render " + path("b.scn") + " --size 80x60 --explain -o " + path("b.png"));
+    EXPECT_TRUE(contains(r.out, "camera       given (up-axis z turns only the automatic camera)")) << r.out;
 }
 
 TEST_F(Framing, UpAxisValuesAreChecked) {

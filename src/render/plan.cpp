@@ -182,7 +182,7 @@ namespace {
 std::string describe_camera(const Scene& scene) {
     const RenderSettings& s = scene.settings;
     const std::string up = "up-axis " + std::string(label(s.up_axis));
-    if (s.camera_given) return "given (" + up + " turns only the automatic camera)";
+    if (s.camera_given) return s.up_axis == UpAxis::y ? "given" : "given (" + up + " turns only the automatic camera)";
     const int thin = thin_axis(mesh_bounds(scene.mesh));
     return "automatic, " + up +
            (thin >= 0 ? std::string(", face-on along ") + "xyz"[thin] + " (a planar model)" : std::string());
