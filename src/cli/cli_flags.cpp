@@ -72,6 +72,8 @@ const std::vector<Flag>& cli_flags() {
         {"--material", "FILE.mtl[:NAME]", FlagKind::material, nullptr, {}, {}, ',',
          "bind an MTL material (the file's first, or NAME) to every model, replacing its own"},
         {"--threads", "N", FlagKind::scene, "threads", {}, {1}, ',', "worker threads (0 = every core; the image is the same)"},
+        {"--up-axis", "AXIS", FlagKind::scene, "up-axis", {}, {1}, ',',
+         "x | y (default) | z: the model's up; turns the automatic camera and lights (z: CAD, 3ds Max)"},
         {"--explain", nullptr, FlagKind::explain, nullptr, {}, {}, ',', "print the effect plan and the time of each stage"},
         {"--frames", "N", FlagKind::frames, nullptr, {}, {1}, ',',
          "render N more frames after a warm-up and print median/min/max ms (load and write excluded)"},
