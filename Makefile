@@ -101,22 +101,26 @@ bin/shadelab-asan: $(ASAN_CLI_OBJ)
 	$(CXX) $(SANFLAGS) $(ASAN_CLI_OBJ) $(LDLIBS) -o $@
 
 # ---------------------------------------------------------------- fuzzing (hostile input)
-# libFuzzer targets for the scene parser and the OBJ/MTL loader, built with
-# clang and ASan+UBSan into build/fuzz/. `make fuzz` builds and runs each for
-# FUZZ_SECONDS; `make test` runs them too (each counts as one test).
+# libFuzzer targets for the scene parser, the OBJ/MTL loader and the image
+# decoder, built with clang and ASan+UBSan into build/fuzz/. `make fuzz`
+# builds and runs each for FUZZ_SECONDS; `make test` runs them too (each
+# counts as one test).
 # The seed corpus is copied from models/ and ../shared/models/edge/ at run
-# time; an OBJ seed is "OBJ text, NUL, its MTL text" (tests/fuzz/fuzz_obj.cpp).
+# time; an OBJ seed is "OBJ text, NUL, its MTL text" (tests/fuzz/fuzz_obj.cpp);
+# the image seeds are the shared models' textures and the tiny images of
+# tests/fuzz/images/ (one per format and PNG colour type).
 FUZZ_PACKAGES := clang-14 libclang-rt-14-dev
 FUZZ_CXX      := clang++-14
 FUZZ_SECONDS  ?= 30
 FUZZ_FLAGS    := -std=c++20 -O1 -g -pthread $(MATH) -Wall -Wextra -Werror \
                  -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
-FUZZ_NAMES    := scene obj
+FUZZ_NAMES    := scene obj image
 FUZZ_LIB_OBJ  := $(call objects,fuzz,$(LIB_SRC))
 FUZZ_BINS     := $(FUZZ_NAMES:%=bin/fuzz_%)
 # tests/run_all.sh runs an argument fuzz:BIN:CORPUS:SEEDS as one libFuzzer run.
 FUZZ_RUNS     := $(foreach n,$(FUZZ_NAMES),fuzz:bin/fuzz_$(n):build/fuzz/corpus/$(n):build/fuzz/seed/$(n))
 EDGE_MODELS   := ../shared/models/edge
+IMAGE_SEEDS   := $(wildcard ../shared/models/spider/*.jpg ../shared/models/spot/*.png)
 
 .PHONY: fuzz fuzz-deps fuzz-seeds
 .SECONDARY: $(FUZZ_LIB_OBJ) $(FUZZ_NAMES:%=build/fuzz/tests/fuzz/fuzz_%.o)  # keep the objects: rebuild only what changed
@@ -139,6 +143,8 @@ fuzz-seeds:
 	  { sed 's/^mtllib.*/mtllib in.mtl/' $$f; printf '\0'; [ -n "$$mtl" ] && cat "$$d/$$mtl" 2>/dev/null; true; } \
 	    > build/fuzz/seed/obj/$$(basename $$f); \
 	done
+	@mkdir -p build/fuzz/seed/image
+	@cp tests/fuzz/images/* $(IMAGE_SEEDS) build/fuzz/seed/image/
 
 fuzz: $(FUZZ_BINS) fuzz-seeds
 	@FUZZ_SECONDS=$(FUZZ_SECONDS) tests/run_all.sh $(FUZZ_RUNS)

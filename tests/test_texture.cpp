@@ -540,7 +540,10 @@ TEST(TextureFilterLod, AnisotropicProbesOnTiltedFloor) {
         EXPECT_NEAR(lod.lambda, lambda, 1e-5) << py;
         EXPECT_NEAR(glm::length(lod.axis), std::max(glm::length(fp.dx), glm::length(fp.dy)), 1e-6);
         EXPECT_NEAR(sample_texture(t, {}, fp, TextureFilter::anisotropic).r, lambda, 1e-5) << py;
-        EXPECT_EQ(texture_lod(t, {}, fp, TextureFilter::anisotropic, 4).probes, std::min(n, 4));
+        // At most 4 probes; one where lambda reaches the 1x1 level (all probes would read it).
+        const int n4 = std::min(n, 4);
+        const bool top = std::log2(pmax / n4) >= 8.0;
+        EXPECT_EQ(texture_lod(t, {}, fp, TextureFilter::anisotropic, 4).probes, top ? 1 : n4) << py;
     }
     // A round footprint takes one probe, like trilinear.
     const UvFootprint round{{0.5f, 0.5f}, {0.02f, 0}, {0, 0.02f}};

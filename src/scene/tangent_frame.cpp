@@ -13,14 +13,6 @@ namespace {
 
 bool finite3(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
-// Adds `v`'s direction, weighted by `area`, to `sum`: each triangle counts
-// by its size in space, whatever the scale of its UVs.
-void add_weighted(glm::dvec3& sum, const glm::dvec3& v, double area) {
-    const double len = glm::length(v);
-    if (!(len > 0.0) || !std::isfinite(len) || !std::isfinite(area)) return;
-    sum += v * (area / len);
-}
-
 }  // namespace
 
 UvDerivatives uv_derivatives(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, const glm::dvec2& uv0,
@@ -47,10 +39,16 @@ std::vector<glm::vec4> vertex_tangent_frames(const Mesh& mesh) {
             const UvDerivatives d = uv_derivatives(p0, p1, p2, mesh.texcoords[t.x], mesh.texcoords[t.y],
                                                    mesh.texcoords[t.z]);
             if (!d.usable) continue;
-            const double area = 0.5 * glm::length(glm::cross(p1 - p0, p2 - p0));
+            // Each triangle adds the directions of dP/du and dP/dv weighted
+            // by its area in space, whatever the scale of its UVs.
+            const glm::dvec3 e1 = p1 - p0, e2 = p2 - p0;
+            const double area = 0.5 * glm::length(glm::cross(e1, e2));
+            const double len = glm::length(d.dpdu), len_v = glm::length(d.dpdv);
+            if (!(len > 0.0) || !std::isfinite(len) || !std::isfinite(area)) continue;
+            const double wv = len_v > 0.0 ? area / len_v : 0.0;  // dP/dv is finite (usable)
             for (int k = 0; k < 3; ++k) {
-                add_weighted(tsum[t[k]], d.dpdu, area);
-                add_weighted(bsum[t[k]], d.dpdv, area);
+                tsum[t[k]] += d.dpdu * (area / len);
+                bsum[t[k]] += d.dpdv * wv;
             }
         }
     }
