@@ -385,6 +385,15 @@ TEST(TextureHostile, TruncatedWrongMagicEmpty) {
     expect_refused(decode(Bytes(100, 0), TexelEncoding::srgb, &why), why, "not an image stb_image can read");
 }
 
+// fuzz_image found a PNG on which stb_image's failure reason is not text:
+// the message must still be one printable line.
+TEST(TextureHostile, StbReasonThatIsNotText) {
+    std::string why;
+    expect_refused(load_texture("tests/fuzz/images/regress-stb-reason-not-text.png", TexelEncoding::srgb, &why), why,
+                   "cannot decode the image");
+    for (const char c : why) EXPECT_TRUE(c >= 0x20 && c < 0x7f) << why;
+}
+
 TEST(TextureHostile, HeadersRefusedBeforeDecoding) {
     std::string why;
     PngSpec zero;

@@ -28,9 +28,19 @@ bool fail(std::string* why, const std::string& text) {
     return false;
 }
 
+// stb_image's own reason, in parentheses. Some of its failure paths leave
+// a pointer to bytes that are not text (found by fuzz_image), so only a
+// short printable reason is quoted; the message must stay one line.
 std::string stb_reason() {
     const char* r = stbi_failure_reason();
-    return r && *r ? std::string(" (") + r + ")" : std::string();
+    if (!r) return {};
+    std::string text;
+    for (size_t k = 0; r[k] != '\0'; ++k) {
+        const unsigned char c = static_cast<unsigned char>(r[k]);
+        if (c < 0x20 || c > 0x7e || k >= 60) return {};
+        text += static_cast<char>(c);
+    }
+    return text.empty() ? text : " (" + text + ")";
 }
 
 // What the header says, before anything is decoded.
