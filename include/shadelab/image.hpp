@@ -27,7 +27,7 @@ Image make_image(int width, int height, glm::vec3 fill_linear);
 uint8_t encode_channel(float linear, bool srgb);
 float srgb_from_linear(float linear);
 
-// Writes a PNG through stb_image_write: to a temporary file beside `path`,
+// Writes a PNG (libdeflate, src/base/png.hpp): to a temporary file beside `path`,
 // then renamed over it, so a failed run never leaves a truncated PNG. The
 // output folder is created if missing. Throws InputError naming the file
 // when it cannot be written.

@@ -1,4 +1,4 @@
-// image.cpp — output encoding and atomic PNG writing (stb_image_write).
+// image.cpp — output encoding and atomic PNG writing (encoded by base/png.cpp).
 #include "shadelab/image.hpp"
 
 #include <array>
@@ -8,15 +8,15 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <new>
 #include <system_error>
 #include <vector>
 
 #include <fcntl.h>
 #include <unistd.h>
 
-#include <stb_image_write.h>
-
 #include "base/encode.hpp"
+#include "base/png.hpp"
 #include "shadelab/error.hpp"
 
 namespace shadelab {
@@ -58,15 +58,6 @@ uint8_t encode_channel(float linear, bool srgb) {
 }
 
 namespace {
-
-// Appends stb's encoded bytes to a buffer: encoding to memory first lets
-// every write below be checked (stbi_write_png ignores fwrite errors, so a
-// full disk would give a truncated file and report success).
-void append_bytes(void* context, void* data, int size) {
-    auto* out = static_cast<std::vector<unsigned char>*>(context);
-    const auto* bytes = static_cast<const unsigned char*>(data);
-    out->insert(out->end(), bytes, bytes + size);
-}
 
 // Creates a new temporary file in `folder` ("" = the working folder) and
 // returns its descriptor, its name in `tmp`, or -1 with errno set. The
@@ -125,10 +116,14 @@ void write_png(const std::string& path, const Image& image) {
         if (ec) throw InputError(path, 0, "cannot create output folder: " + ec.message());
     }
     if (fs::is_directory(out, ec)) throw InputError(path, 0, "output path is a directory");
+    // Encoded in memory first, so that every write below can be checked (a
+    // full disk must not give a truncated file and success).
     std::vector<unsigned char> png;
-    if (!stbi_write_png_to_func(append_bytes, &png, image.width, image.height, 3, image.rgb.data(),
-                                image.width * 3) || png.empty())
-        throw InputError(path, 0, "cannot encode PNG (out of memory?)");
+    try {
+        png = encode_png(image);
+    } catch (const std::bad_alloc&) {
+        throw InputError(path, 0, "cannot encode PNG: out of memory");
+    }
     // The temporary file sits in the target's folder so that rename() is atomic.
     std::string tmp;
     const int fd = create_temp_file(out.parent_path(), tmp);
