@@ -8,6 +8,8 @@
 
 #include <libdeflate.h>
 
+#include "base/frame_allocator.hpp"
+
 namespace shadelab {
 
 namespace {
@@ -23,9 +25,13 @@ void put_u32(unsigned char* p, uint32_t v) {  // PNG integers are big-endian
 // stream of the single filters but Paeth (within 1%), at a fraction of
 // Paeth's cost, and per-row choice by the minimum sum of absolute
 // differences saved 3% more for several times the filter time.
-std::vector<unsigned char> filter_up(const Image& image) {
+// Both buffers are FrameVectors: every byte of the filtered rows is
+// written, and of the compressed stream's bound only what libdeflate
+// writes is touched (zero-filling the bound, ~ the image's size, cost as
+// much as filtering).
+FrameVector<unsigned char> filter_up(const Image& image) {
     const size_t stride = static_cast<size_t>(image.width) * 3;
-    std::vector<unsigned char> raw((stride + 1) * image.height);
+    FrameVector<unsigned char> raw((stride + 1) * image.height);
     for (int y = 0; y < image.height; ++y) {
         unsigned char* __restrict out = raw.data() + y * (stride + 1);
         const unsigned char* __restrict cur = image.rgb.data() + y * stride;
@@ -58,10 +64,10 @@ void append_chunk(std::vector<unsigned char>& png, const char type[4], const uns
 }  // namespace
 
 std::vector<unsigned char> encode_png(const Image& image, int level) {
-    const std::vector<unsigned char> raw = filter_up(image);
+    const FrameVector<unsigned char> raw = filter_up(image);
     const std::unique_ptr<libdeflate_compressor, CompressorFree> c(libdeflate_alloc_compressor(level));
     if (!c) throw std::bad_alloc();
-    std::vector<unsigned char> z(libdeflate_zlib_compress_bound(c.get(), raw.size()));
+    FrameVector<unsigned char> z(libdeflate_zlib_compress_bound(c.get(), raw.size()));
     z.resize(libdeflate_zlib_compress(c.get(), raw.data(), raw.size(), z.data(), z.size()));
     // 0 means "did not fit", which the bound rules out; checked anyway, so
     // that a faulty library gives an error rather than a truncated file.

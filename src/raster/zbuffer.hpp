@@ -10,8 +10,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "raster/bin.hpp"
 #include <glm/glm.hpp>
+
+#include "base/frame_allocator.hpp"
+#include "raster/bin.hpp"
 
 #include "raster/transform.hpp"
 #include "shadelab/mesh.hpp"
@@ -20,8 +22,10 @@ namespace shadelab {
 
 struct VisibilityBuffer {
     int width = 0, height = 0;
-    std::vector<float> q, qb1, qb2;  // q = 1/w (0: nothing drawn), q·b1, q·b2
-    std::vector<uint32_t> tag;       // no_triangle where nothing was drawn
+    // Not initialised by resize: rasterize_strip clears q and tag per strip,
+    // and q·b1, q·b2 are read only where a triangle was drawn.
+    FrameVector<float> q, qb1, qb2;  // q = 1/w (0: nothing drawn), q·b1, q·b2
+    FrameVector<uint32_t> tag;       // no_triangle where nothing was drawn
     void resize(int w, int h);
 };
 

@@ -20,6 +20,7 @@
 #include <string_view>
 
 #include "base/basics.hpp"
+#include "base/frame_allocator.hpp"
 #include "render/context.hpp"
 #include "shade/light_arrays.hpp"
 #include "shadelab/error.hpp"
@@ -242,13 +243,25 @@ void collect_stats(const EffectPlan& plan, const RenderContext& ctx, const Light
                 st.light_rays[l].ms += ctx.counters[t].light_ms[l] / threads;
 }
 
+// The image's bytes for W x H. A new buffer is reserved and marked for huge
+// pages before resize zero-fills it, so the first frame's zero-fill of a
+// 1080p image faults a few 2 MiB pages, not 1500 small ones.
+void size_image(Image& image, int W, int H) {
+    image.width = W;
+    image.height = H;
+    const size_t bytes = static_cast<size_t>(W) * H * 3;
+    if (image.rgb.capacity() < bytes) {
+        image.rgb.reserve(bytes);
+        advise_huge_pages(image.rgb.data(), bytes);
+    }
+    image.rgb.resize(bytes);
+}
+
 // One frame of W x H samples (the image size, or N times it for --aa N)
 // into `image` (and `linear`).
 void render_samples(const Scene& scene, const EffectPlan& plan, RenderContext& ctx, int W, int H, Image& image,
                     RenderStats& st, std::vector<glm::vec3>* linear) {
-    image.width = W;
-    image.height = H;
-    image.rgb.resize(static_cast<size_t>(W) * H * 3);
+    size_image(image, W, H);
     if (linear) linear->resize(static_cast<size_t>(W) * H);
     st.triangles = scene.mesh.triangles.size();
     const int threads = std::max(1, plan.threads);  // a library caller's plan may say 0
@@ -268,9 +281,7 @@ void render_samples(const Scene& scene, const EffectPlan& plan, RenderContext& c
 // (x + (i + 0.5)/N, y + (j + 0.5)/N)), in linear radiance, then encoded.
 void box_filter(const std::vector<glm::vec3>& samples, int N, int W, int H, bool srgb, Image& image,
                 std::vector<glm::vec3>* linear) {
-    image.width = W;
-    image.height = H;
-    image.rgb.resize(static_cast<size_t>(W) * H * 3);
+    size_image(image, W, H);
     if (linear) linear->resize(static_cast<size_t>(W) * H);
     const size_t sw = static_cast<size_t>(W) * N;
     const float inv = 1.0f / static_cast<float>(N * N);
