@@ -526,6 +526,12 @@ TEST_F(Cli, FramesPrintsMedianMinMax) {
     }
     EXPECT_EQ(frame_lines, 1) << r.out;
     EXPECT_TRUE(good_png(path("f.png"), 160, 120));
+    // The wrote line names what it timed: the first frame, and the warm median.
+    EXPECT_TRUE(contains(r.out, "wrote " + path("f.png") + " (160x120, first frame ")) << r.out;
+    EXPECT_TRUE(contains(r.out, " ms, warm frame median ")) << r.out;
+    const Result one = run("render " + sphere_scene + " " + small + " -o " + sh_quote(path("g.png")));
+    EXPECT_TRUE(contains(one.out, "(160x120, first frame ")) << one.out;
+    EXPECT_FALSE(contains(one.out, "warm")) << one.out;
 
     // The parser itself rejects near misses.
     double a, b, c;

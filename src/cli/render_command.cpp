@@ -18,14 +18,16 @@ using ull = unsigned long long;  // what printf's %llu takes, whatever uint64_t 
 
 // The frame to write (owned by ctx) and its stats: the first frame, under
 // the progress bar; with --frames, N more timed frames after it (the first
-// was the warm-up), and the last one's image and stats.
+// was the warm-up), and the last one's image and stats. `first_ms` gets the
+// first frame's time, `warm_ms` the median of the N (0 without --frames).
 const Image& render_frames(const Params& p, const Scene& scene, const EffectPlan& plan, RenderContext& ctx,
-                           RenderStats& stats) {
+                           RenderStats& stats, double& first_ms, double& warm_ms) {
     const Image* image = nullptr;
     {
         const ProgressBar bar(ctx, !p.quiet);
         image = &render_frame(scene, plan, ctx, &stats);
     }
+    first_ms = stats.times.frame;
     if (p.frames <= 0) return *image;
     std::vector<double> times;
     for (int f = 0; f < p.frames; ++f) {
@@ -35,6 +37,7 @@ const Image& render_frames(const Params& p, const Scene& scene, const EffectPlan
         stats = s;
     }
     const TimingSummary t = summarize_times(times);
+    warm_ms = t.median;
     std::printf("frames: %d  median %.3f ms  min %.3f ms  max %.3f ms\n", p.frames, t.median, t.min, t.max);
     return *image;
 }
@@ -82,7 +85,8 @@ int run_render(const Params& p) {
     const EffectPlan plan = make_plan(scene);
     RenderContextPtr ctx = make_render_context();
     RenderStats stats;
-    const Image& image = render_frames(p, scene, plan, *ctx, stats);
+    double first_ms = 0, warm_ms = 0;
+    const Image& image = render_frames(p, scene, plan, *ctx, stats, first_ms, warm_ms);
     const Stopwatch write_watch;
     write_png(p.output, image);
     stats.times.load = load_ms;
@@ -91,9 +95,13 @@ int run_render(const Params& p) {
         std::fprintf(stderr, "warning: %llu pixels were NaN/Inf before encoding (written as 0)\n",
                      ull(stats.nonfinite_pixels));
     if (p.explain) print_explain(plan, scene, stats);
-    if (!p.quiet)
-        std::printf("wrote %s (%dx%d, %.2f ms per frame)\n", p.output.c_str(), image.width, image.height,
-                    stats.times.frame);
+    // The first frame also pays for first touches (buffers, threads): it is
+    // named as such, and the warm median beside it when --frames measured one.
+    if (!p.quiet && p.frames > 0)
+        std::printf("wrote %s (%dx%d, first frame %.2f ms, warm frame median %.2f ms)\n", p.output.c_str(),
+                    image.width, image.height, first_ms, warm_ms);
+    else if (!p.quiet)
+        std::printf("wrote %s (%dx%d, first frame %.2f ms)\n", p.output.c_str(), image.width, image.height, first_ms);
     return 0;
 }
 
