@@ -1,6 +1,6 @@
 // png.hpp — PNG encoding in memory: 8-bit RGB, one filter for every row,
-// zlib through libdeflate (stb_image_write's own deflate took ~25 frames'
-// time for a 1080p image; see README, "Output files").
+// zlib through libdeflate (stb_image_write, which this replaced, took 8x
+// as long on a 1080p render and made a 1.3x larger file).
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -10,9 +10,9 @@
 namespace shadelab {
 
 // The libdeflate level, picked by measurement on a 1080p showcase render
-// (README, "Output files"): level 1 with the Up filter was ~10x faster
-// than stb_image_write and ~25% smaller; higher levels cost more time than
-// they save in bytes.
+// (README, "Output files"): level 1 with the Up filter took 44 ms against
+// stb_image_write's 367 ms, for 0.75x its bytes; level 2 saved 4% of the
+// bytes for 14% more time, level 6 15% for 2.6x the time.
 inline constexpr int png_deflate_level = 1;
 
 // A complete PNG file (signature, IHDR, IDAT, IEND) of `image`, decoding
