@@ -1,13 +1,14 @@
-// png.cpp — PNG chunks written by hand around the zlib stream of
-// base/zlib_bands.hpp (see png.hpp). The PNG format: ISO/IEC 15948 (W3C PNG, 2nd edition).
+// png.cpp — PNG chunks written by hand around libdeflate's zlib stream
+// (see png.hpp). The PNG format: ISO/IEC 15948 (W3C PNG, 2nd edition).
 #include "base/png.hpp"
 
 #include <cstring>
+#include <memory>
+#include <new>
 
 #include <libdeflate.h>
 
 #include "base/frame_allocator.hpp"
-#include "base/zlib_bands.hpp"
 
 namespace shadelab {
 
@@ -24,8 +25,10 @@ void put_u32(unsigned char* p, uint32_t v) {  // PNG integers are big-endian
 // stream of the single filters but Paeth (within 1%), at a fraction of
 // Paeth's cost, and per-row choice by the minimum sum of absolute
 // differences saved 3% more for several times the filter time.
-// A FrameVector: every byte of the filtered rows is written, so zero-filling
-// it first (as std::vector would) is only page faults on one thread.
+// Both buffers are FrameVectors: every byte of the filtered rows is
+// written, and of the compressed stream's bound only what libdeflate
+// writes is touched (zero-filling the bound, ~ the image's size, cost as
+// much as filtering).
 FrameVector<unsigned char> filter_up(const Image& image) {
     const size_t stride = static_cast<size_t>(image.width) * 3;
     FrameVector<unsigned char> raw((stride + 1) * image.height);
@@ -43,6 +46,10 @@ FrameVector<unsigned char> filter_up(const Image& image) {
     return raw;
 }
 
+struct CompressorFree {
+    void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
+};
+
 // Appends one chunk: length, type, data, CRC-32 of type and data.
 void append_chunk(std::vector<unsigned char>& png, const char type[4], const unsigned char* data, size_t size) {
     const size_t at = png.size();
@@ -58,7 +65,13 @@ void append_chunk(std::vector<unsigned char>& png, const char type[4], const uns
 
 std::vector<unsigned char> encode_png(const Image& image, int level) {
     const FrameVector<unsigned char> raw = filter_up(image);
-    const FrameVector<unsigned char> z = zlib_compress_bands(raw.data(), raw.size(), level);
+    const std::unique_ptr<libdeflate_compressor, CompressorFree> c(libdeflate_alloc_compressor(level));
+    if (!c) throw std::bad_alloc();
+    FrameVector<unsigned char> z(libdeflate_zlib_compress_bound(c.get(), raw.size()));
+    z.resize(libdeflate_zlib_compress(c.get(), raw.data(), raw.size(), z.data(), z.size()));
+    // 0 means "did not fit", which the bound rules out; checked anyway, so
+    // that a faulty library gives an error rather than a truncated file.
+    if (z.empty()) throw std::bad_alloc();
 
     static const unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
     unsigned char ihdr[13];
