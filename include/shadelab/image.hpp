@@ -29,7 +29,7 @@ float srgb_from_linear(float linear);
 // The inverse: an sRGB-encoded value in [0, 1] to linear (exact curve).
 double linear_from_srgb(double encoded);
 
-// Writes a PNG through stb_image_write: to a temporary file beside `path`,
+// Writes a PNG (libdeflate, src/base/png.hpp): to a temporary file beside `path`,
 // then renamed over it, so a failed run never leaves a truncated PNG. The
 // output folder is created if missing. Throws InputError naming the file
 // when it cannot be written.
