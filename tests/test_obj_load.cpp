@@ -888,9 +888,10 @@ TEST(ObjLoadMtl, RepeatedNameUsesTheFirstRecordOnly) {
     expect_well_formed(m, w);
 }
 
-TEST(ObjLoadMtl, MissingKdIsZeroEvenWithATextureMap) {
-    // tinyobjloader gives a map_Kd without Kd 0.6, unless an earlier record
-    // had a Kd (its flag is not reset at newmtl): either way it is 0 here.
+TEST(ObjLoadMtl, MissingKdWithATextureMapIsOne) {
+    // A map_Kd without Kd shows its texture as it is (Kd 1, README
+    // "Textures"), whatever an earlier record said (tinyobjloader's own
+    // default, 0.6 or the previous Kd, is not used); without a map, Kd 0.
     const TempDir scratch("shadelab_obj_");  // removed with everything in it at the end of the test
     const std::string& dir = scratch.path();
     const std::string tail = "v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl t\nf 1 2 3\nusemtl u\nf 1 3 2\n";
@@ -900,7 +901,7 @@ TEST(ObjLoadMtl, MissingKdIsZeroEvenWithATextureMap) {
         const Mesh m = load(write_file(dir, "t.obj", "mtllib t.mtl\n" + tail));
         const Material& t = m.materials.at(m.material_of[0]);
         ASSERT_EQ(t.name, "t");
-        EXPECT_EQ(t.kd, glm::vec3(0.0f)) << mtl;
+        EXPECT_EQ(t.kd, glm::vec3(1.0f)) << mtl;
         const Material& u = m.materials.at(m.material_of[1]);
         EXPECT_EQ(u.kd, u.ks.x == 1.0f ? glm::vec3(0.0f) : glm::vec3(0.1f, 0.2f, 0.3f)) << mtl;
     }
