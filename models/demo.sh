@@ -26,7 +26,7 @@ for scene in models/*.scn; do
     name=$(basename "$scene" .scn)
     case "$scene" in
         # The scenes of third-party models need ../shared beside the repository.
-        models/suzanne.scn | models/bunny.scn | models/teapot.scn)
+        models/suzanne.scn | models/bunny.scn | models/teapot.scn | models/spot.scn)
             if [ ! -d ../shared/models ]; then
                 echo "skipped $scene: ../shared/models is absent"
                 continue
@@ -40,6 +40,15 @@ if [ -f ../shared/models/bunny/stanford-bunny.obj ]; then
     run out/bunny-obj.png render ../shared/models/bunny/stanford-bunny.obj
 else
     echo "skipped out/bunny-obj.png: ../shared/models/bunny/stanford-bunny.obj is absent"
+fi
+
+# A textured asset as downloaded: the spider's five JPEGs (Windows paths in its MTL), sRGB output.
+if [ -f ../shared/models/spider/spider.obj ]; then
+    run out/spider.png render ../shared/models/spider/spider.obj --srgb
+fi
+# Spot in every shading mode (textures modulate as GL_MODULATE in Gouraud and flat).
+if [ -d ../shared/models/spot ]; then
+    run out/spot-compare.png compare models/spot.scn --size 320x240
 fi
 
 # Comparison sheets: flat / Gouraud / Phong shading x Phong / Blinn-Phong reflection.
