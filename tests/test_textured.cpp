@@ -299,3 +299,30 @@ TEST(Textured, SpotSceneShowsItsTexture) {
 
 }  // namespace
 }  // namespace shadelab
+
+namespace shadelab {
+namespace {
+
+// Degenerate UVs (every corner at the same texel), a huge -s and an
+// enormous bump multiplier: the bump and normal maps fall back to the
+// geometric frame, the filters to finite texels; no pixel is NaN.
+TEST(Textured, DegenerateUvsAndHugeOptionsStayFinite) {
+    TempDir dir("shadelab_tex_");
+    write_texture(dir.path() + "/h.png", 8, 8, [](int x, int y) { return glm::ivec3((x * 37 + y * 91) % 256); });
+    write_text(dir.path() + "/quad.obj",
+               "mtllib quad.mtl\nusemtl tex\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0.5 0.5\nvn 0 0 1\n"
+               "f 1/1/1 2/1/1 3/1/1 4/1/1\nusemtl huge\nf 1/1/1 3/1/1 2/1/1\n");
+    write_text(dir.path() + "/quad.mtl",
+               "newmtl tex\nKd 1 1 1\nmap_Kd h.png\nbump -bm 1e30 h.png\nnorm h.png\n"
+               "newmtl huge\nKd 1 1 1\nmap_Kd -s 1e30 1e30 1 -o 1e30 -1e30 h.png\nbump -s 1e-30 1e-30 1 h.png\n");
+    for (const char* filter : {"nearest", "bilinear", "trilinear", "anisotropic"})
+        for (const char* mode : {"phong", "gouraud", "flat"}) {
+            RenderStats st;
+            render(load(dir.path(), quad_scene(mode, std::string("filter ") + filter + "\ntwo-sided on\n")), &st);
+            EXPECT_EQ(st.nonfinite_pixels, 0u) << filter << " " << mode;
+            EXPECT_GT(st.pixels_covered, 0u);
+        }
+}
+
+}  // namespace
+}  // namespace shadelab
