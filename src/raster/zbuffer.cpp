@@ -17,26 +17,30 @@ void VisibilityBuffer::resize(int w, int h) {
 
 namespace {
 
-// One triangle's covered pixels of rows [y0, y1) through the depth test.
-template <bool Barycentrics>
-void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, int W, float* __restrict vq,
-                   float* __restrict vu, float* __restrict vv, uint32_t* __restrict vid) {
+// Calls fragment(i, q, q·b1, q·b2) for every covered pixel i (= row·W + x)
+// of rows [y0, y1) whose depth key q passes the depth test against vq:
+// "less" on window z is "greater" on q = 1/w, the same order.
+template <class Fragment>
+inline void passing_fragments(const TriangleSetup& s, int y0, int y1, int W, const float* vq, Fragment&& fragment) {
     raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
-        // Depth test "less" on window z is "greater" on q = 1/w: same order.
         const PlaneRow row_planes = planes_at_row(s, y);
         const size_t row = static_cast<size_t>(y) * W;
         for (int x = x0; x < x1; ++x) {
             const float dx = static_cast<float>(x - s.x_ref);
             const float q = row_planes.q + s.qx * dx;
-            if (q > vq[row + x]) {
-                vq[row + x] = q;
-                if constexpr (Barycentrics) {
-                    vu[row + x] = row_planes.qb1 + s.ux * dx;
-                    vv[row + x] = row_planes.qb2 + s.vx * dx;
-                }
-                vid[row + x] = tag;
-            }
+            if (q > vq[row + x]) fragment(row + x, q, row_planes.qb1 + s.ux * dx, row_planes.qb2 + s.vx * dx);
         }
+    });
+}
+
+// One triangle's covered pixels of rows [y0, y1) through the depth test.
+template <bool Barycentrics>
+void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, int W, float* __restrict vq,
+                   float* __restrict vu, float* __restrict vv, uint32_t* __restrict vid) {
+    passing_fragments(s, y0, y1, W, vq, [&](size_t i, float q, float qb1, float qb2) {
+        vq[i] = q;
+        if constexpr (Barycentrics) vu[i] = qb1, vv[i] = qb2;
+        vid[i] = tag;
     });
 }
 
@@ -61,21 +65,12 @@ void draw_cutout_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, 
     glm::vec2 uv0(0.0f), e1(0.0f), e2(0.0f);
     if (!mesh.texcoords.empty())
         uv0 = mesh.texcoords[tri.x], e1 = mesh.texcoords[tri.y] - uv0, e2 = mesh.texcoords[tri.z] - uv0;
-    const int W = vis.width;
-    raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
-        const PlaneRow row_planes = planes_at_row(s, y);
-        const size_t row = static_cast<size_t>(y) * W;
-        for (int x = x0; x < x1; ++x) {
-            const float dx = static_cast<float>(x - s.x_ref);
-            const float q = row_planes.q + s.qx * dx;
-            if (!(q > vis.q[row + x])) continue;
-            const float qb1 = row_planes.qb1 + s.ux * dx, qb2 = row_planes.qb2 + s.vx * dx;
-            const float b1 = qb1 * inverse_depth_key(q), b2 = qb2 * inverse_depth_key(q);
-            const BarycentricDerivatives d = barycentric_derivatives(g, q, b1, b2);
-            const UvFootprint f{uv0 + b1 * e1 + b2 * e2, d.b1x * e1 + d.b2x * e2, d.b1y * e1 + d.b2y * e2};
-            if (!(cutout_alpha(tex, sample_texture(tex, map, f, cut.filter, cut.anisotropy)) >= alpha_cutoff)) continue;
-            vis.q[row + x] = q, vis.qb1[row + x] = qb1, vis.qb2[row + x] = qb2, vis.tag[row + x] = tag;
-        }
+    passing_fragments(s, y0, y1, vis.width, vis.q.data(), [&](size_t i, float q, float qb1, float qb2) {
+        const float b1 = qb1 * inverse_depth_key(q), b2 = qb2 * inverse_depth_key(q);
+        const BarycentricDerivatives d = barycentric_derivatives(g, q, b1, b2);
+        const UvFootprint f{uv0 + b1 * e1 + b2 * e2, d.b1x * e1 + d.b2x * e2, d.b1y * e1 + d.b2y * e2};
+        if (!(cutout_alpha(tex, sample_texture(tex, map, f, cut.filter, cut.anisotropy)) >= alpha_cutoff)) return;
+        vis.q[i] = q, vis.qb1[i] = qb1, vis.qb2[i] = qb2, vis.tag[i] = tag;
     });
 }
 
