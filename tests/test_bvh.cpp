@@ -587,6 +587,164 @@ TEST(BvhTies, EqualTGoesToTheLowerIndexWhateverTheOrder) {
     EXPECT_GT(ties, 100);
 }
 
+// ---------------------------------------------------------------------------
+// The 4-wide tree and the batched queries.
+
+// Every valid triangle in some packet lane, every lane a triangle of its leaf,
+// each wide child's box inside its parent's and around its packet.
+void check_wide(const Bvh& bvh) {
+    ASSERT_EQ(bvh.wide.empty(), bvh.nodes.empty());
+    size_t leaves = 0;
+    for (const BvhNode& n : bvh.nodes) leaves += n.count > 0;
+    ASSERT_EQ(bvh.packets.size(), leaves);
+    std::vector<int> seen(bvh.triangle_ids.size() + 1, 0);
+    std::map<uint32_t, size_t> slot_of;
+    for (size_t i = 0; i < bvh.triangle_ids.size(); ++i) slot_of[bvh.triangle_ids[i]] = i;
+    for (const BvhWideNode& w : bvh.wide) {
+        for (int c = 0; c < 4; ++c) {
+            if (w.bounds[0][0][c] > w.bounds[1][0][c]) continue;  // empty slot
+            const uint32_t ref = w.child[c];
+            if (!(ref & bvh_leaf_bit)) {
+                ASSERT_LT(ref, bvh.wide.size());
+                continue;
+            }
+            const BvhPacket& p = bvh.packets.at(ref & ~bvh_leaf_bit);
+            uint32_t last = no_triangle;
+            for (int lane = 0; lane < 4; ++lane) {
+                ASSERT_TRUE(slot_of.count(p.id[lane]));
+                if (p.id[lane] != last) ++seen[slot_of[p.id[lane]]];
+                last = p.id[lane];
+                for (int k = 0; k < 3; ++k)
+                    for (int a = 0; a < 3; ++a) {
+                        EXPECT_LE(w.bounds[0][a][c], p.v[k][a][lane]);
+                        EXPECT_GE(w.bounds[1][a][c], p.v[k][a][lane]);
+                    }
+            }
+        }
+    }
+    for (size_t i = 0; i < bvh.triangle_ids.size(); ++i) EXPECT_EQ(seen[i], 1) << i;
+}
+
+// The batch against the single queries, bit for bit (hits as raw bytes).
+void expect_batch_matches_single(const Bvh& bvh, const std::vector<Ray>& rays) {
+    std::vector<RayHit> hits(rays.size());
+    std::vector<uint8_t> blocked(rays.size(), 7);
+    intersect_closest(bvh, rays, hits);
+    occluded(bvh, rays, blocked);
+    for (size_t i = 0; i < rays.size(); ++i) {
+        RayHit want{};
+        const bool w = intersect_closest(bvh, rays[i], want);
+        ASSERT_EQ(std::memcmp(&hits[i], &want, sizeof want), 0) << "ray " << i;
+        ASSERT_EQ(hits[i].triangle != no_triangle, w) << "ray " << i;
+        ASSERT_EQ(blocked[i], occluded(bvh, rays[i]) ? 1 : 0) << "ray " << i;
+    }
+}
+
+// Shadow rays from a grid of floor points to one point light: the coherent
+// case the batch is made for.
+std::vector<Ray> floor_to_light(float floor_y, glm::vec3 light, int nx, int nz, float half) {
+    std::vector<Ray> rays;
+    for (int j = 0; j < nz; ++j)
+        for (int i = 0; i < nx; ++i) {
+            Ray r;
+            r.origin = {-half + 2 * half * (i + 0.5f) / nx, floor_y, -half + 2 * half * (j + 0.5f) / nz};
+            r.dir = light - r.origin;
+            r.tmax = 1.0f - 1e-4f;
+            rays.push_back(r);
+        }
+    return rays;
+}
+
+TEST(BvhWide, CollapsedTreeHoldsEveryTriangleOnce) {
+    for (int64_t n : {1, 3, 5, 2000, 30000}) {
+        const Mesh m = make_uv_sphere_with_about(n);
+        const Bvh bvh = build_bvh(m.positions, m.triangles);
+        check_wide(bvh);
+    }
+    const Bvh one = build_bvh({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}});
+    check_wide(one);
+    EXPECT_EQ(one.wide.size(), 1u);
+    EXPECT_TRUE(build_bvh({}, {}).wide.empty());
+}
+
+TEST(BvhBatch, MatchesSingleRaysOnRandomCoherentAndEdgeCases) {
+    Soup s = welded_sphere(40, 20, 1.0f, {0, 0, 0});
+    const Soup cube = grid_cube(4, {1.5f, -1.0f, -0.5f}, 1.0f);
+    for (const glm::uvec3& t : cube.triangles) {
+        const auto base = static_cast<uint32_t>(s.positions.size());
+        s.triangles.push_back({base + t.x, base + t.y, base + t.z});
+    }
+    s.positions.insert(s.positions.end(), cube.positions.begin(), cube.positions.end());
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    check_wide(bvh);
+    std::mt19937 rng(21);
+    std::uniform_int_distribution<uint32_t> any(0, static_cast<uint32_t>(s.triangles.size() - 1));
+    std::uniform_real_distribution<float> tm(0.0f, 4.0f);
+    // Random, through vertices and along edges (shared by two triangles).
+    std::vector<Ray> rays = probe_rays(s, rng, glm::vec3(-3), glm::vec3(3), 8000);
+    for (Ray& r : rays) {
+        if (any(rng) % 3 == 0) r.tmax = tm(rng) * glm::length(r.dir);
+        if (any(rng) % 4 == 0) r.ignore = any(rng);
+    }
+    // Coherent shadow rays, from the floor and from the sphere's own surface.
+    for (const Ray& r : floor_to_light(-1.0f, {2, 3, 1}, 120, 90, 4.0f)) rays.push_back(r);
+    for (uint32_t t = 0; t < s.triangles.size(); t += 3) {
+        const glm::uvec3 tri = s.triangles[t];
+        Ray r;
+        r.origin = (s.positions[tri.x] + s.positions[tri.y] + s.positions[tri.z]) / 3.0f;
+        r.dir = glm::vec3(2, 3, 1) - r.origin;
+        r.tmax = 1.0f - 1e-4f;
+        r.ignore = t;
+        rays.push_back(r);
+    }
+    // Bad rays: zero, NaN and infinite directions and origins, tmax 0,
+    // negative or NaN, and huge coordinates.
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const Ray bad[] = {{{0, 0, 5}, {0, 0, 0}},          {{0, 0, 5}, {nan, 0, -1}},
+                       {{nan, 0, 5}, {0, 0, -1}},       {{0, 0, INFINITY}, {0, 0, -1}},
+                       {{0, 0, 5}, {0, 0, -INFINITY}},  {{0, 0, 5}, {0, 0, -1}, 0.0f},
+                       {{0, 0, 5}, {0, 0, -1}, -1.0f},  {{0, 0, 5}, {0, 0, -1}, nan},
+                       {{0, 0, 5}, {0, 0, -1}, 4.0f},   {{0, 0, 1e30f}, {0, 0, -1}},
+                       {{1e30f, 1e30f, 1e30f}, {-1, -1, -1}}, {{0, 0, 0}, {1e-30f, 1e-38f, 1e-40f}},
+                       {{0, 0, 5}, {0, 0, -1e30f}},     {{0.5f, 0, 0}, {0, 0, 1}}};
+    for (const Ray& r : bad) rays.push_back(r);
+    expect_batch_matches_single(bvh, rays);
+    // And the single queries against brute force on the coherent rays.
+    for (size_t i = rays.size() - 2000; i < rays.size(); ++i) {
+        RayHit got{}, want{};
+        ASSERT_EQ(intersect_closest(bvh, rays[i], got), brute_closest(s, rays[i], want));
+        ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << i;
+    }
+}
+
+TEST(BvhBatch, EmptySpansEmptyTreeAndHugeScene) {
+    const Bvh empty = build_bvh({}, {});
+    std::vector<Ray> rays(3);
+    std::vector<RayHit> hits(3, RayHit{1.0f, 5, 0.5f, 0.5f});
+    std::vector<uint8_t> blocked(3, 1);
+    intersect_closest(empty, rays, hits);
+    occluded(empty, rays, blocked);
+    for (int i = 0; i < 3; ++i) {
+        EXPECT_EQ(hits[i].triangle, no_triangle);
+        EXPECT_EQ(blocked[i], 0);
+    }
+    const Mesh m = make_uv_sphere_with_about(500);
+    const Bvh bvh = build_bvh(m.positions, m.triangles);
+    intersect_closest(bvh, std::span<const Ray>(), std::span<RayHit>());
+    occluded(bvh, std::span<const Ray>(), std::span<uint8_t>());
+    // A closed sphere far from the origin: from inside, nothing escapes, in
+    // batches as singly.
+    const Soup far = welded_sphere(64, 32, 10.0f, {1e6f, -1e6f, 5e5f});
+    const Bvh fb = build_bvh(far.positions, far.triangles);
+    std::mt19937 rng(5);
+    std::vector<Ray> inside;
+    for (int i = 0; i < 4000; ++i) inside.push_back({glm::vec3(1e6f, -1e6f, 5e5f) + 5.0f * random_unit(rng), random_unit(rng)});
+    expect_batch_matches_single(fb, inside);
+    std::vector<uint8_t> b(inside.size());
+    occluded(fb, inside, b);
+    for (uint8_t x : b) EXPECT_EQ(x, 1);
+}
+
 TEST(BvhPerf, BuildAndTraceBigSpheres) {
     // Measures (printed) and checks the trees; the 1M build only runs
     // optimised (it takes long under the sanitizers).
@@ -627,6 +785,12 @@ TEST(BvhPerf, BuildAndTraceBigSpheres) {
                     rays.size() / so * 1e-6);
         EXPECT_EQ(blocked, hits);
         EXPECT_EQ(inside_hits, static_cast<int>(rays.size() / 2));  // every ray from inside hits
+        std::vector<RayHit> batch(rays.size());
+        const auto t3 = std::chrono::steady_clock::now();
+        intersect_closest(bvh, rays, batch);
+        const auto t4 = std::chrono::steady_clock::now();
+        std::printf("[ BvhPerf  ] batched closest %.2f Mrays/s (1 thread)\n",
+                    rays.size() / std::chrono::duration<double>(t4 - t3).count() * 1e-6);
         const Soup s{m.positions, m.triangles};
         for (size_t i = 0; i < 300; ++i) {
             RayHit got, want;

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/bench_rays.hpp"
 #include "cli/cli.hpp"
 #include "shadelab/error.hpp"
 #include "shadelab/geometry.hpp"
@@ -245,6 +246,7 @@ int run_bench(const Params& params) {
         print_row(row, scene, time_frames(scene, quick ? 150 : 400, big ? 3 : 5, quick ? 10 : 40));
     }
     std::printf("llvmpipe column: its median ms and how many times faster shadelab is (> 1x = faster)\n");
+    if (!quick) print_ray_table(have_bunny ? &bunny : nullptr);
     return 0;
 }
 

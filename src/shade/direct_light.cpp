@@ -4,13 +4,14 @@
 //
 // v is the visibility from the shaded point to light k: one shadow ray
 // against the BVH per point and light (hard shadows), or per area-light
-// sample (soft shadows). An area light is an integral over its surface,
+// sample (soft shadows), a block's rays traced as one batched query. An area light is an integral over its surface,
 // estimated with N stratified samples per point (area_light.hpp gives the
 // samples and their geometric term). The rays are the scalar part; the
 // reflection itself is the same vectorised kernel as the plain path
 // (shade.hpp), fed the visibility and the sample positions as arrays.
 #include <algorithm>
 #include <chrono>
+#include <span>
 
 #include "shade/direct_light.hpp"
 
@@ -51,7 +52,7 @@ bool wants_light(float* const* a, int k, glm::vec3 l) {
 // A shadow ray from point k to `target` (tmax = 1 reaches it) or, when
 // `to_infinity`, along `target` as a direction. It leaves the surface on
 // the side it travels to (offset along the geometric normal, Wächter-Binder).
-bool reaches(const Bvh& bvh, float* const* a, const uint32_t* const* ids, int k, glm::vec3 target, bool to_infinity) {
+Ray shadow_ray(float* const* a, const uint32_t* const* ids, int k, glm::vec3 target, bool to_infinity) {
     const glm::vec3 p = load3(a, PX, k);
     glm::vec3 g = load3(a, GX, k);
     const glm::vec3 towards = to_infinity ? target : target - p;
@@ -61,7 +62,31 @@ bool reaches(const Bvh& bvh, float* const* a, const uint32_t* const* ids, int k,
     ray.dir = to_infinity ? target : target - ray.origin;
     ray.tmax = to_infinity ? INFINITY : shadow_ray_end;
     ray.ignore = ids[TRI][k];
-    return !occluded(bvh, ray);
+    return ray;
+}
+
+// A block's shadow rays, gathered in the worker's scratch and traced in one
+// batched query (bvh.hpp): coherent neighbours share the tree's hot path and
+// the batch tries the last blocker first. The vectors only ever grow, so
+// after the first block nothing is allocated.
+struct ShadowBatch {
+    Ray* rays;
+    uint8_t* blocked;
+    int* point;  // the block slot each ray belongs to
+    int count = 0;
+};
+
+ShadowBatch shadow_batch(RowScratch& sc, int n) {
+    const auto need = static_cast<size_t>(n);
+    if (sc.query_rays.size() < need) sc.query_rays.resize(need);
+    if (sc.query_blocked.size() < need) sc.query_blocked.resize(need);
+    if (sc.query_point.size() < need) sc.query_point.resize(need);
+    return {sc.query_rays.data(), sc.query_blocked.data(), sc.query_point.data()};
+}
+
+void trace_batch(const Bvh& bvh, ShadowBatch& b) {
+    const auto m = static_cast<size_t>(b.count);
+    occluded(bvh, std::span<const Ray>(b.rays, m), std::span<uint8_t>(b.blocked, m));
 }
 
 // Shadowed point or directional light l of frame.shadowed over the block:
@@ -69,7 +94,7 @@ bool reaches(const Bvh& bvh, float* const* a, const uint32_t* const* ids, int k,
 // per-point weight of the kernel. Returns the rays traced.
 template <Reflection R, bool Normalized, bool Extended>
 uint64_t add_shadowed_light(const ShadeFrame& job, const ShadePoints& s, float* const* a, const uint32_t* const* ids,
-                            int n, int l) {
+                            int n, int l, int worker) {
     const LightArrays& sh = job.shadowed;
     uint64_t rays = 0;
     float* vis = a[VIS];
@@ -77,12 +102,18 @@ uint64_t add_shadowed_light(const ShadeFrame& job, const ShadePoints& s, float* 
     const int i = point ? l : l - sh.point_count;
     const glm::vec3 at = point ? glm::vec3(sh.pos_x[i], sh.pos_y[i], sh.pos_z[i])
                                : glm::vec3(sh.dir_x[i], sh.dir_y[i], sh.dir_z[i]);
+    ShadowBatch batch = shadow_batch(job.scratch[worker], n);
     for (int k = 0; k < n; ++k) {
         const glm::vec3 l_dir = point ? at - load3(a, PX, k) : at;
         const bool wanted = wants_light<Extended>(a, k, l_dir);
         rays += wanted;
-        vis[k] = wanted && reaches(*job.bvh, a, ids, k, at, !point) ? 1.0f : 0.0f;
+        vis[k] = 0.0f;
+        if (!wanted) continue;
+        batch.rays[batch.count] = shadow_ray(a, ids, k, at, !point);
+        batch.point[batch.count++] = k;
     }
+    trace_batch(*job.bvh, batch);
+    for (int r = 0; r < batch.count; ++r) vis[batch.point[r]] = batch.blocked[r] ? 0.0f : 1.0f;
     LightSource src;
     src.lx = at.x, src.ly = at.y, src.lz = at.z, src.weight = vis;
     if (point) {
@@ -97,12 +128,39 @@ uint64_t add_shadowed_light(const ShadeFrame& job, const ShadePoints& s, float* 
     return rays;
 }
 
+// With shadows, each sample's shadow ray (for the points that want it),
+// traced as one batch; a blocked or unwanted sample gets weight 0. Returns
+// the rays traced.
+template <bool Extended>
+uint64_t shadow_samples(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n, int worker) {
+    const float *sx = a[LPX], *sy = a[LPY], *sz = a[LPZ];
+    float* w = a[LW];
+    uint64_t rays = 0;
+    ShadowBatch batch = shadow_batch(job.scratch[worker], n);
+    for (int k = 0; k < n; ++k) {
+        if (!(w[k] > 0.0f)) continue;
+        const glm::vec3 y(sx[k], sy[k], sz[k]);
+        const bool wanted = wants_light<Extended>(a, k, y - load3(a, PX, k));
+        rays += wanted;
+        if (!wanted) {
+            w[k] = 0.0f;
+            continue;
+        }
+        batch.rays[batch.count] = shadow_ray(a, ids, k, y, false);
+        batch.point[batch.count++] = k;
+    }
+    trace_batch(*job.bvh, batch);
+    for (int r = 0; r < batch.count; ++r)
+        if (batch.blocked[r]) w[batch.point[r]] = 0.0f;
+    return rays;
+}
+
 // Area light j of frame.area over the block: N stratified samples per
 // point, each a point on the light with its geometric term (and, with
 // shadows, its shadow ray). Returns the rays traced.
 template <Reflection R, bool Normalized, bool Extended>
 uint64_t add_area_light(const ShadeFrame& job, const ShadePoints& s, float* const* a, uint32_t* const* ids, int n,
-                        size_t j) {
+                        size_t j, int worker) {
     uint64_t rays = 0;
     const uint32_t li = job.area.lights[j];
     const AreaLight& light = job.settings.area_lights[li];
@@ -117,14 +175,7 @@ uint64_t add_area_light(const ShadeFrame& job, const ShadePoints& s, float* cons
     float *sx = a[LPX], *sy = a[LPY], *sz = a[LPZ], *w = a[LW];
     for (int smp = 0; smp < samples; ++smp) {
         sample_light_span(prepared, strata, smp, n, seed, a[PX], a[PY], a[PZ], sx, sy, sz, w);
-        if (shadows)
-            for (int k = 0; k < n; ++k) {
-                if (!(w[k] > 0.0f)) continue;
-                const glm::vec3 y(sx[k], sy[k], sz[k]);
-                const bool wanted = wants_light<Extended>(a, k, y - load3(a, PX, k));
-                rays += wanted;
-                if (!wanted || !reaches(*job.bvh, a, ids, k, y, false)) w[k] = 0.0f;
-            }
+        if (shadows) rays += shadow_samples<Extended>(job, a, ids, n, worker);
         LightSource src;
         src.sx = sx, src.sy = sy, src.sz = sz, src.weight = w;
         const glm::vec3 le = glm::min(light.radiance, glm::vec3(max_light));
@@ -147,13 +198,13 @@ void light_block(const ShadeFrame& job, float* const* a, uint32_t* const* ids, i
     const int hard = job.shadowed.point_count + job.shadowed.directional_count;
     for (int l = 0; l < hard; ++l) {
         const auto t0 = Clock::now();
-        const uint64_t rays = add_shadowed_light<R, Normalized, Extended>(job, s, a, ids, n, l);
+        const uint64_t rays = add_shadowed_light<R, Normalized, Extended>(job, s, a, ids, n, l, worker);
         count.light_rays[l] += rays, count.shadow_rays += rays;
         count.light_ms[l] += ms_since(t0);
     }
     for (size_t j = 0; j < job.area.lights.size(); ++j) {
         const auto t0 = Clock::now();
-        const uint64_t rays = add_area_light<R, Normalized, Extended>(job, s, a, ids, n, j);
+        const uint64_t rays = add_area_light<R, Normalized, Extended>(job, s, a, ids, n, j, worker);
         count.light_rays[hard + j] += rays, count.shadow_rays += rays;
         count.light_ms[hard + j] += ms_since(t0);
     }

@@ -18,6 +18,7 @@
 // every angle); total internal reflection always reflects everything.
 #include <algorithm>
 #include <cmath>
+#include <span>
 
 #include "shade/secondary.hpp"
 
@@ -135,6 +136,24 @@ void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, int k
     h[TX][k] = t.x, h[TY][k] = t.y, h[TZ][k] = t.z;
 }
 
+// The closest hits of rays [base, end) of sc.rays, as one batched query
+// (bvh.hpp) into the scratch's hit buffer; a miss has triangle no_triangle.
+// The buffers only grow, so nothing is allocated after the first chunk.
+std::span<const RayHit> trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base, size_t end) {
+    const size_t m = end - base;
+    if (sc.query_rays.size() < m) sc.query_rays.resize(m);
+    if (sc.query_hits.size() < m) sc.query_hits.resize(m);
+    for (size_t i = 0; i < m; ++i) {
+        const PendingRay& ray = sc.rays[base + i];
+        Ray& r = sc.query_rays[i];
+        r = Ray{};
+        r.origin = ray.origin, r.dir = ray.dir, r.ignore = ray.ignore;
+    }
+    const std::span<RayHit> hits(sc.query_hits.data(), m);
+    intersect_closest(bvh, std::span<const Ray>(sc.query_rays.data(), m), hits);
+    return hits;
+}
+
 }  // namespace
 
 void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* const* ids, int n,
@@ -178,13 +197,12 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
         for (size_t base = 0; base < sc.rays.size(); base += chunk) {
             const size_t end = std::min(sc.rays.size(), base + chunk);
             found.clear();
+            const std::span<const RayHit> hits = trace_chunk(*job.bvh, sc, base, end);
             int m = 0;
             for (size_t i = base; i < end; ++i) {
                 const PendingRay& ray = sc.rays[i];
-                Ray r;
-                r.origin = ray.origin, r.dir = ray.dir, r.ignore = ray.ignore;
-                RayHit hit;
-                if (!intersect_closest(*job.bvh, r, hit)) {
+                const RayHit& hit = hits[i - base];
+                if (hit.triangle == no_triangle) {
                     // Escaped: the background, as the primary rays see it.
                     a[OR][ray.pixel] += ray.weight.r * bg.r;
                     a[OG][ray.pixel] += ray.weight.g * bg.g;

@@ -8,6 +8,8 @@
 
 #include <glm/glm.hpp>
 
+#include "trace/bvh.hpp"
+
 namespace shadelab {
 
 // Slots of a SoA block: the ShadePoints arrays (those after NS only for
@@ -50,6 +52,12 @@ struct RowScratch {
     std::vector<uint32_t> hit_ids;
     std::vector<PendingRay> rays, next_rays;
     std::vector<RaySurface> surfaces;  // the hits of one chunk of rays
+    // batched BVH queries (direct_light.cpp, secondary.cpp): one block's
+    // rays, their answers and the slot each belongs to; they only grow
+    std::vector<Ray> query_rays;
+    std::vector<RayHit> query_hits;
+    std::vector<uint8_t> query_blocked;
+    std::vector<int> query_point;
 };
 
 }  // namespace shadelab

@@ -1,11 +1,13 @@
 // bvh.hpp — the ray-tracing acceleration structure: a bounding volume
-// hierarchy over a mesh's triangles, watertight ray/triangle intersection
-// and self-intersection-free secondary ray origins. Shared by mirrors/glass
+// hierarchy over a mesh's triangles (built binary, traversed 4-wide),
+// watertight ray/triangle intersection, single and batched ray queries, and
+// self-intersection-free secondary ray origins. Shared by mirrors/glass
 // (reflected and refracted rays) and shadows (occlusion rays).
 #pragma once
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -58,10 +60,33 @@ struct BvhTriangle {
 inline constexpr int bvh_max_leaf = 4;
 inline constexpr int bvh_max_depth = 64;
 
+// The tree the queries traverse: the binary SAH tree collapsed to 4 children
+// per node (bvh_wide.cpp), each node holding its children's boxes as 4-lane
+// arrays so one ray tests all four boxes at once, and each leaf one packet of
+// up to 4 triangles in the same layout, tested at once (bvh_traverse.cpp).
+// 128 bytes: two cache lines.
+struct alignas(64) BvhWideNode {
+    float bounds[2][3][4];  // [0 lo, 1 hi][axis][child]; an empty slot is lo = +inf, hi = -inf (never hit)
+    uint32_t child[4];      // a wide node index, or bvh_leaf_bit | packet index
+    uint32_t unused[4];
+};
+static_assert(sizeof(BvhWideNode) == 128, "BvhWideNode is two cache lines");
+inline constexpr uint32_t bvh_leaf_bit = 0x80000000u;
+
+// One leaf's triangles, lane by lane. A leaf of fewer than 4 triangles repeats
+// its last one in the spare lanes (the same triangle twice changes no answer).
+struct alignas(32) BvhPacket {
+    float v[3][3][4];  // [vertex][axis][lane]
+    uint32_t id[4];    // mesh triangle index
+};
+static_assert(sizeof(BvhPacket) == 160);
+
 struct Bvh {
     std::vector<BvhNode> nodes;              // nodes[0] is the root; empty when nothing can be hit
     std::vector<BvhTriangle> triangles;      // in leaf order
     std::vector<uint32_t> triangle_ids;      // mesh triangle index of triangles[i]
+    std::vector<BvhWideNode> wide;           // wide[0] is the root; empty exactly when nodes is
+    std::vector<BvhPacket> packets;          // one per leaf of `nodes`
     double build_ms = 0.0;                   // wall time of build_bvh (not part of the tree)
 
     size_t node_count() const { return nodes.size(); }
@@ -84,6 +109,15 @@ bool intersect_closest(const Bvh& bvh, const Ray& ray, RayHit& hit);
 // Whether any triangle is hit with 0 < t < ray.tmax (shadow rays); stops at
 // the first one found.
 bool occluded(const Bvh& bvh, const Ray& ray);
+
+// Batched queries: hits[i] (blocked[i]) is exactly what the single query
+// gives for rays[i], bit for bit; a miss leaves hits[i] = RayHit{} (t = inf,
+// triangle = no_triangle). The spans must be of equal size (only the shorter
+// length is used otherwise). Faster than a loop of single queries on coherent
+// rays: occluded tries the leaf that blocked the previous ray first (shadow
+// rays of neighbouring points are usually blocked by the same triangles).
+void intersect_closest(const Bvh& bvh, std::span<const Ray> rays, std::span<RayHit> hits);
+void occluded(const Bvh& bvh, std::span<const Ray> rays, std::span<uint8_t> blocked);
 
 // The watertight ray/triangle test (Woop, Benthin & Wald 2013), both faces.
 // On a hit sets t (0 < t < ray.tmax) and the barycentrics b1, b2 of b and c;

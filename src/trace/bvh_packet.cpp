@@ -1,0 +1,167 @@
+// bvh_packet.cpp — batched occlusion: shadow rays traced 8 at a time.
+//
+// The rays of a batch are cut, in order, into packets of 8. A packet walks
+// the wide tree once for all its rays (Wald, Slusallek, Benthin & Wagner
+// 2001, "Interactive rendering with coherent ray tracing"): at a node each
+// child box is slab-tested against all 8 rays in one AVX2 pass, and a child
+// is entered with the mask of the rays that meet it; at a leaf each of those
+// rays is tested on the leaf's 4 triangles (bvh_simd.hpp's hit_packet). A
+// blocked ray drops out of every mask. Shadow rays of neighbouring points to
+// one light go down nearly the same paths, so one node fetch and one branch
+// serve up to 8 rays.
+//
+// Identical answers: a ray's box test is the scalar slab test lane by lane
+// (per ray the near slab is picked by the sign of its own direction, with a
+// blend), so a ray enters every box its single query would, maybe a few
+// more (the union over the packet); and "blocked" means some triangle hit
+// with 0 < t < tmax, whichever leaf finds it first.
+#include "trace/bvh.hpp"
+#include "trace/bvh_simd.hpp"
+
+#include <algorithm>
+
+namespace shadelab {
+
+namespace {
+
+using namespace simd;
+
+inline constexpr int packet_size = 8;
+
+struct RayPacket {
+    __m256 org[3], inv_dir[3], neg[3];  // neg: all ones where the ray's dir < 0
+    __m256 limit;                       // tmax * box_slack (the scalar test's t1)
+    WideRay one[packet_size];           // each ray alone, for the leaf tests
+    float tmax[packet_size];
+    size_t index[packet_size];          // the ray's index in the batch
+    int count = 0;
+};
+
+// The lane arrays of the packet's rays; spare lanes copy lane 0 (they are
+// never in a mask).
+void load_lanes(RayPacket& p, std::span<const Ray> rays) {
+    alignas(32) float org[3][packet_size], inv[3][packet_size], limit[packet_size];
+    alignas(32) int32_t neg[3][packet_size];
+    for (int lane = 0; lane < packet_size; ++lane) {
+        const Ray& r = rays[p.index[lane < p.count ? lane : 0]];
+        for (int a = 0; a < 3; ++a) {
+            org[a][lane] = r.origin[a];
+            inv[a][lane] = 1.0f / r.dir[a];
+            neg[a][lane] = std::signbit(r.dir[a]) ? -1 : 0;
+        }
+        limit[lane] = r.tmax * box_slack;
+    }
+    for (int a = 0; a < 3; ++a) {
+        p.org[a] = _mm256_load_ps(org[a]);
+        p.inv_dir[a] = _mm256_load_ps(inv[a]);
+        p.neg[a] = _mm256_castsi256_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(neg[a])));
+    }
+    p.limit = _mm256_load_ps(limit);
+}
+
+// The rays (lane mask) that meet child c's box, and their entry t. Lane for
+// lane simd::hit_boxes' test: tnear = neg ? thi : tlo, tfar likewise, max and
+// min in the same operand order (so NaN keeps the interval).
+inline int hit_child(const BvhWideNode& n, int c, const RayPacket& p, __m256& tnear) {
+    const __m256 slack = _mm256_set1_ps(box_slack);
+    __m256 t0 = _mm256_setzero_ps(), t1 = p.limit;
+    for (int a = 0; a < 3; ++a) {
+        const __m256 tlo = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(n.bounds[0][a][c]), p.org[a]), p.inv_dir[a]);
+        const __m256 thi = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(n.bounds[1][a][c]), p.org[a]), p.inv_dir[a]);
+        const __m256 tn = _mm256_blendv_ps(tlo, thi, p.neg[a]);
+        const __m256 tf = _mm256_mul_ps(_mm256_blendv_ps(thi, tlo, p.neg[a]), slack);
+        t0 = _mm256_max_ps(tn, t0);
+        t1 = _mm256_min_ps(tf, t1);
+    }
+    tnear = t0;
+    return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
+}
+
+struct PacketEntry {
+    uint32_t ref;
+    int mask;
+    float key;  // entry t of the child's first ray: the visiting order
+};
+
+// Pushes the node's children that some ray in `mask` meets, far to near by
+// their first ray's entry t, and pops the nearest into ref/mask. False when
+// no ray meets any child.
+inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask, PacketEntry* stack, int& top) {
+    PacketEntry hit[4];
+    int count = 0;
+    for (int c = 0; c < 4; ++c) {
+        __m256 tnear;
+        const int m = hit_child(n, c, p, tnear) & mask;
+        if (m == 0) continue;
+        alignas(32) float t[packet_size];
+        _mm256_store_ps(t, tnear);
+        const PacketEntry e{n.child[c], m, t[__builtin_ctz(static_cast<unsigned>(m))]};
+        int i = count++;
+        for (; i > 0 && hit[i - 1].key < e.key; --i) hit[i] = hit[i - 1];
+        hit[i] = e;
+    }
+    if (count == 0) return false;
+    for (int i = 0; i + 1 < count; ++i) stack[top++] = hit[i];
+    ref = hit[count - 1].ref, mask = hit[count - 1].mask;
+    return true;
+}
+
+// Traces the packet; blocked rays get blocked[index] = 1 and `last` = the
+// leaf that blocked them.
+void trace_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::span<uint8_t> blocked,
+                  uint32_t& last) {
+    load_lanes(p, rays);
+    PacketEntry stack[stack_size];
+    int top = 0;
+    int live = (1 << p.count) - 1;
+    uint32_t ref = 0;
+    int mask = live;
+    for (;;) {
+        mask &= live;
+        if (mask && !(ref & bvh_leaf_bit)) {
+            if (descend(bvh.wide[ref], p, ref, mask, stack, top)) continue;
+        } else if (mask) {
+            const uint32_t leaf = ref & ~bvh_leaf_bit;
+            for (int m = mask; m; m &= m - 1) {
+                const int lane = __builtin_ctz(static_cast<unsigned>(m));
+                if (!packet_blocks(bvh.packets[leaf], p.one[lane], p.tmax[lane])) continue;
+                blocked[p.index[lane]] = 1;
+                live &= ~(1 << lane);
+                last = leaf;
+            }
+            if (live == 0) return;
+        }
+        if (top == 0) return;
+        --top;
+        ref = stack[top].ref, mask = stack[top].mask;
+    }
+}
+
+}  // namespace
+
+// Each ray first tries the leaf that blocked the last blocked ray (shadow
+// rays of neighbouring points are mostly blocked by the same triangles); the
+// rest go into packets.
+void occluded(const Bvh& bvh, std::span<const Ray> rays, std::span<uint8_t> blocked) {
+    const size_t n = std::min(rays.size(), blocked.size());
+    std::fill(blocked.begin(), blocked.begin() + static_cast<std::ptrdiff_t>(n), uint8_t{0});
+    if (bvh.wide.empty()) return;
+    uint32_t last = no_packet;
+    RayPacket p;
+    for (size_t i = 0; i < n; ++i) {
+        WideRay& r = p.one[p.count];
+        if (!make_wide_ray(rays[i], r)) continue;
+        if (last != no_packet && packet_blocks(bvh.packets[last], r, rays[i].tmax)) {
+            blocked[i] = 1;
+            continue;
+        }
+        p.tmax[p.count] = rays[i].tmax;
+        p.index[p.count++] = i;
+        if (p.count < packet_size) continue;
+        trace_packet(bvh, rays, p, blocked, last);
+        p.count = 0;
+    }
+    if (p.count > 0) trace_packet(bvh, rays, p, blocked, last);
+}
+
+}  // namespace shadelab

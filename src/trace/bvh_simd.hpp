@@ -1,0 +1,166 @@
+// bvh_simd.hpp — the 4-lane primitives of the wide traversal: a ray
+// broadcast into lanes, the slab test of a node's four boxes, and the
+// watertight test of a leaf's four triangles. Internal to src/trace.
+//
+// Every number that decides an answer is computed exactly as the scalar code
+// computes it (watertight.hpp for triangles, the binary traversal's slab test
+// for boxes), only four lanes at a time with explicit AVX2 intrinsics.
+// Intrinsics are never contracted or reassociated by g++, and each one is the
+// IEEE operation the scalar line performs (a float sub, an fma, a product of
+// two floats in double, a double division, a round-to-nearest double ->
+// float), so a lane's t and barycentrics are bit for bit those of
+// watertight::hit_sheared.
+#pragma once
+#include <immintrin.h>
+
+#include <cmath>
+
+#include "trace/bvh.hpp"
+#include "trace/watertight.hpp"
+
+namespace shadelab::simd {
+
+using watertight::RayShear;
+
+// Relative slack on the far end of a box's t interval, and on the t limit a
+// box is culled at. It covers the rounding of the slab distances (pbrt-v4
+// uses 1 + 2 gamma(3), gamma(n) = n eps / (1 - n eps), eps = 2^-24) and of
+// the triangle test's t (a few ulps in all but grazing hits): a box is never
+// culled when a triangle in it has a computed t at or below the limit. 2^-20
+// is 16 float ulps, at negligible cost in extra boxes visited.
+inline constexpr float box_slack = 1.0f + 0x1p-20f;
+
+// A tree of depth < bvh_max_depth pushes at most 3 children per level.
+inline constexpr int stack_size = 3 * bvh_max_depth + 1;
+
+// One ray, broadcast into lanes, for both the box and the triangle tests.
+struct WideRay {
+    RayShear s;
+    __m128 org[3], inv_dir[3];
+    int near[3];                // 1 where dir < 0: the box's hi side is entered first
+    __m128 tri_org[3];          // origin's kx, ky, kz coordinates
+    __m128 neg_sx, neg_sy;      // -sx, -sy
+    __m256d sz;
+    __m128i ignore;
+};
+
+// False for a ray that can hit nothing (watertight::make_shear's rule).
+inline bool make_wide_ray(const Ray& ray, WideRay& r) {
+    if (!watertight::make_shear(ray, r.s)) return false;
+    for (int a = 0; a < 3; ++a) {
+        r.org[a] = _mm_set1_ps(ray.origin[a]);
+        // 1/±0 = ±inf: the slabs of an axis the ray runs parallel to are then
+        // at ±inf (outside) or NaN (origin exactly on the plane, see hit_boxes).
+        r.inv_dir[a] = _mm_set1_ps(1.0f / ray.dir[a]);
+        r.near[a] = std::signbit(ray.dir[a]) ? 1 : 0;
+    }
+    r.tri_org[0] = _mm_set1_ps(ray.origin[r.s.kx]);
+    r.tri_org[1] = _mm_set1_ps(ray.origin[r.s.ky]);
+    r.tri_org[2] = _mm_set1_ps(ray.origin[r.s.kz]);
+    r.neg_sx = _mm_set1_ps(-r.s.sx);
+    r.neg_sy = _mm_set1_ps(-r.s.sy);
+    r.sz = _mm256_set1_pd(r.s.sz);
+    r.ignore = _mm_set1_epi32(static_cast<int>(ray.ignore));
+    return true;
+}
+
+// Kay & Kajiya's slab test on the node's four boxes: the mask of the children
+// the ray meets at some t in [0, limit], and their entry t. Per lane exactly
+// the binary traversal's scalar test: t0 = tnear > t0 ? tnear : t0 is maxps
+// (which returns its second operand when either is NaN), t1 likewise minps.
+// So a NaN slab distance (0 * inf: the origin on the slab plane of an axis
+// the ray is parallel to, the ray on the closed box's boundary) does not
+// narrow the interval.
+inline int hit_boxes(const BvhWideNode& n, const WideRay& r, float limit, __m128& tnear) {
+    const __m128 slack = _mm_set1_ps(box_slack);
+    __m128 t0 = _mm_setzero_ps();
+    __m128 t1 = _mm_set1_ps(limit * box_slack);
+    for (int a = 0; a < 3; ++a) {
+        const __m128 tn = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n.bounds[r.near[a]][a]), r.org[a]), r.inv_dir[a]);
+        const __m128 tf = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n.bounds[1 - r.near[a]][a]), r.org[a]), r.inv_dir[a]);
+        t0 = _mm_max_ps(tn, t0);
+        t1 = _mm_min_ps(_mm_mul_ps(tf, slack), t1);
+    }
+    tnear = t0;
+    return _mm_movemask_ps(_mm_cmple_ps(t0, t1));
+}
+
+// The four lanes' results of watertight::hit_sheared.
+struct PacketHits {
+    int mask;  // lanes hit with 0 < t < tmax and not ray.ignore
+    __m256d v, w, inv_det;
+    __m128 t;
+};
+
+// watertight::hit_sheared on four triangles, line for line (see there for
+// why each step is exact): the shear in float with explicit fmas, the edge
+// functions as differences of exact double products, the sign test, det,
+// T by explicit fmas, t = float(T / det) tested against (0, tmax).
+inline PacketHits hit_packet(const BvhPacket& p, const WideRay& r, float tmax) {
+    const int ax[3] = {r.s.kx, r.s.ky, r.s.kz};
+    __m256d x[3], y[3], z[3];
+    for (int k = 0; k < 3; ++k) {
+        const __m128 qx = _mm_sub_ps(_mm_load_ps(p.v[k][ax[0]]), r.tri_org[0]);
+        const __m128 qy = _mm_sub_ps(_mm_load_ps(p.v[k][ax[1]]), r.tri_org[1]);
+        const __m128 qz = _mm_sub_ps(_mm_load_ps(p.v[k][ax[2]]), r.tri_org[2]);
+        x[k] = _mm256_cvtps_pd(_mm_fmadd_ps(r.neg_sx, qz, qx));
+        y[k] = _mm256_cvtps_pd(_mm_fmadd_ps(r.neg_sy, qz, qy));
+        z[k] = _mm256_cvtps_pd(qz);
+    }
+    // edge_function(p, q) = q.x p.y - q.y p.x; U: B->C, V: C->A, W: A->B.
+    const __m256d u = _mm256_sub_pd(_mm256_mul_pd(x[2], y[1]), _mm256_mul_pd(y[2], x[1]));
+    const __m256d v = _mm256_sub_pd(_mm256_mul_pd(x[0], y[2]), _mm256_mul_pd(y[0], x[2]));
+    const __m256d w = _mm256_sub_pd(_mm256_mul_pd(x[1], y[0]), _mm256_mul_pd(y[1], x[0]));
+    const __m256d zero = _mm256_setzero_pd();
+    const __m256d neg = _mm256_or_pd(_mm256_or_pd(_mm256_cmp_pd(u, zero, _CMP_LT_OQ), _mm256_cmp_pd(v, zero, _CMP_LT_OQ)),
+                                     _mm256_cmp_pd(w, zero, _CMP_LT_OQ));
+    const __m256d pos = _mm256_or_pd(_mm256_or_pd(_mm256_cmp_pd(u, zero, _CMP_GT_OQ), _mm256_cmp_pd(v, zero, _CMP_GT_OQ)),
+                                     _mm256_cmp_pd(w, zero, _CMP_GT_OQ));
+    const __m256d det = _mm256_add_pd(_mm256_add_pd(u, v), w);
+    const __m256d abs_det = _mm256_andnot_pd(_mm256_set1_pd(-0.0), det);
+    const __m256d inside = _mm256_andnot_pd(_mm256_and_pd(neg, pos), _mm256_cmp_pd(abs_det, zero, _CMP_GT_OQ));
+    PacketHits h;
+    h.mask = _mm256_movemask_pd(inside);
+    const __m128i ignored = _mm_cmpeq_epi32(_mm_load_si128(reinterpret_cast<const __m128i*>(p.id)), r.ignore);
+    h.mask &= ~_mm_movemask_ps(_mm_castsi128_ps(ignored));
+    if (h.mask == 0) return h;
+    const __m256d za = _mm256_mul_pd(r.sz, z[0]), zb = _mm256_mul_pd(r.sz, z[1]), zc = _mm256_mul_pd(r.sz, z[2]);
+    const __m256d tt = _mm256_fmadd_pd(u, za, _mm256_fmadd_pd(v, zb, _mm256_mul_pd(w, zc)));
+    h.inv_det = _mm256_div_pd(_mm256_set1_pd(1.0), det);
+    h.t = _mm256_cvtpd_ps(_mm256_mul_pd(tt, h.inv_det));
+    const __m128 in_range = _mm_and_ps(_mm_cmpgt_ps(h.t, _mm_setzero_ps()), _mm_cmplt_ps(h.t, _mm_set1_ps(tmax)));
+    h.mask &= _mm_movemask_ps(in_range);
+    h.v = v, h.w = w;
+    return h;
+}
+
+inline bool packet_blocks(const BvhPacket& p, const WideRay& r, float tmax) {
+    return hit_packet(p, r, tmax).mask != 0;
+}
+
+inline constexpr uint32_t no_packet = ~0u;
+
+struct StackEntry {
+    uint32_t ref;
+    float tnear;
+};
+
+// Pushes the hit children of a node far to near and returns the nearest
+// (which the caller visits next, without a push). `mask` is not 0.
+inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m128 tnear, StackEntry* stack, int& top) {
+    alignas(16) float t[4];
+    _mm_store_ps(t, tnear);
+    StackEntry hit[4];
+    int count = 0;
+    for (; mask; mask &= mask - 1) {
+        const int c = __builtin_ctz(static_cast<unsigned>(mask));
+        StackEntry e{n.child[c], t[c]};
+        int i = count++;
+        for (; i > 0 && hit[i - 1].tnear < e.tnear; --i) hit[i] = hit[i - 1];  // far first
+        hit[i] = e;
+    }
+    for (int i = 0; i + 1 < count; ++i) stack[top++] = hit[i];
+    return hit[count - 1].ref;
+}
+
+}  // namespace shadelab::simd
