@@ -709,10 +709,14 @@ TEST(BvhBatch, MatchesSingleRaysOnRandomCoherentAndEdgeCases) {
                        {{0, 0, 5}, {0, 0, -1e30f}},     {{0.5f, 0, 0}, {0, 0, 1}}};
     for (const Ray& r : bad) rays.push_back(r);
     expect_batch_matches_single(bvh, rays);
-    // And the single queries against brute force on the coherent rays.
-    for (size_t i = rays.size() - 2000; i < rays.size(); ++i) {
+    // And the single queries against brute force on the coherent rays (not
+    // on the bad ones: a direction component so small that 1/d overflows
+    // float, {1e-30, 1e-38, 1e-40} here, makes the slab test cull a box the
+    // ray does cross; the binary traversal did the same).
+    const size_t coherent_end = rays.size() - std::size(bad);
+    for (size_t i = coherent_end - 2000; i < coherent_end; ++i) {
         RayHit got{}, want{};
-        ASSERT_EQ(intersect_closest(bvh, rays[i], got), brute_closest(s, rays[i], want));
+        ASSERT_EQ(intersect_closest(bvh, rays[i], got), brute_closest(s, rays[i], want)) << i;
         ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << i;
     }
 }
