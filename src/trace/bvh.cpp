@@ -168,13 +168,8 @@ void make_leaf(Bvh& bvh, BvhNode& node, const std::vector<glm::vec3>& positions,
     }
 }
 
-}  // namespace
-
-// ---------------------------------------------------------------------------
-
-Bvh build_bvh(const std::vector<glm::vec3>& positions, const std::vector<glm::uvec3>& triangles) {
-    const auto start = std::chrono::steady_clock::now();
-    Bvh bvh;
+// The triangles that can be hit, with their boxes and centroids.
+std::vector<Prim> hittable_prims(const std::vector<glm::vec3>& positions, const std::vector<glm::uvec3>& triangles) {
     std::vector<Prim> prims;
     prims.reserve(triangles.size());
     const size_t nv = positions.size();
@@ -189,6 +184,17 @@ Bvh build_bvh(const std::vector<glm::vec3>& positions, const std::vector<glm::uv
         p.id = static_cast<uint32_t>(i);
         prims.push_back(p);
     }
+    return prims;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+
+Bvh build_bvh(const std::vector<glm::vec3>& positions, const std::vector<glm::uvec3>& triangles) {
+    const auto start = std::chrono::steady_clock::now();
+    Bvh bvh;
+    std::vector<Prim> prims = hittable_prims(positions, triangles);
     if (!prims.empty()) {
         bvh.nodes.reserve(2 * prims.size());
         bvh.triangles.reserve(prims.size());

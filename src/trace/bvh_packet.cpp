@@ -140,8 +140,8 @@ void trace_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::
 }  // namespace
 
 // Each ray first tries the leaf that blocked the last blocked ray (shadow
-// rays of neighbouring points are mostly blocked by the same triangles); the
-// rest go into packets.
+// rays of neighbouring points are mostly blocked by the same triangles) until
+// one ray gets past it; the rest go into packets.
 void occluded(const Bvh& bvh, std::span<const Ray> rays, std::span<uint8_t> blocked) {
     const size_t n = std::min(rays.size(), blocked.size());
     std::fill(blocked.begin(), blocked.begin() + static_cast<std::ptrdiff_t>(n), uint8_t{0});
@@ -151,9 +151,12 @@ void occluded(const Bvh& bvh, std::span<const Ray> rays, std::span<uint8_t> bloc
     for (size_t i = 0; i < n; ++i) {
         WideRay& r = p.one[p.count];
         if (!make_wide_ray(rays[i], r)) continue;
-        if (last != no_packet && packet_blocks(bvh.packets[last], r, rays[i].tmax)) {
-            blocked[i] = 1;
-            continue;
+        if (last != no_packet) {
+            if (packet_blocks(bvh.packets[last], r, rays[i].tmax)) {
+                blocked[i] = 1;
+                continue;
+            }
+            last = no_packet;  // out of that shadow: stop paying for the test
         }
         p.tmax[p.count] = rays[i].tmax;
         p.index[p.count++] = i;
