@@ -31,7 +31,7 @@ inline constexpr int packet_size = 8;
 struct RayPacket {
     __m256 org[3], inv_dir[3], neg[3];  // neg: all ones where the ray's dir < 0
     __m256 limit;                       // tmax * box_slack (the scalar test's t1)
-    WideRay one[packet_size];           // each ray alone, for the leaf tests
+    TriRay one[packet_size];            // each ray alone, for the leaf tests
     float tmax[packet_size];
     size_t index[packet_size];          // the ray's index in the batch
     int count = 0;
@@ -149,8 +149,8 @@ void occluded(const Bvh& bvh, std::span<const Ray> rays, std::span<uint8_t> bloc
     uint32_t last = no_packet;
     RayPacket p;
     for (size_t i = 0; i < n; ++i) {
-        WideRay& r = p.one[p.count];
-        if (!make_wide_ray(rays[i], r)) continue;
+        TriRay& r = p.one[p.count];
+        if (!make_tri_ray(rays[i], r)) continue;
         if (last != no_packet) {
             if (packet_blocks(bvh.packets[last], r, rays[i].tmax)) {
                 blocked[i] = 1;

@@ -33,27 +33,25 @@ inline constexpr float box_slack = 1.0f + 0x1p-20f;
 // A tree of depth < bvh_max_depth pushes at most 3 children per level.
 inline constexpr int stack_size = 3 * bvh_max_depth + 1;
 
-// One ray, broadcast into lanes, for both the box and the triangle tests.
-struct WideRay {
+// One ray, broadcast into lanes, for the triangle test.
+struct TriRay {
     RayShear s;
-    __m128 org[3], inv_dir[3];
-    int near[3];                // 1 where dir < 0: the box's hi side is entered first
     __m128 tri_org[3];          // origin's kx, ky, kz coordinates
     __m128 neg_sx, neg_sy;      // -sx, -sy
     __m256d sz;
     __m128i ignore;
 };
 
+// ... and for the box test as well.
+struct WideRay {
+    TriRay tri;
+    __m128 org[3], inv_dir[3];
+    int near[3];                // 1 where dir < 0: the box's hi side is entered first
+};
+
 // False for a ray that can hit nothing (watertight::make_shear's rule).
-inline bool make_wide_ray(const Ray& ray, WideRay& r) {
+inline bool make_tri_ray(const Ray& ray, TriRay& r) {
     if (!watertight::make_shear(ray, r.s)) return false;
-    for (int a = 0; a < 3; ++a) {
-        r.org[a] = _mm_set1_ps(ray.origin[a]);
-        // 1/±0 = ±inf: the slabs of an axis the ray runs parallel to are then
-        // at ±inf (outside) or NaN (origin exactly on the plane, see hit_boxes).
-        r.inv_dir[a] = _mm_set1_ps(1.0f / ray.dir[a]);
-        r.near[a] = std::signbit(ray.dir[a]) ? 1 : 0;
-    }
     r.tri_org[0] = _mm_set1_ps(ray.origin[r.s.kx]);
     r.tri_org[1] = _mm_set1_ps(ray.origin[r.s.ky]);
     r.tri_org[2] = _mm_set1_ps(ray.origin[r.s.kz]);
@@ -61,6 +59,18 @@ inline bool make_wide_ray(const Ray& ray, WideRay& r) {
     r.neg_sy = _mm_set1_ps(-r.s.sy);
     r.sz = _mm256_set1_pd(r.s.sz);
     r.ignore = _mm_set1_epi32(static_cast<int>(ray.ignore));
+    return true;
+}
+
+inline bool make_wide_ray(const Ray& ray, WideRay& r) {
+    if (!make_tri_ray(ray, r.tri)) return false;
+    for (int a = 0; a < 3; ++a) {
+        r.org[a] = _mm_set1_ps(ray.origin[a]);
+        // 1/±0 = ±inf: the slabs of an axis the ray runs parallel to are then
+        // at ±inf (outside) or NaN (origin exactly on the plane, see hit_boxes).
+        r.inv_dir[a] = _mm_set1_ps(1.0f / ray.dir[a]);
+        r.near[a] = std::signbit(ray.dir[a]) ? 1 : 0;
+    }
     return true;
 }
 
@@ -96,7 +106,7 @@ struct PacketHits {
 // why each step is exact): the shear in float with explicit fmas, the edge
 // functions as differences of exact double products, the sign test, det,
 // T by explicit fmas, t = float(T / det) tested against (0, tmax).
-inline PacketHits hit_packet(const BvhPacket& p, const WideRay& r, float tmax) {
+inline PacketHits hit_packet(const BvhPacket& p, const TriRay& r, float tmax) {
     const int ax[3] = {r.s.kx, r.s.ky, r.s.kz};
     __m256d x[3], y[3], z[3];
     for (int k = 0; k < 3; ++k) {
@@ -134,7 +144,7 @@ inline PacketHits hit_packet(const BvhPacket& p, const WideRay& r, float tmax) {
     return h;
 }
 
-inline bool packet_blocks(const BvhPacket& p, const WideRay& r, float tmax) {
+inline bool packet_blocks(const BvhPacket& p, const TriRay& r, float tmax) {
     return hit_packet(p, r, tmax).mask != 0;
 }
 

@@ -30,7 +30,7 @@ struct Closest {
 // tested (the tie rule), so the limit after a hit is the next float up.
 inline void closest_in_packet(const BvhPacket& p, const WideRay& r, float tmax, Closest& c) {
     const float limit = c.found ? std::nextafter(c.best.t, INFINITY) : tmax;
-    const PacketHits h = hit_packet(p, r, limit);
+    const PacketHits h = hit_packet(p, r.tri, limit);
     if (h.mask == 0) return;
     alignas(16) float t[4];
     alignas(32) double v[4], w[4], inv[4];
@@ -86,7 +86,7 @@ bool occluded_wide(const Bvh& bvh, const WideRay& r, float tmax, uint32_t& block
     uint32_t ref = 0;
     for (;;) {
         if (ref & bvh_leaf_bit) {
-            if (packet_blocks(bvh.packets[ref & ~bvh_leaf_bit], r, tmax)) {
+            if (packet_blocks(bvh.packets[ref & ~bvh_leaf_bit], r.tri, tmax)) {
                 blocker = ref & ~bvh_leaf_bit;
                 return true;
             }
