@@ -218,13 +218,15 @@ Bvh build_bvh(const std::vector<glm::vec3>& positions, const std::vector<glm::uv
             size_t left = 0;
             int axis = 0;
             if (task.depth < median_depth) {
-                const double area = bounds.half_area();
-                const Split s = area > 0.0 ? find_split(p, n, cb, area) : Split{};
-                // A leaf costs n triangle tests.
-                if (n <= bvh_max_leaf && (s.axis < 0 || static_cast<double>(n) <= s.cost)) {
+                // A leaf of up to bvh_max_leaf triangles is one 4-lane packet test
+                // (bvh_traverse.cpp), no dearer than one triangle test, while a
+                // split costs at least traversal_cost = 1 more: always a leaf.
+                if (n <= bvh_max_leaf) {
                     make_leaf(bvh, bvh.nodes[task.node], positions, triangles, p, n);
                     continue;
                 }
+                const double area = bounds.half_area();
+                const Split s = area > 0.0 ? find_split(p, n, cb, area) : Split{};
                 if (s.axis >= 0) {
                     axis = s.axis;
                     const double lo = cb.lo[axis];
