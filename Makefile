@@ -170,6 +170,15 @@ bench: all
 report: all
 	bin/shadelab report
 
+# The yardstick: shadelab bench's ray table traced by Embree (installed on
+# demand), one thread. tools/ is not part of lib/ or bin/shadelab.
+.PHONY: bench-embree
+bench-embree: lib/libshadelab.a
+	$(call install_missing,libembree-dev)
+	@mkdir -p bin
+	$(CXX) -Iinclude -Isrc $(CXXFLAGS) tools/bench_embree.cpp lib/libshadelab.a -lembree3 $(LDLIBS) -o bin/bench-embree
+	bin/bench-embree
+
 clean:
 	rm -rf build lib bin
 
