@@ -3,10 +3,10 @@
 // is bvh_packet.cpp).
 //
 // The box and triangle tests (bvh_simd.hpp) compute, lane by lane, the bits
-// the scalar tests compute. The answers then do not depend on the order leaves are visited in: closest hit
-// takes the least (t, triangle index), occlusion any hit. That is why the
-// wide tree, the near-first child order and the batched queries' "try the
-// last blocker first" all give the very answers of the binary traversal.
+// the scalar tests compute. The answers then do not depend on the order
+// leaves are visited in: closest hit takes the least (t, triangle index),
+// occlusion any hit. That is why the wide tree, the near-first child order
+// and the batches all give the very answers of the binary traversal.
 #include "trace/bvh.hpp"
 #include "trace/bvh_simd.hpp"
 
