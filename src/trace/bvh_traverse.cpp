@@ -1,4 +1,4 @@
-// bvh_traverse.cpp — the ray queries over the 4-wide tree: single rays and
+// bvh_traverse.cpp — the ray queries over the 4-wide tree: single rays
 // and batches of closest-hit rays, single occlusion rays (batched occlusion
 // is bvh_packet.cpp).
 //
