@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cli/bench_wall.hpp"
+#include "cli/bench_rays.hpp"
 #include "cli/cli.hpp"
 #include "shadelab/error.hpp"
 #include "shadelab/geometry.hpp"
@@ -289,6 +290,7 @@ int run_bench(const Params& params) {
     }
     std::printf("llvmpipe column: its median ms and how many times faster shadelab is (> 1x = faster)\n");
     print_showcase_wall(quick);
+    if (!quick) print_ray_table(have_bunny ? &bunny : nullptr);
     return 0;
 }
 
