@@ -1,12 +1,15 @@
 // test_report.cpp — the accuracy report: knobs, references, --interp, --aa.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "shadelab/error.hpp"
 #include "shadelab/geometry.hpp"
 #include "report/reference.hpp"
+#include "report/textured_surfaces.hpp"
 #include "shadelab/render.hpp"
 #include "shadelab/report.hpp"
 #include "shadelab/scene_file.hpp"
@@ -160,9 +163,9 @@ TEST(ReportKnob, BadStatementNamesTheKnob) {
     }
 }
 
-TEST(ReportKnob, TheReportHasEightKnobsWithReferences) {
+TEST(ReportKnob, TheReportHasTenKnobsWithReferences) {
     const std::vector<Knob> knobs = accuracy_knobs(16);
-    ASSERT_EQ(knobs.size(), 8u);
+    ASSERT_EQ(knobs.size(), 10u);
     for (const Knob& k : knobs) {
         EXPECT_FALSE(k.reference.empty()) << k.name;
         EXPECT_GE(k.settings.size(), 3u) << k.name;
@@ -222,6 +225,86 @@ TEST(ReportReference, PrimaryRayThroughTheCentreLooksAtTheTarget) {
     EXPECT_NEAR(r.dir.z, -1.0, 1e-12);
     // Row 0 is the top: its ray points up.
     EXPECT_GT(primary_ray(s, 4, 0).dir.y, 0.0);
+}
+
+// ---------------------------------------------------------------- texture knobs
+
+const Knob& knob_named(const std::vector<Knob>& knobs, const std::string& prefix) {
+    for (const Knob& k : knobs)
+        if (k.name.rfind(prefix, 0) == 0) return k;
+    throw std::runtime_error("no knob " + prefix);
+}
+
+ReportOptions one_frame() {
+    ReportOptions o;
+    o.min_frames = 1, o.max_frames = 1, o.budget_ms = 0, o.threads = 2;
+    return o;
+}
+
+double rmse_of(const KnobResult& r, const std::string& label) {
+    for (const SettingResult& row : r.rows)
+        if (row.label == label) return row.error.rmse;
+    throw std::runtime_error("no row " + label);
+}
+
+TEST(ReportTexture, BoxFilteredReferenceIsTheRenderWhereTheTextureIsConstant) {
+    // One texel of 0.5: every filter reads 0.5, so the renderer and the
+    // reference must agree on the lighting itself (texel × Kd × E cosθ).
+    Scene s = knob_named(accuracy_knobs(48), "9.").scene(0);
+    s.settings.threads = 2;
+    s.mesh.textures = {texture_from_texels(1, 1, {glm::vec4(0.5f, 0.5f, 0.5f, 1.0f)}, "grey")};
+    const LinearImage ref = box_filtered_texture_reference(s, checker_floor, 4);
+    EXPECT_LT(max_difference(rendered(s), ref), 1e-5);
+    EXPECT_NEAR(ref[47 * 48 + 24].r, 0.5f, 1e-6);  // bottom row: floor, lit straight down by E = 1
+    // Without the map: the plain rectangle reference, Kd·E = 1.
+    s.mesh.materials[0].map_kd = TextureMap{};
+    EXPECT_LT(max_difference(rendered(s), box_filtered_texture_reference(s, checker_floor, 4)), 1e-5);
+}
+
+TEST(ReportTexture, BoxFilteredReferenceConverges) {
+    Scene s = knob_named(accuracy_knobs(48), "9.").scene(0);
+    const LinearImage r16 = box_filtered_texture_reference(s, checker_floor, 16);
+    const LinearImage r32 = box_filtered_texture_reference(s, checker_floor, 32);
+    const LinearImage r4 = box_filtered_texture_reference(s, checker_floor, 4);
+    const double step16 = image_error(r16, r32).rmse, step4 = image_error(r4, r32).rmse;
+    EXPECT_LT(step16, 0.5 * step4);
+    EXPECT_LT(step16, 0.01) << "16x16 sub-samples against 32x32";
+}
+
+TEST(ReportTexture, FilterErrorsOnTheGrazingFloorAreInASensibleOrder) {
+    const KnobResult r = run_knob(knob_named(accuracy_knobs(64), "9."), one_frame());
+    const double nearest = rmse_of(r, "nearest"), bilinear = rmse_of(r, "bilinear"),
+                 trilinear = rmse_of(r, "trilinear"), aniso4 = rmse_of(r, "anisotropic 4"),
+                 aniso16 = rmse_of(r, "anisotropic 16");
+    EXPECT_GT(nearest, trilinear);
+    EXPECT_GT(nearest, aniso16);
+    EXPECT_GE(nearest, bilinear * 0.95);  // both read level 0 only: about the same aliasing
+    EXPECT_LE(aniso16, trilinear);
+    EXPECT_LE(aniso16, aniso4 * 1.05);
+}
+
+TEST(ReportBump, HeightFieldReferenceConverges) {
+    const Knob& k = knob_named(accuracy_knobs(64), "10.");
+    Scene ref = k.scene(k.reference_scene), half = ref;
+    half.mesh = height_field_grid(waves, 256, true);
+    half.mesh.materials = ref.mesh.materials;
+    half.mesh.material_of.assign(half.mesh.triangles.size(), 0);
+    const double halving = image_error(rendered(half), rendered(ref)).rmse;
+    // Far below the smallest error of the knob's settings.
+    const KnobResult r = run_knob(k, one_frame());
+    double smallest = INFINITY;
+    for (const SettingResult& row : r.rows) smallest = std::min(smallest, row.error.rmse);
+    EXPECT_LT(halving, 0.25 * smallest) << "256 against 512 cells: " << halving;
+}
+
+TEST(ReportBump, ErrorFallsWithTheBumpMapsResolutionAndTheGridsTessellation) {
+    const KnobResult r = run_knob(knob_named(accuracy_knobs(64), "10."), one_frame());
+    const double b64 = r.rows[0].error.rmse, b256 = r.rows[1].error.rmse, b1024 = r.rows[2].error.rmse;
+    EXPECT_GT(b64, b256);
+    EXPECT_GE(b256 * 1.05, b1024);
+    const double none = rmse_of(r, "no bump map, 2 triangles, phong");
+    EXPECT_GT(none, 1.5 * b1024) << "the bump map must show the relief";
+    EXPECT_GT(rmse_of(r, "displaced grid, 512 triangles, phong"), rmse_of(r, "displaced grid, 33k triangles, phong"));
 }
 
 // ---------------------------------------------------------------- --interp

@@ -97,7 +97,7 @@ std::string knob_markdown(const KnobResult& result);
 // over a sweep of every 0.001°.
 std::string schlick_error_markdown(double n);
 
-// The eight knobs of the report (README, "Accuracy and its cost"), with
+// The ten knobs of the report (README, "Accuracy and its cost"), with
 // images of about `size` x `size` pixels (anti-aliasing and light samples
 // at half that).
 std::vector<Knob> accuracy_knobs(int size = 256);

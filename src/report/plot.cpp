@@ -36,7 +36,8 @@ namespace {
 
 const glm::vec3 ink(0.1f), grid_major(0.8f), grid_minor(0.92f);
 const glm::vec3 palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.4f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.75f, 0.45f, 0.0f},
-                             {0.55f, 0.1f, 0.7f}, {0.0f, 0.6f, 0.6f},  {0.4f, 0.4f, 0.4f}, {0.9f, 0.3f, 0.6f}};
+                             {0.55f, 0.1f, 0.7f}, {0.0f, 0.6f, 0.6f},  {0.4f, 0.4f, 0.4f}, {0.9f, 0.3f, 0.6f},
+                             {0.45f, 0.3f, 0.1f}, {0.2f, 0.2f, 0.55f}};
 constexpr float line_height = 14.0f;  // legend rows: a 12-pixel text line and a gap
 
 // The plotting area and its log10 ranges, whole decades holding every point.
@@ -135,7 +136,7 @@ void add_series(Figure& f, const Axes& a, const std::vector<PlotSeries>& series)
     for (size_t i = 0; i < series.size(); ++i) {
         const PlotSeries& s = series[i];
         if (s.points.empty()) continue;
-        const glm::vec3 c = palette[s.knob % 8];
+        const glm::vec3 c = palette[s.knob % std::size(palette)];
         FigureStroke line{{}, 1.5f, c, dash_of(idx[i]), s.name.empty() ? "knob " + std::to_string(s.knob + 1)
                                                                         : "knob " + std::to_string(s.knob + 1) + ": " + s.name};
         for (const glm::dvec2& p : s.points) {
@@ -194,7 +195,7 @@ void add_legend(Figure& f, const Axes& a, const std::vector<KnobResult>& results
             if (!series[i].points.empty()) drawn.push_back(i);
         }
         if (drawn.empty()) continue;
-        const glm::vec3 c = palette[k % 8];
+        const glm::vec3 c = palette[k % std::size(palette)];
         const std::string name = short_name(results[k].name);
         if (drawn.size() == 1 && series[drawn[0]].name.empty()) {
             y = legend_row(f, x, y, name, c, idx[drawn[0]]) + 4;

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "scene/texture_filter.hpp"
 #include "shade/light_arrays.hpp"
 #include "shade/material.hpp"
 #include "shade/shade.hpp"
@@ -27,6 +28,7 @@ struct Hit {
     bool hit = false;
     glm::dvec3 p{0.0}, n{0.0};
     uint32_t material = 0;
+    glm::vec3 texel{1.0f};  // multiplies Ka and Kd (a box-filtered map_Kd)
 };
 
 // The scene's settings seen from `origin`: camera and lights moved by
@@ -78,9 +80,10 @@ LinearImage shade_pixels(const Scene& scene, glm::dvec3 origin, HitFn&& hit_at) 
             const glm::vec3 p = h.hit ? glm::vec3(h.p - origin) : glm::vec3(0.0f);
             const glm::vec3 n = h.hit ? glm::vec3(h.n) : glm::vec3(0.0f);
             const PackedMaterial& m = materials[std::min<size_t>(h.material, materials.size() - 1)];
+            const glm::vec3 ka = m.ka * h.texel, kd = m.kd * h.texel;
             a[0][x] = p.x, a[1][x] = p.y, a[2][x] = p.z, a[3][x] = n.x, a[4][x] = n.y, a[5][x] = n.z;
-            a[6][x] = m.ka.r, a[7][x] = m.ka.g, a[8][x] = m.ka.b;
-            a[9][x] = m.kd.r, a[10][x] = m.kd.g, a[11][x] = m.kd.b;
+            a[6][x] = ka.r, a[7][x] = ka.g, a[8][x] = ka.b;
+            a[9][x] = kd.r, a[10][x] = kd.g, a[11][x] = kd.b;
             a[12][x] = m.ks.r, a[13][x] = m.ks.g, a[14][x] = m.ks.b, a[15][x] = m.ns;
         }
         kernel(points, W, lights, a[16], a[17], a[18]);
@@ -90,33 +93,67 @@ LinearImage shade_pixels(const Scene& scene, glm::dvec3 origin, HitFn&& hit_at) 
     return out;
 }
 
-// Ray–plane intersection with the rectangle corner + s·e1 + t·e2.
-Hit hit_rectangle(const CameraRay& ray, glm::dvec3 corner, glm::dvec3 e1, glm::dvec3 e2, uint32_t material) {
+// Ray–plane intersection with the plane corner + s·e1 + t·e2 (e1 ⟂ e2):
+// the hit point and its (s, t), unbounded.
+struct PlaneHit {
+    bool hit = false;
+    glm::dvec3 p{0.0};
+    double s = 0.0, t = 0.0;
+};
+PlaneHit hit_plane(const CameraRay& ray, glm::dvec3 corner, glm::dvec3 e1, glm::dvec3 e2) {
     const glm::dvec3 n = glm::normalize(glm::cross(e1, e2));
     const double denom = glm::dot(ray.dir, n);
     if (!(std::abs(denom) > 1e-300)) return {};
     const double t = glm::dot(corner - ray.origin, n) / denom;
     if (!(t > 0.0)) return {};
     const glm::dvec3 p = ray.origin + t * ray.dir, d = p - corner;
-    const double s = glm::dot(d, e1) / glm::dot(e1, e1), u = glm::dot(d, e2) / glm::dot(e2, e2);
-    if (s < 0.0 || s > 1.0 || u < 0.0 || u > 1.0) return {};
-    return {true, p, n, material};
+    return {true, p, glm::dot(d, e1) / glm::dot(e1, e1), glm::dot(d, e2) / glm::dot(e2, e2)};
+}
+
+// The same, within the rectangle s, t in [0, 1].
+Hit hit_rectangle(const CameraRay& ray, glm::dvec3 corner, glm::dvec3 e1, glm::dvec3 e2, uint32_t material) {
+    const PlaneHit h = hit_plane(ray, corner, e1, e2);
+    if (!h.hit || h.s < 0.0 || h.s > 1.0 || h.t < 0.0 || h.t > 1.0) return {};
+    return {true, h.p, glm::normalize(glm::cross(e1, e2)), material};
+}
+
+// The mean level-0 texel (nearest to each hit) over n x n sub-pixel rays
+// of pixel (x, row) that hit the plane; 1 where none does.
+glm::vec3 box_filtered_texel(const PixelRays& rays, const TexturedRectangle& r, const Texture& tex,
+                             const TextureMap& map, int x, int row, int n) {
+    glm::dvec3 sum(0.0);
+    int hits = 0;
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const CameraRay ray = rays.at(x + (i + 0.5) / n, row + (j + 0.5) / n);
+            const PlaneHit h = hit_plane(ray, r.corner, r.edge1, r.edge2);
+            if (!h.hit) continue;
+            const glm::dvec2 uv = r.uv_corner + h.s * r.uv_e1 + h.t * r.uv_e2;
+            sum += glm::dvec3(sample_texture(tex, map, {glm::vec2(uv), {}, {}}, TextureFilter::nearest));
+            ++hits;
+        }
+    return hits > 0 ? glm::vec3(sum / static_cast<double>(hits)) : glm::vec3(1.0f);
 }
 
 }  // namespace
 
-CameraRay primary_ray(const RenderSettings& s, int x, int row) {
-    const Camera& c = s.camera;
-    // Window coordinates of the pixel centre (y up), then NDC, then the
-    // view-space direction glm::perspective maps there (at z = -1).
-    const double wx = x + 0.5, wy = (s.height - 1 - row) + 0.5;
-    const double ndc_x = 2.0 * wx / s.width - 1.0, ndc_y = 2.0 * wy / s.height - 1.0;
-    const double tan_half = std::tan(glm::radians(c.fov_deg) * 0.5);
-    const double aspect = static_cast<double>(s.width) / s.height;
-    const glm::dvec3 dir_view(ndc_x * tan_half * aspect, ndc_y * tan_half, -1.0);
-    const glm::dmat3 to_world = glm::dmat3(glm::inverse(view_matrix(c)));
-    return {c.eye, glm::normalize(to_world * dir_view)};
+PixelRays::PixelRays(const RenderSettings& s)
+    : eye_(s.camera.eye),
+      to_world_(glm::dmat3(glm::inverse(view_matrix(s.camera)))),
+      width_(s.width),
+      height_(s.height),
+      tan_half_(std::tan(glm::radians(s.camera.fov_deg) * 0.5)) {}
+
+CameraRay PixelRays::at(double px, double py) const {
+    // Window coordinates (y up), then NDC, then the view-space direction
+    // glm::perspective maps there (at z = -1).
+    const double wx = px, wy = height_ - py;
+    const double ndc_x = 2.0 * wx / width_ - 1.0, ndc_y = 2.0 * wy / height_ - 1.0;
+    const glm::dvec3 dir_view(ndc_x * tan_half_ * (width_ / height_), ndc_y * tan_half_, -1.0);
+    return {eye_, glm::normalize(to_world_ * dir_view)};
 }
+
+CameraRay primary_ray(const RenderSettings& s, int x, int row) { return PixelRays(s).at(x + 0.5, row + 0.5); }
 
 LinearImage sphere_reference(const Scene& scene, glm::dvec3 centre, double radius, uint32_t material) {
     const RenderSettings& s = scene.settings;
@@ -140,6 +177,19 @@ LinearImage rectangle_reference(const Scene& scene, glm::dvec3 corner, glm::dvec
     const RenderSettings& s = scene.settings;
     return shade_pixels(scene, glm::dvec3(0.0), [&](int x, int row) {
         return hit_rectangle(primary_ray(s, x, row), corner, edge1, edge2, material);
+    });
+}
+
+LinearImage box_filtered_texture_reference(const Scene& scene, const TexturedRectangle& r, int n) {
+    const PixelRays rays(scene.settings);
+    const auto& mats = scene.mesh.materials;
+    const TextureMap map = r.material < mats.size() ? mats[r.material].map_kd : TextureMap{};
+    if (!map.present()) return rectangle_reference(scene, r.corner, r.edge1, r.edge2, r.material);
+    const Texture& tex = *scene.mesh.textures.at(static_cast<size_t>(map.texture));
+    return shade_pixels(scene, glm::dvec3(0.0), [&](int x, int row) {
+        Hit h = hit_rectangle(rays.at(x + 0.5, row + 0.5), r.corner, r.edge1, r.edge2, r.material);
+        if (h.hit) h.texel = box_filtered_texel(rays, r, tex, map, x, row, std::max(n, 1));
+        return h;
     });
 }
 

@@ -24,6 +24,22 @@ struct CameraRay {
 };
 CameraRay primary_ray(const RenderSettings& settings, int x, int row);
 
+// The camera rays of a frame at any point of the image, for references
+// that integrate over a pixel's square: (px, py) in pixels from the
+// image's top-left corner, so pixel (x, row) spans [x, x+1) x [row, row+1)
+// and primary_ray(s, x, row) = PixelRays(s).at(x + 0.5, row + 0.5). The
+// view's inverse is found once, not per ray.
+class PixelRays {
+public:
+    explicit PixelRays(const RenderSettings& settings);
+    CameraRay at(double px, double py) const;
+
+private:
+    glm::dvec3 eye_;
+    glm::dmat3 to_world_;
+    double width_, height_, tan_half_;
+};
+
 // The exact sphere (centre, radius) in `material` (an index into
 // scene.mesh.materials), shaded per pixel at the ray–sphere intersection
 // with the true normal (p - centre)/radius; nothing else in the scene is seen.
@@ -34,6 +50,23 @@ LinearImage sphere_reference(const Scene& scene, glm::dvec3 centre, double radiu
 // ray–plane intersection.
 LinearImage rectangle_reference(const Scene& scene, glm::dvec3 corner, glm::dvec3 edge1, glm::dvec3 edge2,
                                 uint32_t material);
+
+// A rectangle as above whose material's map_Kd texture is read at
+// uv = uv_corner + s·uv_e1 + t·uv_e2 (the rectangle's affine texture
+// coordinates), box-filtered over each pixel's square: the texel nearest
+// each of n x n sub-pixel rays' exact hits on the rectangle's (infinite)
+// plane from level 0 (the footprint's exact average as n grows), averaged,
+// then the rectangle is shaded at the pixel centre's hit with Kd and Ka
+// times that average (a map_Kd modulates both, texture_inputs.hpp).
+// Exact when the shading does not vary over the rectangle, as for a
+// Lambertian plane (Ks = 0) under directional lights; coverage is the
+// pixel centre's, as the renderer's without aa.
+struct TexturedRectangle {
+    glm::dvec3 corner, edge1, edge2;
+    glm::dvec2 uv_corner, uv_e1, uv_e2;
+    uint32_t material = 0;
+};
+LinearImage box_filtered_texture_reference(const Scene& scene, const TexturedRectangle& rect, int n);
 
 // The same rectangle under the scene's area lights, from the closed-form
 // irradiance (area_light.hpp irradiance_closed_form): at each point the

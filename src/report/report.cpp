@@ -6,6 +6,7 @@
 // the plot) is shared.
 #include "shadelab/report.hpp"
 #include "report/reference.hpp"
+#include "report/textured_surfaces.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -180,6 +181,54 @@ Scene far_scene(int size, double offset) {
                                {glm::vec3(o + glm::dvec3(-4, 1, 2)), {3, 4, 6}}};
     s.mesh = moved(make_uv_sphere_with_about(1280), o);
     one_material(s.mesh, sphere_material);
+    return s;
+}
+
+// The checker floor (textured_surfaces.hpp) seen from just above it, so
+// that its checks shrink to many per pixel towards the horizon: 16 x 16
+// checks of 4 texels in a 64² texture, repeated 10 x 20 times
+// (map_Kd -s 10 20). Lit straight down by one directional light with Ka = 0, Ks = 0,
+// Kd 1 × map_Kd: a pixel is the texel times E (box_filtered_texture_reference).
+Scene checker_floor_scene(int size) {
+    Scene s;
+    s.settings = base_settings(size, size, {0, 0.4, 2.5}, {0, 0, -3});
+    s.settings.ambient = glm::vec3(0.0f);
+    s.settings.directional_lights = {{{0, -1, 0}, glm::vec3(1.0f), false}};
+    s.mesh = height_field_grid({checker_floor.corner, checker_floor.edge1, checker_floor.edge2}, 1, false);
+    Material m = glossy(glm::vec3(1.0f), glm::vec3(0.0f), 1.0f);
+    m.ka = glm::vec3(0.0f);
+    m.map_kd.texture = 0, m.map_kd.scale = {10.0f, 20.0f};
+    one_material(s.mesh, m);
+    s.mesh.textures = {checker_texture(64, 16, glm::vec3(0.85f), glm::vec3(0.05f))};
+    return s;
+}
+
+// The waved plane (textured_surfaces.hpp) seen from above at about 30°, one directional light at about
+// 25° elevation from the side so the relief shows; no shadows.
+Scene waves_scene(int size) {
+    Scene s;
+    s.settings = base_settings(size, size, {0, 1.3, 2.2}, {0, 0, -0.1});
+    s.settings.directional_lights = {{glm::vec3(glm::normalize(glm::dvec3(-1, -0.5, -0.3))), glm::vec3(1.2f), false}};
+    return s;
+}
+
+// The waves as a flat 2-triangle plane carrying a bump map of
+// `texels`² (0: no bump map), or as a displaced grid of `cells`² quads.
+Scene bump_plane_scene(int size, int texels) {
+    Scene s = waves_scene(size);
+    s.mesh = height_field_grid(waves, 1, false);
+    Material m = glossy({0.7f, 0.7f, 0.7f}, glm::vec3(0.3f), 30.0f);
+    if (texels > 0) {
+        s.mesh.textures = {height_texture(waves, texels)};
+        m.bump.texture = 0, m.bump.bump_multiplier = bump_multiplier(waves);
+    }
+    one_material(s.mesh, m);
+    return s;
+}
+Scene displaced_scene(int size, int cells) {
+    Scene s = waves_scene(size);
+    s.mesh = height_field_grid(waves, cells, true);
+    one_material(s.mesh, glossy({0.7f, 0.7f, 0.7f}, glm::vec3(0.3f), 30.0f));
     return s;
 }
 
@@ -470,6 +519,58 @@ Knob light_samples_knob(int half) {
     return k;
 }
 
+// 9. Texture filters on a grazing checker floor, against the box-filtered footprint.
+Knob texture_filter_knob(int size) {
+    Knob k;
+    k.name = "9. Texture filter: nearest / bilinear / trilinear / anisotropic (checker floor at a grazing angle)";
+    k.reference = "the exact box-filtered footprint: per pixel, the level-0 texel nearest each of 16×16 sub-pixel rays' "
+                  "exact hits on the floor plane, averaged, times the light (reference.cpp box_filtered_texture_reference)";
+    k.scene = [size](int) { return checker_floor_scene(size); };
+    // Three lone points and one line: anisotropic probes 1 (trilinear), 4, 16.
+    k.settings = {{"nearest", 0, "filter nearest", 0, "nearest"},
+                  {"bilinear", 0, "filter bilinear", 0, "bilinear"},
+                  {"trilinear", 0, "filter trilinear", 1, "trilinear, anisotropic 4, 16"},
+                  {"anisotropic 4", 0, "filter anisotropic; anisotropy 4", 4, "trilinear, anisotropic 4, 16"},
+                  {"anisotropic 16", 0, "filter anisotropic; anisotropy 16", 16, "trilinear, anisotropic 4, 16"}};
+    k.reference_image = [](const Scene& s) { return box_filtered_texture_reference(s, checker_floor, 16); };
+    return k;
+}
+
+// 10. A bump map against the geometry it stands for.
+constexpr int bump_texels[] = {64, 256, 1024}, grid_cells[] = {16, 32, 64, 128}, reference_cells = 512;
+Knob bump_knob(int size) {
+    Knob k;
+    k.name = "10. Bump map vs geometry (waved plane, one grazing light, no shadows)";
+    k.reference = "the same height field as a displaced " + std::to_string(reference_cells) + "×" +
+                  std::to_string(reference_cells) + " grid (" + count_label(2 * reference_cells * reference_cells) +
+                  " triangles) with exact normals, Phong shading; a bump map has neither the parallax nor the "
+                  "self-shadowing of real relief, and the reference has no shadows either";
+    // Variants: 0..2 the bump map's sizes, 3 the plane without it, 4..7 the grids, 8 the reference.
+    k.scene = [size](int v) {
+        if (v < 3) return bump_plane_scene(size, bump_texels[v]);
+        if (v == 3) return bump_plane_scene(size, 0);
+        return displaced_scene(size, v < 8 ? grid_cells[v - 4] : reference_cells);
+    };
+    for (int v = 0; v < 3; ++v) {
+        const std::string n = std::to_string(bump_texels[v]);
+        k.settings.push_back({"bump map " + n + "², 2 triangles, phong", v, "shading phong", double(bump_texels[v]),
+                              "bump map (Phong), 64² to 1024² texels"});
+    }
+    k.settings.push_back({"bump map 256², 2 triangles, gouraud (bump maps are per pixel: none)", 1, "shading gouraud", 0,
+                          "bump map (Gouraud: not applied)"});
+    k.settings.push_back({"no bump map, 2 triangles, phong", 3, "shading phong", 0, "no bump map"});
+    for (const char* mode : {"phong", "gouraud"})
+        for (int v = 0; v < 4; ++v) {
+            const int c = grid_cells[v];
+            k.settings.push_back({"displaced grid, " + count_label(2 * c * c) + " triangles, " + mode, 4 + v,
+                                  std::string("shading ") + mode, double(2 * c * c),
+                                  std::string("geometry (") + (mode[0] == 'p' ? "Phong" : "Gouraud") + "), 512 to 33k triangles"});
+        }
+    k.reference_scene = 8;
+    k.reference_statements = "shading phong";
+    return k;
+}
+
 }  // namespace
 
 std::vector<Knob> accuracy_knobs(int size) {
@@ -483,6 +584,8 @@ std::vector<Knob> accuracy_knobs(int size) {
     knobs.push_back(fresnel_knob(size));
     knobs.push_back(depth_knob(size));
     knobs.push_back(light_samples_knob(half));
+    knobs.push_back(texture_filter_knob(size));
+    knobs.push_back(bump_knob(size));
     return knobs;
 }
 
