@@ -284,7 +284,8 @@ TEST(ReportTexture, FilterErrorsOnTheGrazingFloorAreInASensibleOrder) {
 }
 
 TEST(ReportBump, HeightFieldReferenceConverges) {
-    const Knob& k = knob_named(accuracy_knobs(64), "10.");
+    const std::vector<Knob> knobs = accuracy_knobs(64);
+    const Knob& k = knob_named(knobs, "10.");
     Scene ref = k.scene(k.reference_scene), half = ref;
     half.mesh = height_field_grid(waves, 256, true);
     half.mesh.materials = ref.mesh.materials;
@@ -304,7 +305,7 @@ TEST(ReportBump, ErrorFallsWithTheBumpMapsResolutionAndTheGridsTessellation) {
     EXPECT_GE(b256 * 1.05, b1024);
     const double none = rmse_of(r, "no bump map, 2 triangles, phong");
     EXPECT_GT(none, 1.5 * b1024) << "the bump map must show the relief";
-    EXPECT_GT(rmse_of(r, "displaced grid, 512 triangles, phong"), rmse_of(r, "displaced grid, 33k triangles, phong"));
+    EXPECT_GT(rmse_of(r, "displaced grid, 288 triangles, phong"), rmse_of(r, "displaced grid, 18k triangles, phong"));
 }
 
 // ---------------------------------------------------------------- --interp

@@ -117,15 +117,29 @@ Hit hit_rectangle(const CameraRay& ray, glm::dvec3 corner, glm::dvec3 e1, glm::d
     return {true, h.p, glm::normalize(glm::cross(e1, e2)), material};
 }
 
+// A uniform number in [0, 1) from a 64-bit key: SplitMix64's finaliser
+// (Steele, Lea & Flood 2014, "Fast Splittable Pseudorandom Number Generators").
+double unit_hash(uint64_t z) {
+    z += 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+}
+
 // The mean level-0 texel (nearest to each hit) over n x n sub-pixel rays
-// of pixel (x, row) that hit the plane; 1 where none does.
+// of pixel (x, row) that hit the plane; 1 where none does. One ray per
+// cell of an n x n grid, jittered within it (stratified sampling): a
+// regular grid beats against the checks' edges and converges as 1/n at
+// best; jittered strata average each edge's error away as n^-1.5.
 glm::vec3 box_filtered_texel(const PixelRays& rays, const TexturedRectangle& r, const Texture& tex,
                              const TextureMap& map, int x, int row, int n) {
     glm::dvec3 sum(0.0);
     int hits = 0;
+    const uint64_t pixel = (static_cast<uint64_t>(row) << 32 | static_cast<uint32_t>(x)) * static_cast<uint64_t>(n) * n * 2;
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
-            const CameraRay ray = rays.at(x + (i + 0.5) / n, row + (j + 0.5) / n);
+            const uint64_t cell = pixel + 2 * static_cast<uint64_t>(j * n + i);
+            const CameraRay ray = rays.at(x + (i + unit_hash(cell)) / n, row + (j + unit_hash(cell + 1)) / n);
             const PlaneHit h = hit_plane(ray, r.corner, r.edge1, r.edge2);
             if (!h.hit) continue;
             const glm::dvec2 uv = r.uv_corner + h.s * r.uv_e1 + h.t * r.uv_e2;

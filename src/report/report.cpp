@@ -203,11 +203,12 @@ Scene checker_floor_scene(int size) {
     return s;
 }
 
-// The waved plane (textured_surfaces.hpp) seen from above at about 30°, one directional light at about
-// 25° elevation from the side so the relief shows; no shadows.
+// The waved plane (textured_surfaces.hpp) seen from above at about 45°,
+// one directional light at about 25° elevation from the side so the relief
+// shows; no shadows.
 Scene waves_scene(int size) {
     Scene s;
-    s.settings = base_settings(size, size, {0, 1.3, 2.2}, {0, 0, -0.1});
+    s.settings = base_settings(size, size, {0, 1.8, 1.5}, {0, 0, -0.2});
     s.settings.directional_lights = {{glm::vec3(glm::normalize(glm::dvec3(-1, -0.5, -0.3))), glm::vec3(1.2f), false}};
     return s;
 }
@@ -537,7 +538,7 @@ Knob texture_filter_knob(int size) {
 }
 
 // 10. A bump map against the geometry it stands for.
-constexpr int bump_texels[] = {64, 256, 1024}, grid_cells[] = {16, 32, 64, 128}, reference_cells = 512;
+constexpr int bump_texels[] = {64, 256, 1024}, grid_cells[] = {12, 24, 48, 96}, reference_cells = 512;
 Knob bump_knob(int size) {
     Knob k;
     k.name = "10. Bump map vs geometry (waved plane, one grazing light, no shadows)";
@@ -564,7 +565,7 @@ Knob bump_knob(int size) {
             const int c = grid_cells[v];
             k.settings.push_back({"displaced grid, " + count_label(2 * c * c) + " triangles, " + mode, 4 + v,
                                   std::string("shading ") + mode, double(2 * c * c),
-                                  std::string("geometry (") + (mode[0] == 'p' ? "Phong" : "Gouraud") + "), 512 to 33k triangles"});
+                                  std::string("geometry (") + (mode[0] == 'p' ? "Phong" : "Gouraud") + "), 288 to 18k triangles"});
         }
     k.reference_scene = 8;
     k.reference_statements = "shading phong";

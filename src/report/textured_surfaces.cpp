@@ -48,7 +48,7 @@ Mesh height_field_grid(const HeightField& f, int cells, bool displaced) {
     for (int j = 0; j <= cells; ++j)
         for (int i = 0; i <= cells; ++i) {
             const double u = static_cast<double>(i) / cells, v = static_cast<double>(j) / cells;
-            const double h = displaced ? f.height(u, v) : 0.0;
+            const double h = displaced ? f.height(u, v) : f.amplitude;
             const glm::dvec2 g = displaced ? f.gradient(u, v) : glm::dvec2(0.0);
             m.positions.push_back(glm::vec3(f.corner + u * f.edge1 + v * f.edge2 + h * n));
             m.normals.push_back(glm::vec3(glm::normalize(glm::cross(f.edge1 + g.x * n, f.edge2 + g.y * n))));

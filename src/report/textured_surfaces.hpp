@@ -31,10 +31,11 @@ struct HeightField {
 // units (normal +Y), its texture coordinates 0..1 across it (the knob's
 // map -s repeats the texture).
 inline const TexturedRectangle checker_floor{{-10, 0, 2}, {20, 0, 0}, {0, 0, -40}, {0, 0}, {1, 0}, {0, 1}, 0};
-// A 2 x 2 plane (normal +Y) with 16 x 16 bumps 3 thousandths high: slopes
-// up to 2π·16·0.003/2 ≈ 0.15, shallow enough that the parallax a bump map
-// leaves out stays small next to the normals it gets right or wrong.
-inline const HeightField waves{{-1, 0, 1}, {2, 0, 0}, {0, 0, -2}, 0.003, 16};
+// A 2 x 2 plane (normal +Y) with 8 x 8 bumps 4 thousandths high: slopes
+// up to 2π·8·0.004/2 ≈ 0.1, shallow enough that the parallax a bump map
+// leaves out (about slope / tan(view elevation) of the relief's shading)
+// stays small next to the normals it gets right or wrong.
+inline const HeightField waves{{-1, 0, 1}, {2, 0, 0}, {0, 0, -2}, 0.004, 8};
 
 // The field as a bump map of size x size texels: red = h / (2·amplitude)
 // at each texel centre (in [0, 1]); used with -bm 2·amplitude
@@ -46,7 +47,8 @@ inline float bump_multiplier(const HeightField& field) { return static_cast<floa
 // about N), texture coordinates (u, v), one material (none set). With
 // `displaced`, each vertex is raised by h along N and gets the field's exact
 // normal normalize(P_u × P_v), P_u = edge1 + h_u N, P_v = edge2 + h_v N;
-// without, the flat plane and N.
+// without, the flat plane at the field's mean height (amplitude) and N, so
+// that its edges are where the relief's are on average.
 Mesh height_field_grid(const HeightField& field, int cells, bool displaced);
 
 }  // namespace shadelab
