@@ -557,9 +557,11 @@ Knob bump_knob(int size) {
         k.settings.push_back({"bump map " + n + "², 2 triangles, phong", v, "shading phong", double(bump_texels[v]),
                               "bump map (Phong), 64² to 1024² texels"});
     }
-    k.settings.push_back({"bump map 256², 2 triangles, gouraud (bump maps are per pixel: none)", 1, "shading gouraud", 0,
-                          "bump map (Gouraud: not applied)"});
-    k.settings.push_back({"no bump map, 2 triangles, phong", 3, "shading phong", 0, "no bump map"});
+    // Gouraud lights the vertices only, so a bump map changes nothing: one
+    // line with the plane that has none.
+    const std::string flat = "no relief: Gouraud (bump map not applied), no bump map";
+    k.settings.push_back({"bump map 256², 2 triangles, gouraud (bump maps are per pixel: none)", 1, "shading gouraud", 0, flat});
+    k.settings.push_back({"no bump map, 2 triangles, phong", 3, "shading phong", 0, flat});
     for (const char* mode : {"phong", "gouraud"})
         for (int v = 0; v < 4; ++v) {
             const int c = grid_cells[v];
