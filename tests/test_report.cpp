@@ -268,7 +268,7 @@ TEST(ReportTexture, BoxFilteredReferenceConverges) {
     const LinearImage r4 = box_filtered_texture_reference(s, checker_floor, 4);
     const double step16 = image_error(r16, r32).rmse, step4 = image_error(r4, r32).rmse;
     EXPECT_LT(step16, 0.5 * step4);
-    EXPECT_LT(step16, 0.01) << "16x16 sub-samples against 32x32";
+    EXPECT_LT(step16, 0.006) << "16x16 sub-samples against 32x32";
 }
 
 TEST(ReportTexture, FilterErrorsOnTheGrazingFloorAreInASensibleOrder) {

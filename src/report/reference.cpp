@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "scene/texture_filter.hpp"
 #include "shade/light_arrays.hpp"
@@ -126,24 +127,48 @@ double unit_hash(uint64_t z) {
     return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
 }
 
-// The mean level-0 texel (nearest to each hit) over n x n sub-pixel rays
-// of pixel (x, row) that hit the plane; 1 where none does. One ray per
-// cell of an n x n grid, jittered within it (stratified sampling): a
-// regular grid beats against the checks' edges and converges as 1/n at
-// best; jittered strata average each edge's error away as n^-1.5.
+// The texture coordinates (before the map's -o/-s) where the ray through
+// image point (px, py) meets the plane; nullopt where it does not.
+std::optional<glm::dvec2> uv_at(const PixelRays& rays, const TexturedRectangle& r, double px, double py) {
+    const PlaneHit h = hit_plane(rays.at(px, py), r.corner, r.edge1, r.edge2);
+    if (!h.hit) return std::nullopt;
+    return r.uv_corner + h.s * r.uv_e1 + h.t * r.uv_e2;
+}
+
+// Sub-samples along each image axis of pixel (x, row): n, or two per texel
+// the pixel's footprint spans along that axis when that is more (up to
+// 16n), so that pixels covering many texels (towards the horizon) are not
+// left to a few hundred samples of a many-texel average.
+glm::ivec2 samples_per_axis(const PixelRays& rays, const TexturedRectangle& r, const Texture& tex,
+                            const TextureMap& map, int x, int row, int n) {
+    const double cx = x + 0.5, cy = row + 0.5;
+    const auto l = uv_at(rays, r, cx - 0.5, cy), rt = uv_at(rays, r, cx + 0.5, cy);
+    const auto t = uv_at(rays, r, cx, cy - 0.5), b = uv_at(rays, r, cx, cy + 0.5);
+    const glm::dvec2 texels = glm::dvec2(map.scale) * glm::dvec2(tex.levels[0].width, tex.levels[0].height);
+    const auto count = [n, texels](const std::optional<glm::dvec2>& p, const std::optional<glm::dvec2>& q) {
+        const double span = p && q ? glm::length((*p - *q) * texels) : 0.0;
+        return static_cast<int>(std::clamp(std::ceil(2.0 * span), static_cast<double>(n), 16.0 * n));
+    };
+    return {count(l, rt), count(t, b)};
+}
+
+// The mean level-0 texel (nearest to each hit) over sub-pixel rays of
+// pixel (x, row) that hit the plane; 1 where none does. One ray per cell
+// of an nx x ny grid (samples_per_axis), jittered within it (stratified
+// sampling): a regular grid beats against the checks' edges and converges
+// as 1/n at best; jittered strata average each edge's error away faster.
 glm::vec3 box_filtered_texel(const PixelRays& rays, const TexturedRectangle& r, const Texture& tex,
                              const TextureMap& map, int x, int row, int n) {
+    const glm::ivec2 m = samples_per_axis(rays, r, tex, map, x, row, n);
     glm::dvec3 sum(0.0);
     int hits = 0;
-    const uint64_t pixel = (static_cast<uint64_t>(row) << 32 | static_cast<uint32_t>(x)) * static_cast<uint64_t>(n) * n * 2;
-    for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-            const uint64_t cell = pixel + 2 * static_cast<uint64_t>(j * n + i);
-            const CameraRay ray = rays.at(x + (i + unit_hash(cell)) / n, row + (j + unit_hash(cell + 1)) / n);
-            const PlaneHit h = hit_plane(ray, r.corner, r.edge1, r.edge2);
-            if (!h.hit) continue;
-            const glm::dvec2 uv = r.uv_corner + h.s * r.uv_e1 + h.t * r.uv_e2;
-            sum += glm::dvec3(sample_texture(tex, map, {glm::vec2(uv), {}, {}}, TextureFilter::nearest));
+    const uint64_t pixel = (static_cast<uint64_t>(row) * 65536 + static_cast<uint64_t>(x)) << 24;  // a key per cell
+    for (int j = 0; j < m.y; ++j)
+        for (int i = 0; i < m.x; ++i) {
+            const uint64_t cell = (pixel + static_cast<uint64_t>(j * m.x + i)) * 2;
+            const auto uv = uv_at(rays, r, x + (i + unit_hash(cell)) / m.x, row + (j + unit_hash(cell + 1)) / m.y);
+            if (!uv) continue;
+            sum += glm::dvec3(sample_texture(tex, map, {glm::vec2(*uv), {}, {}}, TextureFilter::nearest));
             ++hits;
         }
     return hits > 0 ? glm::vec3(sum / static_cast<double>(hits)) : glm::vec3(1.0f);

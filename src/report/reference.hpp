@@ -56,8 +56,9 @@ LinearImage rectangle_reference(const Scene& scene, glm::dvec3 corner, glm::dvec
 // coordinates), box-filtered over each pixel's square: the texel nearest
 // each of n x n sub-pixel rays' exact hits on the rectangle's (infinite)
 // plane from level 0, averaged (stratified: one ray jittered in each cell
-// of an n x n grid, the same jitter every call; the footprint's exact
-// average as n grows),
+// of an n x n grid, the same jitter every call, and along an axis where
+// the pixel spans more than n/2 texels two cells per texel, up to 16n;
+// the footprint's exact average as n grows),
 // then the rectangle is shaded at the pixel centre's hit with Kd and Ka
 // times that average (a map_Kd modulates both, texture_inputs.hpp).
 // Exact when the shading does not vary over the rectangle, as for a

@@ -524,8 +524,9 @@ Knob light_samples_knob(int half) {
 Knob texture_filter_knob(int size) {
     Knob k;
     k.name = "9. Texture filter: nearest / bilinear / trilinear / anisotropic (checker floor at a grazing angle)";
-    k.reference = "the exact box-filtered footprint: per pixel, the level-0 texel nearest each of 16×16 sub-pixel rays' "
-                  "exact hits on the floor plane, averaged, times the light (reference.cpp box_filtered_texture_reference)";
+    k.reference = "the exact box-filtered footprint: per pixel, the level-0 texel nearest each sub-pixel ray's exact hit "
+                  "on the floor plane (16×16 stratified rays, two per texel the footprint spans along an axis where that is "
+                  "more, up to 256), averaged, times the light (reference.cpp box_filtered_texture_reference)";
     k.scene = [size](int) { return checker_floor_scene(size); };
     // Three lone points and one line: anisotropic probes 1 (trilinear), 4, 16.
     k.settings = {{"nearest", 0, "filter nearest", 0, "nearest"},
