@@ -962,6 +962,7 @@ TEST_F(Cli, ReportQuickWritesTablesAndPlot) {
     for (const char* part : {"### 1. Shading mode", "### 2. Perspective-correct vs affine", "### 3. Anti-aliasing",
                              "### 4. Reflection model", "### 5. Number precision", "### 6. Fresnel",
                              "### 7. Reflection and refraction depth", "### 8. Area-light samples",
+                             "### 9. Texture filter", "### 10. Bump map vs geometry",
                              "Fitted convergence slope", "Largest error over all angles", "Reference: "})
         EXPECT_TRUE(contains(md, part)) << part;
     EXPECT_FALSE(contains(md, "nan")) << "no NaN in the tables";
@@ -973,6 +974,7 @@ TEST_F(Cli, ReportQuickWritesTablesAndPlot) {
     EXPECT_TRUE(starts_with(svg, "<?xml")) << svg.substr(0, 100);
     EXPECT_TRUE(contains(svg, "viewBox=\"0 0 900 " + std::to_string(plot.height) + "\""));
     EXPECT_TRUE(contains(svg, "data-series=\"knob 1: flat shading\""));
+    EXPECT_TRUE(contains(svg, "data-series=\"knob 10: bump map (Phong), 64² to 1024² texels\""));
     EXPECT_TRUE(contains(svg, ">time per frame (ms"));
     EXPECT_TRUE(svg.ends_with("</svg>\n"));
     EXPECT_TRUE(contains(md, "(accuracy.svg)"));

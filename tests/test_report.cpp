@@ -1,4 +1,4 @@
-// test_report.cpp — the accuracy report: knobs, references, --interp, --aa.
+// test_report.cpp — the accuracy report: knobs, references (the texture knobs' too), --interp, --aa.
 #include <gtest/gtest.h>
 
 #include <algorithm>
