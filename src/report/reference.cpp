@@ -10,7 +10,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
+#include "scene/texture_filter.hpp"
 #include "shade/light_arrays.hpp"
 #include "shade/material.hpp"
 #include "shade/shade.hpp"
@@ -27,6 +29,7 @@ struct Hit {
     bool hit = false;
     glm::dvec3 p{0.0}, n{0.0};
     uint32_t material = 0;
+    glm::vec3 texel{1.0f};  // multiplies Ka and Kd (a box-filtered map_Kd)
 };
 
 // The scene's settings seen from `origin`: camera and lights moved by
@@ -78,9 +81,10 @@ LinearImage shade_pixels(const Scene& scene, glm::dvec3 origin, HitFn&& hit_at) 
             const glm::vec3 p = h.hit ? glm::vec3(h.p - origin) : glm::vec3(0.0f);
             const glm::vec3 n = h.hit ? glm::vec3(h.n) : glm::vec3(0.0f);
             const PackedMaterial& m = materials[std::min<size_t>(h.material, materials.size() - 1)];
+            const glm::vec3 ka = m.ka * h.texel, kd = m.kd * h.texel;
             a[0][x] = p.x, a[1][x] = p.y, a[2][x] = p.z, a[3][x] = n.x, a[4][x] = n.y, a[5][x] = n.z;
-            a[6][x] = m.ka.r, a[7][x] = m.ka.g, a[8][x] = m.ka.b;
-            a[9][x] = m.kd.r, a[10][x] = m.kd.g, a[11][x] = m.kd.b;
+            a[6][x] = ka.r, a[7][x] = ka.g, a[8][x] = ka.b;
+            a[9][x] = kd.r, a[10][x] = kd.g, a[11][x] = kd.b;
             a[12][x] = m.ks.r, a[13][x] = m.ks.g, a[14][x] = m.ks.b, a[15][x] = m.ns;
         }
         kernel(points, W, lights, a[16], a[17], a[18]);
@@ -90,33 +94,105 @@ LinearImage shade_pixels(const Scene& scene, glm::dvec3 origin, HitFn&& hit_at) 
     return out;
 }
 
-// Ray–plane intersection with the rectangle corner + s·e1 + t·e2.
-Hit hit_rectangle(const CameraRay& ray, glm::dvec3 corner, glm::dvec3 e1, glm::dvec3 e2, uint32_t material) {
+// Ray–plane intersection with the plane corner + s·e1 + t·e2 (e1 ⟂ e2):
+// the hit point and its (s, t), unbounded.
+struct PlaneHit {
+    bool hit = false;
+    glm::dvec3 p{0.0};
+    double s = 0.0, t = 0.0;
+};
+PlaneHit hit_plane(const CameraRay& ray, glm::dvec3 corner, glm::dvec3 e1, glm::dvec3 e2) {
     const glm::dvec3 n = glm::normalize(glm::cross(e1, e2));
     const double denom = glm::dot(ray.dir, n);
     if (!(std::abs(denom) > 1e-300)) return {};
     const double t = glm::dot(corner - ray.origin, n) / denom;
     if (!(t > 0.0)) return {};
     const glm::dvec3 p = ray.origin + t * ray.dir, d = p - corner;
-    const double s = glm::dot(d, e1) / glm::dot(e1, e1), u = glm::dot(d, e2) / glm::dot(e2, e2);
-    if (s < 0.0 || s > 1.0 || u < 0.0 || u > 1.0) return {};
-    return {true, p, n, material};
+    return {true, p, glm::dot(d, e1) / glm::dot(e1, e1), glm::dot(d, e2) / glm::dot(e2, e2)};
+}
+
+// The same, within the rectangle s, t in [0, 1].
+Hit hit_rectangle(const CameraRay& ray, glm::dvec3 corner, glm::dvec3 e1, glm::dvec3 e2, uint32_t material) {
+    const PlaneHit h = hit_plane(ray, corner, e1, e2);
+    if (!h.hit || h.s < 0.0 || h.s > 1.0 || h.t < 0.0 || h.t > 1.0) return {};
+    return {true, h.p, glm::normalize(glm::cross(e1, e2)), material};
+}
+
+// A uniform number in [0, 1) from a 64-bit key: SplitMix64's finaliser
+// (Steele, Lea & Flood 2014, "Fast Splittable Pseudorandom Number Generators").
+double unit_hash(uint64_t z) {
+    z += 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+}
+
+// The texture coordinates (before the map's -o/-s) where the ray through
+// image point (px, py) meets the plane; nullopt where it does not.
+std::optional<glm::dvec2> uv_at(const PixelRays& rays, const TexturedRectangle& r, double px, double py) {
+    const PlaneHit h = hit_plane(rays.at(px, py), r.corner, r.edge1, r.edge2);
+    if (!h.hit) return std::nullopt;
+    return r.uv_corner + h.s * r.uv_e1 + h.t * r.uv_e2;
+}
+
+// Sub-samples along each image axis of pixel (x, row): n, or two per texel
+// the pixel's footprint spans along that axis when that is more (up to
+// 16n), so that pixels covering many texels (towards the horizon) are not
+// left to a few hundred samples of a many-texel average.
+glm::ivec2 samples_per_axis(const PixelRays& rays, const TexturedRectangle& r, const Texture& tex,
+                            const TextureMap& map, int x, int row, int n) {
+    const double cx = x + 0.5, cy = row + 0.5;
+    const auto l = uv_at(rays, r, cx - 0.5, cy), rt = uv_at(rays, r, cx + 0.5, cy);
+    const auto t = uv_at(rays, r, cx, cy - 0.5), b = uv_at(rays, r, cx, cy + 0.5);
+    const glm::dvec2 texels = glm::dvec2(map.scale) * glm::dvec2(tex.levels[0].width, tex.levels[0].height);
+    const auto count = [n, texels](const std::optional<glm::dvec2>& p, const std::optional<glm::dvec2>& q) {
+        const double span = p && q ? glm::length((*p - *q) * texels) : 0.0;
+        return static_cast<int>(std::clamp(std::ceil(2.0 * span), static_cast<double>(n), 16.0 * n));
+    };
+    return {count(l, rt), count(t, b)};
+}
+
+// The mean level-0 texel (nearest to each hit) over sub-pixel rays of
+// pixel (x, row) that hit the plane; 1 where none does. One ray per cell
+// of an nx x ny grid (samples_per_axis), jittered within it (stratified
+// sampling): a regular grid beats against the checks' edges and converges
+// as 1/n at best; jittered strata average each edge's error away faster.
+glm::vec3 box_filtered_texel(const PixelRays& rays, const TexturedRectangle& r, const Texture& tex,
+                             const TextureMap& map, int x, int row, int n) {
+    const glm::ivec2 m = samples_per_axis(rays, r, tex, map, x, row, n);
+    glm::dvec3 sum(0.0);
+    int hits = 0;
+    const uint64_t pixel = (static_cast<uint64_t>(row) * 65536 + static_cast<uint64_t>(x)) << 24;  // a key per cell
+    for (int j = 0; j < m.y; ++j)
+        for (int i = 0; i < m.x; ++i) {
+            const uint64_t cell = (pixel + static_cast<uint64_t>(j * m.x + i)) * 2;
+            const auto uv = uv_at(rays, r, x + (i + unit_hash(cell)) / m.x, row + (j + unit_hash(cell + 1)) / m.y);
+            if (!uv) continue;
+            sum += glm::dvec3(sample_texture(tex, map, {glm::vec2(*uv), {}, {}}, TextureFilter::nearest));
+            ++hits;
+        }
+    return hits > 0 ? glm::vec3(sum / static_cast<double>(hits)) : glm::vec3(1.0f);
 }
 
 }  // namespace
 
-CameraRay primary_ray(const RenderSettings& s, int x, int row) {
-    const Camera& c = s.camera;
-    // Window coordinates of the pixel centre (y up), then NDC, then the
-    // view-space direction glm::perspective maps there (at z = -1).
-    const double wx = x + 0.5, wy = (s.height - 1 - row) + 0.5;
-    const double ndc_x = 2.0 * wx / s.width - 1.0, ndc_y = 2.0 * wy / s.height - 1.0;
-    const double tan_half = std::tan(glm::radians(c.fov_deg) * 0.5);
-    const double aspect = static_cast<double>(s.width) / s.height;
-    const glm::dvec3 dir_view(ndc_x * tan_half * aspect, ndc_y * tan_half, -1.0);
-    const glm::dmat3 to_world = glm::dmat3(glm::inverse(view_matrix(c)));
-    return {c.eye, glm::normalize(to_world * dir_view)};
+PixelRays::PixelRays(const RenderSettings& s)
+    : eye_(s.camera.eye),
+      to_world_(glm::dmat3(glm::inverse(view_matrix(s.camera)))),
+      width_(s.width),
+      height_(s.height),
+      tan_half_(std::tan(glm::radians(s.camera.fov_deg) * 0.5)) {}
+
+CameraRay PixelRays::at(double px, double py) const {
+    // Window coordinates (y up), then NDC, then the view-space direction
+    // glm::perspective maps there (at z = -1).
+    const double wx = px, wy = height_ - py;
+    const double ndc_x = 2.0 * wx / width_ - 1.0, ndc_y = 2.0 * wy / height_ - 1.0;
+    const glm::dvec3 dir_view(ndc_x * tan_half_ * (width_ / height_), ndc_y * tan_half_, -1.0);
+    return {eye_, glm::normalize(to_world_ * dir_view)};
 }
+
+CameraRay primary_ray(const RenderSettings& s, int x, int row) { return PixelRays(s).at(x + 0.5, row + 0.5); }
 
 LinearImage sphere_reference(const Scene& scene, glm::dvec3 centre, double radius, uint32_t material) {
     const RenderSettings& s = scene.settings;
@@ -140,6 +216,19 @@ LinearImage rectangle_reference(const Scene& scene, glm::dvec3 corner, glm::dvec
     const RenderSettings& s = scene.settings;
     return shade_pixels(scene, glm::dvec3(0.0), [&](int x, int row) {
         return hit_rectangle(primary_ray(s, x, row), corner, edge1, edge2, material);
+    });
+}
+
+LinearImage box_filtered_texture_reference(const Scene& scene, const TexturedRectangle& r, int n) {
+    const PixelRays rays(scene.settings);
+    const auto& mats = scene.mesh.materials;
+    const TextureMap map = r.material < mats.size() ? mats[r.material].map_kd : TextureMap{};
+    if (!map.present()) return rectangle_reference(scene, r.corner, r.edge1, r.edge2, r.material);
+    const Texture& tex = *scene.mesh.textures.at(static_cast<size_t>(map.texture));
+    return shade_pixels(scene, glm::dvec3(0.0), [&](int x, int row) {
+        Hit h = hit_rectangle(rays.at(x + 0.5, row + 0.5), r.corner, r.edge1, r.edge2, r.material);
+        if (h.hit) h.texel = box_filtered_texel(rays, r, tex, map, x, row, std::max(n, 1));
+        return h;
     });
 }
 
