@@ -14,11 +14,14 @@ namespace shadelab {
 // the extended kernel), the kernel's outputs, the barycentrics, the whole
 // row (background included) before encoding, and what shadow and
 // secondary rays need: geometric normal, visibility, light sample
-// positions and weights, where the point is seen from.
+// positions and weights, where the point is seen from; and a texture map's
+// passes over a run (shade/texture_passes.hpp): its coordinates (s, t), level
+// of detail, anisotropic probe count and axis, and the filtered texels.
 enum SoaSlot { PX, PY, PZ, NX, NY, NZ, KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, KSB, NS,
                TX, TY, TZ, ALT, ALB, KTR, KTG, KTB, KER, KEG, KEB, KEBOTH,
                OR, OG, OB, B1, B2, ROW_R, ROW_G, ROW_B,
-               GX, GY, GZ, VIS, LPX, LPY, LPZ, LW, EX, EY, EZ, SLOTS };
+               GX, GY, GZ, VIS, LPX, LPY, LPZ, LW, EX, EY, EZ,
+               TEX_S, TEX_T, TEX_LOD, TEX_PROBES, TEX_AXS, TEX_AXT, TEX_R, TEX_G, TEX_B, SLOTS };
 // Per-point integer slots: the seed of its sample sequence, its triangle
 // (no_triangle: none), its material, and scratch for the seed of one light.
 enum IdSlot { SEED, TRI, MAT, LIGHT_SEED, ID_SLOTS };

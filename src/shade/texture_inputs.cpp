@@ -5,17 +5,11 @@
 #include "scene/tangent_frame.hpp"
 #include "scene/texture_filter.hpp"
 #include "shade/normal_map.hpp"
+#include "shade/texture_passes.hpp"
 
 namespace shadelab {
 
 namespace {
-
-// What a run needs to find each pixel's footprint: the corners' texture
-// coordinates (as uv0 + b1·e1 + b2·e2) and the triangle's plane gradients.
-struct RunFootprint {
-    glm::vec2 uv0{0.0f}, e1{0.0f}, e2{0.0f};
-    ScreenGradients g;
-};
 
 RunFootprint run_uvs(const Mesh& mesh, glm::uvec3 tri) {
     RunFootprint r;
@@ -34,19 +28,30 @@ RunFootprint run_footprint(const ShadeFrame& job, glm::uvec3 tri) {
     return r;
 }
 
-// The footprint of the pixel with depth key q and barycentrics (b1, b2):
-// uv and its exact screen derivatives (chain rule through b1, b2).
-inline UvFootprint footprint_at(const RunFootprint& r, float q, float b1, float b2) {
-    const BarycentricDerivatives d = barycentric_derivatives(r.g, q, b1, b2);
-    return {r.uv0 + b1 * r.e1 + b2 * r.e2, d.b1x * r.e1 + d.b2x * r.e2, d.b1y * r.e1 + d.b2y * r.e2};
-}
-
 inline glm::vec4 texel(const ShadeFrame& job, const TextureMap& map, const UvFootprint& f) {
     return sample_texture(*job.mesh.textures[map.texture], map, f, job.settings.filter, job.settings.anisotropy);
 }
 
 inline void scale3(float* const* a, int r, int g, int b, int k, glm::vec3 by) {
     a[r][k] *= by.r, a[g][k] *= by.g, a[b][k] *= by.b;
+}
+
+// x[k] *= by[k] over a run: the vectorised half of applying a map (the
+// arrays as __restrict parameters, see shade_rows.cpp).
+inline void multiply_run(float* __restrict x, const float* __restrict by, int k0, int k1) {
+    for (int k = k0; k < k1; ++k) x[k] *= by[k];
+}
+
+// Slots first, first + 1, first + 2 (an RGB triple) times the fetched texels.
+inline void scale_run(float* const* a, int first, int k0, int k1) {
+    multiply_run(a[first], a[TEX_R], k0, k1);
+    multiply_run(a[first + 1], a[TEX_G], k0, k1);
+    multiply_run(a[first + 2], a[TEX_B], k0, k1);
+}
+
+inline void add_specular(float* __restrict r, float* __restrict g, float* __restrict b, const float* __restrict sr,
+                         const float* __restrict sg, const float* __restrict sb, int k0, int k1) {
+    for (int k = k0; k < k1; ++k) r[k] += sr[k], g[k] += sg[k], b[k] += sb[k];
 }
 
 // The normal at pixel k bent by the material's normal map (tangent space,
@@ -80,6 +85,31 @@ UvDerivatives bend_frame(const Mesh& mesh, const Material& m, glm::uvec3 tri) {
                           glm::dvec2(mesh.texcoords[tri.y]), glm::dvec2(mesh.texcoords[tri.z]));
 }
 
+// The normals of a run bent by the normal map (its texels already in
+// TEX_R..TEX_B when `mapped`) and then the bump map, pixel by pixel (they
+// are rare and their arithmetic does not vectorise).
+void bend_run(const ShadeFrame& job, const Material& m, glm::uvec3 tri, const RunFootprint& r, bool mapped, int k0,
+              int k1, float* const* a) {
+    const UvDerivatives duv = bend_frame(job.mesh, m, tri);
+    const bool bumped = m.bump.present() && duv.usable;
+    const auto& tf = job.mesh.tangent_frames;
+    for (int k = k0; k < k1; ++k) {
+        const float b1 = a[B1][k], b2 = a[B2][k];
+        const glm::vec3 n(a[NX][k], a[NY][k], a[NZ][k]);
+        glm::vec3 bent = n;
+        if (mapped) {
+            const glm::vec4 frame = (1.0f - b1 - b2) * tf[tri.x] + b1 * tf[tri.y] + b2 * tf[tri.z];
+            bent = normal_from_map(n, frame, glm::vec3(a[TEX_R][k], a[TEX_G][k], a[TEX_B][k]));
+        }
+        if (bumped) {
+            const Texture& height = *job.mesh.textures[m.bump.texture];
+            const glm::vec2 uv = r.uv0 + b1 * r.e1 + b2 * r.e2;
+            bent = normal_from_bump(bent, glm::vec3(duv.dpdu), glm::vec3(duv.dpdv), height_gradient(height, m.bump, uv));
+        }
+        a[NX][k] = bent.x, a[NY][k] = bent.y, a[NZ][k] = bent.z;
+    }
+}
+
 // Every map of material m at point k (footprint f, barycentrics b1, b2).
 void texture_point(const ShadeFrame& job, const Material& m, glm::uvec3 tri, const UvDerivatives& duv,
                    const UvFootprint& f, float b1, float b2, float* const* a, int k, bool extended) {
@@ -103,12 +133,27 @@ void texture_phong_run(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t
     if (!m.textured()) return;
     const glm::uvec3 tri = mesh.triangles[t];
     const RunFootprint r = run_footprint(job, tri);
-    const UvDerivatives duv = bend_frame(mesh, m, tri);
     const float* q = job.vis.q.data() + first;
-    for (int k = k0; k < k1; ++k) {
-        const float b1 = a[B1][k], b2 = a[B2][k];
-        texture_point(job, m, tri, duv, footprint_at(r, q[k], b1, b2), b1, b2, a, k, extended);
+    // One check per map per run; each present map is two passes over the run
+    // (texture_passes.hpp) and a vectorised multiply.
+    const auto read = [&](const TextureMap& map) {
+        texel_run(*mesh.textures[map.texture], map, r, job.settings.filter, job.settings.anisotropy, k0, k1, q, a);
+    };
+    if (m.map_kd.present()) {
+        read(m.map_kd);
+        scale_run(a, KDR, k0, k1);
+        // Without a map_Ka the ambient is modulated by map_Kd too, as
+        // GL_MODULATE does in the Gouraud and flat modes.
+        if (!m.map_ka.present()) scale_run(a, KAR, k0, k1);
     }
+    if (m.map_ka.present()) read(m.map_ka), scale_run(a, KAR, k0, k1);
+    if (m.map_ks.present()) read(m.map_ks), scale_run(a, KSR, k0, k1);
+    if (m.map_ns.present()) read(m.map_ns), multiply_run(a[NS], a[TEX_R], k0, k1);
+    if (extended && m.map_ke.present()) read(m.map_ke), scale_run(a, KER, k0, k1);
+    if (!(m.norm.present() || m.bump.present())) return;
+    const bool mapped = m.norm.present() && !mesh.tangent_frames.empty();
+    if (mapped) read(m.norm);
+    bend_run(job, m, tri, r, mapped, k0, k1, a);
 }
 
 void texture_hit(const ShadeFrame& job, uint32_t t, float b1, float b2, float* const* a, int k) {
@@ -126,13 +171,11 @@ void modulate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t firs
     const Material& m = mesh.materials[mesh.material_of[t]];
     if (m.map_kd.present()) {
         const RunFootprint r = run_footprint(job, mesh.triangles[t]);
-        const float* q = job.vis.q.data() + first;
-        for (int k = k0; k < k1; ++k) {
-            const glm::vec3 c(texel(job, m.map_kd, footprint_at(r, q[k], a[B1][k], a[B2][k])));
-            scale3(a, OR, OG, OB, k, c);
-        }
+        texel_run(*mesh.textures[m.map_kd.texture], m.map_kd, r, job.settings.filter, job.settings.anisotropy, k0,
+                  k1, job.vis.q.data() + first, a);
+        scale_run(a, OR, k0, k1);
     }
-    for (int k = k0; k < k1; ++k) a[OR][k] += a[KSR][k], a[OG][k] += a[KSG][k], a[OB][k] += a[KSB][k];
+    add_specular(a[OR], a[OG], a[OB], a[KSR], a[KSG], a[KSB], k0, k1);
 }
 
 }  // namespace shadelab
