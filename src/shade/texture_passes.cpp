@@ -5,6 +5,7 @@
 
 #include "scene/texture_fetch.hpp"
 #include "scene/texture_lod.hpp"
+#include "scene/texture_taps.hpp"
 #include "shade/soa.hpp"
 
 namespace shadelab {
@@ -81,6 +82,68 @@ void fetch_pass(const Texture& tex, int k0, int k1, const float* __restrict s, c
     }
 }
 
+// Pass 2 for trilinear filtering on a standard chain, a chunk at a time:
+// the vectorised taps pass, then 8 loads and 7 blends per pixel.
+template <bool Clamp>
+void trilinear_chunks(const Texture& tex, int k0, int k1, const float* __restrict s, const float* __restrict t,
+                      const float* __restrict lod, float* __restrict r, float* __restrict g, float* __restrict b) {
+    const MipLevel* levels = tex.levels.data();
+    const int top = static_cast<int>(tex.levels.size()) - 1;
+    const Texel4 origin = load_texel(levels[0].texels.data());
+    TrilinearTaps taps;
+    for (int c0 = k0; c0 < k1; c0 += tap_chunk) {
+        const int m = std::min(tap_chunk, k1 - c0);
+        trilinear_taps<Clamp>(s + c0, t + c0, lod + c0, m, levels[0].width, levels[0].height, top, taps);
+        for (int k = 0; k < m; ++k) {
+            const Texel4 c = lod[c0 + k] >= 0.0f ? trilinear_tap_fetch(levels, taps, k) : origin;
+            r[c0 + k] = c[0], g[c0 + k] = c[1], b[c0 + k] = c[2];
+        }
+    }
+}
+
+// Where probe j of each pixel of a chunk reads (anisotropic_fetch's
+// positions: evenly spaced along the axis, the centre where not finite).
+inline void probe_positions(const float* __restrict s, const float* __restrict t, const float* __restrict probes,
+                            const float* __restrict axs, const float* __restrict axt, int j, int m,
+                            float* __restrict ps, float* __restrict pt) {
+    for (int k = 0; k < m; ++k) {
+        const float step = 1.0f / probes[k];
+        const glm::vec2 st(s[k], t[k]);
+        const glm::vec2 p = st + glm::vec2(axs[k], axt[k]) * ((static_cast<float>(j) + 0.5f) * step - 0.5f);
+        const bool finite = std::isfinite(p.x) && std::isfinite(p.y);
+        ps[k] = finite ? p.x : st.x, pt[k] = finite ? p.y : st.y;
+    }
+}
+
+// Pass 2 for anisotropic filtering on a standard chain: per chunk, probe j
+// of every pixel that has one through the taps, summed in probe order as
+// anisotropic_fetch sums (so the same bits).
+template <bool Clamp>
+void anisotropic_chunks(const Texture& tex, int k0, int k1, float* const* a) {
+    const MipLevel* levels = tex.levels.data();
+    const int top = static_cast<int>(tex.levels.size()) - 1;
+    const Texel4 origin = load_texel(levels[0].texels.data());
+    const float *s = a[TEX_S], *t = a[TEX_T], *lod = a[TEX_LOD], *n = a[TEX_PROBES];
+    TrilinearTaps taps;
+    float ps[tap_chunk], pt[tap_chunk];
+    Texel4 sum[tap_chunk];
+    for (int c0 = k0; c0 < k1; c0 += tap_chunk) {
+        const int m = std::min(tap_chunk, k1 - c0);
+        float most = 1.0f;
+        for (int k = 0; k < m; ++k) most = std::max(most, n[c0 + k]), sum[k] = Texel4{0.0f, 0.0f, 0.0f, 0.0f};
+        for (int j = 0; static_cast<float>(j) < most; ++j) {
+            probe_positions(s + c0, t + c0, n + c0, a[TEX_AXS] + c0, a[TEX_AXT] + c0, j, m, ps, pt);
+            trilinear_taps<Clamp>(ps, pt, lod + c0, m, levels[0].width, levels[0].height, top, taps);
+            for (int k = 0; k < m; ++k)
+                if (static_cast<float>(j) < n[c0 + k]) sum[k] += trilinear_tap_fetch(levels, taps, k);
+        }
+        for (int k = 0; k < m; ++k) {
+            const Texel4 c = lod[c0 + k] >= 0.0f ? sum[k] * (1.0f / n[c0 + k]) : origin;
+            a[TEX_R][c0 + k] = c[0], a[TEX_G][c0 + k] = c[1], a[TEX_B][c0 + k] = c[2];
+        }
+    }
+}
+
 template <TextureFilter F, bool Clamp>
 inline void fetch_as(const Texture& tex, int k0, int k1, float* const* a) {
     fetch_pass<F, Clamp>(tex, k0, k1, a[TEX_S], a[TEX_T], a[TEX_LOD], a[TEX_PROBES], a[TEX_AXS], a[TEX_AXT],
@@ -89,6 +152,9 @@ inline void fetch_as(const Texture& tex, int k0, int k1, float* const* a) {
 
 template <bool Clamp>
 void fetch_run(const Texture& tex, TextureFilter filter, int k0, int k1, float* const* a) {
+    if (filter == TextureFilter::trilinear && chain_is_standard(tex))
+        return trilinear_chunks<Clamp>(tex, k0, k1, a[TEX_S], a[TEX_T], a[TEX_LOD], a[TEX_R], a[TEX_G], a[TEX_B]);
+    if (filter == TextureFilter::anisotropic && chain_is_standard(tex)) return anisotropic_chunks<Clamp>(tex, k0, k1, a);
     switch (filter) {
         case TextureFilter::nearest: return fetch_as<TextureFilter::nearest, Clamp>(tex, k0, k1, a);
         case TextureFilter::bilinear: return fetch_as<TextureFilter::bilinear, Clamp>(tex, k0, k1, a);
