@@ -37,7 +37,7 @@ struct FootprintLengths {
 inline FootprintLengths footprint_lengths(glm::vec2 ax, glm::vec2 ay, glm::vec2 size) {
     const glm::vec2 x = ax * size, y = ay * size;
     const float lx2 = glm::dot(x, x), ly2 = glm::dot(y, y);
-    const bool nan = std::isnan(lx2) || std::isnan(ly2);
+    const bool nan = std::isnan(lx2 + ly2);  // one compare: no bool logic (see aniso_lod)
     return {nan ? 0.0f : lx2, nan ? 0.0f : ly2};
 }
 
@@ -58,10 +58,17 @@ inline AnisoLod aniso_lod(FootprintLengths l, glm::vec2 ax, glm::vec2 ay, float 
     const float ratio = std::sqrt(pmax2 / pmin2);  // Inf for a line footprint; NaN for 0/0 or Inf/Inf
     const float n = ratio < max_aniso ? std::ceil(ratio) : max_aniso;
     const float lambda = lambda_from_rho2(pmax2 / (n * n), top);
-    const glm::vec2 axis = l.lx2 >= l.ly2 ? ax : ay;
-    const bool finite_axis = std::isfinite(axis.x) && std::isfinite(axis.y);
-    const bool one = !(pmax2 > 0.0f) || (coarsest_one_texel && lambda >= top) || !finite_axis;
-    return {pmax2 > 0.0f ? lambda : 0.0f, one ? 1.0f : n, one ? glm::vec2(0.0f) : axis};
+    const bool major_x = l.lx2 >= l.ly2;
+    const float axis_s = major_x ? ax.x : ay.x, axis_t = major_x ? ax.y : ay.y;
+    // The reasons for one probe as 0/1 floats, not bools: g++ if-converts
+    // bool logic into byte-wide selects that do not mix with the float
+    // lanes, and then refuses to vectorise the footprint pass.
+    const float zero = static_cast<float>(!(pmax2 > 0.0f));
+    const float on_one_texel = static_cast<float>(coarsest_one_texel) * static_cast<float>(lambda >= top);
+    const float infinite_axis = static_cast<float>(!(std::abs(axis_s) <= 3.4028235e38f)) +
+                                static_cast<float>(!(std::abs(axis_t) <= 3.4028235e38f));  // NaN too
+    const bool one = zero + on_one_texel + infinite_axis > 0.0f;
+    return {zero > 0.0f ? 0.0f : lambda, one ? 1.0f : n, glm::vec2(one ? 0.0f : axis_s, one ? 0.0f : axis_t)};
 }
 
 }  // namespace shadelab
