@@ -18,6 +18,7 @@
 
 #include "scene/tangent_frame.hpp"
 #include "scene/texture_filter.hpp"
+#include "scene/texture_lod.hpp"
 #include "scene/texture_load.hpp"
 #include "shade/normal_map.hpp"
 #include "shadelab/geometry.hpp"
@@ -727,3 +728,21 @@ TEST(NormalMap, BumpOfALinearRampTiltsTowardsMinusU) {
 
 }  // namespace
 }  // namespace shadelab
+
+// The level of detail comes from rho² through log2_approx (texture_lod.hpp):
+// exact where rho is a power of two (so the level picked there is log2's),
+// within 1e-6 of log2 in double elsewhere, clamped to [0, top].
+TEST(TextureFilterLod, FastLambdaFromRhoSquared) {
+    using shadelab::lambda_from_rho2;
+    for (int e = 0; e <= 14; ++e) {
+        const float rho = std::ldexp(1.0f, e);
+        EXPECT_EQ(lambda_from_rho2(rho * rho, 20.0f), static_cast<float>(e)) << e;
+    }
+    double worst = 0;
+    for (float rho = 1.0f; rho < 16384.0f; rho *= 1.0009765f)
+        worst = std::max(worst, std::abs(lambda_from_rho2(rho * rho, 20.0f) - std::log2(static_cast<double>(rho) * rho) / 2));
+    EXPECT_LT(worst, 1e-6);
+    EXPECT_EQ(lambda_from_rho2(0.25f, 8.0f), 0.0f);
+    EXPECT_EQ(lambda_from_rho2(std::numeric_limits<float>::quiet_NaN(), 8.0f), 0.0f);
+    EXPECT_EQ(lambda_from_rho2(std::numeric_limits<float>::infinity(), 8.0f), 8.0f);
+}

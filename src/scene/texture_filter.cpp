@@ -1,13 +1,16 @@
 // texture_filter.cpp — nearest, bilinear, trilinear and anisotropic reads
-// of a texture (conventions in texture.hpp). Called per shaded pixel:
-// everything here is inline arithmetic on the levels, no allocation.
+// of a texture (conventions in texture.hpp), one footprint at a time: for
+// secondary-ray hits, alpha cutouts and tests. The shade stage's runs read
+// many pixels at once through shade/texture_passes.cpp; both use the same
+// inline level-of-detail and fetch arithmetic (texture_lod.hpp,
+// texture_fetch.hpp), so they return the same numbers. No allocation.
 #include "scene/texture_filter.hpp"
-
-#include "scene/texture_fetch.hpp"
-#include "scene/texture_lod.hpp"
 
 #include <algorithm>
 #include <cmath>
+
+#include "scene/texture_fetch.hpp"
+#include "scene/texture_lod.hpp"
 
 namespace shadelab {
 

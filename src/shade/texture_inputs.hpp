@@ -1,7 +1,8 @@
 // texture_inputs.hpp — the texture maps' part of the shading inputs: per
 // run of pixels showing one triangle, each pixel's texture footprint from
 // the exact screen derivatives (raster/screen_gradients.hpp), the filtered
-// texels (scene/texture_filter.hpp), and what they change.
+// texels (shade/texture_passes.hpp: SoA passes per map and run; a
+// secondary ray's hit through scene/texture_filter.hpp), and what they change.
 //
 // Shading modes follow fixed-function OpenGL with a modulated texture
 // (GL_MODULATE, separate specular colour):
