@@ -16,6 +16,19 @@ namespace shadelab {
 // and a point on no triangle carry instead of a triangle index.
 inline constexpr uint32_t no_triangle = 0xffffffffu;
 
+// A scattering medium under a surface (README, "Subsurface scattering"):
+// what the MTL keys `subsurface NAME` (Jensen et al. 2001's measured media)
+// or `subsurface_sigma_a`/`subsurface_sigma_s`/`subsurface_g` give, per
+// scene unit. Only the reduced scattering σs' = σs(1 − g) is kept: the
+// diffusion profiles see nothing else of the phase function.
+struct Subsurface {
+    bool present = false;
+    glm::vec3 sigma_a{0.0f};        // absorption, per scene unit
+    glm::vec3 sigma_s_prime{0.0f};  // reduced scattering, per scene unit
+    float eta = 1.0f;               // relative index of refraction (Ni, or the medium's own)
+    std::string medium;             // the measured medium's name; empty for explicit coefficients
+};
+
 // An MTL material. `illum` picks the effects (README, "Materials"):
 // 0-1 diffuse, 2 glossy, 3 mirror, 5 Fresnel mirror, 4/6/7 glass (Ni, Tf);
 // Ke emits (a mesh light), aniso/anisor make the highlight anisotropic,
@@ -36,6 +49,7 @@ struct Material {
     float anisor = 0.0f;  // anisotropy rotation
     glm::vec3 kt{0.0f};   // diffuse transmittance of a thin translucent surface
     bool emits_both_sides = false;  // Ke shows from behind too (two-sided area lights)
+    Subsurface subsurface;          // a scattering medium under the surface (none by default)
     // Texture maps (README, "Textures"): each multiplies its constant (map_Kd
     // times Kd, ...); map_d is a cut-out (alpha below alpha_cutoff is a hole);
     // bump is a height map, norm a tangent-space normal map.

@@ -36,7 +36,13 @@ struct EffectPlan {
     bool normalized = false;  // energy-normalised lobes
     bool secondary = false;   // mirror, glass or dissolve rays (Phong shading only)
     bool traced = false;      // any of the above, or area lights
-    bool needs_bvh = false;   // shadows or secondary rays
+    bool needs_bvh = false;   // shadows, secondary rays or subsurface probe rays
+    // Subsurface scattering (README, "Subsurface scattering"): only when a
+    // used material has a medium. `walk` is not simulated yet: dipole runs.
+    bool media = false;       // some used material has a medium
+    SubsurfaceModel subsurface = SubsurfaceModel::dipole;  // the model that runs (when `media`)
+    bool probes = false;      // dipole or burley: probe rays on the traced path
+    int subsurface_samples = 8;
     FresnelModel fresnel = FresnelModel::exact;
     int max_depth = 4;
     Interpolation interp = Interpolation::perspective;  // chosen once per frame (select_barycentrics)

@@ -47,6 +47,7 @@ struct RenderStats {
     uint64_t bvh_nodes = 0;
     uint64_t shadow_rays = 0;
     uint64_t secondary_rays = 0;
+    uint64_t probe_rays = 0;          // subsurface probe segments and the shadow rays at their hits
     std::vector<uint64_t> rays_by_depth;  // secondary rays per depth 1..max_depth
     std::vector<LightRayStats> light_rays;  // per shadowed or area light
 };

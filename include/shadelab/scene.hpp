@@ -51,6 +51,11 @@ enum class Interpolation { perspective, affine };
 // z: CAD and 3ds Max exports, whose ground is the XY plane). It turns the
 // automatic camera and the default light rig, never a given camera.
 enum class UpAxis { x, y, z };
+// How a material with a medium (Material::subsurface) is shaded: as a
+// Lambertian of the medium's total diffuse reflectance, or with probe rays
+// weighted by Jensen et al. 2001's dipole or Christensen & Burley 2015's
+// profile, or (walk) a volumetric random walk (README, "Subsurface scattering").
+enum class SubsurfaceModel { diffuse, dipole, burley, walk };
 
 // Label tables: the words the scene file, the CLI, --help and --explain use.
 inline constexpr std::array<std::string_view, 3> shading_labels = {"flat", "gouraud", "phong"};
@@ -58,16 +63,19 @@ inline constexpr std::array<std::string_view, 2> reflection_labels = {"phong", "
 inline constexpr std::array<std::string_view, 3> fresnel_labels = {"none", "schlick", "exact"};
 inline constexpr std::array<std::string_view, 2> interpolation_labels = {"perspective", "affine"};
 inline constexpr std::array<std::string_view, 3> up_axis_labels = {"x", "y", "z"};
+inline constexpr std::array<std::string_view, 4> subsurface_labels = {"diffuse", "dipole", "burley", "walk"};
 inline std::string_view label(Shading s) { return shading_labels[static_cast<int>(s)]; }
 inline std::string_view label(Reflection r) { return reflection_labels[static_cast<int>(r)]; }
 inline std::string_view label(FresnelModel f) { return fresnel_labels[static_cast<int>(f)]; }
 inline std::string_view label(Interpolation i) { return interpolation_labels[static_cast<int>(i)]; }
 inline std::string_view label(UpAxis a) { return up_axis_labels[static_cast<int>(a)]; }
+inline std::string_view label(SubsurfaceModel m) { return subsurface_labels[static_cast<int>(m)]; }
 std::optional<Shading> parse_shading(std::string_view word);
 std::optional<Reflection> parse_reflection(std::string_view word);
 std::optional<FresnelModel> parse_fresnel(std::string_view word);
 std::optional<Interpolation> parse_interpolation(std::string_view word);
 std::optional<UpAxis> parse_up_axis(std::string_view word);
+std::optional<SubsurfaceModel> parse_subsurface(std::string_view word);
 
 // OpenGL conventions: right-handed world, the camera looks down -Z of its
 // own frame, vertical field of view in degrees, projection as glm::perspective.
@@ -102,6 +110,7 @@ inline constexpr int max_depth_limit = 16;       // mirror/glass bounces
 // Supersampling: N x N samples per pixel, N in 1..max_aa; the supersampled
 // image (width*N x height*N) must also fit max_image_side per side.
 inline constexpr int max_aa = 16;
+inline constexpr int max_subsurface_samples = 1024;  // probe rays per shaded point
 
 struct RenderSettings {
     int width = 800, height = 600;
@@ -129,6 +138,8 @@ struct RenderSettings {
     int threads = 0;         // 0 = every core
     TextureFilter filter = TextureFilter::trilinear;  // texture maps (texture.hpp)
     int anisotropy = max_anisotropy;                   // probes at most, for `filter anisotropic`
+    SubsurfaceModel subsurface = SubsurfaceModel::dipole;  // materials with a medium only
+    int subsurface_samples = 8;                            // probe rays per point (dipole, burley)
 };
 
 // A material bound to a model from an MTL file (`model ... material

@@ -65,6 +65,7 @@ void print_traced(const EffectPlan& plan, const RenderStats& stats) {
     for (size_t d = 0; d < stats.rays_by_depth.size(); ++d)
         std::printf("%sdepth %zu: %llu", d == 0 ? " (" : ", ", d + 1, ull(stats.rays_by_depth[d]));
     std::printf("%s\n", stats.rays_by_depth.empty() ? "" : ")");
+    if (plan.probes) std::printf("  subsurface probes        %llu rays (segments and shadow rays)\n", ull(stats.probe_rays));
     for (const LightRayStats& l : stats.light_rays)
         std::printf("  %-24s %llu shadow rays, %.2f ms\n", l.name.c_str(), ull(l.rays), l.ms);
 }

@@ -44,6 +44,7 @@ struct RenderContext {
     std::vector<float> light_data, shadowed_light_data;
     std::vector<PackedMaterial> materials;
     std::vector<SurfaceOptics> optics;
+    std::vector<MediumProfile> media;  // per material, when probe rays run
     Image image;
     // --aa N: the N x N samples of every pixel (rendered at N x size) before the box filter
     Image aa_image;

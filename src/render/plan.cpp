@@ -30,6 +30,7 @@ constexpr double invisible_radiance = 1e-7;
 // What the used materials (those some triangle uses) contain at all.
 struct MaterialTerms {
     bool ka = false, kd = false, ks = false, extended = false, rays = false;
+    bool media = false;  // some material has a medium (it reflects whatever its Kd)
     bool textured = false, cutout = false;
     std::vector<uint32_t> textures;  // used by some used material, in index order
     // The most any material sends back of the light falling on it
@@ -54,10 +55,13 @@ MaterialTerms scan_materials(const Mesh& mesh) {
         if (!used[m]) continue;
         const Material& mat = mesh.materials[m];
         t.ka |= any_positive(mat.ka);
-        t.kd |= any_positive(mat.kd);
+        t.kd |= any_positive(mat.kd) || mat.subsurface.present;
+        t.media |= mat.subsurface.present;
         t.ks |= any_positive(mat.ks);
+        // A medium reflects at most all the light (R_d <= 1).
         t.brightest_response = std::max(t.brightest_response, max_component(mat.kd) + max_component(mat.ks) +
-                                                                  max_component(mat.kt));
+                                                                  max_component(mat.kt) +
+                                                                  (mat.subsurface.present ? 1.0f : 0.0f));
         t.extended |= mat.aniso > 0.0f || any_positive(mat.kt) || any_positive(mat.ke);
         t.rays |= ray_kind(mat) != RayKind::none || mat.d < 1.0f;
         t.cutout |= mat.map_d.present();
@@ -162,8 +166,23 @@ void plan_traced_path(const RenderSettings& s, const MaterialTerms& terms, Effec
         plan.skipped.push_back(s.max_depth == 0 ? "mirror/glass rays: max-depth is 0"
                                                 : "mirror/glass rays: traced per pixel, with Phong shading only");
     if (!s.shadows) plan.skipped.push_back("shadow rays: shadows are off");
-    plan.traced = plan.shadows || plan.extended || plan.secondary || !plan.active_area_lights.empty();
-    plan.needs_bvh = plan.shadows || plan.secondary;
+    plan.traced = plan.shadows || plan.extended || plan.secondary || !plan.active_area_lights.empty() || plan.probes;
+    plan.needs_bvh = plan.shadows || plan.secondary || plan.probes;
+}
+
+// Subsurface scattering: nothing unless a used material has a medium;
+// then `diffuse` changes only its Kd, the probe models need the traced
+// path and the BVH.
+void plan_subsurface(const RenderSettings& s, const MaterialTerms& terms, EffectPlan& plan) {
+    plan.media = terms.media;
+    plan.subsurface = s.subsurface;
+    plan.subsurface_samples = s.subsurface_samples;
+    if (!terms.media) return;
+    if (s.subsurface == SubsurfaceModel::walk) {
+        plan.subsurface = SubsurfaceModel::dipole;
+        plan.skipped.push_back("subsurface walk: not simulated yet; the dipole runs instead");
+    }
+    plan.probes = plan.subsurface != SubsurfaceModel::diffuse;
 }
 
 // Gouraud: the material of each vertex, or, when some vertex is shared by
@@ -189,6 +208,7 @@ EffectPlan make_plan(const Scene& scene) {
     const MaterialTerms terms = scan_materials(scene.mesh);
     plan_lights(scene, terms, plan);
     plan_terms(scene.settings, terms, plan);
+    plan_subsurface(scene.settings, terms, plan);
     plan_traced_path(scene.settings, terms, plan);
     plan.textured = terms.textured, plan.cutout = terms.cutout, plan.used_textures = terms.textures;
     if (plan.shading == Shading::gouraud) plan_vertex_materials(scene.mesh, plan);
@@ -223,6 +243,18 @@ std::string describe_camera(const Scene& scene) {
     const int thin = thin_axis(mesh_bounds(scene.mesh));
     return "automatic, " + up +
            (thin >= 0 ? std::string(", face-on along ") + "xyz"[thin] + " (a planar model)" : std::string());
+}
+// --explain: the subsurface model that runs.
+std::string describe_subsurface(const EffectPlan& plan) {
+    switch (plan.subsurface) {
+        case SubsurfaceModel::diffuse: return "diffuse: each medium a Lambertian of its total diffuse reflectance R_d";
+        case SubsurfaceModel::burley:
+        case SubsurfaceModel::dipole:
+        case SubsurfaceModel::walk: break;
+    }
+    return std::string(label(plan.subsurface)) +
+           (plan.subsurface == SubsurfaceModel::burley ? " (Christensen-Burley 2015 profile)" : " (Jensen 2001 dipole)") +
+           ", " + std::to_string(plan.subsurface_samples) + " probe rays per point (King et al. 2013)";
 }
 }  // namespace
 
@@ -272,6 +304,7 @@ std::string describe_plan(const EffectPlan& plan, const Scene& scene) {
     if (plan.secondary)
         o << "  rays         mirror/glass/dissolve, up to depth " << plan.max_depth << ", Fresnel "
           << label(plan.fresnel) << "\n";
+    if (plan.media) o << "  subsurface   " << describe_subsurface(plan) << "\n";
     o << "  lobes        " << (plan.normalized ? "energy-normalised" : "plain (OpenGL)")
       << (plan.extended ? "; extended kernel (anisotropic Ward / translucent / emissive materials)" : "") << "\n";
     o << "  faces        " << (plan.cull ? "back faces culled" : "no culling") << ", "

@@ -70,6 +70,7 @@ ShadeOptions shade_options(const EffectPlan& plan) {
     o.traced = plan.traced, o.extended = plan.extended, o.normalized = plan.normalized;
     o.secondary = plan.secondary, o.gouraud_per_corner = plan.gouraud_per_corner;
     o.textured = plan.textured;
+    o.subsurface = plan.probes, o.subsurface_model = plan.subsurface;
     o.fresnel = plan.fresnel, o.max_depth = plan.max_depth, o.interp = plan.interp;
     return o;
 }
@@ -96,8 +97,11 @@ void prepare_arenas(const Scene& scene, const EffectPlan& plan, RenderContext& c
     const size_t nm = scene.mesh.materials.size();
     ctx.materials.resize(nm);
     ctx.optics.resize(nm);
+    ctx.media.assign(plan.probes ? nm : 0, MediumProfile{});
     for (size_t m = 0; m < nm; ++m) {
-        ctx.materials[m] = pack_material(scene.mesh.materials[m], plan.normalized, plan.reflection);
+        const Material& mat = scene.mesh.materials[m];
+        ctx.materials[m] = pack_material(mat, plan.normalized, plan.reflection, plan.subsurface);
+        if (plan.probes) ctx.media[m] = prepare_medium(mat.subsurface, plan.subsurface);
         ctx.optics[m] = surface_optics(scene.mesh.materials[m]);
     }
 }
@@ -126,7 +130,8 @@ ShadeFrame shade_frame(const Scene& scene, const EffectPlan& plan, RenderContext
                  plan.vertex_material, ctx.vis, ctx.vertices, ctx.materials, ctx.optics,
                  select_kernel({plan.reflection, plan.ambient, plan.diffuse, plan.specular, plan.normalized}),
                  make_light_arrays(s, lights.plain_points, lights.plain_dirs, ctx.light_data), {}, bvh, ctx.lit,
-                 ctx.pool, threads, ctx.scratch, ctx.counters, image, linear, {}, W, H};
+                 ctx.pool, threads, ctx.scratch, ctx.counters, image, linear, {}, W, H, ctx.media,
+                 plan.subsurface_samples};
     if (plan.traced) f.shadowed = make_light_arrays(s, lights.shadowed_points, lights.shadowed_dirs, ctx.shadowed_light_data);
     for (int c = 0; c < 3; ++c) f.background[c] = encode_channel(s.background[c], plan.srgb);
     return f;
@@ -232,6 +237,7 @@ void collect_stats(const EffectPlan& plan, const RenderContext& ctx, const Light
         st.nonfinite_pixels += c.nonfinite;
         st.shadow_rays += c.shadow_rays;
         st.secondary_rays += c.secondary_rays;
+        st.probe_rays += c.probe_rays;
     }
     st.rays_by_depth.assign(plan.secondary ? plan.max_depth : 0, 0);
     for (int t = 0; t < threads; ++t)

@@ -34,6 +34,7 @@
 #include "shadelab/limits.hpp"
 #include "base/basics.hpp"
 #include "scene/mtl_maps.hpp"
+#include "scene/subsurface_media.hpp"
 
 namespace shadelab {
 
@@ -248,8 +249,13 @@ ObjLines prescan_obj(const std::string& path, std::string_view text) {
 // `Tr` has its own field so that a bad `Tr` cannot spoil a good `d` (d wins).
 // f_kt is `translucency`, shadelab's own key (other readers ignore it): Tf
 // cannot say "translucent" since exporters write `Tf 1 1 1` on opaque
-// materials. The colours come first (is_colour).
-enum MtlField { f_ka, f_kd, f_ks, f_ke, f_tf, f_kt, f_ns, f_ni, f_d, f_tr, f_illum, f_aniso, f_anisor, f_count };
+// materials. The subsurface_* keys are shadelab's too (the medium under
+// the surface, README "Subsurface scattering"). The colours come first
+// (is_colour): σa and σs are per-channel coefficients, checked like colours.
+enum MtlField {
+    f_ka, f_kd, f_ks, f_ke, f_tf, f_kt, f_ss_sigma_a, f_ss_sigma_s,
+    f_ns, f_ni, f_d, f_tr, f_illum, f_aniso, f_anisor, f_ss_g, f_ss_scale, f_count
+};
 
 // What the MTL text says about one material beyond tinyobjloader's values.
 struct MtlNotes {
@@ -257,6 +263,10 @@ struct MtlNotes {
     // only as text, split at the first space (so `translucency<TAB>0.5 ...`
     // would lose its name there).
     glm::dvec3 translucency{0.0};
+    // The subsurface keys, which tinyobjloader does not know at all.
+    glm::dvec3 ss_sigma_a{0.0}, ss_sigma_s{0.0};  // per scene unit
+    double ss_g = 0.0, ss_scale = 1.0;
+    std::string ss_medium;  // a known medium's name (an unknown one was warned about and dropped)
     std::bitset<f_count> present;  // the field was given
     std::bitset<f_count> bad;      // its value was unusable: use the default
     std::bitset<f_count> single;   // a colour given as one number: r = g = b (MTL spec)
@@ -272,9 +282,20 @@ constexpr MtlKey mtl_keys[] = {
     {"Ka", f_ka}, {"Kd", f_kd}, {"Ks", f_ks}, {"Ke", f_ke}, {"Tf", f_tf}, {"Kt", f_tf},
     {"translucency", f_kt}, {"Ns", f_ns}, {"Ni", f_ni}, {"d", f_d}, {"Tr", f_tr}, {"illum", f_illum},
     {"aniso", f_aniso}, {"anisor", f_anisor},
+    {"subsurface_sigma_a", f_ss_sigma_a}, {"subsurface_sigma_s", f_ss_sigma_s},
+    {"subsurface_g", f_ss_g}, {"subsurface_scale", f_ss_scale},
 };
 
-bool is_colour(MtlField f) { return f <= f_kt; }
+bool is_colour(MtlField f) { return f <= f_ss_sigma_s; }
+
+// Where the scan keeps the value of a key tinyobjloader does not read
+// (null for the keys it does).
+glm::dvec3* scanned_colour(MtlNotes& n, MtlField f) {
+    return f == f_kt ? &n.translucency : f == f_ss_sigma_a ? &n.ss_sigma_a : f == f_ss_sigma_s ? &n.ss_sigma_s : nullptr;
+}
+double* scanned_number(MtlNotes& n, MtlField f) {
+    return f == f_ss_g ? &n.ss_g : f == f_ss_scale ? &n.ss_scale : nullptr;
+}
 
 // Why one number is not a usable value of `field`, or empty when it is: the
 // one statement of each field's valid range, used by the text scan (with the
@@ -285,6 +306,9 @@ std::string mtl_range_problem(MtlField field, double x) {
     if ((is_colour(field) || field == f_ns) && x < 0) return "is negative";
     if (field == f_ni && x <= 0) return "is not positive";
     if ((field == f_d || field == f_tr || field == f_aniso) && (x < 0 || x > 1)) return "is outside [0, 1]";
+    // g = ±1 is a delta phase function: σs' = σs(1 − g) has no meaning left at −1.
+    if (field == f_ss_g && !(x > -1 && x < 1)) return "is outside (-1, 1)";
+    if (field == f_ss_scale && x <= 0) return "is not positive";
     return {};
 }
 
@@ -310,6 +334,25 @@ struct MtlRecord {
     MtlNotes notes;
 };
 
+// `subsurface NAME`: one of the measured media (subsurface_media.hpp). An
+// unknown name is warned about with the list of known ones, and dropped.
+void scan_medium_name(const std::string& path, int line, const std::vector<std::string_view>& tok,
+                      const std::string& material, MtlNotes& n, std::vector<std::string>* warnings) {
+    const std::string head = "material '" + material + "': subsurface ";
+    if (tok.size() != 2) {
+        add_warning(warnings, path, line, head + "needs one medium name (" + medium_names() + "); no medium");
+        n.ss_medium.clear();
+        return;
+    }
+    if (const MeasuredMedium* m = find_medium(tok[1])) {
+        n.ss_medium = std::string(m->name);
+        return;
+    }
+    add_warning(warnings, path, line,
+                head + "medium '" + printable(tok[1]) + "' is unknown (known: " + medium_names() + "); no medium");
+    n.ss_medium.clear();
+}
+
 // Scans MTL text for the values tinyobjloader would take silently
 // (NaN, garbage, negative exponents); each is reported with its line.
 // Returns one entry per record tinyobjloader's LoadMtl appends, in its
@@ -330,6 +373,7 @@ std::vector<MtlRecord> scan_mtl(const std::string& path, std::string_view text, 
             return;
         }
         if (const auto slot = map_slot_of(tok[0])) cur.notes.map_line[static_cast<int>(*slot)] = line;
+        if (tok[0] == "subsurface") return scan_medium_name(path, line, tok, cur.name, cur.notes, warnings);
         for (const MtlKey& key : mtl_keys) {
             if (tok[0] != key.word) continue;
             MtlNotes& n = cur.notes;
@@ -342,8 +386,10 @@ std::vector<MtlRecord> scan_mtl(const std::string& path, std::string_view text, 
                             "material '" + cur.name + "': " + std::string(key.word) + " " + why + "; using the default");
             } else if (is_colour(key.field)) {
                 n.single.set(key.field, vals.size() == 1);
-                if (key.field == f_kt)  // valid numbers (checked above), last statement wins as for every key
-                    for (int k = 0; k < 3; ++k) parse_number(vals[vals.size() == 1 ? 0 : k], n.translucency[k]);
+                if (glm::dvec3* c = scanned_colour(n, key.field))  // valid numbers (checked above), last statement wins
+                    for (int k = 0; k < 3; ++k) parse_number(vals[vals.size() == 1 ? 0 : k], (*c)[k]);
+            } else if (double* x = scanned_number(n, key.field)) {
+                parse_number(vals[0], *x);
             }
         }
     });
@@ -433,6 +479,36 @@ glm::vec3 colour(const double* c, bool single) {
 }
 
 
+// The medium under the surface: a named one (its 1/mm coefficients over
+// subsurface_scale scene units per mm), then the explicit coefficients
+// (per scene unit), each overriding the named medium's; σs' = σs(1 − g)
+// (the similarity relation). η is Ni when given, else the named medium's,
+// else 1. Bad values were warned about by the scan and are left out.
+Subsurface subsurface_of(const MtlNotes& n, bool ni_given, float ni) {
+    Subsurface s;
+    const auto given = [&](MtlField f) { return n.present[f] && !n.bad[f]; };
+    if (const MeasuredMedium* m = n.ss_medium.empty() ? nullptr : find_medium(n.ss_medium)) {
+        const double per_unit = 1.0 / (given(f_ss_scale) ? n.ss_scale : 1.0);
+        s.present = true, s.medium = std::string(m->name), s.eta = m->eta;
+        s.sigma_a = glm::vec3(glm::dvec3(m->sigma_a) * per_unit);
+        s.sigma_s_prime = glm::vec3(glm::dvec3(m->sigma_s_prime) * per_unit);
+    }
+    const auto coefficients = [&](MtlField f, const glm::dvec3& c) {
+        return n.single[f] ? glm::dvec3(c.x) : c;
+    };
+    if (given(f_ss_sigma_a)) s.present = true, s.sigma_a = glm::vec3(coefficients(f_ss_sigma_a, n.ss_sigma_a));
+    if (given(f_ss_sigma_s)) {
+        const double g = given(f_ss_g) ? n.ss_g : 0.0;
+        s.present = true, s.sigma_s_prime = glm::vec3(coefficients(f_ss_sigma_s, n.ss_sigma_s) * (1.0 - g));
+    }
+    if (ni_given) s.eta = ni;
+    // Coefficients that overflow float are no medium at all (never Inf in the profiles).
+    bool finite = std::isfinite(s.eta);
+    for (int k = 0; k < 3; ++k) finite = finite && std::isfinite(s.sigma_a[k]) && std::isfinite(s.sigma_s_prime[k]);
+    if (!finite) s = Subsurface{};
+    return s;
+}
+
 // One MTL record as a Material. Fields the scan marked bad, and values that
 // overflow float, take the default material's value for that field. Without
 // notes (the scan did not see the record) tinyobjloader's values stand.
@@ -486,6 +562,7 @@ Material to_material(const tinyobj::material_t& m, const MtlNotes* notes, const 
     // Tf is only the glass filter (exporters write `Tf 1 1 1` on opaque
     // materials): a thin translucent sheet says `translucency` instead.
     if (n.present[f_kt]) out.kt = pick3(f_kt, &n.translucency.x, def.kt);
+    out.subsurface = subsurface_of(n, n.present[f_ni] && !n.bad[f_ni], out.ni);
     return out;
 }
 

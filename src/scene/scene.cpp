@@ -82,6 +82,10 @@ std::optional<Interpolation> parse_interpolation(std::string_view word) {
 
 std::optional<UpAxis> parse_up_axis(std::string_view word) { return parse_label<UpAxis>(up_axis_labels, word); }
 
+std::optional<SubsurfaceModel> parse_subsurface(std::string_view word) {
+    return parse_label<SubsurfaceModel>(subsurface_labels, word);
+}
+
 // The rig follows the camera: its offsets are in the camera's frame (right,
 // up, back) around the target, scaled by s = |eye - target| / 3 so that a
 // scene framed like the benchmark (distance 3) gets the offsets as written.

@@ -22,6 +22,7 @@
 //   reflection phong|blinn
 //   cull on|off     two-sided on|off     srgb on|off     threads N
 //   filter nearest|bilinear|trilinear|anisotropic   anisotropy N
+//   subsurface diffuse|dipole|burley|walk   subsurface-samples N
 //
 // Tokens are separated by blanks; a token in double quotes may hold blanks
 // (a model path such as "my models/a.obj"). Every statement is one entry of
@@ -442,6 +443,15 @@ void read_fresnel(Reader& r, SceneDescription& d, const std::string&) {
     d.settings.fresnel = read_label(r, fresnel_labels, parse_fresnel, "model");
 }
 
+void read_subsurface(Reader& r, SceneDescription& d, const std::string&) {
+    d.settings.subsurface = read_label(r, subsurface_labels, parse_subsurface, "model");
+}
+
+void read_subsurface_samples(Reader& r, SceneDescription& d, const std::string&) {
+    d.settings.subsurface_samples = static_cast<int>(r.integer(
+        1, max_subsurface_samples, "an integer in 1.." + std::to_string(max_subsurface_samples) + " (probe rays)"));
+}
+
 void read_filter(Reader& r, SceneDescription& d, const std::string&) {
     d.settings.filter = read_label(r, filter_labels, parse_filter, "filter");
 }
@@ -470,6 +480,7 @@ constexpr StatementKind statements[] = {
     {"normalized", read_normalized}, {"light-samples", read_light_samples},
     {"interp", read_interp},     {"aa", read_aa},                 {"filter", read_filter},
     {"anisotropy", read_anisotropy}, {"up-axis", read_up_axis},
+    {"subsurface", read_subsurface}, {"subsurface-samples", read_subsurface_samples},
 };
 
 std::string unknown_statement(std::string_view name) {

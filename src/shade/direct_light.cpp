@@ -13,6 +13,7 @@
 #include <chrono>
 
 #include "shade/direct_light.hpp"
+#include "shade/subsurface.hpp"
 
 #include "scene/area_light.hpp"
 #include "base/basics.hpp"
@@ -157,6 +158,7 @@ void light_block(const ShadeFrame& job, float* const* a, uint32_t* const* ids, i
         count.light_rays[hard + j] += rays, count.shadow_rays += rays;
         count.light_ms[hard + j] += ms_since(t0);
     }
+    if (job.opt.subsurface) count.probe_rays += add_subsurface(job, a, ids, n);  // once per block
     cap_radiance(n, out_r, out_g, out_b);
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "shade/medium.hpp"
 #include "shade/shade.hpp"
 
 namespace shadelab {
@@ -18,10 +19,13 @@ RayKind ray_kind(const Material& mat) {
     }
 }
 
-PackedMaterial pack_material(const Material& mat, bool normalized, Reflection reflection) {
+PackedMaterial pack_material(const Material& mat, bool normalized, Reflection reflection, SubsurfaceModel subsurface) {
     const glm::vec3 cap(max_kernel_reflectance);
     PackedMaterial m{};
-    m.ka = glm::min(mat.ka, cap), m.kd = glm::min(mat.kd, cap), m.ks = glm::min(mat.ks, cap), m.ns = mat.ns;
+    const glm::vec3 kd = !mat.subsurface.present                  ? mat.kd
+                         : subsurface == SubsurfaceModel::diffuse ? medium_albedo(mat.subsurface)
+                                                                  : glm::vec3(0.0f);
+    m.ka = glm::min(mat.ka, cap), m.kd = glm::min(kd, cap), m.ks = glm::min(mat.ks, cap), m.ns = mat.ns;
     if (normalized)
         m.ks = glm::min(m.ks * (reflection == Reflection::phong ? phong_normalization(mat.ns)
                                                                 : blinn_phong_normalization(mat.ns)),

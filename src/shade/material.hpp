@@ -40,7 +40,10 @@ struct SurfaceOptics {
 
 // The material's terms within the kernel's bounds (shade.hpp); with
 // `normalized`, Ks times the energy normalisation of `reflection`'s lobe.
-PackedMaterial pack_material(const Material& mat, bool normalized, Reflection reflection);
+// A material with a medium: Kd is the medium's total diffuse reflectance
+// under `diffuse`, 0 under the probe models (subsurface.hpp adds that term).
+PackedMaterial pack_material(const Material& mat, bool normalized, Reflection reflection,
+                             SubsurfaceModel subsurface = SubsurfaceModel::diffuse);
 SurfaceOptics surface_optics(const Material& mat);
 
 }  // namespace shadelab

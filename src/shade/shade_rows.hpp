@@ -21,6 +21,7 @@
 #include "raster/transform.hpp"
 #include "raster/zbuffer.hpp"
 #include "shade/material.hpp"
+#include "shade/medium.hpp"
 #include "shade/shade.hpp"
 #include "shade/soa.hpp"
 #include "shadelab/image.hpp"
@@ -41,6 +42,8 @@ struct ShadeOptions {
     bool secondary = false;   // mirror, glass or dissolve rays
     bool gouraud_per_corner = false;
     bool textured = false;    // some material has a colour, bump or normal map (texture_inputs.hpp)
+    bool subsurface = false;  // probe rays for materials with a medium (subsurface.hpp)
+    SubsurfaceModel subsurface_model = SubsurfaceModel::dipole;  // dipole or burley when `subsurface`
     FresnelModel fresnel = FresnelModel::exact;
     int max_depth = 0;
     Interpolation interp = Interpolation::perspective;
@@ -70,6 +73,7 @@ struct LitColours {
 struct ShadeCounters {
     uint64_t covered = 0, nonfinite = 0;  // pixels with a surface; of those, NaN/Inf before encoding
     uint64_t shadow_rays = 0, secondary_rays = 0;
+    uint64_t probe_rays = 0;  // subsurface probe segments and their shadow rays
     std::array<uint64_t, max_depth_limit + 2> rays_by_depth{};
     std::vector<uint64_t> light_rays;  // per traced light (shadowed point, shadowed directional, area)
     std::vector<double> light_ms;
@@ -99,6 +103,8 @@ struct ShadeFrame {
     std::vector<glm::vec3>* linear;         // null: not wanted
     uint8_t background[3];                  // encoded
     int W, H;
+    std::span<const MediumProfile> media;   // per material (inactive: no medium, or `diffuse`)
+    int subsurface_samples;                 // probe rays per point
 };
 
 // The flat and Gouraud lighting pre-passes: light what lit.seen marks.

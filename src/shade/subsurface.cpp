@@ -1,0 +1,244 @@
+// subsurface.cpp — probe-ray sampling of a diffusion profile (subsurface.hpp).
+//
+// King, Kulla, Conty & Fajardo 2013: around the shaded point p with frame
+// (n, t, b), each probe picks an axis (n for half the probes, t and b a
+// quarter each), a radius r from the profile of a channel that scatters
+// (medium.hpp: each sampler is exact for its channel), an angle φ, and
+// shoots a segment along the axis through the point at (r, φ) of the disk
+// perpendicular to it, inside the probe sphere of radius r_max. Every hit
+// on the same material is a point x_i where light enters; its density on
+// the surface under all the strategies together (multi-sample MIS, balance
+// heuristic) is
+//     pdf(x_i) = Σ_axes (N_a / N) · pdf_disk(r_a) · |g_i · axis|,
+//     pdf_disk(r) = (1/L) Σ_live R_c(r) / total_c,
+// with r_a the distance of x_i from p across the axis and g_i the hit's
+// geometric normal. Units are the renderer's (the Lambert term is Kd·E, no
+// 1/π): a flat, uniformly lit medium of index 1 shows total·E, as `diffuse`.
+#include "shade/subsurface.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+#include "base/orthonormal_basis.hpp"
+#include "scene/area_light.hpp"
+#include "shade/medium.hpp"
+#include "shadelab/geometry.hpp"
+#include "shadelab/optics.hpp"
+
+namespace shadelab {
+
+namespace {
+
+// A probe passes through at most this many surfaces of its material.
+constexpr int max_probe_hits = 4;
+
+glm::vec3 load3(float* const* a, int slot, int k) { return {a[slot][k], a[slot + 1][k], a[slot + 2][k]}; }
+double unit(uint32_t h) { return double(h >> 8) * 0x1p-24; }
+
+// The fraction of light crossing the surface at incidence cos (exact Fresnel, outside index 1).
+double transmitted(double cos, double eta) {
+    if (!(cos > 0)) return 0.0;
+    return eta == 1.0 ? 1.0 : fresnel_exact(std::min(cos, 1.0), 1.0, eta).t;
+}
+
+// Probe j's axis: 0 (the normal) for j % 4 in {0, 1}, 1 and 2 (the
+// tangents) for 2 and 3; so N_a / N are exactly 1/2, 1/4, 1/4 when N is a
+// multiple of 4, and the counts below otherwise.
+int axis_of(int j) { return j % 4 < 2 ? 0 : j % 4 - 1; }
+int index_on_axis(int j) { return axis_of(j) == 0 ? j / 4 * 2 + j % 4 : j / 4; }
+
+// The probes of one frame: how many on each axis and their strata.
+struct ProbeLayout {
+    int samples = 0;
+    std::array<int, 3> count{};
+    std::array<StrataLayout, 3> strata{};
+};
+ProbeLayout probe_layout(int samples) {
+    ProbeLayout p;
+    p.samples = samples;
+    for (int j = 0; j < samples; ++j) ++p.count[axis_of(j)];
+    for (int a = 0; a < 3; ++a) p.strata[a] = strata_layout(std::max(p.count[a], 1));
+    return p;
+}
+
+// Direct light at a probe hit x (shading normal ns, geometric normal g,
+// triangle tri) from the point and directional lights of `l`, each times
+// the transmission into the medium; with shadow rays when `shadowed`.
+glm::dvec3 light_entering(const LightArrays& l, bool shadowed, const Bvh* bvh, glm::vec3 x, glm::vec3 ns, glm::vec3 g,
+                          uint32_t tri, double eta, uint64_t& rays) {
+    glm::dvec3 e(0.0);
+    const auto visible = [&](glm::vec3 towards, bool to_infinity, glm::vec3 target) {
+        if (!shadowed || !bvh) return true;
+        ++rays;
+        Ray ray;
+        ray.origin = offset_ray_origin(x, glm::dot(g, towards) < 0.0f ? -g : g);
+        ray.dir = to_infinity ? target : target - ray.origin;
+        ray.tmax = to_infinity ? INFINITY : 1.0f;
+        ray.ignore = tri;
+        return !occluded(*bvh, ray);
+    };
+    for (int i = 0; i < l.point_count; ++i) {
+        const glm::vec3 pos(l.pos_x[i], l.pos_y[i], l.pos_z[i]);
+        const glm::vec3 d = pos - x;
+        const float r2 = glm::dot(d, d);
+        const double cos = glm::dot(ns, d) * inverse_length(r2);
+        if (!(cos > 0) || !visible(d, false, pos)) continue;
+        const double w = cos * inverse_square_falloff(r2) * transmitted(cos, eta);
+        e += w * glm::dvec3(l.int_r[i], l.int_g[i], l.int_b[i]);
+    }
+    for (int i = 0; i < l.directional_count; ++i) {
+        const glm::vec3 dir(l.dir_x[i], l.dir_y[i], l.dir_z[i]);
+        const double cos = glm::dot(ns, dir);
+        if (!(cos > 0) || !visible(dir, true, dir)) continue;
+        e += cos * transmitted(cos, eta) * glm::dvec3(l.rad_r[i], l.rad_g[i], l.rad_b[i]);
+    }
+    return e;
+}
+
+glm::dvec3 light_entering(const ShadeFrame& job, glm::vec3 x, glm::vec3 ns, glm::vec3 g, uint32_t tri, double eta,
+                          uint64_t& rays) {
+    return light_entering(job.lights, false, job.bvh, x, ns, g, tri, eta, rays) +
+           light_entering(job.shadowed, true, job.bvh, x, ns, g, tri, eta, rays);
+}
+
+// The shaded point and what every probe around it shares.
+struct ProbeCentre {
+    glm::dvec3 p;
+    std::array<glm::dvec3, 3> axis;  // n, t, b
+    uint32_t material;
+};
+
+// pdf(x) of the header comment, for x at offset d from p with geometric normal g.
+double hit_density(const MediumProfile& m, const ProbeLayout& layout, const ProbeCentre& c, glm::dvec3 d,
+                   glm::dvec3 g, double (*disk)(const MediumProfile&, double)) {
+    double pdf = 0.0;
+    const double d2 = glm::dot(d, d);
+    for (int a = 0; a < 3; ++a) {
+        if (layout.count[a] == 0) continue;
+        const double along = glm::dot(d, c.axis[a]);
+        const double r = std::sqrt(std::max(d2 - along * along, 0.0));
+        pdf += double(layout.count[a]) / layout.samples * disk(m, r) * std::abs(glm::dot(g, c.axis[a]));
+    }
+    return pdf;
+}
+
+template <SubsurfaceModel M>
+double disk_density(const MediumProfile& m, double r) {
+    if (!(r < m.r_max)) return 0.0;
+    double sum = 0.0;
+    for (int i = 0; i < m.live_count; ++i) sum += profile_at<M>(m, m.live[i], r) / m.total[m.live[i]];
+    return sum / m.live_count;
+}
+
+// The contributions of one probe: the segment from q + h·axis to q − h·axis
+// (q the disk point, at offset `across` from p), marched through up to
+// max_probe_hits surfaces; each hit on the centre's material adds
+// R(|x − p|) E(x) / pdf(x). Offsets are kept in double from p, so a
+// profile far narrower than float's resolution at p still sees its radii.
+template <SubsurfaceModel M>
+glm::dvec3 probe(const ShadeFrame& job, const MediumProfile& m, const ProbeLayout& layout, const ProbeCentre& c, int a,
+                 glm::dvec3 across, double h, uint64_t& rays) {
+    glm::dvec3 sum(0.0);
+    Ray ray;
+    ray.origin = glm::vec3(c.p + across + h * c.axis[a]);
+    ray.dir = glm::vec3(-2.0 * h * c.axis[a]);
+    ray.tmax = 1.0f;
+    double t_total = 0.0;
+    for (int hit_no = 0; hit_no < max_probe_hits; ++hit_no) {
+        RayHit hit;
+        ++rays;
+        if (!intersect_closest(*job.bvh, ray, hit)) break;
+        t_total += hit.t;
+        const glm::vec3 x = ray.origin + hit.t * ray.dir;
+        ray.origin = x, ray.ignore = hit.triangle, ray.tmax = float(1.0 - t_total);
+        if (!(ray.tmax > 0.0f)) break;
+        if (job.mesh.material_of[hit.triangle] != c.material) continue;
+        const glm::uvec3 tri = job.mesh.triangles[hit.triangle];
+        const glm::vec3 g = unit_face_normal(job.mesh.positions[tri.x], job.mesh.positions[tri.y], job.mesh.positions[tri.z]);
+        const float b0 = 1.0f - hit.b1 - hit.b2;
+        glm::vec3 ns = b0 * job.mesh.normals[tri.x] + hit.b1 * job.mesh.normals[tri.y] + hit.b2 * job.mesh.normals[tri.z];
+        ns *= inverse_length(glm::dot(ns, ns));
+        const glm::dvec3 d = across + (h - 2.0 * h * t_total) * c.axis[a];
+        const double pdf = hit_density(m, layout, c, d, glm::dvec3(g), disk_density<M>);
+        if (!(pdf > 0)) continue;
+        const glm::dvec3 e = light_entering(job, x, ns, g, hit.triangle, m.eta, rays);
+        const double dist = glm::length(d);
+        for (int ch = 0; ch < 3; ++ch) sum[ch] += profile_at<M>(m, ch, dist) * e[ch] / pdf;
+    }
+    return sum;
+}
+
+// The subsurface term at point k of the block (0 when it is seen from
+// below its surface).
+template <SubsurfaceModel M>
+glm::dvec3 subsurface_at(const ShadeFrame& job, const MediumProfile& m, const ProbeLayout& layout, float* const* a,
+                         const uint32_t* const* ids, int k, uint64_t& rays) {
+    const glm::vec3 pf = load3(a, PX, k), nf = load3(a, NX, k);
+    const glm::dvec3 view = glm::dvec3(load3(a, EX, k)) - glm::dvec3(pf);
+    const double cos_o = glm::dot(glm::dvec3(nf), view) / std::max(glm::length(view), 1e-300);
+    const double ft_o = transmitted(cos_o, m.eta);
+    if (!(ft_o > 0)) return glm::dvec3(0.0);
+    ProbeCentre c{glm::dvec3(pf), {glm::normalize(glm::dvec3(nf)), {}, {}}, ids[MAT][k]};
+    orthonormal_basis(c.axis[0], c.axis[1], c.axis[2]);
+    const uint32_t seed = ids[SEED][k];
+    glm::dvec3 sum(0.0);
+    for (int j = 0; j < layout.samples; ++j) {
+        const int ax = axis_of(j);
+        const glm::vec2 u = stratified_sample(layout.strata[ax], index_on_axis(j), hash_seed(seed, 0x55u + ax, 0x5b1u));
+        const double u_channel = unit(hash_seed(seed, j, 0x5b2u)), u_pick = unit(hash_seed(seed, j, 0x5b3u));
+        const int ch = m.live[std::min(int(u_channel * m.live_count), m.live_count - 1)];
+        const double r = sample_radius<M>(m, ch, u_pick, u.x);
+        if (!(r < m.r_max)) continue;
+        const double phi = 2.0 * std::numbers::pi * u.y;
+        const glm::dvec3 across = r * (std::cos(phi) * c.axis[(ax + 1) % 3] + std::sin(phi) * c.axis[(ax + 2) % 3]);
+        sum += probe<M>(job, m, layout, c, ax, across, std::sqrt(m.r_max * m.r_max - r * r), rays);
+    }
+    return sum * (ft_o / layout.samples);
+}
+
+// A profile narrower than this (relative to |p|) is below what float
+// positions resolve: the probes could not find their own surface, so the
+// point is lit as the profile's limit, total · Ft · E at p (`diffuse`).
+bool too_narrow(const MediumProfile& m, glm::vec3 p) {
+    const float scale = std::max({1.0f, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+    return m.r_max < 1e-4 * scale;
+}
+
+glm::dvec3 narrow_limit(const ShadeFrame& job, const MediumProfile& m, float* const* a, const uint32_t* const* ids,
+                        int k, uint64_t& rays) {
+    const glm::vec3 p = load3(a, PX, k), n = load3(a, NX, k);
+    const glm::dvec3 view = glm::dvec3(load3(a, EX, k)) - glm::dvec3(p);
+    const double ft_o = transmitted(glm::dot(glm::dvec3(n), view) / std::max(glm::length(view), 1e-300), m.eta);
+    const glm::dvec3 e = light_entering(job, p, n, load3(a, GX, k), ids[TRI][k], m.eta, rays);
+    return ft_o * glm::dvec3(m.total[0], m.total[1], m.total[2]) * e;
+}
+
+template <SubsurfaceModel M>
+uint64_t subsurface_block(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n) {
+    const ProbeLayout layout = probe_layout(job.subsurface_samples);
+    uint64_t rays = 0;
+    for (int k = 0; k < n; ++k) {
+        const uint32_t mat = ids[MAT][k];
+        if (mat >= job.media.size() || !job.media[mat].active) continue;
+        const glm::vec3 normal = load3(a, NX, k);
+        if (!(glm::dot(normal, normal) > 0.5f)) continue;  // a gap of the span (zero inputs)
+        const MediumProfile& m = job.media[mat];
+        const glm::dvec3 s = too_narrow(m, load3(a, PX, k)) ? narrow_limit(job, m, a, ids, k, rays)
+                                                             : subsurface_at<M>(job, m, layout, a, ids, k, rays);
+        a[OR][k] += float(std::min(s.x, 1e30)), a[OG][k] += float(std::min(s.y, 1e30)), a[OB][k] += float(std::min(s.z, 1e30));
+    }
+    return rays;
+}
+
+}  // namespace
+
+uint64_t add_subsurface(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n) {
+    if (!job.bvh || job.bvh->empty()) return 0;
+    if (job.opt.subsurface_model == SubsurfaceModel::burley)
+        return subsurface_block<SubsurfaceModel::burley>(job, a, ids, n);
+    return subsurface_block<SubsurfaceModel::dipole>(job, a, ids, n);
+}
+
+}  // namespace shadelab
