@@ -314,14 +314,21 @@ TEST(Subsurface, TheImageIsTheSameForAnyThreadCount) {
 
 TEST(Subsurface, EdgeMediaStayFinite) {
     const TempDir dir("shadelab_sss_");
-    const std::vector<std::pair<std::string, double>> media = {
-        {"subsurface_sigma_a 1\nsubsurface_sigma_s 0\n", 0.0},                       // σs = 0: black
-        {"subsurface_sigma_a 0\nsubsurface_sigma_s 1\nNi 1\n", 2.0},                // σa = 0: everything returns
-        {"subsurface_sigma_a 0 0 0\nsubsurface_sigma_s 0 0 0\n", 0.0},              // nothing at all
-        {"subsurface_sigma_a 1e5\nsubsurface_sigma_s 1e7\nNi 1\n", -1.0},           // huge σt: the diffuse limit
-        {"subsurface_sigma_a 0.05\nsubsurface_sigma_s 0.02\nNi 1.3\n", -2.0},       // a probe sphere far larger than the slab
+    struct Case {
+        std::string medium;
+        double expect, tolerance;  // expect -1: as `diffuse`; -2: at most as `diffuse`
     };
-    for (const auto& [medium, expect] : media) {
+    const std::vector<Case> media = {
+        {"subsurface_sigma_a 1\nsubsurface_sigma_s 0\n", 0.0, 0.0},            // σs = 0: black
+        // σa = 0: everything returns, but the 1/r² tail beyond the slab's
+        // edge (50 units away; z_v ≈ 2.3) is lost: about 3 %.
+        {"subsurface_sigma_a 0\nsubsurface_sigma_s 1\nNi 1\n", 2.0, 0.05},
+        {"subsurface_sigma_a 0 0 0\nsubsurface_sigma_s 0 0 0\n", 0.0, 0.0},    // nothing at all
+        {"subsurface_sigma_a 10\nsubsurface_sigma_s 1e3\nNi 1\n", -1.0, 0.02},  // large σt: probes, near the limit
+        {"subsurface_sigma_a 1e5\nsubsurface_sigma_s 1e7\nNi 1\n", -1.0, 0.01}, // huge σt: the diffuse limit
+        {"subsurface_sigma_a 0.05\nsubsurface_sigma_s 0.02\nNi 1.3\n", -2.0, 0.02},  // a probe sphere far beyond the slab
+    };
+    for (const auto& [medium, expect, tolerance] : media) {
         SCOPED_TRACE(medium);
         for (const char* model : {"dipole", "burley"}) {
             std::vector<glm::vec3> probes, diffuse;
@@ -330,12 +337,12 @@ TEST(Subsurface, EdgeMediaStayFinite) {
             ASSERT_TRUE(all_finite(probes)) << model;
             const glm::dvec3 p = mean_of(probes), d = mean_of(diffuse);
             if (expect >= 0.0) {
-                EXPECT_NEAR(p.r, expect, 0.02 * expect + 1e-6) << model;
+                EXPECT_NEAR(p.r, expect, tolerance * expect + 1e-6) << model;
             } else if (expect == -1.0) {
-                EXPECT_NEAR(p.r, d.r, 0.01 * d.r) << model;
+                EXPECT_NEAR(p.r, d.r, tolerance * d.r) << model;
             } else {
                 // Much of the light leaves through the slab's sides: less than the semi-infinite total.
-                EXPECT_LE(p.r, d.r * 1.02) << model;
+                EXPECT_LE(p.r, d.r * (1.0 + tolerance)) << model;
                 EXPECT_GE(p.r, 0.0) << model;
             }
         }

@@ -21,7 +21,7 @@ bool scatters(double sigma_a, double sigma_s_prime) {
 double usable_eta(double eta) { return std::isfinite(eta) && eta > 0 ? eta : 1.0; }
 
 // One pole's part of the dipole at distance d from it:
-// z (σtr d + 1) e^{−σtr d} / d³ (Jensen et al. 2001, eq. 5's bracket).
+// z (σtr d + 1) e^{−σtr d} / d³ (the bracket of Jensen et al. 2001's R_d(r)).
 double pole(double z, double sigma_tr, double d) { return z * (sigma_tr * d + 1.0) * std::exp(-sigma_tr * d) / (d * d * d); }
 
 // One pole's radial distribution: with d = √(r² + z²), its CDF is
@@ -47,7 +47,7 @@ double invert_pole(double z, double sigma_tr, double u) {
 
 double diffuse_fresnel_reflectance(double eta) {
     eta = usable_eta(eta);
-    // Egan & Hilgeman 1979 (as Jensen et al. 2001, eq. 1 of §2.4).
+    // Egan & Hilgeman 1979, as Jensen et al. 2001 quote it.
     return -1.440 / (eta * eta) + 0.710 / eta + 0.668 + 0.0636 * eta;
 }
 
@@ -60,7 +60,7 @@ double dipole_total_reflectance(double alpha_prime, double eta) {
     if (!(alpha_prime > 0)) return 0.0;
     const double a = std::min(alpha_prime, 1.0);
     const double root = std::sqrt(3.0 * (1.0 - a));
-    // Jensen et al. 2001, §2.4 (the dipole integrated over the plane).
+    // Jensen et al. 2001 (the dipole integrated over the plane).
     return 0.5 * a * (1.0 + std::exp(-4.0 / 3.0 * boundary_term(eta) * root)) * std::exp(-root);
 }
 
@@ -79,10 +79,10 @@ DipoleChannel make_dipole(double sigma_a, double sigma_s_prime, double eta) {
 }
 
 double dipole_profile(const DipoleChannel& c, double r) {
-    if (c.dark() || !(r >= 0)) return 0.0;
+    if (c.dark() || !(r >= 0 && r < INFINITY)) return 0.0;  // R(∞) = 0; no ∞·0
     const double r2 = r * r;
     const double d_r = std::sqrt(r2 + c.z_r * c.z_r), d_v = std::sqrt(r2 + c.z_v * c.z_v);
-    // Jensen et al. 2001, eq. 5: R_d(r) = α'/(4π) [pole(z_r, d_r) + pole(z_v, d_v)].
+    // Jensen et al. 2001: R_d(r) = α'/(4π) [pole(z_r, d_r) + pole(z_v, d_v)].
     return c.alpha_prime / (4.0 * pi) * (pole(c.z_r, c.sigma_tr, d_r) + pole(c.z_v, c.sigma_tr, d_v));
 }
 
@@ -93,7 +93,7 @@ double sample_dipole_radius(const DipoleChannel& c, double u_pole, double u) {
 
 double burley_shape(double albedo) {
     const double a = std::clamp(albedo, 0.0, 1.0);
-    // Christensen & Burley 2015, eq. 5 (searchlight configuration, ℓ = mean free path).
+    // Christensen & Burley 2015 (their fit for the searchlight configuration, ℓ = mean free path).
     return 1.85 - a + 7.0 * std::pow(std::abs(a - 0.8), 3.0);
 }
 
@@ -107,7 +107,7 @@ BurleyChannel make_burley(double sigma_a, double sigma_s_prime, double eta) {
 }
 
 double burley_profile(const BurleyChannel& c, double r) {
-    if (c.dark() || !(r >= 0)) return 0.0;
+    if (c.dark() || !(r >= 0 && r < INFINITY)) return 0.0;  // R(∞) = 0; no ∞·0
     const double x = std::max(r, 1e-6 / c.s);
     return c.albedo * c.s * (std::exp(-c.s * x) + std::exp(-c.s * x / 3.0)) / (8.0 * pi * x);
 }

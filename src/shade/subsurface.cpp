@@ -57,8 +57,8 @@ struct ProbeLayout {
 };
 ProbeLayout probe_layout(int samples) {
     ProbeLayout p;
-    p.samples = samples;
-    for (int j = 0; j < samples; ++j) ++p.count[axis_of(j)];
+    p.samples = std::max(samples, 1);  // settings made through the API are not range-checked
+    for (int j = 0; j < p.samples; ++j) ++p.count[axis_of(j)];
     for (int a = 0; a < 3; ++a) p.strata[a] = strata_layout(std::max(p.count[a], 1));
     return p;
 }
