@@ -187,7 +187,8 @@ TEST(SceneFile, LineNumbersCountBlankAndCommentLinesAndCrlf) {
         EXPECT_EQ(std::string(e.what()), "dir/s.scn:5: unknown statement 'bogus' (expected one of: size "
                                          "background camera model ambient light shading reflection "
                                          "cull two-sided srgb threads shadows max-depth fresnel normalized "
-                                         "light-samples interp aa filter anisotropy up-axis)");
+                                         "light-samples interp aa filter anisotropy up-axis subsurface "
+                                         "subsurface-samples)");
     }
 }
 
