@@ -365,10 +365,35 @@ TEST(Subsurface, TheStatementsAndFlagsParse) {
     EXPECT_EQ(lit_slab(dir, coloured, "").settings.subsurface, SubsurfaceModel::dipole);  // the default
     const Scene walk = lit_slab(dir, coloured, "subsurface walk\n");
     const EffectPlan plan = make_plan(walk);
-    EXPECT_EQ(plan.subsurface, SubsurfaceModel::dipole);  // not simulated yet: said in the plan
-    EXPECT_NE(describe_plan(plan, walk).find("subsurface walk: not simulated yet"), std::string::npos);
+    EXPECT_EQ(plan.subsurface, SubsurfaceModel::walk);
+    EXPECT_TRUE(plan.probes && plan.needs_bvh);
+    EXPECT_NE(describe_plan(plan, walk).find("subsurface   walk: a volumetric random walk"), std::string::npos);
     const std::string bad = write_file(dir.path(), "bad.scn", "subsurface jelly\n");
     EXPECT_THROW(parse_scene_file(bad), InputError);
     const std::string zero = write_file(dir.path(), "zero.scn", "subsurface-samples 0\n");
     EXPECT_THROW(parse_scene_file(zero), InputError);
+}
+
+TEST(Subsurface, TheWalkIsNearTheDipoleOnTheSlab) {
+    // The random walk is the transport the dipole approximates: on the lit
+    // slab (index 1, albedos 0.77..0.95) they agree to the diffusion
+    // approximation's error, not exactly.
+    const TempDir dir("shadelab_sss_");
+    Scene s = lit_slab(dir, coloured, "subsurface walk\nsubsurface-samples 8\n");
+    std::vector<glm::vec3> linear;
+    RenderStats st;
+    s.settings.threads = 1;
+    const Image one = render(s, &st, &linear);
+    EXPECT_GT(st.probe_rays, 0u);
+    ASSERT_TRUE(all_finite(linear));
+    const glm::dvec3 want = 2.0 * coloured_albedo(), got = mean_of(linear);
+    for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(got[ch], want[ch], 0.2 * want[ch]) << ch;
+    s.settings.threads = 2;
+    EXPECT_EQ(render(s).rgb, one.rgb);  // the same walks on any thread count
+    for (const char* medium : {"subsurface_sigma_a 1\nsubsurface_sigma_s 0\n", "subsurface_sigma_a 0 0 0\n",
+                               "subsurface_sigma_a 0.1\nsubsurface_sigma_s 1e4\nNi 1.5\n"}) {
+        std::vector<glm::vec3> edge;
+        render(lit_slab(dir, medium, "subsurface walk\nsubsurface-samples 2\n"), nullptr, &edge);
+        EXPECT_TRUE(all_finite(edge)) << medium;
+    }
 }

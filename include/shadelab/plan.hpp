@@ -38,10 +38,10 @@ struct EffectPlan {
     bool traced = false;      // any of the above, or area lights
     bool needs_bvh = false;   // shadows, secondary rays or subsurface probe rays
     // Subsurface scattering (README, "Subsurface scattering"): only when a
-    // used material has a medium. `walk` is not simulated yet: dipole runs.
+    // used material has a medium.
     bool media = false;       // some used material has a medium
     SubsurfaceModel subsurface = SubsurfaceModel::dipole;  // the model that runs (when `media`)
-    bool probes = false;      // dipole or burley: probe rays on the traced path
+    bool probes = false;      // dipole, burley or walk: rays on the traced path
     int subsurface_samples = 8;
     FresnelModel fresnel = FresnelModel::exact;
     int max_depth = 4;

@@ -8,6 +8,7 @@
 #include "scene/area_light.hpp"
 #include "scene/framing.hpp"
 #include "shade/material.hpp"
+#include "shade/medium.hpp"
 #include "shadelab/threads.hpp"
 
 namespace shadelab {
@@ -178,10 +179,6 @@ void plan_subsurface(const RenderSettings& s, const MaterialTerms& terms, Effect
     plan.subsurface = s.subsurface;
     plan.subsurface_samples = s.subsurface_samples;
     if (!terms.media) return;
-    if (s.subsurface == SubsurfaceModel::walk) {
-        plan.subsurface = SubsurfaceModel::dipole;
-        plan.skipped.push_back("subsurface walk: not simulated yet; the dipole runs instead");
-    }
     plan.probes = plan.subsurface != SubsurfaceModel::diffuse;
 }
 
@@ -248,9 +245,11 @@ std::string describe_camera(const Scene& scene) {
 std::string describe_subsurface(const EffectPlan& plan) {
     switch (plan.subsurface) {
         case SubsurfaceModel::diffuse: return "diffuse: each medium a Lambertian of its total diffuse reflectance R_d";
+        case SubsurfaceModel::walk:
+            return "walk: a volumetric random walk (isotropic σs', up to " + std::to_string(max_walk_bounces) +
+                   " bounces), " + std::to_string(plan.subsurface_samples) + " walks per point";
         case SubsurfaceModel::burley:
-        case SubsurfaceModel::dipole:
-        case SubsurfaceModel::walk: break;
+        case SubsurfaceModel::dipole: break;
     }
     return std::string(label(plan.subsurface)) +
            (plan.subsurface == SubsurfaceModel::burley ? " (Christensen-Burley 2015 profile)" : " (Jensen 2001 dipole)") +

@@ -20,6 +20,8 @@ MediumProfile prepare_medium(const Subsurface& s, SubsurfaceModel model) {
         m.dipole[c] = make_dipole(s.sigma_a[c], s.sigma_s_prime[c], s.eta);
         m.burley[c] = make_burley(s.sigma_a[c], s.sigma_s_prime[c], s.eta);
         m.total[c] = model == SubsurfaceModel::burley ? m.burley[c].albedo : m.dipole[c].total;
+        m.sigma_s[c] = m.dipole[c].dark() ? 0.0 : s.sigma_s_prime[c];
+        m.sigma_t[c] = m.dipole[c].dark() ? 0.0 : s.sigma_s_prime[c] + double(s.sigma_a[c]);
         if (!(m.total[c] > 0)) continue;
         m.live[m.live_count++] = c;
         // Both of each channel's pieces (pole or lobe) at the quantile: the

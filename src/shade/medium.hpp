@@ -13,11 +13,12 @@
 namespace shadelab {
 
 struct MediumProfile {
-    bool active = false;   // probe rays run for this material (dipole or burley, some channel scatters)
+    bool active = false;   // rays run for this material (dipole, burley or walk; some channel scatters)
     float eta = 1.0f;
     std::array<DipoleChannel, 3> dipole{};
     std::array<BurleyChannel, 3> burley{};
     std::array<double, 3> total{};  // each channel's profile integrated over the plane
+    std::array<double, 3> sigma_t{}, sigma_s{};  // σt' and σs' per channel (the random walk)
     std::array<int, 3> live{};      // the channels that scatter (total > 0), live_count of them
     int live_count = 0;
     // The probe sphere's radius: the largest radius any live channel's
@@ -27,6 +28,7 @@ struct MediumProfile {
 
 // What fraction of each profile's reflectance the probe sphere holds.
 inline constexpr double probe_quantile = 0.999;
+inline constexpr int max_walk_bounces = 256;  // the random walk's longest path (random_walk.hpp)
 
 MediumProfile prepare_medium(const Subsurface& s, SubsurfaceModel model);
 

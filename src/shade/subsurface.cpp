@@ -24,6 +24,7 @@
 #include "base/orthonormal_basis.hpp"
 #include "scene/area_light.hpp"
 #include "shade/medium.hpp"
+#include "shade/random_walk.hpp"
 #include "shadelab/geometry.hpp"
 #include "shadelab/optics.hpp"
 
@@ -232,12 +233,27 @@ uint64_t subsurface_block(const ShadeFrame& job, float* const* a, const uint32_t
     return rays;
 }
 
+// `walk`: the random walk from every point with a medium (random_walk.hpp).
+uint64_t walk_block(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n) {
+    uint64_t rays = 0;
+    for (int k = 0; k < n; ++k) {
+        const uint32_t mat = ids[MAT][k];
+        if (mat >= job.media.size() || !job.media[mat].active) continue;
+        const WalkStart s{load3(a, PX, k), load3(a, NX, k), load3(a, GX, k), load3(a, EX, k), mat, ids[SEED][k]};
+        if (!(glm::dot(s.n, s.n) > 0.5f)) continue;  // a gap of the span (zero inputs)
+        const glm::dvec3 l = random_walk(job, job.media[mat], s, std::max(job.subsurface_samples, 1), rays);
+        a[OR][k] += float(std::min(l.x, 1e30)), a[OG][k] += float(std::min(l.y, 1e30)), a[OB][k] += float(std::min(l.z, 1e30));
+    }
+    return rays;
+}
+
 }  // namespace
 
 uint64_t add_subsurface(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n) {
     if (!job.bvh || job.bvh->empty()) return 0;
     if (job.opt.subsurface_model == SubsurfaceModel::burley)
         return subsurface_block<SubsurfaceModel::burley>(job, a, ids, n);
+    if (job.opt.subsurface_model == SubsurfaceModel::walk) return walk_block(job, a, ids, n);
     return subsurface_block<SubsurfaceModel::dipole>(job, a, ids, n);
 }
 
