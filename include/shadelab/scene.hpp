@@ -139,7 +139,7 @@ struct RenderSettings {
     TextureFilter filter = TextureFilter::trilinear;  // texture maps (texture.hpp)
     int anisotropy = max_anisotropy;                   // probes at most, for `filter anisotropic`
     SubsurfaceModel subsurface = SubsurfaceModel::dipole;  // materials with a medium only
-    int subsurface_samples = 8;                            // probe rays per point (dipole, burley)
+    int subsurface_samples = 8;                            // probe rays (dipole, burley) or walks per point
 };
 
 // A material bound to a model from an MTL file (`model ... material

@@ -72,7 +72,7 @@ const std::vector<Flag>& cli_flags() {
         {"--subsurface", "MODEL", FlagKind::scene, "subsurface", {}, {1}, ',',
          "diffuse | dipole (default) | burley | walk: materials with a medium (MTL subsurface keys)"},
         {"--subsurface-samples", "N", FlagKind::scene, "subsurface-samples", {}, {1}, ',',
-         "probe rays per point for dipole/burley, 1..1024 (default 8)"},
+         "probe rays (dipole, burley) or walks (walk) per point, 1..1024 (default 8)"},
         {"--material", "FILE.mtl[:NAME]", FlagKind::material, nullptr, {}, {}, ',',
          "bind an MTL material (the file's first, or NAME) to every model, replacing its own"},
         {"--threads", "N", FlagKind::scene, "threads", {}, {1}, ',', "worker threads (0 = every core; the image is the same)"},

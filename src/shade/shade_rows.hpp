@@ -42,8 +42,8 @@ struct ShadeOptions {
     bool secondary = false;   // mirror, glass or dissolve rays
     bool gouraud_per_corner = false;
     bool textured = false;    // some material has a colour, bump or normal map (texture_inputs.hpp)
-    bool subsurface = false;  // probe rays for materials with a medium (subsurface.hpp)
-    SubsurfaceModel subsurface_model = SubsurfaceModel::dipole;  // dipole or burley when `subsurface`
+    bool subsurface = false;  // rays for materials with a medium (subsurface.hpp)
+    SubsurfaceModel subsurface_model = SubsurfaceModel::dipole;  // dipole, burley or walk when `subsurface`
     FresnelModel fresnel = FresnelModel::exact;
     int max_depth = 0;
     Interpolation interp = Interpolation::perspective;
@@ -104,7 +104,7 @@ struct ShadeFrame {
     uint8_t background[3];                  // encoded
     int W, H;
     std::span<const MediumProfile> media;   // per material (inactive: no medium, or `diffuse`)
-    int subsurface_samples;                 // probe rays per point
+    int subsurface_samples;                 // probe rays or walks per point
 };
 
 // The flat and Gouraud lighting pre-passes: light what lit.seen marks.
