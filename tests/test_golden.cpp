@@ -6,7 +6,10 @@
 // names its processor): every byte equal. On another processor, glibc's
 // libm may pick other code paths (FMA variants of pow, sin, exp), so the
 // documented tolerance is at most 1 level (of 255) on at most 0.01% of the
-// pixels (at least one pixel).
+// pixels (at least one pixel). The sanitizer build gets the same tolerance:
+// its instrumentation splits some expressions, so g++ fuses other a*b+c
+// into FMAs there (seen: one pixel of the subsurface scene, 1 level); the
+// optimised run of the same tests stays exact on the goldens' processor.
 //
 // To regenerate on purpose (and say why in the commit):
 //   make goldens     (SHADELAB_UPDATE_GOLDENS=1 bin/shadelab-tests --gtest_filter='Golden*')
@@ -112,12 +115,18 @@ void check_golden(const fs::path& scn, const std::string& shading) {
     const Difference d = compare(got, want);
     stbi_image_free(want);
     const size_t pixels = static_cast<size_t>(w) * h;
-    if (cpu_name() == recorded_cpu()) {
+#if defined(__SANITIZE_ADDRESS__)
+    constexpr bool sanitized = true;
+#else
+    constexpr bool sanitized = false;
+#endif
+    if (cpu_name() == recorded_cpu() && !sanitized) {
         EXPECT_EQ(d.pixels, 0u) << name << ": " << d.pixels << " pixels differ (up to " << d.max_level
                                 << " levels) on the goldens' own processor";
     } else {
-        EXPECT_LE(d.max_level, 1) << name << " (another processor: tolerance 1 level)";
-        EXPECT_LE(d.pixels, std::max<size_t>(1, pixels / 10000)) << name << " (another processor: 0.01% of pixels)";
+        EXPECT_LE(d.max_level, 1) << name << " (another processor or the sanitizer build: tolerance 1 level)";
+        EXPECT_LE(d.pixels, std::max<size_t>(1, pixels / 10000))
+            << name << " (another processor or the sanitizer build: 0.01% of pixels)";
     }
 }
 
