@@ -2,6 +2,8 @@
 // profiles (Bssrdf.*) and the models end to end on a lit slab (Subsurface.*).
 #include <gtest/gtest.h>
 
+#include "mtl_fixture.hpp"
+
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -24,20 +26,8 @@ namespace {
 
 constexpr double pi = std::numbers::pi;
 
-std::string write_file(const std::string& dir, const std::string& name, const std::string& text) {
-    const std::string path = dir + "/" + name;
-    std::ofstream(path, std::ios::binary) << text;
-    return path;
-}
-
-// The material of a one-triangle OBJ whose MTL is "newmtl m" then `body`
-// (the body's first line is line 2 of a.mtl).
-Material load_material(const std::string& dir, const std::string& body, std::vector<std::string>* w) {
-    write_file(dir, "a.mtl", "newmtl m\n" + body);
-    const std::string obj = write_file(dir, "a.obj", "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n");
-    const Mesh mesh = load_obj(obj, ModelPlacement{}, w);
-    return mesh.materials.at(mesh.material_of.at(0));
-}
+using fixture::load_material;
+using fixture::write_file;
 
 // 2π ∫ f(r) r dr over [lo, hi] by Simpson's rule in x = ln r (the
 // profiles span many decades): ∫ f(eˣ) e^{2x} dx.
