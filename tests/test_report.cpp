@@ -163,9 +163,9 @@ TEST(ReportKnob, BadStatementNamesTheKnob) {
     }
 }
 
-TEST(ReportKnob, TheReportHasTenKnobsWithReferences) {
+TEST(ReportKnob, TheReportHasElevenKnobsWithReferences) {
     const std::vector<Knob> knobs = accuracy_knobs(16);
-    ASSERT_EQ(knobs.size(), 10u);
+    ASSERT_EQ(knobs.size(), 11u);
     for (const Knob& k : knobs) {
         EXPECT_FALSE(k.reference.empty()) << k.name;
         EXPECT_GE(k.settings.size(), 3u) << k.name;

@@ -54,6 +54,13 @@ struct Knob {
     int reference_scene = 0;  // the variant of the reference; -1: each setting's own variant
     bool fit_slope = false;   // report the log-log slope of RMSE against KnobSetting::x
     std::function<std::string()> extra;  // more markdown after the table (optional)
+    // Timed frames per setting at most (0: ReportOptions::max_frames): for
+    // knobs whose frames take seconds. Fewer than ReportOptions::min_frames
+    // when smaller.
+    int max_frames = 0;
+    // Non-empty: why the knob cannot run on this machine (a model it needs
+    // is absent). run_knob then renders nothing and the table says why.
+    std::string unavailable{};
 };
 
 struct ReportOptions {
@@ -80,6 +87,7 @@ struct KnobResult {
     bool has_slope = false;
     double slope = 0;
     std::string extra;
+    std::string unavailable;  // Knob::unavailable: no rows, the reason instead
 };
 
 // Applies scene-file statements (separated by ';') to a scene's settings,
@@ -97,9 +105,9 @@ std::string knob_markdown(const KnobResult& result);
 // over a sweep of every 0.001°.
 std::string schlick_error_markdown(double n);
 
-// The ten knobs of the report (README, "Accuracy and its cost"), with
+// The eleven knobs of the report (README, "Accuracy and its cost"), with
 // images of about `size` x `size` pixels (anti-aliasing and light samples
-// at half that).
+// at half that, the subsurface models at a quarter).
 std::vector<Knob> accuracy_knobs(int size = 256);
 
 // One line of the plot: the rows of knob `knob` with series `name`, in the

@@ -12,6 +12,7 @@
 
 #include "cli/bench_wall.hpp"
 #include "cli/bench_rays.hpp"
+#include "cli/bench_subsurface.hpp"
 #include "cli/cli.hpp"
 #include "shadelab/error.hpp"
 #include "shadelab/geometry.hpp"
@@ -291,6 +292,9 @@ int run_bench(const Params& params) {
     std::printf("llvmpipe column: its median ms and how many times faster shadelab is (> 1x = faster)\n");
     print_showcase_wall(quick);
     if (!quick) print_ray_table(have_bunny ? &bunny : nullptr);
+    if (!quick)
+        print_subsurface_table(have_bunny ? &bunny : nullptr,
+                               [](const Mesh& m, int w, int h) { return bench_scene(m, w, h, P, 2, false, 2); });
     return 0;
 }
 

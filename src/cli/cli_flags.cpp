@@ -30,7 +30,19 @@ std::string plural(size_t n, const char* what) { return std::to_string(n) + " " 
     throw UsageError(std::string(f.name) + ": bad value '" + value + "': " + why + " (expected " + f.value + ")");
 }
 
-constexpr std::string_view sweep_flags[] = {"--fresnel", "--light-samples", "--max-depth"};
+constexpr std::string_view sweep_flags[] = {"--fresnel", "--light-samples", "--max-depth", "--subsurface",
+                                             "--subsurface-samples"};
+
+// What `all` stands for: every value of a flag that names models (a number
+// knob has no "all").
+std::vector<std::string> all_values(std::string_view flag) {
+    std::vector<std::string> values;
+    if (flag == "--fresnel")
+        for (std::string_view v : fresnel_labels) values.emplace_back(v);
+    if (flag == "--subsurface")
+        for (std::string_view v : subsurface_labels) values.emplace_back(v);
+    return values;
+}
 
 }  // namespace
 
@@ -70,9 +82,9 @@ const std::vector<Flag>& cli_flags() {
          "texture filter: nearest | bilinear | trilinear (default) | anisotropic"},
         {"--anisotropy", "N", FlagKind::scene, "anisotropy", {}, {1}, ',', "probes of the anisotropic filter at most, 1..16 (default 16)"},
         {"--subsurface", "MODEL", FlagKind::scene, "subsurface", {}, {1}, ',',
-         "diffuse | dipole (default) | burley | walk: materials with a medium (MTL subsurface keys)"},
+         "diffuse | dipole (default) | burley | walk: materials with a medium (MTL subsurface keys); compare: a list or 'all' sweeps it"},
         {"--subsurface-samples", "N", FlagKind::scene, "subsurface-samples", {}, {1}, ',',
-         "probe rays (dipole, burley) or walks (walk) per point, 1..1024 (default 8)"},
+         "probe rays (dipole, burley) or walks (walk) per point, 1..1024 (default 8); compare: a list sweeps it"},
         {"--material", "FILE.mtl[:NAME]", FlagKind::material, nullptr, {}, {}, ',',
          "bind an MTL material (the file's first, or NAME) to every model, replacing its own"},
         {"--threads", "N", FlagKind::scene, "threads", {}, {1}, ',', "worker threads (0 = every core; the image is the same)"},
@@ -139,10 +151,10 @@ std::string flag_to_statement(const Flag& f, const std::string& value) {
 
 bool is_sweep(const Flag& f, const std::string& value) {
     const bool knob = std::find(std::begin(sweep_flags), std::end(sweep_flags), f.name) != std::end(sweep_flags);
-    return knob && (value.find(',') != std::string::npos || (std::string_view(f.name) == "--fresnel" && value == "all"));
+    return knob && (value.find(',') != std::string::npos || (value == "all" && !all_values(f.name).empty()));
 }
 std::vector<std::string> sweep_values(const Flag& f, const std::string& value) {
-    if (value == "all") return {"none", "schlick", "exact"};
+    if (value == "all" && !all_values(f.name).empty()) return all_values(f.name);
     std::vector<std::string> values = split(value, ',');
     for (const std::string& v : values)
         if (v.empty()) bad_value(f, value, "an empty value in the list");
@@ -159,7 +171,7 @@ void apply_flag_statement(SceneDescription& desc, const std::string& flag, const
 }
 
 std::string sweep_label(const std::string& flag, const std::string& value) {
-    if (flag == "--light-samples") return value + (value == "1" ? " sample" : " samples");
+    if (flag == "--light-samples" || flag == "--subsurface-samples") return value + (value == "1" ? " sample" : " samples");
     if (flag == "--max-depth") return "depth " + value;
     return value;
 }
@@ -170,7 +182,8 @@ std::string help_text() {
          "usage:\n"
          "  shadelab render INPUT [options]    render an OBJ or a .scn scene to PNG\n"
          "  shadelab compare INPUT [options]   a labelled sheet: flat/Gouraud/Phong shading x Phong/Blinn-Phong\n"
-         "                                     (or one knob swept: --fresnel all, --light-samples 1,4,16, --max-depth 0,2,4)\n"
+         "                                     (or one knob swept: --fresnel all, --light-samples 1,4,16, --max-depth 0,2,4,\n"
+         "                                     --subsurface all)\n"
          "  shadelab bench [--quick]           the benchmark table (make bench)\n"
          "  shadelab report [--quick] [--quiet] [-o DIR]\n"
          "                                     the accuracy/cost report: DIR/accuracy.md, accuracy.png\n"

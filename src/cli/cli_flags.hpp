@@ -41,7 +41,9 @@ std::vector<std::vector<std::string>> checked_fields(const Flag& f, const std::s
 std::string flag_to_statement(const Flag& f, const std::string& value);
 
 // compare --fresnel none,schlick,exact | all, --light-samples 1,4,16,
-// --max-depth 0,1,2,4: a list of values for one knob is a sweep.
+// --max-depth 0,1,2,4, --subsurface diffuse,walk | all (diffuse, dipole,
+// burley, walk), --subsurface-samples 1,8,64: a list of values for one
+// knob is a sweep.
 bool is_sweep(const Flag& f, const std::string& value);
 std::vector<std::string> sweep_values(const Flag& f, const std::string& value);
 std::string sweep_label(const std::string& flag, const std::string& value);

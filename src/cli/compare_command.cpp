@@ -1,6 +1,7 @@
 // compare_command.cpp — `shadelab compare`: the labelled sheet (flat /
 // Gouraud / Phong shading x Phong / Blinn-Phong reflection), or one knob
-// swept (compare --fresnel all) when the command line gave a list.
+// swept (compare --fresnel all, --subsurface all) when the command line
+// gave a list.
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -28,11 +29,22 @@ std::vector<SweepValue> sweep_settings(const Params& p, const Scene& scene) {
     return values;
 }
 
+// A subsurface sweep of a scene without a medium draws the same panel
+// again and again: most likely the wrong input (or a missing MTL).
+void warn_if_no_medium(const Params& p, const Scene& scene) {
+    if (p.quiet || p.sweep_flag.rfind("--subsurface", 0) != 0) return;
+    for (const Material& m : scene.mesh.materials)
+        if (m.subsurface.present) return;
+    std::fprintf(stderr, "warning: %s: no material has a subsurface medium, so every %s panel is the same\n",
+                 p.input.c_str(), p.sweep_flag.c_str());
+}
+
 }  // namespace
 
 int run_compare(const Params& p) {
     double load_ms = 0;  // compare prints no stage times: the panels carry their own
     const Scene scene = load_input(p, &load_ms);
+    warn_if_no_medium(p, scene);
     CompareOptions co;
     co.timing = p.timing;
     co.diff = p.diff;

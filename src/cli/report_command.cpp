@@ -43,6 +43,8 @@ int run_report(const Params& opt) {
     for (const Knob& knob : accuracy_knobs(size)) {
         if (!opt.quiet) std::fprintf(stderr, "report: %s\n", knob.name.c_str());
         results.push_back(run_knob(knob, ro));
+        if (!opt.quiet && !knob.unavailable.empty())
+            std::fprintf(stderr, "report: skipped, %s\n", knob.unavailable.c_str());
     }
     const double total_s = watch.seconds();
 

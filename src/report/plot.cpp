@@ -37,7 +37,7 @@ namespace {
 const glm::vec3 ink(0.1f), grid_major(0.8f), grid_minor(0.92f);
 const glm::vec3 palette[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.4f, 0.85f}, {0.1f, 0.6f, 0.2f}, {0.75f, 0.45f, 0.0f},
                              {0.55f, 0.1f, 0.7f}, {0.0f, 0.6f, 0.6f},  {0.4f, 0.4f, 0.4f}, {0.9f, 0.3f, 0.6f},
-                             {0.45f, 0.3f, 0.1f}, {0.2f, 0.2f, 0.55f}};
+                             {0.45f, 0.3f, 0.1f}, {0.2f, 0.2f, 0.55f}, {0.5f, 0.62f, 0.0f}};
 constexpr float line_height = 14.0f;  // legend rows: a 12-pixel text line and a gap
 
 // The plotting area and its log10 ranges, whole decades holding every point.

@@ -6,6 +6,7 @@
 // the plot) is shared.
 #include "shadelab/report.hpp"
 #include "report/reference.hpp"
+#include "report/subsurface_knob.hpp"
 #include "report/textured_surfaces.hpp"
 
 #include <algorithm>
@@ -285,10 +286,17 @@ void apply_statements(Scene& scene, const std::string& statements, const std::st
     scene.settings = d.settings;
 }
 
-KnobResult run_knob(const Knob& knob, const ReportOptions& o) {
+KnobResult run_knob(const Knob& knob, const ReportOptions& options) {
     KnobResult result;
     result.name = knob.name;
     result.reference = knob.reference;
+    result.unavailable = knob.unavailable;
+    if (!knob.unavailable.empty()) return result;
+    ReportOptions o = options;
+    if (knob.max_frames > 0) {
+        o.max_frames = std::min(o.max_frames, knob.max_frames);
+        o.min_frames = std::min(o.min_frames, o.max_frames);
+    }
     std::map<int, Scene> scenes;  // built once per variant
     const auto scene_of = [&](int v) -> const Scene& {
         auto it = scenes.find(v);
@@ -342,6 +350,7 @@ KnobResult run_knob(const Knob& knob, const ReportOptions& o) {
 
 std::string knob_markdown(const KnobResult& k) {
     std::string s = "### " + k.name + "\n\n";
+    if (!k.unavailable.empty()) return s + "Not measured on this machine: " + k.unavailable + ".\n\n";
     double cheapest = INFINITY;
     for (const SettingResult& r : k.rows) cheapest = std::min(cheapest, r.ms.median);
     s += "Reference: " + k.reference + " (" + fmt("%.1f", k.reference_ms) + " ms per reference image";
@@ -590,6 +599,7 @@ std::vector<Knob> accuracy_knobs(int size) {
     knobs.push_back(light_samples_knob(half));
     knobs.push_back(texture_filter_knob(size));
     knobs.push_back(bump_knob(size));
+    knobs.push_back(subsurface_knob(std::max(16, size / 4)));
     return knobs;
 }
 
