@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Renders every scene in models/ and the two comparison sheets into out/.
+# Renders every scene in models/ and the comparison sheets into out/.
 # Run from anywhere (it works from the repository root); needs bin/shadelab
 # (`make all`). Prints one line per file written.
 set -euo pipefail
@@ -26,7 +26,8 @@ for scene in models/*.scn; do
     name=$(basename "$scene" .scn)
     case "$scene" in
         # The scenes of third-party models need ../shared beside the repository.
-        models/suzanne.scn | models/bunny.scn | models/teapot.scn | models/spot.scn)
+        models/suzanne.scn | models/bunny.scn | models/teapot.scn | models/spot.scn | \
+        models/subsurface.scn | models/subsurface-milk.scn)
             if [ ! -d ../shared/models ]; then
                 echo "skipped $scene: ../shared/models is absent"
                 continue
@@ -58,3 +59,7 @@ run out/showcase-compare.png compare models/showcase.scn
 # Sweeps of one knob: Fresnel models on the optics scene, light samples on the area-lit box.
 run out/optics-fresnel.png compare models/optics.scn --fresnel all --size 400x300
 run out/cornell-samples.png compare models/cornell-area.scn --light-samples 1,4,16,64 --size 240x240
+# The subsurface models side by side (diffuse, dipole, burley, walk) on the milk Suzanne.
+if [ -d ../shared/models/suzanne ]; then
+    run out/subsurface-milk-models.png compare models/subsurface-milk.scn --subsurface all --size 240x180
+fi

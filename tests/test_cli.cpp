@@ -26,6 +26,8 @@
 
 #include <stb_image.h>
 
+#include "shadelab/sheet.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -962,7 +964,7 @@ TEST_F(Cli, ReportQuickWritesTablesAndPlot) {
     for (const char* part : {"### 1. Shading mode", "### 2. Perspective-correct vs affine", "### 3. Anti-aliasing",
                              "### 4. Reflection model", "### 5. Number precision", "### 6. Fresnel",
                              "### 7. Reflection and refraction depth", "### 8. Area-light samples",
-                             "### 9. Texture filter", "### 10. Bump map vs geometry",
+                             "### 9. Texture filter", "### 10. Bump map vs geometry", "### 11. Subsurface model",
                              "Fitted convergence slope", "Largest error over all angles", "Reference: "})
         EXPECT_TRUE(contains(md, part)) << part;
     EXPECT_FALSE(contains(md, "nan")) << "no NaN in the tables";
@@ -1062,6 +1064,72 @@ TEST_F(Cli, CompareSweepsOneKnob) {
     const Result empty = run("compare " + showcase + " --max-depth 0,,1 -o " + sh_quote(path("u.png")));
     EXPECT_EQ(empty.status, 2);
     EXPECT_TRUE(one_error_line(empty));
+}
+
+// compare --subsurface all: one panel per model (diffuse, dipole, burley,
+// walk), each with its time and its error against the walk. A sphere of
+// models/ in whole milk, written beside the scene: no third-party model.
+TEST_F(Cli, CompareSubsurfaceAllSweepsTheModels) {
+    write_file(path("milk.mtl"), "newmtl milk\nKd 0.8 0.8 0.8\nKs 0.1 0.1 0.1\nsubsurface wholemilk\nsubsurface_scale 0.05\n");
+    write_file(path("milk.scn"), "size 64 48\ncamera eye 0 0 3 target 0 0 0 up 0 1 0 fov 45 near 0.1 far 100\n"
+                                 "model " + fs::absolute("models/sphere-320.obj").string() + " material milk.mtl\n"
+                                 "light point position -1 2 -3 intensity 12 12 12\nlight point position 3 1 1 intensity 8 8 8\n");
+    const Result r = run("compare " + sh_quote(path("milk.scn")) + " --subsurface all --subsurface-samples 2 -o " +
+                         sh_quote(path("m.png")));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(r.err, "");  // the scene has a medium: no warning
+    const std::vector<std::string> lines = lines_of(r.out);
+    ASSERT_EQ(lines.size(), 5u) << r.out;
+    const char* models[] = {"  diffuse", "  dipole", "  burley", "  walk"};
+    for (int k = 0; k < 4; ++k) {
+        EXPECT_TRUE(starts_with(lines[k], models[k])) << lines[k];
+        EXPECT_TRUE(contains(lines[k], " ms")) << "a time per panel: " << lines[k];
+        EXPECT_TRUE(contains(lines[k], k < 3 ? "rmse" : "reference")) << lines[k];
+    }
+    const shadelab::SheetLayout L = shadelab::sheet_layout(64, 48, false, 4, 1);
+    EXPECT_TRUE(contains(lines[4], "(" + std::to_string(L.width) + "x" + std::to_string(L.height) + ")")) << lines[4];
+    EXPECT_TRUE(good_png(path("m.png"), L.width, L.height));
+    // Each panel is its own model: none is the walk's image (the scene
+    // without a medium below gives rmse 0 everywhere).
+    for (int k = 0; k < 3; ++k) {
+        double rmse = 0;
+        ASSERT_TRUE(number_after(lines[k], "rmse ", &rmse)) << lines[k];
+        EXPECT_GT(rmse, 0.001) << lines[k];
+    }
+
+    // A scene without a medium: the same panel four times, and a warning that says so.
+    const Result none = run("compare " + sphere_scene + " --size 40x30 --no-timing --subsurface all -o " + sh_quote(path("n.png")));
+    ASSERT_EQ(none.status, 0) << none.err;
+    EXPECT_TRUE(contains(none.err, "warning: " + sphere_scene + ": no material has a subsurface medium")) << none.err;
+    EXPECT_TRUE(contains(none.out, "  diffuse  rmse 0.0000 max 0.000")) << none.out;
+    const Result quiet = run("compare " + sphere_scene + " --size 40x30 --no-timing --quiet --subsurface all -o " +
+                             sh_quote(path("q.png")));
+    EXPECT_EQ(quiet.err, "");
+    const Result samples = run("compare " + sh_quote(path("milk.scn")) + " --no-timing --subsurface-samples 1,4 -o " +
+                               sh_quote(path("s.png")));
+    ASSERT_EQ(samples.status, 0) << samples.err;
+    EXPECT_TRUE(starts_with(samples.out, "  1 sample ")) << samples.out;
+    EXPECT_TRUE(contains(samples.out, "  4 samples  reference")) << samples.out;
+}
+
+TEST_F(Cli, BadSubsurfaceModelIsOneLineError) {
+    for (const std::string command : {"compare", "render"}) {
+        for (const char* bad : {"bogus", "dipole,bogus", "Dipole"}) {
+            SCOPED_TRACE(command + " " + bad);
+            const Result r = run(command + " " + sphere_scene + " --subsurface " + bad + " -o " + sh_quote(path("x.png")));
+            EXPECT_EQ(r.status, 2) << r.err;
+            // render takes one model: a list is a bad value there, an unknown model in compare.
+            if (command == "render" && std::string(bad).find(',') != std::string::npos)
+                EXPECT_TRUE(one_error_line(r, {"--subsurface", bad}));
+            else
+                EXPECT_TRUE(one_error_line(r, {"--subsurface", "unknown model", "expected 'diffuse'"}));
+            EXPECT_FALSE(fs::exists(path("x.png")));
+        }
+    }
+    // `all` is a sweep: compare only.
+    const Result all = run("render " + sphere_scene + " --subsurface all -o " + sh_quote(path("x.png")));
+    EXPECT_EQ(all.status, 2);
+    EXPECT_TRUE(one_error_line(all, {"--subsurface", "'all'"}));
 }
 
 TEST_F(Cli, ProgressBarOnlyOnATerminal) {
