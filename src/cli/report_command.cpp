@@ -19,8 +19,9 @@ namespace shadelab::cli {
 
 namespace {
 
-// The plot's size in pixels (the SVG's too): room for the legend at the right.
-constexpr int plot_width = 900, plot_height = 600;
+// The plot's size in pixels (the SVG's too): room for the legend at the right
+// (eleven knobs and their series, and the note under them).
+constexpr int plot_width = 900, plot_height = 660;
 
 void write_text(const std::string& path, const std::string& text) {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
