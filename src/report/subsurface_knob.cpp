@@ -93,7 +93,7 @@ Knob subsurface_knob(int side) {
              ", lit from behind and the side)";
     k.reference = "the same scene with the volumetric random walk at " + walks +
                   " walks per point (`subsurface walk; subsurface-samples " + walks +
-                  "`); its own Monte Carlo noise is in every error, about a quarter of the 4-walk row's";
+                  "`); its own Monte Carlo noise (fireflies included) is part of every error";
     k.scene = [side](int v) { return knob_scene(knob_models[v], side); };
     add_settings(k, 0);
     add_settings(k, 1);
