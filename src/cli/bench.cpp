@@ -12,6 +12,7 @@
 
 #include "cli/bench_wall.hpp"
 #include "cli/bench_rays.hpp"
+#include "cli/bench_threads.hpp"
 #include "cli/cli.hpp"
 #include "shadelab/error.hpp"
 #include "shadelab/geometry.hpp"
@@ -289,6 +290,8 @@ int run_bench(const Params& params) {
         print_row(row, scene, time_frames(scene, quick ? 150 : 400, big ? 3 : 5, quick ? 10 : 40));
     }
     std::printf("llvmpipe column: its median ms and how many times faster shadelab is (> 1x = faster)\n");
+    print_scaling_table(quick, [](Mesh m, int threads) { return bench_scene(std::move(m), 1920, 1080, P, 2, false, threads); },
+                        full_image_triangle());
     print_showcase_wall(quick);
     if (!quick) print_ray_table(have_bunny ? &bunny : nullptr);
     return 0;
