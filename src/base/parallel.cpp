@@ -3,6 +3,25 @@
 
 namespace shadelab {
 
+namespace {
+
+// Busy-waits until done() or the spin window has passed; says which.
+template <class Done>
+bool spin_until(Done&& done) {
+    const auto end = std::chrono::steady_clock::now() + WorkerPool::spin_window;
+    for (;;) {
+        for (int i = 0; i < 64; ++i) {
+            if (done()) return true;
+#if defined(__x86_64__) || defined(__i386__)
+            __builtin_ia32_pause();  // lets the core's other work (and the bus) breathe
+#endif
+        }
+        if (std::chrono::steady_clock::now() >= end) return false;
+    }
+}
+
+}  // namespace
+
 WorkerPool::~WorkerPool() {
     {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -16,6 +35,7 @@ void WorkerPool::loop(int index) {
     unsigned long seen = 0;
     for (;;) {
         const std::function<void(int)>* job;
+        spin_until([&] { return generation_.load(std::memory_order_acquire) != seen; });
         {
             std::unique_lock<std::mutex> lock(mutex_);
             start_.wait(lock, [&] { return stop_ || (generation_ != seen && index <= active_); });
@@ -62,6 +82,7 @@ void WorkerPool::run(int workers, const std::function<void(int)>& fn) {
         mine = std::current_exception();
     }
     // Always wait: the workers are still using fn.
+    spin_until([&] { return pending_.load(std::memory_order_acquire) == 0; });
     std::unique_lock<std::mutex> lock(mutex_);
     done_.wait(lock, [&] { return pending_ == 0; });
     if (mine) std::rethrow_exception(mine);

@@ -4,7 +4,16 @@
 // every frame: starting threads per phase costs more than a small frame.
 // Work is always split by the caller into pieces whose result does not
 // depend on which worker runs them, so images stay bit-identical.
+//
+// A frame runs several jobs back to back (transform, bin, strips), microseconds
+// apart. Sleeping on the condition variable between them costs a futex
+// wake-up each time, and on a virtual machine waking an idle vCPU takes tens
+// to hundreds of microseconds; so a worker that finished a job first spins
+// (spin_window) watching for the next one, and the caller spins the same
+// while it waits for the workers' last pieces, before either sleeps.
 #pragma once
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <exception>
@@ -28,6 +37,9 @@ public:
     // first exception on the calling thread.
     void run(int workers, const std::function<void(int)>& fn);
 
+    // How long a worker or the caller busy-waits before it sleeps.
+    static constexpr std::chrono::microseconds spin_window{200};
+
 private:
     void loop(int index);
     std::vector<std::thread> threads_;
@@ -35,8 +47,10 @@ private:
     std::condition_variable start_, done_;
     const std::function<void(int)>* job_ = nullptr;
     int active_ = 0;       // workers (besides the caller) taking part in this job
-    int pending_ = 0;      // of those, still running
-    unsigned long generation_ = 0;
+    // Written under mutex_; atomic so that the spinning side may watch them
+    // without it (it takes mutex_ before it acts on what it saw).
+    std::atomic<int> pending_{0};  // of those, still running
+    std::atomic<unsigned long> generation_{0};
     bool stop_ = false;
     std::exception_ptr error_;  // the first exception a worker threw in this job
 };

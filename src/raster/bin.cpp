@@ -2,6 +2,7 @@
 #include "raster/bin.hpp"
 
 #include <algorithm>
+#include <atomic>
 
 #include "raster/clip.hpp"
 
@@ -132,21 +133,24 @@ bool set_up_triangle(const RasterVertex& a, const RasterVertex& b, const RasterV
 void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& v, int W, int H, bool cull,
                    WorkerPool& pool, int threads, Bins& out) {
     const size_t nt = triangles.size();
-    const int workers = nt < min_parallel_items ? 1 : threads;
-    out.workers = workers;
+    const int chunks = static_cast<int>(std::max<size_t>(1, (nt + bin_chunk_triangles - 1) / bin_chunk_triangles));
+    out.chunks = chunks;
     out.width = W, out.height = H, out.cull = cull;
-    if (static_cast<int>(out.ranges.size()) < workers) out.ranges.resize(workers);
+    if (static_cast<int>(out.ranges.size()) < chunks) out.ranges.resize(chunks);
     const ClipVolume volume = make_clip_volume(W, H);
-    run_workers(pool, workers, [&](int t) {
-        BinnedRange& r = out.ranges[t];
-        reset(r, strip_count(H));
-        const size_t b = nt * t / workers, e = nt * (t + 1) / workers;
-        for (size_t i = b; i < e; ++i) {
-            const glm::uvec3 tri = triangles[i];
-            const uint32_t o0 = v.outcodes[tri.x], o1 = v.outcodes[tri.y], o2 = v.outcodes[tri.z];
-            if (o0 & o1 & o2) ++r.outside;  // wholly outside one plane
-            else if ((o0 | o1 | o2) == 0) bin_unclipped(r, v, tri, W, H, cull, static_cast<uint32_t>(i));
-            else bin_clipped(r, v, tri, o0 | o1 | o2, volume, W, H, cull, static_cast<uint32_t>(i));
+    std::atomic<int> next{0};
+    run_workers(pool, std::min(threads, chunks), [&](int) {
+        for (int chunk = next++; chunk < chunks; chunk = next++) {
+            BinnedRange& r = out.ranges[chunk];
+            reset(r, strip_count(H));
+            const size_t b = bin_chunk_triangles * chunk, e = std::min(nt, b + bin_chunk_triangles);
+            for (size_t i = b; i < e; ++i) {
+                const glm::uvec3 tri = triangles[i];
+                const uint32_t o0 = v.outcodes[tri.x], o1 = v.outcodes[tri.y], o2 = v.outcodes[tri.z];
+                if (o0 & o1 & o2) ++r.outside;  // wholly outside one plane
+                else if ((o0 | o1 | o2) == 0) bin_unclipped(r, v, tri, W, H, cull, static_cast<uint32_t>(i));
+                else bin_clipped(r, v, tri, o0 | o1 | o2, volume, W, H, cull, static_cast<uint32_t>(i));
+            }
         }
     });
 }

@@ -4,9 +4,13 @@
 // Triangles wholly outside one clip plane are dropped; triangles inside
 // every plane (the common case) are set up from their window corners; the
 // rest are clipped (clip.hpp) and each piece of the fan is set up on its
-// own. Each worker takes a contiguous range of triangles, so reading the
-// workers' lists in worker order is input order: that, and the strict depth
-// test, make the image independent of the thread count.
+// own. The triangles are cut into fixed chunks of bin_chunk_triangles in
+// input order; the workers take chunks as they come free (an atomic
+// counter, so a worker that woke late or was preempted takes fewer), and
+// each chunk's lists depend only on its triangles. Reading the chunks'
+// lists in chunk order is input order: that, and the strict depth test,
+// make the image independent of the thread count and of which worker
+// binned which chunk.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -28,6 +32,12 @@ inline constexpr uint32_t back_bit = 0x80000000u;
 inline constexpr size_t max_triangles = 0xffffffffu / 3;
 
 inline int strip_count(int height) { return (height + strip_rows - 1) / strip_rows; }
+// Triangles per bin chunk: the unit of work of binning. Fixed (not a share
+// of the triangles per thread), so the chunks are the same whatever the
+// thread count; large enough that a strip's walk over the chunks' lists
+// costs nothing beside the triangles, small enough (about 60 chunks for
+// 1M triangles) that the last chunk taken leaves little imbalance.
+inline constexpr size_t bin_chunk_triangles = 16384;
 
 // A strip entry: the index of a setup in its range's `setups`, or, with
 // local_bit, the index of a triangle that lies within that one strip. Such
@@ -37,9 +47,9 @@ inline int strip_count(int height) { return (height + strip_rows - 1) / strip_ro
 // Every triangle is set up exactly once per frame.
 inline constexpr uint32_t local_bit = 0x80000000u;
 
-// What one bin worker produced: the setups of the triangles (and clipped
-// pieces) of its range that reach several strips, with each one's tag
-// (triangle index | back_bit), and per strip its entries in input order.
+// What binning one chunk produced: the setups of the triangles (and
+// clipped pieces) of the chunk that reach several strips, with each one's
+// tag (triangle index | back_bit), and per strip its entries in input order.
 struct BinnedRange {
     std::vector<TriangleSetup> setups;
     std::vector<uint32_t> tags;
@@ -49,8 +59,8 @@ struct BinnedRange {
 };
 
 struct Bins {
-    std::vector<BinnedRange> ranges;  // one per bin worker, in input order
-    int workers = 0;                  // ranges in use this frame
+    std::vector<BinnedRange> ranges;  // one per chunk, in input order
+    int chunks = 0;                   // ranges in use this frame
     int width = 0, height = 0;        // the viewport binned for
     bool cull = false;
 };

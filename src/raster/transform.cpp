@@ -1,6 +1,9 @@
 // transform.cpp — world -> view -> clip (OpenGL conventions, through GLM).
 #include "raster/transform.hpp"
 
+#include <algorithm>
+#include <atomic>
+
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "raster/clip.hpp"
@@ -27,15 +30,20 @@ void transform_vertices(const std::vector<glm::vec3>& positions, const glm::dmat
     out.window.resize(nv);
     out.outcodes.resize(nv);
     const ClipVolume volume = make_clip_volume(width, height);
-    const int workers = nv < min_parallel_items ? 1 : threads;
-    run_workers(pool, workers, [&](int t) {
-        const size_t b = nv * t / workers, e = nv * (t + 1) / workers;
-        for (size_t i = b; i < e; ++i) {
-            const glm::dvec4 p = m * glm::dvec4(glm::dvec3(positions[i]), 1.0);
-            out.clip[i] = p;
-            const uint32_t oc = outcode(p, volume);
-            out.outcodes[i] = static_cast<uint8_t>(oc);
-            if (oc == 0) out.window[i] = to_raster_vertex(p, glm::dvec2(0.0), width, height);
+    // Chunks taken as they come free (each vertex depends only on itself):
+    // a worker that starts late takes fewer instead of holding the others.
+    const size_t chunks = std::max<size_t>(1, (nv + transform_chunk_vertices - 1) / transform_chunk_vertices);
+    std::atomic<size_t> next{0};
+    run_workers(pool, static_cast<int>(std::min<size_t>(threads, chunks)), [&](int) {
+        for (size_t chunk = next++; chunk < chunks; chunk = next++) {
+            const size_t b = chunk * transform_chunk_vertices, e = std::min(nv, b + transform_chunk_vertices);
+            for (size_t i = b; i < e; ++i) {
+                const glm::dvec4 p = m * glm::dvec4(glm::dvec3(positions[i]), 1.0);
+                out.clip[i] = p;
+                const uint32_t oc = outcode(p, volume);
+                out.outcodes[i] = static_cast<uint8_t>(oc);
+                if (oc == 0) out.window[i] = to_raster_vertex(p, glm::dvec2(0.0), width, height);
+            }
         }
     });
 }

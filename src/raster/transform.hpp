@@ -30,6 +30,10 @@ struct ClipSpaceVertices {
     std::vector<uint8_t> outcodes;
 };
 
+// Vertices per chunk of the transform stage, its unit of work (as
+// min_parallel_items: fewer vertices run on one thread).
+inline constexpr size_t transform_chunk_vertices = 16384;
+
 // The stage: every position through `world_to_clip` for a width x height
 // viewport, on up to `threads` workers of `pool`.
 void transform_vertices(const std::vector<glm::vec3>& positions, const glm::dmat4& world_to_clip, int width,

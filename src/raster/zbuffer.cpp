@@ -91,8 +91,8 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
         else
             draw_triangle<Barycentrics>(s, tag, y0, y1, W, vq, vu, vv, vid);
     };
-    for (int t = 0; t < bins.workers; ++t) {
-        const BinnedRange& r = bins.ranges[t];
+    for (int chunk = 0; chunk < bins.chunks; ++chunk) {
+        const BinnedRange& r = bins.ranges[chunk];
         for (const uint32_t entry : r.strips[strip]) {
             if (!(entry & local_bit)) {
                 draw(r.setups[entry], r.tags[entry]);

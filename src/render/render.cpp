@@ -160,8 +160,8 @@ void run_geometry(const Scene& scene, const EffectPlan& plan, RenderContext& ctx
     t0 = Clock::now();
     setup_and_bin(scene.mesh.triangles, ctx.vertices, W, H, plan.cull, ctx.pool, threads, ctx.bins);
     st.times.clip = ms_since(t0);
-    for (int t = 0; t < ctx.bins.workers; ++t) {
-        const BinnedRange& r = ctx.bins.ranges[t];
+    for (int chunk = 0; chunk < ctx.bins.chunks; ++chunk) {
+        const BinnedRange& r = ctx.bins.ranges[chunk];
         st.triangles_culled += r.culled, st.triangles_clipped += r.clipped, st.triangles_outside += r.outside;
         st.triangles_zero_area += r.zero_area;
     }
