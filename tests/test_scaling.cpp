@@ -11,6 +11,8 @@
 #include "base/parallel.hpp"
 #include "raster/bin.hpp"
 #include "raster/transform.hpp"
+#include "raster/zbuffer.hpp"
+#include "render/context.hpp"
 #include "shadelab/geometry.hpp"
 #include "shadelab/render.hpp"
 
@@ -135,4 +137,33 @@ TEST(WorkerPool, JobsBackToBackAndAfterTheWorkersSleptBothRun) {
         ASSERT_EQ(sum.load(), 50 * 6) << "round " << round;
         if (round % 4 == 0) std::this_thread::sleep_for(3 * WorkerPool::spin_window);
     }
+}
+
+TEST(VisibilitySlots, OnePassFramesKeepOneStripPerWorkerAndTwoPassFramesTheImage) {
+    // Phong rasterizes and shades each strip in one go: the buffer is one
+    // strip per worker (it stays in cache). Gouraud on a large mesh marks
+    // what shows over the whole image first: one slot per strip.
+    Scene s;
+    s.mesh = make_uv_sphere(220, 110);  // above the light-everything-first threshold
+    RenderSettings& r = s.settings;
+    r.width = 203, r.height = 117, r.camera_given = true, r.lights_given = true;
+    r.point_lights = {{{3, 3, 3}, {14, 13, 12}}};
+    RenderContextPtr ctx = make_render_context();
+    for (int threads : {1, 3}) {
+        r.threads = threads, r.shading = Shading::phong;
+        render_frame(s, make_plan(s), *ctx);
+        EXPECT_EQ(ctx->vis.q.size(), static_cast<size_t>(threads) * strip_rows * 203);
+        EXPECT_TRUE(ctx->vis.per_worker);
+        r.shading = Shading::gouraud;
+        render_frame(s, make_plan(s), *ctx);
+        EXPECT_FALSE(ctx->vis.per_worker);
+        EXPECT_GE(ctx->vis.q.size(), static_cast<size_t>(117) * 203);
+        for (int y = 0; y < 117; ++y) ASSERT_EQ(ctx->vis.row_offset(y), static_cast<size_t>(y) * 203);
+    }
+    // In the per-worker layout a strip's rows are contiguous inside its worker's slot.
+    VisibilityBuffer vis;
+    vis.resize_per_worker(10, 100, 2);
+    vis.use_slot(3, 1);
+    for (int y = 3 * strip_rows; y < 4 * strip_rows; ++y)
+        EXPECT_EQ(vis.row_offset(y), static_cast<size_t>(strip_rows + y - 3 * strip_rows) * 10);
 }

@@ -9,22 +9,40 @@
 
 namespace shadelab {
 
+namespace {
+
+void size_slots(VisibilityBuffer& vis, int w, int h, int slots) {
+    vis.width = w, vis.height = h;
+    const size_t pixels = static_cast<size_t>(w) * strip_rows * static_cast<size_t>(slots);
+    vis.q.resize(pixels), vis.qb1.resize(pixels), vis.qb2.resize(pixels), vis.tag.resize(pixels);
+    vis.slot_of.resize(strip_count(h));
+}
+
+}  // namespace
+
 void VisibilityBuffer::resize(int w, int h) {
-    width = w, height = h;
-    const size_t pixels = static_cast<size_t>(w) * h;
-    q.resize(pixels), qb1.resize(pixels), qb2.resize(pixels), tag.resize(pixels);
+    size_slots(*this, w, h, strip_count(h));
+    for (size_t s = 0; s < slot_of.size(); ++s) slot_of[s] = static_cast<int>(s);
+    per_worker = false;
+}
+
+void VisibilityBuffer::resize_per_worker(int w, int h, int workers) {
+    size_slots(*this, w, h, workers);
+    per_worker = true;
 }
 
 namespace {
 
-// Calls fragment(i, q, q·b1, q·b2) for every covered pixel i (= row·W + x)
+// Calls fragment(i, q, q·b1, q·b2) for every covered pixel i (= the row's
+// offset in `vis` + x)
 // of rows [y0, y1) whose depth key q passes the depth test against vq:
 // "less" on window z is "greater" on q = 1/w, the same order.
 template <class Fragment>
-inline void passing_fragments(const TriangleSetup& s, int y0, int y1, int W, const float* vq, Fragment&& fragment) {
+inline void passing_fragments(const TriangleSetup& s, int y0, int y1, const VisibilityBuffer& vis, const float* vq,
+                              Fragment&& fragment) {
     raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
         const PlaneRow row_planes = planes_at_row(s, y);
-        const size_t row = static_cast<size_t>(y) * W;
+        const size_t row = vis.row_offset(y);
         for (int x = x0; x < x1; ++x) {
             const float dx = static_cast<float>(x - s.x_ref);
             const float q = row_planes.q + s.qx * dx;
@@ -35,9 +53,9 @@ inline void passing_fragments(const TriangleSetup& s, int y0, int y1, int W, con
 
 // One triangle's covered pixels of rows [y0, y1) through the depth test.
 template <bool Barycentrics>
-void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, int W, float* __restrict vq,
-                   float* __restrict vu, float* __restrict vv, uint32_t* __restrict vid) {
-    passing_fragments(s, y0, y1, W, vq, [&](size_t i, float q, float qb1, float qb2) {
+void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, const VisibilityBuffer& vis,
+                   float* __restrict vq, float* __restrict vu, float* __restrict vv, uint32_t* __restrict vid) {
+    passing_fragments(s, y0, y1, vis, vq, [&](size_t i, float q, float qb1, float qb2) {
         vq[i] = q;
         if constexpr (Barycentrics) vu[i] = qb1, vv[i] = qb2;
         vid[i] = tag;
@@ -65,7 +83,7 @@ void draw_cutout_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, 
     glm::vec2 uv0(0.0f), e1(0.0f), e2(0.0f);
     if (!mesh.texcoords.empty())
         uv0 = mesh.texcoords[tri.x], e1 = mesh.texcoords[tri.y] - uv0, e2 = mesh.texcoords[tri.z] - uv0;
-    passing_fragments(s, y0, y1, vis.width, vis.q.data(), [&](size_t i, float q, float qb1, float qb2) {
+    passing_fragments(s, y0, y1, vis, vis.q.data(), [&](size_t i, float q, float qb1, float qb2) {
         const float b1 = qb1 * inverse_depth_key(q), b2 = qb2 * inverse_depth_key(q);
         const BarycentricDerivatives d = barycentric_derivatives(g, q, b1, b2);
         const UvFootprint f{uv0 + b1 * e1 + b2 * e2, d.b1x * e1 + d.b2x * e2, d.b1y * e1 + d.b2y * e2};
@@ -79,7 +97,7 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
                int strip, const AlphaCutouts& cut, VisibilityBuffer& vis) {
     const int W = vis.width;
     const int y0 = strip * strip_rows, y1 = std::min(vis.height, y0 + strip_rows);
-    const size_t first = static_cast<size_t>(y0) * W, count = static_cast<size_t>(y1 - y0) * W;
+    const size_t first = vis.row_offset(y0), count = static_cast<size_t>(y1 - y0) * W;
     std::fill_n(vis.q.data() + first, count, 0.0f);  // q = 1/w > 0 for every fragment
     std::fill_n(vis.tag.data() + first, count, no_triangle);
     float *vq = vis.q.data(), *vu = vis.qb1.data(), *vv = vis.qb2.data();
@@ -89,7 +107,7 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
         if (cut.mesh && cut.by_material[cut.mesh->material_of[tag & ~back_bit]])
             draw_cutout_triangle(s, tag, y0, y1, cut, vertices, vis);
         else
-            draw_triangle<Barycentrics>(s, tag, y0, y1, W, vq, vu, vv, vid);
+            draw_triangle<Barycentrics>(s, tag, y0, y1, vis, vq, vu, vv, vid);
     };
     for (int chunk = 0; chunk < bins.chunks; ++chunk) {
         const BinnedRange& r = bins.ranges[chunk];
@@ -131,7 +149,7 @@ AlphaCutouts alpha_cutouts(const Mesh& mesh, TextureFilter filter, int anisotrop
 // triangle seen by both cores is not written over and over (its cache line
 // would bounce between them).
 void mark_seen(const VisibilityBuffer& vis, int y0, int y1, std::vector<uint8_t>& seen_flags) {
-    const uint32_t* vid = vis.tag.data() + static_cast<size_t>(y0) * vis.width;
+    const uint32_t* vid = vis.tag.data() + vis.row_offset(y0);
     const size_t n = static_cast<size_t>(y1 - y0) * vis.width;
     uint8_t* seen = seen_flags.data();
     uint32_t last = no_triangle;

@@ -178,6 +178,7 @@ void over_strips(const ShadeFrame& frame, RenderContext& ctx, bool raster, bool 
         for (int strip = next++; strip < strips; strip = next++) {
             const int y0 = strip * strip_rows, y1 = std::min(frame.H, y0 + strip_rows);
             const auto r0 = Clock::now();
+            ctx.vis.use_slot(strip, t);
             if (raster) rasterize_strip(ctx.bins, frame.mesh.triangles, ctx.vertices, strip, barycentrics, ctx.cutouts, ctx.vis);
             if (mark) mark_seen(ctx.vis, y0, y1, ctx.lit.seen);
             const auto r1 = Clock::now();
@@ -206,6 +207,10 @@ double run_pixels(const Scene& scene, const EffectPlan& plan, const ShadeFrame& 
     const size_t light_items = plan.shading == Shading::flat ? scene.mesh.triangles.size() : scene.mesh.positions.size();
     const bool light_first = !phong && light_items < min_parallel_items;
     ctx.lit.seen.assign(phong ? 0 : scene.mesh.triangles.size(), light_first ? 1 : 0);  // light_first: all seen
+    // One pass (each strip shaded right after it is rasterized): a strip's
+    // room per worker; else the whole image between the passes.
+    if (phong || light_first) ctx.vis.resize_per_worker(frame.W, frame.H, frame.threads);
+    else ctx.vis.resize(frame.W, frame.H);
     double light_ms = 0;
     const auto light = [&] {
         const auto t0 = Clock::now();
@@ -277,7 +282,6 @@ void render_samples(const Scene& scene, const EffectPlan& plan, RenderContext& c
     const LightSplit lights = split_lights(plan);
     const Bvh* bvh = plan.needs_bvh ? &ensure_bvh(scene, ctx.bvh, st) : nullptr;
     prepare_arenas(scene, plan, ctx, W, threads, lights.traced_count(plan));
-    ctx.vis.resize(W, H);
     ctx.cutouts = plan.cutout ? alpha_cutouts(scene.mesh, scene.settings.filter, scene.settings.anisotropy) : AlphaCutouts{};
     const ShadeFrame frame = shade_frame(scene, plan, ctx, lights, bvh, threads, W, H, image, linear);
     run_geometry(scene, plan, ctx, threads, W, H, st);

@@ -309,7 +309,7 @@ inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, f
 template <bool TwoSided>
 void flat_row(const ShadeFrame& job, int y, uint64_t& covered, uint64_t& nonfinite) {
     const int W = job.W;
-    const uint32_t* vid = job.vis.tag.data() + static_cast<size_t>(y) * W;
+    const uint32_t* vid = job.vis.tag.data() + job.vis.row_offset(y);
     uint8_t* out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
     const uint32_t bg = uint32_t{job.background[0]} | uint32_t{job.background[1]} << 8 | uint32_t{job.background[2]} << 16;
     const uint32_t* front = job.lit.face_front_rgb.data();
@@ -390,7 +390,7 @@ template <Shading S, bool TwoSided, bool Traced, bool Textured>
 void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int n, int x0, int y, int worker) {
     float* a[SLOTS];
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
-    const size_t first = static_cast<size_t>(y) * job.W + x0;
+    const size_t first = job.vis.row_offset(y) + x0;  // in the visibility buffer
     if constexpr (S == Shading::flat) return flat_span<TwoSided, Textured>(job, a, ids, n, first);
     barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
     std::array<uint32_t*, ID_SLOTS> id{};  // the integer slots: the traced path only has them
@@ -449,7 +449,7 @@ void shade_row(const ShadeFrame& job, RowScratch& sc, int y, ShadeCounters& coun
         if (!job.linear) return flat_row<TwoSided>(job, y, count.covered, count.nonfinite);  // per row, not per pixel
     }
     const int W = job.W;
-    const uint32_t* vid = job.vis.tag.data() + static_cast<size_t>(y) * W;
+    const uint32_t* vid = job.vis.tag.data() + job.vis.row_offset(y);
     // The span: from the first to the last covered pixel of the row. Gaps
     // inside it are shaded too, from zero inputs, and masked out at the end:
     // that costs less than packing the covered pixels together, and every
