@@ -160,6 +160,13 @@ TEST(VisibilitySlots, OnePassFramesKeepOneStripPerWorkerAndTwoPassFramesTheImage
         EXPECT_GE(ctx->vis.q.size(), static_cast<size_t>(117) * 203);
         for (int y = 0; y < 117; ++y) ASSERT_EQ(ctx->vis.row_offset(y), static_cast<size_t>(y) * 203);
     }
+    // More threads than strips: no more slots than strips (the buffer is
+    // never larger than the image's), and the bytes are the one-thread bytes.
+    r.shading = Shading::phong, r.width = 64, r.height = 40, r.threads = 1;  // 3 strips
+    const Image one = render_frame(s, make_plan(s), *ctx);
+    r.threads = 9;
+    EXPECT_EQ(render_frame(s, make_plan(s), *ctx).rgb, one.rgb);
+    EXPECT_EQ(ctx->vis.q.size(), static_cast<size_t>(3) * strip_rows * 64);
     // In the per-worker layout a strip's rows are contiguous inside its worker's slot.
     VisibilityBuffer vis;
     vis.resize_per_worker(10, 100, 2);

@@ -174,7 +174,9 @@ void over_strips(const ShadeFrame& frame, RenderContext& ctx, bool raster, bool 
     // Untextured flat shading reads only the tags.
     const bool barycentrics = frame.opt.shading != Shading::flat || frame.opt.textured;
     std::atomic<int> next{0};
-    run_workers(ctx.pool, frame.threads, [&](int t) {
+    // No more workers than strips: worker t may then own slot t of a
+    // per-worker visibility buffer (run_pixels) of at most one slot per strip.
+    run_workers(ctx.pool, std::min(frame.threads, strips), [&](int t) {
         for (int strip = next++; strip < strips; strip = next++) {
             const int y0 = strip * strip_rows, y1 = std::min(frame.H, y0 + strip_rows);
             const auto r0 = Clock::now();
@@ -209,7 +211,7 @@ double run_pixels(const Scene& scene, const EffectPlan& plan, const ShadeFrame& 
     ctx.lit.seen.assign(phong ? 0 : scene.mesh.triangles.size(), light_first ? 1 : 0);  // light_first: all seen
     // One pass (each strip shaded right after it is rasterized): a strip's
     // room per worker; else the whole image between the passes.
-    if (phong || light_first) ctx.vis.resize_per_worker(frame.W, frame.H, frame.threads);
+    if (phong || light_first) ctx.vis.resize_per_worker(frame.W, frame.H, std::min(frame.threads, strip_count(frame.H)));
     else ctx.vis.resize(frame.W, frame.H);
     double light_ms = 0;
     const auto light = [&] {
