@@ -19,12 +19,17 @@ inline constexpr uint32_t no_triangle = 0xffffffffu;
 // A scattering medium under a surface (README, "Subsurface scattering"):
 // what the MTL keys `subsurface NAME` (Jensen et al. 2001's measured media)
 // or `subsurface_sigma_a`/`subsurface_sigma_s`/`subsurface_g` give, per
-// scene unit. Only the reduced scattering σs' = σs(1 − g) is kept: the
-// diffusion profiles see nothing else of the phase function.
+// scene unit. The diffusion profiles see only the reduced scattering
+// σs' = σs(1 − g); the random walk scatters with σs and the Henyey–Greenstein
+// phase function of asymmetry g. A named medium has only σs' measured: it
+// takes g = 0, σs = σs' (the usual choice), or, with `subsurface_g`,
+// σs = σs'/(1 − g), so that its σs' stays the measured one.
 struct Subsurface {
     bool present = false;
     glm::vec3 sigma_a{0.0f};        // absorption, per scene unit
     glm::vec3 sigma_s_prime{0.0f};  // reduced scattering, per scene unit
+    glm::vec3 sigma_s{0.0f};        // scattering, per scene unit (σs' / (1 − g))
+    float g = 0.0f;                 // Henyey–Greenstein mean cosine, in (-1, 1)
     float eta = 1.0f;               // relative index of refraction (Ni, or the medium's own)
     std::string medium;             // the measured medium's name; empty for explicit coefficients
 };

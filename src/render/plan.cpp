@@ -246,8 +246,9 @@ std::string describe_subsurface(const EffectPlan& plan) {
     switch (plan.subsurface) {
         case SubsurfaceModel::diffuse: return "diffuse: each medium a Lambertian of its total diffuse reflectance R_d";
         case SubsurfaceModel::walk:
-            return "walk: a volumetric random walk (isotropic σs', up to " + std::to_string(max_walk_bounces) +
-                   " bounces), " + std::to_string(plan.subsurface_samples) + " walks per point";
+            return "walk: a volumetric random walk (Henyey-Greenstein scattering, Fresnel boundary, Russian "
+                   "roulette; safety cap " + std::to_string(max_walk_bounces) + " bounces), " +
+                   std::to_string(plan.subsurface_samples) + " walks per point";
         case SubsurfaceModel::burley:
         case SubsurfaceModel::dipole: break;
     }

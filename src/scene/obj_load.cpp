@@ -482,7 +482,8 @@ glm::vec3 colour(const double* c, bool single) {
 // The medium under the surface: a named one (its 1/mm coefficients over
 // subsurface_scale scene units per mm), then the explicit coefficients
 // (per scene unit), each overriding the named medium's; σs' = σs(1 − g)
-// (the similarity relation). η is Ni when given, else the named medium's,
+// (the similarity relation; with a named medium, g sets σs = σs'/(1 − g)).
+// η is Ni when given, else the named medium's,
 // else 1. Bad values were warned about by the scan and are left out.
 Subsurface subsurface_of(const MtlNotes& n, bool ni_given, float ni) {
     Subsurface s;
@@ -496,15 +497,19 @@ Subsurface subsurface_of(const MtlNotes& n, bool ni_given, float ni) {
     const auto coefficients = [&](MtlField f, const glm::dvec3& c) {
         return n.single[f] ? glm::dvec3(c.x) : c;
     };
+    const double g = given(f_ss_g) ? n.ss_g : 0.0;
+    s.g = static_cast<float>(g);
+    s.sigma_s = glm::vec3(glm::dvec3(s.sigma_s_prime) / (1.0 - g));  // a named medium keeps its σs'
     if (given(f_ss_sigma_a)) s.present = true, s.sigma_a = glm::vec3(coefficients(f_ss_sigma_a, n.ss_sigma_a));
     if (given(f_ss_sigma_s)) {
-        const double g = given(f_ss_g) ? n.ss_g : 0.0;
-        s.present = true, s.sigma_s_prime = glm::vec3(coefficients(f_ss_sigma_s, n.ss_sigma_s) * (1.0 - g));
+        const glm::dvec3 sigma_s = coefficients(f_ss_sigma_s, n.ss_sigma_s);
+        s.present = true, s.sigma_s = glm::vec3(sigma_s), s.sigma_s_prime = glm::vec3(sigma_s * (1.0 - g));
     }
     if (ni_given) s.eta = ni;
     // Coefficients that overflow float are no medium at all (never Inf in the profiles).
     bool finite = std::isfinite(s.eta);
-    for (int k = 0; k < 3; ++k) finite = finite && std::isfinite(s.sigma_a[k]) && std::isfinite(s.sigma_s_prime[k]);
+    for (int k = 0; k < 3; ++k)
+        finite = finite && std::isfinite(s.sigma_a[k]) && std::isfinite(s.sigma_s_prime[k]) && std::isfinite(s.sigma_s[k]);
     if (!finite) s = Subsurface{};
     return s;
 }

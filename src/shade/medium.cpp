@@ -2,6 +2,7 @@
 #include "shade/medium.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace shadelab {
 
@@ -16,12 +17,16 @@ MediumProfile prepare_medium(const Subsurface& s, SubsurfaceModel model) {
     MediumProfile m;
     if (!s.present || model == SubsurfaceModel::diffuse) return m;
     m.eta = s.eta;
+    // The loader keeps g in (-1, 1); a Subsurface made through the API may not.
+    m.g = std::isfinite(s.g) ? std::clamp(double(s.g), -max_walk_asymmetry, max_walk_asymmetry) : 0.0;
     for (int c = 0; c < 3; ++c) {
         m.dipole[c] = make_dipole(s.sigma_a[c], s.sigma_s_prime[c], s.eta);
         m.burley[c] = make_burley(s.sigma_a[c], s.sigma_s_prime[c], s.eta);
         m.total[c] = model == SubsurfaceModel::burley ? m.burley[c].albedo : m.dipole[c].total;
-        m.sigma_s[c] = m.dipole[c].dark() ? 0.0 : s.sigma_s_prime[c];
-        m.sigma_t[c] = m.dipole[c].dark() ? 0.0 : s.sigma_s_prime[c] + double(s.sigma_a[c]);
+        // σs from σs' when only σs' was set (through the API): g = 0 or as given.
+        const double sigma_s = s.sigma_s[c] > 0.0f ? double(s.sigma_s[c]) : s.sigma_s_prime[c] / (1.0 - m.g);
+        m.sigma_s[c] = m.dipole[c].dark() || !std::isfinite(sigma_s) ? 0.0 : sigma_s;
+        m.sigma_t[c] = m.sigma_s[c] > 0.0 ? sigma_s + double(s.sigma_a[c]) : 0.0;
         if (!(m.total[c] > 0)) continue;
         m.live[m.live_count++] = c;
         // Both of each channel's pieces (pole or lobe) at the quantile: the

@@ -18,7 +18,11 @@ struct MediumProfile {
     std::array<DipoleChannel, 3> dipole{};
     std::array<BurleyChannel, 3> burley{};
     std::array<double, 3> total{};  // each channel's profile integrated over the plane
-    std::array<double, 3> sigma_t{}, sigma_s{};  // σt' and σs' per channel (the random walk)
+    // The random walk's medium per channel: scattering σs and extinction
+    // σt = σs + σa (not the reduced ones: the walk scatters with the phase
+    // function of asymmetry g); 0 for a channel that does not scatter.
+    std::array<double, 3> sigma_t{}, sigma_s{};
+    double g = 0.0;
     std::array<int, 3> live{};      // the channels that scatter (total > 0), live_count of them
     int live_count = 0;
     // The probe sphere's radius: the largest radius any live channel's
@@ -28,7 +32,16 @@ struct MediumProfile {
 
 // What fraction of each profile's reflectance the probe sphere holds.
 inline constexpr double probe_quantile = 0.999;
-inline constexpr int max_walk_bounces = 256;  // the random walk's longest path (random_walk.hpp)
+// The random walk's safety net, not its end: walks end by leaving the
+// medium or by Russian roulette (random_walk.hpp), which is unbiased; this
+// cap only stops a walk in a medium that absorbs nothing (σa = 0) and is far
+// thicker than a mean free path, where a walk can wander ~(depth in mean
+// free paths)² steps. In a half-space of σa = 0 a walk is still inside after
+// n steps with probability ~ 1.7·√(3/(π n)): about 0.6 % at 2¹⁶, and those
+// walks are deep, so what is cut is their share of the light that returns.
+inline constexpr int max_walk_bounces = 1 << 16;
+// |g| the walk uses at most (the loader already keeps g in (-1, 1)).
+inline constexpr double max_walk_asymmetry = 0.999;
 
 MediumProfile prepare_medium(const Subsurface& s, SubsurfaceModel model);
 

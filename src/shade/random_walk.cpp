@@ -1,12 +1,35 @@
 // random_walk.cpp — the volumetric random walk (random_walk.hpp).
 //
-// Per channel k, a collision at distance s along a flight contributes the
-// path weight β_k ← β_k · σs_k e^{−σt_k s} / pdf(s), with the flight drawn
-// from one channel's e^{−σt s} (the hero, picked uniformly per walk) and
-// pdf(s) = (1/3) Σ_c σt_c e^{−σt_c s}: the balance heuristic over the three
-// channels, so one walk serves all of them. At a collision v the light
-// scattered towards the eye is β_k · (1/4π) · L_k · e^{−σt_k t_b} · Ft, t_b
-// the distance from v to the boundary towards the light.
+// The walk is traced from the eye: the view ray refracts into the medium at
+// p and flies on. Per channel k a flight of length s to a collision changes
+// the path weight β_k ← β_k · σs_k e^{−σt_k s} / pdf_c(s), one to the
+// boundary at distance t by β_k ← β_k · e^{−σt_k t} / pdf_b(t), with the
+// flight drawn from one channel's e^{−σt s} (the hero, picked uniformly
+// among the channels that scatter) and the balance heuristic over them:
+// pdf_c(s) = (1/L) Σ σt_c e^{−σt_c s}, pdf_b(t) = (1/L) Σ e^{−σt_c t}. So one
+// walk serves every channel.
+//
+// At the boundary the walk is reflected back inside with the exact Fresnel
+// reflectance seen from inside (total internal reflection included) and
+// leaves otherwise; choosing by that probability keeps β. At a collision v
+// it scatters with the Henyey–Greenstein phase function (phase_function.hpp)
+// and, first, adds the light of every emitter (medium_lights.hpp) that
+// reaches v through the boundary: the light refracts in at x_b and runs
+// straight to v, so
+//     β_k · p_HG(t_in · −d) · E_in,k · e^{−σt_k |v − x_b|},
+//     E_in = E(x_b) · T(θ_l) · cos θ_l / cos θ_t,
+// E the emitter's irradiance on a surface facing it, T the Fresnel
+// transmittance into the medium, θ_l and θ_t the angles of the light and
+// of its refracted direction t_in to the normal (the beam's flux per area of
+// boundary, T E cos θ_l, spread across the refracted beam). x_b is found by a
+// few steps of refraction at the face first met (exact at a flat part of
+// the boundary; at a curved one, not converged, the light is left out).
+// Light that reflects inside before its first collision is not sampled.
+// Russian roulette on max_k β_k ends walks whose weight is low (unbiased:
+// the survivors are divided by their survival probability).
+//
+// Radiance leaving the medium: L_o = T(θ_o) L_i / η² (radiance over n² is
+// what crosses an interface unchanged), times π for the renderer's units.
 #include "shade/random_walk.hpp"
 
 #include <algorithm>
@@ -14,6 +37,8 @@
 #include <numbers>
 
 #include "scene/area_light.hpp"
+#include "shade/medium_lights.hpp"
+#include "shade/phase_function.hpp"
 #include "shadelab/geometry.hpp"
 #include "shadelab/optics.hpp"
 
@@ -23,75 +48,163 @@ namespace {
 
 constexpr double pi = std::numbers::pi;
 
+// Refraction steps that look for the boundary point x_b a light enters at.
+constexpr int max_entry_steps = 3;
+// Two faces whose unit normals agree this well are one plane for the entry search.
+constexpr float same_plane_cos = 1.0f - 1e-6f;
+
 double unit(uint32_t h) { return double(h >> 8) * 0x1p-24; }
 
+// The fraction of light crossing the surface from outside (index 1) at incidence cos.
 double transmitted(double cos, double eta) {
     if (!(cos > 0)) return 0.0;
     return eta == 1.0 ? 1.0 : fresnel_exact(std::min(cos, 1.0), 1.0, eta).t;
 }
 
-// Light reaching collision v from the lights of `l` through the boundary,
-// per channel, before the 1/(4π) and β.
-glm::dvec3 light_at(const ShadeFrame& job, const MediumProfile& m, const LightArrays& l, bool shadowed, glm::vec3 v,
-                    uint32_t material, uint64_t& rays) {
-    glm::dvec3 sum(0.0);
-    const int count = l.point_count + l.directional_count;
-    for (int i = 0; i < count; ++i) {
-        const bool point = i < l.point_count;
-        const int j = point ? i : i - l.point_count;
-        const glm::vec3 at = point ? glm::vec3(l.pos_x[j], l.pos_y[j], l.pos_z[j]) : glm::vec3(l.dir_x[j], l.dir_y[j], l.dir_z[j]);
-        const glm::vec3 to = point ? at - v : at;
-        const float len2 = glm::dot(to, to);
-        if (!(len2 > tiny_length2)) continue;
-        Ray ray;
-        ray.origin = v, ray.dir = to * inverse_length(len2), ray.tmax = point ? std::sqrt(len2) : INFINITY;
-        RayHit hit;
-        ++rays;
-        if (!intersect_closest(*job.bvh, ray, hit)) continue;  // the light is inside the medium: not lit this way
-        if (job.mesh.material_of[hit.triangle] != material) continue;  // another surface: opaque
-        const glm::uvec3 t = job.mesh.triangles[hit.triangle];
-        const glm::vec3 g = unit_face_normal(job.mesh.positions[t.x], job.mesh.positions[t.y], job.mesh.positions[t.z]);
-        const double cos_b = std::abs(glm::dot(g, ray.dir));
-        const glm::vec3 xb = ray.origin + hit.t * ray.dir;
-        if (shadowed) {
-            Ray out;
-            out.origin = offset_ray_origin(xb, glm::dot(g, ray.dir) > 0.0f ? g : -g);
-            out.dir = point ? at - out.origin : at, out.tmax = point ? 1.0f : INFINITY, out.ignore = hit.triangle;
-            ++rays;
-            if (occluded(*job.bvh, out)) continue;
-        }
-        const double w = transmitted(cos_b, m.eta) * (point ? inverse_square_falloff(len2) : 1.0);
-        const glm::dvec3 le = point ? glm::dvec3(l.int_r[j], l.int_g[j], l.int_b[j]) : glm::dvec3(l.rad_r[j], l.rad_g[j], l.rad_b[j]);
-        for (int k = 0; k < 3; ++k) sum[k] += w * le[k] * std::exp(-m.sigma_t[k] * hit.t);
+// Everything one point's walks share.
+struct WalkContext {
+    const ShadeFrame& job;
+    const MediumProfile& m;
+    const WalkStart& s;
+    uint64_t& rays;
+};
+
+// The first surface along a ray from x: the medium's own boundary, another
+// surface (opaque: it ends the walk or blocks the light), or nothing (the
+// walk is not inside a closed surface: it left through a hole).
+struct Boundary {
+    enum Kind { none, own, other } kind = none;
+    float t = INFINITY;
+    uint32_t triangle = no_triangle;
+    glm::vec3 n_out{0.0f};  // unit geometric normal on the side the ray crosses to
+};
+
+Boundary boundary_along(const WalkContext& w, glm::vec3 x, glm::vec3 d, uint32_t ignore) {
+    Boundary b;
+    Ray ray;
+    ray.origin = x, ray.dir = d, ray.ignore = ignore;
+    RayHit hit;
+    ++w.rays;
+    if (!intersect_closest(*w.job.bvh, ray, hit)) return b;
+    b.t = hit.t, b.triangle = hit.triangle;
+    b.kind = w.job.mesh.material_of[hit.triangle] == w.s.material ? Boundary::own : Boundary::other;
+    const glm::uvec3 tri = w.job.mesh.triangles[hit.triangle];
+    const glm::vec3 g =
+        unit_face_normal(w.job.mesh.positions[tri.x], w.job.mesh.positions[tri.y], w.job.mesh.positions[tri.z]);
+    b.n_out = glm::dot(g, d) >= 0.0f ? g : -g;
+    return b;
+}
+
+// Where emitter e's light enters on its way to v: the boundary point (in
+// `b`) and the refracted direction t_in it travels on to v. False when
+// there is none (opaque surface, no boundary, a light below the face, or a
+// curved boundary where the steps do not settle).
+bool entry_point(const WalkContext& w, const Emitter& e, glm::vec3 v, const Arrival& at_v, Boundary& b,
+                 glm::vec3& t_in) {
+    glm::vec3 dir = at_v.dir, n_prev(0.0f);
+    t_in = -at_v.dir;
+    for (int step = 0; step < max_entry_steps; ++step) {
+        b = boundary_along(w, v, dir, no_triangle);
+        if (b.kind != Boundary::own) return false;
+        if (w.m.eta == 1.0f || (step > 0 && glm::dot(b.n_out, n_prev) > same_plane_cos)) return true;
+        const Arrival at_b = arrival(e, v + b.t * dir);
+        if (!at_b.ok || !refract_dir(-at_b.dir, -b.n_out, 1.0f, w.m.eta, t_in)) return false;
+        n_prev = b.n_out, dir = -t_in;
     }
-    return sum;
+    return false;
+}
+
+// The light of emitter e scattered at v towards −d (the walk arrived along d), per channel, before β.
+glm::dvec3 in_scattered(const WalkContext& w, const Emitter& e, glm::vec3 v, glm::vec3 d) {
+    const Arrival at_v = arrival(e, v);
+    Boundary b;
+    glm::vec3 t_in;
+    if (!at_v.ok || !entry_point(w, e, v, at_v, b, t_in)) return glm::dvec3(0.0);
+    const glm::vec3 xb = v + b.t * -t_in;
+    // Index 1: the straight line, falloff from v (exact); else the light
+    // as it arrives at x_b, bent into the medium there.
+    const Arrival a = w.m.eta == 1.0f ? at_v : arrival(e, xb);
+    const double cos_l = glm::dot(a.dir, b.n_out), cos_t = -glm::dot(t_in, b.n_out);
+    if (!a.ok || !(cos_l > 0) || !(cos_t > 1e-6)) return glm::dvec3(0.0);
+    if (e.shadowed && !emitter_visible(*w.job.bvh, e, xb, b.n_out, b.triangle, w.rays)) return glm::dvec3(0.0);
+    const double spread = w.m.eta == 1.0f ? 1.0 : transmitted(cos_l, w.m.eta) * cos_l / cos_t;
+    const double phase = henyey_greenstein(w.m.g, -glm::dot(glm::dvec3(t_in), glm::dvec3(d)));
+    glm::dvec3 l;
+    for (int k = 0; k < 3; ++k) l[k] = phase * spread * a.e[k] * std::exp(-w.m.sigma_t[k] * double(b.t));
+    return l;
+}
+
+// The balance heuristic's densities of a flight (header comment).
+double collision_density(const MediumProfile& m, double s) {
+    double pdf = 0.0;
+    for (int i = 0; i < m.live_count; ++i) pdf += m.sigma_t[m.live[i]] * std::exp(-m.sigma_t[m.live[i]] * s);
+    return pdf / m.live_count;
+}
+double passing_density(const MediumProfile& m, double t) {
+    double pdf = 0.0;
+    for (int i = 0; i < m.live_count; ++i) pdf += std::exp(-m.sigma_t[m.live[i]] * t);
+    return pdf / m.live_count;
+}
+
+// A walk's state: where it is, where it goes, what it still carries.
+struct WalkState {
+    glm::vec3 x, d;
+    uint32_t ignore = no_triangle;  // the face it was just reflected at
+    glm::dvec3 beta{0.0};
+    uint32_t seed;  // this walk's random numbers
+};
+
+// A collision at distance s: weight, next-event light, roulette, scattering.
+// False: the roulette ended the walk.
+bool collide(const WalkContext& w, WalkState& st, double s, int bounce, glm::dvec3& sum) {
+    const MediumProfile& m = w.m;
+    const double pdf = collision_density(m, s);
+    for (int k = 0; k < 3; ++k) st.beta[k] *= pdf > 0 ? m.sigma_s[k] * std::exp(-m.sigma_t[k] * s) / pdf : 0.0;
+    st.x = st.x + float(s) * st.d, st.ignore = no_triangle;
+    glm::dvec3 light(0.0);
+    for_each_emitter(w.job, hash_seed(st.seed, uint32_t(bounce), 0x3a5u),
+                     [&](const Emitter& e) { light += in_scattered(w, e, st.x, st.d); });
+    sum += st.beta * light;
+    const double q = std::min(1.0, std::max({st.beta.x, st.beta.y, st.beta.z}));
+    if (!(q > 0) || (q < 1.0 && unit(hash_seed(st.seed, uint32_t(bounce), 0x3a6u)) >= q)) return false;
+    st.beta /= q;
+    const glm::dvec3 d = sample_hg_direction(glm::dvec3(st.d), m.g, unit(hash_seed(st.seed, uint32_t(bounce), 0x3a3u)),
+                                             unit(hash_seed(st.seed, uint32_t(bounce), 0x3a4u)));
+    st.d = glm::vec3(glm::normalize(d));
+    return true;
+}
+
+// The boundary reached at b: weight, then inside again by Fresnel
+// reflection (true) or out of the medium (false).
+bool meet_boundary(const WalkContext& w, WalkState& st, const Boundary& b, int bounce) {
+    const double pdf = passing_density(w.m, b.t);
+    for (int k = 0; k < 3; ++k) st.beta[k] *= pdf > 0 ? std::exp(-w.m.sigma_t[k] * double(b.t)) / pdf : 0.0;
+    const double cos_i = std::min(1.0, std::abs(double(glm::dot(st.d, b.n_out))));
+    const double r = w.m.eta == 1.0f ? 0.0 : fresnel_exact(cos_i, w.m.eta, 1.0).r;
+    if (!(unit(hash_seed(st.seed, uint32_t(bounce), 0x3a7u)) < r)) return false;
+    const glm::vec3 xb = st.x + b.t * st.d;
+    st.d = reflect_dir(st.d, b.n_out);
+    st.x = offset_ray_origin(xb, -b.n_out), st.ignore = b.triangle;
+    return glm::dot(st.d, st.d) > 0.5f;
 }
 
 // One walk from `x` along unit `d`; returns its contribution per channel.
-glm::dvec3 walk(const ShadeFrame& job, const MediumProfile& m, const WalkStart& s, glm::vec3 x, glm::vec3 d, int path,
-                uint64_t& rays) {
-    glm::dvec3 beta(1.0), sum(0.0);
-    const int hero = m.live[std::min(int(unit(hash_seed(s.seed, path, 0x3a1u)) * m.live_count), m.live_count - 1)];
+glm::dvec3 walk(const WalkContext& w, glm::vec3 x, glm::vec3 d, int path) {
+    const MediumProfile& m = w.m;
+    WalkState st{x, d, no_triangle, glm::dvec3(0.0), hash_seed(w.s.seed, uint32_t(path), 0x3a1u)};
+    for (int i = 0; i < m.live_count; ++i) st.beta[m.live[i]] = 1.0;
+    const int hero = m.live[std::min(int(unit(hash_seed(st.seed, 0, 0x3a0u)) * m.live_count), m.live_count - 1)];
+    glm::dvec3 sum(0.0);
     for (int bounce = 0; bounce < max_walk_bounces; ++bounce) {
-        const uint32_t key = uint32_t(path) * 4096u + uint32_t(bounce);
-        const double dist = -std::log1p(-unit(hash_seed(s.seed, key, 0x3a2u))) / m.sigma_t[hero];
-        Ray ray;
-        ray.origin = x, ray.dir = d, ray.tmax = float(dist);
-        RayHit hit;
-        ++rays;
-        if (intersect_closest(*job.bvh, ray, hit)) break;  // left the medium before colliding
-        double pdf = 0.0;
-        for (int c = 0; c < 3; ++c) pdf += m.sigma_t[c] * std::exp(-m.sigma_t[c] * dist) / 3.0;
-        for (int c = 0; c < 3; ++c) beta[c] *= pdf > 0 ? m.sigma_s[c] * std::exp(-m.sigma_t[c] * dist) / pdf : 0.0;
-        if (!(std::max({beta.x, beta.y, beta.z}) > 1e-30)) break;
-        x = x + float(dist) * d;
-        const glm::dvec3 l = light_at(job, m, job.lights, false, x, s.material, rays) +
-                             light_at(job, m, job.shadowed, true, x, s.material, rays);
-        sum += beta * l / (4.0 * pi);
-        // Isotropic scattering: a uniform direction on the sphere.
-        const double z = 1.0 - 2.0 * unit(hash_seed(s.seed, key, 0x3a3u)), phi = 2.0 * pi * unit(hash_seed(s.seed, key, 0x3a4u));
-        const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
-        d = glm::vec3(float(r * std::cos(phi)), float(r * std::sin(phi)), float(z));
+        const double s = -std::log1p(-unit(hash_seed(st.seed, uint32_t(bounce), 0x3a2u))) / m.sigma_t[hero];
+        const Boundary b = boundary_along(w, st.x, st.d, st.ignore);
+        if (b.kind == Boundary::none) break;  // an open mesh: the walk left through a hole
+        if (s < double(b.t)) {
+            if (!collide(w, st, s, bounce, sum)) break;
+        } else if (b.kind == Boundary::other || !meet_boundary(w, st, b, bounce)) {
+            break;  // out of the medium, or into an opaque surface inside it
+        }
+        if (!(std::max({st.beta.x, st.beta.y, st.beta.z}) > 1e-30)) break;
     }
     return sum;
 }
@@ -102,6 +215,8 @@ glm::dvec3 random_walk(const ShadeFrame& job, const MediumProfile& m, const Walk
     const glm::vec3 view = s.eye - s.p;
     const float view2 = glm::dot(view, view);
     if (!(view2 > tiny_length2) || m.live_count == 0) return glm::dvec3(0.0);
+    for (int i = 0; i < m.live_count; ++i)
+        if (!(m.sigma_t[m.live[i]] > 0) || !std::isfinite(m.sigma_t[m.live[i]])) return glm::dvec3(0.0);
     const glm::vec3 wo = view * inverse_length(view2);
     const double cos_o = glm::dot(s.n, wo);
     const double ft_o = transmitted(cos_o, m.eta);
@@ -111,9 +226,10 @@ glm::dvec3 random_walk(const ShadeFrame& job, const MediumProfile& m, const Walk
     glm::vec3 d;
     if (!refract_dir(-wo, s.n, 1.0f, m.eta, d)) return glm::dvec3(0.0);
     const glm::vec3 x = offset_ray_origin(s.p, glm::dot(s.g, wo) > 0.0f ? -s.g : s.g);
+    const WalkContext w{job, m, s, rays};
     glm::dvec3 sum(0.0);
-    for (int path = 0; path < paths; ++path) sum += walk(job, m, s, x, d, path, rays);
-    return sum * (pi * ft_o / paths);
+    for (int path = 0; path < paths; ++path) sum += walk(w, x, d, path);
+    return sum * (pi * ft_o / (double(m.eta) * m.eta * paths));
 }
 
 }  // namespace shadelab

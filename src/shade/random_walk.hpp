@@ -17,13 +17,13 @@ struct WalkStart {
 };
 
 // Radiance leaving p towards the eye (renderer units: the Lambert term is
-// Kd·E, so the physical radiance times π) from `paths` walks in a medium
-// of isotropic scattering (σs', σt' per channel): analog scattering with
-// hero-channel free flights (balance over the three channels), and at
-// every collision the direct light of each point and directional light
-// reaching it through the boundary in a straight line (exact for η = 1;
-// at η ≠ 1 the Fresnel transmittances apply but refraction's bending does
-// not). A walk stops when it leaves the medium or after max_walk_bounces.
+// Kd·E, so the physical radiance times π) from `paths` walks inside the
+// closed mesh around p (random_walk.cpp): free flights with σt, hero-channel
+// sampling balanced over the channels, Henyey–Greenstein scattering with the
+// medium's g, exact Fresnel reflection or exit at the boundary, Russian
+// roulette; at every collision the light of every point, directional and
+// area light that refracts in through the boundary and reaches it.
+// max_walk_bounces is only a safety net (medium.hpp).
 glm::dvec3 random_walk(const ShadeFrame& job, const MediumProfile& m, const WalkStart& s, int paths, uint64_t& rays);
 
 }  // namespace shadelab

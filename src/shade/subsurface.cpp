@@ -24,6 +24,7 @@
 #include "base/orthonormal_basis.hpp"
 #include "scene/area_light.hpp"
 #include "shade/medium.hpp"
+#include "shade/medium_lights.hpp"
 #include "shade/random_walk.hpp"
 #include "shadelab/geometry.hpp"
 #include "shadelab/optics.hpp"
@@ -98,10 +99,27 @@ glm::dvec3 light_entering(const LightArrays& l, bool shadowed, const Bvh* bvh, g
     return e;
 }
 
+// The area lights' share of the above: the renderer's samples of each
+// (medium_lights.hpp), seeded by `seed`, times the transmission.
+glm::dvec3 area_light_entering(const ShadeFrame& job, glm::vec3 x, glm::vec3 ns, glm::vec3 g, uint32_t tri,
+                               double eta, uint32_t seed, uint64_t& rays) {
+    glm::dvec3 e(0.0);
+    for_each_area_sample(job, seed, [&](const Emitter& em) {
+        const Arrival a = arrival(em, x);
+        const double cos = glm::dot(ns, a.dir);
+        if (!a.ok || !(cos > 0)) return;
+        if (em.shadowed && !emitter_visible(*job.bvh, em, x, glm::dot(g, a.dir) < 0.0f ? -g : g, tri, rays)) return;
+        e += cos * transmitted(cos, eta) * a.e;
+    });
+    return e;
+}
+
+// All the light entering at x; `seed` draws the area-light samples.
 glm::dvec3 light_entering(const ShadeFrame& job, glm::vec3 x, glm::vec3 ns, glm::vec3 g, uint32_t tri, double eta,
-                          uint64_t& rays) {
-    return light_entering(job.lights, false, job.bvh, x, ns, g, tri, eta, rays) +
-           light_entering(job.shadowed, true, job.bvh, x, ns, g, tri, eta, rays);
+                          uint32_t seed, uint64_t& rays) {
+    const glm::dvec3 e = light_entering(job.lights, false, job.bvh, x, ns, g, tri, eta, rays) +
+                         light_entering(job.shadowed, true, job.bvh, x, ns, g, tri, eta, rays);
+    return job.area.lights.empty() ? e : e + area_light_entering(job, x, ns, g, tri, eta, seed, rays);
 }
 
 // The shaded point and what every probe around it shares.
@@ -140,7 +158,7 @@ double disk_density(const MediumProfile& m, double r) {
 // profile far narrower than float's resolution at p still sees its radii.
 template <SubsurfaceModel M>
 glm::dvec3 probe(const ShadeFrame& job, const MediumProfile& m, const ProbeLayout& layout, const ProbeCentre& c, int a,
-                 glm::dvec3 across, double h, uint64_t& rays) {
+                 glm::dvec3 across, double h, uint32_t seed, uint64_t& rays) {
     glm::dvec3 sum(0.0);
     Ray ray;
     ray.origin = glm::vec3(c.p + across + h * c.axis[a]);
@@ -164,7 +182,7 @@ glm::dvec3 probe(const ShadeFrame& job, const MediumProfile& m, const ProbeLayou
         const glm::dvec3 d = across + (h - 2.0 * h * t_total) * c.axis[a];
         const double pdf = hit_density(m, layout, c, d, glm::dvec3(g), disk_density<M>);
         if (!(pdf > 0)) continue;
-        const glm::dvec3 e = light_entering(job, x, ns, g, hit.triangle, m.eta, rays);
+        const glm::dvec3 e = light_entering(job, x, ns, g, hit.triangle, m.eta, hash_seed(seed, hit_no, 0x5b5u), rays);
         const double dist = glm::length(d);
         for (int ch = 0; ch < 3; ++ch) sum[ch] += profile_at<M>(m, ch, dist) * e[ch] / pdf;
     }
@@ -194,7 +212,8 @@ glm::dvec3 subsurface_at(const ShadeFrame& job, const MediumProfile& m, const Pr
         if (!(r < m.r_max)) continue;
         const double phi = 2.0 * std::numbers::pi * u.y;
         const glm::dvec3 across = r * (std::cos(phi) * c.axis[(ax + 1) % 3] + std::sin(phi) * c.axis[(ax + 2) % 3]);
-        sum += probe<M>(job, m, layout, c, ax, across, std::sqrt(m.r_max * m.r_max - r * r), rays);
+        const uint32_t probe_seed = hash_seed(seed, j, 0x5b4u);  // its hits' area-light samples
+        sum += probe<M>(job, m, layout, c, ax, across, std::sqrt(m.r_max * m.r_max - r * r), probe_seed, rays);
     }
     return sum * (ft_o / layout.samples);
 }
@@ -212,7 +231,7 @@ glm::dvec3 narrow_limit(const ShadeFrame& job, const MediumProfile& m, float* co
     const glm::vec3 p = load3(a, PX, k), n = load3(a, NX, k);
     const glm::dvec3 view = glm::dvec3(load3(a, EX, k)) - glm::dvec3(p);
     const double ft_o = transmitted(glm::dot(glm::dvec3(n), view) / std::max(glm::length(view), 1e-300), m.eta);
-    const glm::dvec3 e = light_entering(job, p, n, load3(a, GX, k), ids[TRI][k], m.eta, rays);
+    const glm::dvec3 e = light_entering(job, p, n, load3(a, GX, k), ids[TRI][k], m.eta, ids[SEED][k], rays);
     return ft_o * glm::dvec3(m.total[0], m.total[1], m.total[2]) * e;
 }
 
