@@ -218,6 +218,22 @@ TEST(Walk, TheSlabMatchesChandrasekharsHFunction) {
     }
 }
 
+TEST(Walk, AMeanFreePathBelowFloatResolutionIsStillTheSlab) {
+    // σt = 10⁶ per unit at ω = 0.9: flights of 10⁻⁶ units do not move a
+    // float position, so the walk runs in the tangent half-space in double;
+    // radiative transfer is scale-free, so the pixel is still Chandrasekhar's.
+    // Also with nothing absorbed and a boundary (η = 1.4), where a stuck walk
+    // would run to the safety cap: finite, at most what enters.
+    const TempDir dir("shadelab_walk_");
+    const Measured m = measure(slab(dir, {"subsurface_sigma_a 1e5\nsubsurface_sigma_s 9e5\nNi 1\n", "subsurface-samples 64\n"}));
+    const double want = chandrasekhar_pixel(HFunction(0.9), 0.9, 2.0, 1.0, 1.0);
+    EXPECT_NEAR(m.mean.r, want, 4.0 * m.error.r + 0.005 * want);
+    const Measured clear = measure(slab(dir, {"subsurface_sigma_a 0\nsubsurface_sigma_s 1e7\nNi 1.4\n", "subsurface-samples 4\n"}));
+    ASSERT_TRUE(clear.finite);
+    EXPECT_GT(clear.mean.r, 0.5);
+    EXPECT_LT(clear.mean.r, 2.0 * 1.3);  // H(1)²/8 ≈ 1.06 of E at most, with margin for the noise of 4 walks
+}
+
 TEST(Walk, TheSlabMatchesChandrasekharAtAnAngle) {
     // Seen at 60° (μ = 0.5): the H-function's angular shape, not only its value at the normal.
     const TempDir dir("shadelab_walk_");

@@ -28,6 +28,9 @@
 // Russian roulette on max_k β_k ends walks whose weight is low (unbiased:
 // the survivors are divided by their survival probability).
 //
+// A medium whose mean free paths float positions cannot resolve is walked
+// in the half-space under the tangent plane instead (too_fine below).
+//
 // Radiance leaving the medium: L_o = T(θ_o) L_i / η² (radiance over n² is
 // what crosses an interface unchanged), times π for the renderer's units.
 #include "shade/random_walk.hpp"
@@ -35,6 +38,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 #include "scene/area_light.hpp"
 #include "shade/medium_lights.hpp"
@@ -209,6 +213,73 @@ glm::dvec3 walk(const WalkContext& w, glm::vec3 x, glm::vec3 d, int path) {
     return sum;
 }
 
+// ---- the half-space walk, for mean free paths below what float positions resolve
+
+// A mean free path shorter than this (relative to |p|) is below what float
+// positions resolve: flights would not move the walk. Such a medium is
+// walked in the half-space under p's tangent plane, in double, in p's frame
+// (the features it would see are ≥ 10⁴ mean free paths away), lit as at p.
+bool too_fine(const MediumProfile& m, glm::vec3 p) {
+    const double scale = std::max({1.0f, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+    double longest = 0.0;
+    for (int i = 0; i < m.live_count; ++i) longest = std::max(longest, 1.0 / m.sigma_t[m.live[i]]);
+    return longest < 1e-4 * scale;
+}
+
+// The light of emitter e scattered at depth z (walk direction d) under the
+// plane of outward normal n through p: as in_scattered, with the boundary
+// point straight up the refracted light direction.
+glm::dvec3 half_space_light(const WalkContext& w, const Emitter& e, glm::dvec3 n, double z, glm::dvec3 d) {
+    const Arrival a = arrival(e, w.s.p);
+    const double cos_l = glm::dot(glm::dvec3(a.dir), n);
+    if (!a.ok || !(cos_l > 0)) return glm::dvec3(0.0);
+    const std::optional<glm::dvec3> t_in = refract_dir(-glm::dvec3(a.dir), n, 1.0, double(w.m.eta));
+    const double cos_t = t_in ? -glm::dot(*t_in, n) : 0.0;
+    if (!(cos_t > 1e-6)) return glm::dvec3(0.0);
+    if (e.shadowed && !emitter_visible(*w.job.bvh, e, w.s.p, glm::vec3(n), no_triangle, w.rays)) return glm::dvec3(0.0);
+    const double spread = w.m.eta == 1.0f ? 1.0 : transmitted(cos_l, w.m.eta) * cos_l / cos_t;
+    const double phase = henyey_greenstein(w.m.g, -glm::dot(*t_in, d));
+    glm::dvec3 l;
+    for (int k = 0; k < 3; ++k) l[k] = phase * spread * a.e[k] * std::exp(-w.m.sigma_t[k] * z / cos_t);
+    return l;
+}
+
+// One walk in that half-space from depth 0 along unit d (d·n < 0).
+glm::dvec3 half_space_walk(const WalkContext& w, glm::dvec3 n, glm::dvec3 d, int path) {
+    const MediumProfile& m = w.m;
+    const uint32_t seed = hash_seed(w.s.seed, uint32_t(path), 0x3a1u);
+    glm::dvec3 beta(0.0), sum(0.0);
+    for (int i = 0; i < m.live_count; ++i) beta[m.live[i]] = 1.0;
+    const int hero = m.live[std::min(int(unit(hash_seed(seed, 0, 0x3a0u)) * m.live_count), m.live_count - 1)];
+    double z = 0.0;
+    for (int bounce = 0; bounce < max_walk_bounces; ++bounce) {
+        const auto u = [&](uint32_t stream) { return unit(hash_seed(seed, uint32_t(bounce), stream)); };
+        const double s = -std::log1p(-u(0x3a2u)) / m.sigma_t[hero], up = glm::dot(d, n);
+        const double t_b = up > 0 ? z / up : INFINITY;
+        if (s < t_b) {
+            const double pdf = collision_density(m, s);
+            for (int k = 0; k < 3; ++k) beta[k] *= pdf > 0 ? m.sigma_s[k] * std::exp(-m.sigma_t[k] * s) / pdf : 0.0;
+            z -= s * up;
+            glm::dvec3 light(0.0);
+            for_each_emitter(w.job, hash_seed(seed, uint32_t(bounce), 0x3a5u),
+                             [&](const Emitter& e) { light += half_space_light(w, e, n, z, d); });
+            sum += beta * light;
+            const double q = std::min(1.0, std::max({beta.x, beta.y, beta.z}));
+            if (!(q > 0) || (q < 1.0 && u(0x3a6u) >= q)) break;
+            beta /= q;
+            d = glm::normalize(sample_hg_direction(d, m.g, u(0x3a3u), u(0x3a4u)));
+        } else {
+            const double pdf = passing_density(m, t_b);
+            for (int k = 0; k < 3; ++k) beta[k] *= pdf > 0 ? std::exp(-m.sigma_t[k] * t_b) / pdf : 0.0;
+            const double r = m.eta == 1.0f ? 0.0 : fresnel_exact(std::min(up, 1.0), m.eta, 1.0).r;
+            if (!(u(0x3a7u) < r)) break;  // out of the medium
+            z = 0.0, d -= 2.0 * up * n;
+        }
+        if (!(std::max({beta.x, beta.y, beta.z}) > 1e-30)) break;
+    }
+    return sum;
+}
+
 }  // namespace
 
 glm::dvec3 random_walk(const ShadeFrame& job, const MediumProfile& m, const WalkStart& s, int paths, uint64_t& rays) {
@@ -225,10 +296,14 @@ glm::dvec3 random_walk(const ShadeFrame& job, const MediumProfile& m, const Walk
     // just inside the geometric surface.
     glm::vec3 d;
     if (!refract_dir(-wo, s.n, 1.0f, m.eta, d)) return glm::dvec3(0.0);
-    const glm::vec3 x = offset_ray_origin(s.p, glm::dot(s.g, wo) > 0.0f ? -s.g : s.g);
+    const glm::vec3 outward = glm::dot(s.g, wo) > 0.0f ? s.g : -s.g;
+    const glm::vec3 x = offset_ray_origin(s.p, -outward);
     const WalkContext w{job, m, s, rays};
+    const bool fine = too_fine(m, s.p);
+    // The half-space's plane is the geometric one; the view ray enters it downwards.
+    const glm::dvec3 n(outward), d_fine = glm::dot(glm::dvec3(d), n) < 0 ? glm::dvec3(d) : glm::dvec3(-wo);
     glm::dvec3 sum(0.0);
-    for (int path = 0; path < paths; ++path) sum += walk(w, x, d, path);
+    for (int path = 0; path < paths; ++path) sum += fine ? half_space_walk(w, n, d_fine, path) : walk(w, x, d, path);
     return sum * (pi * ft_o / (double(m.eta) * m.eta * paths));
 }
 
