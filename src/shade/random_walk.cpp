@@ -201,6 +201,10 @@ glm::dvec3 walk(const WalkContext& w, glm::vec3 x, glm::vec3 d, int path) {
     glm::dvec3 sum(0.0);
     for (int bounce = 0; bounce < max_walk_bounces; ++bounce) {
         const double s = -std::log1p(-unit(hash_seed(st.seed, uint32_t(bounce), 0x3a2u))) / m.sigma_t[hero];
+        // The flight ray looks all the way (not only to s): nothing ahead
+        // means the walk is outside every closed surface, out through a hole.
+        // (Checking only every few flights, with rays of length s, traced
+        // 2.2x the rays on the demo bunny: walks out of its open base live on.)
         const Boundary b = boundary_along(w, st.x, st.d, st.ignore);
         if (b.kind == Boundary::none) break;  // an open mesh: the walk left through a hole
         if (s < double(b.t)) {
@@ -285,7 +289,9 @@ glm::dvec3 half_space_walk(const WalkContext& w, glm::dvec3 n, glm::dvec3 d, int
 glm::dvec3 random_walk(const ShadeFrame& job, const MediumProfile& m, const WalkStart& s, int paths, uint64_t& rays) {
     const glm::vec3 view = s.eye - s.p;
     const float view2 = glm::dot(view, view);
-    if (!(view2 > tiny_length2) || m.live_count == 0) return glm::dvec3(0.0);
+    const int lights = job.lights.point_count + job.lights.directional_count + job.shadowed.point_count +
+                       job.shadowed.directional_count + int(job.area.lights.size());
+    if (!(view2 > tiny_length2) || m.live_count == 0 || lights == 0) return glm::dvec3(0.0);  // nothing to gather
     for (int i = 0; i < m.live_count; ++i)
         if (!(m.sigma_t[m.live[i]] > 0) || !std::isfinite(m.sigma_t[m.live[i]])) return glm::dvec3(0.0);
     const glm::vec3 wo = view * inverse_length(view2);
