@@ -38,6 +38,8 @@ STAGES   := base scene raster trace shade render report
 LIB_SRC  := $(foreach d,$(STAGES),$(wildcard src/$(d)/*.cpp))
 CLI_SRC  := $(wildcard src/cli/*.cpp)
 TEST_SRC := $(wildcard tests/*.cpp)
+# CLI code the tests link too (the bench's child-process memory probe).
+TESTED_CLI_SRC := src/cli/bench_load.cpp
 
 # Objects mirror the source tree under build/FLAVOUR/: src/scene/obj_load.cpp
 # -> build/rel/src/scene/obj_load.o (rel: optimised, asan: sanitizers, fuzz:
@@ -45,8 +47,8 @@ TEST_SRC := $(wildcard tests/*.cpp)
 objects   = $(patsubst %.cpp,build/$(1)/%.o,$(2))
 LIB_OBJ  := $(call objects,rel,$(LIB_SRC))
 CLI_OBJ  := $(call objects,rel,$(CLI_SRC))
-TEST_OBJ := $(call objects,rel,$(TEST_SRC))
-ASAN_OBJ := $(call objects,asan,$(LIB_SRC) $(TEST_SRC))
+TEST_OBJ := $(call objects,rel,$(TEST_SRC) $(TESTED_CLI_SRC))
+ASAN_OBJ := $(call objects,asan,$(LIB_SRC) $(TEST_SRC) $(TESTED_CLI_SRC))
 ASAN_CLI_OBJ := $(call objects,asan,$(LIB_SRC) $(CLI_SRC))
 
 .PHONY: all deps demo test test-fast bench report clean goldens

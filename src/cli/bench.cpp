@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/bench_load.hpp"
 #include "cli/bench_wall.hpp"
 #include "cli/bench_rays.hpp"
 #include "cli/cli.hpp"
@@ -265,6 +266,7 @@ void print_row(const Row& row, const Scene& scene, const Timing& t) {
 
 int run_bench(const Params& params) {
     const bool quick = params.quick;
+    if (params.load_only) return print_load_table(false), 0;
     Mesh bunny;
     const MeshMaker bun = [&bunny] { return bunny; };
     const MeshMaker* have_bunny = load_bunny(bunny) ? &bun : nullptr;
@@ -290,6 +292,7 @@ int run_bench(const Params& params) {
     }
     std::printf("llvmpipe column: its median ms and how many times faster shadelab is (> 1x = faster)\n");
     print_showcase_wall(quick);
+    print_load_table(quick);
     if (!quick) print_ray_table(have_bunny ? &bunny : nullptr);
     return 0;
 }

@@ -29,6 +29,7 @@ struct Params {
     std::string output;
     bool explain = false, timing = true, diff = false, quiet = false, help = false, quick = false;
     int frames = 0;
+    bool load_only = false;  // bench --load: only the loading table (bench_load.hpp)
     // (flag, statement): each scene flag as the scene-file statement it stands
     // for, checked on a scratch scene, applied in order to the input's scene.
     std::vector<std::pair<std::string, std::string>> scene_statements;

@@ -171,7 +171,7 @@ std::string help_text() {
          "  shadelab render INPUT [options]    render an OBJ or a .scn scene to PNG\n"
          "  shadelab compare INPUT [options]   a labelled sheet: flat/Gouraud/Phong shading x Phong/Blinn-Phong\n"
          "                                     (or one knob swept: --fresnel all, --light-samples 1,4,16, --max-depth 0,2,4)\n"
-         "  shadelab bench [--quick]           the benchmark table (make bench)\n"
+         "  shadelab bench [--quick] [--load]  the benchmark table (make bench); --load: only its loading table\n"
          "  shadelab report [--quick] [--quiet] [-o DIR]\n"
          "                                     the accuracy/cost report: DIR/accuracy.md, accuracy.png\n"
          "                                     and accuracy.svg (the plot as vector graphics)\n"

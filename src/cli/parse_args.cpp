@@ -31,9 +31,10 @@ bool parse_command(const Args& args, Params& p) {
     return true;
 }
 
-// bench takes only --quick (and --help).
+// bench takes only --quick, --load (and --help).
 void parse_bench_arg(const std::string& arg, Params& p) {
     if (arg == "--quick") p.quick = true;
+    else if (arg == "--load") p.load_only = true;
     else if (arg == "--help" || arg == "-h") p.help = true;
     else throw UsageError("bench: unknown argument '" + arg + "'");
 }
