@@ -1,6 +1,7 @@
 // geometry.hpp — polygon triangulation, vertex normals and generated models.
 #pragma once
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -16,6 +17,17 @@ namespace shadelab {
 // Corners that coincide or are collinear never produce NaN; a polygon of
 // zero area yields no triangles.
 std::vector<glm::uvec3> triangulate_polygon(const std::vector<glm::dvec3>& corners);
+
+// The same triangles into `out` (cleared first), with the working arrays
+// kept in `scratch`: no allocation once they have grown, for a loader that
+// triangulates millions of faces one after another.
+struct TriangulationScratch {
+    std::vector<glm::dvec3> q;    // the corners in their centred frame
+    std::vector<glm::dvec2> pts;  // ... projected to their plane
+    std::vector<uint32_t> idx;    // the distinct corners left to clip
+};
+void triangulate_polygon(std::span<const glm::dvec3> corners, TriangulationScratch& scratch,
+                         std::vector<glm::uvec3>& out);
 
 // Unnormalised face normal (b-a)x(c-a): right-hand rule, length = 2*area.
 glm::dvec3 face_normal_raw(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c);

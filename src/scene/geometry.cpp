@@ -2,6 +2,8 @@
 #include "shadelab/geometry.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -25,6 +27,17 @@ glm::dvec3 scale_pow2(const glm::dvec3& p, int e) {
     return {std::ldexp(p.x, e), std::ldexp(p.y, e), std::ldexp(p.z, e)};
 }
 
+// ilogb(x) for a finite nonzero x, from its exponent bits where it is
+// normal (std::ilogb is a library call; this runs per triangle).
+int exponent_of(double x) {
+    const auto bits = std::bit_cast<uint64_t>(x);
+    const int biased = static_cast<int>((bits >> 52) & 0x7ff);
+    return biased != 0 && biased != 0x7ff ? biased - 1023 : std::ilogb(x);
+}
+
+// 2^e exactly, for e in [-1022, 1023] (a normal double).
+double power_of_two(int e) { return std::bit_cast<double>(static_cast<uint64_t>(e + 1023) << 52); }
+
 // |v| without the under/overflow of v.v (a cross product of 1e-160
 // vectors squares to 1e-320, a subnormal: length() is then off by
 // percent): v is scaled by a power of two near its largest coordinate
@@ -32,8 +45,11 @@ glm::dvec3 scale_pow2(const glm::dvec3& p, int e) {
 double stable_length(const glm::dvec3& v) {
     const double m = max_abs(v);
     if (!(m > 0.0) || !std::isfinite(m)) return m > 0.0 ? m : 0.0;
-    const int e = std::ilogb(m);
-    return std::ldexp(glm::length(scale_pow2(v, -e)), e);
+    const int e = exponent_of(m);
+    if (e < -1000 || e > 1000) return std::ldexp(glm::length(scale_pow2(v, -e)), e);
+    // The same scalings as multiplications by exact powers of two: v * 2^-e
+    // rounds as ldexp does, and |v| / 2^e is in [1, 2) so |..| * 2^e is exact.
+    return glm::length(v * power_of_two(-e)) * power_of_two(e);
 }
 
 // v / |v| by the one overflow-safe normalisation (vector_math.hpp); the
@@ -61,7 +77,7 @@ bool in_closed_triangle(const glm::dvec2& p, const glm::dvec2& a, const glm::dve
 // whose triangle holds no other corner, not even on its boundary (so
 // collinear corners stay triangle corners instead of becoming zero-area
 // slivers or T-junctions).
-void clip_ears(const std::vector<glm::dvec2>& pts, const std::vector<glm::dvec3>& q, std::vector<uint32_t> idx,
+void clip_ears(const std::vector<glm::dvec2>& pts, const std::vector<glm::dvec3>& q, std::vector<uint32_t>& idx,
                double area_eps, std::vector<glm::uvec3>& out) {
     auto area3 = [&](uint32_t a, uint32_t b, uint32_t c) { return glm::length(glm::cross(q[b] - q[a], q[c] - q[a])); };
     while (idx.size() > 3) {
@@ -110,7 +126,7 @@ void clip_ears(const std::vector<glm::dvec2>& pts, const std::vector<glm::dvec3>
 // arithmetic wherever that did not under/overflow. False when there is
 // nothing to triangulate (a non-finite corner, or all corners coincide);
 // `extent` is the largest distance from the centroid in the new frame.
-bool to_centred_frame(const std::vector<glm::dvec3>& corners, std::vector<glm::dvec3>& q, double& extent) {
+bool to_centred_frame(std::span<const glm::dvec3> corners, std::vector<glm::dvec3>& q, double& extent) {
     const size_t n = corners.size();
     double big = 0.0;
     for (const auto& p : corners) {
@@ -140,25 +156,22 @@ bool to_centred_frame(const std::vector<glm::dvec3>& corners, std::vector<glm::d
 
 // The corners in 2-D coordinates of the plane with unit normal n, wound as
 // in 3-D (the basis has u x v = n, so CCW about n stays CCW).
-std::vector<glm::dvec2> project_to_plane(const std::vector<glm::dvec3>& q, const glm::dvec3& n) {
+void project_to_plane(const std::vector<glm::dvec3>& q, const glm::dvec3& n, std::vector<glm::dvec2>& pts) {
     glm::dvec3 u, v;
     orthonormal_basis(n, u, v);
-    std::vector<glm::dvec2> pts(q.size());
+    pts.resize(q.size());
     for (size_t i = 0; i < q.size(); ++i) pts[i] = {glm::dot(q[i], u), glm::dot(q[i], v)};
-    return pts;
 }
 
 // Indices of the corners with repeated consecutive ones (and a last one
 // equal to the first) dropped: a zero-length edge bounds nothing.
-std::vector<uint32_t> distinct_corners(const std::vector<glm::dvec2>& pts) {
-    std::vector<uint32_t> idx;
-    idx.reserve(pts.size());
+void distinct_corners(const std::vector<glm::dvec2>& pts, std::vector<uint32_t>& idx) {
+    idx.clear();
     for (size_t i = 0; i < pts.size(); ++i) {
         if (!idx.empty() && pts[i] == pts[idx.back()]) continue;
         idx.push_back(static_cast<uint32_t>(i));
     }
     while (idx.size() > 1 && pts[idx.back()] == pts[idx.front()]) idx.pop_back();
-    return idx;
 }
 
 // Convex when every corner turns strictly left and the edges turn once
@@ -180,6 +193,25 @@ bool convex_once_around(const std::vector<glm::dvec2>& pts, const std::vector<ui
     return convex && std::abs(turning - 2.0 * std::numbers::pi) < 1e-6;
 }
 
+// A floating-point filter for the test below on a triangle (the idea of
+// Shewchuk 1997's adaptive predicates): true only where the exact
+// test, in the centred frame, must accept too. It accepts when
+// |(b-a)x(c-a)| > 1e-6 extent^2, a million times the test's threshold
+// (relative_epsilon extent^2), and only for coordinates in a safe range
+// (below 1e60, extent^2 above 1e-120) at most 1e6 extents from the origin:
+// there each side's rounding moves |n| / extent^2 by less than 1e-8, so
+// both sides agree. Anything else goes the exact way.
+bool surely_has_area(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+    const double big = std::max({max_abs(a), max_abs(b), max_abs(c)});
+    if (!(big < 1e60)) return false;  // also NaN and Inf
+    const glm::dvec3 m = (a + b + c) / 3.0;
+    const auto len2 = [](const glm::dvec3& d) { return glm::dot(d, d); };
+    const double extent2 = std::max({len2(a - m), len2(b - m), len2(c - m)});
+    if (!(extent2 > 1e-120) || !(big * big < 1e12 * extent2)) return false;
+    const glm::dvec3 n = face_normal_raw(a, b, c);
+    return glm::dot(n, n) > 1e-12 * extent2 * extent2;
+}
+
 }  // namespace
 
 glm::dvec3 face_normal_raw(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
@@ -193,33 +225,46 @@ glm::vec3 unit_face_normal(const glm::vec3& a, const glm::vec3& b, const glm::ve
 
 std::vector<glm::uvec3> triangulate_polygon(const std::vector<glm::dvec3>& corners) {
     std::vector<glm::uvec3> out;
+    TriangulationScratch scratch;
+    triangulate_polygon(corners, scratch, out);
+    return out;
+}
+
+void triangulate_polygon(std::span<const glm::dvec3> corners, TriangulationScratch& scratch,
+                         std::vector<glm::uvec3>& out) {
+    out.clear();
     const size_t n = corners.size();
-    if (n < 3) return out;
-    std::vector<glm::dvec3> q;
+    if (n < 3) return;
+    if (n == 3 && surely_has_area(corners[0], corners[1], corners[2])) {
+        out.push_back({0u, 1u, 2u});
+        return;
+    }
+    std::vector<glm::dvec3>& q = scratch.q;
     double extent = 0.0;
-    if (!to_centred_frame(corners, q, extent)) return out;
+    if (!to_centred_frame(corners, q, extent)) return;
 
     // Newell's method: the vector area of a polygon is 1/2 sum p_i x p_{i+1}.
     glm::dvec3 newell(0.0);
     for (size_t i = 0; i < n; ++i) newell += glm::cross(q[i], q[(i + 1) % n]);
     const double area_eps = relative_epsilon * extent * extent;
     const double nlen = glm::length(newell);
-    if (!(nlen > area_eps)) return out;  // zero area: nothing to draw
+    if (!(nlen > area_eps)) return;  // zero area: nothing to draw
 
     if (n == 3) {
         out.push_back({0u, 1u, 2u});
-        return out;
+        return;
     }
 
-    const std::vector<glm::dvec2> pts = project_to_plane(q, newell / nlen);
-    std::vector<uint32_t> idx = distinct_corners(pts);
-    if (idx.size() < 3) return out;
+    std::vector<glm::dvec2>& pts = scratch.pts;
+    project_to_plane(q, newell / nlen, pts);
+    std::vector<uint32_t>& idx = scratch.idx;
+    distinct_corners(pts, idx);
+    if (idx.size() < 3) return;
     if (convex_once_around(pts, idx)) {
         for (size_t k = 1; k + 1 < idx.size(); ++k) out.push_back({idx[0], idx[k], idx[k + 1]});
-        return out;
+        return;
     }
-    clip_ears(pts, q, std::move(idx), area_eps, out);
-    return out;
+    clip_ears(pts, q, idx, area_eps, out);
 }
 
 NormalAccumulator::NormalAccumulator(size_t slots)
@@ -231,11 +276,14 @@ void NormalAccumulator::add(const glm::uvec3& slots, const glm::dvec3& a, const 
     const glm::dvec3 raw = face_normal_raw(a, b, c);
     const double len = stable_length(raw);
     if (!(len > 0.0) || !std::isfinite(len)) return;  // zero area: contributes nothing
+    glm::dvec3 unit(0.0);  // stable_unit(raw), made once when a slot first needs it
     for (uint32_t s : {slots.x, slots.y, slots.z}) {
         if (s >= sum_.size()) continue;
         sum_[s] += raw;
         weight_[s] += len;
-        if (first_[s] == glm::dvec3(0.0)) first_[s] = stable_unit(raw);
+        if (first_[s] != glm::dvec3(0.0)) continue;
+        if (unit == glm::dvec3(0.0)) unit = stable_unit(raw);
+        first_[s] = unit;
     }
 }
 
