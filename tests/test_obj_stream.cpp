@@ -25,7 +25,7 @@ std::string write(const TempDir& dir, const std::string& name, const std::string
     return path;
 }
 
-// A grid of n x n quads, about 60 bytes a face: n = 150 is past 1 MiB.
+// A grid of n x n quads, about 60 bytes a face: n = 200 is past 1 MiB.
 std::string grid(int n, const std::string& eol) {
     std::string s;
     for (int y = 0; y <= n; ++y)
@@ -52,11 +52,11 @@ std::string load_error(const std::string& path) {
 TEST(ObjStream, EveryLineEndAcrossBlocksGivesTheSameMesh) {
     const TempDir dir("shadelab_stream_");
     std::vector<std::string> w;
-    const Mesh lf = load_obj(write(dir, "lf.obj", grid(150, "\n")), ModelPlacement{}, &w);
-    ASSERT_GT(grid(150, "\n").size(), size_t(1) << 20);
-    EXPECT_EQ(lf.triangles.size(), 2u * 150 * 150);
+    const Mesh lf = load_obj(write(dir, "lf.obj", grid(200, "\n")), ModelPlacement{}, &w);
+    ASSERT_GT(grid(200, "\n").size(), size_t(1) << 20);
+    EXPECT_EQ(lf.triangles.size(), 2u * 200 * 200);
     for (const std::string eol : {"\r\n", "\r"}) {
-        const Mesh m = load_obj(write(dir, "e.obj", "\xEF\xBB\xBF" + grid(150, eol)), ModelPlacement{}, &w);
+        const Mesh m = load_obj(write(dir, "e.obj", "\xEF\xBB\xBF" + grid(200, eol)), ModelPlacement{}, &w);
         EXPECT_EQ(m.positions, lf.positions);
         EXPECT_EQ(m.triangles, lf.triangles);
         EXPECT_EQ(m.normals, lf.normals);
@@ -66,7 +66,7 @@ TEST(ObjStream, EveryLineEndAcrossBlocksGivesTheSameMesh) {
 
 TEST(ObjStream, ABadLineFarIntoTheFileHasItsLine) {
     const TempDir dir("shadelab_stream_");
-    const std::string text = grid(150, "\r\n");
+    const std::string text = grid(200, "\r\n");
     const int lines = static_cast<int>(std::count(text.begin(), text.end(), '\n'));
     const std::string path = write(dir, "bad.obj", text + "v 1 nan 2\r\nf 1 2 3\r\n");
     EXPECT_EQ(load_error(path), path + ":" + std::to_string(lines + 1) + ": vertex coordinate 'nan' is not finite (NaN/Inf)");
@@ -77,7 +77,7 @@ TEST(ObjStream, ABadLineFarIntoTheFileHasItsLine) {
 
 TEST(ObjStream, ANulAnywhereComesBeforeABadLine) {
     const TempDir dir("shadelab_stream_");
-    const std::string text = "v 1 x 2\n" + grid(150, "\n");
+    const std::string text = "v 1 x 2\n" + grid(200, "\n");
     const int lines = static_cast<int>(std::count(text.begin(), text.end(), '\n'));
     const std::string path = write(dir, "nul.obj", text + std::string("# \0\n", 4));
     EXPECT_EQ(load_error(path),

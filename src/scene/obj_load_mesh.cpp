@@ -11,7 +11,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
+#include <thread>
 #include <unordered_map>
 
 #include "shadelab/error.hpp"
@@ -372,14 +374,43 @@ glm::dvec3 world(const Build& b, uint32_t o) {
 
 // Pass 4, the computed normals: area-weighted per slot, in world space, in
 // triangle order (rules: NormalAccumulator); file normals take no part.
+// Two workers split the slots in halves, each with its own accumulator and
+// every triangle in order: a slot's sum is the same whatever the split.
 std::vector<glm::vec3> slot_normals(const Build& b) {
-    NormalAccumulator normals(b.vertices.slots());
-    if (normals.size() == 0) return {};
+    const uint32_t slots = b.vertices.slots();
+    std::vector<glm::vec3> out(slots);
+    const int workers = slots >= 16384 ? 2 : 1;
     const std::vector<uint32_t>& slot = b.vertices.slot_of;
-    for (const glm::uvec3& t : b.out.triangles)
-        normals.add({slot[t.x], slot[t.y], slot[t.z]}, world(b, t.x), world(b, t.y), world(b, t.z));
-    std::vector<glm::vec3> out(normals.size());
-    for (size_t s = 0; s < out.size(); ++s) out[s] = normals.resolve(s);
+    const auto work = [&](int w) {
+        const uint32_t lo = static_cast<uint32_t>(uint64_t(slots) * w / workers);
+        const uint32_t hi = static_cast<uint32_t>(uint64_t(slots) * (w + 1) / workers);
+        const auto local = [&](uint32_t s) { return s >= lo && s < hi ? s - lo : NormalAccumulator::no_slot; };
+        NormalAccumulator normals(hi - lo);
+        for (const glm::uvec3& t : b.out.triangles) {
+            const glm::uvec3 mine(local(slot[t.x]), local(slot[t.y]), local(slot[t.z]));
+            if (mine == glm::uvec3(NormalAccumulator::no_slot)) continue;
+            normals.add(mine, world(b, t.x), world(b, t.y), world(b, t.z));
+        }
+        for (uint32_t s = lo; s < hi; ++s) out[s] = normals.resolve(s - lo);
+    };
+    std::exception_ptr failed;
+    std::thread second;
+    if (workers > 1)
+        second = std::thread([&] {
+            try {
+                work(1);
+            } catch (...) {
+                failed = std::current_exception();
+            }
+        });
+    try {
+        work(0);
+    } catch (...) {
+        if (second.joinable()) second.join();
+        throw;
+    }
+    if (second.joinable()) second.join();
+    if (failed) std::rethrow_exception(failed);
     return out;
 }
 

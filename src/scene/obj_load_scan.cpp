@@ -40,7 +40,7 @@ std::string face_index_problem(std::string_view s) {
 // which stops at the first non-digit (`1x` = 1, `3.7e5` = 3) and wraps
 // values beyond int (`4294967299` = 3), so the token is checked whole here.
 std::string face_corner_problem(std::string_view tok) {
-    const std::string shape = "expected v, v/vt, v//vn or v/vt/vn";
+    constexpr const char* shape = "expected v, v/vt, v//vn or v/vt/vn";  // a std::string only when returned
     std::string_view part[3];
     size_t parts = 0;
     for (size_t i = 0;;) {
@@ -110,11 +110,18 @@ LineKind check_line(std::string_view s, std::string& why, bool& has_s) {
 // them ("\n", "\r\n" or a lone "\r"); the range ends at a line's end.
 template <class F>
 void for_each_line_in(const char* text, size_t begin, size_t end, F&& f) {
+    // The next '\n' and '\r' at or after i, found by memchr and kept until
+    // passed (each byte is searched once, whichever line ends the file uses).
+    const auto next = [&](char c, size_t from) {
+        const void* p = std::memchr(text + from, c, end - from);
+        return p ? static_cast<size_t>(static_cast<const char*>(p) - text) : end;
+    };
+    size_t nl = begin, cr = begin;
+    bool nl_known = false, cr_known = false;
     for (size_t i = begin; i < end;) {
-        const void* nl = std::memchr(text + i, '\n', end - i);
-        const size_t n = nl ? static_cast<size_t>(static_cast<const char*>(nl) - text) : end;
-        const void* cr = std::memchr(text + i, '\r', n - i);
-        size_t j = cr ? static_cast<size_t>(static_cast<const char*>(cr) - text) : n;
+        if (!nl_known || nl < i) nl = next('\n', i), nl_known = true;
+        if (!cr_known || cr < i) cr = next('\r', i), cr_known = true;
+        size_t j = std::min(nl, cr);
         f(std::string_view(text + i, j - i));
         if (j < end && text[j] == '\r' && j + 1 < end && text[j + 1] == '\n') ++j;
         i = j + 1;

@@ -10,7 +10,7 @@
 
 namespace shadelab::obj_text {
 
-bool is_blank(char c);
+inline bool is_blank(char c) { return c == ' ' || c == '\t'; }  // inline: called per byte
 std::string_view trim(std::string_view s);
 
 // Splits text into lines the way tinyobjloader does ("\n", "\r\n" or a lone "\r").
