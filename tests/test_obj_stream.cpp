@@ -1,6 +1,6 @@
 // test_obj_stream.cpp — the loader's streamed text (src/scene/obj_load_scan.hpp)
 // and its output vertices (src/scene/obj_load_mesh.cpp) on inputs larger
-// than the 1 MiB blocks the scan hands over: lines across block ends,
+// than the 256 KiB blocks the scan hands over: lines across block ends,
 // every kind of line end, errors far into a file (with the right line),
 // the precedence of a NUL byte over a bad line, a line longer than a
 // block, and a vertex shared by more faces than its chain holds.

@@ -374,16 +374,17 @@ glm::dvec3 world(const Build& b, uint32_t o) {
 
 // Pass 4, the computed normals: area-weighted per slot, in world space, in
 // triangle order (rules: NormalAccumulator); file normals take no part.
-// Two workers split the slots in halves, each with its own accumulator and
-// every triangle in order: a slot's sum is the same whatever the split.
+// The slots are split into 4 ranges, 2 per worker (w and w + 2), each with
+// its own accumulator over every triangle in order: a slot's sum is the same
+// whatever the split, and only half of the accumulators live at a time.
 std::vector<glm::vec3> slot_normals(const Build& b) {
     const uint32_t slots = b.vertices.slots();
     std::vector<glm::vec3> out(slots);
-    const int workers = slots >= 16384 ? 2 : 1;
+    const int workers = slots >= 16384 ? 2 : 1, ranges = 2 * workers;
     const std::vector<uint32_t>& slot = b.vertices.slot_of;
-    const auto work = [&](int w) {
-        const uint32_t lo = static_cast<uint32_t>(uint64_t(slots) * w / workers);
-        const uint32_t hi = static_cast<uint32_t>(uint64_t(slots) * (w + 1) / workers);
+    const auto range = [&](int r) {
+        const uint32_t lo = static_cast<uint32_t>(uint64_t(slots) * r / ranges);
+        const uint32_t hi = static_cast<uint32_t>(uint64_t(slots) * (r + 1) / ranges);
         const auto local = [&](uint32_t s) { return s >= lo && s < hi ? s - lo : NormalAccumulator::no_slot; };
         NormalAccumulator normals(hi - lo);
         for (const glm::uvec3& t : b.out.triangles) {
@@ -392,6 +393,9 @@ std::vector<glm::vec3> slot_normals(const Build& b) {
             normals.add(mine, world(b, t.x), world(b, t.y), world(b, t.z));
         }
         for (uint32_t s = lo; s < hi; ++s) out[s] = normals.resolve(s - lo);
+    };
+    const auto work = [&](int w) {
+        for (int r = w; r < ranges; r += workers) range(r);
     };
     std::exception_ptr failed;
     std::thread second;

@@ -18,9 +18,10 @@ namespace {
 
 using obj_text::is_blank;
 
-// 1 MiB blocks, at most 4 ahead of the parser: a few MB in flight at any time.
-constexpr size_t block_size = size_t(1) << 20;
-constexpr size_t blocks_ahead = 4;
+// 256 KiB blocks, at most 3 ahead of the parser: about 1 MB in flight at
+// any time (it adds to the parse's own peak memory).
+constexpr size_t block_size = size_t(1) << 18;
+constexpr size_t blocks_ahead = 3;
 
 // Why one face index (the text between slashes) is unusable, or empty when it
 // is a whole, nonzero number within int range.
