@@ -1,11 +1,13 @@
 // obj_load.cpp — Wavefront OBJ + MTL in, through tinyobjloader's double build.
 //
 // tinyobjloader parses the text (with triangulate=false); everything it
-// leaves unchecked is checked here: every face index is bounds-checked,
-// polygons are triangulated in their own plane (its own triangulation drops
-// triangles of concave polygons), and a cheap text pre-scan catches what
-// its number parser silently turns into 0 (`nan`, garbage) so that bad
-// coordinates and material values are reported with their line.
+// leaves unchecked is checked around it: a text pre-scan beside the parse
+// (obj_load_scan.hpp) catches what its number parser silently turns into 0
+// (`nan`, garbage) so that bad coordinates are reported with their line,
+// the MTL scan here does the same for material values, and the mesh is
+// built in one pass over its arrays (obj_load_mesh.hpp): every face index
+// bounds-checked, polygons triangulated in their own plane (its own
+// triangulation drops triangles of concave polygons).
 #define TINYOBJLOADER_USE_DOUBLE
 #include <tiny_obj_loader.h>
 
@@ -19,15 +21,11 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <functional>
-#include <limits>
 #include <map>
 #include <optional>
 #include <set>
 #include <sstream>
 #include <string_view>
-#include <unordered_map>
 
 #include "shadelab/error.hpp"
 #include "shadelab/geometry.hpp"
