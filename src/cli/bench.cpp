@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/bench_load.hpp"
 #include "cli/bench_wall.hpp"
 #include "cli/bench_rays.hpp"
 #include "cli/bench_subsurface.hpp"
@@ -267,6 +268,7 @@ void print_row(const Row& row, const Scene& scene, const Timing& t) {
 
 int run_bench(const Params& params) {
     const bool quick = params.quick;
+    if (params.load_only) return print_load_table(false), 0;
     Mesh bunny;
     const MeshMaker bun = [&bunny] { return bunny; };
     const MeshMaker* have_bunny = load_bunny(bunny) ? &bun : nullptr;
@@ -294,6 +296,7 @@ int run_bench(const Params& params) {
     print_scaling_table(quick, [](Mesh m, int threads) { return bench_scene(std::move(m), 1920, 1080, P, 2, false, threads); },
                         full_image_triangle());
     print_showcase_wall(quick);
+    print_load_table(quick);
     if (!quick) print_ray_table(have_bunny ? &bunny : nullptr);
     if (!quick)
         print_subsurface_table(have_bunny ? &bunny : nullptr,
