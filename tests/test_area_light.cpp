@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "scene/area_light.hpp"
+#include "scene/light_sample_lane.hpp"
 
 namespace shadelab {
 namespace {
@@ -662,6 +664,81 @@ TEST(AreaLightNumerics, NonFiniteInputsGiveZero) {
     EXPECT_TRUE(finite3(estimate_irradiance(bright, {0, 0, 0}, {0, 0, 1}, 16, 1u)));
     bright.radiance.y = nan;
     EXPECT_EQ(irradiance_closed_form(bright, {0, 0, 0}, {0, 0, 1}), glm::vec3(0));
+}
+
+// ---------------------------------------------------------------- the span loop
+
+// The vectorised span loop gives, bit for bit, what the scalar calls give
+// (stratified_sample, sample_light, sample_weight): every shape, one- and
+// two-sided, a degenerate light, and receivers in front, behind, in the
+// plane, far away, huge and not finite; an odd count so the vector loop's
+// remainder runs too.
+TEST(AreaLightSpan, SameBitsAsTheScalarCalls) {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    std::vector<glm::vec3> pts;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-3.0f, 3.0f);
+    for (int k = 0; k < 41; ++k) pts.push_back({u(rng), u(rng), u(rng)});
+    pts.push_back({0.1f, 0.1f, 1.0f});    // in a light's plane
+    pts.push_back({0.0f, 0.0f, 3e30f});   // huge
+    pts.push_back({1e-30f, 0.0f, 0.0f});  // tiny
+    pts.push_back({nan, 0.0f, 0.0f});
+    const int n = static_cast<int>(pts.size());
+    std::vector<float> px, py, pz;
+    std::vector<uint32_t> seeds;
+    for (int k = 0; k < n; ++k) px.push_back(pts[k].x), py.push_back(pts[k].y), pz.push_back(pts[k].z);
+    for (int k = 0; k < n; ++k) seeds.push_back(hash_seed(uint32_t(k), 3u, 9u));
+    AreaLight flat = square_down();
+    flat.edge2 = flat.edge1;  // zero area
+    for (AreaLight l : {square_down(), disk_down(0.7f, 1.0f), triangle_down(), flat}) {
+        for (bool two : {false, true}) {
+            l.two_sided = two;
+            const PreparedLight pl = prepare_light(l);
+            for (int count : {1, 7, 16}) {
+                const StrataLayout layout = strata_layout(count);
+                for (int i = 0; i < count; ++i) {
+                    std::vector<float> sx(n), sy(n), sz(n), w(n);
+                    sample_light_span(pl, layout, i, n, seeds.data(), px.data(), py.data(), pz.data(), sx.data(),
+                                      sy.data(), sz.data(), w.data());
+                    for (int k = 0; k < n; ++k) {
+                        const glm::vec2 uv = stratified_sample(i, count, seeds[k]);
+                        const LightSample ls = sample_light(pl, uv.x, uv.y);
+                        const float want = sample_weight(pl, ls, pts[k], count);
+                        ASSERT_EQ(std::bit_cast<uint32_t>(w[k]), std::bit_cast<uint32_t>(want))
+                            << int(l.shape) << " " << two << " " << count << " " << i << " " << k;
+                        ASSERT_EQ(glm::vec3(sx[k], sy[k], sz[k]), ls.position);
+                        ASSERT_TRUE(std::isfinite(w[k]) && w[k] >= 0.0f);
+                    }
+                }
+            }
+        }
+    }
+}
+
+// The stratum nudge by bits is nextafter's: one float down when float(t)
+// rounds onto the stratum's upper end, one up when it falls below the lower.
+TEST(AreaLightSpan, KeepInStratumIsNextafter) {
+    const auto reference = [](double t, double lo, double hi, double den) {
+        float x = float(t);
+        if (double(x) * den >= hi) x = std::nextafter(x, -1.0f);
+        if (double(x) * den < lo) x = std::nextafter(x, 2.0f);
+        return x;
+    };
+    int nudged = 0;
+    for (int den : {1, 3, 7, 16, 1000, 65536, 1 << 20}) {
+        for (int cell = 0; cell < den; cell += std::max(1, den / 97)) {
+            for (double eps : {-1e-9, -1e-12, 0.0, 1e-12, 1e-9}) {
+                for (double t : {double(cell) / den + eps, double(cell + 1) / den + eps}) {
+                    t = std::max(t, 0.0);
+                    const float got = lane::keep_in_stratum(t, cell, cell + 1, den);
+                    const float want = reference(t, cell, cell + 1, den);
+                    ASSERT_EQ(std::bit_cast<uint32_t>(got), std::bit_cast<uint32_t>(want)) << t << " " << den;
+                    nudged += got != float(t);
+                }
+            }
+        }
+    }
+    EXPECT_GT(nudged, 0);  // the cases where rounding leaves the stratum were met
 }
 
 }  // namespace

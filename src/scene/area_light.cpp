@@ -3,6 +3,7 @@
 // Everything is computed in double: squares and cross products of any finite
 // float fit a double, so huge and tiny scenes neither overflow nor underflow.
 #include "scene/area_light.hpp"
+#include "scene/light_sample_lane.hpp"
 #include "base/basics.hpp"
 #include "base/orthonormal_basis.hpp"
 #include "base/polygon_clip.hpp"
@@ -52,35 +53,6 @@ Shape shape_of(const AreaLight& light) {
     s.area = light.shape == AreaShape::rect ? len : 0.5 * len;
     s.ok = s.area >= min_area;
     return s;
-}
-
-// Concentric map of [0,1)² onto the unit disk (Shirley & Chiu 1997, "A low
-// distortion map between disk and square"): area-preserving, so uniform in
-// the square is uniform on the disk, and strata stay compact.
-glm::dvec2 concentric_disk(double u1, double u2) {
-    const double a = 2 * u1 - 1, b = 2 * u2 - 1;
-    if (a == 0 && b == 0) return {0, 0};
-    double r, phi;
-    if (std::abs(a) > std::abs(b)) {
-        r = a;
-        phi = pi / 4 * (b / a);
-    } else {
-        r = b;
-        phi = pi / 2 - pi / 4 * (a / b);
-    }
-    return {r * std::cos(phi), r * std::sin(phi)};
-}
-
-// [0,1) from the top 24 bits of a hash: exact in a float.
-double unit_from_hash(uint32_t h) { return double(h >> 8) * 0x1p-24; }
-
-// The float nearest t, nudged so that lo <= x*den < hi still holds after rounding
-// (the products are exact in double for the sizes stratified_sample uses).
-float keep_in_stratum(double t, double lo, double hi, double den) {
-    float x = float(t);
-    if (double(x) * den >= hi) x = std::nextafter(x, -1.0f);
-    if (double(x) * den < lo) x = std::nextafter(x, 2.0f);
-    return x;
 }
 
 int64_t isqrt(int64_t n) {
@@ -287,19 +259,11 @@ PreparedLight prepare_light(const AreaLight& light) {
 
 LightSample sample_light(const PreparedLight& light, float u1, float u2) {
     if (!light.ok) return {glm::vec3(light.origin), light.normal, 0.0f};
-    const double a = u1, b = u2;
-    dvec3 y;
-    if (light.shape == AreaShape::disk) {
-        const glm::dvec2 d = concentric_disk(a, b);
-        y = light.origin + d.x * light.a + d.y * light.b;
-    } else if (light.shape == AreaShape::rect) {
-        y = light.origin + a * light.a + b * light.b;
-    } else {
-        // Uniform triangle sampling: barycentrics (1-√u1, √u1(1-u2), √u1·u2).
-        const double su = std::sqrt(a);
-        y = light.origin + su * (1 - b) * light.a + su * b * light.b;
-    }
-    return {glm::vec3(y), light.normal, light.pdf_area};
+    glm::vec3 y;
+    if (light.shape == AreaShape::disk) y = lane::point_on_light<AreaShape::disk>(light.origin, light.a, light.b, u1, u2);
+    else if (light.shape == AreaShape::rect) y = lane::point_on_light<AreaShape::rect>(light.origin, light.a, light.b, u1, u2);
+    else y = lane::point_on_light<AreaShape::triangle>(light.origin, light.a, light.b, u1, u2);
+    return {y, light.normal, light.pdf_area};
 }
 
 LightSample sample_light(const AreaLight& light, float u1, float u2) {
@@ -316,11 +280,7 @@ glm::vec2 stratified_sample(int i, int n, uint32_t seed) { return stratified_sam
 
 namespace {
 
-// Where sample i of a layout lies: its row (start, cells) and column. The
-// same for every point that draws sample i; only the jitter differs.
-struct Stratum {
-    int64_t idx, count, start, cells, col;
-};
+using lane::Stratum;
 
 Stratum stratum_of(const StrataLayout& L, int i) {
     const int64_t count = L.count;
@@ -337,54 +297,13 @@ Stratum stratum_of(const StrataLayout& L, int i) {
     return {idx, count, start, cells, idx - start};
 }
 
-glm::vec2 jittered(const Stratum& s, uint32_t seed) {
-    const double jx = unit_from_hash(hash_seed(seed, uint32_t(s.idx), 0u));
-    const double jy = unit_from_hash(hash_seed(seed, uint32_t(s.idx), 1u));
-    const double x = (double(s.col) + jx) / double(s.cells);
-    const double y = (double(s.start) + jy * double(s.cells)) / double(s.count);
-    return {keep_in_stratum(x, double(s.col), double(s.col + 1), double(s.cells)),
-            keep_in_stratum(y, double(s.start), double(s.start + s.cells), double(s.count))};
-}
-
 }  // namespace
 
-glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) { return jittered(stratum_of(L, i), seed); }
-
-uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c) {
-    // MurmurHash3_x86_32 body over three 32-bit blocks, seed 0, then its fmix32.
-    uint32_t h = 0;
-    for (uint32_t k : {a, b, c}) {
-        k *= 0xcc9e2d51u;
-        k = std::rotl(k, 15);
-        k *= 0x1b873593u;
-        h ^= k;
-        h = std::rotl(h, 13);
-        h = h * 5 + 0xe6546b64u;
-    }
-    h ^= 12u;  // length in bytes
-    h ^= h >> 16;
-    h *= 0x85ebca6bu;
-    h ^= h >> 13;
-    h *= 0xc2b2ae35u;
-    h ^= h >> 16;
-    return h;
-}
+glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) { return lane::jittered(stratum_of(L, i), seed); }
 
 float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 p, int n) {
-    if (n < 1 || !(s.pdf_area > 0) || !std::isfinite(s.pdf_area)) return 0.0f;
-    const dvec3 d = dvec3(p) - dvec3(s.position);
-    const double r2 = glm::dot(d, d);
-    if (!(r2 > 0) || !std::isfinite(r2)) return 0.0f;
-    const double r = std::sqrt(r2);
-    // r·cosθ_light = n_l·d; cosθ_light = min(1, that / r), kept as one
-    // division below (this runs once per sample and shaded point).
-    const double c = glm::dot(dvec3(s.normal), d);
-    const double r_cos_l = std::min(r, light.two_sided ? std::abs(c) : std::max(0.0, c));
-    if (!(r_cos_l > 0)) return 0.0f;
-    // Area-to-solid-angle conversion (inverse-square law): dω = cosθ_light dA / r²,
-    // dA = 1/(pdf·n) per sample; capped at the hemisphere's 2π.
-    const double g = r_cos_l / (r * r2 * double(s.pdf_area) * double(n));
-    return float(std::min(g, 2 * pi));
+    return light.two_sided ? lane::sample_weight<true>(s.pdf_area, n, s.normal, s.position, p)
+                           : lane::sample_weight<false>(s.pdf_area, n, s.normal, s.position, p);
 }
 
 float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, int n) {
@@ -422,17 +341,47 @@ glm::vec3 irradiance_closed_form(const AreaLight& light, glm::vec3 p, glm::vec3 
 
 namespace shadelab {
 
+namespace {
+
+// The span loop for one shape: once per point the jitter, the point on the
+// light and its weight, through the lane functions; no call, no branch but
+// selects, so g++ vectorises it (rect, triangle). The arrays are distinct
+// SoA slots (__restrict: no run-time alias checks).
+template <AreaShape S, bool TwoSided>
+void sample_span(const PreparedLight& light, const Stratum& stratum, int samples, int n, const uint32_t* __restrict seeds,
+                 const float* __restrict px, const float* __restrict py, const float* __restrict pz,
+                 float* __restrict sx, float* __restrict sy, float* __restrict sz, float* __restrict weight) {
+    const float pdf = light.pdf_area;
+    const glm::vec3 normal = light.normal;
+    const glm::dvec3 origin = light.origin, ea = light.a, eb = light.b;
+    const Stratum st = stratum;
+    for (int k = 0; k < n; ++k) {
+        const glm::vec2 u = lane::jittered(st, seeds[k]);
+        const glm::vec3 y = lane::point_on_light<S>(origin, ea, eb, u.x, u.y);
+        weight[k] = lane::sample_weight<TwoSided>(pdf, samples, normal, y, glm::vec3(px[k], py[k], pz[k]));
+        sx[k] = y.x, sy[k] = y.y, sz[k] = y.z;
+    }
+}
+
+}  // namespace
+
 void sample_light_span(const PreparedLight& light, const StrataLayout& layout, int i, int n, const uint32_t* seeds,
                        const float* px, const float* py, const float* pz, float* sx, float* sy, float* sz,
                        float* weight) {
     const Stratum stratum = stratum_of(layout, i);
     const int samples = static_cast<int>(layout.count);
-    for (int k = 0; k < n; ++k) {
-        const glm::vec2 u = jittered(stratum, seeds[k]);
-        const LightSample ls = sample_light(light, u.x, u.y);
-        weight[k] = sample_weight(light, ls, glm::vec3(px[k], py[k], pz[k]), samples);
-        sx[k] = ls.position.x, sy[k] = ls.position.y, sz[k] = ls.position.z;
+    if (!light.ok) {  // sample_light's degenerate sample: the anchor, weight 0
+        const glm::vec3 y(light.origin);
+        for (int k = 0; k < n; ++k) sx[k] = y.x, sy[k] = y.y, sz[k] = y.z, weight[k] = 0.0f;
+        return;
     }
+    using Span = decltype(&sample_span<AreaShape::rect, false>);
+    const Span spans[3][2] = {{sample_span<AreaShape::rect, false>, sample_span<AreaShape::rect, true>},
+                              {sample_span<AreaShape::disk, false>, sample_span<AreaShape::disk, true>},
+                              {sample_span<AreaShape::triangle, false>, sample_span<AreaShape::triangle, true>}};
+    const int shape = light.shape == AreaShape::rect ? 0 : light.shape == AreaShape::disk ? 1 : 2;
+    const Span span = spans[shape][light.two_sided ? 1 : 0];
+    span(light, stratum, samples, n, seeds, px, py, pz, sx, sy, sz, weight);
 }
 
 }  // namespace shadelab

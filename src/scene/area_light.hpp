@@ -9,7 +9,9 @@
 // zero disk normal, NaN coordinates — or non-finite radiance) contribute 0
 // everywhere; nothing here returns NaN or Inf.
 #pragma once
+#include <bit>
 #include <cstdint>
+#include <initializer_list>
 
 #include <glm/glm.hpp>
 
@@ -73,10 +75,30 @@ struct StrataLayout {
 StrataLayout strata_layout(int n);
 glm::vec2 stratified_sample(const StrataLayout& layout, int i, uint32_t seed);
 
-// MurmurHash3 (x86_32) of the three words: a well-mixed seed for per-pixel,
-// per-light sample sequences. Images are reproducible and independent of the
-// thread count when seeds depend only on (pixel x, pixel y, light / bounce).
-uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c);
+// MurmurHash3 (x86_32) of the three words (Appleby 2011, MurmurHash3): a
+// well-mixed seed for per-pixel, per-light sample sequences. Images are
+// reproducible and independent of the thread count when seeds depend only on
+// (pixel x, pixel y, light / bounce). Inline: the span loops that seed and
+// jitter every point (light_sample_lane.hpp) vectorise it.
+inline uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c) {
+    // The body over three 32-bit blocks, seed 0, then its fmix32.
+    uint32_t h = 0;
+    for (uint32_t k : {a, b, c}) {
+        k *= 0xcc9e2d51u;
+        k = std::rotl(k, 15);
+        k *= 0x1b873593u;
+        h ^= k;
+        h = std::rotl(h, 13);
+        h = h * 5 + 0xe6546b64u;
+    }
+    h ^= 12u;  // length in bytes
+    h ^= h >> 16;
+    h *= 0x85ebca6bu;
+    h ^= h >> 13;
+    h *= 0xc2b2ae35u;
+    h ^= h >> 16;
+    return h;
+}
 
 // The weight of one of n samples at receiver point p:
 //   G = cosθ_light / r² / pdf_area / n,
@@ -92,9 +114,11 @@ float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 
 
 // Sample i of `layout` (layout.count samples in all) for n receiver points
 // at once, one seed each: sx/sy/sz get the points on the light and weight
-// the sample_weight of each. The same numbers as n calls of
-// stratified_sample, sample_light and sample_weight; the stratum is found
-// once for the span (the renderer's hot loop).
+// the sample_weight of each. The same numbers, bit for bit, as n calls of
+// stratified_sample, sample_light and sample_weight (all of them compute
+// through light_sample_lane.hpp); the stratum is found and the shape picked
+// once for the span, and the loop over points is vectorised (rect and
+// triangle lights; a disk's cos/sin stay scalar). The renderer's hot loop.
 void sample_light_span(const PreparedLight& light, const StrataLayout& layout, int i, int n, const uint32_t* seeds,
                        const float* px, const float* py, const float* pz, float* sx, float* sy, float* sz,
                        float* weight);

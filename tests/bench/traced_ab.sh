@@ -1,0 +1,40 @@
+#!/bin/sh
+# traced_ab.sh OLD_LIB [ROUNDS] — the traced rows (bench_traced.cpp) of an
+# old build against this tree's, alternated in one run: OLD_LIB is a saved
+# lib/libshadelab.a of the old build (cp lib/libshadelab.a /tmp/x.a before
+# changing code). Prints each row's per-round medians, old and new, and the
+# median over rounds with its ratio to the same build's "plain" row.
+set -e
+old_lib=$1
+rounds=${2:-5}
+[ -f "$old_lib" ] || { echo "traced_ab.sh: no old library '$old_lib'" >&2; exit 2; }
+make -s lib/libshadelab.a
+flags="-std=c++20 -O3 -pthread -march=x86-64-v3 -Iinclude -Isrc"
+libs="-ltinyobjloader_double -lstb -ldeflate -pthread"
+mkdir -p bin
+g++ $flags tests/bench/bench_traced.cpp "$old_lib" $libs -o bin/bench-traced-old
+g++ $flags tests/bench/bench_traced.cpp lib/libshadelab.a $libs -o bin/bench-traced
+out=$(mktemp)
+i=0
+while [ $i -lt "$rounds" ]; do
+    bin/bench-traced-old | sed 's/^/old /' >>"$out"
+    bin/bench-traced | sed 's/^/new /' >>"$out"
+    i=$((i + 1))
+done
+awk '
+{ ms[$1" "$2] = ms[$1" "$2] " " $3; if (!($2 in seen)) { seen[$2] = 1; order[n++] = $2 } }
+function median(s,   a, k, m, i, j, t) {
+    k = split(s, a, " ")
+    for (i = 2; i <= k; ++i) for (j = i; j > 1 && a[j - 1] + 0 > a[j] + 0; --j) { t = a[j]; a[j] = a[j - 1]; a[j - 1] = t }
+    m = (k % 2) ? a[(k + 1) / 2] : (a[k / 2] + a[k / 2 + 1]) / 2; return m
+}
+END {
+    po = median(ms["old plain"]); pn = median(ms["new plain"])
+    printf "%-6s %10s %10s %9s %9s %9s\n", "row", "old ms", "new ms", "new/old", "old/plain", "new/plain"
+    for (i = 0; i < n; ++i) {
+        r = order[i]; o = median(ms["old " r]); w = median(ms["new " r])
+        printf "%-6s %10.2f %10.2f %9.3f %9.2f %9.2f\n", r, o, w, w / o, o / po, w / pn
+        print "  old:" ms["old " r] > "/dev/stderr"; print "  new:" ms["new " r] > "/dev/stderr"
+    }
+}' "$out"
+rm -f "$out"
