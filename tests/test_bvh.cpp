@@ -2,7 +2,10 @@
 // triangle test, robust ray origins, determinism and degenerate inputs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <bit>
+#include <cfloat>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +15,7 @@
 #include <tuple>
 
 #include "trace/bvh.hpp"
+#include "shadelab/vector_math.hpp"
 #include "shadelab/geometry.hpp"
 
 namespace shadelab {
@@ -477,6 +481,55 @@ TEST(BvhOffset, MovesAlongTheNormalAndIsSafe) {
     EXPECT_EQ(offset_ray_origin(p, glm::vec3(1e-40f, 0, 0)), offset_ray_origin(p, {1, 0, 0}));
     const glm::vec3 big = offset_ray_origin(glm::vec3(FLT_MAX), {1, 1, 1});
     EXPECT_TRUE(finite3(big));
+}
+
+// The offset written with branches, as it was before the one-lane form
+// (ray_offset.hpp): unit_vector in double, then per axis an int64 step of
+// the bits or the absolute offset near 0.
+glm::vec3 branchy_offset(glm::vec3 p, glm::vec3 g) {
+    glm::dvec3 unit;
+    if (!unit_vector(glm::dvec3(g), unit) || !std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+        return p;
+    const glm::vec3 n(unit);
+    glm::vec3 out;
+    for (int i = 0; i < 3; ++i) {
+        const auto ulps = static_cast<int32_t>(256.0f * n[i]);
+        uint32_t bits = std::bit_cast<uint32_t>(p[i]);
+        const int64_t magnitude = static_cast<int64_t>(bits & 0x7fffffffu) + (p[i] < 0.0f ? -ulps : ulps);
+        bits = (bits & 0x80000000u) | static_cast<uint32_t>(std::clamp<int64_t>(magnitude, 0, 0x7f7fffff));
+        out[i] = std::abs(p[i]) < 1.0f / 32.0f ? p[i] + (1.0f / 65536.0f) * n[i] : std::bit_cast<float>(bits);
+    }
+    return out;
+}
+
+// offset_ray_origins (the block's span) and offset_ray_origin give the bits
+// of the branchy form, on random points and normals of every scale and on
+// the edge cases: zero, subnormal, huge and NaN normals, NaN/Inf points,
+// points near 0 and at FLT_MAX.
+TEST(BvhOffset, SpanAndScalarMatchTheBranchyForm) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f), e(-30.0f, 30.0f);
+    std::vector<glm::vec3> ps, gs;
+    for (int k = 0; k < 997; ++k) {
+        ps.push_back(glm::vec3(u(rng), u(rng), u(rng)) * std::pow(10.0f, e(rng)));
+        gs.push_back(glm::vec3(u(rng), u(rng), u(rng)) * std::pow(10.0f, e(rng)));
+    }
+    const float inf = INFINITY, nan = NAN;
+    const glm::vec3 odd_p[] = {{0, 0, 0}, {1e-3f, -1e-3f, 0.03125f}, {FLT_MAX, -FLT_MAX, 1}, {nan, 0, 0}, {0, inf, 0}};
+    const glm::vec3 odd_g[] = {{0, 0, 0}, {1e-40f, 0, 0}, {FLT_MAX, FLT_MAX, FLT_MAX}, {nan, 0, 1}, {0, -inf, 0},
+                               {0, 0, -1}, {1, 1, 1}};
+    for (glm::vec3 p : odd_p)
+        for (glm::vec3 g : odd_g) ps.push_back(p), gs.push_back(g);
+    const int n = static_cast<int>(ps.size());
+    std::vector<float> px(n), py(n), pz(n), gx(n), gy(n), gz(n), ox(n), oy(n), oz(n);
+    for (int k = 0; k < n; ++k) px[k] = ps[k].x, py[k] = ps[k].y, pz[k] = ps[k].z, gx[k] = gs[k].x, gy[k] = gs[k].y, gz[k] = gs[k].z;
+    offset_ray_origins(n, px.data(), py.data(), pz.data(), gx.data(), gy.data(), gz.data(), ox.data(), oy.data(), oz.data());
+    const auto bits = [](glm::vec3 v) { return std::array<uint32_t, 3>{std::bit_cast<uint32_t>(v.x), std::bit_cast<uint32_t>(v.y), std::bit_cast<uint32_t>(v.z)}; };
+    for (int k = 0; k < n; ++k) {
+        const glm::vec3 want = branchy_offset(ps[k], gs[k]);
+        ASSERT_EQ(bits(offset_ray_origin(ps[k], gs[k])), bits(want)) << k;
+        ASSERT_EQ(bits({ox[k], oy[k], oz[k]}), bits(want)) << k;
+    }
 }
 
 TEST(BvhDeterminism, TwoBuildsAreBitIdentical) {

@@ -50,21 +50,12 @@ bool wants_light(float* const* a, int k, glm::vec3 l) {
     return n_dot_l > 0.0f;
 }
 
-// A shadow ray from point k to `target` (tmax = 1 reaches it) or, when
-// `to_infinity`, along `target` as a direction. It leaves the surface on
-// the side it travels to (offset along the geometric normal, Wächter-Binder).
-Ray shadow_ray(float* const* a, const uint32_t* const* ids, int k, glm::vec3 target, bool to_infinity) {
-    const glm::vec3 p = load3(a, PX, k);
-    glm::vec3 g = load3(a, GX, k);
-    const glm::vec3 towards = to_infinity ? target : target - p;
-    if (glm::dot(g, towards) < 0.0f) g = -g;
-    Ray ray;
-    ray.origin = offset_ray_origin(p, g);
-    ray.dir = to_infinity ? target : target - ray.origin;
-    ray.tmax = to_infinity ? INFINITY : shadow_ray_end;
-    ray.ignore = ids[TRI][k];
-    return ray;
-}
+// The block's shadow-ray origins on the geometric normal's side (x, y, z
+// arrays in the worker's scratch), made once for all its lights and samples
+// by offset_origins.
+struct Origins {
+    const float *x, *y, *z;
+};
 
 // A block's shadow rays, gathered in the worker's scratch and traced in one
 // batched query (bvh.hpp): coherent neighbours share the tree's hot path and
@@ -74,6 +65,7 @@ struct ShadowBatch {
     Ray* rays;
     uint8_t* blocked;
     int* point;  // the block slot each ray belongs to
+    Origins origin;
     int count = 0;
 };
 
@@ -82,7 +74,35 @@ ShadowBatch shadow_batch(RowScratch& sc, int n) {
     if (sc.query_rays.size() < need) sc.query_rays.resize(need);
     if (sc.query_blocked.size() < need) sc.query_blocked.resize(need);
     if (sc.query_point.size() < need) sc.query_point.resize(need);
-    return {sc.query_rays.data(), sc.query_blocked.data(), sc.query_point.data()};
+    const float* o = sc.ray_origins.data();
+    return {sc.query_rays.data(), sc.query_blocked.data(), sc.query_point.data(), {o, o + n, o + 2 * n}};
+}
+
+// Fills the worker's origins for the block (before its first shadow_batch):
+// offset_ray_origin of every point along its geometric normal.
+void offset_origins(RowScratch& sc, float* const* a, int n) {
+    const auto need = 3 * static_cast<size_t>(n);
+    if (sc.ray_origins.size() < need) sc.ray_origins.resize(need);
+    float* o = sc.ray_origins.data();
+    offset_ray_origins(n, a[PX], a[PY], a[PZ], a[GX], a[GY], a[GZ], o, o + n, o + 2 * n);
+}
+
+// A shadow ray from point k to `target` (tmax = 1 reaches it) or, when
+// `to_infinity`, along `target` as a direction. It leaves the surface on
+// the side it travels to (offset along the geometric normal, Wächter-Binder):
+// the block's origins on the normal's side (offset_origins) serve every light
+// and sample on that side; the other side is offset here.
+Ray shadow_ray(float* const* a, const uint32_t* const* ids, const Origins& o, int k, glm::vec3 target,
+               bool to_infinity) {
+    const glm::vec3 p = load3(a, PX, k);
+    const glm::vec3 g = load3(a, GX, k);
+    const glm::vec3 towards = to_infinity ? target : target - p;
+    Ray ray;
+    ray.origin = glm::dot(g, towards) < 0.0f ? offset_ray_origin(p, -g) : glm::vec3(o.x[k], o.y[k], o.z[k]);
+    ray.dir = to_infinity ? target : target - ray.origin;
+    ray.tmax = to_infinity ? INFINITY : shadow_ray_end;
+    ray.ignore = ids[TRI][k];
+    return ray;
 }
 
 void trace_batch(const Bvh& bvh, ShadowBatch& b) {
@@ -110,7 +130,7 @@ uint64_t add_shadowed_light(const ShadeFrame& job, const ShadePoints& s, float* 
         rays += wanted;
         vis[k] = 0.0f;
         if (!wanted) continue;
-        batch.rays[batch.count] = shadow_ray(a, ids, k, at, !point);
+        batch.rays[batch.count] = shadow_ray(a, ids, batch.origin, k, at, !point);
         batch.point[batch.count++] = k;
     }
     trace_batch(*job.bvh, batch);
@@ -147,7 +167,7 @@ uint64_t shadow_samples(const ShadeFrame& job, float* const* a, const uint32_t* 
             w[k] = 0.0f;
             continue;
         }
-        batch.rays[batch.count] = shadow_ray(a, ids, k, y, false);
+        batch.rays[batch.count] = shadow_ray(a, ids, batch.origin, k, y, false);
         batch.point[batch.count++] = k;
     }
     trace_batch(*job.bvh, batch);
@@ -197,6 +217,8 @@ void light_block(const ShadeFrame& job, float* const* a, uint32_t* const* ids, i
     add_lights<R, true, true, Normalized, Extended, true>(s, n, job.lights, out_r, out_g, out_b);
     ShadeCounters& count = job.counters[worker];
     const int hard = job.shadowed.point_count + job.shadowed.directional_count;
+    const bool soft = std::any_of(job.area.shadows.begin(), job.area.shadows.end(), [](uint8_t on) { return on != 0; });
+    if (hard > 0 || soft) offset_origins(job.scratch[worker], a, n);
     for (int l = 0; l < hard; ++l) {
         const auto t0 = Clock::now();
         const uint64_t rays = add_shadowed_light<R, Normalized, Extended>(job, s, a, ids, n, l, worker);

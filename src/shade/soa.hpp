@@ -61,6 +61,8 @@ struct RowScratch {
     std::vector<RayHit> query_hits;
     std::vector<uint8_t> query_blocked;
     std::vector<int> query_point;
+    // the block's shadow-ray origins (x, y, z arrays), once per block (direct_light.cpp)
+    std::vector<float> ray_origins;
 };
 
 }  // namespace shadelab

@@ -13,6 +13,7 @@
 // double), which contraction cannot change.
 #include "trace/bvh.hpp"
 #include "trace/bvh_wide.hpp"
+#include "trace/ray_offset.hpp"
 #include "trace/watertight.hpp"
 #include "base/basics.hpp"
 #include "shadelab/vector_math.hpp"
@@ -268,53 +269,17 @@ bool intersect_triangle(const Ray& ray, glm::vec3 a, glm::vec3 b, glm::vec3 c, f
     return hit_sheared(s, a, b, c, ray.tmax, t, b1, b2);
 }
 
-// ---------------------------------------------------------------------------
-// Wächter & Binder, "A Fast and Robust Method for Avoiding Self-Intersection",
-// Ray Tracing Gems (2019), ch. 6.
+// Ray origin offset: Wächter & Binder 2019, Ray Tracing Gems ch. 6
+// (the formula: ray_offset.hpp).
+glm::vec3 offset_ray_origin(glm::vec3 p, glm::vec3 geometric_normal) { return ray_offset::offset(p, geometric_normal); }
 
-namespace {
-
-// Below this |coordinate| the ULPs are finer than the absolute rounding
-// error of a hit point (which scales with the scene, not with the point), so
-// an absolute offset is used there.
-inline constexpr float offset_origin = 1.0f / 32.0f;
-inline constexpr float offset_float_scale = 1.0f / 65536.0f;  // absolute offset near 0, per unit normal
-inline constexpr float offset_int_scale = 256.0f;             // ULPs per unit normal elsewhere
-
-// x moved `ulps` representable floats away from zero (towards it if
-// negative), clamped to the largest finite float. Only used for
-// |x| >= offset_origin with |ulps| <= 256, so it never reaches zero.
-float step_ulps(float x, int32_t ulps) {
-    uint32_t bits;
-    std::memcpy(&bits, &x, sizeof bits);
-    const uint32_t sign = bits & 0x80000000u;
-    const int64_t magnitude = static_cast<int64_t>(bits & 0x7fffffffu) + ulps;
-    const auto clamped = static_cast<uint32_t>(std::clamp<int64_t>(magnitude, 0, 0x7f7fffff));
-    bits = sign | clamped;
-    float out;
-    std::memcpy(&out, &bits, sizeof out);
-    return out;
-}
-
-}  // namespace
-
-// Ray origin offset: Wächter & Binder 2019, Ray Tracing Gems ch. 6.
-glm::vec3 offset_ray_origin(glm::vec3 p, glm::vec3 geometric_normal) {
-    // Unit normal, in double, by the one overflow-safe normalisation
-    // (vector_math.hpp): neither a tiny nor a huge normal under/overflows.
-    glm::dvec3 unit;
-    if (!unit_vector(glm::dvec3(geometric_normal), unit) || !all_finite(p)) return p;
-    const glm::vec3 n(unit);
-    glm::vec3 out;
-    for (int i = 0; i < 3; ++i) {
-        // Truncation toward zero, as in the paper: a component below 1/256
-        // gets no integer offset (the others carry the step).
-        const auto ulps = static_cast<int32_t>(offset_int_scale * n[i]);
-        // Away from zero when the normal points the way p's sign does.
-        const float far = step_ulps(p[i], p[i] < 0.0f ? -ulps : ulps);
-        out[i] = std::abs(p[i]) < offset_origin ? p[i] + offset_float_scale * n[i] : far;
+void offset_ray_origins(int n, const float* __restrict px, const float* __restrict py, const float* __restrict pz,
+                        const float* __restrict gx, const float* __restrict gy, const float* __restrict gz,
+                        float* __restrict ox, float* __restrict oy, float* __restrict oz) {
+    for (int k = 0; k < n; ++k) {
+        const glm::vec3 o = ray_offset::offset({px[k], py[k], pz[k]}, {gx[k], gy[k], gz[k]});
+        ox[k] = o.x, oy[k] = o.y, oz[k] = o.z;
     }
-    return out;
 }
 
 }  // namespace shadelab

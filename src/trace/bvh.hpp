@@ -137,4 +137,10 @@ bool intersect_triangle(const Ray& ray, glm::vec3 a, glm::vec3 b, glm::vec3 c, f
 // stepped over (the constants assume a scene of size ~1 or larger there).
 glm::vec3 offset_ray_origin(glm::vec3 p, glm::vec3 geometric_normal);
 
+// offset_ray_origin for n points at once, as arrays (the same bits, one
+// inlined formula, ray_offset.hpp): (ox, oy, oz)[k] = offset_ray_origin(p[k],
+// g[k]). The output arrays must not overlap the inputs.
+void offset_ray_origins(int n, const float* px, const float* py, const float* pz, const float* gx, const float* gy,
+                        const float* gz, float* ox, float* oy, float* oz);
+
 }  // namespace shadelab
