@@ -694,7 +694,7 @@ TEST(AreaLightSpan, SameBitsAsTheScalarCalls) {
         for (bool two : {false, true}) {
             l.two_sided = two;
             const PreparedLight pl = prepare_light(l);
-            for (int count : {1, 7, 16}) {
+            for (int count : {1, 7, 8, 16}) {
                 const StrataLayout layout = strata_layout(count);
                 for (int i = 0; i < count; ++i) {
                     std::vector<float> sx(n), sy(n), sz(n), w(n);

@@ -347,7 +347,7 @@ namespace {
 // light and its weight, through the lane functions; no call, no branch but
 // selects, so g++ vectorises it (rect, triangle). The arrays are distinct
 // SoA slots (__restrict: no run-time alias checks).
-template <AreaShape S, bool TwoSided>
+template <AreaShape S, bool TwoSided, bool Pow2>
 void sample_span(const PreparedLight& light, const Stratum& stratum, int samples, int n, const uint32_t* __restrict seeds,
                  const float* __restrict px, const float* __restrict py, const float* __restrict pz,
                  float* __restrict sx, float* __restrict sy, float* __restrict sz, float* __restrict weight) {
@@ -356,11 +356,25 @@ void sample_span(const PreparedLight& light, const Stratum& stratum, int samples
     const glm::dvec3 origin = light.origin, ea = light.a, eb = light.b;
     const Stratum st = stratum;
     for (int k = 0; k < n; ++k) {
-        const glm::vec2 u = lane::jittered(st, seeds[k]);
+        const glm::vec2 u = lane::jittered<Pow2>(st, seeds[k]);
         const glm::vec3 y = lane::point_on_light<S>(origin, ea, eb, u.x, u.y);
         weight[k] = lane::sample_weight<TwoSided>(pdf, samples, normal, y, glm::vec3(px[k], py[k], pz[k]));
         sx[k] = y.x, sy[k] = y.y, sz[k] = y.z;
     }
+}
+
+using Span = decltype(&sample_span<AreaShape::rect, false, false>);
+
+// The span loop specialised for the light (shape, sidedness) and the strata
+// (power-of-two counts), picked once per span.
+template <AreaShape S>
+Span pick_span(AreaShape shape, bool two_sided, bool pow2) {
+    if constexpr (S == AreaShape::rect) {
+        if (shape == AreaShape::disk) return pick_span<AreaShape::disk>(shape, two_sided, pow2);
+        if (shape == AreaShape::triangle) return pick_span<AreaShape::triangle>(shape, two_sided, pow2);
+    }
+    if (two_sided) return pow2 ? sample_span<S, true, true> : sample_span<S, true, false>;
+    return pow2 ? sample_span<S, false, true> : sample_span<S, false, false>;
 }
 
 }  // namespace
@@ -375,12 +389,8 @@ void sample_light_span(const PreparedLight& light, const StrataLayout& layout, i
         for (int k = 0; k < n; ++k) sx[k] = y.x, sy[k] = y.y, sz[k] = y.z, weight[k] = 0.0f;
         return;
     }
-    using Span = decltype(&sample_span<AreaShape::rect, false>);
-    const Span spans[3][2] = {{sample_span<AreaShape::rect, false>, sample_span<AreaShape::rect, true>},
-                              {sample_span<AreaShape::disk, false>, sample_span<AreaShape::disk, true>},
-                              {sample_span<AreaShape::triangle, false>, sample_span<AreaShape::triangle, true>}};
-    const int shape = light.shape == AreaShape::rect ? 0 : light.shape == AreaShape::disk ? 1 : 2;
-    const Span span = spans[shape][light.two_sided ? 1 : 0];
+    const bool pow2 = lane::power_of_two(stratum.cells) && lane::power_of_two(stratum.count);
+    const Span span = pick_span<AreaShape::rect>(light.shape, light.two_sided, pow2);
     span(light, stratum, samples, n, seeds, px, py, pz, sx, sy, sz, weight);
 }
 

@@ -45,12 +45,24 @@ inline float keep_in_stratum(double t, double lo, double hi, double den) {
     return std::bit_cast<float>(bits);
 }
 
+// x / d; for Pow2 (d a power of two) as x * (1/d): the same bits (both only
+// scale by a power of two), without a division per point in the span loop.
+template <bool Pow2>
+inline double divide(double x, double d) {
+    if constexpr (Pow2) return x * (1.0 / d);
+    return x / d;
+}
+
+inline bool power_of_two(int64_t v) { return v > 0 && (v & (v - 1)) == 0; }
+
 // The jittered point of stratum s for the sequence `seed`, in [0,1)².
+// Pow2: s.cells and s.count are powers of two (n = 4, 8, 16, 64 ...).
+template <bool Pow2 = false>
 inline glm::vec2 jittered(const Stratum& s, uint32_t seed) {
     const double jx = unit_from_hash(hash_seed(seed, uint32_t(s.idx), 0u));
     const double jy = unit_from_hash(hash_seed(seed, uint32_t(s.idx), 1u));
-    const double x = (double(s.col) + jx) / double(s.cells);
-    const double y = (double(s.start) + jy * double(s.cells)) / double(s.count);
+    const double x = divide<Pow2>(double(s.col) + jx, double(s.cells));
+    const double y = divide<Pow2>(double(s.start) + jy * double(s.cells), double(s.count));
     return {keep_in_stratum(x, double(s.col), double(s.col + 1), double(s.cells)),
             keep_in_stratum(y, double(s.start), double(s.start + s.cells), double(s.count))};
 }
