@@ -1,4 +1,5 @@
-// bvh_packet.cpp — batched occlusion: shadow rays traced 8 at a time.
+// bvh_packet.cpp — the batched queries: shadow rays (occlusion) and
+// closest-hit rays traced 8 at a time.
 //
 // The rays of a batch are cut, in order, into packets of 8. A packet walks
 // the wide tree once for all its rays (Wald, Slusallek, Benthin & Wagner
@@ -14,7 +15,10 @@
 // (per ray the near slab is picked by the sign of its own direction, with a
 // blend), so a ray enters every box its single query would, maybe a few
 // more (the union over the packet); and "blocked" means some triangle hit
-// with 0 < t < tmax, whichever leaf finds it first.
+// with 0 < t < tmax, whichever leaf finds it first. Closest hit: each lane
+// keeps its own best hit and its own box limit (best t times the slack, as
+// the single query's), and the least (t, triangle index) wins whatever the
+// order leaves are visited in, so the extra boxes change no answer.
 #include "trace/bvh.hpp"
 #include "trace/bvh_simd.hpp"
 
@@ -137,7 +141,61 @@ void trace_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::
     }
 }
 
+// The packet's closest hits into hits[index]: every lane in the mask is
+// tested on each leaf reached; a lane that finds a nearer hit narrows its
+// own box limit (lane `limit`), so the boxes behind it drop out for that ray.
+void trace_closest_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::span<RayHit> hits) {
+    load_lanes(p, rays);
+    Closest best[packet_size];
+    alignas(32) float limit[packet_size];
+    _mm256_store_ps(limit, p.limit);
+    PacketEntry stack[stack_size];
+    int top = 0;
+    uint32_t ref = 0;
+    int mask = (1 << p.count) - 1;
+    for (;;) {
+        if (!(ref & bvh_leaf_bit)) {
+            if (descend(bvh.wide[ref], p, ref, mask, stack, top)) continue;
+        } else {
+            const BvhPacket& leaf = bvh.packets[ref & ~bvh_leaf_bit];
+            bool narrowed = false;
+            for (int m = mask; m; m &= m - 1) {
+                const int lane = __builtin_ctz(static_cast<unsigned>(m));
+                const RayHit before = best[lane].best;
+                closest_in_packet(leaf, p.one[lane], p.tmax[lane], best[lane]);
+                if (!best[lane].found || (before.t == best[lane].best.t && before.triangle == best[lane].best.triangle))
+                    continue;
+                limit[lane] = best[lane].best.t * box_slack;
+                narrowed = true;
+            }
+            if (narrowed) p.limit = _mm256_load_ps(limit);
+        }
+        if (top == 0) break;
+        --top;
+        ref = stack[top].ref, mask = stack[top].mask;
+    }
+    for (int lane = 0; lane < p.count; ++lane)
+        if (best[lane].found) hits[p.index[lane]] = best[lane].best;
+}
+
 }  // namespace
+
+// Rays that can hit nothing are left out; the rest go into packets in order.
+void intersect_closest(const Bvh& bvh, std::span<const Ray> rays, std::span<RayHit> hits) {
+    const size_t n = std::min(rays.size(), hits.size());
+    std::fill(hits.begin(), hits.begin() + static_cast<std::ptrdiff_t>(n), RayHit{});
+    if (bvh.wide.empty()) return;
+    RayPacket p;
+    for (size_t i = 0; i < n; ++i) {
+        if (!make_tri_ray(rays[i], p.one[p.count])) continue;
+        p.tmax[p.count] = rays[i].tmax;
+        p.index[p.count++] = i;
+        if (p.count < packet_size) continue;
+        trace_closest_packet(bvh, rays, p, hits);
+        p.count = 0;
+    }
+    if (p.count > 0) trace_closest_packet(bvh, rays, p, hits);
+}
 
 // Each ray first tries the leaf that blocked the last blocked ray (shadow
 // rays of neighbouring points are mostly blocked by the same triangles) until

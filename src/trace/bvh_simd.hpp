@@ -148,6 +148,32 @@ inline bool packet_blocks(const BvhPacket& p, const TriRay& r, float tmax) {
     return hit_packet(p, r, tmax).mask != 0;
 }
 
+// The best hit so far of a closest-hit query.
+struct Closest {
+    bool found = false;
+    RayHit best;
+};
+
+// Folds a packet's lanes into `c`: the least (t, triangle index) wins, so the
+// order of lanes and leaves does not matter. A lane with t == best.t is still
+// tested (the tie rule), so the limit after a hit is the next float up.
+inline void closest_in_packet(const BvhPacket& p, const TriRay& r, float tmax, Closest& c) {
+    const float limit = c.found ? std::nextafter(c.best.t, INFINITY) : tmax;
+    const PacketHits h = hit_packet(p, r, limit);
+    if (h.mask == 0) return;
+    alignas(16) float t[4];
+    alignas(32) double v[4], w[4], inv[4];
+    _mm_store_ps(t, h.t);
+    _mm256_store_pd(v, h.v), _mm256_store_pd(w, h.w), _mm256_store_pd(inv, h.inv_det);
+    for (int mask = h.mask; mask; mask &= mask - 1) {
+        const int lane = __builtin_ctz(static_cast<unsigned>(mask));
+        const uint32_t id = p.id[lane];
+        if (c.found && !(t[lane] < c.best.t || (t[lane] == c.best.t && id < c.best.triangle))) continue;
+        c.best = {t[lane], id, static_cast<float>(v[lane] * inv[lane]), static_cast<float>(w[lane] * inv[lane])};
+        c.found = true;
+    }
+}
+
 inline constexpr uint32_t no_packet = ~0u;
 
 struct StackEntry {
