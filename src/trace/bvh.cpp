@@ -273,13 +273,4 @@ bool intersect_triangle(const Ray& ray, glm::vec3 a, glm::vec3 b, glm::vec3 c, f
 // (the formula: ray_offset.hpp).
 glm::vec3 offset_ray_origin(glm::vec3 p, glm::vec3 geometric_normal) { return ray_offset::offset(p, geometric_normal); }
 
-void offset_ray_origins(int n, const float* __restrict px, const float* __restrict py, const float* __restrict pz,
-                        const float* __restrict gx, const float* __restrict gy, const float* __restrict gz,
-                        float* __restrict ox, float* __restrict oy, float* __restrict oz) {
-    for (int k = 0; k < n; ++k) {
-        const glm::vec3 o = ray_offset::offset({px[k], py[k], pz[k]}, {gx[k], gy[k], gz[k]});
-        ox[k] = o.x, oy[k] = o.y, oz[k] = o.z;
-    }
-}
-
 }  // namespace shadelab
