@@ -4,12 +4,14 @@
 // builds against an old and a new lib/libshadelab.a, and
 // tests/bench/traced_ab.sh alternates the two binaries in one run.
 //
-//   bin/bench-traced [ROW...]   ROW: plain hard rect soft glass (default: all)
+//   bin/bench-traced [-n FRAMES] [ROW...]   ROW: plain hard rect soft glass (default: all)
+//   FRAMES: at least this many timed frames (default 5) and ~400 ms
 //
 // Prints one line per row: "<row> <median ms> <frames>". The scene is
 // bench.cpp's add_traced_rows, written out again with the public API.
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -72,14 +74,14 @@ Scene row_scene(const std::string& row) {
 }
 
 // Median frame ms over at least 5 frames and about 400 ms (bench.cpp's budget).
-void time_row(const std::string& row) {
+void time_row(const std::string& row, size_t min_frames) {
     const Scene scene = row_scene(row);
     const EffectPlan plan = make_plan(scene);
     RenderContextPtr ctx = make_render_context();
     render_frame(scene, plan, *ctx);
     std::vector<double> ms;
     double total = 0;
-    while (ms.size() < 40 && (ms.size() < 5 || total < 400)) {
+    while (ms.size() < 40 && (ms.size() < min_frames || total < 400)) {
         RenderStats st;
         render_frame(scene, plan, *ctx, &st);
         ms.push_back(st.times.frame);
@@ -93,14 +95,18 @@ void time_row(const std::string& row) {
 
 int main(int argc, char** argv) {
     std::vector<std::string> rows;
-    for (int i = 1; i < argc; ++i) rows.push_back(argv[i]);
+    size_t min_frames = 5;
+    for (int i = 1; i < argc; ++i) {
+        if (std::strcmp(argv[i], "-n") == 0 && i + 1 < argc) min_frames = std::max(1, std::atoi(argv[++i]));
+        else rows.push_back(argv[i]);
+    }
     if (rows.empty()) rows = {"plain", "hard", "rect", "soft", "glass"};
     for (const std::string& r : rows) {
         if (r != "plain" && r != "hard" && r != "rect" && r != "soft" && r != "glass") {
             std::fprintf(stderr, "bench-traced: unknown row '%s' (plain hard rect soft glass)\n", r.c_str());
             return 2;
         }
-        time_row(r);
+        time_row(r, min_frames);
     }
     return 0;
 }

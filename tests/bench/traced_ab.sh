@@ -1,12 +1,16 @@
 #!/bin/sh
-# traced_ab.sh OLD_LIB [ROUNDS] — the traced rows (bench_traced.cpp) of an
-# old build against this tree's, alternated in one run: OLD_LIB is a saved
-# lib/libshadelab.a of the old build (cp lib/libshadelab.a /tmp/x.a before
-# changing code). Prints each row's per-round medians, old and new, and the
-# median over rounds with its ratio to the same build's "plain" row.
+# traced_ab.sh OLD_LIB [ROUNDS] [FRAMES] — the traced rows (bench_traced.cpp)
+# of an old build against this tree's, alternated in one run, row by row
+# (old row, new row, next row ...; ROUNDS times, default 5): OLD_LIB is a
+# saved lib/libshadelab.a of the old build (cp lib/libshadelab.a /tmp/x.a
+# before changing code). FRAMES: timed frames per run at least (default 5).
+# Prints the median over rounds of each run's median frame ms, old and new,
+# new/old, and each build's ratio to its own "plain" row; the per-round
+# medians go to stderr.
 set -e
 old_lib=$1
 rounds=${2:-5}
+frames=${3:-5}
 [ -f "$old_lib" ] || { echo "traced_ab.sh: no old library '$old_lib'" >&2; exit 2; }
 make -s lib/libshadelab.a
 flags="-std=c++20 -O3 -pthread -march=x86-64-v3 -Iinclude -Isrc"
@@ -17,8 +21,10 @@ g++ $flags tests/bench/bench_traced.cpp lib/libshadelab.a $libs -o bin/bench-tra
 out=$(mktemp)
 i=0
 while [ $i -lt "$rounds" ]; do
-    bin/bench-traced-old | sed 's/^/old /' >>"$out"
-    bin/bench-traced | sed 's/^/new /' >>"$out"
+    for row in plain hard rect soft glass; do
+        bin/bench-traced-old -n "$frames" $row | sed 's/^/old /' >>"$out"
+        bin/bench-traced -n "$frames" $row | sed 's/^/new /' >>"$out"
+    done
     i=$((i + 1))
 done
 awk '
