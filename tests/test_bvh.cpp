@@ -529,6 +529,10 @@ TEST(BvhOffset, SpanAndScalarMatchTheBranchyForm) {
         const glm::vec3 want = branchy_offset(ps[k], gs[k]);
         ASSERT_EQ(bits(offset_ray_origin(ps[k], gs[k])), bits(want)) << k;
         ASSERT_EQ(bits({ox[k], oy[k], oz[k]}), bits(want)) << k;
+        glm::vec3 with_g, against_g;
+        offset_ray_origin_pair(ps[k], gs[k], with_g, against_g);
+        ASSERT_EQ(bits(with_g), bits(want)) << k;
+        ASSERT_EQ(bits(against_g), bits(branchy_offset(ps[k], -gs[k]))) << k;
     }
 }
 

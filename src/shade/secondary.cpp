@@ -79,13 +79,16 @@ float spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface& s, uint32
     glm::vec3 nf = glm::dot(s.dir, s.n) < 0.0f ? s.n : -s.n;
     if (glm::dot(nf, gf) <= 0.0f) nf = gf;  // an interpolated normal past the surface: the face stands in
     const float cos_i = std::clamp(-glm::dot(s.dir, nf), 0.0f, 1.0f);
-    if (rays && o.d < 1.0f)  // dissolve: straight on through
-        push_ray(sc, offset_ray_origin(s.p, -gf), s.dir, s.weight * (1.0f - o.d), s, next_depth);
-    if (!rays || o.kind == RayKind::none) return o.d;
+    if (!rays) return o.d;
+    // Origins off the surface on the side the ray came from and beyond it.
+    glm::vec3 r_origin, t_origin;
+    offset_ray_origin_pair(s.p, gf, r_origin, t_origin);
+    if (o.d < 1.0f)  // dissolve: straight on through
+        push_ray(sc, t_origin, s.dir, s.weight * (1.0f - o.d), s, next_depth);
+    if (o.kind == RayKind::none) return o.d;
     // The law of reflection, kept on the side the ray came from.
     glm::vec3 r = reflect_dir(s.dir, nf);
     if (glm::dot(r, gf) <= 0.0f) r = reflect_dir(s.dir, gf);
-    const glm::vec3 r_origin = offset_ray_origin(s.p, gf);
     if (o.kind == RayKind::mirror) {
         push_ray(sc, r_origin, r, w * o.ks, s, next_depth);
     } else if (o.kind == RayKind::fresnel_mirror) {
@@ -97,7 +100,7 @@ float spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface& s, uint32
         const bool refracts = refract_dir(s.dir, nf, n_i, n_t, t) && glm::dot(t, gf) < 0.0f;
         const float f = refracts ? fresnel_weight(job.opt.fresnel, cos_i, n_i, n_t) : 1.0f;  // TIR: all reflects
         push_ray(sc, r_origin, r, w * f, s, next_depth);
-        if (refracts) push_ray(sc, offset_ray_origin(s.p, -gf), t, w * (1.0f - f) * o.tf, s, next_depth);
+        if (refracts) push_ray(sc, t_origin, t, w * (1.0f - f) * o.tf, s, next_depth);
     }
     return o.d;
 }

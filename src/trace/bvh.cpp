@@ -273,4 +273,9 @@ bool intersect_triangle(const Ray& ray, glm::vec3 a, glm::vec3 b, glm::vec3 c, f
 // (the formula: ray_offset.hpp).
 glm::vec3 offset_ray_origin(glm::vec3 p, glm::vec3 geometric_normal) { return ray_offset::offset(p, geometric_normal); }
 
+void offset_ray_origin_pair(glm::vec3 p, glm::vec3 geometric_normal, glm::vec3& with_normal,
+                            glm::vec3& against_normal) {
+    ray_offset::offset_pair(p, geometric_normal, with_normal, against_normal);
+}
+
 }  // namespace shadelab

@@ -137,6 +137,11 @@ bool intersect_triangle(const Ray& ray, glm::vec3 a, glm::vec3 b, glm::vec3 c, f
 // stepped over (the constants assume a scene of size ~1 or larger there).
 glm::vec3 offset_ray_origin(glm::vec3 p, glm::vec3 geometric_normal);
 
+// offset_ray_origin(p, g) and offset_ray_origin(p, -g), the same bits, with
+// one normalisation (a surface that sends rays to both sides: glass).
+void offset_ray_origin_pair(glm::vec3 p, glm::vec3 geometric_normal, glm::vec3& with_normal,
+                            glm::vec3& against_normal);
+
 // offset_ray_origin for n points at once, as arrays (the same bits, one
 // inlined formula, ray_offset.hpp): (ox, oy, oz)[k] = offset_ray_origin(p[k],
 // g[k]). The output arrays must not overlap the inputs.

@@ -39,24 +39,28 @@ inline float step_ulps(float x, int32_t ulps) {
 inline bool finite(float x) { return std::abs(x) <= FLT_MAX; }
 inline bool finite(double x) { return std::abs(x) <= DBL_MAX; }
 
-// p moved off the surface to the side geometric normal g points to (see
-// offset_ray_origin in bvh.hpp): g made unit in double, divided by its
-// largest |component| first (vector_math.hpp's unit_vector, written with
-// selects); p unchanged when g is zero or not finite, or p is not finite.
-inline glm::vec3 offset(glm::vec3 p, glm::vec3 g) {
-    // The checks in float (a float is finite or zero exactly when its double
-    // is), so every select of the loop has float-wide lanes. A lane that
-    // fails goes on with +Z (its answer is p anyway), so no NaN reaches the
-    // float -> int conversion below.
+// The unit normal an offset moves along: g made unit in double, divided by
+// its largest |component| first (vector_math.hpp's unit_vector, written with
+// selects). ok is false (the offset then leaves p as it is) when g is zero or
+// not finite, or p is not finite. The checks are in float (a float is finite
+// or zero exactly when its double is), so every select has float-wide lanes.
+// A failing lane goes on with +Z, so no NaN reaches the float -> int
+// conversion in along(). unit(-g) is exactly -unit(g) (every step is
+// sign-symmetric), which is what offset_pair relies on.
+inline glm::vec3 unit_normal(glm::vec3 p, glm::vec3 g, bool& ok) {
     const float largest = std::max(std::max(std::abs(g.x), std::abs(g.y)), std::abs(g.z));
     const bool unit_ok = finite(g.x) && finite(g.y) && finite(g.z) && largest > 0.0f;
-    const bool ok = unit_ok && finite(p.x) && finite(p.y) && finite(p.z);
+    ok = unit_ok && finite(p.x) && finite(p.y) && finite(p.z);
     const glm::vec3 gs = unit_ok ? g : glm::vec3(0.0f, 0.0f, 1.0f);
     const glm::dvec3 v(gs);
     // The largest |component|, taken in float: the same number as in double.
     const double m = std::max(std::max(std::abs(gs.x), std::abs(gs.y)), std::abs(gs.z));
     const glm::dvec3 w = v / m;
-    const glm::vec3 n(w / std::sqrt(glm::dot(w, w)));
+    return glm::vec3(w / std::sqrt(glm::dot(w, w)));
+}
+
+// p moved along the unit normal n (p itself when !ok).
+inline glm::vec3 along(glm::vec3 p, glm::vec3 n, bool ok) {
     glm::vec3 out;
     for (int i = 0; i < 3; ++i) {
         // Truncation toward zero, as in the paper: a component below 1/256
@@ -68,6 +72,22 @@ inline glm::vec3 offset(glm::vec3 p, glm::vec3 g) {
         out[i] = std::abs(p[i]) < origin_band ? near : far;
     }
     return ok ? out : p;
+}
+
+// p moved off the surface to the side geometric normal g points to (see
+// offset_ray_origin in bvh.hpp).
+inline glm::vec3 offset(glm::vec3 p, glm::vec3 g) {
+    bool ok;
+    const glm::vec3 n = unit_normal(p, g, ok);
+    return along(p, n, ok);
+}
+
+// offset(p, g) and offset(p, -g) with one normalisation.
+inline void offset_pair(glm::vec3 p, glm::vec3 g, glm::vec3& with_g, glm::vec3& against_g) {
+    bool ok;
+    const glm::vec3 n = unit_normal(p, g, ok);
+    with_g = along(p, n, ok);
+    against_g = along(p, -n, ok);
 }
 
 }  // namespace shadelab::ray_offset
