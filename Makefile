@@ -185,6 +185,19 @@ bench-embree: lib/libshadelab.a
 	$(CXX) -Iinclude -Isrc $(CXXFLAGS) tests/bench/bench_embree.cpp lib/libshadelab.a -lembree3 $(LDLIBS) -o bin/bench-embree
 	bin/bench-embree
 
+# The llvmpipe yardstick (issue 11, goal 1): the bench's floor scenes drawn
+# by Mesa's llvmpipe through EGL surfaceless (no display) and by shadelab,
+# side by side in one process. Installs the GL stack on demand; GL is linked
+# into bin/bench-llvmpipe only, never into lib/ or bin/shadelab.
+LLVMPIPE_PACKAGES := libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri
+.PHONY: bench-llvmpipe
+bench-llvmpipe: lib/libshadelab.a
+	$(call install_missing,$(LLVMPIPE_PACKAGES))
+	@mkdir -p bin
+	$(CXX) -Iinclude -Isrc $(CXXFLAGS) tests/bench/bench_llvmpipe.cpp lib/libshadelab.a -lEGL -lOpenGL $(LDLIBS) -o bin/bench-llvmpipe
+	@echo "load average before the run: $$(cut -d' ' -f1-3 /proc/loadavg)"
+	bin/bench-llvmpipe
+
 clean:
 	rm -rf build lib bin
 

@@ -10,12 +10,11 @@
 #include <string>
 #include <vector>
 
-#include "cli/bench_wall.hpp"
 #include "cli/bench_rays.hpp"
+#include "cli/bench_rig.hpp"
+#include "cli/bench_wall.hpp"
 #include "cli/cli.hpp"
-#include "shadelab/error.hpp"
 #include "shadelab/geometry.hpp"
-#include "shadelab/obj_load.hpp"
 #include "shadelab/render.hpp"
 #include "shadelab/texture.hpp"
 
@@ -23,58 +22,9 @@ namespace shadelab::cli {
 
 namespace {
 
-// The llvmpipe benchmark material and rig.
-Material bench_material() {
-    Material m;
-    m.name = "bench";
-    m.kd = {0.8f, 0.35f, 0.2f};
-    m.ka = 0.1f * m.kd;
-    m.ks = glm::vec3(0.6f);
-    m.ns = 40.0f;
-    return m;
-}
-
-void set_material(Mesh& mesh) {
-    mesh.materials = {bench_material()};
-    mesh.material_of.assign(mesh.triangles.size(), 0);
-}
-
-// One triangle, head-on at z = 0, larger than the view at any aspect used here.
-Mesh full_image_triangle() {
-    Mesh m;
-    m.positions = {{-6.0f, -3.0f, 0.0f}, {6.0f, -3.0f, 0.0f}, {0.0f, 7.0f, 0.0f}};
-    m.normals.assign(3, glm::vec3(0.0f, 0.0f, 1.0f));
-    m.triangles = {{0, 1, 2}};
-    set_material(m);
-    return m;
-}
-
-Scene bench_scene(Mesh mesh, int w, int h, Shading shading, int lights, bool cull, int threads) {
-    Scene s;
-    set_material(mesh);
-    s.mesh = std::move(mesh);
-    RenderSettings& r = s.settings;
-    r.width = w;
-    r.height = h;
-    r.camera = Camera{};  // eye (0,0,3), target 0, up +y, fov 45, near 0.1, far 100
-    r.camera_given = true;
-    r.ambient = glm::vec3(1.0f);
-    r.background = {0.05f, 0.05f, 0.1f};
-    r.point_lights = {{{3, 3, 3}, {14, 13, 12}}, {{-4, 1, 2}, {3, 4, 6}}};
-    const PointLight extra[6] = {{{0, 4, 2}, {2, 2, 2}},  {{4, -2, 3}, {2, 1, 1}}, {{-3, -3, 3}, {1, 2, 1}},
-                                 {{0, 0, 5}, {3, 3, 3}},  {{2, 5, -1}, {1, 1, 2}}, {{-5, 3, 1}, {2, 2, 1}}};
-    for (int i = 2; i < lights; ++i) r.point_lights.push_back(extra[i - 2]);
-    r.lights_given = true;
-    r.shading = shading;
-    r.reflection = Reflection::blinn;
-    r.cull = cull;
-    r.threads = threads;
-    return s;
-}
-
 struct Row {
     std::string name;
-    std::function<Mesh()> mesh;
+    MeshMaker mesh;
     int w, h;
     Shading shading;
     int lights;
@@ -121,38 +71,21 @@ Timing time_frames(const Scene& scene, double budget_ms, int min_frames, int max
     return {s.median, s.min, s.max, frames[frames.size() / 2].second};
 }
 
-using MeshMaker = std::function<Mesh()>;
-
-MeshMaker sphere(int64_t n) {
-    return [n] { return make_uv_sphere_with_about(n); };
-}
+MeshMaker sphere(int64_t n) { return sphere_maker(n); }
 const MeshMaker full = [] { return full_image_triangle(); };
 constexpr Shading P = Shading::phong, F = Shading::flat, G = Shading::gouraud;
 
-// The bunny, or why not (its rows are then left out, the rest still runs).
-bool load_bunny(Mesh& bunny) {
-    std::vector<std::string> warnings;
-    try {
-        bunny = load_obj("../shared/models/bunny/stanford-bunny.obj", ModelPlacement{true, glm::dmat4(1.0)}, &warnings);
-        return true;
-    } catch (const InputError& e) {
-        std::fprintf(stderr, "bench: %s (bunny rows skipped)\n", e.what());
-        return false;
-    }
-}
+// llvmpipe's median ms on each floor scene (bench_rig.hpp's floor_scenes(),
+// in that order): measured side by side with shadelab by `make
+// bench-llvmpipe` on this machine kind (2 cores, LP_NUM_THREADS=2, malloc
+// tuned; README, "Performance"); re-measure there when the rig changes.
+constexpr double llvmpipe_floor_ms[] = {17, 2.7, 11, 28, 85, 200, 93, 0};
 
 // The rows with an llvmpipe floor (and the bunny at full HD): run even by --quick.
 std::vector<Row> floor_rows(const MeshMaker* bunny) {
-    std::vector<Row> rows = {
-        {"full-image triangle", full, 1920, 1080, P, 2, false, 17},
-        {"full-image triangle", full, 1920, 1080, F, 2, false, 2.7},
-        {"sphere 2k", sphere(2000), 1920, 1080, P, 2, false, 11},
-        {"sphere 50k", sphere(50000), 1920, 1080, P, 2, false, 28},
-        {"sphere 500k", sphere(500000), 1920, 1080, P, 2, false, 85},
-        {"sphere 2M", sphere(2000000), 1920, 1080, P, 2, false, 200},
-        {"sphere 2M", sphere(2000000), 1920, 1080, P, 2, true, 93},
-    };
-    if (bunny) rows.push_back({"bunny 69k", *bunny, 1920, 1080, P, 2, false, 0});
+    std::vector<Row> rows;
+    for (const FloorScene& f : floor_scenes(bunny))
+        rows.push_back({f.name, f.mesh, 1920, 1080, f.shading, 2, f.cull, llvmpipe_floor_ms[rows.size()]});
     return rows;
 }
 
@@ -267,7 +200,7 @@ int run_bench(const Params& params) {
     const bool quick = params.quick;
     Mesh bunny;
     const MeshMaker bun = [&bunny] { return bunny; };
-    const MeshMaker* have_bunny = load_bunny(bunny) ? &bun : nullptr;
+    const MeshMaker* have_bunny = load_bench_bunny(bunny) ? &bun : nullptr;
     std::vector<Row> rows = floor_rows(have_bunny);
     if (!quick) {
         add_matrix_rows(rows, have_bunny);

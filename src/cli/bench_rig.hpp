@@ -1,0 +1,115 @@
+// bench_rig.hpp — the llvmpipe benchmark rig: material, camera, lights and
+// the floor scenes, shared by `shadelab bench` (bench.cpp) and the llvmpipe
+// yardstick (tests/bench/bench_llvmpipe.cpp), so both render exactly the
+// same scenes. Header-only: the yardstick links lib/ only, not the CLI.
+#pragma once
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "shadelab/error.hpp"
+#include "shadelab/geometry.hpp"
+#include "shadelab/obj_load.hpp"
+#include "shadelab/scene.hpp"
+
+namespace shadelab::cli {
+
+// The llvmpipe benchmark material.
+inline Material bench_material() {
+    Material m;
+    m.name = "bench";
+    m.kd = {0.8f, 0.35f, 0.2f};
+    m.ka = 0.1f * m.kd;
+    m.ks = glm::vec3(0.6f);
+    m.ns = 40.0f;
+    return m;
+}
+
+inline void set_bench_material(Mesh& mesh) {
+    mesh.materials = {bench_material()};
+    mesh.material_of.assign(mesh.triangles.size(), 0);
+}
+
+// One triangle, head-on at z = 0, larger than the view at any aspect used here.
+inline Mesh full_image_triangle() {
+    Mesh m;
+    m.positions = {{-6.0f, -3.0f, 0.0f}, {6.0f, -3.0f, 0.0f}, {0.0f, 7.0f, 0.0f}};
+    m.normals.assign(3, glm::vec3(0.0f, 0.0f, 1.0f));
+    m.triangles = {{0, 1, 2}};
+    set_bench_material(m);
+    return m;
+}
+
+// The rig's first two point lights (the floor rows' "2 point lights"); rows
+// with more lights add the six extra ones of bench_scene.
+inline const PointLight bench_lights[2] = {{{3, 3, 3}, {14, 13, 12}}, {{-4, 1, 2}, {3, 4, 6}}};
+inline constexpr glm::vec3 bench_ambient{1.0f};  // La
+inline constexpr glm::vec3 bench_background{0.05f, 0.05f, 0.1f};
+
+inline Scene bench_scene(Mesh mesh, int w, int h, Shading shading, int lights, bool cull, int threads) {
+    Scene s;
+    set_bench_material(mesh);
+    s.mesh = std::move(mesh);
+    RenderSettings& r = s.settings;
+    r.width = w;
+    r.height = h;
+    r.camera = Camera{};  // eye (0,0,3), target 0, up +y, fov 45, near 0.1, far 100
+    r.camera_given = true;
+    r.ambient = bench_ambient;
+    r.background = bench_background;
+    r.point_lights = {bench_lights[0], bench_lights[1]};
+    const PointLight extra[6] = {{{0, 4, 2}, {2, 2, 2}},  {{4, -2, 3}, {2, 1, 1}}, {{-3, -3, 3}, {1, 2, 1}},
+                                 {{0, 0, 5}, {3, 3, 3}},  {{2, 5, -1}, {1, 1, 2}}, {{-5, 3, 1}, {2, 2, 1}}};
+    for (int i = 2; i < lights; ++i) r.point_lights.push_back(extra[i - 2]);
+    r.lights_given = true;
+    r.shading = shading;
+    r.reflection = Reflection::blinn;
+    r.cull = cull;
+    r.threads = threads;
+    return s;
+}
+
+// The bunny, fitted as `shadelab render` fits a lone OBJ, or why not (its
+// rows are then left out, the rest still runs).
+inline bool load_bench_bunny(Mesh& bunny) {
+    std::vector<std::string> warnings;
+    try {
+        bunny = load_obj("../shared/models/bunny/stanford-bunny.obj", ModelPlacement{true, glm::dmat4(1.0)}, &warnings);
+        return true;
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "bench: %s (bunny rows skipped)\n", e.what());
+        return false;
+    }
+}
+
+using MeshMaker = std::function<Mesh()>;
+
+inline MeshMaker sphere_maker(int64_t n) {
+    return [n] { return make_uv_sphere_with_about(n); };
+}
+
+// The scenes with an llvmpipe floor: 1920 x 1080, 2 point lights.
+struct FloorScene {
+    std::string name;
+    MeshMaker mesh;
+    Shading shading;
+    bool cull;
+};
+
+// In this order in both programs; the bunny last, when it loaded.
+inline std::vector<FloorScene> floor_scenes(const MeshMaker* bunny) {
+    const MeshMaker full = [] { return full_image_triangle(); };
+    const Shading P = Shading::phong, F = Shading::flat;
+    std::vector<FloorScene> rows = {
+        {"full-image triangle", full, P, false},       {"full-image triangle", full, F, false},
+        {"sphere 2k", sphere_maker(2000), P, false},    {"sphere 50k", sphere_maker(50000), P, false},
+        {"sphere 500k", sphere_maker(500000), P, false}, {"sphere 2M", sphere_maker(2000000), P, false},
+        {"sphere 2M", sphere_maker(2000000), P, true},
+    };
+    if (bunny) rows.push_back({"bunny 69k", *bunny, P, false});
+    return rows;
+}
+
+}  // namespace shadelab::cli
