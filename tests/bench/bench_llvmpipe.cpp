@@ -381,6 +381,9 @@ struct CurrentMesh {
 void run_scene(const cli::FloorScene& f, CurrentMesh& current, GLuint phong, GLuint flat) {
     if (f.name != current.name) current = {f.name, f.mesh()};
     const Scene scene = cli::bench_scene(current.mesh, width, height, f.shading, 2, f.cull, 2);
+    // What the shaders hard-code (tests/test_bench_rig.cpp pins it too).
+    if (scene.settings.point_lights.size() != 2 || scene.mesh.materials.size() != 1)
+        fail("the rig changed: the shaders expect 2 point lights and 1 material");
     const bool is_flat = f.shading == Shading::flat;
     GlDraw d = is_flat ? upload_flat(scene.mesh) : upload_indexed(scene.mesh);
     set_uniforms(is_flat ? flat : phong, scene);
