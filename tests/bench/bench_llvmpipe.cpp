@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -283,6 +284,15 @@ double median(std::vector<double> v) {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
+// CPU time of the whole process (all threads) in ms: on a machine shared
+// with other work, it grows much less than wall time, so the CPU columns
+// tell the work each renderer does even when the wall times are inflated.
+double process_cpu_ms() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
 // ---- the two images, compared -------------------------------------------------------
 
 struct Agreement {
@@ -342,6 +352,7 @@ Agreement compare_images(const Image& img, const RenderStats& st) {
 
 struct Result {
     double shadelab_ms, gl_ms;
+    double shadelab_cpu_ms, gl_cpu_ms;  // CPU time per frame, all threads
     int frames;  // per renderer
     Agreement agree;
 };
@@ -352,24 +363,28 @@ Result measure(const Scene& scene, const GlDraw& d, int per_round, int min_frame
     const EffectPlan plan = make_plan(scene);
     RenderContextPtr ctx = make_render_context();
     for (int i = 0; i < 2; ++i) render_frame(scene, plan, *ctx), gl_frame(d);  // warm-up: buffers, caches, JIT
-    std::vector<double> ours, theirs;
+    std::vector<double> ours, theirs, our_cpu, their_cpu;
     double total = 0;
     for (int round = 0; round < max_rounds && (int(ours.size()) < min_frames || total < budget_ms); ++round) {
         for (int i = 0; i < per_round; ++i) {
             RenderStats st;
+            const double c0 = process_cpu_ms();
             render_frame(scene, plan, *ctx, &st);
+            our_cpu.push_back(process_cpu_ms() - c0);
             ours.push_back(st.times.frame);
             total += st.times.frame;
         }
         for (int i = 0; i < per_round; ++i) {
             const auto t0 = Clock::now();
+            const double c0 = process_cpu_ms();
             gl_frame(d);
+            their_cpu.push_back(process_cpu_ms() - c0);
             theirs.push_back(ms_since(t0));
         }
     }
     RenderStats st;
     const Image& img = render_frame(scene, plan, *ctx, &st);
-    return {median(ours), median(theirs), int(ours.size()), compare_images(img, st)};
+    return {median(ours), median(theirs), median(our_cpu), median(their_cpu), int(ours.size()), compare_images(img, st)};
 }
 
 // Shared by consecutive rows (the two 2M rows): built once.
@@ -378,7 +393,8 @@ struct CurrentMesh {
     Mesh mesh;
 };
 
-void run_scene(const cli::FloorScene& f, CurrentMesh& current, GLuint phong, GLuint flat) {
+// Returns llvmpipe's median ms (for the floor line printed at the end).
+double run_scene(const cli::FloorScene& f, CurrentMesh& current, GLuint phong, GLuint flat) {
     if (f.name != current.name) current = {f.name, f.mesh()};
     const Scene scene = cli::bench_scene(current.mesh, width, height, f.shading, 2, f.cull, 2);
     // What the shaders hard-code (tests/test_bench_rig.cpp pins it too).
@@ -393,11 +409,13 @@ void run_scene(const cli::FloorScene& f, CurrentMesh& current, GLuint phong, GLu
     const Result r = measure(scene, d, 3, big ? 9 : 15, big ? 600 : 300, big ? 3 : 10);
     release(d);
     const std::string label = f.name + (is_flat ? ", flat" : "") + (f.cull ? ", culled" : "");
-    std::printf("| %-26s | %9zu | %11.2f | %11.2f | %8.2fx | %6d | %6.2f%% | %6.2f%% | %6.3f | %6.3f%% | %6.3f%% |\n",
-                label.c_str(), scene.mesh.triangles.size(), r.shadelab_ms, r.gl_ms, r.gl_ms / r.shadelab_ms, r.frames,
+    std::printf("| %-26s | %9zu | %11.2f | %11.2f | %8.2fx | %8.2fx | %6d | %6.2f%% | %6.2f%% | %6.3f | %6.3f%% | %6.3f%% |\n",
+                label.c_str(), scene.mesh.triangles.size(), r.shadelab_ms, r.gl_ms, r.gl_ms / r.shadelab_ms,
+                r.gl_cpu_ms / r.shadelab_cpu_ms, r.frames,
                 100 * r.agree.covered_shadelab, 100 * r.agree.covered_gl, r.agree.mean_levels,
                 100 * r.agree.differ_share, 100 * r.agree.far_share);
     std::fflush(stdout);
+    return r.gl_ms;
 }
 
 // glibc's malloc returns blocks over 128 KiB to the system at free() and
@@ -412,6 +430,19 @@ void tune_malloc() {
 }
 
 }  // namespace
+
+// The 1, 5 and 15 minute load averages, as /proc/loadavg gives them.
+std::string load_average() {
+    char buf[64] = "";
+    if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+        if (!std::fgets(buf, sizeof buf, f)) buf[0] = 0;
+        std::fclose(f);
+    }
+    std::string s(buf);
+    for (int i = 0, n = 0; i < int(s.size()); ++i)
+        if (s[i] == ' ' && ++n == 3) return s.substr(0, i);
+    return s;
+}
 
 // Options: --no-malloc-tuning (to see what the tuning buys), --images DIR.
 int main(int argc, char** argv) {
@@ -439,14 +470,25 @@ int main(int argc, char** argv) {
     Mesh bunny;
     const cli::MeshMaker bun = [&bunny] { return bunny; };
     const cli::MeshMaker* have_bunny = cli::load_bench_bunny(bunny) ? &bun : nullptr;
-    std::printf("| %-26s | %9s | %11s | %11s | %9s | %6s | %7s | %7s | %6s | %7s | %7s |\n", "scene", "triangles",
-                "shadelab ms", "llvmpipe ms", "faster by", "frames", "covered", "llvmpipe", "levels", "differ",
-                "far px");
-    std::printf("|%s|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n", std::string(28, '-').c_str());
+    std::printf("| %-26s | %9s | %11s | %11s | %9s | %9s | %6s | %7s | %7s | %6s | %7s | %7s |\n", "scene",
+                "triangles", "shadelab ms", "llvmpipe ms", "faster by", "CPU ratio", "frames", "covered", "llvmpipe",
+                "levels", "differ", "far px");
+    std::printf("|%s|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n", std::string(28, '-').c_str());
     CurrentMesh current;
-    for (const cli::FloorScene& f : cli::floor_scenes(have_bunny)) run_scene(f, current, phong, flat);
-    std::printf("\ncovered: shadelab's covered pixels, llvmpipe: its depth-tested pixels (fractions of the image);\n"
+    std::string floor_line;
+    for (const cli::FloorScene& f : cli::floor_scenes(have_bunny)) {
+        char ms[32];
+        std::snprintf(ms, sizeof ms, "%s%.3g", floor_line.empty() ? "" : ", ", run_scene(f, current, phong, flat));
+        floor_line += ms;
+    }
+    std::printf("\nms: wall-time medians (shadelab: render_frame's frame time, as shadelab bench prints it; llvmpipe:\n"
+                "glClear + draw + glFinish); faster by = llvmpipe ms / shadelab ms; CPU ratio: the same for the\n"
+                "process CPU time per frame (all threads), which load from other processes inflates much less;\n"
+                "covered: shadelab's covered pixels, llvmpipe: its depth-tested pixels (fractions of the image);\n"
                 "levels: mean |difference| per channel in 8-bit levels; differ: pixels not bit-identical;\n"
                 "far px: pixels with a channel more than 8 levels apart\n");
+    // Ready to paste into src/cli/bench.cpp when measured on a quiet machine.
+    std::printf("\nsrc/cli/bench.cpp floor (load average now %s):\nconstexpr double llvmpipe_floor_ms[] = {%s};\n",
+                load_average().c_str(), floor_line.c_str());
     return 0;
 }
