@@ -284,9 +284,9 @@ double median(std::vector<double> v) {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-// CPU time of the whole process (all threads) in ms: on a machine shared
-// with other work, it grows much less than wall time, so the CPU columns
-// tell the work each renderer does even when the wall times are inflated.
+// CPU time of the whole process (all threads) in ms: a second view of the
+// work each renderer does, which waiting for a busy machine's cores does not
+// inflate (sharing its caches and memory still does).
 double process_cpu_ms() {
     timespec t{};
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
@@ -478,12 +478,12 @@ int main(int argc, char** argv) {
     std::string floor_line;
     for (const cli::FloorScene& f : cli::floor_scenes(have_bunny)) {
         char ms[32];
-        std::snprintf(ms, sizeof ms, "%s%.3g", floor_line.empty() ? "" : ", ", run_scene(f, current, phong, flat));
+        std::snprintf(ms, sizeof ms, "%s%.4g", floor_line.empty() ? "" : ", ", run_scene(f, current, phong, flat));
         floor_line += ms;
     }
     std::printf("\nms: wall-time medians (shadelab: render_frame's frame time, as shadelab bench prints it; llvmpipe:\n"
                 "glClear + draw + glFinish); faster by = llvmpipe ms / shadelab ms; CPU ratio: the same for the\n"
-                "process CPU time per frame (all threads), which load from other processes inflates much less;\n"
+                "process CPU time per frame (all threads), which waiting for busy cores does not inflate;\n"
                 "covered: shadelab's covered pixels, llvmpipe: its depth-tested pixels (fractions of the image);\n"
                 "levels: mean |difference| per channel in 8-bit levels; differ: pixels not bit-identical;\n"
                 "far px: pixels with a channel more than 8 levels apart\n");
