@@ -75,10 +75,13 @@ MeshMaker sphere(int64_t n) { return sphere_maker(n); }
 const MeshMaker full = [] { return full_image_triangle(); };
 constexpr Shading P = Shading::phong, F = Shading::flat, G = Shading::gouraud;
 
-// llvmpipe's median ms on each floor scene (bench_rig.hpp's floor_scenes(),
-// in that order): measured side by side with shadelab by `make
-// bench-llvmpipe` on this machine kind (2 cores, LP_NUM_THREADS=2, malloc
-// tuned; README, "Performance"); re-measure there when the rig changes.
+// llvmpipe's median ms on each floor scene, in bench_rig.hpp's
+// floor_scenes() order (the bunny last; 0: no floor yet). `make
+// bench-llvmpipe` measures them side by side with shadelab (2 cores,
+// LP_NUM_THREADS=2, malloc tuned; README, "Performance") and prints this
+// array as its last line: paste it here from a run on a quiet machine of
+// this kind. Until then these are the earlier typed-in values; the loaded
+// runs of 2026-12-17 could not give absolute times (README).
 constexpr double llvmpipe_floor_ms[] = {17, 2.7, 11, 28, 85, 200, 93, 0};
 
 // The rows with an llvmpipe floor (and the bunny at full HD): run even by --quick.
