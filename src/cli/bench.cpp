@@ -37,17 +37,6 @@ struct Row {
     std::function<void(Scene&)> add = {};    // ... and how
 };
 
-// The traced rows' scene: the 2k sphere standing on a floor, so shadows
-// and reflections have something to fall on.
-Mesh sphere_on_floor() {
-    Mesh m = make_uv_sphere_with_about(2000);
-    Mesh floor = make_plane();  // 2 x 2 in z = 0: turn it into y = -1, 8 x 8
-    for (glm::vec3& p : floor.positions) p = glm::vec3(4.0f * p.x, -1.0f, -4.0f * p.y);
-    for (glm::vec3& n : floor.normals) n = glm::vec3(0.0f, 1.0f, 0.0f);
-    append_mesh(m, floor);
-    return m;
-}
-
 struct Timing {
     double median, min, max;
     StageTimes stages;  // of the median frame
@@ -117,28 +106,12 @@ void add_matrix_rows(std::vector<Row>& rows, const MeshMaker* bunny) {
 // What the traced path costs, against the same scene on the plain path.
 void add_traced_rows(std::vector<Row>& rows) {
     const MeshMaker floor_scene = [] { return sphere_on_floor(); };
-    const auto rect = [](bool shadows) {
-        return [shadows](Scene& s) {
-            AreaLight l;
-            l.corner = {-1.0f, 3.0f, -1.0f}, l.edge1 = {2.0f, 0.0f, 0.0f}, l.edge2 = {0.0f, 0.0f, 2.0f};  // emits down
-            l.radiance = glm::vec3(3.0f);
-            s.settings.point_lights.clear();
-            s.settings.area_lights = {l};
-            s.settings.shadows = shadows;
-        };
-    };
-    const auto shadows = [](Scene& s) { s.settings.shadows = true; };
-    const auto glass = [](Scene& s) {  // the sphere (all but the floor's 2 triangles) in glass
-        Material g = s.mesh.materials[0];
-        g.illum = 7, g.ni = 1.5f, g.kd = g.ka = glm::vec3(0.0f);
-        s.mesh.materials.push_back(g);
-        for (size_t t = 0; t + 2 < s.mesh.triangles.size(); ++t) s.mesh.material_of[t] = 1;
-    };
+    const auto effect = [](const char* name) { return [name](Scene& s) { add_traced_effect(s, name); }; };
     rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 2, false, 0, "plain"});
-    rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 2, false, 0, "hard shadows", shadows});
-    rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 0, false, 0, "rect light 16", rect(false)});
-    rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 0, false, 0, "rect 16 + soft shadows", rect(true)});
-    rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 2, false, 0, "glass sphere, depth 4", glass});
+    rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 2, false, 0, "hard shadows", effect("hard")});
+    rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 0, false, 0, "rect light 16", effect("rect")});
+    rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 0, false, 0, "rect 16 + soft shadows", effect("soft")});
+    rows.push_back({"sphere 2k + floor", floor_scene, 1920, 1080, P, 2, false, 0, "glass sphere, depth 4", effect("glass")});
 }
 
 // A 1024 x 1024 checkerboard with a colour ramp (so no two mip levels

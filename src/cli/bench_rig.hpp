@@ -71,6 +71,41 @@ inline Scene bench_scene(Mesh mesh, int w, int h, Shading shading, int lights, b
     return s;
 }
 
+// The traced rows' scene: the 2k sphere standing on a floor, so shadows
+// and reflections have something to fall on.
+inline Mesh sphere_on_floor() {
+    Mesh m = make_uv_sphere_with_about(2000);
+    Mesh floor = make_plane();  // 2 x 2 in z = 0: turn it into y = -1, 8 x 8
+    for (glm::vec3& p : floor.positions) p = glm::vec3(4.0f * p.x, -1.0f, -4.0f * p.y);
+    for (glm::vec3& n : floor.normals) n = glm::vec3(0.0f, 1.0f, 0.0f);
+    append_mesh(m, floor);
+    return m;
+}
+
+// What a traced row adds to the sphere on its floor (a bench_scene with 2
+// point lights): "plain" nothing; "hard" hard shadows of the 2 point lights;
+// "rect" a 2 x 2 rect light of 16 samples emitting down instead of them,
+// "soft" the same with soft shadows; "glass" the sphere (all but the floor's
+// 2 triangles) in glass, depth 4. False for another name.
+inline bool add_traced_effect(Scene& s, const std::string& effect) {
+    if (effect == "hard") s.settings.shadows = true;
+    if (effect == "rect" || effect == "soft") {
+        AreaLight l;
+        l.corner = {-1.0f, 3.0f, -1.0f}, l.edge1 = {2.0f, 0.0f, 0.0f}, l.edge2 = {0.0f, 0.0f, 2.0f};
+        l.radiance = glm::vec3(3.0f);
+        s.settings.point_lights.clear();
+        s.settings.area_lights = {l};
+        s.settings.shadows = effect == "soft";
+    }
+    if (effect == "glass") {
+        Material g = s.mesh.materials[0];
+        g.illum = 7, g.ni = 1.5f, g.kd = g.ka = glm::vec3(0.0f);
+        s.mesh.materials.push_back(g);
+        for (size_t t = 0; t + 2 < s.mesh.triangles.size(); ++t) s.mesh.material_of[t] = 1;
+    }
+    return effect == "plain" || effect == "hard" || effect == "rect" || effect == "soft" || effect == "glass";
+}
+
 // The bunny, fitted as `shadelab render` fits a lone OBJ, or why not (its
 // rows are then left out, the rest still runs).
 inline bool load_bench_bunny(Mesh& bunny) {

@@ -7,8 +7,8 @@
 //   bin/bench-traced [-n FRAMES] [ROW...]   ROW: plain hard rect soft glass (default: all)
 //   FRAMES: at least this many timed frames (default 5) and ~400 ms
 //
-// Prints one line per row: "<row> <median ms> <frames>". The scene is
-// bench.cpp's add_traced_rows, written out again with the public API.
+// Prints one line per row: "<row> <median ms> <frames>". The scenes are
+// bench.cpp's traced rows, from the same header (cli/bench_rig.hpp).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -16,60 +16,17 @@
 #include <string>
 #include <vector>
 
-#include "shadelab/geometry.hpp"
+#include "cli/bench_rig.hpp"
 #include "shadelab/render.hpp"
 
 using namespace shadelab;
 
 namespace {
 
-Scene floor_scene() {
-    Mesh m = make_uv_sphere_with_about(2000);
-    Mesh floor = make_plane();
-    for (glm::vec3& p : floor.positions) p = glm::vec3(4.0f * p.x, -1.0f, -4.0f * p.y);
-    for (glm::vec3& n : floor.normals) n = glm::vec3(0.0f, 1.0f, 0.0f);
-    append_mesh(m, floor);
-    Material b;
-    b.name = "bench";
-    b.kd = {0.8f, 0.35f, 0.2f};
-    b.ka = 0.1f * b.kd;
-    b.ks = glm::vec3(0.6f);
-    b.ns = 40.0f;
-    m.materials = {b};
-    m.material_of.assign(m.triangles.size(), 0);
-    Scene s;
-    s.mesh = std::move(m);
-    RenderSettings& r = s.settings;
-    r.width = 1920, r.height = 1080;
-    r.camera = Camera{};
-    r.camera_given = true;
-    r.ambient = glm::vec3(1.0f);
-    r.background = {0.05f, 0.05f, 0.1f};
-    r.point_lights = {{{3, 3, 3}, {14, 13, 12}}, {{-4, 1, 2}, {3, 4, 6}}};
-    r.lights_given = true;
-    r.shading = Shading::phong;
-    r.reflection = Reflection::blinn;
-    r.threads = 2;
-    return s;
-}
-
+// bench.cpp's rig and traced rows (src/cli/bench_rig.hpp: header-only, public API).
 Scene row_scene(const std::string& row) {
-    Scene s = floor_scene();
-    if (row == "hard") s.settings.shadows = true;
-    if (row == "rect" || row == "soft") {
-        AreaLight l;
-        l.corner = {-1.0f, 3.0f, -1.0f}, l.edge1 = {2.0f, 0.0f, 0.0f}, l.edge2 = {0.0f, 0.0f, 2.0f};
-        l.radiance = glm::vec3(3.0f);
-        s.settings.point_lights.clear();
-        s.settings.area_lights = {l};
-        s.settings.shadows = row == "soft";
-    }
-    if (row == "glass") {
-        Material g = s.mesh.materials[0];
-        g.illum = 7, g.ni = 1.5f, g.kd = g.ka = glm::vec3(0.0f);
-        s.mesh.materials.push_back(g);
-        for (size_t t = 0; t + 2 < s.mesh.triangles.size(); ++t) s.mesh.material_of[t] = 1;
-    }
+    Scene s = cli::bench_scene(cli::sphere_on_floor(), 1920, 1080, Shading::phong, 2, false, 2);
+    cli::add_traced_effect(s, row);
     return s;
 }
 
