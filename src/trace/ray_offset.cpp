@@ -10,14 +10,20 @@
 // product under -ffp-contract=fast), the square root, the truncating
 // conversion, the bit steps and the fma of the near-origin offset. Intrinsics
 // are never contracted or reassociated, so lane for lane the bits are the
-// scalar form's (BvhOffset test). The last n % 4 points take the scalar form.
+// scalar form's (BvhOffset test). The last n % 4 points take the scalar form,
+// and so do all of them in a build for an instruction set without AVX2 and
+// FMA (`make ARCH=x86-64`): the same bits, only slower.
+#if defined(__AVX2__) && defined(__FMA__)
 #include <immintrin.h>
+#define SHADELAB_OFFSET_AVX2 1
+#endif
 
 #include "trace/bvh.hpp"
 #include "trace/ray_offset.hpp"
 
 namespace shadelab {
 
+#ifdef SHADELAB_OFFSET_AVX2
 namespace {
 
 // |x| <= FLT_MAX lane by lane (false for NaN and ±Inf).
@@ -41,11 +47,13 @@ inline __m128 offset_axis(__m128 p, __m128 n, __m128 abs_mask) {
 }
 
 }  // namespace
+#endif
 
 void offset_ray_origins(int n, const float* px, const float* py, const float* pz, const float* gx, const float* gy,
                         const float* gz, float* ox, float* oy, float* oz) {
-    const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
     int k = 0;
+#ifdef SHADELAB_OFFSET_AVX2
+    const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
     for (; k + 4 <= n; k += 4) {
         const __m128 p[3] = {_mm_loadu_ps(px + k), _mm_loadu_ps(py + k), _mm_loadu_ps(pz + k)};
         __m128 g[3] = {_mm_loadu_ps(gx + k), _mm_loadu_ps(gy + k), _mm_loadu_ps(gz + k)};
@@ -70,6 +78,7 @@ void offset_ray_origins(int n, const float* px, const float* py, const float* pz
             _mm_storeu_ps(out[a], _mm_blendv_ps(p[a], offset_axis(p[a], unit, abs_mask), ok));
         }
     }
+#endif
     for (; k < n; ++k) {
         const glm::vec3 o = ray_offset::offset({px[k], py[k], pz[k]}, {gx[k], gy[k], gz[k]});
         ox[k] = o.x, oy[k] = o.y, oz[k] = o.z;
