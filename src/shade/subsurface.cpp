@@ -151,58 +151,132 @@ double disk_density(const MediumProfile& m, double r) {
     return sum / m.live_count;
 }
 
-// The contributions of one probe: the segment from q + h·axis to q − h·axis
-// (q the disk point, at offset `across` from p), marched through up to
-// max_probe_hits surfaces; each hit on the centre's material adds
-// R(|x − p|) E(x) / pdf(x). Offsets are kept in double from p, so a
-// profile far narrower than float's resolution at p still sees its radii.
-template <SubsurfaceModel M>
-glm::dvec3 probe(const ShadeFrame& job, const MediumProfile& m, const ProbeLayout& layout, const ProbeCentre& c, int a,
-                 glm::dvec3 across, double h, uint32_t seed, uint64_t& rays) {
-    glm::dvec3 sum(0.0);
-    Ray ray;
-    ray.origin = glm::vec3(c.p + across + h * c.axis[a]);
-    ray.dir = glm::vec3(-2.0 * h * c.axis[a]);
-    ray.tmax = 1.0f;
-    double t_total = 0.0;
-    for (int hit_no = 0; hit_no < max_probe_hits; ++hit_no) {
-        RayHit hit;
-        ++rays;
-        if (!intersect_closest(*job.bvh, ray, hit)) break;
-        t_total += hit.t;
-        const glm::vec3 x = ray.origin + hit.t * ray.dir;
-        ray.origin = x, ray.ignore = hit.triangle, ray.tmax = float(1.0 - t_total);
-        if (!(ray.tmax > 0.0f)) break;
-        if (job.mesh.material_of[hit.triangle] != c.material) continue;
-        const glm::uvec3 tri = job.mesh.triangles[hit.triangle];
-        const glm::vec3 g = unit_face_normal(job.mesh.positions[tri.x], job.mesh.positions[tri.y], job.mesh.positions[tri.z]);
-        const float b0 = 1.0f - hit.b1 - hit.b2;
-        glm::vec3 ns = b0 * job.mesh.normals[tri.x] + hit.b1 * job.mesh.normals[tri.y] + hit.b2 * job.mesh.normals[tri.z];
-        ns *= inverse_length(glm::dot(ns, ns));
-        const glm::dvec3 d = across + (h - 2.0 * h * t_total) * c.axis[a];
-        const double pdf = hit_density(m, layout, c, d, glm::dvec3(g), disk_density<M>);
-        if (!(pdf > 0)) continue;
-        const glm::dvec3 e = light_entering(job, x, ns, g, hit.triangle, m.eta, hash_seed(seed, hit_no, 0x5b5u), rays);
-        const double dist = glm::length(d);
-        for (int ch = 0; ch < 3; ++ch) sum[ch] += profile_at<M>(m, ch, dist) * e[ch] / pdf;
-    }
-    return sum;
+// Adds term s into point k's OR, OG, OB slots (clamped: no infinity).
+void add_term(float* const* a, int k, glm::dvec3 s) {
+    a[OR][k] += float(std::min(s.x, 1e30)), a[OG][k] += float(std::min(s.y, 1e30)), a[OB][k] += float(std::min(s.z, 1e30));
 }
 
-// The subsurface term at point k of the block (0 when it is seen from
-// below its surface).
+// One probe in flight: the segment from q + h·axis to q − h·axis (q the
+// disk point, at offset `across` from p), marched through up to
+// max_probe_hits surfaces, one segment per round of the batch below. Its
+// sum collects, hit after hit, R(|x − p|) E(x) / pdf(x) for each hit on
+// the centre's material. Offsets are kept in double from p, so a profile
+// far narrower than float's resolution at p still sees its radii.
+struct Probe {
+    Ray ray;               // the next segment
+    glm::dvec3 across;
+    glm::dvec3 sum{0.0};
+    double h = 0.0, t_total = 0.0;
+    uint32_t seed = 0;     // its hits' area-light samples
+    int point = 0;         // its centre, a ProbePoint of the batch
+    int axis = 0;
+    bool live = true;
+};
+
+// A point of the batch whose probes are being traced.
+struct ProbePoint {
+    int k = 0;  // in the SoA block
+    const MediumProfile* m = nullptr;
+    ProbeCentre c{};
+    double ft_o = 0.0;
+    glm::dvec3 sum{0.0};
+    bool complete = false;  // all its probes are in the batch (or were in earlier ones)
+};
+
+// Probes traced together: the batched closest-hit query wants many rays at
+// once, so the probes of successive points go into one fixed-size batch
+// (no allocation; a point with more probes than fit spans batches).
+constexpr int probe_batch = 256;
+struct ProbeBatch {
+    std::array<Probe, probe_batch> probes;
+    std::array<ProbePoint, probe_batch> points;
+    std::array<Ray, probe_batch> rays;
+    std::array<RayHit, probe_batch> hits;
+    std::array<int, probe_batch> in_flight;  // the probe of each ray
+    int probe_count = 0, point_count = 0;
+};
+
+// What the hit of probe `pr`'s segment number `hit_no` adds to its sum;
+// then the probe moves on to the next segment (or stops).
 template <SubsurfaceModel M>
-glm::dvec3 subsurface_at(const ShadeFrame& job, const MediumProfile& m, const ProbeLayout& layout, float* const* a,
-                         const uint32_t* const* ids, int k, uint64_t& rays) {
+void probe_hit(const ShadeFrame& job, const ProbeLayout& layout, const ProbePoint& pt, Probe& pr, const RayHit& hit,
+               int hit_no, uint64_t& rays) {
+    const MediumProfile& m = *pt.m;
+    const ProbeCentre& c = pt.c;
+    const int a = pr.axis;
+    pr.t_total += hit.t;
+    const glm::vec3 x = pr.ray.origin + hit.t * pr.ray.dir;
+    pr.ray.origin = x, pr.ray.ignore = hit.triangle, pr.ray.tmax = float(1.0 - pr.t_total);
+    if (!(pr.ray.tmax > 0.0f)) { pr.live = false; return; }
+    if (job.mesh.material_of[hit.triangle] != c.material) return;
+    const glm::uvec3 tri = job.mesh.triangles[hit.triangle];
+    const glm::vec3 g = unit_face_normal(job.mesh.positions[tri.x], job.mesh.positions[tri.y], job.mesh.positions[tri.z]);
+    const float b0 = 1.0f - hit.b1 - hit.b2;
+    glm::vec3 ns = b0 * job.mesh.normals[tri.x] + hit.b1 * job.mesh.normals[tri.y] + hit.b2 * job.mesh.normals[tri.z];
+    ns *= inverse_length(glm::dot(ns, ns));
+    const glm::dvec3 d = pr.across + (pr.h - 2.0 * pr.h * pr.t_total) * c.axis[a];
+    const double pdf = hit_density(m, layout, c, d, glm::dvec3(g), disk_density<M>);
+    if (!(pdf > 0)) return;
+    const glm::dvec3 e = light_entering(job, x, ns, g, hit.triangle, m.eta, hash_seed(pr.seed, hit_no, 0x5b5u), rays);
+    const double dist = glm::length(d);
+    for (int ch = 0; ch < 3; ++ch) pr.sum[ch] += profile_at<M>(m, ch, dist) * e[ch] / pdf;
+}
+
+// Traces every probe of the batch, segment by segment: round i sends the
+// i-th segment of each probe still going in one batched query.
+template <SubsurfaceModel M>
+void trace_probes(const ShadeFrame& job, const ProbeLayout& layout, ProbeBatch& b, uint64_t& rays) {
+    for (int hit_no = 0; hit_no < max_probe_hits; ++hit_no) {
+        int count = 0;
+        for (int i = 0; i < b.probe_count; ++i) {
+            if (!b.probes[i].live) continue;
+            b.rays[count] = b.probes[i].ray, b.in_flight[count] = i;
+            ++count;
+        }
+        if (count == 0) return;
+        rays += uint64_t(count);
+        intersect_closest(*job.bvh, std::span<const Ray>(b.rays.data(), count), std::span<RayHit>(b.hits.data(), count));
+        for (int r = 0; r < count; ++r) {
+            Probe& pr = b.probes[b.in_flight[r]];
+            if (b.hits[r].triangle == no_triangle) { pr.live = false; continue; }
+            probe_hit<M>(job, layout, b.points[pr.point], pr, b.hits[r], hit_no, rays);
+        }
+    }
+}
+
+// Traces the batch, adds each probe's sum to its point's in probe order,
+// writes the complete points' terms into the OR, OG, OB slots and keeps
+// the incomplete last point (if any) as the next batch's first.
+template <SubsurfaceModel M>
+void flush_probes(const ShadeFrame& job, const ProbeLayout& layout, ProbeBatch& b, float* const* a, uint64_t& rays) {
+    trace_probes<M>(job, layout, b, rays);
+    for (int i = 0; i < b.probe_count; ++i) b.points[b.probes[i].point].sum += b.probes[i].sum;
+    for (int p = 0; p < b.point_count; ++p) {
+        const ProbePoint& pt = b.points[p];
+        if (!pt.complete) continue;
+        add_term(a, pt.k, pt.sum * (pt.ft_o / layout.samples));
+    }
+    const bool carry = b.point_count > 0 && !b.points[b.point_count - 1].complete;
+    if (carry) b.points[0] = b.points[b.point_count - 1];
+    b.point_count = carry ? 1 : 0;
+    b.probe_count = 0;
+}
+
+// Adds point k's probes (King et al. 2013's disk sampling) to the batch,
+// tracing it whenever it is full; false when the point is seen from below
+// its surface (its term is 0 and no probe is sent).
+template <SubsurfaceModel M>
+bool queue_probes(const ShadeFrame& job, const MediumProfile& m, const ProbeLayout& layout, float* const* a,
+                  const uint32_t* const* ids, int k, ProbeBatch& b, uint64_t& rays) {
     const glm::vec3 pf = load3(a, PX, k), nf = load3(a, NX, k);
     const glm::dvec3 view = glm::dvec3(load3(a, EX, k)) - glm::dvec3(pf);
     const double cos_o = glm::dot(glm::dvec3(nf), view) / std::max(glm::length(view), 1e-300);
     const double ft_o = transmitted(cos_o, m.eta);
-    if (!(ft_o > 0)) return glm::dvec3(0.0);
-    ProbeCentre c{glm::dvec3(pf), {glm::normalize(glm::dvec3(nf)), {}, {}}, ids[MAT][k]};
-    orthonormal_basis(c.axis[0], c.axis[1], c.axis[2]);
+    if (!(ft_o > 0)) return false;
+    ProbePoint& pt = b.points[b.point_count++];
+    pt = ProbePoint{k, &m, ProbeCentre{glm::dvec3(pf), {glm::normalize(glm::dvec3(nf)), {}, {}}, ids[MAT][k]}, ft_o};
+    orthonormal_basis(pt.c.axis[0], pt.c.axis[1], pt.c.axis[2]);
     const uint32_t seed = ids[SEED][k];
-    glm::dvec3 sum(0.0);
     for (int j = 0; j < layout.samples; ++j) {
         const int ax = axis_of(j);
         const glm::vec2 u = stratified_sample(layout.strata[ax], index_on_axis(j), hash_seed(seed, 0x55u + ax, 0x5b1u));
@@ -210,12 +284,20 @@ glm::dvec3 subsurface_at(const ShadeFrame& job, const MediumProfile& m, const Pr
         const int ch = m.live[std::min(int(u_channel * m.live_count), m.live_count - 1)];
         const double r = sample_radius<M>(m, ch, u_pick, u.x);
         if (!(r < m.r_max)) continue;
+        if (b.probe_count == probe_batch) flush_probes<M>(job, layout, b, a, rays);
+        const ProbeCentre& c = b.points[b.point_count - 1].c;
         const double phi = 2.0 * std::numbers::pi * u.y;
-        const glm::dvec3 across = r * (std::cos(phi) * c.axis[(ax + 1) % 3] + std::sin(phi) * c.axis[(ax + 2) % 3]);
-        const uint32_t probe_seed = hash_seed(seed, j, 0x5b4u);  // its hits' area-light samples
-        sum += probe<M>(job, m, layout, c, ax, across, std::sqrt(m.r_max * m.r_max - r * r), probe_seed, rays);
+        Probe& pr = b.probes[b.probe_count++];
+        pr = Probe{};
+        pr.across = r * (std::cos(phi) * c.axis[(ax + 1) % 3] + std::sin(phi) * c.axis[(ax + 2) % 3]);
+        pr.h = std::sqrt(m.r_max * m.r_max - r * r);
+        pr.seed = hash_seed(seed, j, 0x5b4u), pr.point = b.point_count - 1, pr.axis = ax;
+        pr.ray.origin = glm::vec3(c.p + pr.across + pr.h * c.axis[ax]);
+        pr.ray.dir = glm::vec3(-2.0 * pr.h * c.axis[ax]);
+        pr.ray.tmax = 1.0f;
     }
-    return sum * (ft_o / layout.samples);
+    b.points[b.point_count - 1].complete = true;
+    return true;
 }
 
 // A profile narrower than this (relative to |p|) is below what float
@@ -239,16 +321,21 @@ template <SubsurfaceModel M>
 uint64_t subsurface_block(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n) {
     const ProbeLayout layout = probe_layout(job.subsurface_samples);
     uint64_t rays = 0;
+    ProbeBatch batch;
     for (int k = 0; k < n; ++k) {
         const uint32_t mat = ids[MAT][k];
         if (mat >= job.media.size() || !job.media[mat].active) continue;
         const glm::vec3 normal = load3(a, NX, k);
         if (!(glm::dot(normal, normal) > 0.5f)) continue;  // a gap of the span (zero inputs)
         const MediumProfile& m = job.media[mat];
-        const glm::dvec3 s = too_narrow(m, load3(a, PX, k)) ? narrow_limit(job, m, a, ids, k, rays)
-                                                             : subsurface_at<M>(job, m, layout, a, ids, k, rays);
-        a[OR][k] += float(std::min(s.x, 1e30)), a[OG][k] += float(std::min(s.y, 1e30)), a[OB][k] += float(std::min(s.z, 1e30));
+        if (!too_narrow(m, load3(a, PX, k))) {
+            if (batch.point_count == probe_batch) flush_probes<M>(job, layout, batch, a, rays);
+            if (!queue_probes<M>(job, m, layout, a, ids, k, batch, rays)) add_term(a, k, glm::dvec3(0.0));
+            continue;
+        }
+        add_term(a, k, narrow_limit(job, m, a, ids, k, rays));
     }
+    if (batch.point_count > 0) flush_probes<M>(job, layout, batch, a, rays);
     return rays;
 }
 
