@@ -65,22 +65,26 @@ ProbeLayout probe_layout(int samples) {
     return p;
 }
 
-// Direct light at a probe hit x (shading normal ns, geometric normal g,
-// triangle tri) from the point and directional lights of `l`, each times
-// the transmission into the medium; with shadow rays when `shadowed`.
-glm::dvec3 light_entering(const LightArrays& l, bool shadowed, const Bvh* bvh, glm::vec3 x, glm::vec3 ns, glm::vec3 g,
-                          uint32_t tri, double eta, uint64_t& rays) {
+// The shadow ray from probe hit x (geometric normal g, triangle tri) to a
+// light: towards `target` (a position) or along it (`to_infinity`, a
+// direction), leaving on the side of g that faces `towards`.
+Ray shadow_ray(glm::vec3 x, glm::vec3 g, uint32_t tri, glm::vec3 towards, bool to_infinity, glm::vec3 target) {
+    Ray ray;
+    ray.origin = offset_ray_origin(x, glm::dot(g, towards) < 0.0f ? -g : g);
+    ray.dir = to_infinity ? target : target - ray.origin;
+    ray.tmax = to_infinity ? INFINITY : 1.0f;
+    ray.ignore = tri;
+    return ray;
+}
+
+// Direct light at a probe hit x (shading normal ns) from the point and
+// directional lights of `l`, each times the transmission into the medium;
+// visible(towards, to_infinity, target) says whether a light that faces x
+// reaches it (shadow_ray's arguments), asked in light order: points, then
+// directions.
+template <class Visible>
+glm::dvec3 light_entering(const LightArrays& l, glm::vec3 x, glm::vec3 ns, double eta, Visible&& visible) {
     glm::dvec3 e(0.0);
-    const auto visible = [&](glm::vec3 towards, bool to_infinity, glm::vec3 target) {
-        if (!shadowed || !bvh) return true;
-        ++rays;
-        Ray ray;
-        ray.origin = offset_ray_origin(x, glm::dot(g, towards) < 0.0f ? -g : g);
-        ray.dir = to_infinity ? target : target - ray.origin;
-        ray.tmax = to_infinity ? INFINITY : 1.0f;
-        ray.ignore = tri;
-        return !occluded(*bvh, ray);
-    };
     for (int i = 0; i < l.point_count; ++i) {
         const glm::vec3 pos(l.pos_x[i], l.pos_y[i], l.pos_z[i]);
         const glm::vec3 d = pos - x;
@@ -99,6 +103,8 @@ glm::dvec3 light_entering(const LightArrays& l, bool shadowed, const Bvh* bvh, g
     return e;
 }
 
+constexpr auto always_visible = [](glm::vec3, bool, glm::vec3) { return true; };
+
 // The area lights' share of the above: the renderer's samples of each
 // (medium_lights.hpp), seeded by `seed`, times the transmission.
 glm::dvec3 area_light_entering(const ShadeFrame& job, glm::vec3 x, glm::vec3 ns, glm::vec3 g, uint32_t tri,
@@ -114,12 +120,24 @@ glm::dvec3 area_light_entering(const ShadeFrame& job, glm::vec3 x, glm::vec3 ns,
     return e;
 }
 
-// All the light entering at x; `seed` draws the area-light samples.
+// e plus the area lights' share at x (none: e as it is).
+glm::dvec3 with_area_lights(const ShadeFrame& job, glm::dvec3 e, glm::vec3 x, glm::vec3 ns, glm::vec3 g, uint32_t tri,
+                            double eta, uint32_t seed, uint64_t& rays) {
+    return job.area.lights.empty() ? e : e + area_light_entering(job, x, ns, g, tri, eta, seed, rays);
+}
+
+// All the light entering at x, one shadow ray at a time; `seed` draws the
+// area-light samples.
 glm::dvec3 light_entering(const ShadeFrame& job, glm::vec3 x, glm::vec3 ns, glm::vec3 g, uint32_t tri, double eta,
                           uint32_t seed, uint64_t& rays) {
-    const glm::dvec3 e = light_entering(job.lights, false, job.bvh, x, ns, g, tri, eta, rays) +
-                         light_entering(job.shadowed, true, job.bvh, x, ns, g, tri, eta, rays);
-    return job.area.lights.empty() ? e : e + area_light_entering(job, x, ns, g, tri, eta, seed, rays);
+    const auto unblocked = [&](glm::vec3 towards, bool to_infinity, glm::vec3 target) {
+        if (!job.bvh) return true;
+        ++rays;
+        return !occluded(*job.bvh, shadow_ray(x, g, tri, towards, to_infinity, target));
+    };
+    const glm::dvec3 e = light_entering(job.lights, x, ns, eta, always_visible) +
+                         light_entering(job.shadowed, x, ns, eta, unblocked);
+    return with_area_lights(job, e, x, ns, g, tri, eta, seed, rays);
 }
 
 // The shaded point and what every probe around it shares.
@@ -187,28 +205,44 @@ struct ProbePoint {
 // once, so the probes of successive points go into one fixed-size batch
 // (no allocation; a point with more probes than fit spans batches).
 constexpr int probe_batch = 256;
+constexpr int shadow_batch = 1024;  // shadow rays of the point and directional lights at once
+
+// A probe hit on the centre's material, waiting for its light.
+struct LitHit {
+    int probe = 0;
+    glm::vec3 x, ns, g;  // position, shading and geometric normals
+    uint32_t tri = 0;
+    double dist = 0.0, pdf = 0.0;  // |x − p| and pdf(x)
+};
+
 struct ProbeBatch {
     std::array<Probe, probe_batch> probes;
     std::array<ProbePoint, probe_batch> points;
     std::array<Ray, probe_batch> rays;
     std::array<RayHit, probe_batch> hits;
     std::array<int, probe_batch> in_flight;  // the probe of each ray
-    int probe_count = 0, point_count = 0;
+    std::array<LitHit, probe_batch> lit;     // this round's hits to light
+    std::array<Ray, shadow_batch> shadow;
+    std::array<uint8_t, shadow_batch> blocked;
+    int probe_count = 0, point_count = 0, lit_count = 0;
 };
 
 // What the hit of probe `pr`'s segment number `hit_no` adds to its sum;
 // then the probe moves on to the next segment (or stops).
 template <SubsurfaceModel M>
-void probe_hit(const ShadeFrame& job, const ProbeLayout& layout, const ProbePoint& pt, Probe& pr, const RayHit& hit,
-               int hit_no, uint64_t& rays) {
+bool probe_hit(const ShadeFrame& job, const ProbeLayout& layout, const ProbePoint& pt, Probe& pr, const RayHit& hit,
+               LitHit& out) {
     const MediumProfile& m = *pt.m;
     const ProbeCentre& c = pt.c;
     const int a = pr.axis;
     pr.t_total += hit.t;
     const glm::vec3 x = pr.ray.origin + hit.t * pr.ray.dir;
     pr.ray.origin = x, pr.ray.ignore = hit.triangle, pr.ray.tmax = float(1.0 - pr.t_total);
-    if (!(pr.ray.tmax > 0.0f)) { pr.live = false; return; }
-    if (job.mesh.material_of[hit.triangle] != c.material) return;
+    if (!(pr.ray.tmax > 0.0f)) {
+        pr.live = false;
+        return false;
+    }
+    if (job.mesh.material_of[hit.triangle] != c.material) return false;
     const glm::uvec3 tri = job.mesh.triangles[hit.triangle];
     const glm::vec3 g = unit_face_normal(job.mesh.positions[tri.x], job.mesh.positions[tri.y], job.mesh.positions[tri.z]);
     const float b0 = 1.0f - hit.b1 - hit.b2;
@@ -216,10 +250,64 @@ void probe_hit(const ShadeFrame& job, const ProbeLayout& layout, const ProbePoin
     ns *= inverse_length(glm::dot(ns, ns));
     const glm::dvec3 d = pr.across + (pr.h - 2.0 * pr.h * pr.t_total) * c.axis[a];
     const double pdf = hit_density(m, layout, c, d, glm::dvec3(g), disk_density<M>);
-    if (!(pdf > 0)) return;
-    const glm::dvec3 e = light_entering(job, x, ns, g, hit.triangle, m.eta, hash_seed(pr.seed, hit_no, 0x5b5u), rays);
-    const double dist = glm::length(d);
-    for (int ch = 0; ch < 3; ++ch) pr.sum[ch] += profile_at<M>(m, ch, dist) * e[ch] / pdf;
+    if (!(pdf > 0)) return false;
+    out.x = x, out.ns = ns, out.g = g, out.tri = hit.triangle, out.dist = glm::length(d), out.pdf = pdf;
+    return true;
+}
+
+// Adds hit h's R(|x − p|) E(x) / pdf(x) to its probe's sum.
+template <SubsurfaceModel M>
+void add_hit(const ProbeBatch& b, const LitHit& h, glm::dvec3 e, Probe& pr) {
+    const MediumProfile& m = *b.points[pr.point].m;
+    for (int ch = 0; ch < 3; ++ch) pr.sum[ch] += profile_at<M>(m, ch, h.dist) * e[ch] / h.pdf;
+}
+
+// Lights hits first .. last − 1 of the round: their shadow rays (point and
+// directional lights) in one batched query, then each hit's light (the
+// area lights' shadow rays one at a time, medium_lights.hpp).
+template <SubsurfaceModel M>
+void light_hits(const ShadeFrame& job, ProbeBatch& b, int first, int last, int hit_no, uint64_t& rays) {
+    int count = 0;
+    for (int i = first; i < last; ++i) {
+        const LitHit& h = b.lit[i];
+        light_entering(job.shadowed, h.x, h.ns, b.points[b.probes[h.probe].point].m->eta,
+                       [&](glm::vec3 towards, bool to_infinity, glm::vec3 target) {
+                           b.shadow[count++] = shadow_ray(h.x, h.g, h.tri, towards, to_infinity, target);
+                           return false;
+                       });
+    }
+    rays += uint64_t(count);
+    occluded(*job.bvh, std::span<const Ray>(b.shadow.data(), count), std::span<uint8_t>(b.blocked.data(), count));
+    int next = 0;
+    const auto unblocked = [&](glm::vec3, bool, glm::vec3) { return next < count && !b.blocked[next++]; };
+    for (int i = first; i < last; ++i) {
+        const LitHit& h = b.lit[i];
+        Probe& pr = b.probes[h.probe];
+        const double eta = b.points[pr.point].m->eta;
+        const glm::dvec3 e = light_entering(job.lights, h.x, h.ns, eta, always_visible) +
+                             light_entering(job.shadowed, h.x, h.ns, eta, unblocked);
+        add_hit<M>(b, h, with_area_lights(job, e, h.x, h.ns, h.g, h.tri, eta, hash_seed(pr.seed, hit_no, 0x5b5u), rays), pr);
+    }
+}
+
+// Lights the round's hits, as many at a time as their shadow rays fit in
+// the batch (all of them at once unless there are many lights); with more
+// lights than that, one shadow ray at a time.
+template <SubsurfaceModel M>
+void light_round(const ShadeFrame& job, ProbeBatch& b, int hit_no, uint64_t& rays) {
+    const int per_hit = job.shadowed.point_count + job.shadowed.directional_count;
+    if (per_hit > shadow_batch) {
+        for (int i = 0; i < b.lit_count; ++i) {
+            const LitHit& h = b.lit[i];
+            Probe& pr = b.probes[h.probe];
+            const double eta = b.points[pr.point].m->eta;
+            add_hit<M>(b, h, light_entering(job, h.x, h.ns, h.g, h.tri, eta, hash_seed(pr.seed, hit_no, 0x5b5u), rays), pr);
+        }
+        return;
+    }
+    const int hits_at_once = per_hit == 0 ? probe_batch : shadow_batch / per_hit;
+    for (int first = 0; first < b.lit_count; first += hits_at_once)
+        light_hits<M>(job, b, first, std::min(first + hits_at_once, b.lit_count), hit_no, rays);
 }
 
 // Traces every probe of the batch, segment by segment: round i sends the
@@ -236,11 +324,18 @@ void trace_probes(const ShadeFrame& job, const ProbeLayout& layout, ProbeBatch& 
         if (count == 0) return;
         rays += uint64_t(count);
         intersect_closest(*job.bvh, std::span<const Ray>(b.rays.data(), count), std::span<RayHit>(b.hits.data(), count));
+        b.lit_count = 0;
         for (int r = 0; r < count; ++r) {
             Probe& pr = b.probes[b.in_flight[r]];
-            if (b.hits[r].triangle == no_triangle) { pr.live = false; continue; }
-            probe_hit<M>(job, layout, b.points[pr.point], pr, b.hits[r], hit_no, rays);
+            if (b.hits[r].triangle == no_triangle) {
+                pr.live = false;
+                continue;
+            }
+            LitHit& h = b.lit[b.lit_count];
+            h.probe = b.in_flight[r];
+            if (probe_hit<M>(job, layout, b.points[pr.point], pr, b.hits[r], h)) ++b.lit_count;
         }
+        light_round<M>(job, b, hit_no, rays);
     }
 }
 
