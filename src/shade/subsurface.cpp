@@ -315,12 +315,16 @@ void light_round(const ShadeFrame& job, ProbeBatch& b, int hit_no, uint64_t& ray
 template <SubsurfaceModel M>
 void trace_probes(const ShadeFrame& job, const ProbeLayout& layout, ProbeBatch& b, uint64_t& rays) {
     for (int hit_no = 0; hit_no < max_probe_hits; ++hit_no) {
+        // Grouped by axis: the segments of neighbouring points along the
+        // same axis are near-parallel, so the query's 8-ray packets stay
+        // together down the tree (each answer is the single query's anyway).
         int count = 0;
-        for (int i = 0; i < b.probe_count; ++i) {
-            if (!b.probes[i].live) continue;
-            b.rays[count] = b.probes[i].ray, b.in_flight[count] = i;
-            ++count;
-        }
+        for (int axis = 0; axis < 3; ++axis)
+            for (int i = 0; i < b.probe_count; ++i) {
+                if (!b.probes[i].live || b.probes[i].axis != axis) continue;
+                b.rays[count] = b.probes[i].ray, b.in_flight[count] = i;
+                ++count;
+            }
         if (count == 0) return;
         rays += uint64_t(count);
         intersect_closest(*job.bvh, std::span<const Ray>(b.rays.data(), count), std::span<RayHit>(b.hits.data(), count));
