@@ -227,8 +227,9 @@ struct ProbeBatch {
     int probe_count = 0, point_count = 0, lit_count = 0;
 };
 
-// What the hit of probe `pr`'s segment number `hit_no` adds to its sum;
-// then the probe moves on to the next segment (or stops).
+// Probe `pr`'s segment found `hit`: the probe moves on to its next segment
+// (or stops), and a hit on the centre's material that the profile reaches
+// goes into `out` (true) to be lit with the round's others.
 template <SubsurfaceModel M>
 bool probe_hit(const ShadeFrame& job, const ProbeLayout& layout, const ProbePoint& pt, Probe& pr, const RayHit& hit,
                LitHit& out) {
