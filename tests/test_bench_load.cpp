@@ -26,7 +26,12 @@ TEST(BenchLoad, ChildPeakSeesWhatTheWorkTouches) {
     ASSERT_GE(nothing, 0);
     EXPECT_LT(nothing, 4 * mib);
     EXPECT_GE(touched, 60 * mib);
+    // The sanitizer build's shadow memory adds an eighth of what is touched.
+#if defined(__SANITIZE_ADDRESS__)
+    EXPECT_LT(touched, 80 * mib);
+#else
     EXPECT_LT(touched, 72 * mib);
+#endif
 }
 
 TEST(BenchLoad, ChildPeakIsNotTheParentsPeak) {

@@ -6,9 +6,9 @@
 // names its processor): every byte equal. On another processor, glibc's
 // libm may pick other code paths (FMA variants of pow, sin, exp), so the
 // documented tolerance is at most 1 level (of 255) on at most 0.01% of the
-// pixels (at least one pixel). The sanitizer build gets the same tolerance:
+// pixels (at least 4 pixels). The sanitizer build gets the same tolerance:
 // its instrumentation splits some expressions, so g++ fuses other a*b+c
-// into FMAs there (seen: one pixel of the subsurface scene, 1 level); the
+// into FMAs there (seen: 1-2 pixels of the subsurface scenes, 1 level); the
 // optimised run of the same tests stays exact on the goldens' processor.
 //
 // To regenerate on purpose (and say why in the commit):
@@ -125,8 +125,8 @@ void check_golden(const fs::path& scn, const std::string& shading) {
                                 << " levels) on the goldens' own processor";
     } else {
         EXPECT_LE(d.max_level, 1) << name << " (another processor or the sanitizer build: tolerance 1 level)";
-        EXPECT_LE(d.pixels, std::max<size_t>(1, pixels / 10000))
-            << name << " (another processor or the sanitizer build: 0.01% of pixels)";
+        EXPECT_LE(d.pixels, std::max<size_t>(4, pixels / 10000))
+            << name << " (another processor or the sanitizer build: 0.01% of pixels, at least 4)";
     }
 }
 
