@@ -202,14 +202,11 @@ int run_bench(const Params& params) {
         print_row(row, scene, time_frames(scene, quick ? 150 : 400, big ? 3 : 5, quick ? 10 : 40));
     }
     std::printf("llvmpipe column: its median ms and how many times faster shadelab is (> 1x = faster)\n");
-    print_scaling_table(quick, [](Mesh m, int threads) { return bench_scene(std::move(m), 1920, 1080, P, 2, false, threads); },
-                        full_image_triangle());
+    print_scaling_table(quick);
     print_showcase_wall(quick);
     print_load_table(quick);
     if (!quick) print_ray_table(have_bunny ? &bunny : nullptr);
-    if (!quick)
-        print_subsurface_table(have_bunny ? &bunny : nullptr,
-                               [](const Mesh& m, int w, int h) { return bench_scene(m, w, h, P, 2, false, 2); });
+    if (!quick) print_subsurface_table(have_bunny ? &bunny : nullptr);
     return 0;
 }
 

@@ -106,17 +106,21 @@ inline bool add_traced_effect(Scene& s, const std::string& effect) {
     return effect == "plain" || effect == "hard" || effect == "rect" || effect == "soft" || effect == "glass";
 }
 
-// The bunny, fitted as `shadelab render` fits a lone OBJ, or why not (its
-// rows are then left out, the rest still runs).
-inline bool load_bench_bunny(Mesh& bunny) {
+// A model of ../shared/models, fitted as `shadelab render` fits a lone OBJ,
+// or why not (its rows are then left out, the rest still runs).
+inline bool load_bench_model(const std::string& path, const char* rows, Mesh& mesh) {
     std::vector<std::string> warnings;
     try {
-        bunny = load_obj("../shared/models/bunny/stanford-bunny.obj", ModelPlacement{true, glm::dmat4(1.0)}, &warnings);
+        mesh = load_obj(path, ModelPlacement{true, glm::dmat4(1.0)}, &warnings);
         return true;
     } catch (const InputError& e) {
-        std::fprintf(stderr, "bench: %s (bunny rows skipped)\n", e.what());
+        std::fprintf(stderr, "bench: %s (%s skipped)\n", e.what(), rows);
         return false;
     }
+}
+
+inline bool load_bench_bunny(Mesh& bunny) {
+    return load_bench_model("../shared/models/bunny/stanford-bunny.obj", "bunny rows", bunny);
 }
 
 using MeshMaker = std::function<Mesh()>;

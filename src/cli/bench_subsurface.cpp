@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/bench_rig.hpp"
 #include "shadelab/error.hpp"
 #include "shadelab/obj_load.hpp"
 #include "shadelab/render.hpp"
@@ -76,7 +77,7 @@ std::string row_name(const SubsurfaceRow& r) {
 
 }  // namespace
 
-void print_subsurface_table(const Mesh* bunny, const BenchScene& bench_scene) {
+void print_subsurface_table(const Mesh* bunny) {
     if (!bunny) {
         std::printf("\nsubsurface rows skipped: the bunny is absent\n");
         return;
@@ -96,7 +97,7 @@ void print_subsurface_table(const Mesh* bunny, const BenchScene& bench_scene) {
                 "vs plain", "Mrays");
     double plain_ms = 0;
     for (const SubsurfaceRow& r : rows) {
-        Scene scene = bench_scene(*bunny, r.width, r.height);
+        Scene scene = bench_scene(*bunny, r.width, r.height, Shading::phong, 2, false, 2);
         if (r.marble) {
             scene.mesh.materials = {marble};
             scene.mesh.textures = textures;

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "cli/bench_rig.hpp"
 #include "shadelab/error.hpp"
 #include "shadelab/geometry.hpp"
 #include "shadelab/obj_load.hpp"
@@ -40,8 +41,9 @@ void print_stages(const StageTimes& t) {
 }
 
 // One row: `frames` frames per column, alternated.
-void scaling_row(const std::string& name, const Mesh& mesh, const BenchRig& rig, int frames) {
-    const Scene scenes[2] = {rig(mesh, 1), rig(mesh, 2)};
+void scaling_row(const std::string& name, const Mesh& mesh, int frames) {
+    const auto rig = [&mesh](int threads) { return bench_scene(mesh, 1920, 1080, Shading::phong, 2, false, threads); };
+    const Scene scenes[2] = {rig(1), rig(2)};
     const EffectPlan plans[2] = {make_plan(scenes[0]), make_plan(scenes[1])};
     RenderContextPtr ctx[2] = {make_render_context(), make_render_context()};
     Column col[2];
@@ -61,29 +63,18 @@ void scaling_row(const std::string& name, const Mesh& mesh, const BenchRig& rig,
     std::fflush(stdout);
 }
 
-bool load_koala(Mesh& koala) {
-    std::vector<std::string> warnings;
-    try {
-        koala = load_obj("../shared/models/koala/koala.obj", ModelPlacement{true, glm::dmat4(1.0)}, &warnings);
-        return true;
-    } catch (const InputError& e) {
-        std::fprintf(stderr, "bench: %s (koala row skipped)\n", e.what());
-        return false;
-    }
-}
-
 }  // namespace
 
-void print_scaling_table(bool quick, const BenchRig& rig, const Mesh& full) {
+void print_scaling_table(bool quick) {
     std::printf("\nScaling: 1920x1080, Phong, Blinn-Phong, 2 point lights; 1 and 2 threads, frames alternated, "
                 "medians (ms); goal: 2 threads >= 1.8x\n");
     std::printf("%-22s %9s %8s %8s %7s  %-28s  | %s\n", "scene", "tris", "1 thread", "2 thr", "ratio",
                 "1 thread: xform clip raster shade", "2 threads: xform clip raster shade");
     const int frames = quick ? 7 : 21;
-    scaling_row("full-image triangle", full, rig, frames);
+    scaling_row("full-image triangle", full_image_triangle(), frames);
     Mesh koala;
-    if (load_koala(koala)) scaling_row("koala 100k, fitted", koala, rig, frames);
-    scaling_row("sphere 2M", make_uv_sphere_with_about(2000000), rig, quick ? 5 : 11);
+    if (load_bench_model("../shared/models/koala/koala.obj", "koala row", koala)) scaling_row("koala 100k, fitted", koala, frames);
+    scaling_row("sphere 2M", make_uv_sphere_with_about(2000000), quick ? 5 : 11);
 }
 
 }  // namespace shadelab::cli

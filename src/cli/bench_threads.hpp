@@ -3,20 +3,16 @@
 // same-moment comparison on a shared machine (goal 5 of issue 11: two
 // threads at least 1.8x one).
 #pragma once
-#include <functional>
 
 #include "shadelab/mesh.hpp"
 #include "shadelab/scene.hpp"
 
 namespace shadelab::cli {
 
-// The bench rig (1920x1080, Phong, Blinn-Phong, 2 point lights) around a
-// mesh, at a thread count.
-using BenchRig = std::function<Scene(Mesh mesh, int threads)>;
-
-// Prints the table for the full-image triangle `full`, the fitted koala
+// Prints the table (the bench rig: 1920x1080, Phong, Blinn-Phong, 2 point
+// lights) for the full-image triangle, the fitted koala
 // (../shared/models/koala/koala.obj; its row is skipped when it does not
 // load) and the 2M-triangle UV sphere; `quick` takes fewer frames.
-void print_scaling_table(bool quick, const BenchRig& rig, const Mesh& full);
+void print_scaling_table(bool quick);
 
 }  // namespace shadelab::cli
