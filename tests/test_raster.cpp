@@ -195,6 +195,23 @@ TEST(Raster, BoundsClampedToViewport) {
     EXPECT_FALSE(setup_triangle(at_px(1, 1), at_px(9, 5), at_px(3, 8), 0, 20, false, t));
 }
 
+// A triangle with one candidate pixel (its bounds hold the centre (4.5, 4.5))
+// that misses that centre is rejected before its planes are made; one a
+// little larger that covers it is set up and draws exactly that pixel.
+TEST(Raster, SmallTriangleMissingItsOnlyCandidateIsRejected) {
+    TriangleSetup t;
+    EXPECT_FALSE(setup_triangle(at_px(3.6, 4.3), at_px(4.6, 4.3), at_px(3.6, 4.7), 20, 20, false, t));
+    EXPECT_FALSE(setup_triangle(at_px(3.6, 4.3), at_px(3.6, 4.7), at_px(4.6, 4.3), 20, 20, false, t));  // clockwise
+    ASSERT_TRUE(setup_triangle(at_px(3.6, 4.3), at_px(5.4, 4.3), at_px(3.6, 5.4), 20, 20, false, t));
+    int covered = 0;
+    raster_spans(t, 0, 20, [&](int y, int x0, int x1) {
+        EXPECT_EQ(y, 4);
+        EXPECT_EQ(x0, 4);
+        covered += x1 - x0;
+    });
+    EXPECT_EQ(covered, 1);
+}
+
 // ---- fill rule -----------------------------------------------------------------
 
 TEST(Raster, FillRuleSpotChecks) {

@@ -70,22 +70,17 @@ bool set_bounds(const RasterVertex& a, const RasterVertex& b, const RasterVertex
     return true;
 }
 
-// Barycentric coordinate of each corner as an affine function of the pixel
-// indices: lambda_i = E_i / (2 * area) (edge-function form), at the
-// reference pixel and per step in x and y.
-struct BarycentricPlanes {
-    double at_ref[3], dx[3], dy[3];
+// One edge function in window fixed point, E = ea*px + eb*py + ec (the
+// 2-D cross product of the directed edge with the point), > 0 inside.
+struct FixedEdge {
+    int64_t ea, eb, ec;
 };
 
 // The three edge functions in pixel-index form with the fill rule folded
-// in (raster.hpp), and the barycentric planes they give. `v` is the
-// counter-clockwise corner order.
-BarycentricPlanes set_edges(const RasterVertex* const v[3], int64_t twice_area, TriangleSetup& out) {
+// in (raster.hpp). `v` is the counter-clockwise corner order; `fixed`
+// receives the edges in window fixed point for the barycentric planes.
+void set_edges(const RasterVertex* const v[3], TriangleSetup& out, FixedEdge fixed[3]) {
     const int64_t half = subpixel_one / 2;
-    const int64_t px_ref = int64_t{out.x_ref} * subpixel_one + half;
-    const int64_t py_ref = int64_t{out.y_ref} * subpixel_one + half;
-    const double inv_area = 1.0 / static_cast<double>(twice_area);
-    BarycentricPlanes lam;
     for (int i = 0; i < 3; ++i) {
         const RasterVertex& p = *v[(i + 1) % 3];
         const RasterVertex& q = *v[(i + 2) % 3];
@@ -105,10 +100,45 @@ BarycentricPlanes set_edges(const RasterVertex* const v[3], int64_t twice_area, 
         out.e_inv[i] = ea != 0 && out.xmax - out.xmin >= narrow_width
                            ? 1.0 / static_cast<double>(ea > 0 ? out.e_a[i] : -out.e_a[i])
                            : 0.0;
-        const int64_t e_ref = ea * px_ref + eb * py_ref + ec;  // exact, |E| < 2^60
+        fixed[i] = {ea, eb, ec};
+    }
+}
+
+// Candidate pixels up to which a triangle is tested pixel by pixel before
+// its planes are made: on a dense mesh most triangles are smaller than a
+// pixel and many cover no pixel centre at all; for those the planes (a
+// division and some 30 double operations) would be wasted.
+constexpr int64_t few_candidates = 16;
+
+// Whether some candidate pixel of a small triangle's bounds is covered
+// (the same test as row_span's narrow scan).
+bool covers_a_candidate(const TriangleSetup& t) {
+    for (int y = t.ymin; y <= t.ymax; ++y) {
+        const int64_t k0 = t.e_b[0] * y + t.e_c[0], k1 = t.e_b[1] * y + t.e_c[1], k2 = t.e_b[2] * y + t.e_c[2];
+        for (int x = t.xmin; x <= t.xmax; ++x)
+            if (t.e_a[0] * x + k0 >= 0 && t.e_a[1] * x + k1 >= 0 && t.e_a[2] * x + k2 >= 0) return true;
+    }
+    return false;
+}
+
+// Barycentric coordinate of each corner as an affine function of the pixel
+// indices: lambda_i = E_i / (2 * area) (edge-function form), at the
+// reference pixel and per step in x and y.
+struct BarycentricPlanes {
+    double at_ref[3], dx[3], dy[3];
+};
+
+BarycentricPlanes barycentric_planes(const FixedEdge fixed[3], int64_t twice_area, const TriangleSetup& t) {
+    const int64_t half = subpixel_one / 2;
+    const int64_t px_ref = int64_t{t.x_ref} * subpixel_one + half;
+    const int64_t py_ref = int64_t{t.y_ref} * subpixel_one + half;
+    const double inv_area = 1.0 / static_cast<double>(twice_area);
+    BarycentricPlanes lam;
+    for (int i = 0; i < 3; ++i) {
+        const int64_t e_ref = fixed[i].ea * px_ref + fixed[i].eb * py_ref + fixed[i].ec;  // exact, |E| < 2^60
         lam.at_ref[i] = static_cast<double>(e_ref) * inv_area;
-        lam.dx[i] = static_cast<double>(out.e_a[i]) * inv_area;
-        lam.dy[i] = static_cast<double>(out.e_b[i]) * inv_area;
+        lam.dx[i] = static_cast<double>(t.e_a[i]) * inv_area;
+        lam.dy[i] = static_cast<double>(t.e_b[i]) * inv_area;
     }
     return lam;
 }
@@ -151,8 +181,11 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
     const RasterVertex* const v[3] = {&a, back ? &c : &b, back ? &b : &c};
     if (!set_bounds(a, b, c, width, height, out)) return false;
     out.back_facing = back;
-    const BarycentricPlanes lam = set_edges(v, back ? -area2 : area2, out);
-    set_planes(v, lam, out);
+    FixedEdge fixed[3];
+    set_edges(v, out, fixed);
+    const int64_t candidates = (int64_t{out.xmax} - out.xmin + 1) * (int64_t{out.ymax} - out.ymin + 1);
+    if (candidates <= few_candidates && !covers_a_candidate(out)) return false;
+    set_planes(v, barycentric_planes(fixed, back ? -area2 : area2, out), out);
     return true;
 }
 

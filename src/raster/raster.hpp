@@ -84,8 +84,10 @@ struct TriangleSetup {
 };
 
 // Sets up a triangle for a width x height viewport. Returns false when it
-// covers no pixel centre for sure (zero area, or empty bounds). `cull_back`
-// also rejects back-facing (clockwise) triangles.
+// covers no pixel centre for sure: zero area, empty bounds, or (for a
+// triangle of at most 16 candidate pixels, which is then tested pixel by
+// pixel before its planes are made) no candidate inside. `cull_back` also
+// rejects back-facing (clockwise) triangles.
 bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c,
                     int width, int height, bool cull_back, TriangleSetup& out);
 
