@@ -51,14 +51,45 @@ inline void passing_fragments(const TriangleSetup& s, int y0, int y1, const Visi
     });
 }
 
+// One row's covered pixels [x0, x1) of a triangle through the depth test.
+// Select: every pixel is written, the old value where the test fails (a
+// select instead of a branch, so that g++ vectorises the loop; a worker
+// owns its strip's rows, so rewriting a pixel with its own value is
+// harmless). Otherwise only the passing pixels are written: for spans of
+// a few pixels the vectorised loop's setup would cost more than it saves.
+template <bool Barycentrics, bool Select>
+inline void depth_test_row(const TriangleSetup& s, PlaneRow row, int x0, int x1, uint32_t tag, float* __restrict vq,
+                           float* __restrict vu, float* __restrict vv, uint32_t* __restrict vid) {
+    for (int x = x0; x < x1; ++x) {
+        const float dx = static_cast<float>(x - s.x_ref);
+        const float q = row.q + s.qx * dx;
+        const bool pass = q > vq[x];
+        if constexpr (!Select) {
+            if (!pass) continue;
+        }
+        vq[x] = pass ? q : vq[x];
+        if constexpr (Barycentrics) {
+            vu[x] = pass ? row.qb1 + s.ux * dx : vu[x];
+            vv[x] = pass ? row.qb2 + s.vx * dx : vv[x];
+        }
+        vid[x] = pass ? tag : vid[x];
+    }
+}
+
+// Spans from this length on take the vectorised (Select) loop; most spans
+// of a dense mesh are 1 or 2 pixels.
+constexpr int long_span = 8;
+
 // One triangle's covered pixels of rows [y0, y1) through the depth test.
 template <bool Barycentrics>
-void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, const VisibilityBuffer& vis,
-                   float* __restrict vq, float* __restrict vu, float* __restrict vv, uint32_t* __restrict vid) {
-    passing_fragments(s, y0, y1, vis, vq, [&](size_t i, float q, float qb1, float qb2) {
-        vq[i] = q;
-        if constexpr (Barycentrics) vu[i] = qb1, vv[i] = qb2;
-        vid[i] = tag;
+void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
+    raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
+        const size_t row = vis.row_offset(y);
+        float *vq = vis.q.data() + row, *vu = vis.qb1.data() + row, *vv = vis.qb2.data() + row;
+        uint32_t* vid = vis.tag.data() + row;
+        const PlaneRow planes = planes_at_row(s, y);
+        if (x1 - x0 >= long_span) depth_test_row<Barycentrics, true>(s, planes, x0, x1, tag, vq, vu, vv, vid);
+        else depth_test_row<Barycentrics, false>(s, planes, x0, x1, tag, vq, vu, vv, vid);
     });
 }
 
@@ -100,14 +131,12 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
     const size_t first = vis.row_offset(y0), count = static_cast<size_t>(y1 - y0) * W;
     std::fill_n(vis.q.data() + first, count, 0.0f);  // q = 1/w > 0 for every fragment
     std::fill_n(vis.tag.data() + first, count, no_triangle);
-    float *vq = vis.q.data(), *vu = vis.qb1.data(), *vv = vis.qb2.data();
-    uint32_t* vid = vis.tag.data();
     // A cut-out triangle takes draw_cutout_triangle: one branch per triangle.
     const auto draw = [&](const TriangleSetup& s, uint32_t tag) {
         if (cut.mesh && cut.by_material[cut.mesh->material_of[tag & ~back_bit]])
             draw_cutout_triangle(s, tag, y0, y1, cut, vertices, vis);
         else
-            draw_triangle<Barycentrics>(s, tag, y0, y1, vis, vq, vu, vv, vid);
+            draw_triangle<Barycentrics>(s, tag, y0, y1, vis);
     };
     for (int chunk = 0; chunk < bins.chunks; ++chunk) {
         const BinnedRange& r = bins.ranges[chunk];

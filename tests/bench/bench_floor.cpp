@@ -4,14 +4,19 @@
 // an old and a new lib/libshadelab.a, and tests/bench/floor_ab.sh
 // alternates the two binaries in one run.
 //
-//   bin/bench-floor [-n FRAMES] [ROW...]   ROW: an index into floor_scenes()
+//   bin/bench-floor [-n FRAMES] [-t THREADS] [--cpu] [ROW...]
+//   ROW: an index into floor_scenes()
 //   (0 full-image Phong, 1 full-image flat, 2 sphere 2k, 3 50k, 4 500k,
 //   5 2M, 6 2M culled, 7 bunny; default: all)
 //
 // Prints one line per row: "<row> <median ms> <xform> <clip> <raster> <shade>"
-// (the stage times of the median frame). The scenes are bench.cpp's, from
+// (the stage times of the median frame). With --cpu the first figure is the
+// process CPU time per frame instead: with -t 1 that is the work alone,
+// which time spent waiting for a core on a busy machine does not inflate
+// (with 2 threads it would count the pool's spinning too). The scenes are bench.cpp's, from
 // the same header (cli/bench_rig.hpp).
 #include <algorithm>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -25,8 +30,14 @@ using namespace shadelab;
 
 namespace {
 
-void time_row(int index, const cli::FloorScene& row, size_t min_frames) {
-    const Scene scene = cli::bench_scene(row.mesh(), 1920, 1080, row.shading, 2, row.cull, 2);
+double cpu_ms() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
+void time_row(int index, const cli::FloorScene& row, size_t min_frames, int threads, bool cpu) {
+    const Scene scene = cli::bench_scene(row.mesh(), 1920, 1080, row.shading, 2, row.cull, threads);
     const EffectPlan plan = make_plan(scene);
     RenderContextPtr ctx = make_render_context();
     render_frame(scene, plan, *ctx);
@@ -34,7 +45,9 @@ void time_row(int index, const cli::FloorScene& row, size_t min_frames) {
     double total = 0;
     while (frames.size() < 60 && (frames.size() < min_frames || total < 400)) {
         RenderStats st;
+        const double c0 = cpu_ms();
         render_frame(scene, plan, *ctx, &st);
+        if (cpu) st.times.frame = cpu_ms() - c0;
         frames.push_back(st.times);
         total += st.times.frame;
     }
@@ -49,8 +62,12 @@ void time_row(int index, const cli::FloorScene& row, size_t min_frames) {
 int main(int argc, char** argv) {
     std::vector<int> rows;
     size_t min_frames = 5;
+    int threads = 2;
+    bool cpu = false;
     for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "-n") == 0 && i + 1 < argc) min_frames = std::max(1, std::atoi(argv[++i]));
+        else if (std::strcmp(argv[i], "-t") == 0 && i + 1 < argc) threads = std::max(1, std::atoi(argv[++i]));
+        else if (std::strcmp(argv[i], "--cpu") == 0) cpu = true;
         else rows.push_back(std::atoi(argv[i]));
     }
     Mesh bunny_mesh;
@@ -64,7 +81,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "bench-floor: no row %d (0..%zu)\n", r, scenes.size() - 1);
             return 2;
         }
-        time_row(r, scenes[r], min_frames);
+        time_row(r, scenes[r], min_frames, threads, cpu);
     }
     return 0;
 }

@@ -6,6 +6,8 @@
 # lib/libshadelab.a /tmp/x.a before changing code). ROWS: floor_scenes()
 # indices (default all). Prints per row the median over rounds of each
 # run's median frame ms, old and new, new/old, and the new run's stages.
+# BENCH_FLAGS passes options to both (e.g. BENCH_FLAGS="-t 1 --cpu": one
+# thread, CPU time per frame, which a busy machine inflates far less).
 set -e
 old_lib=$1
 rounds=${2:-5}
@@ -22,8 +24,8 @@ out=$(mktemp)
 i=0
 while [ $i -lt "$rounds" ]; do
     for row in $rows; do
-        bin/bench-floor-old $row 2>/dev/null | sed 's/^/old /' >>"$out"
-        bin/bench-floor $row 2>/dev/null | sed 's/^/new /' >>"$out"
+        bin/bench-floor-old $BENCH_FLAGS $row 2>/dev/null | sed 's/^/old /' >>"$out"
+        bin/bench-floor $BENCH_FLAGS $row 2>/dev/null | sed 's/^/new /' >>"$out"
     done
     i=$((i + 1))
 done
