@@ -7,6 +7,7 @@
 
 #include "base/fast_pow.hpp"
 #include "shade/shade.hpp"
+#include "shade/tag_runs.hpp"
 
 using namespace shadelab;
 
@@ -268,4 +269,42 @@ TEST(HardCases, BackSideViewPhongStaysFinite) {
         EXPECT_GE(c.r, 0.0f);
         EXPECT_TRUE(std::isfinite(c.r));
     }
+}
+
+// ---- runs of tags and colour fills (shade/tag_runs.hpp) -------------------------
+
+TEST(TagRuns, RunEndsWhereTheTagChangesAtEveryOffset) {
+    // Runs of every length from 1 to 40, so that each end falls at every
+    // place of the 16-wide blocks (and after the row's end).
+    for (int len = 1; len <= 40; ++len)
+        for (int start = 0; start < 20; ++start) {
+            std::vector<uint32_t> tags(70, 7u);
+            for (int k = start; k < start + len && k < 70; ++k) tags[k] = 0xffffffffu;
+            const int n = std::min(70, start + len + 3);
+            EXPECT_EQ(tag_run_end(tags.data(), start, n), std::min(start + len, n)) << len << " " << start;
+        }
+}
+
+TEST(TagRuns, ColourFillMatchesPixelByPixelAndNeverSpills) {
+    for (int w = 1; w <= 50; ++w)
+        for (int x0 = 0; x0 < w; x0 += 3)
+            for (int x1 = x0 + 1; x1 <= w; ++x1) {
+                std::vector<uint8_t> row(3 * w + 8, 0xee);
+                fill_rgb_run(row.data(), x0, x1, 0x00c0ffeeu | 0x5a000000u, x1 == w);
+                for (int x = 0; x < w; ++x) {
+                    const bool in = x >= x0 && x < x1;
+                    // Inside: the colour. Before x0: untouched. After x1: the next
+                    // pixel's first byte may hold the spill of the 4-byte store.
+                    if (in) {
+                        EXPECT_EQ(row[3 * x], 0xee);
+                        EXPECT_EQ(row[3 * x + 1], 0xff);
+                        EXPECT_EQ(row[3 * x + 2], 0xc0);
+                    } else if (x < x0 || x > x1) {
+                        EXPECT_EQ(row[3 * x] & row[3 * x + 1] & row[3 * x + 2], 0xee);
+                    }
+                }
+                if (x1 == w) {
+                    for (size_t k = 3 * w; k < row.size(); ++k) EXPECT_EQ(row[k], 0xee) << "spilled past the row";
+                }
+            }
 }

@@ -15,6 +15,7 @@
 #include "shade/direct_light.hpp"
 #include "shade/secondary.hpp"
 #include "shade/shade_inputs.hpp"
+#include "shade/tag_runs.hpp"
 #include "shade/texture_inputs.hpp"
 #include "scene/area_light.hpp"
 #include "shadelab/geometry.hpp"
@@ -315,22 +316,14 @@ void flat_row(const ShadeFrame& job, int y, uint64_t& covered, uint64_t& nonfini
     const uint32_t* front = job.lit.face_front_rgb.data();
     const uint32_t* back = TwoSided ? job.lit.face_back_rgb.data() : front;
     uint64_t n = 0, bad = 0;
-    // Runs of one triangle (or of background) get one colour: each pixel is
-    // then one 4-byte store whose 4th byte the next pixel overwrites; the
-    // row's last pixel is written byte by byte so nothing spills past it.
+    // Runs of one triangle (or of background) get one colour (tag_runs.hpp).
     for (int x0 = 0; x0 < W;) {
         const uint32_t tag = vid[x0];
-        int x1 = x0 + 1;
-        while (x1 < W && vid[x1] == tag) ++x1;
+        const int x1 = tag_run_end(vid, x0, W);
         const bool hit = tag != no_triangle;
         const uint32_t t = tag & ~back_bit;
         const uint32_t v = !hit ? bg : ((tag & back_bit) ? back[t] : front[t]);
-        const int wide_end = x1 < W ? x1 : W - 1;
-        for (int x = x0; x < wide_end; ++x) std::memcpy(out + 3 * x, &v, 4);
-        if (x1 == W) {
-            uint8_t* last = out + 3 * (W - 1);
-            last[0] = static_cast<uint8_t>(v), last[1] = static_cast<uint8_t>(v >> 8), last[2] = static_cast<uint8_t>(v >> 16);
-        }
+        fill_rgb_run(out, x0, x1, v, x1 == W);
         n += hit ? static_cast<uint64_t>(x1 - x0) : 0;
         bad += hit && (v >> 31) ? static_cast<uint64_t>(x1 - x0) : 0;
         x0 = x1;

@@ -1,0 +1,55 @@
+// tag_runs.hpp — runs of equal triangle tags along a row of the visibility
+// buffer, and a run of one 8-bit RGB colour written into an image row.
+//
+// The row shaders work run by run: pixels showing the same triangle (or
+// none) are interpolated, lit or filled together. On a large triangle a
+// run is a whole row, so finding where it ends and filling it are worth
+// doing 16 pixels at a time.
+#pragma once
+#include <cstdint>
+#include <cstring>
+
+namespace shadelab {
+
+// The end of the run of tags equal to tags[begin] that starts at begin:
+// the first index in (begin, n] whose tag differs, or n. Whole blocks of
+// 16 are compared with a reduction g++ vectorises, then pixel by pixel.
+inline int tag_run_end(const uint32_t* __restrict tags, int begin, int n) {
+    const uint32_t tag = tags[begin];
+    int end = begin + 1;
+    constexpr int block = 16;
+    while (end + block <= n) {
+        uint32_t differ = 0;
+        for (int k = 0; k < block; ++k) differ |= tags[end + k] ^ tag;
+        if (differ != 0) break;
+        end += block;
+    }
+    while (end < n && tags[end] == tag) ++end;
+    return end;
+}
+
+// Pixels [x0, x1) of an interleaved 8-bit RGB row set to the colour whose
+// bytes are rgb's low three (r, g, b from the lowest). The row must have
+// at least one byte after pixel x1 - 1 unless x1 is the row's last pixel
+// + 1 and `last_in_row` says so: then that pixel is written byte by byte,
+// so nothing spills past the row. 16 pixels (48 bytes, a whole number of
+// both the 3-byte pixel and the 16-byte vector) are copied at a time from
+// a pattern, the rest one 4-byte store per pixel, whose fourth byte the
+// next pixel overwrites.
+inline void fill_rgb_run(uint8_t* __restrict row, int x0, int x1, uint32_t rgb, bool last_in_row) {
+    constexpr int block = 16;
+    const int wide_end = last_in_row ? x1 - 1 : x1;
+    int x = x0;
+    if (wide_end - x >= block) {
+        uint8_t pattern[3 * block];
+        for (int k = 0; k < block; ++k) std::memcpy(pattern + 3 * k, &rgb, 3);
+        for (; x + block <= wide_end; x += block) std::memcpy(row + 3 * x, pattern, sizeof pattern);
+    }
+    for (; x < wide_end; ++x) std::memcpy(row + 3 * x, &rgb, 4);
+    if (last_in_row && x1 > x0) {
+        uint8_t* last = row + 3 * (x1 - 1);
+        last[0] = static_cast<uint8_t>(rgb), last[1] = static_cast<uint8_t>(rgb >> 8), last[2] = static_cast<uint8_t>(rgb >> 16);
+    }
+}
+
+}  // namespace shadelab
