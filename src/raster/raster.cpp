@@ -192,16 +192,23 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
 void row_span(const TriangleSetup& t, int y, int& x0, int& x1) {
     if (t.xmax - t.xmin < narrow_width) {
         // Narrow (most triangles of a dense mesh): test each candidate
-        // pixel against the three edges. Coverage of a row is contiguous.
-        const int64_t k0 = t.e_b[0] * y + t.e_c[0], k1 = t.e_b[1] * y + t.e_c[1], k2 = t.e_b[2] * y + t.e_c[2];
-        int first = t.xmax + 1, last = t.xmax;
+        // pixel against the three edges, stepping the exact edge values
+        // by e_a per pixel. A pixel is inside iff no edge value is
+        // negative, i.e. iff their bitwise or is not (two's complement).
+        // Coverage of a row is contiguous, so its count and last pixel
+        // give the span, without a branch per pixel.
+        int64_t e0 = t.e_a[0] * t.xmin + t.e_b[0] * y + t.e_c[0];
+        int64_t e1 = t.e_a[1] * t.xmin + t.e_b[1] * y + t.e_c[1];
+        int64_t e2 = t.e_a[2] * t.xmin + t.e_b[2] * y + t.e_c[2];
+        int count = 0, last = t.xmax;
         for (int x = t.xmin; x <= t.xmax; ++x) {
-            const bool in = t.e_a[0] * x + k0 >= 0 && t.e_a[1] * x + k1 >= 0 && t.e_a[2] * x + k2 >= 0;
-            if (in && first > t.xmax) first = x;
-            if (in) last = x;
+            const bool in = (e0 | e1 | e2) >= 0;
+            count += in;
+            last = in ? x : last;
+            e0 += t.e_a[0], e1 += t.e_a[1], e2 += t.e_a[2];
         }
-        x0 = first;
-        x1 = first > t.xmax ? first : last + 1;
+        x1 = count > 0 ? last + 1 : t.xmax + 1;
+        x0 = x1 - count;
         return;
     }
     // Pixel x of this row is inside edge i iff A*x + K >= 0, K = B*y + C.
