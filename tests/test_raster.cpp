@@ -820,3 +820,31 @@ TEST(Raster, ClosedMeshFrontFacesNeverDoubleCoverFromRandomViews) {
         EXPECT_GT(cv.total(), 0) << "view " << view;
     }
 }
+
+// to_raster_vertex rounds and clamps without library calls; it must give
+// exactly what std::llround(std::fmin(std::fmax(win, lo), hi) * 256) gives,
+// on random coordinates, exact halves of a 1/256 step and their float
+// neighbours, values at and beyond the guard band, and NaN.
+TEST(Raster, WindowRoundingMatchesTheLibraryForm) {
+    const auto reference = [](double ndc, int side) {
+        const double win = (ndc * 0.5 + 0.5) * side;
+        const double clamped = std::fmin(std::fmax(win, -guard_band_pixels), side + guard_band_pixels);
+        return static_cast<int32_t>(std::llround(clamped * subpixel_one));
+    };
+    std::mt19937_64 rng(11);
+    std::vector<double> ndcs = {0.0, -0.0, 1.0, -1.0, 1e300, -1e300, std::nan(""), 3e5, -3e5};
+    std::uniform_real_distribution<double> u(-3.0, 3.0);
+    for (int i = 0; i < 20000; ++i) ndcs.push_back(u(rng));
+    for (int k = -2000; k <= 2000; ++k) {
+        // win * 256 = k + 0.5 exactly for side 2 (win = ndc + 1), and the neighbours.
+        const double half = (k + 0.5) / 256.0 - 1.0;
+        ndcs.push_back(half);
+        ndcs.push_back(std::nextafter(half, 10.0));
+        ndcs.push_back(std::nextafter(half, -10.0));
+    }
+    for (const int side : {2, 1920, 1080, 16384})
+        for (const double ndc : ndcs) {
+            const RasterVertex v = to_raster_vertex(glm::dvec4(ndc, ndc, 0.0, 1.0), glm::dvec2(0.0), side, side);
+            ASSERT_EQ(v.x, reference(ndc, side)) << ndc << " side " << side;
+        }
+}

@@ -21,14 +21,26 @@ inline int64_t floor_div(int64_t n, int64_t d) {
     return (n % d != 0 && n < 0) ? q - 1 : q;
 }
 
+// x rounded to the nearest integer, halves away from zero (std::llround),
+// for |x| < 2^52, without a library call: x - trunc(x) is exact there, so
+// comparing it with ±0.5 decides the rounding exactly (adding 0.5 first
+// would round wrongly just below a half).
+inline int64_t round_half_away(double x) {
+    const double whole = std::trunc(x);
+    const double frac = x - whole;
+    return static_cast<int64_t>(whole) + (frac >= 0.5) - (frac <= -0.5);
+}
+
 // Window coordinate of one axis in 1/256 pixel, rounded to nearest, from
 // the normalised device coordinate ndc = clip / w:
 // win = (ndc * 0.5 + 0.5) * side (OpenGL viewport transform).
 inline int32_t to_fixed(double ndc, int side) {
     const double win = (ndc * 0.5 + 0.5) * side;
-    // fmax/fmin also map NaN to the band's low end (see raster.hpp).
-    const double clamped = std::fmin(std::fmax(win, -guard_band_pixels), side + guard_band_pixels);
-    return static_cast<int32_t>(std::llround(clamped * subpixel_one));
+    // Clamped to the guard band; the comparisons map NaN to its low end
+    // (see raster.hpp), as std::fmax(NaN, lo) would.
+    const double lo = -guard_band_pixels, hi = side + guard_band_pixels;
+    const double clamped = win > lo ? (win < hi ? win : hi) : lo;
+    return static_cast<int32_t>(round_half_away(clamped * subpixel_one));
 }
 
 }  // namespace
@@ -41,7 +53,7 @@ RasterVertex to_raster_vertex(const glm::dvec4& clip, const glm::dvec2& bary, in
     RasterVertex v;
     v.x = to_fixed(clip.x * q, width);
     v.y = to_fixed(clip.y * q, height);
-    v.q = static_cast<float>(std::fmin(q, static_cast<double>(FLT_MAX)));
+    v.q = static_cast<float>(q < static_cast<double>(FLT_MAX) ? q : static_cast<double>(FLT_MAX));
     v.b1 = static_cast<float>(bary.x);
     v.b2 = static_cast<float>(bary.y);
     return v;
