@@ -848,3 +848,31 @@ TEST(Raster, WindowRoundingMatchesTheLibraryForm) {
             ASSERT_EQ(v.x, reference(ndc, side)) << ndc << " side " << side;
         }
 }
+
+// A small triangle's coverage bits (what the rasterizer draws it from)
+// name exactly the pixels row_span finds, on random triangles of up to a
+// few pixels at random subpixel positions, both orientations.
+TEST(Raster, SmallCoverageBitsMatchTheSpans) {
+    std::mt19937 rng(5);
+    std::uniform_int_distribution<int32_t> pos(0, 40 * 256), step(-5 * 256, 5 * 256);
+    int small = 0;
+    for (int i = 0; i < 200000; ++i) {
+        const int32_t x = pos(rng), y = pos(rng);
+        const RasterVertex a = at_fixed(x, y), b = at_fixed(x + step(rng), y + step(rng)),
+                           c = at_fixed(x + step(rng), y + step(rng));
+        TriangleSetup t;
+        if (!setup_triangle(a, b, c, 40, 40, false, t)) continue;
+        if (t.small_coverage == 0) {
+            EXPECT_GT((t.xmax - t.xmin + 1) * (t.ymax - t.ymin + 1), max_small_candidates);
+            continue;
+        }
+        ++small;
+        const int w = t.xmax - t.xmin + 1;
+        uint32_t from_spans = 0;
+        raster_spans(t, 0, 40, [&](int row, int x0, int x1) {
+            for (int px = x0; px < x1; ++px) from_spans |= 1u << ((row - t.ymin) * w + (px - t.xmin));
+        });
+        ASSERT_EQ(t.small_coverage, from_spans) << i;
+    }
+    EXPECT_GT(small, 10000);
+}

@@ -25,10 +25,12 @@ void lose_depth_ties(TriangleSetup& s) {
 
 // Whether the corners' bounds reach into the viewport at all (a triangle
 // between pixel centres does: it is in view, it just covers none).
-bool reaches_viewport(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int W, int H) {
+// The four tests are combined with | rather than ||: they are cheap, and
+// short-circuit branches on them mispredicted often on dense meshes.
+inline bool reaches_viewport(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int W, int H) {
     const int32_t x_lo = std::min({a.x, b.x, c.x}), x_hi = std::max({a.x, b.x, c.x});
     const int32_t y_lo = std::min({a.y, b.y, c.y}), y_hi = std::max({a.y, b.y, c.y});
-    return !(x_hi < 0 || y_hi < 0 || x_lo > int64_t{W} * subpixel_one || y_lo > int64_t{H} * subpixel_one);
+    return !((x_hi < 0) | (y_hi < 0) | (x_lo > int64_t{W} * subpixel_one) | (y_lo > int64_t{H} * subpixel_one));
 }
 
 // Sets up one triangle (or clipped piece) of triangle `index` once, stores

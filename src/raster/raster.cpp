@@ -116,21 +116,26 @@ void set_edges(const RasterVertex* const v[3], TriangleSetup& out, FixedEdge fix
     }
 }
 
-// Candidate pixels up to which a triangle is tested pixel by pixel before
-// its planes are made: on a dense mesh most triangles are smaller than a
-// pixel and many cover no pixel centre at all; for those the planes (a
-// division and some 30 double operations) would be wasted.
-constexpr int64_t few_candidates = 16;
-
-// Whether some candidate pixel of a small triangle's bounds is covered
-// (the same test as row_span's narrow scan).
-bool covers_a_candidate(const TriangleSetup& t) {
+// The coverage of a triangle of at most max_small_candidates candidate
+// pixels (raster.hpp), one bit per candidate, stepping the exact edge
+// values by e_a per pixel and e_b per row: a pixel is inside iff no edge
+// value is negative, i.e. iff their bitwise or is not (two's complement).
+uint32_t candidate_coverage(const TriangleSetup& t) {
+    const int w = t.xmax - t.xmin + 1;
+    int64_t r0 = t.e_a[0] * t.xmin + t.e_b[0] * t.ymin + t.e_c[0];
+    int64_t r1 = t.e_a[1] * t.xmin + t.e_b[1] * t.ymin + t.e_c[1];
+    int64_t r2 = t.e_a[2] * t.xmin + t.e_b[2] * t.ymin + t.e_c[2];
+    uint32_t mask = 0;
+    int bit = 0;
     for (int y = t.ymin; y <= t.ymax; ++y) {
-        const int64_t k0 = t.e_b[0] * y + t.e_c[0], k1 = t.e_b[1] * y + t.e_c[1], k2 = t.e_b[2] * y + t.e_c[2];
-        for (int x = t.xmin; x <= t.xmax; ++x)
-            if (t.e_a[0] * x + k0 >= 0 && t.e_a[1] * x + k1 >= 0 && t.e_a[2] * x + k2 >= 0) return true;
+        int64_t e0 = r0, e1 = r1, e2 = r2;
+        for (int k = 0; k < w; ++k, ++bit) {
+            mask |= static_cast<uint32_t>((e0 | e1 | e2) >= 0) << bit;
+            e0 += t.e_a[0], e1 += t.e_a[1], e2 += t.e_a[2];
+        }
+        r0 += t.e_b[0], r1 += t.e_b[1], r2 += t.e_b[2];
     }
-    return false;
+    return mask;
 }
 
 // Barycentric coordinate of each corner as an affine function of the pixel
@@ -195,8 +200,12 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
     out.back_facing = back;
     FixedEdge fixed[3];
     set_edges(v, out, fixed);
+    // On a dense mesh most triangles are smaller than a pixel and many
+    // cover no pixel centre at all: their coverage is found first, and for
+    // those the planes (a division and some 30 double operations) are not made.
     const int64_t candidates = (int64_t{out.xmax} - out.xmin + 1) * (int64_t{out.ymax} - out.ymin + 1);
-    if (candidates <= few_candidates && !covers_a_candidate(out)) return false;
+    out.small_coverage = candidates <= max_small_candidates ? static_cast<uint16_t>(candidate_coverage(out)) : 0;
+    if (candidates <= max_small_candidates && out.small_coverage == 0) return false;
     set_planes(v, barycentric_planes(fixed, back ? -area2 : area2, out), out);
     return true;
 }

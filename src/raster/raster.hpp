@@ -80,13 +80,20 @@ struct TriangleSetup {
     float v0, vx, vy;      // q * b2
     int32_t x_ref, y_ref;  // integer pixel the planes are centred on (near the centroid)
     int xmin, xmax, ymin, ymax;  // inclusive pixel bounds, clamped to the viewport
-    bool back_facing;            // clockwise in window space (y up)
+    // A triangle of at most max_small_candidates candidate pixels (its
+    // bounds' area): bit k set when candidate k (row by row from (xmin,
+    // ymin), xmax - xmin + 1 per row) is covered. 0 for a larger triangle,
+    // whose spans row_span finds. Either way the same pixels.
+    uint16_t small_coverage;
+    bool back_facing;  // clockwise in window space (y up)
 };
 
+inline constexpr int64_t max_small_candidates = 16;  // the bits of small_coverage
+
 // Sets up a triangle for a width x height viewport. Returns false when it
-// covers no pixel centre for sure: zero area, empty bounds, or (for a
-// triangle of at most 16 candidate pixels, which is then tested pixel by
-// pixel before its planes are made) no candidate inside. `cull_back` also
+// covers no pixel centre: zero area, empty bounds, or (for a triangle of at
+// most max_small_candidates candidate pixels, whose coverage is found
+// before its planes are made) no candidate inside. `cull_back` also
 // rejects back-facing (clockwise) triangles.
 bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c,
                     int width, int height, bool cull_back, TriangleSetup& out);

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 
 #include "raster/screen_gradients.hpp"
 #include "scene/texture_filter.hpp"
@@ -80,9 +81,27 @@ inline void depth_test_row(const TriangleSetup& s, PlaneRow row, int x0, int x1,
 // of a dense mesh are 1 or 2 pixels.
 constexpr int long_span = 8;
 
+// A small triangle's rows [y0, y1) from its coverage bits: each row's
+// covered candidates are contiguous, so its span runs from the row's
+// lowest set bit to its highest (no edge function is evaluated again).
+template <bool Barycentrics>
+void draw_small_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
+    const int w = s.xmax - s.xmin + 1;
+    const uint32_t row_bits = (1u << w) - 1;  // w <= max_small_candidates
+    for (int y = std::max(y0, s.ymin); y <= std::min(y1 - 1, s.ymax); ++y) {
+        const uint32_t bits = (s.small_coverage >> ((y - s.ymin) * w)) & row_bits;
+        if (bits == 0) continue;
+        const size_t row = vis.row_offset(y);
+        const int x0 = s.xmin + std::countr_zero(bits), x1 = s.xmin + 32 - std::countl_zero(bits);
+        depth_test_row<Barycentrics, false>(s, planes_at_row(s, y), x0, x1, tag, vis.q.data() + row,
+                                            vis.qb1.data() + row, vis.qb2.data() + row, vis.tag.data() + row);
+    }
+}
+
 // One triangle's covered pixels of rows [y0, y1) through the depth test.
 template <bool Barycentrics>
 void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
+    if (s.small_coverage != 0) return draw_small_triangle<Barycentrics>(s, tag, y0, y1, vis);
     raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
         const size_t row = vis.row_offset(y);
         float *vq = vis.q.data() + row, *vu = vis.qb1.data() + row, *vv = vis.qb2.data() + row;
