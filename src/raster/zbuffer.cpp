@@ -53,33 +53,20 @@ inline void passing_fragments(const TriangleSetup& s, int y0, int y1, const Visi
 }
 
 // One row's covered pixels [x0, x1) of a triangle through the depth test.
-// Select: every pixel is written, the old value where the test fails (a
-// select instead of a branch, so that g++ vectorises the loop; a worker
-// owns its strip's rows, so rewriting a pixel with its own value is
-// harmless). Otherwise only the passing pixels are written: for spans of
-// a few pixels the vectorised loop's setup would cost more than it saves.
-template <bool Barycentrics, bool Select>
+// g++ vectorises the loop with masked stores (AVX2).
+template <bool Barycentrics>
 inline void depth_test_row(const TriangleSetup& s, PlaneRow row, int x0, int x1, uint32_t tag, float* __restrict vq,
                            float* __restrict vu, float* __restrict vv, uint32_t* __restrict vid) {
     for (int x = x0; x < x1; ++x) {
         const float dx = static_cast<float>(x - s.x_ref);
         const float q = row.q + s.qx * dx;
-        const bool pass = q > vq[x];
-        if constexpr (!Select) {
-            if (!pass) continue;
+        if (q > vq[x]) {
+            vq[x] = q;
+            if constexpr (Barycentrics) vu[x] = row.qb1 + s.ux * dx, vv[x] = row.qb2 + s.vx * dx;
+            vid[x] = tag;
         }
-        vq[x] = pass ? q : vq[x];
-        if constexpr (Barycentrics) {
-            vu[x] = pass ? row.qb1 + s.ux * dx : vu[x];
-            vv[x] = pass ? row.qb2 + s.vx * dx : vv[x];
-        }
-        vid[x] = pass ? tag : vid[x];
     }
 }
-
-// Spans from this length on take the vectorised (Select) loop; most spans
-// of a dense mesh are 1 or 2 pixels.
-constexpr int long_span = 8;
 
 // A small triangle's rows [y0, y1) from its coverage bits: each row's
 // covered candidates are contiguous, so its span runs from the row's
@@ -93,8 +80,8 @@ void draw_small_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, V
         if (bits == 0) continue;
         const size_t row = vis.row_offset(y);
         const int x0 = s.xmin + std::countr_zero(bits), x1 = s.xmin + 32 - std::countl_zero(bits);
-        depth_test_row<Barycentrics, false>(s, planes_at_row(s, y), x0, x1, tag, vis.q.data() + row,
-                                            vis.qb1.data() + row, vis.qb2.data() + row, vis.tag.data() + row);
+        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, vis.q.data() + row, vis.qb1.data() + row,
+                                     vis.qb2.data() + row, vis.tag.data() + row);
     }
 }
 
@@ -104,11 +91,8 @@ void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, Visibil
     if (s.small_coverage != 0) return draw_small_triangle<Barycentrics>(s, tag, y0, y1, vis);
     raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
         const size_t row = vis.row_offset(y);
-        float *vq = vis.q.data() + row, *vu = vis.qb1.data() + row, *vv = vis.qb2.data() + row;
-        uint32_t* vid = vis.tag.data() + row;
-        const PlaneRow planes = planes_at_row(s, y);
-        if (x1 - x0 >= long_span) depth_test_row<Barycentrics, true>(s, planes, x0, x1, tag, vq, vu, vv, vid);
-        else depth_test_row<Barycentrics, false>(s, planes, x0, x1, tag, vq, vu, vv, vid);
+        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, vis.q.data() + row, vis.qb1.data() + row,
+                                     vis.qb2.data() + row, vis.tag.data() + row);
     });
 }
 
