@@ -51,8 +51,9 @@ void store_setup(BinnedRange& r, const RasterVertex& a, const RasterVertex& b, c
 // one strip (set up there), else set up here.
 void bin_unclipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, int W, int H, bool cull,
                    uint32_t index) {
-    RasterVertex c[3];
-    window_corners(v, tri, c);
+    // The corners are read in place; they are copied (with their
+    // barycentrics) only for a triangle set up here.
+    const RasterVertex c[3] = {v.window[tri.x], v.window[tri.y], v.window[tri.z]};
     const int64_t area = twice_signed_area(c[0], c[1], c[2]);
     if (area == 0) {
         ++r.zero_area;
@@ -69,8 +70,10 @@ void bin_unclipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, i
     int64_t y0, y1;
     pixel_centre_range(std::min({c[0].y, c[1].y, c[2].y}), std::max({c[0].y, c[1].y, c[2].y}), H, y0, y1);
     if (y0 > y1) return;  // between pixel centres: covers none
-    if (y0 / strip_rows == y1 / strip_rows) r.strips[y0 / strip_rows].push_back(index | local_bit);
-    else store_setup(r, c[0], c[1], c[2], W, H, cull, index);
+    if (y0 / strip_rows == y1 / strip_rows) return r.strips[y0 / strip_rows].push_back(index | local_bit);
+    RasterVertex corners[3];
+    window_corners(v, tri, corners);
+    store_setup(r, corners[0], corners[1], corners[2], W, H, cull, index);
 }
 
 // A triangle crossing some clip plane: clipped to a convex polygon, culled

@@ -11,12 +11,6 @@ namespace shadelab {
 
 namespace {
 
-// Signed distance of a clip-space point to a plane (up to the plane's
-// scale): the half-space test dot(p, c) >= 0.
-inline double plane_distance(const glm::dvec4& plane, const glm::dvec4& c) {
-    return plane.x * c.x + plane.y * c.y + plane.z * c.z + plane.w * c.w;
-}
-
 // A convex polygon cut by one plane can gain at most one corner, but with
 // rounding a polygon very close to a plane may look slightly non-convex
 // and gain more (at most 1.5x per plane). Scratch buffers are sized for
@@ -66,14 +60,6 @@ ClipVolume make_clip_volume(int width, int height) {
     v.planes[4] = {0.0, 1.0, 0.0, ky};    // bottom: y + ky*w >= 0
     v.planes[5] = {0.0, -1.0, 0.0, ky};   // top:    ky*w - y >= 0
     return v;
-}
-
-uint32_t outcode(const glm::dvec4& clip_pos, const ClipVolume& volume) {
-    uint32_t code = 0;
-    for (int i = 0; i < 6; ++i)
-        // `!(d >= 0)` so that a NaN coordinate counts as outside every plane.
-        if (!(plane_distance(volume.planes[i], clip_pos) >= 0.0)) code |= 1u << i;
-    return code;
 }
 
 int simplify_polygon(ClipVertex* poly, int n, int max_n) {

@@ -38,9 +38,22 @@ struct ClipVolume {
 // Guard-band planes for a width x height viewport (sides < 1 are taken as 1).
 ClipVolume make_clip_volume(int width, int height);
 
+// Signed distance of a clip-space point to a plane (up to the plane's
+// scale): the half-space test dot(p, c) >= 0.
+inline double plane_distance(const glm::dvec4& plane, const glm::dvec4& c) {
+    return plane.x * c.x + plane.y * c.y + plane.z * c.z + plane.w * c.w;
+}
+
 // Bit i set: outside plane i. 0 = inside all six (no clipping needed).
-// A NaN coordinate counts as outside every plane.
-uint32_t outcode(const glm::dvec4& clip_pos, const ClipVolume& volume);
+// A NaN coordinate counts as outside every plane. Inline: the transform
+// stage calls it once per vertex.
+inline uint32_t outcode(const glm::dvec4& clip_pos, const ClipVolume& volume) {
+    uint32_t code = 0;
+    for (int i = 0; i < 6; ++i)
+        // `!(d >= 0)` so that a NaN coordinate counts as outside every plane.
+        code |= static_cast<uint32_t>(!(plane_distance(volume.planes[i], clip_pos) >= 0.0)) << i;
+    return code;
+}
 
 // Clips triangle `tri` against the planes in `planes_mask` (an OR of
 // outcodes) and writes the resulting convex polygon to `out`. Returns the

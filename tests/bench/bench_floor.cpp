@@ -70,8 +70,10 @@ int main(int argc, char** argv) {
         else if (std::strcmp(argv[i], "--cpu") == 0) cpu = true;
         else rows.push_back(std::atoi(argv[i]));
     }
+    // The bunny is loaded only when its row is asked for (or all rows are).
+    const bool want_bunny = rows.empty() || std::find(rows.begin(), rows.end(), 7) != rows.end();
     Mesh bunny_mesh;
-    const bool have_bunny = cli::load_bench_bunny(bunny_mesh);
+    const bool have_bunny = want_bunny && cli::load_bench_bunny(bunny_mesh);
     const cli::MeshMaker bunny = [&bunny_mesh] { return bunny_mesh; };
     const std::vector<cli::FloorScene> scenes = cli::floor_scenes(have_bunny ? &bunny : nullptr);
     if (rows.empty())
