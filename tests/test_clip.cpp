@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -13,6 +15,7 @@
 
 #include "raster/clip.hpp"
 #include "raster/raster.hpp"
+#include "raster/transform.hpp"
 
 using namespace shadelab;
 
@@ -429,3 +432,55 @@ TEST(Clip, MeshThroughTheEyeAndPastTheGuardBandIsWatertight) {
                 ASSERT_EQ(count[static_cast<size_t>(y) * kW + x], 1) << "pixel " << x << "," << y << " variant " << variant;
     }
 }
+
+// The transform stage's four-lane path gives every vertex the bits of the
+// one-vertex path (glm's matrix product, outcode, to_raster_vertex): clip
+// position, outcode and window corner, on random points seen by a camera
+// and by random matrices, and on points on, behind and far beyond the
+// planes, at 10^30, Inf and NaN.
+TEST(Transform, FourLanesMatchOneByOne) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(-4.0f, 4.0f), wide(-1e6f, 1e6f);
+    std::vector<glm::vec3> points;
+    for (int i = 0; i < 40000; ++i) points.push_back({u(rng), u(rng), u(rng)});
+    for (int i = 0; i < 4000; ++i) points.push_back({wide(rng), wide(rng), wide(rng)});
+    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+    for (const float v : {0.0f, -0.0f, 1e30f, -1e30f, inf, -inf, nan, 3.0f, 2.9f, 1e-30f})
+        for (const glm::vec3 p : {glm::vec3(v, 0, 0), glm::vec3(0, v, 2), glm::vec3(0, 0, v), glm::vec3(v, v, v)})
+            points.push_back(p);
+    std::vector<glm::dmat4> matrices = {
+        glm::perspective(glm::radians(45.0), 1920.0 / 1080.0, 0.1, 100.0) *
+            glm::lookAt(glm::dvec3(0, 0, 3), glm::dvec3(0), glm::dvec3(0, 1, 0))};
+    std::uniform_real_distribution<double> entry(-3.0, 3.0);
+    for (int k = 0; k < 3; ++k) {
+        glm::dmat4 m;
+        for (int a = 0; a < 4; ++a)
+            for (int b = 0; b < 4; ++b) m[a][b] = entry(rng);
+        matrices.push_back(m);
+    }
+    for (const glm::dmat4& m : matrices)
+        for (const glm::ivec2 size : {glm::ivec2(1920, 1080), glm::ivec2(7, 3)}) {
+            const size_t n = points.size();
+            std::vector<glm::dvec4> clip(n);
+            std::vector<uint8_t> codes(n);
+            std::vector<RasterVertex> window(n, RasterVertex{0, 0, 0.0f, 0.0f, 0.0f});
+            transform_range(points.data(), n, m, size.x, size.y, clip.data(), codes.data(), window.data());
+            const ClipVolume volume = make_clip_volume(size.x, size.y);
+            int inside = 0;
+            for (size_t i = 0; i < n; ++i) {
+                glm::dvec4 c1;
+                uint8_t code1 = 0;
+                RasterVertex w1{0, 0, 0.0f, 0.0f, 0.0f};
+                transform_one(points[i], m, volume, size.x, size.y, c1, code1, w1);
+                ASSERT_EQ(std::memcmp(&c1, &clip[i], sizeof c1), 0) << i;
+                ASSERT_EQ(code1, codes[i]) << i;
+                if (code1 != 0) continue;
+                ++inside;
+                ASSERT_EQ(w1.x, window[i].x) << i;
+                ASSERT_EQ(w1.y, window[i].y) << i;
+                ASSERT_EQ(std::memcmp(&w1.q, &window[i].q, sizeof w1.q), 0) << i;
+            }
+            EXPECT_GT(inside, 1000);
+        }
+}
+

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cfloat>
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -23,13 +24,84 @@ glm::dmat4 world_to_clip(const Camera& camera, int width, int height) {
     return projection_matrix(camera, width, height) * view_matrix(camera);
 }
 
+namespace {
+
+// Four vertices at once, in double lanes (GCC vector extensions, AVX2).
+// Each line is the scalar path's expression in the same order, so g++
+// contracts it into the same fmas and every lane gets the scalar bits:
+// glm's m * (p, 1) is (m0·x + m1·y) + (m2·z + m3) per component; then
+// outcode's plane distances and to_raster_vertex's divide, viewport
+// transform, clamp and round (test Transform.FourLanesMatchOneByOne).
+using Lanes = double __attribute__((vector_size(32)));
+using IntLanes = int64_t __attribute__((vector_size(32)));
+
+inline Lanes broadcast(double v) { return Lanes{} + v; }
+
+Lanes row_of(const glm::dmat4& m, int c, Lanes x, Lanes y, Lanes z) {
+    return (broadcast(m[0][c]) * x + broadcast(m[1][c]) * y) + (broadcast(m[2][c]) * z + broadcast(m[3][c]));
+}
+
+// raster.cpp's to_fixed for four coordinates: clamp to the guard band
+// (NaN to its low end), then round half away from zero from x - trunc(x).
+IntLanes fixed_lanes(Lanes ndc, int side) {
+    const Lanes win = (ndc * 0.5 + 0.5) * static_cast<double>(side);
+    const Lanes lo = broadcast(-guard_band_pixels), hi = broadcast(side + guard_band_pixels);
+    const Lanes clamped = win > lo ? (win < hi ? win : hi) : lo;
+    const Lanes x = clamped * static_cast<double>(subpixel_one);
+    const IntLanes whole = __builtin_convertvector(x, IntLanes);  // truncates; |x| < 2^30
+    const Lanes frac = x - __builtin_convertvector(whole, Lanes);
+    return whole - (frac >= 0.5) + (frac <= -0.5);  // a true lane compares as -1
+}
+
+void transform_four(const glm::vec3* p, const glm::dmat4& m, const ClipVolume& volume, int width, int height,
+                    glm::dvec4* clip, uint8_t* outcodes, RasterVertex* window) {
+    const Lanes x = {p[0].x, p[1].x, p[2].x, p[3].x}, y = {p[0].y, p[1].y, p[2].y, p[3].y};
+    const Lanes z = {p[0].z, p[1].z, p[2].z, p[3].z};
+    const Lanes c[4] = {row_of(m, 0, x, y, z), row_of(m, 1, x, y, z), row_of(m, 2, x, y, z), row_of(m, 3, x, y, z)};
+    IntLanes code = {};
+    for (int i = 0; i < 6; ++i) {
+        const glm::dvec4& q = volume.planes[i];
+        const Lanes d = q.x * c[0] + q.y * c[1] + q.z * c[2] + q.w * c[3];
+        code |= (d >= 0.0 ? IntLanes{} : IntLanes{} + 1) << i;  // NaN: outside
+    }
+    const Lanes w = c[3] > 1e-300 ? c[3] : broadcast(1e-300);
+    const Lanes q = 1.0 / w;
+    const IntLanes fx = fixed_lanes(c[0] * q, width), fy = fixed_lanes(c[1] * q, height);
+    const Lanes q_capped = q < static_cast<double>(FLT_MAX) ? q : broadcast(static_cast<double>(FLT_MAX));
+    for (int k = 0; k < 4; ++k) {
+        clip[k] = {c[0][k], c[1][k], c[2][k], c[3][k]};
+        outcodes[k] = static_cast<uint8_t>(code[k]);
+        if (code[k] == 0)
+            window[k] = {static_cast<int32_t>(fx[k]), static_cast<int32_t>(fy[k]), static_cast<float>(q_capped[k]), 0.0f, 0.0f};
+    }
+}
+
+}  // namespace
+
+void transform_one(const glm::vec3& position, const glm::dmat4& m, const ClipVolume& volume, int width, int height,
+                   glm::dvec4& clip, uint8_t& outcode_out, RasterVertex& window) {
+    const glm::dvec4 p = m * glm::dvec4(glm::dvec3(position), 1.0);
+    clip = p;
+    const uint32_t oc = outcode(p, volume);
+    outcode_out = static_cast<uint8_t>(oc);
+    if (oc == 0) window = to_raster_vertex(p, glm::dvec2(0.0), width, height);
+}
+
+void transform_range(const glm::vec3* positions, size_t n, const glm::dmat4& m, int width, int height,
+                     glm::dvec4* clip, uint8_t* outcodes, RasterVertex* window) {
+    const ClipVolume volume = make_clip_volume(width, height);
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4)
+        transform_four(positions + i, m, volume, width, height, clip + i, outcodes + i, window + i);
+    for (; i < n; ++i) transform_one(positions[i], m, volume, width, height, clip[i], outcodes[i], window[i]);
+}
+
 void transform_vertices(const std::vector<glm::vec3>& positions, const glm::dmat4& m, int width, int height,
                         WorkerPool& pool, int threads, ClipSpaceVertices& out) {
     const size_t nv = positions.size();
     out.clip.resize(nv);
     out.window.resize(nv);
     out.outcodes.resize(nv);
-    const ClipVolume volume = make_clip_volume(width, height);
     // Chunks taken as they come free (each vertex depends only on itself):
     // a worker that starts late takes fewer instead of holding the others.
     const size_t chunks = std::max<size_t>(1, (nv + transform_chunk_vertices - 1) / transform_chunk_vertices);
@@ -37,13 +109,8 @@ void transform_vertices(const std::vector<glm::vec3>& positions, const glm::dmat
     run_workers(pool, static_cast<int>(std::min<size_t>(threads, chunks)), [&](int) {
         for (size_t chunk = next++; chunk < chunks; chunk = next++) {
             const size_t b = chunk * transform_chunk_vertices, e = std::min(nv, b + transform_chunk_vertices);
-            for (size_t i = b; i < e; ++i) {
-                const glm::dvec4 p = m * glm::dvec4(glm::dvec3(positions[i]), 1.0);
-                out.clip[i] = p;
-                const uint32_t oc = outcode(p, volume);
-                out.outcodes[i] = static_cast<uint8_t>(oc);
-                if (oc == 0) out.window[i] = to_raster_vertex(p, glm::dvec2(0.0), width, height);
-            }
+            transform_range(positions.data() + b, e - b, m, width, height, out.clip.data() + b,
+                            out.outcodes.data() + b, out.window.data() + b);
         }
     });
 }

@@ -7,6 +7,7 @@
 #include <glm/glm.hpp>
 
 #include "base/parallel.hpp"
+#include "raster/clip.hpp"
 #include "raster/raster.hpp"
 #include "shadelab/scene.hpp"
 
@@ -33,6 +34,15 @@ struct ClipSpaceVertices {
 // Vertices per chunk of the transform stage, its unit of work (as
 // min_parallel_items: fewer vertices run on one thread).
 inline constexpr size_t transform_chunk_vertices = 16384;
+
+// One vertex: its clip position, outcode and (when inside) window corner.
+void transform_one(const glm::vec3& position, const glm::dmat4& world_to_clip, const ClipVolume& volume, int width,
+                   int height, glm::dvec4& clip, uint8_t& outcode, RasterVertex& window);
+
+// n vertices, four at a time in double lanes (the same bits as
+// transform_one for each), the rest one by one.
+void transform_range(const glm::vec3* positions, size_t n, const glm::dmat4& world_to_clip, int width, int height,
+                     glm::dvec4* clip, uint8_t* outcodes, RasterVertex* window);
 
 // The stage: every position through `world_to_clip` for a width x height
 // viewport, on up to `threads` workers of `pool`.
