@@ -354,6 +354,15 @@ TEST(AreaLightStratified, DeterministicAndSeeded) {
     EXPECT_TRUE(u.x >= 0 && u.x < 1 && u.y >= 0 && u.y < 1);
 }
 
+// Surfaces (direct_light.cpp) and media (medium_lights.hpp) draw an area
+// light's samples from this one seed; its value is pinned, since the golden
+// images of area-lit scenes depend on every bit of it.
+TEST(AreaLightHash, SampleSeedIsThePinnedHash) {
+    for (uint32_t p : {0u, 1u, 77u, 0xffffffffu})
+        for (uint32_t l : {0u, 3u}) EXPECT_EQ(area_light_sample_seed(p, l), hash_seed(p, l, 0x5eed));
+    EXPECT_NE(area_light_sample_seed(1, 0), area_light_sample_seed(1, 1));
+}
+
 TEST(AreaLightHash, DeterministicAndMixing) {
     EXPECT_EQ(hash_seed(1, 2, 3), hash_seed(1, 2, 3));
     EXPECT_NE(hash_seed(1, 2, 3), hash_seed(3, 2, 1));

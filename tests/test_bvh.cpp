@@ -15,6 +15,7 @@
 #include <tuple>
 
 #include "trace/bvh.hpp"
+#include "trace/watertight.hpp"
 #include "shadelab/vector_math.hpp"
 #include "shadelab/geometry.hpp"
 
@@ -804,6 +805,66 @@ TEST(BvhBatch, EmptySpansEmptyTreeAndHugeScene) {
     std::vector<uint8_t> b(inside.size());
     occluded(fb, inside, b);
     for (uint8_t x : b) EXPECT_EQ(x, 1);
+}
+
+// Batched occlusion checks watertight::can_hit up front and shears a ray
+// only when it reaches a leaf: the two rules must agree on every ray (or a
+// lane would be traced with a shear never made), and the answers must stay
+// those of the single query when blocked and free rays, and rays that can
+// hit nothing, alternate from one ray to the next (the last-blocker test
+// is switched on and off all the time).
+TEST(BvhBatch, LazyShearAgreesWithTheValidityRule) {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const Ray bad[] = {{{0, 0, 5}, {0, 0, 0}},         {{0, 0, 5}, {nan, 0, -1}},     {{nan, 0, 5}, {0, 0, -1}},
+                       {{0, 0, INFINITY}, {0, 0, -1}}, {{0, 0, 5}, {0, 0, -1}, 0.0f}, {{0, 0, 5}, {0, 0, -1}, nan},
+                       {{0, 0, 5}, {0, 0, -1}, -1.0f}, {{0, 0, 5}, {-0.0f, 0.0f, -0.0f}},
+                       {{0, 0, 0}, {1e-30f, 1e-38f, 1e-40f}}, {{0, 0, 5}, {0, 0, -1e30f}}};
+    for (const Ray& r : bad) {
+        watertight::RayShear sh;
+        EXPECT_EQ(watertight::can_hit(r), watertight::make_shear(r, sh));
+    }
+    const Soup s = welded_sphere(24, 12, 1.0f, {0, 0, 0});
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    std::vector<Ray> rays;
+    const std::vector<Ray> floor = floor_to_light(-1.0f, {2, 3, 1}, 64, 48, 4.0f);
+    for (size_t i = 0; i < floor.size(); ++i) {
+        rays.push_back(floor[i]);
+        if (i % 5 == 0) rays.push_back(bad[i / 5 % std::size(bad)]);
+        if (i % 7 == 0) rays.push_back(floor[floor.size() - 1 - i]);  // far away on the floor: other blockers
+    }
+    size_t blocked = 0;
+    for (const Ray& r : rays) {
+        watertight::RayShear sh;
+        EXPECT_EQ(watertight::can_hit(r), watertight::make_shear(r, sh));
+        blocked += occluded(bvh, r);
+    }
+    EXPECT_GT(blocked, rays.size() / 20);  // the sphere's shadow is on the floor
+    EXPECT_LT(blocked, rays.size() / 2);
+    expect_batch_matches_single(bvh, rays);
+}
+
+// The face-normal table made with the tree holds unit_face_normal's bits for
+// every triangle (zero for indices out of range), degenerate ones included.
+TEST(BvhFaceNormals, TableIsUnitFaceNormalBitForBit) {
+    Soup s = welded_sphere(30, 15, 2.0f, {1e3f, -5.0f, 0.25f});
+    const auto nv = static_cast<uint32_t>(s.positions.size());
+    s.positions.push_back({1e-30f, 0, 0});
+    s.positions.push_back({0, 1e-30f, 0});
+    s.positions.push_back({1e30f, 1e30f, 0});
+    s.triangles.push_back({0, 0, 1});            // repeated vertex: zero area
+    s.triangles.push_back({nv, nv + 1, 0});      // tiny and huge coordinates
+    s.triangles.push_back({nv + 2, 1, nv});
+    s.triangles.push_back({0, 1, nv + 7});       // out of range
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    ASSERT_EQ(bvh.face_normals.size(), s.triangles.size());
+    for (uint32_t t = 0; t + 1 < s.triangles.size(); ++t) {
+        const glm::uvec3 tri = s.triangles[t];
+        const glm::vec3 want = unit_face_normal(s.positions[tri.x], s.positions[tri.y], s.positions[tri.z]);
+        ASSERT_EQ(std::memcmp(&face_normal(bvh, t), &want, sizeof want), 0) << t;
+    }
+    EXPECT_EQ(bvh.face_normals.back(), glm::vec3(0.0f));
+    const Bvh empty = build_bvh({}, {});
+    EXPECT_TRUE(empty.face_normals.empty());
 }
 
 TEST(BvhPerf, BuildAndTraceBigSpheres) {

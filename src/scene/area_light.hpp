@@ -100,6 +100,14 @@ inline uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c) {
     return h;
 }
 
+// The seed of area light `light`'s sample sequence at a shaded point (its
+// strata's jitter, stratified_sample): one definition for every place that
+// draws those samples (surfaces in direct_light.cpp, media in
+// medium_lights.hpp), so they all see the very same samples.
+inline uint32_t area_light_sample_seed(uint32_t point_seed, uint32_t light) {
+    return hash_seed(point_seed, light, 0x5eed);
+}
+
 // The weight of one of n samples at receiver point p:
 //   G = cosθ_light / r² / pdf_area / n,
 // cosθ_light = max(0, n_l·(p - y)/r) (|·| when two_sided), r = |p - y|, so

@@ -1,7 +1,7 @@
 // medium_lights.hpp — the lights that feed a medium, one emitter at a time:
 // point and directional lights, and the samples of every active area light
 // drawn as the traced path draws them for surfaces (direct_light.cpp: the
-// light's sample count, strata_layout, hash_seed(point seed, light, 0x5eed)),
+// light's sample count, strata_layout, area_light_sample_seed),
 // so the probe hits (subsurface.cpp) and the walk's collisions
 // (random_walk.cpp) see the same lights as every other surface.
 #pragma once
@@ -57,7 +57,7 @@ void for_each_area_sample(const ShadeFrame& job, uint32_t point_seed, F&& f) {
         e.samples = job.area.samples[j];
         e.power = glm::dvec3(glm::min(light.radiance, glm::vec3(max_light)));
         const StrataLayout strata = strata_layout(e.samples);
-        const uint32_t seed = hash_seed(point_seed, li, 0x5eed);
+        const uint32_t seed = area_light_sample_seed(point_seed, li);
         for (int smp = 0; smp < e.samples; ++smp) {
             const glm::vec2 u = stratified_sample(strata, smp, seed);
             e.sample = sample_light(prepared, u.x, u.y);

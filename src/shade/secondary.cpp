@@ -113,7 +113,7 @@ void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, int k
     const float b1 = hit.b1, b2 = hit.b2, b0 = 1.0f - b1 - b2;
     const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
     s.p = b0 * p0 + b1 * p1 + b2 * p2;
-    s.g = unit_face_normal(p0, p1, p2);
+    s.g = face_normal(*job.bvh, hit.triangle);
     glm::vec3 n = b0 * mesh.normals[tri.x] + b1 * mesh.normals[tri.y] + b2 * mesh.normals[tri.z];
     const float len2 = glm::dot(n, n);
     n = len2 > tiny_length2 ? n * inverse_length(len2) : s.g;
@@ -163,7 +163,6 @@ std::span<const RayHit> trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base,
 
 void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* const* ids, int n,
                      int worker) {
-    const Mesh& mesh = job.mesh;
     sc.next_rays.clear();
     // Depth 0: the primary points of the span.
     for (int k = 0; k < n; ++k) {
@@ -175,8 +174,7 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
         Surface s;
         s.p = glm::vec3(a[PX][k], a[PY][k], a[PZ][k]);
         s.n = glm::vec3(a[NX][k], a[NY][k], a[NZ][k]);
-        const glm::uvec3 tri = mesh.triangles[t];
-        s.g = unit_face_normal(mesh.positions[tri.x], mesh.positions[tri.y], mesh.positions[tri.z]);
+        s.g = face_normal(*job.bvh, t);
         const glm::vec3 eye(a[EX][k], a[EY][k], a[EZ][k]);
         const glm::vec3 view = s.p - eye;
         const float vlen2 = glm::dot(view, view);

@@ -16,6 +16,7 @@
 #include "trace/ray_offset.hpp"
 #include "trace/watertight.hpp"
 #include "base/basics.hpp"
+#include "shadelab/geometry.hpp"
 #include "shadelab/vector_math.hpp"
 
 #include <algorithm>
@@ -188,6 +189,19 @@ std::vector<Prim> hittable_prims(const std::vector<glm::vec3>& positions, const 
     return prims;
 }
 
+// Bvh::face_normals: unit_face_normal of each triangle whose vertex
+// indices are in range.
+std::vector<glm::vec3> face_normal_table(const std::vector<glm::vec3>& positions,
+                                         const std::vector<glm::uvec3>& triangles) {
+    std::vector<glm::vec3> normals(triangles.size(), glm::vec3(0.0f));
+    const size_t nv = positions.size();
+    for (size_t i = 0; i < triangles.size(); ++i) {
+        const glm::uvec3 t = triangles[i];
+        if (t.x < nv && t.y < nv && t.z < nv) normals[i] = unit_face_normal(positions[t.x], positions[t.y], positions[t.z]);
+    }
+    return normals;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -259,6 +273,7 @@ Bvh build_bvh(const std::vector<glm::vec3>& positions, const std::vector<glm::uv
         }
     }
     build_wide_bvh(bvh);
+    bvh.face_normals = face_normal_table(positions, triangles);
     bvh.build_ms = ms_since(start);
     return bvh;
 }

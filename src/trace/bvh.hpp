@@ -87,6 +87,11 @@ struct Bvh {
     std::vector<uint32_t> triangle_ids;      // mesh triangle index of triangles[i]
     std::vector<BvhWideNode> wide;           // wide[0] is the root; empty exactly when nodes is
     std::vector<BvhPacket> packets;          // one per leaf of `nodes`
+    // unit_face_normal of every mesh triangle, by mesh index (a zero vector
+    // for an index out of range), made once with the tree: a hit's shading
+    // reads its geometric normal here instead of recomputing it in double
+    // per hit. Exactly the bits unit_face_normal returns.
+    std::vector<glm::vec3> face_normals;
     double build_ms = 0.0;                   // wall time of build_bvh (not part of the tree)
 
     size_t node_count() const { return nodes.size(); }
@@ -100,6 +105,10 @@ struct Bvh {
 // with an index out of range, with a NaN or infinite vertex, or of zero
 // area (the double-precision cross product of two edges is exactly zero).
 Bvh build_bvh(const std::vector<glm::vec3>& positions, const std::vector<glm::uvec3>& triangles);
+
+// The unit geometric normal of mesh triangle `triangle` (bvh.face_normals),
+// which must be in range.
+inline const glm::vec3& face_normal(const Bvh& bvh, uint32_t triangle) { return bvh.face_normals[triangle]; }
 
 // The nearest hit with 0 < t < ray.tmax. Equal t is broken by the lower mesh
 // triangle index, so the answer never depends on the traversal order (and

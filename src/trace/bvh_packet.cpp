@@ -39,28 +39,40 @@ struct RayPacket {
     float tmax[packet_size];
     size_t index[packet_size];          // the ray's index in the batch
     int count = 0;
+    int sheared = 0;                    // lanes whose `one` is made (occlusion makes it at the first leaf)
 };
 
+// Lane `lane`'s triangle ray, made the first time a leaf needs it: most
+// shadow rays are culled by the boxes alone and never need theirs. The
+// ray passed watertight::can_hit, so make_tri_ray succeeds.
+inline const TriRay& lane_ray(RayPacket& p, std::span<const Ray> rays, int lane) {
+    if (!(p.sheared >> lane & 1)) {
+        make_tri_ray(rays[p.index[lane]], p.one[lane]);
+        p.sheared |= 1 << lane;
+    }
+    return p.one[lane];
+}
+
 // The lane arrays of the packet's rays; spare lanes copy lane 0 (they are
-// never in a mask).
+// never in a mask). The rays are copied into lanes first and the lane
+// arithmetic done 8 at a time: 1/dir is one vector division (the IEEE
+// quotient of each lane, as the scalar 1.0f / dir), neg the sign bit spread
+// over the lane (std::signbit), the limit one float product per lane.
 void load_lanes(RayPacket& p, std::span<const Ray> rays) {
-    alignas(32) float org[3][packet_size], inv[3][packet_size], limit[packet_size];
-    alignas(32) int32_t neg[3][packet_size];
+    alignas(32) float org[3][packet_size], dir[3][packet_size], tmax[packet_size];
     for (int lane = 0; lane < packet_size; ++lane) {
         const Ray& r = rays[p.index[lane < p.count ? lane : 0]];
-        for (int a = 0; a < 3; ++a) {
-            org[a][lane] = r.origin[a];
-            inv[a][lane] = 1.0f / r.dir[a];
-            neg[a][lane] = std::signbit(r.dir[a]) ? -1 : 0;
-        }
-        limit[lane] = r.tmax * box_slack;
+        for (int a = 0; a < 3; ++a) org[a][lane] = r.origin[a], dir[a][lane] = r.dir[a];
+        tmax[lane] = r.tmax;
     }
+    const __m256 one = _mm256_set1_ps(1.0f);
     for (int a = 0; a < 3; ++a) {
+        const __m256 d = _mm256_load_ps(dir[a]);
         p.org[a] = _mm256_load_ps(org[a]);
-        p.inv_dir[a] = _mm256_load_ps(inv[a]);
-        p.neg[a] = _mm256_castsi256_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(neg[a])));
+        p.inv_dir[a] = _mm256_div_ps(one, d);
+        p.neg[a] = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_castps_si256(d), 31));
     }
-    p.limit = _mm256_load_ps(limit);
+    p.limit = _mm256_mul_ps(_mm256_load_ps(tmax), _mm256_set1_ps(box_slack));
 }
 
 // The rays (lane mask) that meet child c's box, and their entry t. Lane for
@@ -128,7 +140,7 @@ void trace_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::
             const uint32_t leaf = ref & ~bvh_leaf_bit;
             for (int m = mask; m; m &= m - 1) {
                 const int lane = __builtin_ctz(static_cast<unsigned>(m));
-                if (!packet_blocks(bvh.packets[leaf], p.one[lane], p.tmax[lane])) continue;
+                if (!packet_blocks(bvh.packets[leaf], lane_ray(p, rays, lane), p.tmax[lane])) continue;
                 blocked[p.index[lane]] = 1;
                 live &= ~(1 << lane);
                 last = leaf;
@@ -207,20 +219,22 @@ void occluded(const Bvh& bvh, std::span<const Ray> rays, std::span<uint8_t> bloc
     uint32_t last = no_packet;
     RayPacket p;
     for (size_t i = 0; i < n; ++i) {
-        TriRay& r = p.one[p.count];
-        if (!make_tri_ray(rays[i], r)) continue;
+        if (!watertight::can_hit(rays[i])) continue;
         if (last != no_packet) {
+            TriRay& r = p.one[p.count];
+            make_tri_ray(rays[i], r);
             if (packet_blocks(bvh.packets[last], r, rays[i].tmax)) {
                 blocked[i] = 1;
                 continue;
             }
             last = no_packet;  // out of that shadow: stop paying for the test
+            p.sheared |= 1 << p.count;
         }
         p.tmax[p.count] = rays[i].tmax;
         p.index[p.count++] = i;
         if (p.count < packet_size) continue;
         trace_packet(bvh, rays, p, blocked, last);
-        p.count = 0;
+        p.count = 0, p.sheared = 0;
     }
     if (p.count > 0) trace_packet(bvh, rays, p, blocked, last);
 }

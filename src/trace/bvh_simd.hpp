@@ -199,4 +199,19 @@ inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m128 tnear, 
     return hit[count - 1].ref;
 }
 
+// Starts fetching the node or leaf `ref` names, every cache line of it (a
+// node is 2 lines, a leaf 3). A query calls it for each child it will visit
+// as soon as the box test says so: on a tree larger than the caches the
+// traversal's time goes mostly to waiting for these loads, and the children
+// pushed for later are then in flight while the nearest one is worked on.
+inline void prefetch_ref(const Bvh& bvh, uint32_t ref) {
+    if (ref & bvh_leaf_bit) {
+        const char* p = reinterpret_cast<const char*>(bvh.packets.data() + (ref & ~bvh_leaf_bit));
+        _mm_prefetch(p, _MM_HINT_T0), _mm_prefetch(p + 64, _MM_HINT_T0), _mm_prefetch(p + 128, _MM_HINT_T0);
+    } else {
+        const char* p = reinterpret_cast<const char*>(bvh.wide.data() + ref);
+        _mm_prefetch(p, _MM_HINT_T0), _mm_prefetch(p + 64, _MM_HINT_T0);
+    }
+}
+
 }  // namespace shadelab::simd

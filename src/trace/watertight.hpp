@@ -39,15 +39,23 @@ struct RayShear {
 };
 
 
-// False for a ray that can hit nothing: non-finite origin or dir, zero dir,
-// NaN or non-positive tmax.
+// Whether the ray can hit anything at all: finite origin and direction, a
+// nonzero direction, tmax > 0. The one rule make_shear applies; a batched
+// query checks it up front and shears a ray only when it reaches a leaf.
+inline bool can_hit(const Ray& ray) {
+    if (!all_finite(ray.origin) || !all_finite(ray.dir) || !(ray.tmax > 0.0f)) return false;
+    const glm::vec3 ad = glm::abs(ray.dir);
+    return std::max(ad.x, std::max(ad.y, ad.z)) > 0.0f;
+}
+
+// False for a ray that can hit nothing (can_hit): non-finite origin or dir,
+// zero dir, NaN or non-positive tmax.
 inline bool make_shear(const Ray& ray, RayShear& s) {
+    if (!can_hit(ray)) return false;
     const glm::vec3 d = ray.dir;
-    if (!all_finite(ray.origin) || !all_finite(d) || !(ray.tmax > 0.0f)) return false;
     const glm::vec3 ad = glm::abs(d);
     // Largest component; ties go to the lower axis (any fixed rule would do).
     s.kz = ad.x >= ad.y ? (ad.x >= ad.z ? 0 : 2) : (ad.y >= ad.z ? 1 : 2);
-    if (!(ad[s.kz] > 0.0f)) return false;  // zero direction
     s.kx = (s.kz + 1) % 3;
     s.ky = (s.kx + 1) % 3;
     // Swapping x and y where dir_kz < 0 keeps the winding of the projected
