@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "cli/bench_rig.hpp"
 #include "cli/ray_workloads.hpp"
 #include "trace/bvh.hpp"
 #include "shadelab/geometry.hpp"
@@ -35,6 +36,14 @@ void row(const char* name, const Bvh& bvh, const std::vector<Ray>& rays, bool cl
     std::fflush(stdout);
 }
 
+// Shadow rays from a floor just under the model (its lowest point).
+void model_row(const char* name, const Mesh& m) {
+    const Bvh bvh = build_bvh(m.positions, m.triangles);
+    float floor_y = INFINITY;
+    for (const glm::vec3& p : m.positions) floor_y = std::min(floor_y, p.y);
+    row(name, bvh, shadow_rays(floor_y), false);
+}
+
 }  // namespace
 
 void print_ray_table(const Mesh* bunny) {
@@ -43,11 +52,12 @@ void print_ray_table(const Mesh* bunny) {
     const Bvh bs = build_bvh(sphere.positions, sphere.triangles);
     row("random closest hit, sphere 100k", bs, random_rays(), true);
     row("1080p floor shadow rays, sphere 100k", bs, shadow_rays(-1.0f), false);
-    if (!bunny) return;
-    const Bvh bb = build_bvh(bunny->positions, bunny->triangles);
-    float floor_y = INFINITY;
-    for (const glm::vec3& p : bunny->positions) floor_y = std::min(floor_y, p.y);
-    row("1080p floor shadow rays, bunny 69k", bb, shadow_rays(floor_y), false);
+    // The 100k scanned mesh of issue 11's shadow workloads (as in
+    // tests/bench/bench_embree.cpp).
+    Mesh koala;
+    if (load_bench_model("../shared/models/koala/koala.obj", "koala ray row", koala))
+        model_row("1080p floor shadow rays, koala 100k", koala);
+    if (bunny) model_row("1080p floor shadow rays, bunny 69k", *bunny);
 }
 
 }  // namespace shadelab::cli
