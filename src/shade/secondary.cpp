@@ -80,6 +80,9 @@ float spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface& s, uint32
     if (glm::dot(nf, gf) <= 0.0f) nf = gf;  // an interpolated normal past the surface: the face stands in
     const float cos_i = std::clamp(-glm::dot(s.dir, nf), 0.0f, 1.0f);
     if (!rays) return o.d;
+    // Neither a ray straight on nor a reflected or refracted one (an opaque
+    // surface reached by a mirror or glass ray): no origins to offset.
+    if (o.kind == RayKind::none && !(o.d < 1.0f)) return o.d;
     // Origins off the surface on the side the ray came from and beyond it.
     glm::vec3 r_origin, t_origin;
     offset_ray_origin_pair(s.p, gf, r_origin, t_origin);
