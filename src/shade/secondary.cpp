@@ -80,6 +80,9 @@ float spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface& s, uint32
     if (glm::dot(nf, gf) <= 0.0f) nf = gf;  // an interpolated normal past the surface: the face stands in
     const float cos_i = std::clamp(-glm::dot(s.dir, nf), 0.0f, 1.0f);
     if (!rays) return o.d;
+    // Neither a ray straight on nor a reflected or refracted one (an opaque
+    // surface reached by a mirror or glass ray): no origins to offset.
+    if (o.kind == RayKind::none && !(o.d < 1.0f)) return o.d;
     // Origins off the surface on the side the ray came from and beyond it.
     glm::vec3 r_origin, t_origin;
     offset_ray_origin_pair(s.p, gf, r_origin, t_origin);
@@ -113,7 +116,7 @@ void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, int k
     const float b1 = hit.b1, b2 = hit.b2, b0 = 1.0f - b1 - b2;
     const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
     s.p = b0 * p0 + b1 * p1 + b2 * p2;
-    s.g = unit_face_normal(p0, p1, p2);
+    s.g = face_normal(*job.bvh, hit.triangle);
     glm::vec3 n = b0 * mesh.normals[tri.x] + b1 * mesh.normals[tri.y] + b2 * mesh.normals[tri.z];
     const float len2 = glm::dot(n, n);
     n = len2 > tiny_length2 ? n * inverse_length(len2) : s.g;
@@ -163,7 +166,6 @@ std::span<const RayHit> trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base,
 
 void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* const* ids, int n,
                      int worker) {
-    const Mesh& mesh = job.mesh;
     sc.next_rays.clear();
     // Depth 0: the primary points of the span.
     for (int k = 0; k < n; ++k) {
@@ -175,8 +177,7 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
         Surface s;
         s.p = glm::vec3(a[PX][k], a[PY][k], a[PZ][k]);
         s.n = glm::vec3(a[NX][k], a[NY][k], a[NZ][k]);
-        const glm::uvec3 tri = mesh.triangles[t];
-        s.g = unit_face_normal(mesh.positions[tri.x], mesh.positions[tri.y], mesh.positions[tri.z]);
+        s.g = face_normal(*job.bvh, t);
         const glm::vec3 eye(a[EX][k], a[EY][k], a[EZ][k]);
         const glm::vec3 view = s.p - eye;
         const float vlen2 = glm::dot(view, view);
