@@ -16,7 +16,6 @@
 // (with 2 threads it would count the pool's spinning too). The scenes are bench.cpp's, from
 // the same header (cli/bench_rig.hpp).
 #include <algorithm>
-#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -24,33 +23,16 @@
 #include <vector>
 
 #include "cli/bench_rig.hpp"
+#include "frame_timer.hpp"
 #include "shadelab/render.hpp"
 
 using namespace shadelab;
 
 namespace {
 
-double cpu_ms() {
-    timespec t{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
-}
-
 void time_row(int index, const cli::FloorScene& row, size_t min_frames, int threads, bool cpu) {
     const Scene scene = cli::bench_scene(row.mesh(), 1920, 1080, row.shading, 2, row.cull, threads);
-    const EffectPlan plan = make_plan(scene);
-    RenderContextPtr ctx = make_render_context();
-    render_frame(scene, plan, *ctx);
-    std::vector<StageTimes> frames;
-    double total = 0;
-    while (frames.size() < 60 && (frames.size() < min_frames || total < 400)) {
-        RenderStats st;
-        const double c0 = cpu_ms();
-        render_frame(scene, plan, *ctx, &st);
-        if (cpu) st.times.frame = cpu_ms() - c0;
-        frames.push_back(st.times);
-        total += st.times.frame;
-    }
+    std::vector<StageTimes> frames = bench::time_frames(scene, min_frames, 60, cpu);
     std::sort(frames.begin(), frames.end(), [](const StageTimes& a, const StageTimes& b) { return a.frame < b.frame; });
     const StageTimes& m = frames[frames.size() / 2];
     std::printf("%d %.3f %.2f %.2f %.2f %.2f\n", index, m.frame, m.transform, m.clip, m.rasterize, m.shade);

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "cli/bench_rig.hpp"
+#include "frame_timer.hpp"
 #include "shadelab/render.hpp"
 
 using namespace shadelab;
@@ -33,17 +34,8 @@ Scene row_scene(const std::string& row) {
 // Median frame ms over at least 5 frames and about 400 ms (bench.cpp's budget).
 void time_row(const std::string& row, size_t min_frames) {
     const Scene scene = row_scene(row);
-    const EffectPlan plan = make_plan(scene);
-    RenderContextPtr ctx = make_render_context();
-    render_frame(scene, plan, *ctx);
     std::vector<double> ms;
-    double total = 0;
-    while (ms.size() < 40 && (ms.size() < min_frames || total < 400)) {
-        RenderStats st;
-        render_frame(scene, plan, *ctx, &st);
-        ms.push_back(st.times.frame);
-        total += st.times.frame;
-    }
+    for (const StageTimes& t : bench::time_frames(scene, min_frames, 40, false)) ms.push_back(t.frame);
     std::printf("%s %.3f %zu\n", row.c_str(), summarize_times(ms).median, ms.size());
     std::fflush(stdout);
 }

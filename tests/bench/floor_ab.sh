@@ -13,13 +13,8 @@ old_lib=$1
 rounds=${2:-5}
 shift 2 || shift $#
 rows=${*:-0 1 2 3 4 5 6 7}
-[ -f "$old_lib" ] || { echo "floor_ab.sh: no old library '$old_lib'" >&2; exit 2; }
-make -s lib/libshadelab.a
-flags="-std=c++20 -O3 -pthread -march=x86-64-v3 -Iinclude -Isrc"
-libs="-ltinyobjloader_double -lstb -ldeflate -pthread"
-mkdir -p bin
-g++ $flags tests/bench/bench_floor.cpp "$old_lib" $libs -o bin/bench-floor-old
-g++ $flags tests/bench/bench_floor.cpp lib/libshadelab.a $libs -o bin/bench-floor
+. tests/bench/ab_build.sh
+ab_build floor_ab.sh "$old_lib" bench_floor bench-floor
 out=$(mktemp)
 i=0
 while [ $i -lt "$rounds" ]; do

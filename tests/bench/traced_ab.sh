@@ -11,13 +11,8 @@ set -e
 old_lib=$1
 rounds=${2:-5}
 frames=${3:-5}
-[ -f "$old_lib" ] || { echo "traced_ab.sh: no old library '$old_lib'" >&2; exit 2; }
-make -s lib/libshadelab.a
-flags="-std=c++20 -O3 -pthread -march=x86-64-v3 -Iinclude -Isrc"
-libs="-ltinyobjloader_double -lstb -ldeflate -pthread"
-mkdir -p bin
-g++ $flags tests/bench/bench_traced.cpp "$old_lib" $libs -o bin/bench-traced-old
-g++ $flags tests/bench/bench_traced.cpp lib/libshadelab.a $libs -o bin/bench-traced
+. tests/bench/ab_build.sh
+ab_build traced_ab.sh "$old_lib" bench_traced bench-traced
 out=$(mktemp)
 i=0
 while [ $i -lt "$rounds" ]; do
