@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
@@ -269,6 +271,40 @@ TEST(NormalAccumulator, CancelledSumUsesFirstFaceNotPlusZ) {
     acc.add({0, NormalAccumulator::no_slot, NormalAccumulator::no_slot}, o, z, x);  // +Y
     acc.add({0, NormalAccumulator::no_slot, NormalAccumulator::no_slot}, o, x, z);  // -Y
     EXPECT_EQ(acc.resolve(0), glm::vec3(0, 1, 0));
+}
+
+// lone_triangle_normal must be add() then resolve() on a fresh slot, bit for
+// bit (the loader's flat faces rely on it): random triangles at many
+// scales, a face normal with -0 components (the sum turns them into +0),
+// zero-area, non-finite and subnormal-sized ones.
+TEST(NormalAccumulator, LoneTriangleNormalIsAddThenResolveBitForBit) {
+    const auto same_bits = [](const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+        NormalAccumulator acc(1);
+        acc.add({0, NormalAccumulator::no_slot, NormalAccumulator::no_slot}, a, b, c);
+        const glm::vec3 want = acc.resolve(0), got = NormalAccumulator::lone_triangle_normal(a, b, c);
+        return std::memcmp(&want, &got, sizeof want) == 0;
+    };
+    const double inf = std::numeric_limits<double>::infinity();
+    const glm::dvec3 o(0, 0, 0), x(1, 0, 0), y(0, 1, 0), z(0, 0, 1);
+    EXPECT_TRUE(same_bits(o, x, y));
+    EXPECT_TRUE(same_bits(o, y, x));                             // -Z: x and y of the cross product are -0
+    EXPECT_EQ(NormalAccumulator::lone_triangle_normal(o, y, x), glm::vec3(0, 0, -1));
+    EXPECT_FALSE(std::signbit(NormalAccumulator::lone_triangle_normal(o, y, x).x));  // +0, as the sum makes it
+    EXPECT_TRUE(same_bits(o, x, 2.0 * x));                       // zero area: +Z
+    EXPECT_TRUE(same_bits(o, glm::dvec3(inf, 0, 0), y));         // non-finite: +Z
+    EXPECT_TRUE(same_bits(1e-160 * x, 1e-160 * y, 1e-160 * z));  // the cross product is subnormal
+    EXPECT_TRUE(same_bits(1e150 * x, 1e150 * y, 1e150 * z));     // ... or overflows
+    uint64_t state = 12345;
+    const auto next = [&] {  // a 64-bit LCG (Knuth's MMIX constants): reproducible
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+    };
+    for (int i = 0; i < 2000; ++i) {
+        const double scale = std::ldexp(1.0, (i % 61) * 10 - 300);
+        const glm::dvec3 a(next(), next(), next()), b(next(), next(), next()), c(next(), next(), next());
+        ASSERT_TRUE(same_bits(scale * a, scale * b, scale * c)) << i;
+        ASSERT_TRUE(same_bits(a + 1e6, b + 1e6, a + 1e6 + 1e-9 * c)) << i;  // far off, thin
+    }
 }
 
 double mesh_area(const Mesh& m) {

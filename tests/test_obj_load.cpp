@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -584,6 +585,57 @@ TEST(ObjLoad, SOffQuadsGetTheirOwnVertices) {
         EXPECT_FLOAT_EQ(std::abs(n.x) + std::abs(n.y) + std::abs(n.z), 1.0f);
         EXPECT_GT(glm::dot(n, m.positions[i]), 0.0f);
     }
+}
+
+// Flat and smooth faces in one mesh big enough for the normals' two
+// workers (more than 16384 slots): a height field whose rows of quads
+// alternate `s off` (each corner its own normal: the face's, its diagonal
+// corners shared by the quad's two triangles) and `s 1` (area-weighted
+// across the rows). Loaded twice: the same bits both times.
+TEST(ObjLoad, FlatAndSmoothRowsInOneLargeMesh) {
+    const TempDir scratch("shadelab_obj_");
+    const int n = 120;  // n x n quads
+    std::string text;
+    char line[96];
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) {
+            std::snprintf(line, sizeof line, "v %d %d %.6f\n", i, j, std::sin(0.3 * i) * std::cos(0.2 * j));
+            text += line;
+        }
+    for (int j = 0; j < n; ++j) {
+        text += j % 2 == 0 ? "s off\n" : "s 1\n";
+        for (int i = 0; i < n; ++i) {
+            const int a = j * (n + 1) + i + 1;
+            std::snprintf(line, sizeof line, "f %d %d %d %d\n", a, a + 1, a + n + 2, a + n + 1);
+            text += line;
+        }
+    }
+    const std::string path = write_file(scratch.path(), "field.obj", text);
+    const Mesh m = load(path);
+    ASSERT_EQ(m.triangles.size(), size_t(2 * n * n));
+    std::vector<int> uses(m.positions.size(), 0);
+    for (const glm::uvec3& t : m.triangles)
+        for (uint32_t v : {t.x, t.y, t.z}) ++uses[v];
+    for (size_t f = 0; f < m.triangles.size(); ++f) {
+        const glm::uvec3 t = m.triangles[f];
+        const glm::vec3 face = glm::vec3(glm::normalize(raw_normal(m, t)));
+        const bool flat = (f / (2 * n)) % 2 == 0;  // the face's row
+        for (uint32_t v : {t.x, t.y, t.z}) {
+            ASSERT_NEAR(glm::length(m.normals[v]), 1.0f, 1e-5f);
+            if (flat) {  // a corner of this triangle alone is its normal; the diagonal's, both triangles'
+                ASSERT_LE(uses[v], 2) << f;
+                if (uses[v] == 1) {
+                    ASSERT_NEAR(glm::length(m.normals[v] - face), 0.0f, 1e-5f) << f;
+                }
+                ASSERT_GT(glm::dot(m.normals[v], face), 0.99f) << f;
+            } else {
+                ASSERT_GT(glm::dot(m.normals[v], face), 0.5f) << f;  // smoothed, yet close to its faces
+            }
+        }
+    }
+    const Mesh again = load(path);
+    EXPECT_EQ(std::memcmp(m.normals.data(), again.normals.data(), m.normals.size() * sizeof(glm::vec3)), 0);
+    EXPECT_EQ(m.positions.size(), again.positions.size());
 }
 
 TEST(ObjLoad, FileNormalsAndFallbacks) {

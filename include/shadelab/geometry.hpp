@@ -55,6 +55,11 @@ public:
     // The unit normal of `slot` (< size()) by the rules above.
     glm::vec3 resolve(size_t slot) const;
 
+    // What resolve() gives a slot that received triangle abc and no other,
+    // bit for bit, without the slot's storage: the loader's flat faces
+    // (`s off`) give every corner such a slot.
+    static glm::vec3 lone_triangle_normal(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c);
+
 private:
     std::vector<glm::dvec3> sum_;    // sum of raw cross products
     std::vector<double> weight_;     // sum of their lengths: the scale for "cancelled"

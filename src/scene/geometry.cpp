@@ -296,6 +296,17 @@ glm::vec3 NormalAccumulator::resolve(size_t slot) const {
     return glm::vec3(0.0f, 0.0f, 1.0f);
 }
 
+glm::vec3 NormalAccumulator::lone_triangle_normal(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+    // add() then resolve() on one slot: the sum is 0 + raw (which turns a
+    // -0 component into +0, as the accumulation does) and the weight is
+    // |raw|, so the sum never counts as cancelled; a zero-area triangle
+    // leaves the slot empty (+Z).
+    const glm::dvec3 raw = face_normal_raw(a, b, c);
+    const double len = stable_length(raw);
+    if (!(len > 0.0) || !std::isfinite(len)) return glm::vec3(0.0f, 0.0f, 1.0f);
+    return glm::vec3(stable_unit(glm::dvec3(0.0) + raw));
+}
+
 std::vector<glm::vec3> area_weighted_normals(const std::vector<glm::vec3>& positions,
                                              const std::vector<glm::uvec3>& triangles) {
     const size_t nv = positions.size();

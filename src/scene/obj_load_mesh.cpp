@@ -374,28 +374,77 @@ glm::dvec3 world(const Build& b, uint32_t o) {
 
 // Pass 4, the computed normals: area-weighted per slot, in world space, in
 // triangle order (rules: NormalAccumulator); file normals take no part.
-// The slots are split into 4 ranges, 2 per worker (w and w + 2), each with
-// its own accumulator over every triangle in order: a slot's sum is the same
-// whatever the split, and only half of the accumulators live at a time.
+// A slot named by one triangle corner only (every corner of a flat face
+// under `s off`) is that triangle's normal: lone_triangle_normal, the same
+// bits, with no accumulator. The shared slots, numbered densely, are split
+// into 4 ranges, 2 per worker (w and w + 2), each with its own accumulator
+// over every triangle in order: a slot's sum is the same whatever the
+// split, and only half of the accumulators live at a time.
+struct SlotUse {
+    std::vector<uint8_t> corners;  // per slot: the triangle corners naming it, 0, 1 or 2 (= more)
+    std::vector<uint32_t> shared;  // the slots named more than once, in slot order
+    std::vector<uint32_t> dense;   // per slot: its index in `shared`, or none (empty without shared slots)
+};
+
+SlotUse slot_use(const Build& b) {
+    SlotUse u;
+    const std::vector<uint32_t>& slot = b.vertices.slot_of;
+    u.corners.assign(b.vertices.slots(), 0);
+    for (const glm::uvec3& t : b.out.triangles)
+        for (uint32_t o : {t.x, t.y, t.z})
+            if (const uint32_t s = slot[o]; s != none && u.corners[s] < 2) ++u.corners[s];
+    for (uint32_t s = 0; s < u.corners.size(); ++s)
+        if (u.corners[s] > 1) u.shared.push_back(s);
+    if (u.shared.empty()) return u;
+    u.dense.assign(u.corners.size(), none);
+    for (uint32_t i = 0; i < u.shared.size(); ++i) u.dense[u.shared[i]] = i;
+    return u;
+}
+
+// The lone slots of triangles [from, to).
+void lone_normals(const Build& b, const SlotUse& u, size_t from, size_t to, std::vector<glm::vec3>& out) {
+    const std::vector<uint32_t>& slot = b.vertices.slot_of;
+    for (size_t i = from; i < to; ++i) {
+        const glm::uvec3& t = b.out.triangles[i];
+        const uint32_t s[3] = {slot[t.x], slot[t.y], slot[t.z]};
+        bool any = false;
+        for (uint32_t k : s) any = any || (k != none && u.corners[k] == 1);
+        if (!any) continue;
+        const glm::vec3 n = NormalAccumulator::lone_triangle_normal(world(b, t.x), world(b, t.y), world(b, t.z));
+        for (uint32_t k : s)
+            if (k != none && u.corners[k] == 1) out[k] = n;
+    }
+}
+
+// The shared slots of range r of `ranges` (dense numbering).
+void shared_normals(const Build& b, const SlotUse& u, int r, int ranges, std::vector<glm::vec3>& out) {
+    const std::vector<uint32_t>& slot = b.vertices.slot_of;
+    const uint64_t count = u.shared.size();
+    const auto lo = static_cast<uint32_t>(count * r / ranges), hi = static_cast<uint32_t>(count * (r + 1) / ranges);
+    if (lo == hi) return;
+    const auto local = [&](uint32_t o) {
+        const uint32_t s = slot[o], d = s == none ? none : u.dense[s];
+        return d >= lo && d < hi ? d - lo : NormalAccumulator::no_slot;  // none is never below hi
+    };
+    NormalAccumulator normals(hi - lo);
+    for (const glm::uvec3& t : b.out.triangles) {
+        const glm::uvec3 mine(local(t.x), local(t.y), local(t.z));
+        if (mine == glm::uvec3(NormalAccumulator::no_slot)) continue;
+        normals.add(mine, world(b, t.x), world(b, t.y), world(b, t.z));
+    }
+    for (uint32_t d = lo; d < hi; ++d) out[u.shared[d]] = normals.resolve(d - lo);
+}
+
 std::vector<glm::vec3> slot_normals(const Build& b) {
     const uint32_t slots = b.vertices.slots();
     std::vector<glm::vec3> out(slots);
+    if (slots == 0) return out;
+    const SlotUse u = slot_use(b);
     const int workers = slots >= 16384 ? 2 : 1, ranges = 2 * workers;
-    const std::vector<uint32_t>& slot = b.vertices.slot_of;
-    const auto range = [&](int r) {
-        const uint32_t lo = static_cast<uint32_t>(uint64_t(slots) * r / ranges);
-        const uint32_t hi = static_cast<uint32_t>(uint64_t(slots) * (r + 1) / ranges);
-        const auto local = [&](uint32_t s) { return s >= lo && s < hi ? s - lo : NormalAccumulator::no_slot; };
-        NormalAccumulator normals(hi - lo);
-        for (const glm::uvec3& t : b.out.triangles) {
-            const glm::uvec3 mine(local(slot[t.x]), local(slot[t.y]), local(slot[t.z]));
-            if (mine == glm::uvec3(NormalAccumulator::no_slot)) continue;
-            normals.add(mine, world(b, t.x), world(b, t.y), world(b, t.z));
-        }
-        for (uint32_t s = lo; s < hi; ++s) out[s] = normals.resolve(s - lo);
-    };
+    const size_t tris = b.out.triangles.size();
     const auto work = [&](int w) {
-        for (int r = w; r < ranges; r += workers) range(r);
+        if (u.shared.size() < slots) lone_normals(b, u, tris * w / workers, tris * (w + 1) / workers, out);
+        for (int r = w; r < ranges && !u.shared.empty(); r += workers) shared_normals(b, u, r, ranges, out);
     };
     std::exception_ptr failed;
     std::thread second;
