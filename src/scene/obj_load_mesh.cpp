@@ -101,9 +101,20 @@ void choose_world_origin(WorldOrigin* origin, const glm::dvec3& lo, const glm::d
 // stays linear. The numbering does not depend on which is used.
 class VertexIndex {
 public:
-    explicit VertexIndex(size_t file_vertices) : head_(file_vertices, none), chain_(file_vertices, 0) {
-        for (auto* v : {&v_of, &next_}) v->reserve(file_vertices);
-        key_of.reserve(file_vertices), vt_of.reserve(file_vertices), slot_of.reserve(file_vertices);
+    explicit VertexIndex(size_t file_vertices) : head_(file_vertices, none), chain_(file_vertices, 0) {}
+
+    // Room for `corners` output vertices, the most there can be (one per
+    // triangle corner: a flat mesh has that many). Growing instead would
+    // copy every array a few times over; the room a smooth mesh leaves
+    // unused is never touched, so it is never resident either.
+    void reserve(size_t corners) {
+        for (auto* v : {&v_of, &slot_of, &next_}) v->reserve(corners);
+        key_of.reserve(corners), vt_of.reserve(corners);
+    }
+    // Asks for the chain of file vertex v (< the file's count) ahead of its use.
+    void prefetch(uint32_t v) const {
+        __builtin_prefetch(head_.data() + v);
+        __builtin_prefetch(chain_.data() + v);
     }
 
     // The output vertex of (v, key, vt). `face_first` is the first output
@@ -307,6 +318,20 @@ void add_face(Build& b, tinyobj::mesh_t& mesh, size_t f, tinyobj::index_t* ix) {
     ++b.faces;
 }
 
+// The corners [from, from + count) of `mesh`, asked for ahead of their face:
+// a file's faces name their vertices in no particular order, and the face
+// pass would otherwise wait on each corner's position and chain in turn.
+constexpr size_t prefetch_distance = 24;  // corners: about 8 triangles ahead
+void prefetch_corners(const Build& b, const tinyobj::mesh_t& mesh, size_t from, size_t count) {
+    const double* xyz = b.p.attrib.vertices.data();
+    for (size_t k = from; k < from + count && k < mesh.indices.size(); ++k) {
+        const int v = mesh.indices[k].vertex_index;
+        if (v < 0 || v >= b.nv) continue;  // checked (and reported) when its face comes
+        __builtin_prefetch(xyz + 3 * size_t(v));
+        b.vertices.prefetch(static_cast<uint32_t>(v));
+    }
+}
+
 // Pass 2, every face of every shape, in file order; each shape's arrays
 // are freed once read.
 void add_faces(Build& b, std::vector<std::string>* warnings) {
@@ -314,6 +339,7 @@ void add_faces(Build& b, std::vector<std::string>* warnings) {
     for (const tinyobj::shape_t& shape : b.p.shapes)
         for (unsigned char c : shape.mesh.num_face_vertices) triangles += c > 2 ? c - 2u : 0u;
     b.out.triangles.reserve(triangles), b.out.material_of.reserve(triangles);
+    b.vertices.reserve(3 * triangles);
     for (tinyobj::shape_t& shape : b.p.shapes) {
         tinyobj::mesh_t& mesh = shape.mesh;
         line_elements += shape.lines.num_line_vertices.size();
@@ -322,8 +348,10 @@ void add_faces(Build& b, std::vector<std::string>* warnings) {
         for (unsigned char c : mesh.num_face_vertices) total += c;
         if (total != mesh.indices.size())
             throw InputError(b.path, 0, "a face has more than 255 corners (tinyobjloader's limit)");
-        for (size_t f = 0, at = 0; f < mesh.num_face_vertices.size(); at += mesh.num_face_vertices[f++])
+        for (size_t f = 0, at = 0; f < mesh.num_face_vertices.size(); at += mesh.num_face_vertices[f++]) {
+            prefetch_corners(b, mesh, at + prefetch_distance, mesh.num_face_vertices[f]);
             add_face(b, mesh, f, mesh.indices.data() + at);
+        }
         shape = tinyobj::shape_t{};
     }
     b.vertices.release_index();
