@@ -326,6 +326,17 @@ TEST(ObjLoadErrors, BadVertexLines) {
     EXPECT_TRUE(contains(e.message, "not a number"));
     e = load_error(write_file(dir, "short.obj", "v 0 0\n" + tail));
     EXPECT_TRUE(contains(e.message, "3 coordinates"));
+    // 1e309 written out in digits: past the scan's quick check of plain numbers, not finite.
+    e = load_error(write_file(dir, "long.obj", "v 1" + std::string(309, '0') + " 0 0\n" + tail));
+    EXPECT_TRUE(contains(e.message, "not finite"));
+    e = load_error(write_file(dir, "dots.obj", "v 1..5 0 0\n" + tail));
+    EXPECT_TRUE(contains(e.message, "not a number"));
+    // Numbers in the other forms load: "1.", ".5", "+.5", exponents, and 1e299
+    // in digits (on a vertex no face uses: it would not fit a float).
+    std::vector<std::string> w;
+    const Mesh m = load(write_file(dir, "forms.obj", "v 1. .5 +.5\nv -0.000 +2 1e-5\nv 3 4 5\nv 1" +
+                                                         std::string(299, '0') + " -7 3\nf 1 2 3\n"), &w);
+    EXPECT_EQ(m.triangles.size(), 1u);
 }
 
 TEST(ObjLoadErrors, FaceIndexOutOfRange) {
@@ -397,6 +408,12 @@ TEST(ObjLoadErrors, FaceCornersMustBeWholeIndices) {
         {"f 1 2 -", "'-'", "not a whole number"},
         {"f 1 2 +-3", "'+-3'", "not a whole number"},
         {"f 1 2 -0", "'-0'", "zero value for face index"},
+        // Past the scan's quick check of plain corners (nonzero, up to 9 digits): the full one.
+        {"f 1 2 000", "'000'", "zero value for face index"},
+        {"f 1 2 12/", "'12/'", "expected v"},
+        {"f 1 2 12/13/", "'12/13/'", "expected v"},
+        {"f 1 2 1/-/3", "'1/-/3'", "not a whole number"},
+        {"f 1 2 21474836470", "'21474836470'", "out of range"},
     };
     for (const auto& b : bad) {
         const std::string path = write_file(dir, "bad.obj", head + "# faces\n" + b.face + "\n");
@@ -411,9 +428,10 @@ TEST(ObjLoadErrors, FaceCornersMustBeWholeIndices) {
     // Every valid form, relative indices and a leading '+', and lines and points (left to tinyobjloader) load.
     const std::string ok = write_file(dir, "ok.obj",
                                       head + "f 1 2 3\nf 1/1 2/1 3/1\nf 1//1 2//1 3//1\nf 1/1/1 2/1/1 3/1/1\n"
-                                             "f -4 -3 -2\nf +1 +2 +4\nl 1 2junk\np 3x\n");
+                                             "f -4 -3 -2\nf +1 +2 +4\nf 01 002 0000000004\nf 1/01/1 2//001 3/1\n"
+                                             "l 1 2junk\np 3x\n");
     std::vector<std::string> w;
-    EXPECT_EQ(load(ok, &w).triangles.size(), 6u);
+    EXPECT_EQ(load(ok, &w).triangles.size(), 8u);
 }
 
 TEST(ObjLoadErrors, PolygonBeyondTinyobjloadersLimit) {

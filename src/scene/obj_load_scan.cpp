@@ -36,6 +36,46 @@ std::string face_index_problem(std::string_view s) {
     return {};
 }
 
+bool is_digit(char c) { return c >= '0' && c <= '9'; }
+
+// True for the corners nearly every file has: v, v/vt, v//vn or v/vt/vn
+// where each index is an optional '-' and 1 to 9 digits, not all zero
+// (so within int range and nonzero). face_corner_problem accepts every
+// one of them; anything else (and every bad corner) takes that full check,
+// which says what is wrong.
+bool plainly_good_corner(std::string_view tok) {
+    size_t i = 0, parts = 0;
+    while (true) {
+        const bool may_be_empty = parts == 1;  // the vt of v//vn
+        if (i < tok.size() && tok[i] == '-') ++i;
+        const size_t from = i;
+        bool nonzero = false;
+        for (; i < tok.size() && is_digit(tok[i]); ++i) nonzero = nonzero || tok[i] != '0';
+        const size_t digits = i - from;
+        ++parts;
+        const bool empty_vt = may_be_empty && digits == 0 && from > 0 && tok[from - 1] == '/';
+        if (!empty_vt && (digits == 0 || digits > 9 || !nonzero)) return false;
+        if (i == tok.size()) return !(empty_vt && parts == 2);  // "1/" is not a corner
+        if (tok[i] != '/' || parts == 3) return false;
+        ++i;
+    }
+}
+
+// True for a coordinate written as [+-]digits[.digits] with fewer than
+// 300 digits before the point: always a finite number, as parse_number
+// would read it (it needs no reading here: only whether it is one).
+bool plainly_finite_number(std::string_view tok) {
+    size_t i = tok.size() > 1 && (tok[0] == '-' || tok[0] == '+') ? 1 : 0;
+    const size_t from = i;
+    while (i < tok.size() && is_digit(tok[i])) ++i;
+    if (i == from || i - from >= 300) return false;
+    if (i == tok.size()) return true;
+    if (tok[i] != '.') return false;
+    const size_t point = ++i;
+    while (i < tok.size() && is_digit(tok[i])) ++i;
+    return i > point && i == tok.size();
+}
+
 // Why one `f` corner token is not v, v/vt, v//vn or v/vt/vn with usable
 // indices, or empty when it is. tinyobjloader reads each index with atoi,
 // which stops at the first non-digit (`1x` = 1, `3.7e5` = 3) and wraps
@@ -84,11 +124,13 @@ LineKind check_line(std::string_view s, std::string& why, bool& has_s) {
     if (keyword == 's') has_s = true;
     if (keyword == 'f') {
         size_t corners = 0;
-        for (std::string_view t = next_token(s, at); !t.empty(); t = next_token(s, at), ++corners)
+        for (std::string_view t = next_token(s, at); !t.empty(); t = next_token(s, at), ++corners) {
+            if (plainly_good_corner(t)) continue;  // the common case, checked without the full parse
             if (const std::string problem = face_corner_problem(t); !problem.empty()) {
                 why = "face corner '" + printable(t) + "': " + problem;
                 return LineKind::face;
             }
+        }
         return corners >= 3 ? LineKind::face : LineKind::other;
     }
     if (keyword != 'v') return LineKind::other;
@@ -99,6 +141,7 @@ LineKind check_line(std::string_view s, std::string& why, bool& has_s) {
         return LineKind::vertex;
     }
     for (std::string_view t : tok) {
+        if (plainly_finite_number(t)) continue;
         double x = 0.0;
         if (!obj_text::parse_number(t, x)) why = "vertex coordinate '" + printable(t) + "' is not a number";
         else if (!std::isfinite(x)) why = "vertex coordinate '" + printable(t) + "' is not finite (NaN/Inf)";
