@@ -411,7 +411,9 @@ glm::dvec3 world(const Build& b, uint32_t o) {
 struct SlotUse {
     std::vector<uint8_t> corners;  // per slot: the triangle corners naming it, 0, 1 or 2 (= more)
     std::vector<uint32_t> shared;  // the slots named more than once, in slot order
-    std::vector<uint32_t> dense;   // per slot: its index in `shared`, or none (empty without shared slots)
+    std::vector<uint32_t> dense;   // per slot: its index in `shared`, or none; empty when
+                                   // there are no shared slots or all are (then it is the slot itself)
+    uint32_t dense_of(uint32_t s) const { return s == none || dense.empty() ? s : dense[s]; }
 };
 
 SlotUse slot_use(const Build& b) {
@@ -423,7 +425,7 @@ SlotUse slot_use(const Build& b) {
             if (const uint32_t s = slot[o]; s != none && u.corners[s] < 2) ++u.corners[s];
     for (uint32_t s = 0; s < u.corners.size(); ++s)
         if (u.corners[s] > 1) u.shared.push_back(s);
-    if (u.shared.empty()) return u;
+    if (u.shared.empty() || u.shared.size() == u.corners.size()) return u;  // a smooth mesh: all shared
     u.dense.assign(u.corners.size(), none);
     for (uint32_t i = 0; i < u.shared.size(); ++i) u.dense[u.shared[i]] = i;
     return u;
@@ -451,7 +453,7 @@ void shared_normals(const Build& b, const SlotUse& u, int r, int ranges, std::ve
     const auto lo = static_cast<uint32_t>(count * r / ranges), hi = static_cast<uint32_t>(count * (r + 1) / ranges);
     if (lo == hi) return;
     const auto local = [&](uint32_t o) {
-        const uint32_t s = slot[o], d = s == none ? none : u.dense[s];
+        const uint32_t d = u.dense_of(slot[o]);
         return d >= lo && d < hi ? d - lo : NormalAccumulator::no_slot;  // none is never below hi
     };
     NormalAccumulator normals(hi - lo);
