@@ -5,7 +5,8 @@
 // polygons triangulated, corners deduplicated into output vertices (a
 // chain per file vertex: no hashing, no per-face allocation), each
 // shape's arrays freed once read; (3) the positions placed, in place;
-// (4) the computed normals; (5) the float vertex arrays.
+// (4) the computed normals and (5) the float vertex arrays, together on
+// two workers.
 #include "scene/obj_load_mesh.hpp"
 
 #include <algorithm>
@@ -431,18 +432,17 @@ SlotUse slot_use(const Build& b) {
     return u;
 }
 
-// The lone slots of triangles [from, to).
-void lone_normals(const Build& b, const SlotUse& u, size_t from, size_t to, std::vector<glm::vec3>& out) {
+// The lone slots of triangles [from, to), written straight to their output
+// vertex: a slot named by one corner belongs to that corner's vertex alone.
+void lone_normals(const Build& b, const SlotUse& u, size_t from, size_t to, std::vector<glm::vec3>& normals) {
     const std::vector<uint32_t>& slot = b.vertices.slot_of;
+    const auto lone = [&](uint32_t o) { return slot[o] != none && u.corners[slot[o]] == 1; };
     for (size_t i = from; i < to; ++i) {
         const glm::uvec3& t = b.out.triangles[i];
-        const uint32_t s[3] = {slot[t.x], slot[t.y], slot[t.z]};
-        bool any = false;
-        for (uint32_t k : s) any = any || (k != none && u.corners[k] == 1);
-        if (!any) continue;
+        if (!lone(t.x) && !lone(t.y) && !lone(t.z)) continue;
         const glm::vec3 n = NormalAccumulator::lone_triangle_normal(world(b, t.x), world(b, t.y), world(b, t.z));
-        for (uint32_t k : s)
-            if (k != none && u.corners[k] == 1) out[k] = n;
+        for (uint32_t o : {t.x, t.y, t.z})
+            if (lone(o)) normals[o] = n;
     }
 }
 
@@ -462,19 +462,47 @@ void shared_normals(const Build& b, const SlotUse& u, int r, int ranges, std::ve
         if (mine == glm::uvec3(NormalAccumulator::no_slot)) continue;
         normals.add(mine, world(b, t.x), world(b, t.y), world(b, t.z));
     }
-    for (uint32_t d = lo; d < hi; ++d) out[u.shared[d]] = normals.resolve(d - lo);
+    for (uint32_t d = lo; d < hi; ++d) out[d] = normals.resolve(d - lo);
 }
 
-std::vector<glm::vec3> slot_normals(const Build& b) {
-    const uint32_t slots = b.vertices.slots();
-    std::vector<glm::vec3> out(slots);
-    if (slots == 0) return out;
-    const SlotUse u = slot_use(b);
-    const int workers = slots >= 16384 ? 2 : 1, ranges = 2 * workers;
-    const size_t tris = b.out.triangles.size();
+// Pass 5, the float vertex arrays of output vertices [from, to), but for
+// the computed normals (pass 4 writes those). A texcoord that does not fit
+// a float is (0, 0) (counted: the count is returned), as is a corner without one.
+int write_vertices(Build& b, size_t from, size_t to) {
+    const VertexIndex& vx = b.vertices;
+    const std::vector<double>& vn = b.p.attrib.normals;
+    const std::vector<double>& uv = b.p.attrib.texcoords;
+    int nonfinite = 0;
+    for (size_t o = from; o < to; ++o) {
+        b.out.positions[o] = glm::vec3(world(b, static_cast<uint32_t>(o)));
+        if (const NormalKey key = vx.key_of[o]; key >= 0)
+            b.out.normals[o] = glm::vec3(glm::dvec3(vn[3 * size_t(key)], vn[3 * size_t(key) + 1], vn[3 * size_t(key) + 2]));
+        if (b.nt == 0) continue;
+        const int vt = vx.vt_of[o];
+        glm::vec2 t(0.0f);
+        if (vt >= 0) t = glm::vec2(glm::dvec2(uv[2 * size_t(vt)], uv[2 * size_t(vt) + 1]));
+        if (!std::isfinite(t.x) || !std::isfinite(t.y)) ++nonfinite, t = glm::vec2(0.0f);
+        b.out.texcoords[o] = t;
+    }
+    return nonfinite;
+}
+
+// Passes 4 and 5 on 2 workers (one for a small mesh): worker w writes its
+// half of the vertex arrays and of the lone slots' triangles, and the
+// shared ranges w and w + 2; the shared normals are copied to their
+// vertices once all are resolved. No element is written by two workers.
+void write_mesh_arrays(Build& b) {
+    const size_t n = b.vertices.size(), tris = b.out.triangles.size();
+    b.out.positions.resize(n), b.out.normals.resize(n);
+    if (b.nt > 0) b.out.texcoords.resize(n);
+    const SlotUse u = b.vertices.slots() > 0 ? slot_use(b) : SlotUse{};
+    std::vector<glm::vec3> shared(u.shared.size());
+    const int workers = n >= 16384 ? 2 : 1, ranges = 2 * workers;
+    int nonfinite[2] = {0, 0};
     const auto work = [&](int w) {
-        if (u.shared.size() < slots) lone_normals(b, u, tris * w / workers, tris * (w + 1) / workers, out);
-        for (int r = w; r < ranges && !u.shared.empty(); r += workers) shared_normals(b, u, r, ranges, out);
+        nonfinite[w] = write_vertices(b, n * w / workers, n * (w + 1) / workers);
+        if (u.shared.size() < u.corners.size()) lone_normals(b, u, tris * w / workers, tris * (w + 1) / workers, b.out.normals);
+        for (int r = w; r < ranges && !u.shared.empty(); r += workers) shared_normals(b, u, r, ranges, shared);
     };
     std::exception_ptr failed;
     std::thread second;
@@ -494,30 +522,11 @@ std::vector<glm::vec3> slot_normals(const Build& b) {
     }
     if (second.joinable()) second.join();
     if (failed) std::rethrow_exception(failed);
-    return out;
-}
-
-// Pass 5, the float vertex arrays. A texcoord that does not fit a float is
-// (0, 0) (counted), as is a corner without one.
-void write_vertices(Build& b, const std::vector<glm::vec3>& slot_normal) {
-    const VertexIndex& vx = b.vertices;
-    const std::vector<double>& vn = b.p.attrib.normals;
-    const std::vector<double>& uv = b.p.attrib.texcoords;
-    const size_t n = vx.size();
-    b.out.positions.resize(n), b.out.normals.resize(n);
-    if (b.nt > 0) b.out.texcoords.resize(n);
-    for (uint32_t o = 0; o < n; ++o) {
-        b.out.positions[o] = glm::vec3(world(b, o));
-        const NormalKey key = vx.key_of[o];
-        b.out.normals[o] = key >= 0 ? glm::vec3(glm::dvec3(vn[3 * size_t(key)], vn[3 * size_t(key) + 1], vn[3 * size_t(key) + 2]))
-                                    : slot_normal[vx.slot_of[o]];
-        if (b.nt == 0) continue;
-        const int vt = vx.vt_of[o];
-        glm::vec2 t(0.0f);
-        if (vt >= 0) t = glm::vec2(glm::dvec2(uv[2 * size_t(vt)], uv[2 * size_t(vt) + 1]));
-        if (!std::isfinite(t.x) || !std::isfinite(t.y)) ++b.repairs.nonfinite_vt, t = glm::vec2(0.0f);
-        b.out.texcoords[o] = t;
-    }
+    b.repairs.nonfinite_vt += nonfinite[0] + nonfinite[1];
+    if (u.shared.empty()) return;
+    const std::vector<uint32_t>& slot = b.vertices.slot_of;
+    for (size_t o = 0; o < n; ++o)
+        if (slot[o] != none && u.corners[slot[o]] > 1) b.out.normals[o] = shared[u.dense_of(slot[o])];
 }
 
 }  // namespace
@@ -535,8 +544,7 @@ void build_mesh(const std::string& path, Parsed& p, const ModelPlacement& placem
     place_positions(b, placement, origin);
     if (out.triangles.empty())
         throw InputError(path, 0, "no faces left: all " + std::to_string(repairs.degenerate) + " faces are degenerate");
-    const std::vector<glm::vec3> slot_normal = slot_normals(b);
-    write_vertices(b, slot_normal);
+    write_mesh_arrays(b);
     default_used = b.default_used;
 }
 
