@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -325,6 +326,17 @@ TEST(ObjLoadErrors, BadVertexLines) {
     EXPECT_TRUE(contains(e.message, "not a number"));
     e = load_error(write_file(dir, "short.obj", "v 0 0\n" + tail));
     EXPECT_TRUE(contains(e.message, "3 coordinates"));
+    // 1e309 written out in digits: past the scan's quick check of plain numbers, not finite.
+    e = load_error(write_file(dir, "long.obj", "v 1" + std::string(309, '0') + " 0 0\n" + tail));
+    EXPECT_TRUE(contains(e.message, "not finite"));
+    e = load_error(write_file(dir, "dots.obj", "v 1..5 0 0\n" + tail));
+    EXPECT_TRUE(contains(e.message, "not a number"));
+    // Numbers in the other forms load: "1.", ".5", "+.5", exponents, and 1e299
+    // in digits (on a vertex no face uses: it would not fit a float).
+    std::vector<std::string> w;
+    const Mesh m = load(write_file(dir, "forms.obj", "v 1. .5 +.5\nv -0.000 +2 1e-5\nv 3 4 5\nv 1" +
+                                                         std::string(299, '0') + " -7 3\nf 1 2 3\n"), &w);
+    EXPECT_EQ(m.triangles.size(), 1u);
 }
 
 TEST(ObjLoadErrors, FaceIndexOutOfRange) {
@@ -396,6 +408,12 @@ TEST(ObjLoadErrors, FaceCornersMustBeWholeIndices) {
         {"f 1 2 -", "'-'", "not a whole number"},
         {"f 1 2 +-3", "'+-3'", "not a whole number"},
         {"f 1 2 -0", "'-0'", "zero value for face index"},
+        // Past the scan's quick check of plain corners (nonzero, up to 9 digits): the full one.
+        {"f 1 2 000", "'000'", "zero value for face index"},
+        {"f 1 2 12/", "'12/'", "expected v"},
+        {"f 1 2 12/13/", "'12/13/'", "expected v"},
+        {"f 1 2 1/-/3", "'1/-/3'", "not a whole number"},
+        {"f 1 2 21474836470", "'21474836470'", "out of range"},
     };
     for (const auto& b : bad) {
         const std::string path = write_file(dir, "bad.obj", head + "# faces\n" + b.face + "\n");
@@ -410,9 +428,10 @@ TEST(ObjLoadErrors, FaceCornersMustBeWholeIndices) {
     // Every valid form, relative indices and a leading '+', and lines and points (left to tinyobjloader) load.
     const std::string ok = write_file(dir, "ok.obj",
                                       head + "f 1 2 3\nf 1/1 2/1 3/1\nf 1//1 2//1 3//1\nf 1/1/1 2/1/1 3/1/1\n"
-                                             "f -4 -3 -2\nf +1 +2 +4\nl 1 2junk\np 3x\n");
+                                             "f -4 -3 -2\nf +1 +2 +4\nf 01 002 0000000004\nf 1/01/1 2//001 3/1\n"
+                                             "l 1 2junk\np 3x\n");
     std::vector<std::string> w;
-    EXPECT_EQ(load(ok, &w).triangles.size(), 6u);
+    EXPECT_EQ(load(ok, &w).triangles.size(), 8u);
 }
 
 TEST(ObjLoadErrors, PolygonBeyondTinyobjloadersLimit) {
@@ -584,6 +603,57 @@ TEST(ObjLoad, SOffQuadsGetTheirOwnVertices) {
         EXPECT_FLOAT_EQ(std::abs(n.x) + std::abs(n.y) + std::abs(n.z), 1.0f);
         EXPECT_GT(glm::dot(n, m.positions[i]), 0.0f);
     }
+}
+
+// Flat and smooth faces in one mesh big enough for the normals' two
+// workers (more than 16384 slots): a height field whose rows of quads
+// alternate `s off` (each corner its own normal: the face's, its diagonal
+// corners shared by the quad's two triangles) and `s 1` (area-weighted
+// across the rows). Loaded twice: the same bits both times.
+TEST(ObjLoad, FlatAndSmoothRowsInOneLargeMesh) {
+    const TempDir scratch("shadelab_obj_");
+    const int n = 120;  // n x n quads
+    std::string text;
+    char line[96];
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) {
+            std::snprintf(line, sizeof line, "v %d %d %.6f\n", i, j, std::sin(0.3 * i) * std::cos(0.2 * j));
+            text += line;
+        }
+    for (int j = 0; j < n; ++j) {
+        text += j % 2 == 0 ? "s off\n" : "s 1\n";
+        for (int i = 0; i < n; ++i) {
+            const int a = j * (n + 1) + i + 1;
+            std::snprintf(line, sizeof line, "f %d %d %d %d\n", a, a + 1, a + n + 2, a + n + 1);
+            text += line;
+        }
+    }
+    const std::string path = write_file(scratch.path(), "field.obj", text);
+    const Mesh m = load(path);
+    ASSERT_EQ(m.triangles.size(), size_t(2 * n * n));
+    std::vector<int> uses(m.positions.size(), 0);
+    for (const glm::uvec3& t : m.triangles)
+        for (uint32_t v : {t.x, t.y, t.z}) ++uses[v];
+    for (size_t f = 0; f < m.triangles.size(); ++f) {
+        const glm::uvec3 t = m.triangles[f];
+        const glm::vec3 face = glm::vec3(glm::normalize(raw_normal(m, t)));
+        const bool flat = (f / (2 * n)) % 2 == 0;  // the face's row
+        for (uint32_t v : {t.x, t.y, t.z}) {
+            ASSERT_NEAR(glm::length(m.normals[v]), 1.0f, 1e-5f);
+            if (flat) {  // a corner of this triangle alone is its normal; the diagonal's, both triangles'
+                ASSERT_LE(uses[v], 2) << f;
+                if (uses[v] == 1) {
+                    ASSERT_NEAR(glm::length(m.normals[v] - face), 0.0f, 1e-5f) << f;
+                }
+                ASSERT_GT(glm::dot(m.normals[v], face), 0.99f) << f;
+            } else {
+                ASSERT_GT(glm::dot(m.normals[v], face), 0.5f) << f;  // smoothed, yet close to its faces
+            }
+        }
+    }
+    const Mesh again = load(path);
+    EXPECT_EQ(std::memcmp(m.normals.data(), again.normals.data(), m.normals.size() * sizeof(glm::vec3)), 0);
+    EXPECT_EQ(m.positions.size(), again.positions.size());
 }
 
 TEST(ObjLoad, FileNormalsAndFallbacks) {

@@ -5,7 +5,8 @@
 // polygons triangulated, corners deduplicated into output vertices (a
 // chain per file vertex: no hashing, no per-face allocation), each
 // shape's arrays freed once read; (3) the positions placed, in place;
-// (4) the computed normals; (5) the float vertex arrays.
+// (4) the computed normals and (5) the float vertex arrays, together on
+// two workers.
 #include "scene/obj_load_mesh.hpp"
 
 #include <algorithm>
@@ -101,9 +102,20 @@ void choose_world_origin(WorldOrigin* origin, const glm::dvec3& lo, const glm::d
 // stays linear. The numbering does not depend on which is used.
 class VertexIndex {
 public:
-    explicit VertexIndex(size_t file_vertices) : head_(file_vertices, none), chain_(file_vertices, 0) {
-        for (auto* v : {&v_of, &next_}) v->reserve(file_vertices);
-        key_of.reserve(file_vertices), vt_of.reserve(file_vertices), slot_of.reserve(file_vertices);
+    explicit VertexIndex(size_t file_vertices) : head_(file_vertices, none), chain_(file_vertices, 0) {}
+
+    // Room for `corners` output vertices, the most there can be (one per
+    // triangle corner: a flat mesh has that many). Growing instead would
+    // copy every array a few times over; the room a smooth mesh leaves
+    // unused is never touched, so it is never resident either.
+    void reserve(size_t corners) {
+        for (auto* v : {&v_of, &slot_of, &next_}) v->reserve(corners);
+        key_of.reserve(corners), vt_of.reserve(corners);
+    }
+    // Asks for the chain of file vertex v (< the file's count) ahead of its use.
+    void prefetch(uint32_t v) const {
+        __builtin_prefetch(head_.data() + v);
+        __builtin_prefetch(chain_.data() + v);
     }
 
     // The output vertex of (v, key, vt). `face_first` is the first output
@@ -307,6 +319,20 @@ void add_face(Build& b, tinyobj::mesh_t& mesh, size_t f, tinyobj::index_t* ix) {
     ++b.faces;
 }
 
+// The corners [from, from + count) of `mesh`, asked for ahead of their face:
+// a file's faces name their vertices in no particular order, and the face
+// pass would otherwise wait on each corner's position and chain in turn.
+constexpr size_t prefetch_distance = 24;  // corners: about 8 triangles ahead
+void prefetch_corners(const Build& b, const tinyobj::mesh_t& mesh, size_t from, size_t count) {
+    const double* xyz = b.p.attrib.vertices.data();
+    for (size_t k = from; k < from + count && k < mesh.indices.size(); ++k) {
+        const int v = mesh.indices[k].vertex_index;
+        if (v < 0 || v >= b.nv) continue;  // checked (and reported) when its face comes
+        __builtin_prefetch(xyz + 3 * size_t(v));
+        b.vertices.prefetch(static_cast<uint32_t>(v));
+    }
+}
+
 // Pass 2, every face of every shape, in file order; each shape's arrays
 // are freed once read.
 void add_faces(Build& b, std::vector<std::string>* warnings) {
@@ -314,6 +340,7 @@ void add_faces(Build& b, std::vector<std::string>* warnings) {
     for (const tinyobj::shape_t& shape : b.p.shapes)
         for (unsigned char c : shape.mesh.num_face_vertices) triangles += c > 2 ? c - 2u : 0u;
     b.out.triangles.reserve(triangles), b.out.material_of.reserve(triangles);
+    b.vertices.reserve(3 * triangles);
     for (tinyobj::shape_t& shape : b.p.shapes) {
         tinyobj::mesh_t& mesh = shape.mesh;
         line_elements += shape.lines.num_line_vertices.size();
@@ -322,8 +349,10 @@ void add_faces(Build& b, std::vector<std::string>* warnings) {
         for (unsigned char c : mesh.num_face_vertices) total += c;
         if (total != mesh.indices.size())
             throw InputError(b.path, 0, "a face has more than 255 corners (tinyobjloader's limit)");
-        for (size_t f = 0, at = 0; f < mesh.num_face_vertices.size(); at += mesh.num_face_vertices[f++])
+        for (size_t f = 0, at = 0; f < mesh.num_face_vertices.size(); at += mesh.num_face_vertices[f++]) {
+            prefetch_corners(b, mesh, at + prefetch_distance, mesh.num_face_vertices[f]);
             add_face(b, mesh, f, mesh.indices.data() + at);
+        }
         shape = tinyobj::shape_t{};
     }
     b.vertices.release_index();
@@ -374,28 +403,106 @@ glm::dvec3 world(const Build& b, uint32_t o) {
 
 // Pass 4, the computed normals: area-weighted per slot, in world space, in
 // triangle order (rules: NormalAccumulator); file normals take no part.
-// The slots are split into 4 ranges, 2 per worker (w and w + 2), each with
-// its own accumulator over every triangle in order: a slot's sum is the same
-// whatever the split, and only half of the accumulators live at a time.
-std::vector<glm::vec3> slot_normals(const Build& b) {
-    const uint32_t slots = b.vertices.slots();
-    std::vector<glm::vec3> out(slots);
-    const int workers = slots >= 16384 ? 2 : 1, ranges = 2 * workers;
+// A slot named by one triangle corner only (every corner of a flat face
+// under `s off`) is that triangle's normal: lone_triangle_normal, the same
+// bits, with no accumulator. The shared slots, numbered densely, are split
+// into 4 ranges, 2 per worker (w and w + 2), each with its own accumulator
+// over every triangle in order: a slot's sum is the same whatever the
+// split, and only half of the accumulators live at a time.
+struct SlotUse {
+    std::vector<uint8_t> corners;  // per slot: the triangle corners naming it, 0, 1 or 2 (= more)
+    std::vector<uint32_t> shared;  // the slots named more than once, in slot order
+    std::vector<uint32_t> dense;   // per slot: its index in `shared`, or none; empty when
+                                   // there are no shared slots or all are (then it is the slot itself)
+    uint32_t dense_of(uint32_t s) const { return s == none || dense.empty() ? s : dense[s]; }
+};
+
+SlotUse slot_use(const Build& b) {
+    SlotUse u;
     const std::vector<uint32_t>& slot = b.vertices.slot_of;
-    const auto range = [&](int r) {
-        const uint32_t lo = static_cast<uint32_t>(uint64_t(slots) * r / ranges);
-        const uint32_t hi = static_cast<uint32_t>(uint64_t(slots) * (r + 1) / ranges);
-        const auto local = [&](uint32_t s) { return s >= lo && s < hi ? s - lo : NormalAccumulator::no_slot; };
-        NormalAccumulator normals(hi - lo);
-        for (const glm::uvec3& t : b.out.triangles) {
-            const glm::uvec3 mine(local(slot[t.x]), local(slot[t.y]), local(slot[t.z]));
-            if (mine == glm::uvec3(NormalAccumulator::no_slot)) continue;
-            normals.add(mine, world(b, t.x), world(b, t.y), world(b, t.z));
-        }
-        for (uint32_t s = lo; s < hi; ++s) out[s] = normals.resolve(s - lo);
+    u.corners.assign(b.vertices.slots(), 0);
+    for (const glm::uvec3& t : b.out.triangles)
+        for (uint32_t o : {t.x, t.y, t.z})
+            if (const uint32_t s = slot[o]; s != none && u.corners[s] < 2) ++u.corners[s];
+    for (uint32_t s = 0; s < u.corners.size(); ++s)
+        if (u.corners[s] > 1) u.shared.push_back(s);
+    if (u.shared.empty() || u.shared.size() == u.corners.size()) return u;  // a smooth mesh: all shared
+    u.dense.assign(u.corners.size(), none);
+    for (uint32_t i = 0; i < u.shared.size(); ++i) u.dense[u.shared[i]] = i;
+    return u;
+}
+
+// The lone slots of triangles [from, to), written straight to their output
+// vertex: a slot named by one corner belongs to that corner's vertex alone.
+void lone_normals(const Build& b, const SlotUse& u, size_t from, size_t to, std::vector<glm::vec3>& normals) {
+    const std::vector<uint32_t>& slot = b.vertices.slot_of;
+    const auto lone = [&](uint32_t o) { return slot[o] != none && u.corners[slot[o]] == 1; };
+    for (size_t i = from; i < to; ++i) {
+        const glm::uvec3& t = b.out.triangles[i];
+        if (!lone(t.x) && !lone(t.y) && !lone(t.z)) continue;
+        const glm::vec3 n = NormalAccumulator::lone_triangle_normal(world(b, t.x), world(b, t.y), world(b, t.z));
+        for (uint32_t o : {t.x, t.y, t.z})
+            if (lone(o)) normals[o] = n;
+    }
+}
+
+// The shared slots of range r of `ranges` (dense numbering).
+void shared_normals(const Build& b, const SlotUse& u, int r, int ranges, std::vector<glm::vec3>& out) {
+    const std::vector<uint32_t>& slot = b.vertices.slot_of;
+    const uint64_t count = u.shared.size();
+    const auto lo = static_cast<uint32_t>(count * r / ranges), hi = static_cast<uint32_t>(count * (r + 1) / ranges);
+    if (lo == hi) return;
+    const auto local = [&](uint32_t o) {
+        const uint32_t d = u.dense_of(slot[o]);
+        return d >= lo && d < hi ? d - lo : NormalAccumulator::no_slot;  // none is never below hi
     };
+    NormalAccumulator normals(hi - lo);
+    for (const glm::uvec3& t : b.out.triangles) {
+        const glm::uvec3 mine(local(t.x), local(t.y), local(t.z));
+        if (mine == glm::uvec3(NormalAccumulator::no_slot)) continue;
+        normals.add(mine, world(b, t.x), world(b, t.y), world(b, t.z));
+    }
+    for (uint32_t d = lo; d < hi; ++d) out[d] = normals.resolve(d - lo);
+}
+
+// Pass 5, the float vertex arrays of output vertices [from, to), but for
+// the computed normals (pass 4 writes those). A texcoord that does not fit
+// a float is (0, 0) (counted: the count is returned), as is a corner without one.
+int write_vertices(Build& b, size_t from, size_t to) {
+    const VertexIndex& vx = b.vertices;
+    const std::vector<double>& vn = b.p.attrib.normals;
+    const std::vector<double>& uv = b.p.attrib.texcoords;
+    int nonfinite = 0;
+    for (size_t o = from; o < to; ++o) {
+        b.out.positions[o] = glm::vec3(world(b, static_cast<uint32_t>(o)));
+        if (const NormalKey key = vx.key_of[o]; key >= 0)
+            b.out.normals[o] = glm::vec3(glm::dvec3(vn[3 * size_t(key)], vn[3 * size_t(key) + 1], vn[3 * size_t(key) + 2]));
+        if (b.nt == 0) continue;
+        const int vt = vx.vt_of[o];
+        glm::vec2 t(0.0f);
+        if (vt >= 0) t = glm::vec2(glm::dvec2(uv[2 * size_t(vt)], uv[2 * size_t(vt) + 1]));
+        if (!std::isfinite(t.x) || !std::isfinite(t.y)) ++nonfinite, t = glm::vec2(0.0f);
+        b.out.texcoords[o] = t;
+    }
+    return nonfinite;
+}
+
+// Passes 4 and 5 on 2 workers (one for a small mesh): worker w writes its
+// half of the vertex arrays and of the lone slots' triangles, and the
+// shared ranges w and w + 2; the shared normals are copied to their
+// vertices once all are resolved. No element is written by two workers.
+void write_mesh_arrays(Build& b) {
+    const size_t n = b.vertices.size(), tris = b.out.triangles.size();
+    b.out.positions.resize(n), b.out.normals.resize(n);
+    if (b.nt > 0) b.out.texcoords.resize(n);
+    const SlotUse u = b.vertices.slots() > 0 ? slot_use(b) : SlotUse{};
+    std::vector<glm::vec3> shared(u.shared.size());
+    const int workers = n >= 16384 ? 2 : 1, ranges = 2 * workers;
+    int nonfinite[2] = {0, 0};
     const auto work = [&](int w) {
-        for (int r = w; r < ranges; r += workers) range(r);
+        nonfinite[w] = write_vertices(b, n * w / workers, n * (w + 1) / workers);
+        if (u.shared.size() < u.corners.size()) lone_normals(b, u, tris * w / workers, tris * (w + 1) / workers, b.out.normals);
+        for (int r = w; r < ranges && !u.shared.empty(); r += workers) shared_normals(b, u, r, ranges, shared);
     };
     std::exception_ptr failed;
     std::thread second;
@@ -415,30 +522,11 @@ std::vector<glm::vec3> slot_normals(const Build& b) {
     }
     if (second.joinable()) second.join();
     if (failed) std::rethrow_exception(failed);
-    return out;
-}
-
-// Pass 5, the float vertex arrays. A texcoord that does not fit a float is
-// (0, 0) (counted), as is a corner without one.
-void write_vertices(Build& b, const std::vector<glm::vec3>& slot_normal) {
-    const VertexIndex& vx = b.vertices;
-    const std::vector<double>& vn = b.p.attrib.normals;
-    const std::vector<double>& uv = b.p.attrib.texcoords;
-    const size_t n = vx.size();
-    b.out.positions.resize(n), b.out.normals.resize(n);
-    if (b.nt > 0) b.out.texcoords.resize(n);
-    for (uint32_t o = 0; o < n; ++o) {
-        b.out.positions[o] = glm::vec3(world(b, o));
-        const NormalKey key = vx.key_of[o];
-        b.out.normals[o] = key >= 0 ? glm::vec3(glm::dvec3(vn[3 * size_t(key)], vn[3 * size_t(key) + 1], vn[3 * size_t(key) + 2]))
-                                    : slot_normal[vx.slot_of[o]];
-        if (b.nt == 0) continue;
-        const int vt = vx.vt_of[o];
-        glm::vec2 t(0.0f);
-        if (vt >= 0) t = glm::vec2(glm::dvec2(uv[2 * size_t(vt)], uv[2 * size_t(vt) + 1]));
-        if (!std::isfinite(t.x) || !std::isfinite(t.y)) ++b.repairs.nonfinite_vt, t = glm::vec2(0.0f);
-        b.out.texcoords[o] = t;
-    }
+    b.repairs.nonfinite_vt += nonfinite[0] + nonfinite[1];
+    if (u.shared.empty()) return;
+    const std::vector<uint32_t>& slot = b.vertices.slot_of;
+    for (size_t o = 0; o < n; ++o)
+        if (slot[o] != none && u.corners[slot[o]] > 1) b.out.normals[o] = shared[u.dense_of(slot[o])];
 }
 
 }  // namespace
@@ -456,8 +544,7 @@ void build_mesh(const std::string& path, Parsed& p, const ModelPlacement& placem
     place_positions(b, placement, origin);
     if (out.triangles.empty())
         throw InputError(path, 0, "no faces left: all " + std::to_string(repairs.degenerate) + " faces are degenerate");
-    const std::vector<glm::vec3> slot_normal = slot_normals(b);
-    write_vertices(b, slot_normal);
+    write_mesh_arrays(b);
     default_used = b.default_used;
 }
 
