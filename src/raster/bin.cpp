@@ -28,8 +28,8 @@ void lose_depth_ties(TriangleSetup& s) {
 // The four tests are combined with | rather than ||: they are cheap, and
 // short-circuit branches on them mispredicted often on dense meshes.
 inline bool reaches_viewport(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int W, int H) {
-    const int32_t x_lo = std::min({a.x, b.x, c.x}), x_hi = std::max({a.x, b.x, c.x});
-    const int32_t y_lo = std::min({a.y, b.y, c.y}), y_hi = std::max({a.y, b.y, c.y});
+    const int32_t x_lo = min3(a.x, b.x, c.x), x_hi = max3(a.x, b.x, c.x);
+    const int32_t y_lo = min3(a.y, b.y, c.y), y_hi = max3(a.y, b.y, c.y);
     return !((x_hi < 0) | (y_hi < 0) | (x_lo > int64_t{W} * subpixel_one) | (y_lo > int64_t{H} * subpixel_one));
 }
 
@@ -68,7 +68,7 @@ void bin_unclipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, i
         return;
     }
     int64_t y0, y1;
-    pixel_centre_range(std::min({c[0].y, c[1].y, c[2].y}), std::max({c[0].y, c[1].y, c[2].y}), H, y0, y1);
+    pixel_centre_range(min3(c[0].y, c[1].y, c[2].y), max3(c[0].y, c[1].y, c[2].y), H, y0, y1);
     if (y0 > y1) return;  // between pixel centres: covers none
     if (y0 / strip_rows == y1 / strip_rows) return r.strips[y0 / strip_rows].push_back(index | local_bit);
     RasterVertex corners[3];

@@ -67,8 +67,8 @@ namespace {
 // dy stay small where the triangle is. False when no centre is inside.
 bool set_bounds(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int width, int height,
                 TriangleSetup& out) {
-    const int64_t x_lo = std::min({a.x, b.x, c.x}), x_hi = std::max({a.x, b.x, c.x});
-    const int64_t y_lo = std::min({a.y, b.y, c.y}), y_hi = std::max({a.y, b.y, c.y});
+    const int64_t x_lo = min3(a.x, b.x, c.x), x_hi = max3(a.x, b.x, c.x);
+    const int64_t y_lo = min3(a.y, b.y, c.y), y_hi = max3(a.y, b.y, c.y);
     int64_t xmin, xmax, ymin, ymax;
     pixel_centre_range(x_lo, x_hi, width, xmin, xmax);
     pixel_centre_range(y_lo, y_hi, height, ymin, ymax);
@@ -103,7 +103,7 @@ void set_edges(const RasterVertex* const v[3], TriangleSetup& out, FixedEdge fix
         const int64_t ec = int64_t{q.y} * p.x - int64_t{q.x} * p.y;
         // Fill rule: with y up and counter-clockwise order, a left edge runs
         // downwards (ea > 0) and a bottom edge runs right (ea == 0, eb > 0).
-        const int64_t bias = (ea > 0 || (ea == 0 && eb > 0)) ? 0 : 1;
+        const int64_t bias = !((ea > 0) | ((ea == 0) & (eb > 0)));  // | and &: no branch to mispredict
         // E(256x+128, 256y+128) - bias >= 0, regrouped in pixel indices.
         out.e_a[i] = ea * subpixel_one;
         out.e_b[i] = eb * subpixel_one;

@@ -45,6 +45,12 @@ struct RasterVertex {
 // capped at FLT_MAX, so the result is always finite.
 RasterVertex to_raster_vertex(const glm::dvec4& clip, const glm::dvec2& bary, int width, int height);
 
+// The least and greatest of three corner coordinates. Not std::min({...}):
+// g++ compiles that into branches, which mispredict on dense meshes, and
+// this into conditional moves.
+inline int32_t min3(int32_t a, int32_t b, int32_t c) { return std::min(a, std::min(b, c)); }
+inline int32_t max3(int32_t a, int32_t b, int32_t c) { return std::max(a, std::max(b, c)); }
+
 // Twice the signed area of a window-space triangle (2-D cross product of two
 // edges), exact in int64 (see the bound above): > 0 is counter-clockwise
 // with y up, i.e. front-facing.
