@@ -26,6 +26,23 @@ namespace {
 
 
 
+// The end of the run of pixels from k0 on that all show ids[k0]: eight
+// ids compared per step (as four 8-byte words), the rest one by one. One
+// compare and branch per pixel was ~15% of light_span on the full-image
+// triangle, whose runs are whole rows.
+inline int run_end(const uint32_t* ids, int k0, int n) {
+    const uint32_t tag = ids[k0];
+    const uint64_t two = uint64_t{tag} << 32 | tag;
+    int k = k0 + 1;
+    for (; k + 8 <= n; k += 8) {
+        uint64_t w[4];
+        std::memcpy(w, ids + k, sizeof w);
+        if (((w[0] ^ two) | (w[1] ^ two) | (w[2] ^ two) | (w[3] ^ two)) != 0) break;
+    }
+    while (k < n && ids[k] == tag) ++k;
+    return k;
+}
+
 inline std::array<uint32_t*, ID_SLOTS> ids_of(RowScratch& sc) {
     std::array<uint32_t*, ID_SLOTS> ids{};
     for (int k = 0; k < ID_SLOTS; ++k) ids[k] = sc.id(k);
@@ -144,6 +161,18 @@ template <bool Srgb>
     }
 }
 
+// `count` pixels of one colour, 3 bytes each: the first written, then the
+// written part copied after itself (doubling), a few memcpy per row.
+inline void fill_pixels(uint8_t* out, int count, const uint8_t (&rgb)[3]) {
+    if (count <= 0) return;
+    out[0] = rgb[0], out[1] = rgb[1], out[2] = rgb[2];
+    for (int done = 1; done < count;) {
+        const int more = std::min(done, count - done);
+        std::memcpy(out + 3 * done, out, 3 * static_cast<size_t>(more));
+        done += more;
+    }
+}
+
 // Perspective-correct barycentrics over a span: b = (q*b) / q from the
 // planes the rasterizer interpolated; 0 where no triangle was drawn (q = 0
 // there, and the numerators are stale).
@@ -176,8 +205,7 @@ void affine_span(const ShadeFrame& job, const uint32_t* ids, int n, size_t first
     constexpr double bound = 1e6;
     for (int k0 = 0; k0 < n;) {
         const uint32_t tag = ids[k0];
-        int k1 = k0 + 1;
-        while (k1 < n && ids[k1] == tag) ++k1;
+        const int k1 = run_end(ids, k0, n);
         if (tag == no_triangle) {
             fill_run(b1, k0, k1, 0.0f), fill_run(b2, k0, k1, 0.0f);
         } else {
@@ -320,8 +348,7 @@ void flat_row(const ShadeFrame& job, int y, uint64_t& covered, uint64_t& nonfini
     // row's last pixel is written byte by byte so nothing spills past it.
     for (int x0 = 0; x0 < W;) {
         const uint32_t tag = vid[x0];
-        int x1 = x0 + 1;
-        while (x1 < W && vid[x1] == tag) ++x1;
+        const int x1 = run_end(vid, x0, W);
         const bool hit = tag != no_triangle;
         const uint32_t t = tag & ~back_bit;
         const uint32_t v = !hit ? bg : ((tag & back_bit) ? back[t] : front[t]);
@@ -358,8 +385,7 @@ void flat_span(const ShadeFrame& job, float* const* a, const uint32_t* ids, int 
     if constexpr (Textured) barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
     for (int k0 = 0; k0 < n;) {
         const uint32_t tag = ids[k0];
-        int k1 = k0 + 1;
-        while (k1 < n && ids[k1] == tag) ++k1;
+        const int k1 = run_end(ids, k0, n);
         const uint32_t t = tag & ~back_bit;
         if (Textured && tag != no_triangle) {
             flat_textured_run<TwoSided>(job, tag, k0, k1, first, a);
@@ -382,36 +408,65 @@ inline void run_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t
     if constexpr (Textured && S == Shading::phong) texture_phong_run(job, t, k0, k1, first, a, job.opt.extended);
 }
 
-// Lights the span's n pixels into its OR, OG, OB slots: flat copies each
-// triangle's colour, Gouraud interpolates the vertex colours, Phong
-// interpolates position and normal and runs the kernel; the traced path
-// adds its inputs, lights with rays and traces mirror/glass rays.
+// The inputs of the span's n pixels, run by run (a, ids, first and x0
+// all point at the span's first pixel): barycentrics, then per run of one
+// triangle (and side) its interpolated inputs, or zeros where none shows.
 template <Shading S, bool TwoSided, bool Traced, bool Textured>
-void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int n, int x0, int y, int worker) {
-    float* a[SLOTS];
-    for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
-    const size_t first = job.vis.row_offset(y) + x0;  // in the visibility buffer
-    if constexpr (S == Shading::flat) return flat_span<TwoSided, Textured>(job, a, ids, n, first);
+void span_inputs(const ShadeFrame& job, float* const* a, uint32_t* const* id, const uint32_t* ids, int n,
+                 size_t first, int x0, int y) {
     barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
-    std::array<uint32_t*, ID_SLOTS> id{};  // the integer slots: the traced path only has them
-    if constexpr (Traced) id = ids_of(sc);
-    // Runs of pixels showing the same triangle (and side), or none.
     for (int k0 = 0; k0 < n;) {
         const uint32_t tag = ids[k0];
-        int k1 = k0 + 1;
-        while (k1 < n && ids[k1] == tag) ++k1;
+        const int k1 = run_end(ids, k0, n);
         const uint32_t t = tag & ~back_bit;
         const bool back = TwoSided && (tag & back_bit);
         if (tag == no_triangle) clear_run<S>(a, k0, k1);
         else if (back) run_inputs<S, true, Textured>(job, t, k0, k1, first, a);
         else run_inputs<S, false, Textured>(job, t, k0, k1, first, a);
         if constexpr (Traced) {
-            if (tag == no_triangle) clear_traced_run(a, id.data(), k0, k1);
-            else if (back) traced_inputs<true>(job, t, k0, k1, x0, y, a, id.data());
-            else traced_inputs<false>(job, t, k0, k1, x0, y, a, id.data());
+            if (tag == no_triangle) clear_traced_run(a, id, k0, k1);
+            else if (back) traced_inputs<true>(job, t, k0, k1, x0, y, a, id);
+            else traced_inputs<false>(job, t, k0, k1, x0, y, a, id);
         }
         k0 = k1;
     }
+}
+
+// Pixels per pass of the plain Phong path: the ~20 arrays of one chunk
+// (20 x 256 x 4 B = 20 KB) stay in the 32 KB L1 cache from the
+// barycentrics through the interpolation to the kernel, where a whole
+// span's (150 KB at 1920 px) went through L2 on every pass. Chunks start
+// at fixed offsets from the span's start, multiples of the vector width:
+// a pixel's place in the kernel's loops (vector body or scalar tail) does
+// not depend on the thread count. Runs that cross a chunk's end are split.
+constexpr int phong_chunk = 256;
+
+template <bool TwoSided>
+void light_span_in_chunks(const ShadeFrame& job, float* const* a, const uint32_t* ids, int n, size_t first) {
+    for (int c0 = 0; c0 < n; c0 += phong_chunk) {
+        const int cn = std::min(phong_chunk, n - c0);
+        float* ca[SLOTS];
+        for (int k = 0; k < SLOTS; ++k) ca[k] = a[k] + c0;
+        span_inputs<Shading::phong, TwoSided, false, false>(job, ca, nullptr, ids + c0, cn, first + c0, 0, 0);
+        job.kernel(points_view(ca), cn, job.lights, ca[OR], ca[OG], ca[OB]);
+    }
+}
+
+// Lights the span's n pixels into its OR, OG, OB slots: flat copies each
+// triangle's colour, Gouraud interpolates the vertex colours, Phong
+// interpolates position and normal and runs the kernel (in chunks, unless
+// textured); the traced path adds its inputs, lights with rays and traces
+// mirror/glass rays.
+template <Shading S, bool TwoSided, bool Traced, bool Textured>
+void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int n, int x0, int y, int worker) {
+    float* a[SLOTS];
+    for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
+    const size_t first = job.vis.row_offset(y) + x0;  // in the visibility buffer
+    if constexpr (S == Shading::flat) return flat_span<TwoSided, Textured>(job, a, ids, n, first);
+    if constexpr (S == Shading::phong && !Traced && !Textured) return light_span_in_chunks<TwoSided>(job, a, ids, n, first);
+    std::array<uint32_t*, ID_SLOTS> id{};  // the integer slots: the traced path only has them
+    if constexpr (Traced) id = ids_of(sc);
+    span_inputs<S, TwoSided, Traced, Textured>(job, a, id.data(), ids, n, first, x0, y);
     if constexpr (S == Shading::phong && !Traced) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
     if constexpr (Traced) {
         traced_lighting(job, a, id.data(), n, worker);
@@ -433,14 +488,19 @@ void finish_row(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     count.nonfinite += bad;
     const glm::vec3 bg = job.settings.background;
     float *row_r = sc.arr(ROW_R), *row_g = sc.arr(ROW_G), *row_b = sc.arr(ROW_B);
-    fill_run(row_r, 0, x0, bg.r), fill_run(row_g, 0, x0, bg.g), fill_run(row_b, 0, x0, bg.b);
-    fill_run(row_r, x1, W, bg.r), fill_run(row_g, x1, W, bg.g), fill_run(row_b, x1, W, bg.b);
     compose_span(ids, n, out_r, out_g, out_b, bg, row_r + x0, row_g + x0, row_b + x0);
-    encode_row<Srgb>(row_r, row_g, row_b, W, job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3);
+    uint8_t* const out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
     if (job.linear) {
+        fill_run(row_r, 0, x0, bg.r), fill_run(row_g, 0, x0, bg.g), fill_run(row_b, 0, x0, bg.b);
+        fill_run(row_r, x1, W, bg.r), fill_run(row_g, x1, W, bg.g), fill_run(row_b, x1, W, bg.b);
         glm::vec3* lin = job.linear->data() + static_cast<size_t>(job.H - 1 - y) * W;
         for (int x = 0; x < W; ++x) lin[x] = glm::vec3(row_r[x], row_g[x], row_b[x]);
     }
+    // Only the span is encoded: around it the row is background, whose
+    // bytes the frame encoded once (the same encode_8bit).
+    fill_pixels(out, x0, job.background);
+    encode_row<Srgb>(row_r + x0, row_g + x0, row_b + x0, n, out + 3 * x0);
+    fill_pixels(out + 3 * x1, W - x1, job.background);
 }
 
 template <Shading S, bool TwoSided, bool Srgb, bool Traced, bool Textured>
