@@ -26,14 +26,18 @@ namespace {
 
 
 
-// The end of the run of pixels from k0 on that all show ids[k0]: eight
-// ids compared per step (as four 8-byte words), the rest one by one. One
-// compare and branch per pixel was ~15% of light_span on the full-image
-// triangle, whose runs are whole rows.
+// The end of the run of pixels from k0 on that all show ids[k0]: the
+// first few ids one by one (dense meshes: most runs end there), then eight
+// per step (as four 8-byte words), the rest one by one. One compare and
+// branch per pixel was ~15% of light_span on the full-image triangle,
+// whose runs are whole rows.
 inline int run_end(const uint32_t* ids, int k0, int n) {
     const uint32_t tag = ids[k0];
-    const uint64_t two = uint64_t{tag} << 32 | tag;
+    const int first_few = std::min(n, k0 + 8);
     int k = k0 + 1;
+    while (k < first_few && ids[k] == tag) ++k;
+    if (k < first_few) return k;
+    const uint64_t two = uint64_t{tag} << 32 | tag;
     for (; k + 8 <= n; k += 8) {
         uint64_t w[4];
         std::memcpy(w, ids + k, sizeof w);
