@@ -436,38 +436,16 @@ void span_inputs(const ShadeFrame& job, float* const* a, uint32_t* const* id, co
     }
 }
 
-// Pixels per pass of the plain Phong path: the ~20 arrays of one chunk
-// (20 x 256 x 4 B = 20 KB) stay in the 32 KB L1 cache from the
-// barycentrics through the interpolation to the kernel, where a whole
-// span's (150 KB at 1920 px) went through L2 on every pass. Chunks start
-// at fixed offsets from the span's start, multiples of the vector width:
-// a pixel's place in the kernel's loops (vector body or scalar tail) does
-// not depend on the thread count. Runs that cross a chunk's end are split.
-constexpr int phong_chunk = 256;
-
-template <bool TwoSided>
-void light_span_in_chunks(const ShadeFrame& job, float* const* a, const uint32_t* ids, int n, size_t first) {
-    for (int c0 = 0; c0 < n; c0 += phong_chunk) {
-        const int cn = std::min(phong_chunk, n - c0);
-        float* ca[SLOTS];
-        for (int k = 0; k < SLOTS; ++k) ca[k] = a[k] + c0;
-        span_inputs<Shading::phong, TwoSided, false, false>(job, ca, nullptr, ids + c0, cn, first + c0, 0, 0);
-        job.kernel(points_view(ca), cn, job.lights, ca[OR], ca[OG], ca[OB]);
-    }
-}
-
 // Lights the span's n pixels into its OR, OG, OB slots: flat copies each
 // triangle's colour, Gouraud interpolates the vertex colours, Phong
-// interpolates position and normal and runs the kernel (in chunks, unless
-// textured); the traced path adds its inputs, lights with rays and traces
-// mirror/glass rays.
+// interpolates position and normal and runs the kernel; the traced path
+// adds its inputs, lights with rays and traces mirror/glass rays.
 template <Shading S, bool TwoSided, bool Traced, bool Textured>
 void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int n, int x0, int y, int worker) {
     float* a[SLOTS];
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
     const size_t first = job.vis.row_offset(y) + x0;  // in the visibility buffer
     if constexpr (S == Shading::flat) return flat_span<TwoSided, Textured>(job, a, ids, n, first);
-    if constexpr (S == Shading::phong && !Traced && !Textured) return light_span_in_chunks<TwoSided>(job, a, ids, n, first);
     std::array<uint32_t*, ID_SLOTS> id{};  // the integer slots: the traced path only has them
     if constexpr (Traced) id = ids_of(sc);
     span_inputs<S, TwoSided, Traced, Textured>(job, a, id.data(), ids, n, first, x0, y);
