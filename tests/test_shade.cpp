@@ -302,23 +302,23 @@ struct RandomPoints {
 
 // The kernel as it was before the point lights were fused into passes of
 // two: ambient, one pass per light (point lights first), then the cap.
-template <Reflection R, bool Normalized>
+template <Reflection R, bool Diffuse, bool Specular, bool Normalized>
 void one_pass_per_light(const ShadePoints& s, int n, const LightArrays& l, float* r, float* g, float* b) {
     ambient_and_emission<true, false>(s, n, l, r, g, b);
     for (int k = 0; k < l.point_count; ++k) {
         const LightSource src{l.pos_x[k], l.pos_y[k], l.pos_z[k], nullptr, nullptr, nullptr,
                               nullptr,    l.int_r[k], l.int_g[k], l.int_b[k]};
-        add_light<R, LightKind::point, true, true, Normalized, false>(s, n, src, l, r, g, b);
+        add_light<R, LightKind::point, Diffuse, Specular, Normalized, false>(s, n, src, l, r, g, b);
     }
     for (int k = 0; k < l.directional_count; ++k) {
         const LightSource src{l.dir_x[k], l.dir_y[k], l.dir_z[k], nullptr, nullptr, nullptr,
                               nullptr,    l.rad_r[k], l.rad_g[k], l.rad_b[k]};
-        add_light<R, LightKind::directional, true, true, Normalized, false>(s, n, src, l, r, g, b);
+        add_light<R, LightKind::directional, Diffuse, Specular, Normalized, false>(s, n, src, l, r, g, b);
     }
     cap_radiance(n, r, g, b);
 }
 
-template <Reflection R, bool Normalized>
+template <Reflection R, bool Diffuse, bool Specular, bool Normalized>
 void expect_fused_passes_exact(int point_lights, int directional_lights) {
     Lights lights;
     for (int k = 0; k < point_lights; ++k)
@@ -328,8 +328,8 @@ void expect_fused_passes_exact(int point_lights, int directional_lights) {
     const LightArrays l = lights.arrays(glm::vec3(0.3f, -0.2f, 4.0f), glm::vec3(0.2f, 0.1f, 0.05f));
     std::vector<float> want(3 * RandomPoints::n), got(3 * RandomPoints::n);
     const int n = RandomPoints::n;
-    one_pass_per_light<R, Normalized>(pts.view(), n, l, &want[0], &want[n], &want[2 * n]);
-    select_kernel({R, true, true, true, Normalized})(pts.view(), n, l, &got[0], &got[n], &got[2 * n]);
+    one_pass_per_light<R, Diffuse, Specular, Normalized>(pts.view(), n, l, &want[0], &want[n], &want[2 * n]);
+    select_kernel({R, true, Diffuse, Specular, Normalized})(pts.view(), n, l, &got[0], &got[n], &got[2 * n]);
     for (size_t i = 0; i < want.size(); ++i)
         ASSERT_EQ(std::bit_cast<uint32_t>(got[i]), std::bit_cast<uint32_t>(want[i]))
             << point_lights << " point, " << directional_lights << " directional lights, value " << i;
@@ -339,14 +339,17 @@ void expect_fused_passes_exact(int point_lights, int directional_lights) {
 
 // The kernel takes the point lights two per pass (add_point_lights): its
 // sums must be bit for bit those of one pass per light, for any count of
-// point lights (even, odd, none) with or without directional lights after them.
+// point lights (even, odd, none) with or without directional lights after
+// them, with and without each of the diffuse and specular terms.
 TEST(Kernel, PointLightsInPassesOfTwoEqualOnePassPerLight) {
     for (int p = 0; p <= 5; ++p) {
         for (int d = 0; d <= 1; ++d) {
-            expect_fused_passes_exact<Reflection::blinn, false>(p, d);
-            expect_fused_passes_exact<Reflection::phong, false>(p, d);
-            expect_fused_passes_exact<Reflection::blinn, true>(p, d);
-            expect_fused_passes_exact<Reflection::phong, true>(p, d);
+            expect_fused_passes_exact<Reflection::blinn, true, true, false>(p, d);
+            expect_fused_passes_exact<Reflection::phong, true, true, false>(p, d);
+            expect_fused_passes_exact<Reflection::blinn, true, true, true>(p, d);
+            expect_fused_passes_exact<Reflection::phong, true, true, true>(p, d);
+            expect_fused_passes_exact<Reflection::blinn, true, false, false>(p, d);  // diffuse only
+            expect_fused_passes_exact<Reflection::phong, false, true, false>(p, d);  // specular only
         }
     }
 }

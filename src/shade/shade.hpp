@@ -465,8 +465,19 @@ inline void shade_points(const ShadePoints& s, int n, const LightArrays& lights,
     ambient_and_emission<Ambient, false>(s, n, lights, out_r, out_g, out_b);
     bool capped = false;
     if constexpr (Diffuse || Specular) {
-        capped = lights.point_count > 0 && lights.directional_count == 0;
-        add_point_light_passes<R, Diffuse, Specular, Normalized>(s, n, lights, capped, out_r, out_g, out_b);
+        if constexpr (Diffuse) {
+            capped = lights.point_count > 0 && lights.directional_count == 0;
+            add_point_light_passes<R, Diffuse, Specular, Normalized>(s, n, lights, capped, out_r, out_g, out_b);
+        } else {
+            // Specular only: g++ does not vectorise add_point_lights' loop for
+            // the Phong lobe without the diffuse term ("control flow in loop").
+            for (int l = 0; l < lights.point_count; ++l) {
+                const LightSource src{lights.pos_x[l], lights.pos_y[l], lights.pos_z[l], nullptr, nullptr, nullptr,
+                                      nullptr,         lights.int_r[l], lights.int_g[l], lights.int_b[l]};
+                add_light<R, LightKind::point, false, Specular, Normalized, false>(s, n, src, lights, out_r, out_g,
+                                                                                   out_b);
+            }
+        }
         for (int l = 0; l < lights.directional_count; ++l) {
             const LightSource src{lights.dir_x[l], lights.dir_y[l], lights.dir_z[l], nullptr, nullptr, nullptr,
                                   nullptr,         lights.rad_r[l], lights.rad_g[l], lights.rad_b[l]};
