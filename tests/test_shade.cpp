@@ -2,7 +2,6 @@
 // and the numerically hard cases of shading.
 #include <gtest/gtest.h>
 
-#include <bit>
 #include <cmath>
 #include <random>
 
@@ -268,88 +267,5 @@ TEST(HardCases, BackSideViewPhongStaysFinite) {
         const glm::vec3 c = shade_one(pt, lights, {0.5f, 0, -3}, glm::vec3(0.0f), r);
         EXPECT_GE(c.r, 0.0f);
         EXPECT_TRUE(std::isfinite(c.r));
-    }
-}
-
-namespace {
-
-// Random points (of which one has a zero normal and one sits on a light)
-// as the SoA the kernel reads.
-struct RandomPoints {
-    static constexpr int n = 37;  // not a multiple of the vector width: the scalar tail is tested too
-    std::vector<float> a[16];
-    explicit RandomPoints(glm::vec3 on_light) {
-        std::mt19937 rng(11);
-        std::uniform_real_distribution<float> u(-1.0f, 1.0f), pos(0.0f, 1.0f);
-        for (auto& v : a) v.resize(n);
-        for (int i = 0; i < n; ++i) {
-            glm::vec3 nrm = glm::normalize(glm::vec3(u(rng), u(rng), u(rng)));
-            if (i == 5) nrm = glm::vec3(0.0f);
-            for (int c = 0; c < 3; ++c) {
-                a[c][i] = 3.0f * u(rng), a[3 + c][i] = nrm[c];
-                a[6 + c][i] = pos(rng), a[9 + c][i] = pos(rng), a[12 + c][i] = pos(rng);
-            }
-            a[15][i] = 100.0f * pos(rng);
-        }
-        for (int c = 0; c < 3; ++c) a[c][9] = on_light[c];
-    }
-    ShadePoints view() const {
-        return {a[0].data(),  a[1].data(),  a[2].data(),  a[3].data(),  a[4].data(),  a[5].data(),
-                a[6].data(),  a[7].data(),  a[8].data(),  a[9].data(),  a[10].data(), a[11].data(),
-                a[12].data(), a[13].data(), a[14].data(), a[15].data()};
-    }
-};
-
-// The kernel as it was before the point lights were fused into passes of
-// two: ambient, one pass per light (point lights first), then the cap.
-template <Reflection R, bool Diffuse, bool Specular, bool Normalized>
-void one_pass_per_light(const ShadePoints& s, int n, const LightArrays& l, float* r, float* g, float* b) {
-    ambient_and_emission<true, false>(s, n, l, r, g, b);
-    for (int k = 0; k < l.point_count; ++k) {
-        const LightSource src{l.pos_x[k], l.pos_y[k], l.pos_z[k], nullptr, nullptr, nullptr,
-                              nullptr,    l.int_r[k], l.int_g[k], l.int_b[k]};
-        add_light<R, LightKind::point, Diffuse, Specular, Normalized, false>(s, n, src, l, r, g, b);
-    }
-    for (int k = 0; k < l.directional_count; ++k) {
-        const LightSource src{l.dir_x[k], l.dir_y[k], l.dir_z[k], nullptr, nullptr, nullptr,
-                              nullptr,    l.rad_r[k], l.rad_g[k], l.rad_b[k]};
-        add_light<R, LightKind::directional, Diffuse, Specular, Normalized, false>(s, n, src, l, r, g, b);
-    }
-    cap_radiance(n, r, g, b);
-}
-
-template <Reflection R, bool Diffuse, bool Specular, bool Normalized>
-void expect_fused_passes_exact(int point_lights, int directional_lights) {
-    Lights lights;
-    for (int k = 0; k < point_lights; ++k)
-        lights.point(glm::vec3(0.5f * k - 1.0f, 2.0f, 1.5f - 0.3f * k), glm::vec3(1.0f + k, 2.0f, 0.5f));
-    for (int k = 0; k < directional_lights; ++k) lights.towards(glm::vec3(0.2f, 1.0f, 0.3f * k), glm::vec3(0.7f));
-    const RandomPoints pts(glm::vec3(-1.0f, 2.0f, 1.5f));  // point 9 sits on the first point light
-    const LightArrays l = lights.arrays(glm::vec3(0.3f, -0.2f, 4.0f), glm::vec3(0.2f, 0.1f, 0.05f));
-    std::vector<float> want(3 * RandomPoints::n), got(3 * RandomPoints::n);
-    const int n = RandomPoints::n;
-    one_pass_per_light<R, Diffuse, Specular, Normalized>(pts.view(), n, l, &want[0], &want[n], &want[2 * n]);
-    select_kernel({R, true, Diffuse, Specular, Normalized})(pts.view(), n, l, &got[0], &got[n], &got[2 * n]);
-    for (size_t i = 0; i < want.size(); ++i)
-        ASSERT_EQ(std::bit_cast<uint32_t>(got[i]), std::bit_cast<uint32_t>(want[i]))
-            << point_lights << " point, " << directional_lights << " directional lights, value " << i;
-}
-
-}  // namespace
-
-// The kernel takes the point lights two per pass (add_point_lights): its
-// sums must be bit for bit those of one pass per light, for any count of
-// point lights (even, odd, none) with or without directional lights after
-// them, with and without each of the diffuse and specular terms.
-TEST(Kernel, PointLightsInPassesOfTwoEqualOnePassPerLight) {
-    for (int p = 0; p <= 5; ++p) {
-        for (int d = 0; d <= 1; ++d) {
-            expect_fused_passes_exact<Reflection::blinn, true, true, false>(p, d);
-            expect_fused_passes_exact<Reflection::phong, true, true, false>(p, d);
-            expect_fused_passes_exact<Reflection::blinn, true, true, true>(p, d);
-            expect_fused_passes_exact<Reflection::phong, true, true, true>(p, d);
-            expect_fused_passes_exact<Reflection::blinn, true, false, false>(p, d);  // diffuse only
-            expect_fused_passes_exact<Reflection::phong, false, true, false>(p, d);  // specular only
-        }
     }
 }

@@ -372,120 +372,13 @@ inline void add_lights(const ShadePoints& s, int n, const LightArrays& lights, f
     }
 }
 
-// G point lights [first, first + G) of `lights` added to out in ONE pass
-// over the points (the plain kernel, no per-point weights): each point's
-// inputs are loaded once and its view vector is computed once for all G
-// lights, instead of once per light and pass as add_light does. The terms
-// are add_light's, added in the same order with the same operations, so
-// the sums are bit for bit those of G add_light passes. `Cap` applies
-// cap_radiance in the same pass (when these are the last lights).
-template <Reflection R, bool Diffuse, bool Specular, bool Normalized, int G, bool Cap>
-inline void add_point_lights(const ShadePoints& s, int n, const LightArrays& lights, int first,
-                             float* __restrict out_r, float* __restrict out_g, float* __restrict out_b) {
-    const float *__restrict px = s.px, *__restrict py = s.py, *__restrict pz = s.pz;
-    const float *__restrict nxs = s.nx, *__restrict nys = s.ny, *__restrict nzs = s.nz;
-    const float *__restrict kd_r = s.kd_r, *__restrict kd_g = s.kd_g, *__restrict kd_b = s.kd_b;
-    const float *__restrict ks_r = s.ks_r, *__restrict ks_g = s.ks_g, *__restrict ks_b = s.ks_b;
-    const float* __restrict ns = s.ns;
-    Float3 at[G], e[G];
-    for (int l = 0; l < G; ++l) {
-        const int k = first + l;
-        at[l] = {lights.pos_x[k], lights.pos_y[k], lights.pos_z[k]};
-        e[l] = {lights.int_r[k], lights.int_g[k], lights.int_b[k]};
-    }
-    const Float3 eye{lights.eye_x, lights.eye_y, lights.eye_z};
-    for (int i = 0; i < n; ++i) {
-        const Float3 p{px[i], py[i], pz[i]}, nrm{nxs[i], nys[i], nzs[i]};
-        Float3 v{0.0f, 0.0f, 0.0f};
-        if constexpr (Specular) v = unit_towards(eye, p);
-        float acc_r = out_r[i], acc_g = out_g[i], acc_b = out_b[i];
-        // Unrolled before the vectoriser sees it (a loop inside is not vectorised).
-#pragma GCC unroll 8
-        for (int l = 0; l < G; ++l) {
-            const LightAt la = light_at<LightKind::point>(at[l], p, 1.0f);
-            const float n_dot_l = dot(nrm, la.dir);
-            float r = 0.0f, g = 0.0f, b = 0.0f;
-            if constexpr (Diffuse) {
-                const float d = lambert(n_dot_l);
-                r = kd_r[i] * d;
-                g = kd_g[i] * d;
-                b = kd_b[i] * d;
-            }
-            if constexpr (Specular) {
-                const float spec = isotropic_specular<R, Normalized>(nrm, la.dir, v, n_dot_l, ns[i]);
-                r += ks_r[i] * spec;
-                g += ks_g[i] * spec;
-                b += ks_b[i] * spec;
-            }
-            acc_r += e[l].x * la.e * r;
-            acc_g += e[l].y * la.e * g;
-            acc_b += e[l].z * la.e * b;
-        }
-        if constexpr (Cap) {
-            acc_r = std::min(acc_r, max_radiance);
-            acc_g = std::min(acc_g, max_radiance);
-            acc_b = std::min(acc_b, max_radiance);
-        }
-        out_r[i] = acc_r;
-        out_g[i] = acc_g;
-        out_b[i] = acc_b;
-    }
-}
-
-// How many point lights one add_point_lights pass takes: two (the floor
-// scenes' count) keeps its loop's registers from spilling much.
-inline constexpr int point_lights_per_pass = 2;
-
-// The point lights from `first` on, in passes of point_lights_per_pass
-// (one pass of 1 for an odd count), the last one capping when `cap`.
-template <Reflection R, bool Diffuse, bool Specular, bool Normalized>
-inline void add_point_light_passes(const ShadePoints& s, int n, const LightArrays& lights, bool cap,
-                                   float* out_r, float* out_g, float* out_b) {
-    constexpr int G = point_lights_per_pass;
-    int l = 0;
-    for (; l + G <= lights.point_count; l += G) {
-        if (cap && l + G == lights.point_count)
-            add_point_lights<R, Diffuse, Specular, Normalized, G, true>(s, n, lights, l, out_r, out_g, out_b);
-        else add_point_lights<R, Diffuse, Specular, Normalized, G, false>(s, n, lights, l, out_r, out_g, out_b);
-    }
-    for (; l < lights.point_count; ++l) {
-        if (cap && l + 1 == lights.point_count)
-            add_point_lights<R, Diffuse, Specular, Normalized, 1, true>(s, n, lights, l, out_r, out_g, out_b);
-        else add_point_lights<R, Diffuse, Specular, Normalized, 1, false>(s, n, lights, l, out_r, out_g, out_b);
-    }
-}
-
-// Radiance towards the eye at n points into out_r/g/b: the ambient term,
-// then the point lights (several per pass), then the directional lights,
-// and the cap (in the last pass over point lights when no directional
-// light follows).
+// Radiance towards the eye at n points into out_r/g/b.
 template <Reflection R, bool Ambient, bool Diffuse, bool Specular, bool Normalized = false>
 inline void shade_points(const ShadePoints& s, int n, const LightArrays& lights, float* __restrict out_r,
                          float* __restrict out_g, float* __restrict out_b) {
     ambient_and_emission<Ambient, false>(s, n, lights, out_r, out_g, out_b);
-    bool capped = false;
-    if constexpr (Diffuse || Specular) {
-        if constexpr (Diffuse) {
-            capped = lights.point_count > 0 && lights.directional_count == 0;
-            add_point_light_passes<R, Diffuse, Specular, Normalized>(s, n, lights, capped, out_r, out_g, out_b);
-        } else {
-            // Specular only: g++ does not vectorise add_point_lights' loop for
-            // the Phong lobe without the diffuse term ("control flow in loop").
-            for (int l = 0; l < lights.point_count; ++l) {
-                const LightSource src{lights.pos_x[l], lights.pos_y[l], lights.pos_z[l], nullptr, nullptr, nullptr,
-                                      nullptr,         lights.int_r[l], lights.int_g[l], lights.int_b[l]};
-                add_light<R, LightKind::point, false, Specular, Normalized, false>(s, n, src, lights, out_r, out_g,
-                                                                                   out_b);
-            }
-        }
-        for (int l = 0; l < lights.directional_count; ++l) {
-            const LightSource src{lights.dir_x[l], lights.dir_y[l], lights.dir_z[l], nullptr, nullptr, nullptr,
-                                  nullptr,         lights.rad_r[l], lights.rad_g[l], lights.rad_b[l]};
-            add_light<R, LightKind::directional, Diffuse, Specular, Normalized, false>(s, n, src, lights, out_r,
-                                                                                       out_g, out_b);
-        }
-    }
-    if (!capped) cap_radiance(n, out_r, out_g, out_b);
+    if constexpr (Diffuse || Specular) add_lights<R, Diffuse, Specular, Normalized, false>(s, n, lights, out_r, out_g, out_b);
+    cap_radiance(n, out_r, out_g, out_b);
 }
 
 // The kernel the flags select, as a plain function pointer: chosen once
