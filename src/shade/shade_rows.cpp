@@ -177,8 +177,7 @@ void affine_span(const ShadeFrame& job, const uint32_t* ids, int n, size_t first
     constexpr double bound = 1e6;
     for (int k0 = 0; k0 < n;) {
         const uint32_t tag = ids[k0];
-        int k1 = k0 + 1;
-        while (k1 < n && ids[k1] == tag) ++k1;
+        const int k1 = tag_run_end(ids, k0, n);
         if (tag == no_triangle) {
             fill_run(b1, k0, k1, 0.0f), fill_run(b2, k0, k1, 0.0f);
         } else {
@@ -312,7 +311,7 @@ void flat_row(const ShadeFrame& job, int y, uint64_t& covered, uint64_t& nonfini
     const int W = job.W;
     const uint32_t* vid = job.vis.tag.data() + job.vis.row_offset(y);
     uint8_t* out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
-    const uint32_t bg = uint32_t{job.background[0]} | uint32_t{job.background[1]} << 8 | uint32_t{job.background[2]} << 16;
+    const uint32_t bg = packed_rgb(job.background);
     const uint32_t* front = job.lit.face_front_rgb.data();
     const uint32_t* back = TwoSided ? job.lit.face_back_rgb.data() : front;
     uint64_t n = 0, bad = 0;
@@ -351,8 +350,7 @@ void flat_span(const ShadeFrame& job, float* const* a, const uint32_t* ids, int 
     if constexpr (Textured) barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
     for (int k0 = 0; k0 < n;) {
         const uint32_t tag = ids[k0];
-        int k1 = k0 + 1;
-        while (k1 < n && ids[k1] == tag) ++k1;
+        const int k1 = tag_run_end(ids, k0, n);
         const uint32_t t = tag & ~back_bit;
         if (Textured && tag != no_triangle) {
             flat_textured_run<TwoSided>(job, tag, k0, k1, first, a);
@@ -375,6 +373,30 @@ inline void run_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t
     if constexpr (Textured && S == Shading::phong) texture_phong_run(job, t, k0, k1, first, a, job.opt.extended);
 }
 
+// The inputs of the span's n pixels, run by run (a, ids, first and x0
+// all point at the span's first pixel): barycentrics, then per run of one
+// triangle (and side) its interpolated inputs, or zeros where none shows.
+template <Shading S, bool TwoSided, bool Traced, bool Textured>
+void span_inputs(const ShadeFrame& job, float* const* a, uint32_t* const* id, const uint32_t* ids, int n,
+                 size_t first, int x0, int y) {
+    barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
+    for (int k0 = 0; k0 < n;) {
+        const uint32_t tag = ids[k0];
+        const int k1 = tag_run_end(ids, k0, n);
+        const uint32_t t = tag & ~back_bit;
+        const bool back = TwoSided && (tag & back_bit);
+        if (tag == no_triangle) clear_run<S>(a, k0, k1);
+        else if (back) run_inputs<S, true, Textured>(job, t, k0, k1, first, a);
+        else run_inputs<S, false, Textured>(job, t, k0, k1, first, a);
+        if constexpr (Traced) {
+            if (tag == no_triangle) clear_traced_run(a, id, k0, k1);
+            else if (back) traced_inputs<true>(job, t, k0, k1, x0, y, a, id);
+            else traced_inputs<false>(job, t, k0, k1, x0, y, a, id);
+        }
+        k0 = k1;
+    }
+}
+
 // Lights the span's n pixels into its OR, OG, OB slots: flat copies each
 // triangle's colour, Gouraud interpolates the vertex colours, Phong
 // interpolates position and normal and runs the kernel; the traced path
@@ -385,26 +407,9 @@ void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
     const size_t first = job.vis.row_offset(y) + x0;  // in the visibility buffer
     if constexpr (S == Shading::flat) return flat_span<TwoSided, Textured>(job, a, ids, n, first);
-    barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
     std::array<uint32_t*, ID_SLOTS> id{};  // the integer slots: the traced path only has them
     if constexpr (Traced) id = ids_of(sc);
-    // Runs of pixels showing the same triangle (and side), or none.
-    for (int k0 = 0; k0 < n;) {
-        const uint32_t tag = ids[k0];
-        int k1 = k0 + 1;
-        while (k1 < n && ids[k1] == tag) ++k1;
-        const uint32_t t = tag & ~back_bit;
-        const bool back = TwoSided && (tag & back_bit);
-        if (tag == no_triangle) clear_run<S>(a, k0, k1);
-        else if (back) run_inputs<S, true, Textured>(job, t, k0, k1, first, a);
-        else run_inputs<S, false, Textured>(job, t, k0, k1, first, a);
-        if constexpr (Traced) {
-            if (tag == no_triangle) clear_traced_run(a, id.data(), k0, k1);
-            else if (back) traced_inputs<true>(job, t, k0, k1, x0, y, a, id.data());
-            else traced_inputs<false>(job, t, k0, k1, x0, y, a, id.data());
-        }
-        k0 = k1;
-    }
+    span_inputs<S, TwoSided, Traced, Textured>(job, a, id.data(), ids, n, first, x0, y);
     if constexpr (S == Shading::phong && !Traced) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
     if constexpr (Traced) {
         traced_lighting(job, a, id.data(), n, worker);
@@ -426,14 +431,20 @@ void finish_row(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     count.nonfinite += bad;
     const glm::vec3 bg = job.settings.background;
     float *row_r = sc.arr(ROW_R), *row_g = sc.arr(ROW_G), *row_b = sc.arr(ROW_B);
-    fill_run(row_r, 0, x0, bg.r), fill_run(row_g, 0, x0, bg.g), fill_run(row_b, 0, x0, bg.b);
-    fill_run(row_r, x1, W, bg.r), fill_run(row_g, x1, W, bg.g), fill_run(row_b, x1, W, bg.b);
     compose_span(ids, n, out_r, out_g, out_b, bg, row_r + x0, row_g + x0, row_b + x0);
-    encode_row<Srgb>(row_r, row_g, row_b, W, job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3);
+    uint8_t* const out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
     if (job.linear) {
+        fill_run(row_r, 0, x0, bg.r), fill_run(row_g, 0, x0, bg.g), fill_run(row_b, 0, x0, bg.b);
+        fill_run(row_r, x1, W, bg.r), fill_run(row_g, x1, W, bg.g), fill_run(row_b, x1, W, bg.b);
         glm::vec3* lin = job.linear->data() + static_cast<size_t>(job.H - 1 - y) * W;
         for (int x = 0; x < W; ++x) lin[x] = glm::vec3(row_r[x], row_g[x], row_b[x]);
     }
+    // Only the span is encoded: around it the row is background, whose
+    // bytes the frame encoded once (the same encode_8bit).
+    const uint32_t bg_bytes = packed_rgb(job.background);
+    fill_rgb_run(out, 0, x0, bg_bytes, x0 == W);  // a spill into pixel x0 is overwritten next
+    encode_row<Srgb>(row_r + x0, row_g + x0, row_b + x0, n, out + 3 * x0);
+    fill_rgb_run(out, x1, W, bg_bytes, true);
 }
 
 template <Shading S, bool TwoSided, bool Srgb, bool Traced, bool Textured>

@@ -6,17 +6,24 @@
 // run is a whole row, so finding where it ends and filling it are worth
 // doing 16 pixels at a time.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 
 namespace shadelab {
 
 // The end of the run of tags equal to tags[begin] that starts at begin:
-// the first index in (begin, n] whose tag differs, or n. Whole blocks of
-// 16 are compared with a reduction g++ vectorises, then pixel by pixel.
+// the first index in (begin, n] whose tag differs, or n. The first 8 one
+// by one (on a dense mesh most runs end there), then whole blocks of 16
+// with a reduction g++ vectorises, then the rest one by one. One compare
+// and branch per pixel was ~15% of light_span on the full-image triangle,
+// whose runs are whole rows.
 inline int tag_run_end(const uint32_t* __restrict tags, int begin, int n) {
     const uint32_t tag = tags[begin];
     int end = begin + 1;
+    const int first_few = std::min(n, begin + 8);
+    while (end < first_few && tags[end] == tag) ++end;
+    if (end < first_few) return end;
     constexpr int block = 16;
     while (end + block <= n) {
         uint32_t differ = 0;
@@ -26,6 +33,11 @@ inline int tag_run_end(const uint32_t* __restrict tags, int begin, int n) {
     }
     while (end < n && tags[end] == tag) ++end;
     return end;
+}
+
+// An encoded colour's three bytes as fill_rgb_run takes them (r lowest).
+inline uint32_t packed_rgb(const uint8_t (&rgb)[3]) {
+    return uint32_t{rgb[0]} | uint32_t{rgb[1]} << 8 | uint32_t{rgb[2]} << 16;
 }
 
 // Pixels [x0, x1) of an interleaved 8-bit RGB row set to the colour whose
