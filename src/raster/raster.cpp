@@ -121,8 +121,14 @@ void set_edges(const RasterVertex* const v[3], TriangleSetup& out, FixedEdge fix
 // values by e_a per pixel and e_b per row: a pixel is inside iff no edge
 // value is negative, i.e. iff their bitwise or is not (two's complement).
 // Not vectorised: rows are 1 to 4 candidates wide on a dense mesh, and
-// g++'s 4-lane version of the inner loop cost more than it saved there.
-[[gnu::optimize("no-tree-vectorize")]] uint32_t candidate_coverage(const TriangleSetup& t) {
+// g++'s 4-lane version of the inner loop cost more than it saved there
+// (clang, which builds the fuzzers, has no such attribute).
+#if defined(__clang__)
+#define NOT_VECTORISED
+#else
+#define NOT_VECTORISED [[gnu::optimize("no-tree-vectorize")]]
+#endif
+NOT_VECTORISED uint32_t candidate_coverage(const TriangleSetup& t) {
     const int w = t.xmax - t.xmin + 1;
     int64_t r0 = t.e_a[0] * t.xmin + t.e_b[0] * t.ymin + t.e_c[0];
     int64_t r1 = t.e_a[1] * t.xmin + t.e_b[1] * t.ymin + t.e_c[1];
@@ -139,6 +145,7 @@ void set_edges(const RasterVertex* const v[3], TriangleSetup& out, FixedEdge fix
     }
     return mask;
 }
+#undef NOT_VECTORISED
 
 // Barycentric coordinate of each corner as an affine function of the pixel
 // indices: lambda_i = E_i / (2 * area) (edge-function form), at the
