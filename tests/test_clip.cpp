@@ -433,12 +433,40 @@ TEST(Clip, MeshThroughTheEyeAndPastTheGuardBandIsWatertight) {
     }
 }
 
-// The transform stage's four-lane path gives every vertex the bits of the
-// one-vertex path (glm's matrix product, outcode, to_raster_vertex): clip
-// position, outcode and window corner, on random points seen by a camera
-// and by random matrices, and on points on, behind and far beyond the
-// planes, at 10^30, Inf and NaN.
+// The transform stage's four-lane path against the one-vertex computation
+// it replaced (glm's matrix product, outcode, to_raster_vertex): in the
+// optimised build the same bits, for clip position, outcode and window
+// corner, on random points seen by a camera and by random matrices, and on
+// points on, behind and far beyond the planes, at 10^30, Inf and NaN. The
+// sanitizer build contracts the two into fmas differently: there the clip
+// positions agree to a few ulps and the window corners to one 1/256 step.
+namespace {
+struct OneVertex {
+    glm::dvec4 clip;
+    uint8_t code;
+    RasterVertex window;
+};
+OneVertex transform_one(glm::vec3 p, const glm::dmat4& m, const ClipVolume& volume, int w, int h) {
+    OneVertex v{m * glm::dvec4(glm::dvec3(p), 1.0), 0, RasterVertex{0, 0, 0.0f, 0.0f, 0.0f}};
+    v.code = static_cast<uint8_t>(outcode(v.clip, volume));
+    if (v.code == 0) v.window = to_raster_vertex(v.clip, glm::dvec2(0.0), w, h);
+    return v;
+}
+bool same_bits(const void* a, const void* b, size_t n) { return std::memcmp(a, b, n) == 0; }
+// |a - b| within a few ulps of the terms' size: a component that cancels
+// to near zero keeps only the rounding of its terms.
+bool near(double a, double b, const glm::dmat4& m, glm::vec3 p, int c) {
+    const double scale = std::abs(m[0][c] * p.x) + std::abs(m[1][c] * p.y) + std::abs(m[2][c] * p.z) + std::abs(m[3][c]);
+    return a == b || std::abs(a - b) <= 1e-14 * scale;
+}
+}  // namespace
+
 TEST(Transform, FourLanesMatchOneByOne) {
+#if defined(__SANITIZE_ADDRESS__)
+    constexpr bool exact = false;
+#else
+    constexpr bool exact = true;
+#endif
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> u(-4.0f, 4.0f), wide(-1e6f, 1e6f);
     std::vector<glm::vec3> points;
@@ -448,6 +476,7 @@ TEST(Transform, FourLanesMatchOneByOne) {
     for (const float v : {0.0f, -0.0f, 1e30f, -1e30f, inf, -inf, nan, 3.0f, 2.9f, 1e-30f})
         for (const glm::vec3 p : {glm::vec3(v, 0, 0), glm::vec3(0, v, 2), glm::vec3(0, 0, v), glm::vec3(v, v, v)})
             points.push_back(p);
+    points.push_back({0.5f, 0.25f, 0.0f});  // 44041 points: the last one takes the padded group
     std::vector<glm::dmat4> matrices = {
         glm::perspective(glm::radians(45.0), 1920.0 / 1080.0, 0.1, 100.0) *
             glm::lookAt(glm::dvec3(0, 0, 3), glm::dvec3(0), glm::dvec3(0, 1, 0))};
@@ -466,21 +495,33 @@ TEST(Transform, FourLanesMatchOneByOne) {
             std::vector<RasterVertex> window(n, RasterVertex{0, 0, 0.0f, 0.0f, 0.0f});
             transform_range(points.data(), n, m, size.x, size.y, clip.data(), codes.data(), window.data());
             const ClipVolume volume = make_clip_volume(size.x, size.y);
-            int inside = 0;
+            int inside = 0, codes_differ = 0;
             for (size_t i = 0; i < n; ++i) {
-                glm::dvec4 c1;
-                uint8_t code1 = 0;
-                RasterVertex w1{0, 0, 0.0f, 0.0f, 0.0f};
-                transform_one(points[i], m, volume, size.x, size.y, c1, code1, w1);
-                ASSERT_EQ(std::memcmp(&c1, &clip[i], sizeof c1), 0) << i;
-                ASSERT_EQ(code1, codes[i]) << i;
-                if (code1 != 0) continue;
+                const OneVertex one = transform_one(points[i], m, volume, size.x, size.y);
+                if (exact) {
+                    ASSERT_TRUE(same_bits(&one.clip, &clip[i], sizeof one.clip)) << i;
+                    ASSERT_EQ(one.code, codes[i]) << i;
+                } else {
+                    for (int c = 0; c < 4; ++c) {
+                        if (std::isfinite(one.clip[c])) {
+                            ASSERT_TRUE(near(one.clip[c], clip[i][c], m, points[i], c)) << i;
+                        }
+                    }
+                    codes_differ += one.code != codes[i];
+                }
+                if (one.code != 0 || codes[i] != 0) continue;
                 ++inside;
-                ASSERT_EQ(w1.x, window[i].x) << i;
-                ASSERT_EQ(w1.y, window[i].y) << i;
-                ASSERT_EQ(std::memcmp(&w1.q, &window[i].q, sizeof w1.q), 0) << i;
+                if (exact) {
+                    ASSERT_EQ(one.window.x, window[i].x) << i;
+                    ASSERT_EQ(one.window.y, window[i].y) << i;
+                    ASSERT_TRUE(same_bits(&one.window.q, &window[i].q, sizeof one.window.q)) << i;
+                } else {
+                    ASSERT_LE(std::abs(one.window.x - window[i].x), 1) << i;
+                    ASSERT_LE(std::abs(one.window.y - window[i].y), 1) << i;
+                    ASSERT_NEAR(one.window.q, window[i].q, 1e-6f * std::abs(one.window.q)) << i;
+                }
             }
             EXPECT_GT(inside, 1000);
+            EXPECT_LE(codes_differ, 4);
         }
 }
-

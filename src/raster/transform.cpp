@@ -27,11 +27,12 @@ glm::dmat4 world_to_clip(const Camera& camera, int width, int height) {
 namespace {
 
 // Four vertices at once, in double lanes (GCC vector extensions, AVX2).
-// Each line is the scalar path's expression in the same order, so g++
-// contracts it into the same fmas and every lane gets the scalar bits:
-// glm's m * (p, 1) is (m0·x + m1·y) + (m2·z + m3) per component; then
-// outcode's plane distances and to_raster_vertex's divide, viewport
-// transform, clamp and round (test Transform.FourLanesMatchOneByOne).
+// Each line is the one-vertex expression in the same order: glm's
+// m * (p, 1) is (m0·x + m1·y) + (m2·z + m3) per component; then outcode's
+// plane distances and to_raster_vertex's divide, viewport transform,
+// clamp and round. In the optimised build g++ contracts both into the
+// same fmas, so every lane has the one-vertex bits and the images those
+// of the scalar transform this replaced (test Transform.FourLanesMatchOneByOne).
 using Lanes = double __attribute__((vector_size(32)));
 using IntLanes = int64_t __attribute__((vector_size(32)));
 
@@ -78,22 +79,27 @@ void transform_four(const glm::vec3* p, const glm::dmat4& m, const ClipVolume& v
 
 }  // namespace
 
-void transform_one(const glm::vec3& position, const glm::dmat4& m, const ClipVolume& volume, int width, int height,
-                   glm::dvec4& clip, uint8_t& outcode_out, RasterVertex& window) {
-    const glm::dvec4 p = m * glm::dvec4(glm::dvec3(position), 1.0);
-    clip = p;
-    const uint32_t oc = outcode(p, volume);
-    outcode_out = static_cast<uint8_t>(oc);
-    if (oc == 0) window = to_raster_vertex(p, glm::dvec2(0.0), width, height);
-}
-
 void transform_range(const glm::vec3* positions, size_t n, const glm::dmat4& m, int width, int height,
                      glm::dvec4* clip, uint8_t* outcodes, RasterVertex* window) {
     const ClipVolume volume = make_clip_volume(width, height);
     size_t i = 0;
     for (; i + 4 <= n; i += 4)
         transform_four(positions + i, m, volume, width, height, clip + i, outcodes + i, window + i);
-    for (; i < n; ++i) transform_one(positions[i], m, volume, width, height, clip[i], outcodes[i], window[i]);
+    if (i == n) return;
+    // The last 1-3 vertices through the same lanes (padded with the last
+    // one), so that every vertex has the same bits in any build: a scalar
+    // tail could be contracted into fmas differently (the sanitizer build
+    // does that).
+    glm::vec3 p[4];
+    glm::dvec4 c[4];
+    uint8_t codes[4];
+    RasterVertex w[4];
+    for (int k = 0; k < 4; ++k) p[k] = positions[std::min(i + k, n - 1)];
+    transform_four(p, m, volume, width, height, c, codes, w);
+    for (size_t k = 0; i + k < n; ++k) {
+        clip[i + k] = c[k], outcodes[i + k] = codes[k];
+        if (codes[k] == 0) window[i + k] = w[k];
+    }
 }
 
 void transform_vertices(const std::vector<glm::vec3>& positions, const glm::dmat4& m, int width, int height,

@@ -35,12 +35,9 @@ struct ClipSpaceVertices {
 // min_parallel_items: fewer vertices run on one thread).
 inline constexpr size_t transform_chunk_vertices = 16384;
 
-// One vertex: its clip position, outcode and (when inside) window corner.
-void transform_one(const glm::vec3& position, const glm::dmat4& world_to_clip, const ClipVolume& volume, int width,
-                   int height, glm::dvec4& clip, uint8_t& outcode, RasterVertex& window);
-
-// n vertices, four at a time in double lanes (the same bits as
-// transform_one for each), the rest one by one.
+// n vertices: each one's clip position world_to_clip * (p, 1), outcode and
+// (when inside) window corner, four at a time in double lanes (the last
+// 1-3 padded into one more group of four).
 void transform_range(const glm::vec3* positions, size_t n, const glm::dmat4& world_to_clip, int width, int height,
                      glm::dvec4* clip, uint8_t* outcodes, RasterVertex* window);
 
