@@ -51,8 +51,9 @@ void store_setup(BinnedRange& r, const RasterVertex& a, const RasterVertex& b, c
 // one strip (set up there), else set up here.
 void bin_unclipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, int W, int H, bool cull,
                    uint32_t index) {
-    // The corners are read in place; they are copied (with their
-    // barycentrics) only for a triangle set up here.
+    // The corners' positions only: their barycentrics (window_corners) are
+    // needed only by a triangle set up here, a local one gets them in the
+    // rasterizer (callgrind: 12M instructions per 2 frames of the 500k sphere).
     const RasterVertex c[3] = {v.window[tri.x], v.window[tri.y], v.window[tri.z]};
     const int64_t area = twice_signed_area(c[0], c[1], c[2]);
     if (area == 0) {

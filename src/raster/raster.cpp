@@ -213,8 +213,9 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
     // cover no pixel centre at all: their coverage is found first, and for
     // those the planes (a division and some 30 double operations) are not made.
     const int64_t candidates = (int64_t{out.xmax} - out.xmin + 1) * (int64_t{out.ymax} - out.ymin + 1);
-    out.small_coverage = candidates <= max_small_candidates ? static_cast<uint16_t>(candidate_coverage(out)) : 0;
-    if (candidates <= max_small_candidates && out.small_coverage == 0) return false;
+    const bool small = candidates <= max_small_candidates;
+    out.small_coverage = small ? static_cast<uint16_t>(candidate_coverage(out)) : 0;
+    if (small && out.small_coverage == 0) return false;
     set_planes(v, barycentric_planes(fixed, back ? -area2 : area2, out), out);
     return true;
 }
