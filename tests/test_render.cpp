@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
+#include <vector>
 #include <cmath>
 
 #include "shadelab/geometry.hpp"
 #include "shadelab/render.hpp"
 #include "raster/transform.hpp"
+#include "base/encode.hpp"
 
 using namespace shadelab;
 
@@ -412,6 +415,42 @@ TEST(Output, EncodingRoundsAndClamps) {
     }
     EXPECT_EQ(encode_channel(1.0f, true), 255);
     EXPECT_EQ(encode_channel(0.0031308f * 0.5f, true), static_cast<int>(12.92 * 0.0031308 * 0.5 * 255 + 0.5));
+}
+
+// The eight-lane row encoder against encode_8bit channel by channel: on
+// every float in [-2^-10, 1 + 2^-7] at a stride, on each rounding point
+// (k + 0.5)/255 and its neighbouring floats, on NaN, infinities, huge
+// values and negative zero, for row lengths 0..40 (every tail and every
+// spill of the 32-byte stores), and with the bytes after the row untouched.
+TEST(Output, LinearRowMatchesChannelByChannel) {
+    std::vector<float> v = {std::nanf(""), -std::nanf(""), INFINITY, -INFINITY, 3e38f, -3e38f, -0.0f, 0.0f, 1.0f};
+    for (uint32_t bits = 0; bits <= 0x3f820000u; bits += 4099) v.push_back(std::bit_cast<float>(bits));
+    for (uint32_t bits = 0x80000000u; bits <= 0xbf800000u; bits += 1 << 20) v.push_back(std::bit_cast<float>(bits));
+    for (int k = 0; k < 256; ++k) {
+        float x = (k + 0.5f) / 255.0f;
+        for (int step = 0; step < 4; ++step) x = std::nextafter(x, 0.0f);
+        for (int step = 0; step < 9; ++step, x = std::nextafter(x, 2.0f)) v.push_back(x);
+    }
+    int mismatches = 0;
+    for (size_t start = 0; start + 3 * 40 <= v.size(); start += 3 * 37) {
+        for (int n = (start == 0 ? 0 : 40); n <= 40; ++n) {
+            std::vector<uint8_t> out(3 * 40 + 8, 0xab);
+            encode_linear_row(&v[start], &v[start + 40], &v[start + 80], n, out.data());
+            for (int x = 0; x < n; ++x)
+                for (int c = 0; c < 3; ++c) {
+                    const uint8_t want = encode_8bit<false>(v[start + 40 * c + x]);
+                    const int got = out[3 * x + c];
+#if defined(__SANITIZE_ADDRESS__)
+                    // The sanitizer build may fuse c*255 + 0.5 in one form and not the other.
+                    mismatches += std::abs(got - want) > 1;
+#else
+                    mismatches += got != want;
+#endif
+                }
+            for (size_t i = 3 * n; i < out.size(); ++i) mismatches += out[i] != 0xab;
+        }
+    }
+    EXPECT_EQ(mismatches, 0);
 }
 
 TEST(HardCases, NoNaNReachesThePixelsFromDegenerateInput) {

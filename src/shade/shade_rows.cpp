@@ -138,6 +138,7 @@ inline SpanCounts count_span(const uint32_t* __restrict ids, int n, const float*
 template <bool Srgb>
 [[gnu::noinline]] void encode_row(const float* __restrict r, const float* __restrict g, const float* __restrict b, int W,
                        uint8_t* __restrict out) {
+    if constexpr (!Srgb) return encode_linear_row(r, g, b, W, out);
     for (int x = 0; x < W; ++x) {
         out[3 * x] = encode_8bit<Srgb>(r[x]);
         out[3 * x + 1] = encode_8bit<Srgb>(g[x]);
