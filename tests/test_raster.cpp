@@ -849,6 +849,25 @@ TEST(Raster, WindowRoundingMatchesTheLibraryForm) {
         }
 }
 
+// A huge triangle of which the viewport sees at most 16 pixel centres has
+// edge values beyond 32 bits at those pixels: it is not taken for a small
+// one (whose coverage is found in 32-bit lanes) but set up in full, and its
+// spans cover exactly the pixels inside it.
+TEST(Raster, HugeTriangleWithFewCandidatesTakesTheGeneralPath) {
+    const int32_t far = 1 << 26;  // 2^18 pixels: far beyond the 4x4 viewport, within the guard band
+    const RasterVertex a = at_fixed(-far, -far), b = at_fixed(3 * far, -far), c = at_fixed(-far, 3 * far);
+    TriangleSetup t;
+    ASSERT_TRUE(setup_triangle(a, b, c, 4, 4, false, t));
+    EXPECT_EQ(t.small_coverage, 0);  // 16 candidates, but not in lanes
+    int covered = 0;
+    raster_spans(t, 0, 4, [&](int, int x0, int x1) { covered += x1 - x0; });
+    EXPECT_EQ(covered, 16);
+    // The same triangle cut down so its corners are near the pixels is small.
+    const RasterVertex d = at_fixed(-256, -256), e = at_fixed(10 * 256, -256), f = at_fixed(-256, 10 * 256);
+    ASSERT_TRUE(setup_triangle(d, e, f, 4, 4, false, t));
+    EXPECT_EQ(t.small_coverage, 0xffff);
+}
+
 // A small triangle's coverage bits (what the rasterizer draws it from)
 // name exactly the pixels row_span finds, on random triangles of up to a
 // few pixels at random subpixel positions, both orientations.
@@ -863,6 +882,7 @@ TEST(Raster, SmallCoverageBitsMatchTheSpans) {
         TriangleSetup t;
         if (!setup_triangle(a, b, c, 40, 40, false, t)) continue;
         if (t.small_coverage == 0) {
+            // Near its candidates every triangle's edge values fit the 32-bit lanes.
             EXPECT_GT((t.xmax - t.xmin + 1) * (t.ymax - t.ymin + 1), max_small_candidates);
             continue;
         }

@@ -74,9 +74,9 @@ inline void encode_linear_eight(const float* r, const float* g, const float* b, 
     const Ints rgb = linear_8bit(load(r)) | linear_8bit(load(g)) << 8 | linear_8bit(load(b)) << 16;
     Bytes bytes;
     std::memcpy(&bytes, &rgb, sizeof bytes);
-    const Bytes packed = __builtin_shuffle(bytes, Bytes{0,  1,  2,  4,  5,  6,  8,  9,  10, 12, 13,
-                                                        14, 16, 17, 18, 20, 21, 22, 24, 25, 26, 28,
-                                                        29, 30, 3,  7,  11, 15, 19, 23, 27, 31});
+    // (__builtin_shufflevector: g++ 12 and clang both have it.)
+    const Bytes packed = __builtin_shufflevector(bytes, bytes, 0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, 16, 17, 18, 20,
+                                                 21, 22, 24, 25, 26, 28, 29, 30, 3, 7, 11, 15, 19, 23, 27, 31);
     std::memcpy(out, &packed, Spill ? 32 : 24);
 }
 

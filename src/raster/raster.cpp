@@ -1,8 +1,12 @@
 // raster.cpp — triangle setup and exact scanline spans (see raster.hpp).
 #include "raster/raster.hpp"
 
+#include <immintrin.h>
+
+#include <array>
 #include <cfloat>
 #include <cmath>
+#include <cstdlib>
 
 #include "raster/clip.hpp"
 
@@ -116,36 +120,66 @@ void set_edges(const RasterVertex* const v[3], TriangleSetup& out, FixedEdge fix
     }
 }
 
-// The coverage of a triangle of at most max_small_candidates candidate
-// pixels (raster.hpp), one bit per candidate, stepping the exact edge
-// values by e_a per pixel and e_b per row: a pixel is inside iff no edge
-// value is negative, i.e. iff their bitwise or is not (two's complement).
-// Not vectorised: rows are 1 to 4 candidates wide on a dense mesh, and
-// g++'s 4-lane version of the inner loop cost more than it saved there
-// (clang, which builds the fuzzers, has no such attribute).
-#if defined(__clang__)
-#define NOT_VECTORISED
-#else
-#define NOT_VECTORISED [[gnu::optimize("no-tree-vectorize")]]
-#endif
-NOT_VECTORISED uint32_t candidate_coverage(const TriangleSetup& t) {
-    const int w = t.xmax - t.xmin + 1;
-    int64_t r0 = t.e_a[0] * t.xmin + t.e_b[0] * t.ymin + t.e_c[0];
-    int64_t r1 = t.e_a[1] * t.xmin + t.e_b[1] * t.ymin + t.e_c[1];
-    int64_t r2 = t.e_a[2] * t.xmin + t.e_b[2] * t.ymin + t.e_c[2];
-    uint32_t mask = 0;
-    int bit = 0;
-    for (int y = t.ymin; y <= t.ymax; ++y) {
-        int64_t e0 = r0, e1 = r1, e2 = r2;
-        for (int k = 0; k < w; ++k, ++bit) {
-            mask |= static_cast<uint32_t>((e0 | e1 | e2) >= 0) << bit;
-            e0 += t.e_a[0], e1 += t.e_a[1], e2 += t.e_a[2];
-        }
-        r0 += t.e_b[0], r1 += t.e_b[1], r2 += t.e_b[2];
+// Where candidate pixel c (0..15) of a small triangle's bounds lies,
+// row by row from (xmin, ymin), in bounds `w` candidates wide: column
+// c % w, row c / w (lanes past the last candidate are masked off later).
+struct CandidateGrid {
+    alignas(32) int32_t column[16];
+    alignas(32) int32_t row[16];
+};
+constexpr std::array<CandidateGrid, max_small_candidates + 1> candidate_grids = [] {
+    std::array<CandidateGrid, max_small_candidates + 1> grids{};
+    for (int w = 1; w <= max_small_candidates; ++w)
+        for (int c = 0; c < 16; ++c) grids[w].column[c] = c % w, grids[w].row[c] = c / w;
+    return grids;
+}();
+
+// The three edge values of a small triangle at its first candidate (xmin,
+// ymin), exact in int64, and whether every candidate's value fits in 32
+// bits: |E| <= |E(xmin, ymin)| + (w-1)|e_a| + (h-1)|e_b| < 2^31. It does
+// for any triangle whose corners are near its candidates (|E| < 2^23 for
+// bounds of 16 candidates); a huge triangle that only a few pixels of the
+// viewport see may not, and then takes the general path.
+bool small_edge_origins(const TriangleSetup& t, int64_t origin[3]) {
+    const int64_t w = t.xmax - t.xmin, h = t.ymax - t.ymin;
+    bool fits = true;
+    for (int i = 0; i < 3; ++i) {
+        origin[i] = t.e_a[i] * t.xmin + t.e_b[i] * t.ymin + t.e_c[i];
+        const int64_t bound = std::abs(origin[i]) + w * std::abs(t.e_a[i]) + h * std::abs(t.e_b[i]);
+        fits &= bound < (int64_t{1} << 31);
     }
-    return mask;
+    return fits;
 }
-#undef NOT_VECTORISED
+
+// The coverage of a triangle of at most max_small_candidates candidate
+// pixels (raster.hpp), one bit per candidate: all 16 candidates' edge
+// values at once in two 8-lane 32-bit vectors per edge (exact, by
+// small_edge_origins), a pixel inside iff no edge value is negative, i.e.
+// iff the sign bit of their bitwise or is clear. One pass, no loop per
+// pixel: the scalar scan it replaced cost about 200 instructions a
+// triangle on a dense mesh.
+uint32_t candidate_coverage(const TriangleSetup& t, const int64_t origin[3]) {
+    const int w = t.xmax - t.xmin + 1, count = w * (t.ymax - t.ymin + 1);
+    const CandidateGrid& g = candidate_grids[w];
+    const __m256i col_lo = _mm256_load_si256(reinterpret_cast<const __m256i*>(g.column));
+    const __m256i col_hi = _mm256_load_si256(reinterpret_cast<const __m256i*>(g.column + 8));
+    const __m256i row_lo = _mm256_load_si256(reinterpret_cast<const __m256i*>(g.row));
+    const __m256i row_hi = _mm256_load_si256(reinterpret_cast<const __m256i*>(g.row + 8));
+    __m256i any_lo = _mm256_setzero_si256(), any_hi = _mm256_setzero_si256();
+    for (int i = 0; i < 3; ++i) {
+        const __m256i ea = _mm256_set1_epi32(static_cast<int32_t>(t.e_a[i]));
+        const __m256i eb = _mm256_set1_epi32(static_cast<int32_t>(t.e_b[i]));
+        const __m256i e0 = _mm256_set1_epi32(static_cast<int32_t>(origin[i]));
+        const auto at = [&](__m256i col, __m256i row) {
+            return _mm256_add_epi32(e0, _mm256_add_epi32(_mm256_mullo_epi32(col, ea), _mm256_mullo_epi32(row, eb)));
+        };
+        any_lo = _mm256_or_si256(any_lo, at(col_lo, row_lo));
+        any_hi = _mm256_or_si256(any_hi, at(col_hi, row_hi));
+    }
+    const uint32_t negative = static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(any_lo))) |
+                              static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(any_hi))) << 8;
+    return ~negative & ((1u << count) - 1);
+}
 
 // Barycentric coordinate of each corner as an affine function of the pixel
 // indices: lambda_i = E_i / (2 * area) (edge-function form), at the
@@ -213,8 +247,9 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
     // cover no pixel centre at all: their coverage is found first, and for
     // those the planes (a division and some 30 double operations) are not made.
     const int64_t candidates = (int64_t{out.xmax} - out.xmin + 1) * (int64_t{out.ymax} - out.ymin + 1);
-    const bool small = candidates <= max_small_candidates;
-    out.small_coverage = small ? static_cast<uint16_t>(candidate_coverage(out)) : 0;
+    int64_t origin[3];
+    const bool small = candidates <= max_small_candidates && small_edge_origins(out, origin);
+    out.small_coverage = small ? static_cast<uint16_t>(candidate_coverage(out, origin)) : 0;
     if (small && out.small_coverage == 0) return false;
     set_planes(v, barycentric_planes(fixed, back ? -area2 : area2, out), out);
     return true;
