@@ -33,6 +33,7 @@
 #include "base/basics.hpp"
 #include "scene/mtl_maps.hpp"
 #include "scene/obj_load_mesh.hpp"
+#include "scene/obj_load_plain.hpp"
 #include "scene/obj_load_scan.hpp"
 #include "scene/obj_load_text.hpp"
 #include "scene/subsurface_media.hpp"
@@ -480,10 +481,32 @@ void translate_warnings(const std::string& path, const std::string& warn, std::v
 // The MTL files are read through `reader` on the way (its warnings held
 // back until the scan has passed), tinyobjloader's messages turned into
 // ours, and the coordinates checked once more as numbers (the pre-scan saw text).
+// The coordinates checked as numbers: the pre-scan saw text.
+void check_vertices_finite(const std::string& path, const obj_mesh::Parsed& p) {
+    const std::vector<double>& xyz = p.attrib.vertices;
+    for (size_t i = 0; i < xyz.size(); ++i)
+        if (!std::isfinite(xyz[i]))
+            throw InputError(path, obj_scan::vertex_line(path, i / 3), "vertex coordinate is not finite (NaN/Inf)");
+}
+
+// Phases 1 and 2 for a plain file (obj_load_plain.hpp), without
+// tinyobjloader: the same arrays, the same errors (the pre-scan's first),
+// no MTL files and no tinyobjloader warnings (a plain file has no cause
+// for any). False when the text is not plain: `p` is then to be dropped.
+bool parse_plain(const std::string& path, obj_mesh::Parsed& p) {
+    obj_scan::ScannedObj text(path);
+    if (!obj_plain::parse_plain_obj(text, p)) return false;  // the scan is abandoned with `text`
+    p.has_s = text.finish().has_s;
+    check_vertices_finite(path, p);
+    return true;
+}
+
 obj_mesh::Parsed parse_obj(const std::string& path, std::vector<tinyobj::material_t>& materials,
                            MtlReader& reader, std::vector<std::string>& parse_warnings,
                            std::vector<std::string>* warnings) {
     obj_mesh::Parsed p;
+    if (parse_plain(path, p)) return p;
+    p = obj_mesh::Parsed{};  // not plain: tinyobjloader reads it from the start
     std::string warn, err;
     obj_scan::ScannedObj text(path);
     std::istream in(&text);
@@ -501,10 +524,7 @@ obj_mesh::Parsed parse_obj(const std::string& path, std::vector<tinyobj::materia
         add_warning(warnings, path, 0, "MTL file '" + mtl + "' " + why + "; using the default material");
     translate_warnings(path, warn, warnings, &p.short_faces);
     if (!err.empty()) add_warning(warnings, path, line_number_in(err), "tinyobjloader: " + one_line(err));
-    const std::vector<double>& xyz = p.attrib.vertices;
-    for (size_t i = 0; i < xyz.size(); ++i)
-        if (!std::isfinite(xyz[i]))
-            throw InputError(path, obj_scan::vertex_line(path, i / 3), "vertex coordinate is not finite (NaN/Inf)");
+    check_vertices_finite(path, p);
     return p;
 }
 

@@ -216,6 +216,7 @@ ScannedObj::~ScannedObj() {
         {
             std::lock_guard<std::mutex> lock(mutex_);
             parser_done_ = true;
+            abandoned_ = true;
         }
         changed_.notify_all();
         thread_.join();
@@ -285,7 +286,7 @@ void ScannedObj::scan_blocks() {
     Block b = fresh_block(block_size);
     size_t have = 0;
     bool eof = false;
-    while (!eof) {
+    while (!eof && !abandoned_) {
         if (!read_more(b, have, eof)) return;
         if (bytes_before_ == 0 && have >= 3 && std::memcmp(b.bytes.data(), "\xEF\xBB\xBF", 3) == 0)
             b.begin = 3;  // a UTF-8 byte-order mark, which tinyobjloader would glue onto the first keyword
@@ -350,6 +351,13 @@ ScannedObj::int_type ScannedObj::underflow() {
     char* base = reading_.bytes.data();
     setg(base + reading_.begin, base + reading_.begin, base + reading_.size);
     return traits_type::to_int_type(*gptr());
+}
+
+bool ScannedObj::next_block(std::string_view& text) {
+    if (gptr() == egptr() && underflow() == traits_type::eof()) return false;
+    text = std::string_view(gptr(), static_cast<size_t>(egptr() - gptr()));
+    setg(eback(), egptr(), egptr());  // all of it is the caller's now
+    return true;
 }
 
 ObjCounts ScannedObj::finish() {

@@ -8,6 +8,7 @@
 // file is read once, never held whole, and the scan costs no time beside
 // the parse. Internal to src/scene/obj_load*.cpp.
 #pragma once
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdio>
@@ -16,6 +17,7 @@
 #include <mutex>
 #include <streambuf>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -44,6 +46,11 @@ public:
     // Waits for the scan to end (the parser reads no more); throws the first
     // problem it found as InputError (its line, when it has one).
     ObjCounts finish();
+
+    // The next passed text, whole lines, for a parser that reads blocks in
+    // place instead of characters (obj_load_plain.hpp); valid until the
+    // next call. False at the end of what the scan passes.
+    bool next_block(std::string_view& text);
 
 protected:
     int_type underflow() override;
@@ -77,6 +84,9 @@ private:
     Block reading_;               // the block the parser reads now
     bool fed_all_ = false;      // the scan hands over no more blocks
     bool scan_done_ = false, parser_done_ = false;
+    // Set when the text is dropped unfinished (the destructor before
+    // finish): nobody will read the scan's findings, so it stops reading.
+    std::atomic<bool> abandoned_{false};
     std::thread thread_;
 };
 
