@@ -7,7 +7,9 @@
 // the MTL scan here does the same for material values, and the mesh is
 // built in one pass over its arrays (obj_load_mesh.hpp): every face index
 // bounds-checked, polygons triangulated in their own plane (its own
-// triangulation drops triangles of concave polygons).
+// triangulation drops triangles of concave polygons). A plain file (only
+// v/vn/vt/f/s/g/o lines in the usual forms: obj_load_plain.hpp) is parsed
+// to tinyobjloader's arrays without it, about three times faster.
 #define TINYOBJLOADER_USE_DOUBLE
 #include <tiny_obj_loader.h>
 

@@ -22,8 +22,13 @@ constexpr int lut_entries = sizeof pow_lut / sizeof pow_lut[0];
 // this build contracts a*b+c (-ffp-contract=fast) and tinyobjloader's
 // does not, so each product and sum of read_real is rounded on its own.
 inline double rounded(double x) {
-    asm("" : "+x"(x));
+#if defined(__x86_64__) || defined(__i386__)
+    asm("" : "+x"(x));  // x must be in an SSE register here: an opaque value to the optimiser
     return x;
+#else
+    volatile double kept = x;
+    return kept;
+#endif
 }
 
 inline bool is_digit(char c) { return static_cast<unsigned>(c - '0') < 10u; }

@@ -1,4 +1,5 @@
-// obj_load_scan.hpp — the OBJ text on its way to tinyobjloader, pre-scanned.
+// obj_load_scan.hpp — the OBJ text on its way to the parser (tinyobjloader,
+// or obj_load_plain.hpp for a plain file), pre-scanned.
 //
 // tinyobjloader's number parser turns `nan` or garbage into 0 and its
 // index parser (atoi) reads `1x` as 1 and wraps `4294967299` to 3, all
