@@ -108,7 +108,7 @@ struct PlainParser {
 };
 
 inline bool at_line_end(const char* c, const char* end) { return c == end || *c == '\n' || *c == '\r'; }
-inline char peek(const char* c, const char* end, size_t k) { return c + k < end ? c[k] : '\n'; }
+inline char peek(const char* c, const char* end, size_t k) { return static_cast<size_t>(end - c) > k ? c[k] : '\n'; }
 inline void skip_blanks(const char*& c, const char* end) {
     while (c != end && is_blank(*c)) ++c;
 }
