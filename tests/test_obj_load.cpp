@@ -766,7 +766,7 @@ TEST(ObjLoad, ExtremeScalesFitLikeScaleOne) {
     };
     const Mesh ref = load(write(1.0), nullptr, true);
     ASSERT_EQ(ref.triangles.size(), 4u);
-    for (double scale : {1e-300, 1e-160, 1e-90, 1e160, 1e300}) {
+    for (double scale : {1e-300, 1e-160, 1e-90, 1e160, 1e300, 1e-307}) {
         std::vector<std::string> w;
         const Mesh m = load(write(scale), &w, true);
         EXPECT_TRUE(w.empty()) << scale << ": " << w.front();

@@ -65,11 +65,16 @@ glm::dmat4 fit_matrix(const std::vector<double>& xyz, const std::vector<char>& u
         return m;
     }
     const int e = std::ilogb(big);  // h / 2^e has its largest coordinate in [1, 2)
+    // h * 2^-e is ldexp(h, -e) bit for bit (both round the exact product
+    // once) wherever 2^-e is a double, and costs a multiplication, not a call.
+    const bool exact_scale = e >= -1022;
+    const double scale = exact_scale ? std::ldexp(1.0, -e) : 0.0;
+    const auto scaled = [&](double x) { return exact_scale ? x * scale : std::ldexp(x, -e); };
     double r2 = 0.0;  // (largest |p - centre| / 2^(e+1))^2
     for (size_t i = 0; i < used.size(); ++i)
         if (used[i]) {
             const glm::dvec3 h = half_offset(i);
-            const glm::dvec3 d(std::ldexp(h.x, -e), std::ldexp(h.y, -e), std::ldexp(h.z, -e));
+            const glm::dvec3 d(scaled(h.x), scaled(h.y), scaled(h.z));
             r2 = std::max(r2, glm::dot(d, d));
         }
     // Uniform scale s = 1 / max|p - centre| = 2^-(e+1) / sqrt(r2).
