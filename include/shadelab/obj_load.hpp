@@ -1,4 +1,5 @@
-// obj_load.hpp — Wavefront OBJ + MTL in (through tinyobjloader, double build).
+// obj_load.hpp — Wavefront OBJ + MTL in: through tinyobjloader (double build), or
+// for a plain file (v/vn/vt/f/s/g/o only) its parse done without it, to the same bits.
 #pragma once
 #include <string>
 #include <vector>
