@@ -849,6 +849,31 @@ TEST(Raster, WindowRoundingMatchesTheLibraryForm) {
         }
 }
 
+// centroid_pixel against exact integer floor division by 768: around
+// every multiple of 768 near zero, at the ends of the range three 32-bit
+// coordinates can sum to, and on random sums of three coordinates.
+TEST(Raster, CentroidPixelIsTheFloorOfAThird) {
+    const auto floor_third = [](int64_t n) {
+        const int64_t q = n / 768;
+        return (n % 768 != 0 && n < 0) ? q - 1 : q;
+    };
+    int wrong = 0;
+    for (int64_t k = -3000; k <= 3000; ++k)
+        for (int64_t d = -2; d <= 2; ++d) wrong += centroid_pixel(768 * k + d) != floor_third(768 * k + d);
+    const int64_t ends = 3 * int64_t{INT32_MAX};
+    for (int64_t d = 0; d < 2000; ++d) {
+        wrong += centroid_pixel(ends - d) != floor_third(ends - d);
+        wrong += centroid_pixel(-ends - 3 + d) != floor_third(-ends - 3 + d);
+    }
+    std::mt19937_64 rng(11);
+    std::uniform_int_distribution<int32_t> coord(INT32_MIN, INT32_MAX);
+    for (int i = 0; i < 200000; ++i) {
+        const int64_t sum = int64_t{coord(rng)} + coord(rng) + coord(rng);
+        wrong += centroid_pixel(sum) != floor_third(sum);
+    }
+    EXPECT_EQ(wrong, 0);
+}
+
 // A huge triangle of which the viewport sees at most 16 pixel centres has
 // edge values beyond 32 bits at those pixels: it is not taken for a small
 // one (whose coverage is found in 32-bit lanes) but set up in full, and its

@@ -18,13 +18,6 @@ namespace {
 // pixel by pixel in row_span instead of solving for the span's ends.
 constexpr int narrow_width = 8;
 
-// Exact integer floor(n / d) for d > 0 (C++ division truncates toward
-// zero, which is wrong for negative n).
-inline int64_t floor_div(int64_t n, int64_t d) {
-    const int64_t q = n / d;
-    return (n % d != 0 && n < 0) ? q - 1 : q;
-}
-
 // x rounded to the nearest integer, halves away from zero (std::llround),
 // for |x| < 2^52, without a library call: x - trunc(x) is exact there, so
 // comparing it with ±0.5 decides the rounding exactly (adding 0.5 first
@@ -79,8 +72,8 @@ bool set_bounds(const RasterVertex& a, const RasterVertex& b, const RasterVertex
     if (xmin > xmax || ymin > ymax) return false;
     out.xmin = static_cast<int>(xmin), out.xmax = static_cast<int>(xmax);
     out.ymin = static_cast<int>(ymin), out.ymax = static_cast<int>(ymax);
-    const int64_t cx = floor_div(int64_t{a.x} + b.x + c.x, 3 * subpixel_one);
-    const int64_t cy = floor_div(int64_t{a.y} + b.y + c.y, 3 * subpixel_one);
+    const int64_t cx = centroid_pixel(int64_t{a.x} + b.x + c.x);
+    const int64_t cy = centroid_pixel(int64_t{a.y} + b.y + c.y);
     out.x_ref = static_cast<int32_t>(std::clamp(cx, xmin, xmax));
     out.y_ref = static_cast<int32_t>(std::clamp(cy, ymin, ymax));
     return true;

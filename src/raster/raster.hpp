@@ -20,6 +20,7 @@
 // and never leave a gap between them.
 #pragma once
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include <glm/glm.hpp>
@@ -67,6 +68,16 @@ inline void pixel_centre_range(int64_t lo, int64_t hi, int side, int64_t& first,
     // negative values too (arithmetic shifts round towards -infinity).
     first = std::max<int64_t>(0, -((half - lo) >> subpixel_bits));
     last = std::min<int64_t>(side - 1, (hi - half) >> subpixel_bits);
+}
+
+// The pixel holding the centroid along one axis: floor(sum / (3 * 256))
+// for the sum of three corner coordinates in 1/256 pixel (|sum| < 3 * 2^31),
+// in double without an integer division. Exact: (sum + 0.5) / 768 lies at
+// least 0.5/768 from every integer and has the same floor as sum / 768,
+// while the two roundings (of 1/768 and of the product) move it by at most
+// 2^-52 * 2^24 = 2^-28. Test Raster.CentroidPixelIsTheFloorOfAThird.
+inline int64_t centroid_pixel(int64_t sum) {
+    return static_cast<int64_t>(std::floor((static_cast<double>(sum) + 0.5) * (1.0 / (3 * subpixel_one))));
 }
 
 // Everything the span loop needs for one triangle.
