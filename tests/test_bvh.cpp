@@ -646,7 +646,7 @@ TEST(BvhTies, EqualTGoesToTheLowerIndexWhateverTheOrder) {
 }
 
 // ---------------------------------------------------------------------------
-// The 4-wide tree and the batched queries.
+// The 8-wide tree and the batched queries.
 
 // Every valid triangle in some packet lane, every lane a triangle of its leaf,
 // each wide child's box inside its parent's and around its packet.
@@ -659,8 +659,18 @@ void check_wide(const Bvh& bvh) {
     std::map<uint32_t, size_t> slot_of;
     for (size_t i = 0; i < bvh.triangle_ids.size(); ++i) slot_of[bvh.triangle_ids[i]] = i;
     for (const BvhWideNode& w : bvh.wide) {
-        for (int c = 0; c < 4; ++c) {
-            if (w.bounds[0][0][c] > w.bounds[1][0][c]) continue;  // empty slot
+        ASSERT_GE(w.count, 1u);
+        ASSERT_LE(w.count, static_cast<uint32_t>(bvh_width));
+        for (int c = 0; c < bvh_width; ++c) {
+            // Slots from count on are empty (+inf lo, -inf hi), the others hold a box.
+            ASSERT_EQ(c >= static_cast<int>(w.count), w.bounds[0][0][c] > w.bounds[1][0][c]) << c;
+            if (c >= static_cast<int>(w.count)) {
+                for (int a = 0; a < 3; ++a) {
+                    ASSERT_EQ(w.bounds[0][a][c], INFINITY);
+                    ASSERT_EQ(w.bounds[1][a][c], -INFINITY);
+                }
+                continue;
+            }
             const uint32_t ref = w.child[c];
             if (!(ref & bvh_leaf_bit)) {
                 ASSERT_LT(ref, bvh.wide.size());

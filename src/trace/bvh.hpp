@@ -1,5 +1,5 @@
 // bvh.hpp — the ray-tracing acceleration structure: a bounding volume
-// hierarchy over a mesh's triangles (built binary, traversed 4-wide),
+// hierarchy over a mesh's triangles (built binary, traversed 8-wide),
 // watertight ray/triangle intersection, single and batched ray queries, and
 // self-intersection-free secondary ray origins. Shared by mirrors/glass
 // (reflected and refracted rays) and shadows (occlusion rays).
@@ -60,17 +60,19 @@ struct BvhTriangle {
 inline constexpr int bvh_max_leaf = 4;
 inline constexpr int bvh_max_depth = 64;
 
-// The tree the queries traverse: the binary SAH tree collapsed to 4 children
-// per node (bvh_wide.cpp), each node holding its children's boxes as 4-lane
-// arrays so one ray tests all four boxes at once, and each leaf one packet of
-// up to 4 triangles in the same layout, tested at once (bvh_traverse.cpp).
-// 128 bytes: two cache lines.
+// The tree the queries traverse: the binary SAH tree collapsed to up to
+// bvh_width children per node (bvh_wide.cpp), each node holding its
+// children's boxes as 8-lane arrays so one ray tests all eight boxes in one
+// AVX2 pass, and each leaf one packet of up to 4 triangles in the same
+// layout, tested at once (bvh_traverse.cpp). 256 bytes: four cache lines.
+inline constexpr int bvh_width = 8;
 struct alignas(64) BvhWideNode {
-    float bounds[2][3][4];  // [0 lo, 1 hi][axis][child]; an empty slot is lo = +inf, hi = -inf (never hit)
-    uint32_t child[4];      // a wide node index, or bvh_leaf_bit | packet index
-    uint32_t unused[4];
+    float bounds[2][3][bvh_width];  // [0 lo, 1 hi][axis][child]; an empty slot is lo = +inf, hi = -inf (never hit)
+    uint32_t child[bvh_width];      // a wide node index, or bvh_leaf_bit | packet index
+    uint32_t count;                 // slots in use, 1..bvh_width: 0 .. count - 1; the rest are empty
+    uint32_t unused[7];
 };
-static_assert(sizeof(BvhWideNode) == 128, "BvhWideNode is two cache lines");
+static_assert(sizeof(BvhWideNode) == 256, "BvhWideNode is four cache lines");
 inline constexpr uint32_t bvh_leaf_bit = 0x80000000u;
 
 // One leaf's triangles, lane by lane. A leaf of fewer than 4 triangles repeats

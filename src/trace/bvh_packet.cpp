@@ -103,9 +103,9 @@ struct PacketEntry {
 // their first ray's entry t, and pops the nearest into ref/mask. False when
 // no ray meets any child.
 inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask, PacketEntry* stack, int& top) {
-    PacketEntry hit[4];
+    PacketEntry hit[bvh_width];
     int count = 0;
-    for (int c = 0; c < 4; ++c) {
+    for (int c = 0; c < static_cast<int>(n.count); ++c) {
         __m256 tnear;
         const int m = hit_child(n, c, p, tnear) & mask;
         if (m == 0) continue;

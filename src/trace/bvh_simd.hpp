@@ -1,10 +1,10 @@
-// bvh_simd.hpp — the 4-lane primitives of the wide traversal: a ray
-// broadcast into lanes, the slab test of a node's four boxes, and the
+// bvh_simd.hpp — the lane primitives of the wide traversal: a ray
+// broadcast into lanes, the slab test of a node's eight boxes, and the
 // watertight test of a leaf's four triangles. Internal to src/trace.
 //
 // Every number that decides an answer is computed exactly as the scalar code
 // computes it (watertight.hpp for triangles, the binary traversal's slab test
-// for boxes), only four lanes at a time with explicit AVX2 intrinsics.
+// for boxes), only 4 or 8 lanes at a time with explicit AVX2 intrinsics.
 // Intrinsics are never contracted or reassociated by g++, and each one is the
 // IEEE operation the scalar line performs (a float sub, an fma, a product of
 // two floats in double, a double division, a round-to-nearest double ->
@@ -30,8 +30,8 @@ using watertight::RayShear;
 // is 16 float ulps, at negligible cost in extra boxes visited.
 inline constexpr float box_slack = 1.0f + 0x1p-20f;
 
-// A tree of depth < bvh_max_depth pushes at most 3 children per level.
-inline constexpr int stack_size = 3 * bvh_max_depth + 1;
+// A tree of depth < bvh_max_depth pushes at most bvh_width - 1 children per level.
+inline constexpr int stack_size = (bvh_width - 1) * bvh_max_depth + 1;
 
 // One ray, broadcast into lanes, for the triangle test.
 struct TriRay {
@@ -45,7 +45,7 @@ struct TriRay {
 // ... and for the box test as well.
 struct WideRay {
     TriRay tri;
-    __m128 org[3], inv_dir[3];
+    __m256 org[3], inv_dir[3];
     int near[3];                // 1 where dir < 0: the box's hi side is entered first
 };
 
@@ -65,34 +65,35 @@ inline bool make_tri_ray(const Ray& ray, TriRay& r) {
 inline bool make_wide_ray(const Ray& ray, WideRay& r) {
     if (!make_tri_ray(ray, r.tri)) return false;
     for (int a = 0; a < 3; ++a) {
-        r.org[a] = _mm_set1_ps(ray.origin[a]);
+        r.org[a] = _mm256_set1_ps(ray.origin[a]);
         // 1/±0 = ±inf: the slabs of an axis the ray runs parallel to are then
         // at ±inf (outside) or NaN (origin exactly on the plane, see hit_boxes).
-        r.inv_dir[a] = _mm_set1_ps(1.0f / ray.dir[a]);
+        r.inv_dir[a] = _mm256_set1_ps(1.0f / ray.dir[a]);
         r.near[a] = std::signbit(ray.dir[a]) ? 1 : 0;
     }
     return true;
 }
 
-// Kay & Kajiya's slab test on the node's four boxes: the mask of the children
+// Kay & Kajiya's slab test on the node's eight boxes: the mask of the children
 // the ray meets at some t in [0, limit], and their entry t. Per lane exactly
 // the binary traversal's scalar test: t0 = tnear > t0 ? tnear : t0 is maxps
 // (which returns its second operand when either is NaN), t1 likewise minps.
 // So a NaN slab distance (0 * inf: the origin on the slab plane of an axis
 // the ray is parallel to, the ray on the closed box's boundary) does not
 // narrow the interval.
-inline int hit_boxes(const BvhWideNode& n, const WideRay& r, float limit, __m128& tnear) {
-    const __m128 slack = _mm_set1_ps(box_slack);
-    __m128 t0 = _mm_setzero_ps();
-    __m128 t1 = _mm_set1_ps(limit * box_slack);
+inline int hit_boxes(const BvhWideNode& n, const WideRay& r, float limit, __m256& tnear) {
+    const __m256 slack = _mm256_set1_ps(box_slack);
+    __m256 t0 = _mm256_setzero_ps();
+    __m256 t1 = _mm256_set1_ps(limit * box_slack);
     for (int a = 0; a < 3; ++a) {
-        const __m128 tn = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n.bounds[r.near[a]][a]), r.org[a]), r.inv_dir[a]);
-        const __m128 tf = _mm_mul_ps(_mm_sub_ps(_mm_load_ps(n.bounds[1 - r.near[a]][a]), r.org[a]), r.inv_dir[a]);
-        t0 = _mm_max_ps(tn, t0);
-        t1 = _mm_min_ps(_mm_mul_ps(tf, slack), t1);
+        const __m256 tn = _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.bounds[r.near[a]][a]), r.org[a]), r.inv_dir[a]);
+        const __m256 tf =
+            _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.bounds[1 - r.near[a]][a]), r.org[a]), r.inv_dir[a]);
+        t0 = _mm256_max_ps(tn, t0);
+        t1 = _mm256_min_ps(_mm256_mul_ps(tf, slack), t1);
     }
     tnear = t0;
-    return _mm_movemask_ps(_mm_cmple_ps(t0, t1));
+    return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
 }
 
 // The four lanes' results of watertight::hit_sheared.
@@ -182,11 +183,13 @@ struct StackEntry {
 };
 
 // Pushes the hit children of a node far to near and returns the nearest
-// (which the caller visits next, without a push). `mask` is not 0.
-inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m128 tnear, StackEntry* stack, int& top) {
-    alignas(16) float t[4];
-    _mm_store_ps(t, tnear);
-    StackEntry hit[4];
+// (which the caller visits next, without a push). `mask` is not 0. A single
+// hit child (the common case deep in the tree) is returned at once.
+inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m256 tnear, StackEntry* stack, int& top) {
+    if ((mask & (mask - 1)) == 0) return n.child[__builtin_ctz(static_cast<unsigned>(mask))];
+    alignas(32) float t[bvh_width];
+    _mm256_store_ps(t, tnear);
+    StackEntry hit[bvh_width];
     int count = 0;
     for (; mask; mask &= mask - 1) {
         const int c = __builtin_ctz(static_cast<unsigned>(mask));
@@ -200,7 +203,7 @@ inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m128 tnear, 
 }
 
 // Starts fetching the node or leaf `ref` names, every cache line of it (a
-// node is 2 lines, a leaf 3). A query calls it for each child it will visit
+// node is 4 lines, a leaf 3). A query calls it for each child it will visit
 // as soon as the box test says so: on a tree larger than the caches the
 // traversal's time goes mostly to waiting for these loads, and the children
 // pushed for later are then in flight while the nearest one is worked on.
@@ -211,6 +214,7 @@ inline void prefetch_ref(const Bvh& bvh, uint32_t ref) {
     } else {
         const char* p = reinterpret_cast<const char*>(bvh.wide.data() + ref);
         _mm_prefetch(p, _MM_HINT_T0), _mm_prefetch(p + 64, _MM_HINT_T0);
+        _mm_prefetch(p + 128, _MM_HINT_T0), _mm_prefetch(p + 192, _MM_HINT_T0);
     }
 }
 

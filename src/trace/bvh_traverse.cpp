@@ -1,4 +1,4 @@
-// bvh_traverse.cpp — the single-ray queries over the 4-wide tree, closest
+// bvh_traverse.cpp — the single-ray queries over the 8-wide tree, closest
 // hit and occlusion (the batched queries are bvh_packet.cpp).
 //
 // The box and triangle tests (bvh_simd.hpp) compute, lane by lane, the bits
@@ -29,7 +29,7 @@ bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
             closest_in_packet(bvh.packets[ref & ~bvh_leaf_bit], r.tri, tmax, c);
         } else {
             const BvhWideNode& n = bvh.wide[ref];
-            __m128 tnear;
+            __m256 tnear;
             const int mask = hit_boxes(n, r, c.best.t, tnear);
             if (mask) {
                 for (int m = mask; m; m &= m - 1) prefetch_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
@@ -66,7 +66,7 @@ bool occluded_wide(const Bvh& bvh, const WideRay& r, float tmax, uint32_t& block
             }
         } else {
             const BvhWideNode& n = bvh.wide[ref];
-            __m128 tnear;
+            __m256 tnear;
             const int mask = hit_boxes(n, r, tmax, tnear);
             if (mask) {
                 ref = push_hit_children(n, mask, tnear, stack, top);

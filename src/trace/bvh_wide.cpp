@@ -1,12 +1,14 @@
-// bvh_wide.cpp — the binary SAH tree collapsed into 4-wide nodes.
+// bvh_wide.cpp — the binary SAH tree collapsed into 8-wide nodes.
 //
 // Each wide node takes a binary node's two children and keeps opening the
 // interior child of largest surface area (the one a random ray is most
-// likely to enter) until it has four children or only leaves are left
-// (Wald, Benthin & Boulos 2008, "Getting rid of packets"; Embree's BVH4 is
-// collapsed the same way). So a ray takes about half the node visits of the
-// binary tree, each a 4-lane box test, and the binary boxes themselves are
-// reused unchanged: the wide tree bounds exactly what the binary one does.
+// likely to enter) until it has eight children or only leaves are left
+// (Wald, Benthin & Boulos 2008, "Getting rid of packets"; Embree's BVH8 is
+// collapsed the same way). So a ray takes about a third of the node visits
+// of the binary tree, each one 8-lane box test, and the binary boxes
+// themselves are reused unchanged: the wide tree bounds exactly what the
+// binary one does. The fewer levels matter most on a tree larger than the
+// caches: each level is one dependent fetch that the ray waits for.
 #include "trace/bvh_wide.hpp"
 
 #include <array>
@@ -36,8 +38,8 @@ uint32_t add_packet(Bvh& bvh, const BvhNode& leaf) {
     return static_cast<uint32_t>(bvh.packets.size() - 1);
 }
 
-// The up to 4 binary nodes a wide node over binary node b holds.
-int gather_children(const Bvh& bvh, uint32_t b, std::array<uint32_t, 4>& kids) {
+// The up to bvh_width binary nodes a wide node over binary node b holds.
+int gather_children(const Bvh& bvh, uint32_t b, std::array<uint32_t, bvh_width>& kids) {
     const BvhNode& n = bvh.nodes[b];
     if (n.count > 0) {  // only the root can be a leaf here
         kids[0] = b;
@@ -45,7 +47,7 @@ int gather_children(const Bvh& bvh, uint32_t b, std::array<uint32_t, 4>& kids) {
     }
     kids[0] = n.first, kids[1] = n.first + 1;
     int count = 2;
-    while (count < 4) {
+    while (count < bvh_width) {
         int open = -1;
         double best = -1.0;
         for (int i = 0; i < count; ++i) {
@@ -63,11 +65,12 @@ int gather_children(const Bvh& bvh, uint32_t b, std::array<uint32_t, 4>& kids) {
 // Appends the wide node over binary node b and, depth first, its subtree.
 // Recursion depth is at most the binary depth (< bvh_max_depth).
 uint32_t add_wide(Bvh& bvh, uint32_t b) {
-    std::array<uint32_t, 4> kids{};
+    std::array<uint32_t, bvh_width> kids{};
     const int count = gather_children(bvh, b, kids);
     const auto at = static_cast<uint32_t>(bvh.wide.size());
     BvhWideNode node{};
-    for (int c = 0; c < 4; ++c) {
+    node.count = static_cast<uint32_t>(count);
+    for (int c = 0; c < bvh_width; ++c) {
         for (int a = 0; a < 3; ++a) {
             node.bounds[0][a][c] = std::numeric_limits<float>::infinity();
             node.bounds[1][a][c] = -std::numeric_limits<float>::infinity();
@@ -91,7 +94,7 @@ void build_wide_bvh(Bvh& bvh) {
     bvh.wide.clear();
     bvh.packets.clear();
     if (bvh.nodes.empty()) return;
-    bvh.wide.reserve(bvh.nodes.size() / 2 + 1);
+    bvh.wide.reserve(bvh.nodes.size() / 4 + 1);
     bvh.packets.reserve(bvh.nodes.size() / 2 + 1);
     add_wide(bvh, 0);
 }

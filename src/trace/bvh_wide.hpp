@@ -1,4 +1,4 @@
-// bvh_wide.hpp — collapsing the binary BVH into the 4-wide tree the queries
+// bvh_wide.hpp — collapsing the binary BVH into the 8-wide tree the queries
 // traverse (bvh_wide.cpp). Internal to src/trace.
 #pragma once
 #include "trace/bvh.hpp"
