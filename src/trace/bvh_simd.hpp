@@ -13,7 +13,9 @@
 #pragma once
 #include <immintrin.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 #include "trace/bvh.hpp"
 #include "trace/watertight.hpp"
@@ -149,6 +151,11 @@ inline bool packet_blocks(const BvhPacket& p, const TriRay& r, float tmax) {
     return hit_packet(p, r, tmax).mask != 0;
 }
 
+// std::nextafter(t, +inf) for a positive finite t (a hit's t, 0 < t <
+// tmax): the next float up is the next bit pattern (FLT_MAX's is +inf's).
+// Inline, where g++ calls libm's nextafterf once per leaf with a hit.
+inline float next_float_up(float t) { return std::bit_cast<float>(std::bit_cast<uint32_t>(t) + 1u); }
+
 // The best hit so far of a closest-hit query.
 struct Closest {
     bool found = false;
@@ -159,7 +166,7 @@ struct Closest {
 // order of lanes and leaves does not matter. A lane with t == best.t is still
 // tested (the tie rule), so the limit after a hit is the next float up.
 inline void closest_in_packet(const BvhPacket& p, const TriRay& r, float tmax, Closest& c) {
-    const float limit = c.found ? std::nextafter(c.best.t, INFINITY) : tmax;
+    const float limit = c.found ? next_float_up(c.best.t) : tmax;
     const PacketHits h = hit_packet(p, r, limit);
     if (h.mask == 0) return;
     alignas(16) float t[4];
@@ -207,7 +214,11 @@ inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m256 tnear, 
 // as soon as the box test says so: on a tree larger than the caches the
 // traversal's time goes mostly to waiting for these loads, and the children
 // pushed for later are then in flight while the nearest one is worked on.
-inline void prefetch_ref(const Bvh& bvh, uint32_t ref) {
+// Always inlined: g++ 12 finds a function of nothing but prefetches to be
+// `const` (the prefetch builtin has no side effect it tracks) and deletes
+// its calls, so an out-of-line prefetch_ref fetched nothing (it never did
+// before this attribute; no prefetch was in the compiled traversal).
+[[gnu::always_inline]] inline void prefetch_ref(const Bvh& bvh, uint32_t ref) {
     if (ref & bvh_leaf_bit) {
         const char* p = reinterpret_cast<const char*>(bvh.packets.data() + (ref & ~bvh_leaf_bit));
         _mm_prefetch(p, _MM_HINT_T0), _mm_prefetch(p + 64, _MM_HINT_T0), _mm_prefetch(p + 128, _MM_HINT_T0);
