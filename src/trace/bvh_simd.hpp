@@ -83,7 +83,12 @@ inline bool make_wide_ray(const Ray& ray, WideRay& r) {
 // So a NaN slab distance (0 * inf: the origin on the slab plane of an axis
 // the ray is parallel to, the ray on the closed box's boundary) does not
 // narrow the interval.
+//
+// The node's child indices are in its fourth cache line, which the box test
+// does not read: it is fetched here, with the boxes, not only once the mask
+// says which child to follow (a second wait on memory per node otherwise).
 inline int hit_boxes(const BvhWideNode& n, const WideRay& r, float limit, __m256& tnear) {
+    _mm_prefetch(reinterpret_cast<const char*>(n.child), _MM_HINT_T0);
     const __m256 slack = _mm256_set1_ps(box_slack);
     __m256 t0 = _mm256_setzero_ps();
     __m256 t1 = _mm256_set1_ps(limit * box_slack);

@@ -32,7 +32,10 @@ bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
             __m256 tnear;
             const int mask = hit_boxes(n, r, c.best.t, tnear);
             if (mask) {
-                for (int m = mask; m; m &= m - 1) prefetch_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
+                // One hit child is fetched at once anyway; of several, the
+                // later ones load while the nearest is worked on.
+                if (mask & (mask - 1))
+                    for (int m = mask; m; m &= m - 1) prefetch_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
                 ref = push_hit_children(n, mask, tnear, stack, top);
                 continue;
             }
