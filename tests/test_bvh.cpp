@@ -13,8 +13,10 @@
 #include <map>
 #include <random>
 #include <tuple>
+#include <utility>
 
 #include "trace/bvh.hpp"
+#include "trace/bvh_simd.hpp"
 #include "trace/watertight.hpp"
 #include "shadelab/vector_math.hpp"
 #include "shadelab/geometry.hpp"
@@ -733,6 +735,127 @@ TEST(BvhWide, CollapsedTreeHoldsEveryTriangleOnce) {
     check_wide(one);
     EXPECT_EQ(one.wide.size(), 1u);
     EXPECT_TRUE(build_bvh({}, {}).wide.empty());
+}
+
+// Small soups of 1..40 random triangles: leaves of 1 to 4 triangles (a
+// partial leaf repeats its last lane), wide nodes of every child count 1..8
+// with their empty slots; closest hit and occlusion against brute force and
+// the batches against the single queries.
+TEST(BvhWide, EveryNodeFillAgreesWithBruteForce) {
+    std::mt19937 rng(31);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::array<int, bvh_width + 1> fills{};
+    for (int n = 1; n <= 40; ++n) {
+        Soup s;
+        for (int i = 0; i < n; ++i) {
+            const auto base = static_cast<uint32_t>(s.positions.size());
+            const glm::vec3 c(u(rng) * 2, u(rng) * 2, u(rng) * 2);
+            for (int k = 0; k < 3; ++k) s.positions.push_back(c + 0.5f * random_unit(rng));
+            s.triangles.push_back({base, base + 1, base + 2});
+        }
+        const Bvh bvh = build_bvh(s.positions, s.triangles);
+        check_wide(bvh);
+        for (const BvhWideNode& w : bvh.wide) ++fills[w.count];
+        std::vector<Ray> rays = probe_rays(s, rng, glm::vec3(-3), glm::vec3(3), 200);
+        for (const Ray& r : rays) {
+            RayHit got, want;
+            ASSERT_EQ(intersect_closest(bvh, r, got), brute_closest(s, r, want)) << n;
+            if (want.triangle == no_triangle) continue;
+            EXPECT_EQ(got.triangle, want.triangle) << n;
+            EXPECT_EQ(got.t, want.t) << n;
+            EXPECT_TRUE(occluded(bvh, r)) << n;
+        }
+        expect_batch_matches_single(bvh, rays);
+    }
+    for (int c = 1; c <= bvh_width; ++c) EXPECT_GT(fills[c], 0) << "no node with " << c << " children";
+}
+
+// Copies of one triangle, 41 apart in index, each after a cluster of
+// triangles at one corner of a cube: rays through it tie in t across
+// leaves (children of a wide node), and the lowest index wins in the single
+// and the batched query alike.
+TEST(BvhWide, TiesAcrossChildrenGoToTheLowerIndex) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    Soup s;
+    s.positions = {{-0.5f, -0.5f, 0.0f}, {0.5f, -0.5f, 0.0f}, {0.0f, 0.5f, 0.0f}};
+    for (int corner = 0; corner < 8; ++corner) {
+        const glm::vec3 c(corner & 1 ? 3.0f : -3.0f, corner & 2 ? 3.0f : -3.0f, corner & 4 ? 3.0f : -3.0f);
+        for (int i = 0; i < 40; ++i) {
+            const auto base = static_cast<uint32_t>(s.positions.size());
+            for (int k = 0; k < 3; ++k) s.positions.push_back(c + 0.3f * glm::vec3(u(rng), u(rng), u(rng)));
+            s.triangles.push_back({base, base + 1, base + 2});
+        }
+        s.triangles.push_back({0, 1, 2});  // the shared triangle, once per corner cluster
+    }
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    check_wide(bvh);
+    size_t leaves_with_a_copy = 0;
+    for (const BvhPacket& p : bvh.packets) {
+        bool has = false;
+        for (int lane = 0; lane < 4; ++lane) has |= s.triangles[p.id[lane]] == glm::uvec3(0, 1, 2);
+        leaves_with_a_copy += has;
+    }
+    // The 8 copies share one centroid, so the build keeps them together:
+    // two full leaves, two children of one node. The tie is decided across
+    // them, not inside one packet.
+    EXPECT_GE(leaves_with_a_copy, 2u);
+    std::vector<Ray> rays;
+    for (int i = 0; i < 300; ++i) {
+        const glm::vec3 target(0.15f * u(rng), 0.2f * u(rng) - 0.1f, 0.0f);  // inside the triangle
+        Ray r;
+        r.origin = target + glm::vec3(0.2f * u(rng), 0.2f * u(rng), i % 2 ? 2.0f : -2.0f);
+        r.dir = target - r.origin;
+        rays.push_back(r);
+    }
+    for (const Ray& r : rays) {
+        RayHit got, want;
+        ASSERT_TRUE(intersect_closest(bvh, r, got));
+        ASSERT_TRUE(brute_closest(s, r, want));
+        EXPECT_EQ(got.triangle, 40u);  // the first copy
+        EXPECT_EQ(std::memcmp(&got, &want, sizeof got), 0);
+    }
+    expect_batch_matches_single(bvh, rays);
+}
+
+// The closest-hit limit's next float up (a bit increment) is
+// std::nextafter(t, +inf) for every positive finite t.
+TEST(BvhWide, NextFloatUpIsNextafter) {
+    std::vector<float> ts{FLT_TRUE_MIN, 2 * FLT_TRUE_MIN, FLT_MIN, 1e-30f, 0.5f, 1.0f, 3.0f, 1e30f, FLT_MAX};
+    std::mt19937 rng(2);
+    std::uniform_int_distribution<uint32_t> bits(1u, 0x7f7fffffu);
+    for (int i = 0; i < 100000; ++i) ts.push_back(std::bit_cast<float>(bits(rng)));
+    for (const float t : ts)
+        ASSERT_EQ(std::bit_cast<uint32_t>(simd::next_float_up(t)), std::bit_cast<uint32_t>(std::nextafter(t, INFINITY)))
+            << t;
+}
+
+// The sheared space's axes (make_shear, now without branches) follow the
+// rule as it was written with branches: kz the largest |dir| component
+// (ties to the lower axis), kx, ky the next two cyclically, swapped where
+// dir_kz < 0. Every sign and tie pattern of components in {0, ±1, ±2}.
+TEST(BvhWide, ShearAxesFollowTheBranchyRule) {
+    const float values[] = {-2.0f, -1.0f, -0.0f, 0.0f, 1.0f, 2.0f};
+    int checked = 0;
+    for (float x : values)
+        for (float y : values)
+            for (float z : values) {
+                Ray r;
+                r.dir = {x, y, z};
+                watertight::RayShear sh;
+                const bool ok = watertight::make_shear(r, sh);
+                ASSERT_EQ(ok, x != 0.0f || y != 0.0f || z != 0.0f);
+                if (!ok) continue;
+                const glm::vec3 ad = glm::abs(r.dir);
+                const int kz = ad.x >= ad.y ? (ad.x >= ad.z ? 0 : 2) : (ad.y >= ad.z ? 1 : 2);
+                int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
+                if (r.dir[kz] < 0.0f) std::swap(kx, ky);
+                EXPECT_EQ(sh.kz, kz) << x << " " << y << " " << z;
+                EXPECT_EQ(sh.kx, kx) << x << " " << y << " " << z;
+                EXPECT_EQ(sh.ky, ky) << x << " " << y << " " << z;
+                ++checked;
+            }
+    EXPECT_EQ(checked, 6 * 6 * 6 - 8);
 }
 
 TEST(BvhBatch, MatchesSingleRaysOnRandomCoherentAndEdgeCases) {

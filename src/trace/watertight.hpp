@@ -8,7 +8,6 @@
 // double (exact), so the value does not depend on how g++ inlines or fuses.
 #pragma once
 #include <cmath>
-#include <utility>
 
 #include "trace/bvh.hpp"
 #include "base/basics.hpp"
@@ -54,14 +53,20 @@ inline bool make_shear(const Ray& ray, RayShear& s) {
     if (!can_hit(ray)) return false;
     const glm::vec3 d = ray.dir;
     const glm::vec3 ad = glm::abs(d);
-    // Largest component; ties go to the lower axis (any fixed rule would do).
-    s.kz = ad.x >= ad.y ? (ad.x >= ad.z ? 0 : 2) : (ad.y >= ad.z ? 1 : 2);
-    s.kx = (s.kz + 1) % 3;
-    s.ky = (s.kx + 1) % 3;
+    // Largest component; ties go to the lower axis (any fixed rule would do):
+    // x if it is >= y and z, else y if it is > x and >= z, else z. Written
+    // without branches (a random ray's largest axis is a coin toss, and the
+    // branches were mispredicted about once per ray).
+    const int x_wins = (ad.x >= ad.y) & (ad.x >= ad.z);
+    const int y_wins = (ad.x < ad.y) & (ad.y >= ad.z);
+    s.kz = 2 - 2 * x_wins - y_wins;
     // Swapping x and y where dir_kz < 0 keeps the winding of the projected
     // triangle (the paper does it for back-face culling; here it only keeps
     // det > 0 for the front face, which nothing relies on).
-    if (d[s.kz] < 0.0f) std::swap(s.kx, s.ky);
+    const int flip = d[s.kz] < 0.0f;
+    const int next = s.kz == 2 ? 0 : s.kz + 1, after = next == 2 ? 0 : next + 1;
+    s.kx = flip ? after : next;
+    s.ky = flip ? next : after;
     s.org = ray.origin;
     s.sx = d[s.kx] / d[s.kz];  // |sx|, |sy| <= 1: kz is the largest component
     s.sy = d[s.ky] / d[s.kz];
