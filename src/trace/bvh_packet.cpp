@@ -23,6 +23,7 @@
 #include "trace/bvh_simd.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace shadelab {
 
@@ -35,6 +36,14 @@ inline constexpr int packet_size = 8;
 struct RayPacket {
     __m256 org[3], inv_dir[3], neg[3];  // neg: all ones where the ray's dir < 0
     __m256 limit;                       // tmax * box_slack (the scalar test's t1)
+    float limit_max;                    // the greatest lane of limit
+    // The packet as intervals (see packet_children), when every ray's 1/dir
+    // is finite and of one sign per axis: per axis the origin bound the near
+    // and the far slab distance is taken from, 1/dir's least and greatest
+    // value, and 1 where dir < 0 (the hi side is entered first).
+    bool intervals = false;
+    __m256 near_org[3], far_org[3], inv_lo[3], inv_hi[3];
+    int near[3];
     TriRay one[packet_size];            // each ray alone, for the leaf tests
     float tmax[packet_size];
     size_t index[packet_size];          // the ray's index in the batch
@@ -51,6 +60,42 @@ inline const TriRay& lane_ray(RayPacket& p, std::span<const Ray> rays, int lane)
         p.sheared |= 1 << lane;
     }
     return p.one[lane];
+}
+
+// The least and the greatest of 8 lanes (no NaN among them).
+inline float lane_min(__m256 v) {
+    __m128 m = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_min_ss(m, _mm_movehdup_ps(m)));
+}
+inline float lane_max(__m256 v) {
+    __m128 m = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_max_ss(m, _mm_movehdup_ps(m)));
+}
+
+// RayPacket's intervals from its lanes (org and inv_dir made). Off when
+// some 1/dir is infinite or NaN or the signs differ on an axis: a slab
+// distance could then be NaN, which the lane test reads as "no narrowing".
+// Origins are finite (watertight::can_hit).
+void load_intervals(RayPacket& p) {
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256 inf = _mm256_set1_ps(INFINITY);
+    bool ok = true;
+    for (int a = 0; a < 3; ++a) {
+        const __m256 inv = p.inv_dir[a];
+        const int finite = _mm256_movemask_ps(_mm256_cmp_ps(_mm256_and_ps(inv, abs_mask), inf, _CMP_LT_OQ));
+        const int negative = _mm256_movemask_ps(inv);
+        ok = ok && finite == 0xff && (negative == 0 || negative == 0xff);
+        p.near[a] = negative & 1;
+        // dir > 0: near side lo - (greatest origin) is the least lo - o, far
+        // side hi - (least origin) the greatest; dir < 0 the other way round.
+        const float org_lo = lane_min(p.org[a]), org_hi = lane_max(p.org[a]);
+        p.near_org[a] = _mm256_set1_ps(p.near[a] ? org_lo : org_hi);
+        p.far_org[a] = _mm256_set1_ps(p.near[a] ? org_hi : org_lo);
+        p.inv_lo[a] = _mm256_set1_ps(lane_min(inv)), p.inv_hi[a] = _mm256_set1_ps(lane_max(inv));
+    }
+    p.intervals = ok;
 }
 
 // The lane arrays of the packet's rays; spare lanes copy lane 0 (they are
@@ -73,6 +118,8 @@ void load_lanes(RayPacket& p, std::span<const Ray> rays) {
         p.neg[a] = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_castps_si256(d), 31));
     }
     p.limit = _mm256_mul_ps(_mm256_load_ps(tmax), _mm256_set1_ps(box_slack));
+    p.limit_max = lane_max(p.limit);
+    load_intervals(p);
 }
 
 // The rays (lane mask) that meet child c's box, and their entry t. Lane for
@@ -93,6 +140,30 @@ inline int hit_child(const BvhWideNode& n, int c, const RayPacket& p, __m256& tn
     return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
 }
 
+// The children of n that some ray of the packet may meet: one 8-lane pass
+// over the children with the packet as intervals (interval arithmetic on
+// boxes, Boulos et al. 2006; Wald et al. 2006's frustum test is its cousin),
+// so that the exact 8-ray test of hit_child runs only for those. Per axis,
+// every lane's near slab distance fl(fl(P - o) * inv) is at least
+// min(fl(x * inv_lo), fl(x * inv_hi)) with x the least P - o (rounding is
+// monotonic, and x * inv is monotonic in inv for a fixed x), and every far
+// one at most the max with the greatest P - o; the slack product and the
+// limit likewise. A child whose bounds say t0 > t1 for the whole packet is
+// missed by every lane's own test, so leaving it out changes nothing.
+inline int packet_children(const BvhWideNode& n, const RayPacket& p) {
+    if (!p.intervals) return (1 << n.count) - 1;
+    __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_set1_ps(p.limit_max);
+    for (int a = 0; a < 3; ++a) {
+        const __m256 xn = _mm256_sub_ps(_mm256_load_ps(n.bounds[p.near[a]][a]), p.near_org[a]);
+        const __m256 xf = _mm256_sub_ps(_mm256_load_ps(n.bounds[1 - p.near[a]][a]), p.far_org[a]);
+        const __m256 tn = _mm256_min_ps(_mm256_mul_ps(xn, p.inv_lo[a]), _mm256_mul_ps(xn, p.inv_hi[a]));
+        const __m256 tf = _mm256_max_ps(_mm256_mul_ps(xf, p.inv_lo[a]), _mm256_mul_ps(xf, p.inv_hi[a]));
+        t0 = _mm256_max_ps(tn, t0);
+        t1 = _mm256_min_ps(_mm256_mul_ps(tf, _mm256_set1_ps(box_slack)), t1);
+    }
+    return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
+}
+
 struct PacketEntry {
     uint32_t ref;
     int mask;
@@ -105,7 +176,8 @@ struct PacketEntry {
 inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask, PacketEntry* stack, int& top) {
     PacketEntry hit[bvh_width];
     int count = 0;
-    for (int c = 0; c < static_cast<int>(n.count); ++c) {
+    for (int candidates = packet_children(n, p); candidates; candidates &= candidates - 1) {
+        const int c = __builtin_ctz(static_cast<unsigned>(candidates));
         __m256 tnear;
         const int m = hit_child(n, c, p, tnear) & mask;
         if (m == 0) continue;
@@ -180,7 +252,10 @@ void trace_closest_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& 
                 limit[lane] = best[lane].best.t * box_slack;
                 narrowed = true;
             }
-            if (narrowed) p.limit = _mm256_load_ps(limit);
+            if (narrowed) {
+                p.limit = _mm256_load_ps(limit);
+                p.limit_max = *std::max_element(limit, limit + packet_size);
+            }
         }
         if (top == 0) break;
         --top;
