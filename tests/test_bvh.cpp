@@ -912,6 +912,47 @@ TEST(BvhBatch, MatchesSingleRaysOnRandomCoherentAndEdgeCases) {
     }
 }
 
+// Packets whose 8 rays share the sign of each direction component, so the
+// batch culls children with the packet as intervals (bvh_packet.cpp): widely
+// spread origins and directions (loose intervals), grazing rays along box
+// faces, tiny direction components (1/dir near FLT_MAX, still finite),
+// origins far out. Every ray's answer is the single query's, bit for bit.
+TEST(BvhBatch, IntervalCullOfSameSignPacketsChangesNoAnswer) {
+    Soup s = welded_sphere(30, 15, 1.0f, {0, 0, 0});
+    const Soup cube = grid_cube(3, {-0.5f, -0.5f, 1.5f}, 1.0f);
+    for (const glm::uvec3& t : cube.triangles) {
+        const auto base = static_cast<uint32_t>(s.positions.size());
+        s.triangles.push_back({base + t.x, base + t.y, base + t.z});
+    }
+    s.positions.insert(s.positions.end(), cube.positions.begin(), cube.positions.end());
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    std::mt19937 rng(77);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<Ray> rays;
+    for (int packet = 0; packet < 3000; ++packet) {
+        const glm::vec3 sign(packet & 1 ? 1.0f : -1.0f, packet & 2 ? 1.0f : -1.0f, packet & 4 ? 1.0f : -1.0f);
+        const float spread = packet % 3 == 0 ? 4.0f : 0.3f;
+        const glm::vec3 base = -2.5f * sign + glm::vec3(u(rng), u(rng), u(rng)) - 0.5f;
+        for (int k = 0; k < 8; ++k) {
+            Ray r;
+            r.origin = base + spread * (glm::vec3(u(rng), u(rng), u(rng)) - 0.5f);
+            r.dir = sign * (glm::vec3(u(rng), u(rng), u(rng)) + 0.05f);
+            if (packet % 5 == 0) r.dir[k % 3] = sign[k % 3] * 1e-38f;  // 1/dir ~ 1e38, finite
+            if (packet % 7 == 0) r.origin.z = 1.5f;                      // on the cube's face plane
+            if (packet % 11 == 0) r.origin *= 1e6f;                     // far out
+            if (packet % 13 == 0) r.tmax = 2.0f * u(rng);
+            rays.push_back(r);
+        }
+    }
+    expect_batch_matches_single(bvh, rays);
+    int hits = 0;
+    for (const Ray& r : rays) {
+        RayHit h;
+        hits += intersect_closest(bvh, r, h);
+    }
+    EXPECT_GT(hits, 2000);  // the packets do reach the mesh
+}
+
 TEST(BvhBatch, EmptySpansEmptyTreeAndHugeScene) {
     const Bvh empty = build_bvh({}, {});
     std::vector<Ray> rays(3);
