@@ -228,8 +228,17 @@ void trace_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::
 // The packet's closest hits into hits[index]: every lane in the mask is
 // tested on each leaf reached; a lane that finds a nearer hit narrows its
 // own box limit (lane `limit`), so the boxes behind it drop out for that ray.
+//
+// Rays that go different ways (directions of different signs on an axis:
+// no intervals) share few boxes, and a packet of them costs more than its
+// rays do one by one; they are traced by the single query, which gives the
+// same answers by definition (and is the one the batch must equal).
 void trace_closest_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::span<RayHit> hits) {
     load_lanes(p, rays);
+    if (!p.intervals) {
+        for (int lane = 0; lane < p.count; ++lane) intersect_closest(bvh, rays[p.index[lane]], hits[p.index[lane]]);
+        return;
+    }
     Closest best[packet_size];
     alignas(32) float limit[packet_size];
     _mm256_store_ps(limit, p.limit);
