@@ -4,8 +4,10 @@
 // The rays of a batch are cut, in order, into packets of 8. A packet walks
 // the wide tree once for all its rays (Wald, Slusallek, Benthin & Wagner
 // 2001, "Interactive rendering with coherent ray tracing"): at a node each
-// child box is slab-tested against all 8 rays in one AVX2 pass, and a child
-// is entered with the mask of the rays that meet it; at a leaf each of those
+// child box that the packet as a whole may meet (packet_children, one
+// interval pass over the node's 8 children) is slab-tested against all 8
+// rays in one AVX2 pass, and a child is entered with the mask of the rays
+// that meet it; at a leaf each of those
 // rays is tested on the leaf's 4 triangles (bvh_simd.hpp's hit_packet). A
 // blocked ray drops out of every mask. Shadow rays of neighbouring points to
 // one light go down nearly the same paths, so one node fetch and one branch
