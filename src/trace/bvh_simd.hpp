@@ -5,11 +5,15 @@
 // Every number that decides an answer is computed exactly as the scalar code
 // computes it (watertight.hpp for triangles, the binary traversal's slab test
 // for boxes), only 4 or 8 lanes at a time with explicit AVX2 intrinsics.
-// Intrinsics are never contracted or reassociated by g++, and each one is the
-// IEEE operation the scalar line performs (a float sub, an fma, a product of
-// two floats in double, a double division, a round-to-nearest double ->
-// float), so a lane's t and barycentrics are bit for bit those of
-// watertight::hit_sheared.
+// Each intrinsic is the IEEE operation the scalar line performs (a float
+// sub, an fma, a product of two floats in double, a double division, a
+// round-to-nearest double -> float), so a lane's t and barycentrics are bit
+// for bit those of watertight::hit_sheared. g++ does not reassociate
+// intrinsics, but under -ffp-contract=fast it does fuse an intrinsic product
+// into a following add or sub: the edge functions' a*b - c*d compile to one
+// vfnmadd. That changes no bit there, since both products (two floats in
+// double) are exact; a new line that adds to a rounded product must use an
+// explicit fma, as the scalar code does.
 #pragma once
 #include <immintrin.h>
 
