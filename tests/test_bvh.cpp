@@ -13,8 +13,10 @@
 #include <map>
 #include <random>
 #include <tuple>
+#include <utility>
 
 #include "trace/bvh.hpp"
+#include "trace/bvh_simd.hpp"
 #include "trace/watertight.hpp"
 #include "shadelab/vector_math.hpp"
 #include "shadelab/geometry.hpp"
@@ -646,7 +648,7 @@ TEST(BvhTies, EqualTGoesToTheLowerIndexWhateverTheOrder) {
 }
 
 // ---------------------------------------------------------------------------
-// The 4-wide tree and the batched queries.
+// The 8-wide tree and the batched queries.
 
 // Every valid triangle in some packet lane, every lane a triangle of its leaf,
 // each wide child's box inside its parent's and around its packet.
@@ -659,8 +661,18 @@ void check_wide(const Bvh& bvh) {
     std::map<uint32_t, size_t> slot_of;
     for (size_t i = 0; i < bvh.triangle_ids.size(); ++i) slot_of[bvh.triangle_ids[i]] = i;
     for (const BvhWideNode& w : bvh.wide) {
-        for (int c = 0; c < 4; ++c) {
-            if (w.bounds[0][0][c] > w.bounds[1][0][c]) continue;  // empty slot
+        ASSERT_GE(w.count, 1u);
+        ASSERT_LE(w.count, static_cast<uint32_t>(bvh_width));
+        for (int c = 0; c < bvh_width; ++c) {
+            // Slots from count on are empty (+inf lo, -inf hi), the others hold a box.
+            ASSERT_EQ(c >= static_cast<int>(w.count), w.bounds[0][0][c] > w.bounds[1][0][c]) << c;
+            if (c >= static_cast<int>(w.count)) {
+                for (int a = 0; a < 3; ++a) {
+                    ASSERT_EQ(w.bounds[0][a][c], INFINITY);
+                    ASSERT_EQ(w.bounds[1][a][c], -INFINITY);
+                }
+                continue;
+            }
             const uint32_t ref = w.child[c];
             if (!(ref & bvh_leaf_bit)) {
                 ASSERT_LT(ref, bvh.wide.size());
@@ -725,6 +737,127 @@ TEST(BvhWide, CollapsedTreeHoldsEveryTriangleOnce) {
     EXPECT_TRUE(build_bvh({}, {}).wide.empty());
 }
 
+// Small soups of 1..40 random triangles: leaves of 1 to 4 triangles (a
+// partial leaf repeats its last lane), wide nodes of every child count 1..8
+// with their empty slots; closest hit and occlusion against brute force and
+// the batches against the single queries.
+TEST(BvhWide, EveryNodeFillAgreesWithBruteForce) {
+    std::mt19937 rng(31);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::array<int, bvh_width + 1> fills{};
+    for (int n = 1; n <= 40; ++n) {
+        Soup s;
+        for (int i = 0; i < n; ++i) {
+            const auto base = static_cast<uint32_t>(s.positions.size());
+            const glm::vec3 c(u(rng) * 2, u(rng) * 2, u(rng) * 2);
+            for (int k = 0; k < 3; ++k) s.positions.push_back(c + 0.5f * random_unit(rng));
+            s.triangles.push_back({base, base + 1, base + 2});
+        }
+        const Bvh bvh = build_bvh(s.positions, s.triangles);
+        check_wide(bvh);
+        for (const BvhWideNode& w : bvh.wide) ++fills[w.count];
+        std::vector<Ray> rays = probe_rays(s, rng, glm::vec3(-3), glm::vec3(3), 200);
+        for (const Ray& r : rays) {
+            RayHit got, want;
+            ASSERT_EQ(intersect_closest(bvh, r, got), brute_closest(s, r, want)) << n;
+            if (want.triangle == no_triangle) continue;
+            EXPECT_EQ(got.triangle, want.triangle) << n;
+            EXPECT_EQ(got.t, want.t) << n;
+            EXPECT_TRUE(occluded(bvh, r)) << n;
+        }
+        expect_batch_matches_single(bvh, rays);
+    }
+    for (int c = 1; c <= bvh_width; ++c) EXPECT_GT(fills[c], 0) << "no node with " << c << " children";
+}
+
+// Copies of one triangle, 41 apart in index, each after a cluster of
+// triangles at one corner of a cube: rays through it tie in t across
+// leaves (children of a wide node), and the lowest index wins in the single
+// and the batched query alike.
+TEST(BvhWide, TiesAcrossChildrenGoToTheLowerIndex) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    Soup s;
+    s.positions = {{-0.5f, -0.5f, 0.0f}, {0.5f, -0.5f, 0.0f}, {0.0f, 0.5f, 0.0f}};
+    for (int corner = 0; corner < 8; ++corner) {
+        const glm::vec3 c(corner & 1 ? 3.0f : -3.0f, corner & 2 ? 3.0f : -3.0f, corner & 4 ? 3.0f : -3.0f);
+        for (int i = 0; i < 40; ++i) {
+            const auto base = static_cast<uint32_t>(s.positions.size());
+            for (int k = 0; k < 3; ++k) s.positions.push_back(c + 0.3f * glm::vec3(u(rng), u(rng), u(rng)));
+            s.triangles.push_back({base, base + 1, base + 2});
+        }
+        s.triangles.push_back({0, 1, 2});  // the shared triangle, once per corner cluster
+    }
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    check_wide(bvh);
+    size_t leaves_with_a_copy = 0;
+    for (const BvhPacket& p : bvh.packets) {
+        bool has = false;
+        for (int lane = 0; lane < 4; ++lane) has |= s.triangles[p.id[lane]] == glm::uvec3(0, 1, 2);
+        leaves_with_a_copy += has;
+    }
+    // The 8 copies share one centroid, so the build keeps them together:
+    // two full leaves, two children of one node. The tie is decided across
+    // them, not inside one packet.
+    EXPECT_GE(leaves_with_a_copy, 2u);
+    std::vector<Ray> rays;
+    for (int i = 0; i < 300; ++i) {
+        const glm::vec3 target(0.15f * u(rng), 0.2f * u(rng) - 0.1f, 0.0f);  // inside the triangle
+        Ray r;
+        r.origin = target + glm::vec3(0.2f * u(rng), 0.2f * u(rng), i % 2 ? 2.0f : -2.0f);
+        r.dir = target - r.origin;
+        rays.push_back(r);
+    }
+    for (const Ray& r : rays) {
+        RayHit got, want;
+        ASSERT_TRUE(intersect_closest(bvh, r, got));
+        ASSERT_TRUE(brute_closest(s, r, want));
+        EXPECT_EQ(got.triangle, 40u);  // the first copy
+        EXPECT_EQ(std::memcmp(&got, &want, sizeof got), 0);
+    }
+    expect_batch_matches_single(bvh, rays);
+}
+
+// The closest-hit limit's next float up (a bit increment) is
+// std::nextafter(t, +inf) for every positive finite t.
+TEST(BvhWide, NextFloatUpIsNextafter) {
+    std::vector<float> ts{FLT_TRUE_MIN, 2 * FLT_TRUE_MIN, FLT_MIN, 1e-30f, 0.5f, 1.0f, 3.0f, 1e30f, FLT_MAX};
+    std::mt19937 rng(2);
+    std::uniform_int_distribution<uint32_t> bits(1u, 0x7f7fffffu);
+    for (int i = 0; i < 100000; ++i) ts.push_back(std::bit_cast<float>(bits(rng)));
+    for (const float t : ts)
+        ASSERT_EQ(std::bit_cast<uint32_t>(simd::next_float_up(t)), std::bit_cast<uint32_t>(std::nextafter(t, INFINITY)))
+            << t;
+}
+
+// The sheared space's axes (make_shear, now without branches) follow the
+// rule as it was written with branches: kz the largest |dir| component
+// (ties to the lower axis), kx, ky the next two cyclically, swapped where
+// dir_kz < 0. Every sign and tie pattern of components in {0, ±1, ±2}.
+TEST(BvhWide, ShearAxesFollowTheBranchyRule) {
+    const float values[] = {-2.0f, -1.0f, -0.0f, 0.0f, 1.0f, 2.0f};
+    int checked = 0;
+    for (float x : values)
+        for (float y : values)
+            for (float z : values) {
+                Ray r;
+                r.dir = {x, y, z};
+                watertight::RayShear sh;
+                const bool ok = watertight::make_shear(r, sh);
+                ASSERT_EQ(ok, x != 0.0f || y != 0.0f || z != 0.0f);
+                if (!ok) continue;
+                const glm::vec3 ad = glm::abs(r.dir);
+                const int kz = ad.x >= ad.y ? (ad.x >= ad.z ? 0 : 2) : (ad.y >= ad.z ? 1 : 2);
+                int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
+                if (r.dir[kz] < 0.0f) std::swap(kx, ky);
+                EXPECT_EQ(sh.kz, kz) << x << " " << y << " " << z;
+                EXPECT_EQ(sh.kx, kx) << x << " " << y << " " << z;
+                EXPECT_EQ(sh.ky, ky) << x << " " << y << " " << z;
+                ++checked;
+            }
+    EXPECT_EQ(checked, 6 * 6 * 6 - 8);
+}
+
 TEST(BvhBatch, MatchesSingleRaysOnRandomCoherentAndEdgeCases) {
     Soup s = welded_sphere(40, 20, 1.0f, {0, 0, 0});
     const Soup cube = grid_cube(4, {1.5f, -1.0f, -0.5f}, 1.0f);
@@ -777,6 +910,47 @@ TEST(BvhBatch, MatchesSingleRaysOnRandomCoherentAndEdgeCases) {
         ASSERT_EQ(intersect_closest(bvh, rays[i], got), brute_closest(s, rays[i], want)) << i;
         ASSERT_EQ(std::memcmp(&got, &want, sizeof got), 0) << i;
     }
+}
+
+// Packets whose 8 rays share the sign of each direction component, so the
+// batch culls children with the packet as intervals (bvh_packet.cpp): widely
+// spread origins and directions (loose intervals), grazing rays along box
+// faces, tiny direction components (1/dir near FLT_MAX, still finite),
+// origins far out. Every ray's answer is the single query's, bit for bit.
+TEST(BvhBatch, IntervalCullOfSameSignPacketsChangesNoAnswer) {
+    Soup s = welded_sphere(30, 15, 1.0f, {0, 0, 0});
+    const Soup cube = grid_cube(3, {-0.5f, -0.5f, 1.5f}, 1.0f);
+    for (const glm::uvec3& t : cube.triangles) {
+        const auto base = static_cast<uint32_t>(s.positions.size());
+        s.triangles.push_back({base + t.x, base + t.y, base + t.z});
+    }
+    s.positions.insert(s.positions.end(), cube.positions.begin(), cube.positions.end());
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    std::mt19937 rng(77);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<Ray> rays;
+    for (int packet = 0; packet < 3000; ++packet) {
+        const glm::vec3 sign(packet & 1 ? 1.0f : -1.0f, packet & 2 ? 1.0f : -1.0f, packet & 4 ? 1.0f : -1.0f);
+        const float spread = packet % 3 == 0 ? 4.0f : 0.3f;
+        const glm::vec3 base = -2.5f * sign + glm::vec3(u(rng), u(rng), u(rng)) - 0.5f;
+        for (int k = 0; k < 8; ++k) {
+            Ray r;
+            r.origin = base + spread * (glm::vec3(u(rng), u(rng), u(rng)) - 0.5f);
+            r.dir = sign * (glm::vec3(u(rng), u(rng), u(rng)) + 0.05f);
+            if (packet % 5 == 0) r.dir[k % 3] = sign[k % 3] * 1e-38f;  // 1/dir ~ 1e38, finite
+            if (packet % 7 == 0) r.origin.z = 1.5f;                      // on the cube's face plane
+            if (packet % 11 == 0) r.origin *= 1e6f;                     // far out
+            if (packet % 13 == 0) r.tmax = 2.0f * u(rng);
+            rays.push_back(r);
+        }
+    }
+    expect_batch_matches_single(bvh, rays);
+    int hits = 0;
+    for (const Ray& r : rays) {
+        RayHit h;
+        hits += intersect_closest(bvh, r, h);
+    }
+    EXPECT_GT(hits, 2000);  // the packets do reach the mesh
 }
 
 TEST(BvhBatch, EmptySpansEmptyTreeAndHugeScene) {
