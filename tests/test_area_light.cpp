@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -677,12 +678,10 @@ TEST(AreaLightNumerics, NonFiniteInputsGiveZero) {
 
 // ---------------------------------------------------------------- the span loop
 
-// The vectorised span loop gives, bit for bit, what the scalar calls give
-// (stratified_sample, sample_light, sample_weight): every shape, one- and
-// two-sided, a degenerate light, and receivers in front, behind, in the
-// plane, far away, huge and not finite; an odd count so the vector loop's
-// remainder runs too.
-TEST(AreaLightSpan, SameBitsAsTheScalarCalls) {
+// Receivers for the span tests: random points around the lights, and
+// points in a light's plane, huge, tiny and not finite; an odd count so the
+// vector loop's remainder runs too.
+std::vector<glm::vec3> span_receivers() {
     const float nan = std::numeric_limits<float>::quiet_NaN();
     std::vector<glm::vec3> pts;
     std::mt19937 rng(7);
@@ -692,36 +691,103 @@ TEST(AreaLightSpan, SameBitsAsTheScalarCalls) {
     pts.push_back({0.0f, 0.0f, 3e30f});   // huge
     pts.push_back({1e-30f, 0.0f, 0.0f});  // tiny
     pts.push_back({nan, 0.0f, 0.0f});
+    return pts;
+}
+
+std::vector<AreaLight> span_lights() {
+    AreaLight flat = square_down();
+    flat.edge2 = flat.edge1;  // zero area
+    return {square_down(), disk_down(0.7f, 1.0f), triangle_down(), flat};
+}
+
+// Calls f(light, count, i, k, span point, span weight) for every light of
+// span_lights (one- and two-sided), sample count, sample index and receiver.
+template <class F>
+void for_each_span_sample(const std::vector<glm::vec3>& pts, F&& f) {
     const int n = static_cast<int>(pts.size());
     std::vector<float> px, py, pz;
     std::vector<uint32_t> seeds;
     for (int k = 0; k < n; ++k) px.push_back(pts[k].x), py.push_back(pts[k].y), pz.push_back(pts[k].z);
     for (int k = 0; k < n; ++k) seeds.push_back(hash_seed(uint32_t(k), 3u, 9u));
-    AreaLight flat = square_down();
-    flat.edge2 = flat.edge1;  // zero area
-    for (AreaLight l : {square_down(), disk_down(0.7f, 1.0f), triangle_down(), flat}) {
+    for (AreaLight l : span_lights()) {
         for (bool two : {false, true}) {
             l.two_sided = two;
             const PreparedLight pl = prepare_light(l);
-            for (int count : {1, 7, 8, 16}) {
+            for (int count : {1, 7, 8, 16, 128, 256}) {
                 const StrataLayout layout = strata_layout(count);
                 for (int i = 0; i < count; ++i) {
                     std::vector<float> sx(n), sy(n), sz(n), w(n);
                     sample_light_span(pl, layout, i, n, seeds.data(), px.data(), py.data(), pz.data(), sx.data(),
                                       sy.data(), sz.data(), w.data());
-                    for (int k = 0; k < n; ++k) {
-                        const glm::vec2 uv = stratified_sample(i, count, seeds[k]);
-                        const LightSample ls = sample_light(pl, uv.x, uv.y);
-                        const float want = sample_weight(pl, ls, pts[k], count);
-                        ASSERT_EQ(std::bit_cast<uint32_t>(w[k]), std::bit_cast<uint32_t>(want))
-                            << int(l.shape) << " " << two << " " << count << " " << i << " " << k;
-                        ASSERT_EQ(glm::vec3(sx[k], sy[k], sz[k]), ls.position);
-                        ASSERT_TRUE(std::isfinite(w[k]) && w[k] >= 0.0f);
-                    }
+                    for (int k = 0; k < n; ++k) f(pl, count, i, k, seeds[k], glm::vec3(sx[k], sy[k], sz[k]), w[k]);
                 }
             }
         }
     }
+}
+
+// The float instantiation of the lane formulas, one point at a time: what
+// the span loop must compute in its vector lanes.
+LightSample float_sample(const PreparedLight& pl, glm::vec2 u) {
+    if (!pl.ok) return {glm::vec3(pl.origin), pl.normal, 0.0f};
+    const glm::vec3 o(pl.origin), a(pl.a), b(pl.b);
+    glm::vec3 y;
+    if (pl.shape == AreaShape::disk) y = lane::point_on_light<AreaShape::disk, float>(o, a, b, u.x, u.y);
+    else if (pl.shape == AreaShape::rect) y = lane::point_on_light<AreaShape::rect, float>(o, a, b, u.x, u.y);
+    else y = lane::point_on_light<AreaShape::triangle, float>(o, a, b, u.x, u.y);
+    return {y, pl.normal, pl.pdf_area};
+}
+
+float float_weight(const PreparedLight& pl, const LightSample& s, glm::vec3 p, int n) {
+    return pl.two_sided ? lane::sample_weight<true, float>(s.pdf_area, n, s.normal, s.position, p)
+                        : lane::sample_weight<false, float>(s.pdf_area, n, s.normal, s.position, p);
+}
+
+// The vectorised span loop is the float instantiation of the formulas, bit
+// for bit: the jitter of stratified_sample (the double reference's, exact),
+// point_on_light<S, float> and sample_weight<TwoSided, float>. Every shape,
+// one- and two-sided, a degenerate light, receivers in front, behind, in
+// the plane, far away, huge and not finite.
+TEST(AreaLightSpan, LanesAreTheFloatFormulaBitForBit) {
+    const std::vector<glm::vec3> pts = span_receivers();
+    for_each_span_sample(pts, [&](const PreparedLight& pl, int count, int i, int k, uint32_t seed, glm::vec3 y,
+                                  float w) {
+        const LightSample ls = float_sample(pl, stratified_sample(i, count, seed));
+        const float want = pl.ok ? float_weight(pl, ls, pts[k], count) : 0.0f;
+        ASSERT_EQ(std::bit_cast<uint32_t>(w), std::bit_cast<uint32_t>(want))
+            << int(pl.shape) << " " << pl.two_sided << " " << count << " " << i << " " << k;
+        ASSERT_EQ(y, ls.position);
+        ASSERT_TRUE(std::isfinite(w) && w >= 0.0f);
+    });
+}
+
+// The float lanes against the double reference (sample_light, sample_weight:
+// the scalar API, the same formulas in double). Stated tolerance: the point
+// within 4 float ulps of the light's extent |origin| + |a| + |b|; the weight
+// within 1e-5 of the head-on weight min(2π, 1/(r²·pdf·n)) at that distance
+// (a grazing sample's cosine loses its relative digits, never more than
+// that); zero where the reference is zero except within that bound.
+TEST(AreaLightSpan, FloatLanesMatchTheDoubleReference) {
+    const std::vector<glm::vec3> pts = span_receivers();
+    double worst_w = 0, worst_p = 0;
+    for_each_span_sample(pts, [&](const PreparedLight& pl, int count, int i, int k, uint32_t seed, glm::vec3 y,
+                                  float w) {
+        const glm::vec2 u = stratified_sample(i, count, seed);
+        const LightSample ls = sample_light(pl, u.x, u.y);
+        const double want = sample_weight(pl, ls, pts[k], count);
+        const double extent = glm::length(pl.origin) + glm::length(pl.a) + glm::length(pl.b);
+        const double dp = glm::length(glm::dvec3(y) - glm::dvec3(ls.position));
+        ASSERT_LE(dp, 4 * FLT_EPSILON * extent) << int(pl.shape) << " " << count << " " << i << " " << k;
+        const glm::dvec3 d = glm::dvec3(pts[k]) - glm::dvec3(ls.position);
+        const double head_on = std::min(2 * pi, 1.0 / (glm::dot(d, d) * double(pl.pdf_area) * count));
+        const double bound = pl.ok && std::isfinite(head_on) ? 1e-5 * head_on : 0.0;
+        ASSERT_LE(std::abs(double(w) - want), bound)
+            << int(pl.shape) << " " << pl.two_sided << " " << count << " " << i << " " << k << " " << w << " " << want;
+        if (bound > 0) worst_w = std::max(worst_w, std::abs(double(w) - want) / head_on);
+        if (extent > 0) worst_p = std::max(worst_p, dp / (FLT_EPSILON * extent));
+    });
+    std::printf("[ float lanes: weight within %.2g of head-on, point within %.2g ulps of the extent ]\n", worst_w,
+                worst_p);
 }
 
 // The stratum nudge by bits is nextafter's: one float down when float(t)

@@ -302,8 +302,8 @@ Stratum stratum_of(const StrataLayout& L, int i) {
 glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) { return lane::jittered(stratum_of(L, i), seed); }
 
 float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 p, int n) {
-    return light.two_sided ? lane::sample_weight<true>(s.pdf_area, n, s.normal, s.position, p)
-                           : lane::sample_weight<false>(s.pdf_area, n, s.normal, s.position, p);
+    return light.two_sided ? lane::sample_weight<true, double>(s.pdf_area, n, s.normal, s.position, p)
+                           : lane::sample_weight<false, double>(s.pdf_area, n, s.normal, s.position, p);
 }
 
 float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, int n) {
@@ -344,37 +344,54 @@ namespace shadelab {
 namespace {
 
 // The span loop for one shape: once per point the jitter, the point on the
-// light and its weight, through the lane functions; no call, no branch but
-// selects, so g++ vectorises it (rect, triangle). The arrays are distinct
-// SoA slots (__restrict: no run-time alias checks).
-template <AreaShape S, bool TwoSided, bool Pow2>
+// light and its weight, through the lane functions in float (the double
+// reference's formulas, light_sample_lane.hpp); no call, no branch but
+// selects, so g++ vectorises it 8 points wide (rect, triangle). The light's
+// corner and edges are floats already (a disk's basis is rounded once here).
+// The arrays are distinct SoA slots (__restrict: no run-time alias checks).
+// How a span's jitter is computed: jittered<false>, jittered<true> (power-of-
+// two strata), or jittered_in_int_lanes (its bits, for up to 128 of them).
+enum class Jitter { general, pow2, int_lanes };
+
+template <Jitter J>
+[[gnu::always_inline]] inline glm::vec2 jitter(const Stratum& s, uint32_t seed) {
+    if constexpr (J == Jitter::int_lanes) return lane::jittered_in_int_lanes(s, seed);
+    return lane::jittered<J == Jitter::pow2>(s, seed);
+}
+
+template <AreaShape S, bool TwoSided, Jitter J>
 void sample_span(const PreparedLight& light, const Stratum& stratum, int samples, int n, const uint32_t* __restrict seeds,
                  const float* __restrict px, const float* __restrict py, const float* __restrict pz,
                  float* __restrict sx, float* __restrict sy, float* __restrict sz, float* __restrict weight) {
     const float pdf = light.pdf_area;
     const glm::vec3 normal = light.normal;
-    const glm::dvec3 origin = light.origin, ea = light.a, eb = light.b;
+    const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
     const Stratum st = stratum;
     for (int k = 0; k < n; ++k) {
-        const glm::vec2 u = lane::jittered<Pow2>(st, seeds[k]);
-        const glm::vec3 y = lane::point_on_light<S>(origin, ea, eb, u.x, u.y);
-        weight[k] = lane::sample_weight<TwoSided>(pdf, samples, normal, y, glm::vec3(px[k], py[k], pz[k]));
+        const glm::vec2 u = jitter<J>(st, seeds[k]);
+        const glm::vec3 y = lane::point_on_light<S, float>(origin, ea, eb, u.x, u.y);
+        weight[k] = lane::sample_weight<TwoSided, float>(pdf, samples, normal, y, glm::vec3(px[k], py[k], pz[k]));
         sx[k] = y.x, sy[k] = y.y, sz[k] = y.z;
     }
 }
 
-using Span = decltype(&sample_span<AreaShape::rect, false, false>);
+using Span = decltype(&sample_span<AreaShape::rect, false, Jitter::general>);
+
+template <AreaShape S, bool TwoSided>
+Span pick_jitter(Jitter j) {
+    if (j == Jitter::int_lanes) return sample_span<S, TwoSided, Jitter::int_lanes>;
+    return j == Jitter::pow2 ? sample_span<S, TwoSided, Jitter::pow2> : sample_span<S, TwoSided, Jitter::general>;
+}
 
 // The span loop specialised for the light (shape, sidedness) and the strata
-// (power-of-two counts), picked once per span.
+// (the jitter's arithmetic), picked once per span.
 template <AreaShape S>
-Span pick_span(AreaShape shape, bool two_sided, bool pow2) {
+Span pick_span(AreaShape shape, bool two_sided, Jitter j) {
     if constexpr (S == AreaShape::rect) {
-        if (shape == AreaShape::disk) return pick_span<AreaShape::disk>(shape, two_sided, pow2);
-        if (shape == AreaShape::triangle) return pick_span<AreaShape::triangle>(shape, two_sided, pow2);
+        if (shape == AreaShape::disk) return pick_span<AreaShape::disk>(shape, two_sided, j);
+        if (shape == AreaShape::triangle) return pick_span<AreaShape::triangle>(shape, two_sided, j);
     }
-    if (two_sided) return pow2 ? sample_span<S, true, true> : sample_span<S, true, false>;
-    return pow2 ? sample_span<S, false, true> : sample_span<S, false, false>;
+    return two_sided ? pick_jitter<S, true>(j) : pick_jitter<S, false>(j);
 }
 
 }  // namespace
@@ -390,7 +407,8 @@ void sample_light_span(const PreparedLight& light, const StrataLayout& layout, i
         return;
     }
     const bool pow2 = lane::power_of_two(stratum.cells) && lane::power_of_two(stratum.count);
-    const Span span = pick_span<AreaShape::rect>(light.shape, light.two_sided, pow2);
+    const Jitter j = lane::jitter_in_int_lanes(stratum) ? Jitter::int_lanes : pow2 ? Jitter::pow2 : Jitter::general;
+    const Span span = pick_span<AreaShape::rect>(light.shape, light.two_sided, j);
     span(light, stratum, samples, n, seeds, px, py, pz, sx, sy, sz, weight);
 }
 

@@ -122,10 +122,13 @@ float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 
 
 // Sample i of `layout` (layout.count samples in all) for n receiver points
 // at once, one seed each: sx/sy/sz get the points on the light and weight
-// the sample_weight of each. The same numbers, bit for bit, as n calls of
-// stratified_sample, sample_light and sample_weight (all of them compute
-// through light_sample_lane.hpp); the stratum is found and the shape picked
-// once for the span, and the loop over points is vectorised (rect and
+// the sample_weight of each. The same jitter, bit for bit, as n calls of
+// stratified_sample; the point and the weight are the float instantiation
+// of the formulas sample_light and sample_weight compute in double
+// (light_sample_lane.hpp), within a few float ulps of them (the weight to
+// 1e-5 of the head-on weight min(2π, 1/(r²·pdf·n)), the point to 4 ulps of
+// the light's extent). The stratum is found and the shape picked once for
+// the span, and the loop over points is vectorised 8 wide (rect and
 // triangle lights; a disk's cos/sin stay scalar). The renderer's hot loop.
 void sample_light_span(const PreparedLight& light, const StrataLayout& layout, int i, int n, const uint32_t* seeds,
                        const float* px, const float* py, const float* pz, float* sx, float* sy, float* sz,

@@ -1,20 +1,26 @@
 // light_sample_lane.hpp — area-light sampling for one receiver point: the
 // stratum's jitter, the point drawn on the light and the sample's weight.
 //
-// The one home of these formulas. The scalar API (sample_light,
-// sample_weight, stratified_sample in area_light.cpp, which the reference
-// renderer and the tests call) and the renderer's span loop
-// (sample_light_span) both call these functions, so both compute the same
-// bits. They are inline and branch-free (selects, not early returns), so the
+// The one home of these formulas. Each is one template over the lane type
+// T: the scalar API (sample_light, sample_weight, stratified_sample in
+// area_light.cpp, which the reference paths, media and the tests call) is
+// the double instantiation, the reference; the renderer's span loop
+// (sample_light_span) is the float one, the same operations in float lanes.
+// The jitter is integer and exact-product arithmetic, so both give the same
+// (u1, u2) bit for bit; the point and the weight in float are within a few
+// float ulps of the double reference (test AreaLightSpan.FloatLanesMatchTheDoubleReference).
+// They are inline and branch-free (selects, not early returns), so the
 // span loop over points, which calls them once per point, is vectorised by
-// g++: the hash in 32-bit integer lanes, the geometry in double lanes (the
-// double arithmetic keeps huge and tiny scenes in range; area_light.cpp).
+// g++: the hash in 32-bit integer lanes, the geometry and the weight in
+// 8 float lanes (AVX2) where the double reference had 4 double lanes with a
+// double division and square root per sample.
 // Internal to src/scene (and the shade stage that samples lights).
 #pragma once
 #include <bit>
 #include <cfloat>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 
 #include <glm/glm.hpp>
@@ -67,6 +73,34 @@ inline glm::vec2 jittered(const Stratum& s, uint32_t seed) {
             keep_in_stratum(y, double(s.start), double(s.start + s.cells), double(s.count))};
 }
 
+// jittered<true>'s bits in 32-bit integer and float lanes (8 points per
+// AVX2 vector where the double form has 4), when both s.cells and s.count
+// are powers of two up to 128 (jitter_in_int_lanes): x·cells·2²⁴ =
+// col·2²⁴ + m and y·count·2²⁴ = start·2²⁴ + m·cells are integers below 2³¹,
+// so their one int→float conversion rounds exactly as float(double) does in
+// keep_in_stratum, the power-of-two scales are exact in float, and so are
+// the products of the stratum tests. Test AreaLightSpan.LanesAreTheFloatFormulaBitForBit.
+inline bool jitter_in_int_lanes(const Stratum& s) {
+    return power_of_two(s.cells) && power_of_two(s.count) && s.count <= 128;
+}
+
+inline float keep_in_stratum_float(float x, float lo, float hi, float den) {
+    uint32_t bits = std::bit_cast<uint32_t>(x);
+    bits -= std::bit_cast<float>(bits) * den >= hi ? 1u : 0u;
+    bits += std::bit_cast<float>(bits) * den < lo ? 1u : 0u;
+    return std::bit_cast<float>(bits);
+}
+
+inline glm::vec2 jittered_in_int_lanes(const Stratum& s, uint32_t seed) {
+    const auto col = int32_t(s.col), start = int32_t(s.start), cells = int32_t(s.cells), count = int32_t(s.count);
+    const auto mx = int32_t(hash_seed(seed, uint32_t(s.idx), 0u) >> 8);
+    const auto my = int32_t(hash_seed(seed, uint32_t(s.idx), 1u) >> 8);
+    const float x = float(col * (1 << 24) + mx) * (0x1p-24f / float(cells));
+    const float y = float(start * (1 << 24) + my * cells) * (0x1p-24f / float(count));
+    return {keep_in_stratum_float(x, float(col), float(col + 1), float(cells)),
+            keep_in_stratum_float(y, float(start), float(start + cells), float(count))};
+}
+
 // Concentric map of [0,1)² onto the unit disk (Shirley & Chiu 1997, "A low
 // distortion map between disk and square"): area-preserving, so uniform in
 // the square is uniform on the disk, and strata stay compact.
@@ -85,45 +119,66 @@ inline glm::dvec2 concentric_disk(double u1, double u2) {
     return {r * std::cos(phi), r * std::sin(phi)};
 }
 
+// a·b as fma(a.z, b.z, fma(a.y, b.y, a.x·b.x)): the contraction g++ picks
+// for glm::dot in straight-line code, written out so that the scalar, the
+// vectorised and the SLP-vectorised (disk) instantiations all round alike.
+template <class T>
+inline T fma_dot(glm::vec<3, T> a, glm::vec<3, T> b) {
+    return std::fma(a.z, b.z, std::fma(a.y, b.y, a.x * b.x));
+}
+
+// origin + s·ea + t·eb, rounded as fma(t, eb, fma(s, ea, origin)), per axis.
+template <class T>
+inline glm::vec<3, T> on_plane(glm::vec<3, T> origin, T s, glm::vec<3, T> ea, T t, glm::vec<3, T> eb) {
+    glm::vec<3, T> y;
+    for (int c = 0; c < 3; ++c) y[c] = std::fma(t, eb[c], std::fma(s, ea[c], origin[c]));
+    return y;
+}
+
 // The point at (u1, u2) of a non-degenerate light of shape S (origin, ea, eb:
-// PreparedLight's origin, a, b), uniform by area: rect bilinear; disk through the concentric map; triangle
-// through the sqrt parametrisation, barycentrics (1-√u1, √u1(1-u2), √u1·u2).
-template <AreaShape S>
-inline glm::vec3 point_on_light(glm::dvec3 origin, glm::dvec3 ea, glm::dvec3 eb, float u1, float u2) {
-    const double a = u1, b = u2;
-    glm::dvec3 y;
+// PreparedLight's origin, a, b, in the lane type T), uniform by area: rect
+// bilinear; disk through the concentric map; triangle through the sqrt
+// parametrisation, barycentrics (1-√u1, √u1(1-u2), √u1·u2).
+template <AreaShape S, class T>
+inline glm::vec3 point_on_light(glm::vec<3, T> origin, glm::vec<3, T> ea, glm::vec<3, T> eb, float u1, float u2) {
+    const T a = u1, b = u2;
     if constexpr (S == AreaShape::disk) {
         const glm::dvec2 d = concentric_disk(a, b);
-        y = origin + d.x * ea + d.y * eb;
+        return glm::vec3(on_plane(origin, T(d.x), ea, T(d.y), eb));
     } else if constexpr (S == AreaShape::rect) {
-        y = origin + a * ea + b * eb;
+        return glm::vec3(on_plane(origin, a, ea, b, eb));
     } else {
-        const double su = std::sqrt(a);
-        y = origin + su * (1 - b) * ea + su * b * eb;
+        const T su = std::sqrt(a);
+        return glm::vec3(on_plane(origin, su * (1 - b), ea, su * b, eb));
     }
-    return glm::vec3(y);
 }
 
 // The weight of one of n samples drawn with density pdf_area, the light's
 // unit normal `normal`, at receiver point p (area_light.hpp, sample_weight):
 //   G = cosθ_light / r² / pdf_area / n, capped at 2π,
 // r = |p - y|, cosθ_light = min(1, n_l·(p - y)/r) (|·| when two_sided).
-// 0 for r = 0, r not finite, cosθ_light <= 0, n < 1 or pdf_area <= 0.
+// 0 for r = 0, r² not finite in T, cosθ_light <= 0, n < 1 or pdf_area <= 0.
+// In float lanes a sample more than about 7·10¹² away (where r·r² overflows)
+// also weighs 0: it stands for less than 1/(r²·pdf·n) of the hemisphere.
 // TwoSided is a template parameter: a select on a loop-invariant bool does
 // not vectorise.
-template <bool TwoSided>
+template <bool TwoSided, class T>
 inline float sample_weight(float pdf_area, int n, glm::vec3 normal, glm::vec3 y, glm::vec3 p) {
-    constexpr double two_pi = 2 * std::numbers::pi;
-    const glm::dvec3 d = glm::dvec3(p) - glm::dvec3(y);
-    const double r2 = glm::dot(d, d);
-    const double r = std::sqrt(r2);
+    constexpr T two_pi = T(2 * std::numbers::pi);
+    using V = glm::vec<3, T>;
+    const V d = V(p) - V(y);
+    const T r2 = fma_dot(d, d);
+    const T r = std::sqrt(r2);
     // r·cosθ_light = n_l·d, kept as one division below.
-    const double c = glm::dot(glm::dvec3(normal), d);
-    const double r_cos_l = std::min(r, TwoSided ? std::abs(c) : std::max(0.0, c));
+    const T c = fma_dot(V(normal), d);
+    const T r_cos_l = std::min(r, TwoSided ? std::abs(c) : std::max(T(0), c));
     // Area-to-solid-angle conversion (inverse-square law): dω = cosθ_light dA / r²,
     // dA = 1/(pdf·n) per sample; capped at the hemisphere's 2π.
-    const double g = r_cos_l / (r * r2 * double(pdf_area) * double(n));
-    const bool valid = n >= 1 && pdf_area > 0 && pdf_area <= FLT_MAX && r2 > 0 && r2 <= DBL_MAX && r_cos_l > 0;
+    const T g = r_cos_l / (r * r2 * T(pdf_area) * T(n));
+    // & rather than &&: one select, no branches (g++ does not if-convert
+    // the short-circuit form of the float instantiation).
+    const bool valid = (n >= 1) & (pdf_area > 0) & (pdf_area <= FLT_MAX) & (r2 > 0) &
+                       (r2 <= std::numeric_limits<T>::max()) & (r_cos_l > 0);
     return valid ? float(std::min(g, two_pi)) : 0.0f;
 }
 

@@ -91,18 +91,35 @@ void offset_origins(RowScratch& sc, float* const* a, int n) {
 // `to_infinity`, along `target` as a direction. It leaves the surface on
 // the side it travels to (offset along the geometric normal, Wächter-Binder):
 // the block's origins on the normal's side (offset_origins) serve every light
-// and sample on that side; the other side is offset here.
-Ray shadow_ray(float* const* a, const uint32_t* const* ids, const Origins& o, int k, glm::vec3 target,
-               bool to_infinity) {
+// and sample on that side; the other side (rare: a shading normal that faces
+// the light on a face that does not) is offset here, and only for a wanted
+// ray (gather_ray writes an unwanted one's slot too). Inline: it runs once
+// per point and light or sample, in the gathering loops below.
+[[gnu::always_inline]] inline Ray shadow_ray(float* const* a, const uint32_t* const* ids, const Origins& o, int k,
+                                             glm::vec3 target, bool to_infinity, bool wanted) {
     const glm::vec3 p = load3(a, PX, k);
     const glm::vec3 g = load3(a, GX, k);
     const glm::vec3 towards = to_infinity ? target : target - p;
     Ray ray;
-    ray.origin = glm::dot(g, towards) < 0.0f ? offset_ray_origin(p, -g) : glm::vec3(o.x[k], o.y[k], o.z[k]);
+    ray.origin = glm::vec3(o.x[k], o.y[k], o.z[k]);
+    if (wanted && glm::dot(g, towards) < 0.0f) [[unlikely]]
+        ray.origin = offset_ray_origin(p, -g);
     ray.dir = to_infinity ? target : target - ray.origin;
     ray.tmax = to_infinity ? INFINITY : shadow_ray_end;
     ray.ignore = ids[TRI][k];
     return ray;
+}
+
+// Appends point k's shadow ray to the batch when `wanted`, without a branch
+// on it: the ray is written to the next free slot either way and the count
+// moves on only for a wanted one (the batch has a slot per point). Wanted
+// and unwanted points alternate irregularly near a terminator, where a
+// branch would be mispredicted.
+[[gnu::always_inline]] inline void gather_ray(ShadowBatch& b, float* const* a, const uint32_t* const* ids, int k,
+                                              glm::vec3 target, bool to_infinity, bool wanted) {
+    b.rays[b.count] = shadow_ray(a, ids, b.origin, k, target, to_infinity, wanted);
+    b.point[b.count] = k;
+    b.count += wanted ? 1 : 0;
 }
 
 void trace_batch(const Bvh& bvh, ShadowBatch& b) {
@@ -126,13 +143,10 @@ uint64_t add_shadowed_light(const ShadeFrame& job, const ShadePoints& s, float* 
     ShadowBatch batch = shadow_batch(job.scratch[worker], n);
     for (int k = 0; k < n; ++k) {
         const glm::vec3 l_dir = point ? at - load3(a, PX, k) : at;
-        const bool wanted = wants_light<Extended>(a, k, l_dir);
-        rays += wanted;
         vis[k] = 0.0f;
-        if (!wanted) continue;
-        batch.rays[batch.count] = shadow_ray(a, ids, batch.origin, k, at, !point);
-        batch.point[batch.count++] = k;
+        gather_ray(batch, a, ids, k, at, !point, wants_light<Extended>(a, k, l_dir));
     }
+    rays += static_cast<uint64_t>(batch.count);
     trace_batch(*job.bvh, batch);
     for (int r = 0; r < batch.count; ++r) vis[batch.point[r]] = batch.blocked[r] ? 0.0f : 1.0f;
     LightSource src;
@@ -159,17 +173,12 @@ uint64_t shadow_samples(const ShadeFrame& job, float* const* a, const uint32_t* 
     uint64_t rays = 0;
     ShadowBatch batch = shadow_batch(job.scratch[worker], n);
     for (int k = 0; k < n; ++k) {
-        if (!(w[k] > 0.0f)) continue;
         const glm::vec3 y(sx[k], sy[k], sz[k]);
-        const bool wanted = wants_light<Extended>(a, k, y - load3(a, PX, k));
-        rays += wanted;
-        if (!wanted) {
-            w[k] = 0.0f;
-            continue;
-        }
-        batch.rays[batch.count] = shadow_ray(a, ids, batch.origin, k, y, false);
-        batch.point[batch.count++] = k;
+        const bool wanted = w[k] > 0.0f && wants_light<Extended>(a, k, y - load3(a, PX, k));
+        w[k] = wanted ? w[k] : 0.0f;
+        gather_ray(batch, a, ids, k, y, false, wanted);
     }
+    rays += static_cast<uint64_t>(batch.count);
     trace_batch(*job.bvh, batch);
     for (int r = 0; r < batch.count; ++r)
         if (batch.blocked[r]) w[batch.point[r]] = 0.0f;
