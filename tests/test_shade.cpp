@@ -2,7 +2,9 @@
 // and the numerically hard cases of shading.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <vector>
 #include <random>
 
 #include "base/fast_pow.hpp"
@@ -307,4 +309,69 @@ TEST(TagRuns, ColourFillMatchesPixelByPixelAndNeverSpills) {
                     for (size_t k = 3 * w; k < row.size(); ++k) EXPECT_EQ(row[k], 0xee) << "spilled past the row";
                 }
             }
+}
+
+namespace {
+
+// n random points as SoA, each seen from its own eye (the traced path),
+// lit by one sampled light (a position and a weight per point).
+struct SampledBlock {
+    std::vector<float> a[16], e[3], s[3], w, v[3];
+    explicit SampledBlock(int n) {
+        std::mt19937 rng(11);
+        std::uniform_real_distribution<float> u(-2.0f, 2.0f), pos(0.0f, 1.0f);
+        for (auto& x : a) x.resize(n);
+        for (auto* x : {&e[0], &e[1], &e[2], &s[0], &s[1], &s[2], &w, &v[0], &v[1], &v[2]}) x->resize(n);
+        for (int i = 0; i < n; ++i) {
+            const glm::vec3 nrm = glm::normalize(glm::vec3(u(rng), u(rng), u(rng)) + glm::vec3(0, 0, 4.5f));
+            for (int c = 0; c < 3; ++c) {
+                a[c][i] = u(rng), a[3 + c][i] = nrm[c];
+                a[6 + c][i] = pos(rng), a[9 + c][i] = pos(rng), a[12 + c][i] = pos(rng);
+                e[c][i] = u(rng) * 3.0f, s[c][i] = u(rng) * 2.0f;
+            }
+            a[15][i] = 1.0f + 200.0f * pos(rng);
+            w[i] = pos(rng);
+        }
+        for (int c = 0; c < 3; ++c) e[c][3] = a[c][3];  // a point seen from itself: zero view vector
+    }
+    ShadePoints view() const {
+        ShadePoints p{a[0].data(),  a[1].data(),  a[2].data(),  a[3].data(),  a[4].data(),  a[5].data(),
+                      a[6].data(),  a[7].data(),  a[8].data(),  a[9].data(),  a[10].data(), a[11].data(),
+                      a[12].data(), a[13].data(), a[14].data(), a[15].data()};
+        p.ex = e[0].data(), p.ey = e[1].data(), p.ez = e[2].data();
+        return p;
+    }
+};
+
+template <Reflection R, bool Normalized>
+void expect_given_view_same_bits(int n) {
+    SampledBlock b(n);
+    Lights none;
+    const LightArrays lights = none.arrays({0, 0, 3}, {0, 0, 0});
+    LightSource src;
+    src.sx = b.s[0].data(), src.sy = b.s[1].data(), src.sz = b.s[2].data(), src.weight = b.w.data();
+    src.er = 3.0f, src.eg = 2.0f, src.eb = 1.0f;
+    ShadePoints s = b.view();
+    std::vector<float> want(3 * n, 0.25f), got(3 * n, 0.25f);
+    add_light<R, LightKind::sampled, true, true, Normalized, false, true>(s, n, src, lights, &want[0], &want[n],
+                                                                          &want[2 * n]);
+    view_vectors<true>(s, n, lights, b.v[0].data(), b.v[1].data(), b.v[2].data());
+    s.vx = b.v[0].data(), s.vy = b.v[1].data(), s.vz = b.v[2].data();
+    add_light<R, LightKind::sampled, true, true, Normalized, false, true, true>(s, n, src, lights, &got[0], &got[n],
+                                                                                &got[2 * n]);
+    for (int i = 0; i < 3 * n; ++i)
+        ASSERT_EQ(std::bit_cast<uint32_t>(got[i]), std::bit_cast<uint32_t>(want[i])) << i << " " << int(R);
+}
+
+}  // namespace
+
+// The area-light loop makes the view vectors once per block (view_vectors)
+// and the kernel reads them (ViewGiven): the same bits as the kernel making
+// them per sample. Both lobes, plain and normalised, 37 points so the
+// scalar tail counts too, one point seen from itself.
+TEST(Kernel, GivenViewVectorsGiveTheSameBits) {
+    expect_given_view_same_bits<Reflection::blinn, false>(37);
+    expect_given_view_same_bits<Reflection::blinn, true>(37);
+    expect_given_view_same_bits<Reflection::phong, false>(37);
+    expect_given_view_same_bits<Reflection::phong, true>(37);
 }

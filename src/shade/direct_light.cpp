@@ -173,10 +173,14 @@ uint64_t shadow_samples(const ShadeFrame& job, float* const* a, const uint32_t* 
     uint64_t rays = 0;
     ShadowBatch batch = shadow_batch(job.scratch[worker], n);
     for (int k = 0; k < n; ++k) {
+        if (!(w[k] > 0.0f)) continue;
         const glm::vec3 y(sx[k], sy[k], sz[k]);
-        const bool wanted = w[k] > 0.0f && wants_light<Extended>(a, k, y - load3(a, PX, k));
-        w[k] = wanted ? w[k] : 0.0f;
-        gather_ray(batch, a, ids, k, y, false, wanted);
+        if (!wants_light<Extended>(a, k, y - load3(a, PX, k))) {
+            w[k] = 0.0f;
+            continue;
+        }
+        batch.rays[batch.count] = shadow_ray(a, ids, batch.origin, k, y, false, true);
+        batch.point[batch.count++] = k;
     }
     rays += static_cast<uint64_t>(batch.count);
     trace_batch(*job.bvh, batch);
@@ -210,8 +214,8 @@ uint64_t add_area_light(const ShadeFrame& job, const ShadePoints& s, float* cons
         src.sx = sx, src.sy = sy, src.sz = sz, src.weight = w;
         const glm::vec3 le = glm::min(light.radiance, glm::vec3(max_light));
         src.er = le.r, src.eg = le.g, src.eb = le.b;
-        add_light<R, LightKind::sampled, true, true, Normalized, Extended, true>(s, n, src, job.lights, a[OR], a[OG],
-                                                                           a[OB]);
+        add_light<R, LightKind::sampled, true, true, Normalized, Extended, true, true>(s, n, src, job.lights, a[OR],
+                                                                                 a[OG], a[OB]);
     }
     return rays;
 }
@@ -234,9 +238,16 @@ void light_block(const ShadeFrame& job, float* const* a, uint32_t* const* ids, i
         count.light_rays[l] += rays, count.shadow_rays += rays;
         count.light_ms[l] += ms_since(t0);
     }
+    // The view vectors once for every area-light sample (each sample is a
+    // light of its own to the kernel).
+    ShadePoints sv = s;
+    if (!job.area.lights.empty()) {
+        view_vectors<true>(s, n, job.lights, a[VIEW_X], a[VIEW_Y], a[VIEW_Z]);
+        sv.vx = a[VIEW_X], sv.vy = a[VIEW_Y], sv.vz = a[VIEW_Z];
+    }
     for (size_t j = 0; j < job.area.lights.size(); ++j) {
         const auto t0 = Clock::now();
-        const uint64_t rays = add_area_light<R, Normalized, Extended>(job, s, a, ids, n, j, worker);
+        const uint64_t rays = add_area_light<R, Normalized, Extended>(job, sv, a, ids, n, j, worker);
         count.light_rays[hard + j] += rays, count.shadow_rays += rays;
         count.light_ms[hard + j] += ms_since(t0);
     }

@@ -134,6 +134,10 @@ struct ShadePoints {
     // where each point is seen from (the traced path: the eye, or the
     // origin of the mirror/glass ray that found it); else lights.eye
     const float *ex = nullptr, *ey = nullptr, *ez = nullptr;
+    // the unit view vectors unit_towards(eye, p), made once for many lights
+    // by view_vectors (the traced path's area-light samples); read by
+    // add_light<..., ViewGiven = true> only
+    const float *vx = nullptr, *vy = nullptr, *vz = nullptr;
 };
 
 // Lights in the form the kernel wants: arrays, directions precomputed.
@@ -252,8 +256,10 @@ template <Reflection R, bool Normalized>
 // One light's contribution added to (out_r, out_g, out_b) for all n points:
 // E · (Kd·Lambert + Kt·Lambert from behind + Ks·specular lobe). Per-point
 // inputs are read only by the kinds and options that have them.
+// ViewGiven: the unit view vectors are read from s.vx/vy/vz (view_vectors,
+// the same bits) instead of being made again for every light.
 template <Reflection R, LightKind K, bool Diffuse, bool Specular, bool Normalized, bool Extended,
-          bool PointEye = false>
+          bool PointEye = false, bool ViewGiven = false>
 inline void add_light(const ShadePoints& s, int n, const LightSource& src, const LightArrays& lights,
                       float* __restrict out_r, float* __restrict out_g, float* __restrict out_b) {
     // Local restrict copies: the loop below must see that nothing it
@@ -270,6 +276,7 @@ inline void add_light(const ShadePoints& s, int n, const LightSource& src, const
     const float* __restrict w = src.weight;
     const float er = src.er, eg = src.eg, eb = src.eb;
     const float *__restrict exs = s.ex, *__restrict eys = s.ey, *__restrict ezs = s.ez;
+    const float *__restrict vxs = s.vx, *__restrict vys = s.vy, *__restrict vzs = s.vz;
     for (int i = 0; i < n; ++i) {
         Float3 light{src.lx, src.ly, src.lz};
         if constexpr (K == LightKind::sampled) light = {sx[i], sy[i], sz[i]};
@@ -296,7 +303,9 @@ inline void add_light(const ShadePoints& s, int n, const LightSource& src, const
         if constexpr (Specular) {
             Float3 eye{lights.eye_x, lights.eye_y, lights.eye_z};
             if constexpr (PointEye) eye = {exs[i], eys[i], ezs[i]};
-            const Float3 v = unit_towards(eye, p);
+            Float3 v;
+            if constexpr (ViewGiven) v = {vxs[i], vys[i], vzs[i]};
+            else v = unit_towards(eye, p);
             float spec = isotropic_specular<R, Normalized>(nrm, l.dir, v, n_dot_l, ns[i]);
             if constexpr (Extended) {
                 // alpha_t = 0 marks an isotropic point: the mask picks the lobe without a branch.
@@ -351,6 +360,21 @@ inline void cap_radiance(int n, float* __restrict out_r, float* __restrict out_g
         out_r[i] = std::min(out_r[i], max_radiance);
         out_g[i] = std::min(out_g[i], max_radiance);
         out_b[i] = std::min(out_b[i], max_radiance);
+    }
+}
+
+// add_light's unit view vectors for n points, into vx/vy/vz: for a caller
+// that adds many lights to the same points (an area light's samples).
+template <bool PointEye>
+inline void view_vectors(const ShadePoints& s, int n, const LightArrays& lights, float* __restrict vx,
+                         float* __restrict vy, float* __restrict vz) {
+    const float *__restrict px = s.px, *__restrict py = s.py, *__restrict pz = s.pz;
+    const float *__restrict exs = s.ex, *__restrict eys = s.ey, *__restrict ezs = s.ez;
+    for (int i = 0; i < n; ++i) {
+        Float3 eye{lights.eye_x, lights.eye_y, lights.eye_z};
+        if constexpr (PointEye) eye = {exs[i], eys[i], ezs[i]};
+        const Float3 v = unit_towards(eye, {px[i], py[i], pz[i]});
+        vx[i] = v.x, vy[i] = v.y, vz[i] = v.z;
     }
 }
 

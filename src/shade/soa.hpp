@@ -24,6 +24,10 @@ enum SoaSlot { PX, PY, PZ, NX, NY, NZ, KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, K
                OR, OG, OB, B1, B2, ROW_R, ROW_G, ROW_B,
                GX, GY, GZ, VIS, LPX, LPY, LPZ, LW, EX, EY, EZ,
                TEX_S, TEX_T, TEX_LOD, TEX_PROBES, TEX_AXS, TEX_AXT, TEX_R, TEX_G, TEX_B, SLOTS };
+// The lighting of a block reuses the texture passes' scratch (free once the
+// block's inputs are made, texture_inputs.cpp) for the unit view vectors its
+// area-light samples share (direct_light.cpp).
+enum LightingScratch { VIEW_X = TEX_R, VIEW_Y = TEX_G, VIEW_Z = TEX_B };
 // Per-point integer slots: the seed of its sample sequence, its triangle
 // (no_triangle: none), its material, and scratch for the seed of one light.
 enum IdSlot { SEED, TRI, MAT, LIGHT_SEED, ID_SLOTS };
