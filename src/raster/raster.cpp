@@ -100,7 +100,9 @@ void set_edges(const RasterVertex* const v[3], TriangleSetup& out, FixedEdge fix
         const int64_t ec = int64_t{q.y} * p.x - int64_t{q.x} * p.y;
         // Fill rule: with y up and counter-clockwise order, a left edge runs
         // downwards (ea > 0) and a bottom edge runs right (ea == 0, eb > 0).
-        const int64_t bias = !((ea > 0) | ((ea == 0) & (eb > 0)));  // | and &: no branch to mispredict
+        // That is (ea, eb) > (0, 0) in lexicographic order, i.e. ea * 2^32 + eb > 0
+        // (|ea| < 2^30 and |eb| < 2^31 within the guard band): one comparison.
+        const int64_t bias = (ea * (int64_t{1} << 32) + eb) <= 0;
         // E(256x+128, 256y+128) - bias >= 0, regrouped in pixel indices.
         out.e_a[i] = ea * subpixel_one;
         out.e_b[i] = eb * subpixel_one;
