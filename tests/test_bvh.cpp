@@ -1095,5 +1095,123 @@ TEST(BvhPerf, BuildAndTraceBigSpheres) {
     }
 }
 
+// The single query's sorting network orders any eight int32 keys largest
+// first: every permutation of eight distinct keys, and random keys with
+// repeats and the extremes (INT32_MIN marks a missed child).
+TEST(BvhSortedPush, SortingNetworkSortsEveryPermutationAndRepeats) {
+    std::array<int32_t, 8> keys{};
+    for (int i = 0; i < 8; ++i) keys[static_cast<size_t>(i)] = i * 3 - 5;
+    std::mt19937 rng(11);
+    std::uniform_int_distribution<int> pick(0, 9);
+    const int32_t pool[10] = {INT32_MIN, INT32_MAX, -1, 0, 1, 2, 7, 0x7f800000, 1 << 20, -(1 << 20)};
+    for (int round = 0; round < 40320 + 20000; ++round) {
+        if (round < 40320) std::next_permutation(keys.begin(), keys.end());
+        else
+            for (int32_t& k : keys) k = pool[pick(rng)];
+        alignas(32) int32_t out[8];
+        _mm256_store_si256(reinterpret_cast<__m256i*>(out),
+                           simd::sort_keys_descending(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(keys.data()))));
+        std::array<int32_t, 8> want = keys;
+        std::sort(want.begin(), want.end(), std::greater<>());
+        for (int i = 0; i < 8; ++i) ASSERT_EQ(out[i], want[static_cast<size_t>(i)]) << "round " << round << " slot " << i;
+    }
+}
+
+// push_sorted_children against push_hit_children on every hit mask and
+// random entry distances (ties, 0, huge, +inf): the same children visited
+// (the nearest returned, the rest pushed), far to near, each pushed entry t
+// at most 7 ulps below its child's (a conservative cull), never above.
+TEST(BvhSortedPush, PushesTheHitChildrenFarToNearLikeTheBranchyPush) {
+    BvhWideNode n{};
+    for (int c = 0; c < bvh_width; ++c) n.child[c] = (c % 2 ? bvh_leaf_bit : 0u) | static_cast<uint32_t>(100 + c);
+    std::mt19937 rng(5);
+    const float pool[6] = {0.0f, 1.0f, 1.0f, 2.5f, 1e30f, INFINITY};
+    std::uniform_int_distribution<int> pick(0, 5);
+    std::uniform_real_distribution<float> any(0.0f, 10.0f);
+    for (int round = 0; round < 20; ++round)
+        for (int mask = 1; mask < (1 << bvh_width); ++mask) {
+            alignas(32) float t[bvh_width];
+            for (float& x : t) x = round % 2 ? any(rng) : pool[pick(rng)];
+            const __m256 tnear = _mm256_load_ps(t);
+            simd::StackEntry a[simd::sorted_stack_size], b[simd::sorted_stack_size];
+            int top_a = 3, top_b = 3;
+            const uint32_t ra = simd::push_sorted_children(n, mask, tnear, a, top_a);
+            const uint32_t rb = simd::push_hit_children(n, mask, tnear, b, top_b);
+            ASSERT_EQ(top_a, top_b);
+            std::vector<uint32_t> got{ra}, want{rb};
+            const auto t_of = [&](uint32_t ref) { return t[(ref & ~bvh_leaf_bit) - 100]; };
+            for (int i = 3; i < top_a; ++i) {
+                got.push_back(a[i].ref), want.push_back(b[i].ref);
+                const float exact = t_of(a[i].ref);
+                ASSERT_LE(a[i].tnear, exact);
+                ASSERT_LE(std::bit_cast<uint32_t>(exact) - std::bit_cast<uint32_t>(a[i].tnear), 7u);
+                if (i > 3) {
+                    ASSERT_GE(t_of(a[i - 1].ref), exact) << "not far to near";
+                }
+            }
+            if (top_a > 3) {
+                ASSERT_GE(t_of(a[top_a - 1].ref), t_of(ra)) << "the returned child is not the nearest";
+            }
+            std::sort(got.begin(), got.end()), std::sort(want.begin(), want.end());
+            ASSERT_EQ(got, want) << "mask " << mask;
+        }
+}
+
+// closest_in_packet_select folds a packet into the best hit exactly as the
+// lane-by-lane closest_in_packet: packets of one triangle repeated under
+// other indices (ties inside the packet), spare lanes repeating the last
+// triangle, shared edges, misses, and a best hit so far at, above and below
+// the packet's t with lower and higher indices. Bit for bit.
+TEST(BvhSortedPush, LaneSelectInRegistersIsTheLaneByLaneFold) {
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::uniform_int_distribution<int> shape(0, 3), id(0, 20);
+    int hits = 0, ties = 0;
+    for (int round = 0; round < 20000; ++round) {
+        const glm::vec3 base[3] = {{u(rng), u(rng), 2.0f + u(rng)}, {u(rng), u(rng), 2.0f + u(rng)}, {u(rng), u(rng), 2.0f + u(rng)}};
+        alignas(32) BvhPacket p{};
+        for (int lane = 0; lane < 4; ++lane) {
+            const int s = shape(rng);  // 0: the base triangle, 1: its edge neighbour, 2: the previous lane again, 3: random
+            glm::vec3 v[3] = {base[0], base[1], base[2]};
+            if (s == 1) v[2] = base[0] + base[1] - base[2];
+            if (s == 3)
+                for (glm::vec3& x : v) x = {u(rng), u(rng), 2.0f + u(rng)};
+            const int from = s == 2 && lane > 0 ? lane - 1 : -1;
+            for (int k = 0; k < 3; ++k)
+                for (int a = 0; a < 3; ++a) p.v[k][a][lane] = from >= 0 ? p.v[k][a][from] : v[k][a];
+            p.id[lane] = from >= 0 ? p.id[from] : static_cast<uint32_t>(id(rng));
+        }
+        Ray ray;
+        ray.origin = {0.3f * u(rng), 0.3f * u(rng), 0.0f};
+        ray.dir = {0.2f * u(rng), 0.2f * u(rng), 1.0f};
+        ray.tmax = round % 7 ? INFINITY : 2.0f;
+        ray.ignore = round % 11 ? ~0u : p.id[0];
+        simd::TriRay r;
+        ASSERT_TRUE(simd::make_tri_ray(ray, r));
+        simd::Closest a, b;
+        a.best.t = b.best.t = ray.tmax;
+        const simd::PacketHits h = simd::hit_packet(p, r, ray.tmax);
+        if (round % 3 && h.mask) {  // a best hit so far near this packet's
+            alignas(16) float t[4];
+            _mm_store_ps(t, h.t);
+            const int lane = __builtin_ctz(static_cast<unsigned>(h.mask));
+            const int nudge = round % 3 == 1 ? 0 : (round % 2 ? 1 : -1);
+            a.found = b.found = true;
+            a.best = b.best = {std::bit_cast<float>(std::bit_cast<uint32_t>(t[lane]) + nudge), static_cast<uint32_t>(id(rng)), 0.25f, 0.5f};
+        }
+        simd::closest_in_packet_select(p, r, ray.tmax, a);
+        simd::closest_in_packet(p, r, ray.tmax, b);
+        ASSERT_EQ(a.found, b.found) << round;
+        ASSERT_EQ(std::bit_cast<uint32_t>(a.best.t), std::bit_cast<uint32_t>(b.best.t)) << round;
+        ASSERT_EQ(a.best.triangle, b.best.triangle) << round;
+        ASSERT_EQ(std::bit_cast<uint32_t>(a.best.b1), std::bit_cast<uint32_t>(b.best.b1)) << round;
+        ASSERT_EQ(std::bit_cast<uint32_t>(a.best.b2), std::bit_cast<uint32_t>(b.best.b2)) << round;
+        hits += std::popcount(static_cast<unsigned>(h.mask)) > 0;
+        ties += std::popcount(static_cast<unsigned>(h.mask)) > 1;
+    }
+    EXPECT_GT(hits, 5000);
+    EXPECT_GT(ties, 1000);
+}
+
 }  // namespace
 }  // namespace shadelab

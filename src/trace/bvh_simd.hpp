@@ -238,4 +238,90 @@ inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m256 tnear, 
     }
 }
 
+// --- Branch-free helpers of the single-ray closest hit (bvh_traverse.cpp) ---
+
+// A stack that push_sorted_children writes into needs this many entries: it
+// stores all bvh_width lanes at once, the unused ones past the top.
+inline constexpr int sorted_stack_size = stack_size + bvh_width;
+
+// One compare-exchange stage of the sorting network below: each lane meets
+// the lane `partner` names; the lanes in `Hi` keep the larger key.
+template <int Hi>
+inline __m256i exchange_stage(__m256i k, __m256i partner_keys) {
+    return _mm256_blend_epi32(_mm256_min_epi32(k, partner_keys), _mm256_max_epi32(k, partner_keys), Hi);
+}
+
+// Batcher's bitonic sorting network (Batcher 1968) on eight int32 keys,
+// largest first, every comparator pointing the same way (the mirrored first
+// stage of each merge): 6 stages, 24 instructions, no branch.
+inline __m256i sort_keys_descending(__m256i k) {
+    k = exchange_stage<0x55>(k, _mm256_shuffle_epi32(k, 0xB1));  // pairs (0,1)
+    k = exchange_stage<0x33>(k, _mm256_shuffle_epi32(k, 0x1B));  // mirrored in 4: (0,3) (1,2)
+    k = exchange_stage<0x55>(k, _mm256_shuffle_epi32(k, 0xB1));
+    k = exchange_stage<0x0F>(k, _mm256_permutevar8x32_epi32(k, _mm256_setr_epi32(7, 6, 5, 4, 3, 2, 1, 0)));  // mirrored in 8
+    k = exchange_stage<0x33>(k, _mm256_shuffle_epi32(k, 0x4E));  // distance 2
+    k = exchange_stage<0x55>(k, _mm256_shuffle_epi32(k, 0xB1));  // distance 1
+    return k;
+}
+
+// push_hit_children without its branches: pushes the hit children of a node
+// far to near and returns the nearest, which is not pushed. Each hit lane's
+// key is its entry t's bits (t >= +0, so the bits order as the floats do)
+// with the low 3 bits replaced by the lane; a missed lane's key is INT_MIN.
+// Sorted largest first, all eight entries are stored at stack + top: the
+// first popcount - 1 are the pushed ones, then the nearest. The stored entry
+// t is the key's t with those 3 bits cleared: at most 7 ulps below the entry
+// t, so the pop's cull against the best hit stays conservative (it may
+// visit a box the exact t would cull, never the reverse), and no answer
+// changes. `stack` holds sorted_stack_size entries; `mask` is not 0.
+inline uint32_t push_sorted_children(const BvhWideNode& n, int mask, __m256 tnear, StackEntry* stack, int& top) {
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m256i low = _mm256_set1_epi32(bvh_width - 1);
+    const __m256i lane_bits = _mm256_and_si256(_mm256_set1_epi32(mask), _mm256_sllv_epi32(_mm256_set1_epi32(1), lane));
+    const __m256i hit = _mm256_cmpgt_epi32(lane_bits, _mm256_setzero_si256());
+    const __m256i keys = _mm256_or_si256(_mm256_andnot_si256(low, _mm256_castps_si256(tnear)), lane);
+    const __m256i sorted = sort_keys_descending(_mm256_blendv_epi8(_mm256_set1_epi32(INT32_MIN), keys, hit));
+    const __m256i refs = _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(n.child)),
+                                                     _mm256_and_si256(sorted, low));
+    const __m256i t = _mm256_andnot_si256(low, sorted);
+    const __m256i lo = _mm256_unpacklo_epi32(refs, t), hi = _mm256_unpackhi_epi32(refs, t);  // {ref, t} pairs
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(stack + top), _mm256_permute2x128_si256(lo, hi, 0x20));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(stack + top + 4), _mm256_permute2x128_si256(lo, hi, 0x31));
+    // The nearest from the register, not read back from the stores (a narrow
+    // load inside a wide store that is still in flight waits for it).
+    const int pushed = std::popcount(static_cast<unsigned>(mask)) - 1;
+    top += pushed;
+    return static_cast<uint32_t>(_mm256_cvtsi256_si32(_mm256_permutevar8x32_epi32(refs, _mm256_set1_epi32(pushed))));
+}
+
+// closest_in_packet, the winning lane chosen in registers: the least t of
+// the hit lanes, of those the least triangle index; only that lane is then
+// compared with the best so far. The same fold, so the same answers: a
+// packet's lanes are folded into c as if one by one (least (t, index) wins).
+inline void closest_in_packet_select(const BvhPacket& p, const TriRay& r, float tmax, Closest& c) {
+    const float limit = c.found ? next_float_up(c.best.t) : tmax;
+    const PacketHits h = hit_packet(p, r, limit);
+    if (h.mask == 0) return;
+    const __m128i lane_bits = _mm_and_si128(_mm_set1_epi32(h.mask), _mm_setr_epi32(1, 2, 4, 8));
+    const __m128 hit = _mm_castsi128_ps(_mm_cmpgt_epi32(lane_bits, _mm_setzero_si128()));
+    const __m128 t = _mm_blendv_ps(_mm_set1_ps(INFINITY), h.t, hit);
+    __m128 least = _mm_min_ps(t, _mm_shuffle_ps(t, t, 0xB1));
+    least = _mm_min_ps(least, _mm_shuffle_ps(least, least, 0x4E));  // every lane: the least t
+    const __m128i at_least = _mm_castps_si128(_mm_cmpeq_ps(t, least));
+    const __m128i ids = _mm_load_si128(reinterpret_cast<const __m128i*>(p.id));
+    const __m128i id = _mm_blendv_epi8(_mm_set1_epi32(-1), ids, at_least);
+    __m128i least_id = _mm_min_epu32(id, _mm_shuffle_epi32(id, 0xB1));
+    least_id = _mm_min_epu32(least_id, _mm_shuffle_epi32(least_id, 0x4E));
+    const float best_t = _mm_cvtss_f32(least);
+    const uint32_t best_id = static_cast<uint32_t>(_mm_cvtsi128_si32(least_id));
+    if (c.found && !(best_t < c.best.t || (best_t == c.best.t && best_id < c.best.triangle))) return;
+    const int winner = __builtin_ctz(static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(_mm_and_si128(at_least, _mm_cmpeq_epi32(id, least_id))))));
+    // float(v * inv_det), as the scalar fold rounds it (cvtpd_ps rounds to nearest).
+    const __m128i pick = _mm_set1_epi32(winner);
+    const __m128 bv = _mm_permutevar_ps(_mm256_cvtpd_ps(_mm256_mul_pd(h.v, h.inv_det)), pick);
+    const __m128 bw = _mm_permutevar_ps(_mm256_cvtpd_ps(_mm256_mul_pd(h.w, h.inv_det)), pick);
+    c.best = {best_t, best_id, _mm_cvtss_f32(bv), _mm_cvtss_f32(bw)};
+    c.found = true;
+}
+
 }  // namespace shadelab::simd

@@ -19,24 +19,28 @@ namespace {
 using namespace simd;
 
 bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
-    StackEntry stack[stack_size];
+    StackEntry stack[sorted_stack_size];
     int top = 0;
     Closest c;
     c.best.t = tmax;
     uint32_t ref = 0;
     for (;;) {
         if (ref & bvh_leaf_bit) {
-            closest_in_packet(bvh.packets[ref & ~bvh_leaf_bit], r.tri, tmax, c);
+            closest_in_packet_select(bvh.packets[ref & ~bvh_leaf_bit], r.tri, tmax, c);
         } else {
             const BvhWideNode& n = bvh.wide[ref];
             __m256 tnear;
             const int mask = hit_boxes(n, r, c.best.t, tnear);
             if (mask) {
-                // One hit child is fetched at once anyway; of several, the
-                // later ones load while the nearest is worked on.
-                if (mask & (mask - 1))
-                    for (int m = mask; m; m &= m - 1) prefetch_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
-                ref = push_hit_children(n, mask, tnear, stack, top);
+                // A single hit child (the common case deep in the tree) is
+                // followed at once. Of several, the later ones load while
+                // the nearest is worked on, and the sort has no branch.
+                if ((mask & (mask - 1)) == 0) {
+                    ref = n.child[__builtin_ctz(static_cast<unsigned>(mask))];
+                    continue;
+                }
+                for (int m = mask; m; m &= m - 1) prefetch_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
+                ref = push_sorted_children(n, mask, tnear, stack, top);
                 continue;
             }
         }
