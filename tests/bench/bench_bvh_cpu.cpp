@@ -10,6 +10,12 @@
 //                            the 1080p floor shadow rays
 //   bench-bvh-cpu MODEL.obj  single and batched occlusion of the 1080p
 //                            floor shadow rays around the model
+//   bench-bvh-cpu --closest-once  the BvhPerf rays traced once by the single
+//                            closest-hit query, no timing: for counting its
+//                            instructions per ray, which do not move with
+//                            the machine's load:
+//     valgrind --tool=callgrind --toggle-collect='shadelab::intersect_closest(shadelab::Bvh const&, shadelab::Ray const&, shadelab::RayHit&)' bin/bench-bvh-cpu --closest-once
+//                            (instructions collected / 200,000)
 // One line: Mrays/s, median of 5 runs each, and a hash of the answers.
 #include <algorithm>
 #include <cmath>
@@ -70,6 +76,15 @@ void sphere_rates() {
                 single, batched, occ, bvh.build_ms, h, count_blocked(blocked));
 }
 
+void closest_once() {
+    const Mesh m = make_uv_sphere_with_about(100000);
+    const Bvh bvh = build_bvh(m.positions, m.triangles);
+    const std::vector<Ray> rays = cli::random_rays();
+    std::vector<RayHit> hits(rays.size());
+    for (size_t i = 0; i < rays.size(); ++i) intersect_closest(bvh, rays[i], hits[i]);
+    std::printf("closest-once %zu rays (hash %llu)\n", rays.size(), hash_hits(hits));
+}
+
 void model_rates(const char* path) {
     std::vector<std::string> warnings;
     const Mesh m = load_obj(path, ModelPlacement{true, glm::dmat4(1.0)}, &warnings);
@@ -90,7 +105,8 @@ void model_rates(const char* path) {
 
 int main(int argc, char** argv) {
     try {
-        if (argc > 1) model_rates(argv[1]);
+        if (argc > 1 && std::string(argv[1]) == "--closest-once") closest_once();
+        else if (argc > 1) model_rates(argv[1]);
         else sphere_rates();
     } catch (const std::exception& e) {
         std::fprintf(stderr, "bench-bvh-cpu: %s\n", e.what());
