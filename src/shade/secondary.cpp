@@ -144,21 +144,41 @@ void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, int k
     h[TX][k] = t.x, h[TY][k] = t.y, h[TZ][k] = t.z;
 }
 
+// The octant of a direction: one bit per axis, set where the component's
+// sign bit is (so -0 counts as negative, as 1/dir's sign does).
+inline unsigned octant(glm::vec3 d) {
+    return (std::signbit(d.x) ? 1u : 0u) | (std::signbit(d.y) ? 2u : 0u) | (std::signbit(d.z) ? 4u : 0u);
+}
+
 // The closest hits of rays [base, end) of sc.rays, as one batched query
-// (bvh.hpp) into the scratch's hit buffer; a miss has triangle no_triangle.
-// The buffers only grow, so nothing is allocated after the first chunk.
+// (bvh.hpp); a miss has triangle no_triangle. The batch is traced sorted by
+// direction octant (stable, so neighbours stay neighbours): the batched
+// query traces 8 consecutive rays as one packet only when their directions
+// share signs, and a glass surface's reflected and refracted rays, pushed
+// one after the other, never do. Each ray's answer is the single query's
+// whatever batch it is in (bvh.hpp), and the hits come back in ray order,
+// so the image's bits do not depend on the sorting. The buffers only grow,
+// so nothing is allocated after the first chunk.
 std::span<const RayHit> trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base, size_t end) {
     const size_t m = end - base;
     if (sc.query_rays.size() < m) sc.query_rays.resize(m);
-    if (sc.query_hits.size() < m) sc.query_hits.resize(m);
-    for (size_t i = 0; i < m; ++i) {
-        const PendingRay& ray = sc.rays[base + i];
-        Ray& r = sc.query_rays[i];
+    if (sc.query_hits.size() < 2 * m) sc.query_hits.resize(2 * m);
+    if (sc.query_point.size() < m) sc.query_point.resize(m);
+    size_t start[9] = {};
+    for (size_t i = base; i < end; ++i) ++start[octant(sc.rays[i].dir) + 1];
+    for (int o = 1; o < 9; ++o) start[o] += start[o - 1];
+    for (size_t i = base; i < end; ++i) {
+        const PendingRay& ray = sc.rays[i];
+        const size_t j = start[octant(ray.dir)]++;
+        Ray& r = sc.query_rays[j];
         r = Ray{};
         r.origin = ray.origin, r.dir = ray.dir, r.ignore = ray.ignore;
+        sc.query_point[j] = static_cast<int>(i - base);
     }
+    const std::span<RayHit> sorted(sc.query_hits.data() + m, m);
+    intersect_closest(bvh, std::span<const Ray>(sc.query_rays.data(), m), sorted);
     const std::span<RayHit> hits(sc.query_hits.data(), m);
-    intersect_closest(bvh, std::span<const Ray>(sc.query_rays.data(), m), hits);
+    for (size_t j = 0; j < m; ++j) hits[static_cast<size_t>(sc.query_point[j])] = sorted[j];
     return hits;
 }
 
