@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +27,7 @@
 #include "shadelab/optics.hpp"
 #include "shadelab/render.hpp"
 #include "shadelab/scene_file.hpp"
+#include "trace/bvh.hpp"
 
 using namespace shadelab;
 namespace fs = std::filesystem;
@@ -1033,4 +1035,57 @@ TEST(TracedShadows, SilhouetteBackFacesLoseDepthTiesSoShadowsMatchWithoutCulling
     float worst = 1;
     EXPECT_EQ(shadow_differences(s, &worst), 0);
     EXPECT_LE(worst, 1e-5f);
+}
+
+// secondary.cpp traces each chunk of glass rays sorted by direction octant
+// and puts the hits back in ray order; the image keeps its bits only if the
+// batched query's answer for a ray does not depend on the rays around it.
+// Glass rays as the renderer makes them (a reflected and a refracted ray per
+// point, pushed one after the other, inside and outside a sphere), traced in
+// that order, sorted by octant, and one by one: the same hits bit for bit.
+TEST(TracedGlass, OctantSortedBatchGivesEachRayTheSameHit) {
+    const Mesh sphere = make_uv_sphere(48, 24);
+    const Bvh bvh = build_bvh(sphere.positions, sphere.triangles);
+    std::vector<Ray> rays;
+    const glm::vec3 eye(0.3f, 0.2f, 4.0f);
+    for (int j = 0; j < 24; ++j)
+        for (int i = 0; i < 40; ++i) {
+            const glm::vec3 target((i - 19.5f) / 20.0f, (j - 11.5f) / 12.0f, 0.0f);
+            Ray primary;
+            primary.origin = eye, primary.dir = glm::normalize(target - eye);
+            RayHit h;
+            if (!intersect_closest(bvh, primary, h)) continue;
+            const glm::vec3 p = primary.origin + h.t * primary.dir;
+            const glm::vec3 g = face_normal(bvh, h.triangle);
+            glm::vec3 out, in, t;
+            offset_ray_origin_pair(p, g, out, in);
+            rays.push_back({out, reflect_dir(primary.dir, g), INFINITY, h.triangle});
+            if (refract_dir(primary.dir, g, 1.0f, 1.5f, t)) rays.push_back({in, t, INFINITY, h.triangle});
+        }
+    ASSERT_GT(rays.size(), 600u);
+    std::vector<size_t> order(rays.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    const auto oct = [&](size_t i) {
+        const glm::vec3 d = rays[i].dir;
+        return std::signbit(d.x) | std::signbit(d.y) << 1 | std::signbit(d.z) << 2;
+    };
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return oct(a) < oct(b); });
+    std::vector<Ray> sorted;
+    for (size_t i : order) sorted.push_back(rays[i]);
+    std::vector<RayHit> as_pushed(rays.size()), as_sorted(rays.size());
+    intersect_closest(bvh, rays, as_pushed);
+    intersect_closest(bvh, sorted, as_sorted);
+    int hits = 0;
+    for (size_t k = 0; k < order.size(); ++k) {
+        const size_t i = order[k];
+        RayHit one;
+        hits += intersect_closest(bvh, rays[i], one);
+        for (const RayHit* got : {&as_pushed[i], &as_sorted[k]}) {
+            EXPECT_EQ(got->triangle, one.triangle) << "ray " << i;
+            EXPECT_EQ(std::bit_cast<uint32_t>(got->t), std::bit_cast<uint32_t>(one.t)) << "ray " << i;
+            EXPECT_EQ(std::bit_cast<uint32_t>(got->b1), std::bit_cast<uint32_t>(one.b1)) << "ray " << i;
+            EXPECT_EQ(std::bit_cast<uint32_t>(got->b2), std::bit_cast<uint32_t>(one.b2)) << "ray " << i;
+        }
+    }
+    EXPECT_GT(hits, 300);  // the refracted rays meet the sphere's far side
 }
