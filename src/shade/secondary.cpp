@@ -164,12 +164,17 @@ std::span<const RayHit> trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base,
     if (sc.query_rays.size() < m) sc.query_rays.resize(m);
     if (sc.query_hits.size() < 2 * m) sc.query_hits.resize(2 * m);
     if (sc.query_point.size() < m) sc.query_point.resize(m);
+    if (sc.query_blocked.size() < m) sc.query_blocked.resize(m);
+    uint8_t* const oct = sc.query_blocked.data();  // each ray's octant, here only
     size_t start[9] = {};
-    for (size_t i = base; i < end; ++i) ++start[octant(sc.rays[i].dir) + 1];
+    for (size_t i = 0; i < m; ++i) {
+        oct[i] = static_cast<uint8_t>(octant(sc.rays[base + i].dir));
+        ++start[oct[i] + 1];
+    }
     for (int o = 1; o < 9; ++o) start[o] += start[o - 1];
     for (size_t i = base; i < end; ++i) {
         const PendingRay& ray = sc.rays[i];
-        const size_t j = start[octant(ray.dir)]++;
+        const size_t j = start[oct[i - base]]++;
         Ray& r = sc.query_rays[j];
         r = Ray{};
         r.origin = ray.origin, r.dir = ray.dir, r.ignore = ray.ignore;
