@@ -127,6 +127,80 @@ void trace_batch(const Bvh& bvh, ShadowBatch& b) {
     occluded(bvh, std::span<const Ray>(b.rays, m), std::span<uint8_t>(b.blocked, m));
 }
 
+// A block's shadow rays to one point light as arrays, for
+// occluded_to_point (bvh.hpp): the query makes each ray (origin, light -
+// origin, shadow_ray_end, ignore) itself, so only the origin and the ignored
+// triangle are gathered per ray, not a whole Ray. Worker scratch; it only
+// grows.
+struct PointBatch {
+    float *x, *y, *z;
+    uint32_t* ignore;
+    uint8_t* blocked;
+    int* point;  // the block slot each ray belongs to
+    Origins origin;
+    int count = 0;
+};
+
+PointBatch point_batch(RowScratch& sc, int n) {
+    const auto need = static_cast<size_t>(n);
+    if (sc.query_origins.size() < 3 * need) sc.query_origins.resize(3 * need);
+    if (sc.query_ignore.size() < need) sc.query_ignore.resize(need);
+    if (sc.query_blocked.size() < need) sc.query_blocked.resize(need);
+    if (sc.query_point.size() < need) sc.query_point.resize(need);
+    float* q = sc.query_origins.data();
+    const float* o = sc.ray_origins.data();
+    return {q, q + n, q + 2 * n, sc.query_ignore.data(), sc.query_blocked.data(), sc.query_point.data(),
+            {o, o + n, o + 2 * n}};
+}
+
+// Point k's shadow ray to the light at `light`, as gather_ray appends it
+// (branchless, the slot written either way), with shadow_ray's origin: the
+// block's origin on the normal's side, or for a wanted ray to the other side
+// the offset against the normal. The query's direction light - origin and
+// tmax shadow_ray_end are shadow_ray's own, so the answers are the same bits.
+[[gnu::always_inline]] inline void gather_point_ray(PointBatch& b, float* const* a, const uint32_t* const* ids, int k,
+                                                    glm::vec3 light, bool wanted) {
+    const glm::vec3 p = load3(a, PX, k);
+    const glm::vec3 g = load3(a, GX, k);
+    glm::vec3 origin(b.origin.x[k], b.origin.y[k], b.origin.z[k]);
+    if (wanted && glm::dot(g, light - p) < 0.0f) [[unlikely]]
+        origin = offset_ray_origin(p, -g);
+    b.x[b.count] = origin.x, b.y[b.count] = origin.y, b.z[b.count] = origin.z;
+    b.ignore[b.count] = ids[TRI][k];
+    b.point[b.count] = k;
+    b.count += wanted ? 1 : 0;
+}
+
+// The visibility (0 or 1) of the point light at `at` for every point of the
+// block into vis, one shadow ray per point that faces it. Returns the rays traced.
+template <bool Extended>
+uint64_t point_light_visibility(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n,
+                                glm::vec3 at, int worker, float* vis) {
+    PointBatch b = point_batch(job.scratch[worker], n);
+    for (int k = 0; k < n; ++k) {
+        vis[k] = 0.0f;
+        gather_point_ray(b, a, ids, k, at, wants_light<Extended>(a, k, at - load3(a, PX, k)));
+    }
+    occluded_to_point(*job.bvh, b.x, b.y, b.z, at, shadow_ray_end, b.ignore, b.count, b.blocked);
+    for (int r = 0; r < b.count; ++r) vis[b.point[r]] = b.blocked[r] ? 0.0f : 1.0f;
+    return static_cast<uint64_t>(b.count);
+}
+
+// The same for the directional light towards `dir`: rays to infinity,
+// gathered as Rays for the batched occlusion query.
+template <bool Extended>
+uint64_t directional_light_visibility(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n,
+                                      glm::vec3 dir, int worker, float* vis) {
+    ShadowBatch batch = shadow_batch(job.scratch[worker], n);
+    for (int k = 0; k < n; ++k) {
+        vis[k] = 0.0f;
+        gather_ray(batch, a, ids, k, dir, true, wants_light<Extended>(a, k, dir));
+    }
+    trace_batch(*job.bvh, batch);
+    for (int r = 0; r < batch.count; ++r) vis[batch.point[r]] = batch.blocked[r] ? 0.0f : 1.0f;
+    return static_cast<uint64_t>(batch.count);
+}
+
 // Shadowed point or directional light l of frame.shadowed over the block:
 // one shadow ray per point that faces it; the visibility (0 or 1) is the
 // per-point weight of the kernel. Returns the rays traced.
@@ -134,21 +208,13 @@ template <Reflection R, bool Normalized, bool Extended>
 uint64_t add_shadowed_light(const ShadeFrame& job, const ShadePoints& s, float* const* a, const uint32_t* const* ids,
                             int n, int l, int worker) {
     const LightArrays& sh = job.shadowed;
-    uint64_t rays = 0;
     float* vis = a[VIS];
     const bool point = l < sh.point_count;
     const int i = point ? l : l - sh.point_count;
     const glm::vec3 at = point ? glm::vec3(sh.pos_x[i], sh.pos_y[i], sh.pos_z[i])
                                : glm::vec3(sh.dir_x[i], sh.dir_y[i], sh.dir_z[i]);
-    ShadowBatch batch = shadow_batch(job.scratch[worker], n);
-    for (int k = 0; k < n; ++k) {
-        const glm::vec3 l_dir = point ? at - load3(a, PX, k) : at;
-        vis[k] = 0.0f;
-        gather_ray(batch, a, ids, k, at, !point, wants_light<Extended>(a, k, l_dir));
-    }
-    rays += static_cast<uint64_t>(batch.count);
-    trace_batch(*job.bvh, batch);
-    for (int r = 0; r < batch.count; ++r) vis[batch.point[r]] = batch.blocked[r] ? 0.0f : 1.0f;
+    const uint64_t rays = point ? point_light_visibility<Extended>(job, a, ids, n, at, worker, vis)
+                                : directional_light_visibility<Extended>(job, a, ids, n, at, worker, vis);
     LightSource src;
     src.lx = at.x, src.ly = at.y, src.lz = at.z, src.weight = vis;
     if (point) {

@@ -65,6 +65,10 @@ struct RowScratch {
     std::vector<RayHit> query_hits;
     std::vector<uint8_t> query_blocked;
     std::vector<int> query_point;
+    // shadow rays to one point light as arrays (direct_light.cpp,
+    // occluded_to_point): origins x, y, z (3 arrays of stride length) and ignore
+    std::vector<float> query_origins;
+    std::vector<uint32_t> query_ignore;
     // the block's shadow-ray origins (x, y, z arrays), once per block (direct_light.cpp)
     std::vector<float> ray_origins;
 };

@@ -130,6 +130,15 @@ bool occluded(const Bvh& bvh, const Ray& ray);
 void intersect_closest(const Bvh& bvh, std::span<const Ray> rays, std::span<RayHit> hits);
 void occluded(const Bvh& bvh, std::span<const Ray> rays, std::span<uint8_t> blocked);
 
+// Batched occlusion of rays that share their end point (shadow rays to a
+// point light), the origins as arrays (bvh_point.cpp): ray i is
+// Ray{origin, light - origin, tmax, ignore[i]} with origin = (ox[i], oy[i],
+// oz[i]), and blocked[i] is exactly occluded(bvh, ray i), bit for bit, for
+// i < n (n <= 0: nothing). No Ray is stored: the query makes each ray from
+// the arrays where it needs it.
+void occluded_to_point(const Bvh& bvh, const float* ox, const float* oy, const float* oz, glm::vec3 light, float tmax,
+                       const uint32_t* ignore, int n, uint8_t* blocked);
+
 // The watertight ray/triangle test (Woop, Benthin & Wald 2013), both faces.
 // On a hit sets t (0 < t < ray.tmax) and the barycentrics b1, b2 of b and c;
 // otherwise leaves them alone. A ray through an edge or vertex shared by two

@@ -1,0 +1,225 @@
+// bvh_packet.hpp — the packet traversal shared by the batched occlusion
+// queries (bvh_packet.cpp: rays given as Ray; bvh_point.cpp: rays to one
+// point, given as origin arrays), and the node step the batched closest hit
+// uses too. Internal to src/trace. How a packet walks the tree, and why its
+// answers are the single query's, is explained at the top of bvh_packet.cpp.
+//
+// A ray source (RaySource below) is a small struct with
+//   Ray operator[](size_t i) const  // ray i of the batch, as the single query takes it
+//   void load(RayPacket& p) const   // p's lanes (org, inv_dir, neg, limit) from its rays' index
+// The templates are instantiated once per source, inside the query's file.
+#pragma once
+#include "trace/bvh.hpp"
+#include "trace/bvh_simd.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+
+namespace shadelab::packet {
+
+using namespace simd;
+
+inline constexpr int packet_size = 8;
+
+struct RayPacket {
+    __m256 org[3], inv_dir[3], neg[3];  // neg: all ones where the ray's dir < 0
+    __m256 limit;                       // tmax * box_slack (the scalar test's t1)
+    float limit_max;                    // the greatest lane of limit
+    // The packet as intervals (see packet_children), when every ray's 1/dir
+    // is finite and of one sign per axis: per axis the origin bound the near
+    // and the far slab distance is taken from, 1/dir's least and greatest
+    // value, and 1 where dir < 0 (the hi side is entered first).
+    bool intervals = false;
+    __m256 near_org[3], far_org[3], inv_lo[3], inv_hi[3];
+    int near[3];
+    TriRay one[packet_size];            // each ray alone, for the leaf tests
+    float tmax[packet_size];
+    size_t index[packet_size];          // the ray's index in the batch
+    int count = 0;
+    int sheared = 0;                    // lanes whose `one` is made (occlusion makes it at the first leaf)
+};
+
+// The least and the greatest of 8 lanes (no NaN among them).
+inline float lane_min(__m256 v) {
+    __m128 m = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_min_ss(m, _mm_movehdup_ps(m)));
+}
+inline float lane_max(__m256 v) {
+    __m128 m = _mm_max_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+    return _mm_cvtss_f32(_mm_max_ss(m, _mm_movehdup_ps(m)));
+}
+
+// RayPacket's intervals from its lanes (org and inv_dir made). Off when
+// some 1/dir is infinite or NaN or the signs differ on an axis: a slab
+// distance could then be NaN, which the lane test reads as "no narrowing".
+// Origins are finite (watertight::can_hit).
+inline void load_intervals(RayPacket& p) {
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256 inf = _mm256_set1_ps(INFINITY);
+    bool ok = true;
+    for (int a = 0; a < 3; ++a) {
+        const __m256 inv = p.inv_dir[a];
+        const int finite = _mm256_movemask_ps(_mm256_cmp_ps(_mm256_and_ps(inv, abs_mask), inf, _CMP_LT_OQ));
+        const int negative = _mm256_movemask_ps(inv);
+        ok = ok && finite == 0xff && (negative == 0 || negative == 0xff);
+        p.near[a] = negative & 1;
+        // dir > 0: near side lo - (greatest origin) is the least lo - o, far
+        // side hi - (least origin) the greatest; dir < 0 the other way round.
+        const float org_lo = lane_min(p.org[a]), org_hi = lane_max(p.org[a]);
+        p.near_org[a] = _mm256_set1_ps(p.near[a] ? org_lo : org_hi);
+        p.far_org[a] = _mm256_set1_ps(p.near[a] ? org_hi : org_lo);
+        p.inv_lo[a] = _mm256_set1_ps(lane_min(inv)), p.inv_hi[a] = _mm256_set1_ps(lane_max(inv));
+    }
+    p.intervals = ok;
+}
+
+// The rays (lane mask) that meet child c's box, and their entry t. Lane for
+// lane simd::hit_boxes' test: tnear = neg ? thi : tlo, tfar likewise, max and
+// min in the same operand order (so NaN keeps the interval).
+inline int hit_child(const BvhWideNode& n, int c, const RayPacket& p, __m256& tnear) {
+    const __m256 slack = _mm256_set1_ps(box_slack);
+    __m256 t0 = _mm256_setzero_ps(), t1 = p.limit;
+    for (int a = 0; a < 3; ++a) {
+        const __m256 tlo = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(n.bounds[0][a][c]), p.org[a]), p.inv_dir[a]);
+        const __m256 thi = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(n.bounds[1][a][c]), p.org[a]), p.inv_dir[a]);
+        const __m256 tn = _mm256_blendv_ps(tlo, thi, p.neg[a]);
+        const __m256 tf = _mm256_mul_ps(_mm256_blendv_ps(thi, tlo, p.neg[a]), slack);
+        t0 = _mm256_max_ps(tn, t0);
+        t1 = _mm256_min_ps(tf, t1);
+    }
+    tnear = t0;
+    return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
+}
+
+// The children of n that some ray of the packet may meet: one 8-lane pass
+// over the children with the packet as intervals (interval arithmetic on
+// boxes, Boulos et al. 2006; Wald et al. 2006's frustum test is its cousin),
+// so that the exact 8-ray test of hit_child runs only for those. Per axis,
+// every lane's near slab distance fl(fl(P - o) * inv) is at least
+// min(fl(x * inv_lo), fl(x * inv_hi)) with x the least P - o (rounding is
+// monotonic, and x * inv is monotonic in inv for a fixed x), and every far
+// one at most the max with the greatest P - o; the slack product and the
+// limit likewise. A child whose bounds say t0 > t1 for the whole packet is
+// missed by every lane's own test, so leaving it out changes nothing.
+inline int packet_children(const BvhWideNode& n, const RayPacket& p) {
+    if (!p.intervals) return (1 << n.count) - 1;
+    __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_set1_ps(p.limit_max);
+    for (int a = 0; a < 3; ++a) {
+        const __m256 xn = _mm256_sub_ps(_mm256_load_ps(n.bounds[p.near[a]][a]), p.near_org[a]);
+        const __m256 xf = _mm256_sub_ps(_mm256_load_ps(n.bounds[1 - p.near[a]][a]), p.far_org[a]);
+        const __m256 tn = _mm256_min_ps(_mm256_mul_ps(xn, p.inv_lo[a]), _mm256_mul_ps(xn, p.inv_hi[a]));
+        const __m256 tf = _mm256_max_ps(_mm256_mul_ps(xf, p.inv_lo[a]), _mm256_mul_ps(xf, p.inv_hi[a]));
+        t0 = _mm256_max_ps(tn, t0);
+        t1 = _mm256_min_ps(_mm256_mul_ps(tf, _mm256_set1_ps(box_slack)), t1);
+    }
+    return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
+}
+
+struct PacketEntry {
+    uint32_t ref;
+    int mask;
+    float key;  // entry t of the child's first ray: the visiting order
+};
+
+// Pushes the node's children that some ray in `mask` meets, far to near by
+// their first ray's entry t, and pops the nearest into ref/mask. False when
+// no ray meets any child.
+inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask, PacketEntry* stack, int& top) {
+    PacketEntry hit[bvh_width];
+    int count = 0;
+    for (int candidates = packet_children(n, p); candidates; candidates &= candidates - 1) {
+        const int c = __builtin_ctz(static_cast<unsigned>(candidates));
+        __m256 tnear;
+        const int m = hit_child(n, c, p, tnear) & mask;
+        if (m == 0) continue;
+        alignas(32) float t[packet_size];
+        _mm256_store_ps(t, tnear);
+        const PacketEntry e{n.child[c], m, t[__builtin_ctz(static_cast<unsigned>(m))]};
+        int i = count++;
+        for (; i > 0 && hit[i - 1].key < e.key; --i) hit[i] = hit[i - 1];
+        hit[i] = e;
+    }
+    if (count == 0) return false;
+    for (int i = 0; i + 1 < count; ++i) stack[top++] = hit[i];
+    ref = hit[count - 1].ref, mask = hit[count - 1].mask;
+    return true;
+}
+
+// Lane `lane`'s triangle ray, made the first time a leaf needs it: most
+// shadow rays are culled by the boxes alone and never need theirs. The
+// ray passed watertight::can_hit, so make_tri_ray succeeds.
+template <class RaySource>
+inline const TriRay& lane_ray(RayPacket& p, const RaySource& rays, int lane) {
+    if (!(p.sheared >> lane & 1)) {
+        make_tri_ray(rays[p.index[lane]], p.one[lane]);
+        p.sheared |= 1 << lane;
+    }
+    return p.one[lane];
+}
+
+// Traces the packet; blocked rays get blocked[index] = 1 and `last` = the
+// leaf that blocked them.
+template <class RaySource>
+void trace_packet(const Bvh& bvh, const RaySource& rays, RayPacket& p, uint8_t* blocked, uint32_t& last) {
+    rays.load(p);
+    PacketEntry stack[stack_size];
+    int top = 0;
+    int live = (1 << p.count) - 1;
+    uint32_t ref = 0;
+    int mask = live;
+    for (;;) {
+        mask &= live;
+        if (mask && !(ref & bvh_leaf_bit)) {
+            if (descend(bvh.wide[ref], p, ref, mask, stack, top)) continue;
+        } else if (mask) {
+            const uint32_t leaf = ref & ~bvh_leaf_bit;
+            for (int m = mask; m; m &= m - 1) {
+                const int lane = __builtin_ctz(static_cast<unsigned>(m));
+                if (!packet_blocks(bvh.packets[leaf], lane_ray(p, rays, lane), p.tmax[lane])) continue;
+                blocked[p.index[lane]] = 1;
+                live &= ~(1 << lane);
+                last = leaf;
+            }
+            if (live == 0) return;
+        }
+        if (top == 0) return;
+        --top;
+        ref = stack[top].ref, mask = stack[top].mask;
+    }
+}
+
+// Each ray first tries the leaf that blocked the last blocked ray (shadow
+// rays of neighbouring points are mostly blocked by the same triangles) until
+// one ray gets past it; the rest go into packets.
+template <class RaySource>
+void occluded_batch(const Bvh& bvh, const RaySource& rays, size_t n, uint8_t* blocked) {
+    std::fill(blocked, blocked + n, uint8_t{0});
+    if (bvh.wide.empty()) return;
+    uint32_t last = no_packet;
+    RayPacket p;
+    for (size_t i = 0; i < n; ++i) {
+        const auto& ray = rays[i];  // a reference, or the ray made from the source's arrays
+        if (!watertight::can_hit(ray)) continue;
+        if (last != no_packet) {
+            TriRay& r = p.one[p.count];
+            make_tri_ray(ray, r);
+            if (packet_blocks(bvh.packets[last], r, ray.tmax)) {
+                blocked[i] = 1;
+                continue;
+            }
+            last = no_packet;  // out of that shadow: stop paying for the test
+            p.sheared |= 1 << p.count;
+        }
+        p.tmax[p.count] = ray.tmax;
+        p.index[p.count++] = i;
+        if (p.count < packet_size) continue;
+        trace_packet(bvh, rays, p, blocked, last);
+        p.count = 0, p.sheared = 0;
+    }
+    if (p.count > 0) trace_packet(bvh, rays, p, blocked, last);
+}
+
+}  // namespace shadelab::packet

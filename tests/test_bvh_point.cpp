@@ -1,0 +1,172 @@
+// test_bvh_point.cpp — occluded_to_point (bvh_point.cpp), the batched
+// occlusion of shadow rays to one point light given as origin arrays,
+// against the single occluded query ray for ray, bit for bit: coherent
+// floor-to-light rays (the hard-shadow case), random origins and lights, and
+// the rays that can hit nothing or sit on the edge of the packet's culls.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "trace/bvh.hpp"
+#include "shadelab/geometry.hpp"
+
+namespace shadelab {
+namespace {
+
+constexpr float shadow_tmax = 1.0f - 1e-4f;  // direct_light.cpp's shadow_ray_end
+
+// A UV sphere of radius 1 at the origin, a floor quad at y = -1 (2 by
+// 2 * half, triangles 0 and 1) and a small box-ish tetrahedron above it
+// (another blocker, at x = 2).
+struct Scene {
+    std::vector<glm::vec3> positions;
+    std::vector<glm::uvec3> triangles;
+    Bvh bvh;
+};
+
+Scene make_scene(float half) {
+    Scene s;
+    s.positions = {{-half, -1, -half}, {half, -1, -half}, {half, -1, half}, {-half, -1, half}};
+    s.triangles = {{0, 2, 1}, {0, 3, 2}};
+    const Mesh sphere = make_uv_sphere(32, 16);
+    auto base = static_cast<uint32_t>(s.positions.size());
+    s.positions.insert(s.positions.end(), sphere.positions.begin(), sphere.positions.end());
+    for (const glm::uvec3& t : sphere.triangles) s.triangles.push_back(t + base);
+    base = static_cast<uint32_t>(s.positions.size());
+    s.positions.insert(s.positions.end(), {{2, 0, 0}, {2.5f, 0, 0}, {2, 0.5f, 0}, {2, 0, 0.5f}});
+    s.triangles.insert(s.triangles.end(), {{base, base + 1, base + 2}, {base, base + 1, base + 3},
+                                           {base, base + 2, base + 3}, {base + 1, base + 2, base + 3}});
+    s.bvh = build_bvh(s.positions, s.triangles);
+    return s;
+}
+
+// Origins as arrays, as the shade stage has them.
+struct Origins {
+    std::vector<float> x, y, z;
+    std::vector<uint32_t> ignore;
+    void add(glm::vec3 o, uint32_t ign) { x.push_back(o.x), y.push_back(o.y), z.push_back(o.z), ignore.push_back(ign); }
+    size_t size() const { return x.size(); }
+};
+
+// Ray i exactly as direct_light.cpp's shadow_ray builds it for a point light.
+Ray ray_to(const Origins& o, size_t i, glm::vec3 light, float tmax) {
+    Ray r;
+    r.origin = glm::vec3(o.x[i], o.y[i], o.z[i]);
+    r.dir = light - r.origin;
+    r.tmax = tmax;
+    r.ignore = o.ignore[i];
+    return r;
+}
+
+// blocked[] of occluded_to_point equals the single query ray for ray, and
+// the Ray-span batch too. Returns how many rays are blocked.
+size_t expect_matches_single(const Bvh& bvh, const Origins& o, glm::vec3 light, float tmax) {
+    const int n = static_cast<int>(o.size());
+    std::vector<uint8_t> got(o.size(), 7), batch(o.size(), 7);
+    occluded_to_point(bvh, o.x.data(), o.y.data(), o.z.data(), light, tmax, o.ignore.data(), n, got.data());
+    std::vector<Ray> rays;
+    for (size_t i = 0; i < o.size(); ++i) rays.push_back(ray_to(o, i, light, tmax));
+    occluded(bvh, rays, batch);
+    size_t blocked = 0;
+    for (size_t i = 0; i < o.size(); ++i) {
+        const uint8_t want = occluded(bvh, rays[i]) ? 1 : 0;
+        EXPECT_EQ(got[i], want) << "ray " << i << " light " << light.x << " " << light.y << " " << light.z;
+        EXPECT_EQ(batch[i], want) << "ray " << i;
+        if (got[i] != want) return blocked;
+        blocked += want;
+    }
+    return blocked;
+}
+
+// The hard-shadow case: a grid of floor points (offset off the floor as the
+// renderer does, ignoring their own floor triangle) to lights above, beside,
+// level with the floor (directions of both signs and zero on an axis inside
+// one packet) and inside the sphere.
+TEST(BvhPoint, FloorToLightMatchesTheSingleQuery) {
+    const Scene s = make_scene(6.0f);
+    const glm::vec3 lights[] = {{2, 3, 1}, {-4, 5, -2}, {0, 10, 0}, {0.3f, 1.5f, 0.1f},
+                                {5, -0.5f, 0}, {0, 0, 0}, {0.25f, 4, -3.0f}};
+    for (const glm::vec3& light : lights) {
+        Origins o;
+        const int nx = 160, nz = 90;
+        for (int j = 0; j < nz; ++j)
+            for (int i = 0; i < nx; ++i) {
+                // x = 0.25 and z = -3 lie on the grid, so some packets share
+                // the light's coordinate (a zero direction component).
+                const glm::vec3 p(-5.0f + 10.0f * i / 160.0f, -1.0f, -4.5f + 9.0f * j / 90.0f);
+                const uint32_t tri = p.x > p.z ? 0u : 1u;
+                o.add(offset_ray_origin(p, {0, 1, 0}), tri);
+            }
+        const size_t blocked = expect_matches_single(s.bvh, o, light, shadow_tmax);
+        if (light.y > 1.0f && light.y < 6.0f) {
+            EXPECT_GT(blocked, o.size() / 50) << "the sphere's shadow is on the floor";
+            EXPECT_LT(blocked, o.size() / 2);
+        }
+    }
+}
+
+// Shadow rays from the sphere's own surface (each ignoring its triangle),
+// random points in space and random lights, several tmax, in an order that
+// switches the last-blocker test on and off.
+TEST(BvhPoint, RandomOriginsAndLightsMatchTheSingleQuery) {
+    const Scene s = make_scene(3.0f);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-3.0f, 3.0f);
+    std::uniform_int_distribution<uint32_t> any(0, static_cast<uint32_t>(s.triangles.size() - 1));
+    const float tmaxes[] = {shadow_tmax, 1.0f, 0.5f, 3.0f, INFINITY};
+    for (int round = 0; round < 12; ++round) {
+        const glm::vec3 light(u(rng), u(rng) + 2.0f, u(rng));
+        Origins o;
+        for (uint32_t t = 2; t < s.triangles.size(); t += 2) {
+            const glm::uvec3 tri = s.triangles[t];
+            const glm::vec3 c = (s.positions[tri.x] + s.positions[tri.y] + s.positions[tri.z]) / 3.0f;
+            o.add(c, t);
+            if (t % 7 == 0) o.add({u(rng), u(rng), u(rng)}, any(rng) % 3 == 0 ? any(rng) : no_triangle);
+        }
+        expect_matches_single(s.bvh, o, light, tmaxes[round % 5]);
+    }
+}
+
+// Rays that can hit nothing (origin at the light: zero direction; NaN or
+// infinite origins; tmax 0, negative or NaN), huge coordinates, and an
+// origin a hair off the light, mixed with ordinary ones; n <= 0 and an
+// empty tree.
+TEST(BvhPoint, BadRaysEmptyBatchesAndEmptyTree) {
+    const Scene s = make_scene(4.0f);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const glm::vec3 light(1, 3, 0.5f);
+    Origins o;
+    const glm::vec3 odd[] = {light,          {nan, 0, 0},           {0, INFINITY, 0}, {1e30f, -1e30f, 1e30f},
+                             {0, -3, 0},     {std::nextafter(1.0f, 2.0f), 3, 0.5f}, {-1e-30f, -2, 1e-38f},
+                             {1, -2, 0.5f},  {1, 3, -2}};
+    for (int k = 0; k < 400; ++k) {
+        o.add({0.01f * k - 2.0f, -0.999f, 0.3f}, no_triangle);
+        if (k % 3 == 0) o.add(odd[k / 3 % std::size(odd)], no_triangle);
+    }
+    expect_matches_single(s.bvh, o, light, shadow_tmax);
+    for (float tmax : {0.0f, -1.0f, nan}) {
+        std::vector<uint8_t> b(o.size(), 7);
+        occluded_to_point(s.bvh, o.x.data(), o.y.data(), o.z.data(), light, tmax, o.ignore.data(),
+                          static_cast<int>(o.size()), b.data());
+        for (uint8_t x : b) ASSERT_EQ(x, 0);
+    }
+    // A light at infinity or NaN: every direction is non-finite.
+    expect_matches_single(s.bvh, o, {INFINITY, 0, 0}, shadow_tmax);
+    expect_matches_single(s.bvh, o, {nan, 1, 1}, shadow_tmax);
+    // n <= 0 touches nothing; the empty tree blocks nothing.
+    uint8_t untouched[2] = {7, 7};
+    occluded_to_point(s.bvh, o.x.data(), o.y.data(), o.z.data(), light, shadow_tmax, o.ignore.data(), 0, untouched);
+    occluded_to_point(s.bvh, o.x.data(), o.y.data(), o.z.data(), light, shadow_tmax, o.ignore.data(), -3, untouched);
+    EXPECT_EQ(untouched[0], 7);
+    const Bvh empty = build_bvh({}, {});
+    std::vector<uint8_t> b(o.size(), 7);
+    occluded_to_point(empty, o.x.data(), o.y.data(), o.z.data(), light, shadow_tmax, o.ignore.data(),
+                      static_cast<int>(o.size()), b.data());
+    for (uint8_t x : b) ASSERT_EQ(x, 0);
+}
+
+}  // namespace
+}  // namespace shadelab
