@@ -153,34 +153,51 @@ PointBatch point_batch(RowScratch& sc, int n) {
             {o, o + n, o + 2 * n}};
 }
 
-// Point k's shadow ray to the light at `light`, as gather_ray appends it
-// (branchless, the slot written either way), with shadow_ray's origin: the
-// block's origin on the normal's side, or for a wanted ray to the other side
-// the offset against the normal. The query's direction light - origin and
+// What point k needs from the light at `light` (point_light_visibility's
+// first pass): 0 no ray (it does not face the light), 1 a ray from the
+// block's origin on the normal's side, 2 a ray from the other side (rare: a
+// shading normal that faces the light on a face that does not). The tests
+// of shadow_ray and gather_ray, written so that g++ vectorises the pass.
+template <bool Extended>
+[[gnu::always_inline]] inline int point_ray_kind(float* const* a, int k, glm::vec3 light) {
+    const glm::vec3 towards = light - load3(a, PX, k);
+    const bool wanted = wants_light<Extended>(a, k, towards);
+    const bool back = glm::dot(load3(a, GX, k), towards) < 0.0f;
+    return wanted ? (back ? 2 : 1) : 0;
+}
+
+// Appends point k's shadow ray of kind `kind` (point_ray_kind) to the batch
+// without a branch on whether it is wanted (gather_ray's way): the slot is
+// written either way and the count moves on only for a wanted ray. The
+// origin is shadow_ray's: the block's on the normal's side, or the offset
+// against the normal for kind 2. The query's direction light - origin and
 // tmax shadow_ray_end are shadow_ray's own, so the answers are the same bits.
 [[gnu::always_inline]] inline void gather_point_ray(PointBatch& b, float* const* a, const uint32_t* const* ids, int k,
-                                                    glm::vec3 light, bool wanted) {
-    const glm::vec3 p = load3(a, PX, k);
-    const glm::vec3 g = load3(a, GX, k);
+                                                    int kind) {
     glm::vec3 origin(b.origin.x[k], b.origin.y[k], b.origin.z[k]);
-    if (wanted && glm::dot(g, light - p) < 0.0f) [[unlikely]]
-        origin = offset_ray_origin(p, -g);
+    if (kind == 2) [[unlikely]]
+        origin = offset_ray_origin(load3(a, PX, k), -load3(a, GX, k));
     b.x[b.count] = origin.x, b.y[b.count] = origin.y, b.z[b.count] = origin.z;
     b.ignore[b.count] = ids[TRI][k];
     b.point[b.count] = k;
-    b.count += wanted ? 1 : 0;
+    b.count += kind != 0 ? 1 : 0;
 }
 
 // The visibility (0 or 1) of the point light at `at` for every point of the
-// block into vis, one shadow ray per point that faces it. Returns the rays traced.
+// block into vis, one shadow ray per point that faces it: the ray kinds in a
+// vectorised pass (kept in b.point, which the gathering then overwrites in
+// place: it writes slot count <= k after reading slot k), the rays gathered,
+// traced as one batch. Returns the rays traced.
 template <bool Extended>
 uint64_t point_light_visibility(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n,
                                 glm::vec3 at, int worker, float* vis) {
     PointBatch b = point_batch(job.scratch[worker], n);
+    int* kind = b.point;
     for (int k = 0; k < n; ++k) {
         vis[k] = 0.0f;
-        gather_point_ray(b, a, ids, k, at, wants_light<Extended>(a, k, at - load3(a, PX, k)));
+        kind[k] = point_ray_kind<Extended>(a, k, at);
     }
+    for (int k = 0; k < n; ++k) gather_point_ray(b, a, ids, k, kind[k]);
     occluded_to_point(*job.bvh, b.x, b.y, b.z, at, shadow_ray_end, b.ignore, b.count, b.blocked);
     for (int r = 0; r < b.count; ++r) vis[b.point[r]] = b.blocked[r] ? 0.0f : 1.0f;
     return static_cast<uint64_t>(b.count);
