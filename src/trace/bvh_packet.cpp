@@ -21,6 +21,10 @@
 // keeps its own best hit and its own box limit (best t times the slack, as
 // the single query's), and the least (t, triangle index) wins whatever the
 // order leaves are visited in, so the extra boxes change no answer.
+//
+// The packet, its node step and the occlusion traversal are in
+// bvh_packet.hpp, shared with occluded_to_point (bvh_point.cpp, rays to one
+// point from origin arrays); this file holds the Ray-span sources.
 #include "trace/bvh_packet.hpp"
 
 #include <algorithm>

@@ -14,11 +14,13 @@
 // subtraction is the IEEE float subtraction lane by lane).
 //
 // A packet's rays lie in the convex hull of their origins and the light, and
-// a node box missing that hull is missed by every ray; the interval cull of
-// packet_children (t in [0, tmax] over the packet's origin and 1/dir bounds)
-// already leaves out every child box beyond the light or behind all origins
-// on some axis, which is what the hull's bounding box would add, so no
-// second cull is made here.
+// a node box missing that hull is missed by every ray. For a packet whose
+// directions keep one sign per axis, packet_children's interval cull (t in
+// [0, tmax] over the packet's origin and 1/dir bounds) already leaves out
+// the child boxes beyond the light or behind every origin on some axis,
+// which is what a test against the hull's bounding box would add; packets
+// with mixed signs (origins on both sides of the light on an axis) get no
+// cull before the lane test. A hull cull for those is not made (not measured).
 #include "trace/bvh_packet.hpp"
 
 namespace shadelab {
