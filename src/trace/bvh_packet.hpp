@@ -8,6 +8,9 @@
 //   Ray operator[](size_t i) const  // ray i of the batch, as the single query takes it
 //   void load(RayPacket& p) const   // p's lanes (org, inv_dir, neg, limit) from its rays' index
 // The templates are instantiated once per source, inside the query's file.
+// A source is a few pointers and is passed by value: held by reference, its
+// pointers are reloaded after every blocked[] store (a char store may alias
+// anything), which made the span query's trace_packet longer.
 #pragma once
 #include "trace/bvh.hpp"
 #include "trace/bvh_simd.hpp"
@@ -152,7 +155,7 @@ inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int
 // shadow rays are culled by the boxes alone and never need theirs. The
 // ray passed watertight::can_hit, so make_tri_ray succeeds.
 template <class RaySource>
-inline const TriRay& lane_ray(RayPacket& p, const RaySource& rays, int lane) {
+inline const TriRay& lane_ray(RayPacket& p, const RaySource rays, int lane) {
     if (!(p.sheared >> lane & 1)) {
         make_tri_ray(rays[p.index[lane]], p.one[lane]);
         p.sheared |= 1 << lane;
@@ -163,7 +166,7 @@ inline const TriRay& lane_ray(RayPacket& p, const RaySource& rays, int lane) {
 // Traces the packet; blocked rays get blocked[index] = 1 and `last` = the
 // leaf that blocked them.
 template <class RaySource>
-void trace_packet(const Bvh& bvh, const RaySource& rays, RayPacket& p, uint8_t* blocked, uint32_t& last) {
+void trace_packet(const Bvh& bvh, const RaySource rays, RayPacket& p, uint8_t* blocked, uint32_t& last) {
     rays.load(p);
     PacketEntry stack[stack_size];
     int top = 0;
@@ -195,7 +198,7 @@ void trace_packet(const Bvh& bvh, const RaySource& rays, RayPacket& p, uint8_t* 
 // rays of neighbouring points are mostly blocked by the same triangles) until
 // one ray gets past it; the rest go into packets.
 template <class RaySource>
-void occluded_batch(const Bvh& bvh, const RaySource& rays, size_t n, uint8_t* blocked) {
+void occluded_batch(const Bvh& bvh, const RaySource rays, size_t n, uint8_t* blocked) {
     std::fill(blocked, blocked + n, uint8_t{0});
     if (bvh.wide.empty()) return;
     uint32_t last = no_packet;
