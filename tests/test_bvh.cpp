@@ -1157,8 +1157,29 @@ TEST(BvhSortedPush, PushesTheHitChildrenFarToNearLikeTheBranchyPush) {
         }
 }
 
-// closest_in_packet_select folds a packet into the best hit exactly as the
-// lane-by-lane closest_in_packet: packets of one triangle repeated under
+namespace {
+// The lane-by-lane fold that closest_in_packet replaced: the reference.
+void lane_by_lane_closest(const BvhPacket& p, const simd::TriRay& r, float tmax, simd::Closest& c) {
+    const float limit = c.found ? simd::next_float_up(c.best.t) : tmax;
+    const simd::PacketHits h = simd::hit_packet(p, r, limit);
+    if (h.mask == 0) return;
+    alignas(16) float t[4];
+    alignas(32) double v[4], w[4], inv[4];
+    _mm_store_ps(t, h.t);
+    _mm256_store_pd(v, h.v), _mm256_store_pd(w, h.w), _mm256_store_pd(inv, h.inv_det);
+    for (int mask = h.mask; mask; mask &= mask - 1) {
+        const int lane = __builtin_ctz(static_cast<unsigned>(mask));
+        const uint32_t id = p.id[lane];
+        if (c.found && !(t[lane] < c.best.t || (t[lane] == c.best.t && id < c.best.triangle))) continue;
+        c.best = {t[lane], id, static_cast<float>(v[lane] * inv[lane]), static_cast<float>(w[lane] * inv[lane])};
+        c.found = true;
+    }
+}
+}  // namespace
+
+// closest_in_packet (winning lane chosen in registers) folds a packet into
+// the best hit exactly as the
+// lane-by-lane fold it replaced: packets of one triangle repeated under
 // other indices (ties inside the packet), spare lanes repeating the last
 // triangle, shared edges, misses, and a best hit so far at, above and below
 // the packet's t with lower and higher indices. Bit for bit.
@@ -1199,8 +1220,8 @@ TEST(BvhSortedPush, LaneSelectInRegistersIsTheLaneByLaneFold) {
             a.found = b.found = true;
             a.best = b.best = {std::bit_cast<float>(std::bit_cast<uint32_t>(t[lane]) + nudge), static_cast<uint32_t>(id(rng)), 0.25f, 0.5f};
         }
-        simd::closest_in_packet_select(p, r, ray.tmax, a);
-        simd::closest_in_packet(p, r, ray.tmax, b);
+        simd::closest_in_packet(p, r, ray.tmax, a);
+        lane_by_lane_closest(p, r, ray.tmax, b);
         ASSERT_EQ(a.found, b.found) << round;
         ASSERT_EQ(std::bit_cast<uint32_t>(a.best.t), std::bit_cast<uint32_t>(b.best.t)) << round;
         ASSERT_EQ(a.best.triangle, b.best.triangle) << round;

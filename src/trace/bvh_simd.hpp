@@ -171,26 +171,6 @@ struct Closest {
     RayHit best;
 };
 
-// Folds a packet's lanes into `c`: the least (t, triangle index) wins, so the
-// order of lanes and leaves does not matter. A lane with t == best.t is still
-// tested (the tie rule), so the limit after a hit is the next float up.
-inline void closest_in_packet(const BvhPacket& p, const TriRay& r, float tmax, Closest& c) {
-    const float limit = c.found ? next_float_up(c.best.t) : tmax;
-    const PacketHits h = hit_packet(p, r, limit);
-    if (h.mask == 0) return;
-    alignas(16) float t[4];
-    alignas(32) double v[4], w[4], inv[4];
-    _mm_store_ps(t, h.t);
-    _mm256_store_pd(v, h.v), _mm256_store_pd(w, h.w), _mm256_store_pd(inv, h.inv_det);
-    for (int mask = h.mask; mask; mask &= mask - 1) {
-        const int lane = __builtin_ctz(static_cast<unsigned>(mask));
-        const uint32_t id = p.id[lane];
-        if (c.found && !(t[lane] < c.best.t || (t[lane] == c.best.t && id < c.best.triangle))) continue;
-        c.best = {t[lane], id, static_cast<float>(v[lane] * inv[lane]), static_cast<float>(w[lane] * inv[lane])};
-        c.found = true;
-    }
-}
-
 inline constexpr uint32_t no_packet = ~0u;
 
 struct StackEntry {
@@ -294,11 +274,14 @@ inline uint32_t push_sorted_children(const BvhWideNode& n, int mask, __m256 tnea
     return static_cast<uint32_t>(_mm256_cvtsi256_si32(_mm256_permutevar8x32_epi32(refs, _mm256_set1_epi32(pushed))));
 }
 
-// closest_in_packet, the winning lane chosen in registers: the least t of
-// the hit lanes, of those the least triangle index; only that lane is then
-// compared with the best so far. The same fold, so the same answers: a
-// packet's lanes are folded into c as if one by one (least (t, index) wins).
-inline void closest_in_packet_select(const BvhPacket& p, const TriRay& r, float tmax, Closest& c) {
+// Folds a packet's lanes into `c`: the least (t, triangle index) wins, so the
+// order of lanes and leaves does not matter. A lane with t == best.t is still
+// tested (the tie rule), so the limit after a hit is the next float up. The
+// winning lane is chosen in registers: the least t of the hit lanes, of
+// those the least triangle index; only that lane is then compared with the
+// best so far (test BvhSortedPush.LaneSelectInRegistersIsTheLaneByLaneFold
+// holds it to the lane-by-lane fold it replaced).
+inline void closest_in_packet(const BvhPacket& p, const TriRay& r, float tmax, Closest& c) {
     const float limit = c.found ? next_float_up(c.best.t) : tmax;
     const PacketHits h = hit_packet(p, r, limit);
     if (h.mask == 0) return;

@@ -26,7 +26,7 @@ bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
     uint32_t ref = 0;
     for (;;) {
         if (ref & bvh_leaf_bit) {
-            closest_in_packet_select(bvh.packets[ref & ~bvh_leaf_bit], r.tri, tmax, c);
+            closest_in_packet(bvh.packets[ref & ~bvh_leaf_bit], r.tri, tmax, c);
         } else {
             const BvhWideNode& n = bvh.wide[ref];
             __m256 tnear;
