@@ -37,7 +37,6 @@ inline uint8_t encode_8bit(float x) {
     }
 }
 
-
 // Linear encoding of three channel rows into interleaved RGB bytes,
 // out[3x + c] = encode_8bit<false>(channel c at x), eight pixels at a time.
 // The same clamp and the same c*255 + 0.5 as encode_8bit, written on GCC

@@ -343,12 +343,6 @@ namespace shadelab {
 
 namespace {
 
-// The span loop for one shape: once per point the jitter, the point on the
-// light and its weight, through the lane functions in float (the double
-// reference's formulas, light_sample_lane.hpp); no call, no branch but
-// selects, so g++ vectorises it 8 points wide (rect, triangle). The light's
-// corner and edges are floats already (a disk's basis is rounded once here).
-// The arrays are distinct SoA slots (__restrict: no run-time alias checks).
 // How a span's jitter is computed: jittered<false>, jittered<true> (power-of-
 // two strata), or jittered_in_int_lanes (its bits, for up to 128 of them).
 enum class Jitter { general, pow2, int_lanes };
@@ -359,6 +353,12 @@ template <Jitter J>
     return lane::jittered<J == Jitter::pow2>(s, seed);
 }
 
+// The span loop for one shape: once per point the jitter, the point on the
+// light and its weight, through the lane functions in float (the double
+// reference's formulas, light_sample_lane.hpp); no call, no branch but
+// selects, so g++ vectorises it 8 points wide (rect, triangle). The light's
+// corner and edges are floats already (a disk's basis is rounded once here).
+// The arrays are distinct SoA slots (__restrict: no run-time alias checks).
 template <AreaShape S, bool TwoSided, Jitter J>
 void sample_span(const PreparedLight& light, const Stratum& stratum, int samples, int n, const uint32_t* __restrict seeds,
                  const float* __restrict px, const float* __restrict py, const float* __restrict pz,

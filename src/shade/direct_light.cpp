@@ -71,19 +71,15 @@ struct ShadowBatch {
 
 ShadowBatch shadow_batch(RowScratch& sc, int n) {
     const auto need = static_cast<size_t>(n);
-    if (sc.query_rays.size() < need) sc.query_rays.resize(need);
-    if (sc.query_blocked.size() < need) sc.query_blocked.resize(need);
-    if (sc.query_point.size() < need) sc.query_point.resize(need);
     const float* o = sc.ray_origins.data();
-    return {sc.query_rays.data(), sc.query_blocked.data(), sc.query_point.data(), {o, o + n, o + 2 * n}};
+    return {grown(sc.query_rays, need), grown(sc.query_blocked, need), grown(sc.query_point, need),
+            {o, o + n, o + 2 * n}};
 }
 
 // Fills the worker's origins for the block (before its first shadow_batch):
 // offset_ray_origin of every point along its geometric normal.
 void offset_origins(RowScratch& sc, float* const* a, int n) {
-    const auto need = 3 * static_cast<size_t>(n);
-    if (sc.ray_origins.size() < need) sc.ray_origins.resize(need);
-    float* o = sc.ray_origins.data();
+    float* o = grown(sc.ray_origins, 3 * static_cast<size_t>(n));
     offset_ray_origins(n, a[PX], a[PY], a[PZ], a[GX], a[GY], a[GZ], o, o + n, o + 2 * n);
 }
 
@@ -143,14 +139,10 @@ struct PointBatch {
 
 PointBatch point_batch(RowScratch& sc, int n) {
     const auto need = static_cast<size_t>(n);
-    if (sc.query_origins.size() < 3 * need) sc.query_origins.resize(3 * need);
-    if (sc.query_ignore.size() < need) sc.query_ignore.resize(need);
-    if (sc.query_blocked.size() < need) sc.query_blocked.resize(need);
-    if (sc.query_point.size() < need) sc.query_point.resize(need);
-    float* q = sc.query_origins.data();
+    float* q = grown(sc.query_origins, 3 * need);
     const float* o = sc.ray_origins.data();
-    return {q, q + n, q + 2 * n, sc.query_ignore.data(), sc.query_blocked.data(), sc.query_point.data(),
-            {o, o + n, o + 2 * n}};
+    return {q, q + n, q + 2 * n, grown(sc.query_ignore, need), grown(sc.query_blocked, need),
+            grown(sc.query_point, need), {o, o + n, o + 2 * n}};
 }
 
 // What point k needs from the light at `light` (point_light_visibility's

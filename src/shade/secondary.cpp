@@ -161,11 +161,10 @@ inline unsigned octant(glm::vec3 d) {
 // so nothing is allocated after the first chunk.
 std::span<const RayHit> trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base, size_t end) {
     const size_t m = end - base;
-    if (sc.query_rays.size() < m) sc.query_rays.resize(m);
-    if (sc.query_hits.size() < 2 * m) sc.query_hits.resize(2 * m);
-    if (sc.query_point.size() < m) sc.query_point.resize(m);
-    if (sc.query_blocked.size() < m) sc.query_blocked.resize(m);
-    uint8_t* const oct = sc.query_blocked.data();  // each ray's octant, here only
+    grown(sc.query_rays, m);
+    grown(sc.query_hits, 2 * m);
+    grown(sc.query_point, m);
+    uint8_t* const oct = grown(sc.query_blocked, m);  // each ray's octant, here only
     size_t start[9] = {};
     for (size_t i = 0; i < m; ++i) {
         oct[i] = static_cast<uint8_t>(octant(sc.rays[base + i].dir));

@@ -47,6 +47,14 @@ struct RaySurface {
     glm::vec3 weight;   // the share of the pixel's radiance it stands for
 };
 
+// The first `need` elements of a worker's scratch vector. Scratch only
+// grows, so after the first block nothing is allocated.
+template <class T>
+T* grown(std::vector<T>& v, size_t need) {
+    if (v.size() < need) v.resize(need);
+    return v.data();
+}
+
 // Per-thread scratch for the shading of one row (or one lighting batch).
 struct RowScratch {
     size_t stride = 0;       // floats per slot: the longest row (or lighting batch)
