@@ -16,6 +16,7 @@
 #include <utility>
 
 #include "trace/bvh.hpp"
+#include "trace/bvh_quant.hpp"
 #include "trace/bvh_simd.hpp"
 #include "trace/watertight.hpp"
 #include "shadelab/vector_math.hpp"
@@ -1232,6 +1233,141 @@ TEST(BvhSortedPush, LaneSelectInRegistersIsTheLaneByLaneFold) {
     }
     EXPECT_GT(hits, 5000);
     EXPECT_GT(ties, 1000);
+}
+
+// --- Quantised child boxes (bvh_quant.cpp) ---
+
+// Every used slot of q: the decoded box (quant_plane, and the traversal's
+// own SIMD decode, bit for bit) contains w's exact box, and is the tightest
+// one that does (one step in would cut into it); the scale is a power of two
+// that reaches the node's hi in 255 steps; refs and the valid mask match.
+void check_quant_node(const BvhWideNode& w, const BvhQuantNode& q) {
+    const int count = static_cast<int>(w.count);
+    ASSERT_EQ(q.valid, (1u << count) - 1u);
+    for (int c = 0; c < bvh_width; ++c) ASSERT_EQ(q.child[c], w.child[c]);
+    for (int a = 0; a < 3; ++a) {
+        int exponent = 0;
+        ASSERT_EQ(std::frexp(q.scale[a], &exponent), 0.5f) << "scale not a power of two: " << q.scale[a];
+        float hi = -INFINITY;
+        for (int c = 0; c < count; ++c) hi = std::max(hi, w.bounds[1][a][c]);
+        ASSERT_GE(quant_plane(255, q.scale[a], q.origin[a]), hi);
+        for (int side = 0; side < 2; ++side) {
+            alignas(32) float lanes[bvh_width];
+            _mm256_store_ps(lanes, simd::quant_planes(q, side, a));
+            for (int c = 0; c < count; ++c) {
+                const uint8_t k = q.q[side][a][c];
+                const float plane = quant_plane(k, q.scale[a], q.origin[a]);
+                ASSERT_EQ(std::bit_cast<uint32_t>(lanes[c]), std::bit_cast<uint32_t>(plane)) << "SIMD decode differs";
+                const float exact = w.bounds[side][a][c];
+                if (side == 0) {
+                    ASSERT_LE(plane, exact) << "lo not rounded down, axis " << a << " slot " << c;
+                    if (k < 255) {
+                        ASSERT_GT(quant_plane(static_cast<uint8_t>(k + 1), q.scale[a], q.origin[a]), exact);
+                    }
+                } else {
+                    ASSERT_GE(plane, exact) << "hi not rounded up, axis " << a << " slot " << c;
+                    if (k > 0) {
+                        ASSERT_LT(quant_plane(static_cast<uint8_t>(k - 1), q.scale[a], q.origin[a]), exact);
+                    }
+                }
+            }
+        }
+    }
+}
+
+void check_quant(const Bvh& bvh) {
+    ASSERT_EQ(bvh.quant.size(), bvh.wide.size());
+    for (size_t i = 0; i < bvh.wide.size(); ++i) check_quant_node(bvh.wide[i], bvh.quant[i]);
+}
+
+// Nodes made up directly, of every kind of box the build can produce and
+// worse: huge coordinates up to +-FLT_MAX (extents beyond FLT_MAX), flat
+// boxes (lo == hi) on one or all axes, a whole node flat, subnormal and
+// signed-zero coordinates, tiny boxes far from the origin, random ones.
+TEST(BvhQuant, DecodedBoxesContainTheExactOnesOnCraftedNodes) {
+    std::mt19937 rng(71);
+    const float special[] = {0.0f, -0.0f, 1e-45f, -1e-45f, 1e-38f, -3e-39f, 1.0f, -1.0f, 1e6f, 1e6f + 0.0625f,
+                             -1e30f, 3e30f, FLT_MAX, -FLT_MAX, 3.4e38f, -3.4e38f, 1.5f, 0.1f};
+    std::uniform_int_distribution<int> pick(0, static_cast<int>(std::size(special)) - 1);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::uniform_int_distribution<int> kind(0, 5), fill(1, bvh_width);
+    for (int round = 0; round < 20000; ++round) {
+        BvhWideNode w{};
+        w.count = static_cast<uint32_t>(fill(rng));
+        const int k = kind(rng);
+        const glm::vec3 centre(u(rng) * 1e6f, u(rng), u(rng) * 1e-3f);
+        for (int c = 0; c < bvh_width; ++c) {
+            w.child[c] = static_cast<uint32_t>(round * 8 + c);
+            for (int a = 0; a < 3; ++a) {
+                float x = 0, y = 0;
+                switch (k) {
+                    case 0: x = special[pick(rng)], y = special[pick(rng)]; break;  // edges of the float range
+                    case 1: x = y = special[pick(rng)]; break;                      // flat on every axis
+                    case 2: x = centre[a] + u(rng), y = a == 1 ? x : centre[a] + u(rng); break;  // flat on y
+                    case 3: x = centre[a] + 1e-3f * u(rng), y = centre[a] + 1e-3f * u(rng); break;
+                    case 4: x = std::ldexp(u(rng), pick(rng) * 14 - 126), y = std::ldexp(u(rng), pick(rng) * 14 - 126); break;
+                    default: x = 2.0f * c, y = x; break;  // the whole node flat if all slots share x
+                }
+                w.bounds[0][a][c] = std::min(x, y), w.bounds[1][a][c] = std::max(x, y);
+            }
+        }
+        check_quant_node(w, quantise_node(w));
+        if (testing::Test::HasFatalFailure()) return;
+    }
+}
+
+// Soups whose trees have huge, flat, tiny and far-off boxes: every node's
+// quantised boxes contain the exact ones, and the closest hit (which walks
+// the quantised tree) is brute force's answer, t and index, bit for bit.
+TEST(BvhQuant, ClosestHitOverQuantisedBoxesIsBruteForce) {
+    std::mt19937 rng(72);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    auto soup = [&](int n, glm::vec3 centre, glm::vec3 spread, float size) {
+        Soup s;
+        for (int i = 0; i < n; ++i) {
+            const auto base = static_cast<uint32_t>(s.positions.size());
+            const glm::vec3 c = centre + spread * glm::vec3(u(rng), u(rng), u(rng));
+            for (int v = 0; v < 3; ++v) {
+                glm::vec3 p = c + size * random_unit(rng);
+                if (spread.z == 0.0f) p.z = centre.z;  // flat: every box has lo.z == hi.z
+                s.positions.push_back(p);
+            }
+            s.triangles.push_back({base, base + 1, base + 2});
+        }
+        return s;
+    };
+    const Soup soups[] = {
+        soup(3000, glm::vec3(0), glm::vec3(1), 0.05f),
+        soup(3000, glm::vec3(0, 0, 0.25f), glm::vec3(1, 1, 0), 0.05f),     // flat in z
+        soup(2000, glm::vec3(1e6f, -1e6f, 5e5f), glm::vec3(8), 0.5f),      // far off, coarse floats
+        soup(2000, glm::vec3(0), glm::vec3(1e37f), 3e36f),                 // huge
+        soup(2000, glm::vec3(1e-30f), glm::vec3(1e-30f), 1e-31f),          // tiny
+        soup(500, glm::vec3(0), glm::vec3(1.5e38f, 1.5e38f, 1.0f), 1e37f),  // extents near FLT_MAX
+    };
+    for (size_t i = 0; i < std::size(soups); ++i) {
+        const Soup& s = soups[i];
+        const Bvh bvh = build_bvh(s.positions, s.triangles);
+        ASSERT_FALSE(bvh.empty()) << i;
+        check_quant(bvh);
+        glm::vec3 lo(INFINITY), hi(-INFINITY);
+        for (const glm::vec3& p : s.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+        const glm::vec3 mid = 0.5f * lo + 0.5f * hi;
+        glm::vec3 half = 0.5f * hi - 0.5f * lo;
+        if (half.z == 0.0f) half.z = 1.0f;  // the flat soup: rays from both sides of its plane
+        std::vector<Ray> rays = probe_rays(s, rng, mid - half, mid + half, 3000);
+        int hits = 0;
+        for (const Ray& r : rays) {
+            RayHit got, want;
+            ASSERT_EQ(intersect_closest(bvh, r, got), brute_closest(s, r, want)) << "soup " << i;
+            if (want.triangle == no_triangle) continue;
+            ++hits;
+            ASSERT_EQ(got.triangle, want.triangle) << "soup " << i;
+            ASSERT_EQ(std::bit_cast<uint32_t>(got.t), std::bit_cast<uint32_t>(want.t)) << "soup " << i;
+            ASSERT_EQ(std::bit_cast<uint32_t>(got.b1), std::bit_cast<uint32_t>(want.b1)) << "soup " << i;
+        }
+        EXPECT_GT(hits, 300) << "soup " << i << ": too few rays hit to test anything";
+        expect_batch_matches_single(bvh, rays);
+    }
 }
 
 }  // namespace
