@@ -16,6 +16,11 @@
 //                            the machine's load:
 //     valgrind --tool=callgrind --toggle-collect='shadelab::intersect_closest(shadelab::Bvh const&, shadelab::Ray const&, shadelab::RayHit&)' bin/bench-bvh-cpu --closest-once
 //                            (instructions collected / 200,000)
+//   bench-bvh-cpu --closest-best RUNS TRIANGLES  the single closest hit on the
+//                            BvhPerf rays over a UV sphere of about TRIANGLES
+//                            triangles: the best of RUNS runs (the run the
+//                            other jobs on the machine disturbed least), for
+//                            A/B rounds of a change of a few percent
 // One line: Mrays/s, median of 5 runs each, and a hash of the answers.
 #include <algorithm>
 #include <cmath>
@@ -85,6 +90,21 @@ void closest_once() {
     std::printf("closest-once %zu rays (hash %llu)\n", rays.size(), hash_hits(hits));
 }
 
+void closest_best(int runs, long triangles) {
+    const Mesh m = make_uv_sphere_with_about(triangles);
+    const Bvh bvh = build_bvh(m.positions, m.triangles);
+    const std::vector<Ray> rays = cli::random_rays();
+    std::vector<RayHit> hits(rays.size());
+    double best = INFINITY;
+    for (int r = 0; r < runs; ++r) {
+        const double t0 = cpu_seconds();
+        for (size_t i = 0; i < rays.size(); ++i) intersect_closest(bvh, rays[i], hits[i]);
+        best = std::min(best, cpu_seconds() - t0);
+    }
+    std::printf("closest-best %.3f Mrays/s (%zu triangles, best of %d, hash %llu)\n",
+                static_cast<double>(rays.size()) * 1e-6 / best, m.triangles.size(), runs, hash_hits(hits));
+}
+
 void model_rates(const char* path) {
     std::vector<std::string> warnings;
     const Mesh m = load_obj(path, ModelPlacement{true, glm::dmat4(1.0)}, &warnings);
@@ -106,6 +126,7 @@ void model_rates(const char* path) {
 int main(int argc, char** argv) {
     try {
         if (argc > 1 && std::string(argv[1]) == "--closest-once") closest_once();
+        else if (argc > 3 && std::string(argv[1]) == "--closest-best") closest_best(std::stoi(argv[2]), std::stol(argv[3]));
         else if (argc > 1) model_rates(argv[1]);
         else sphere_rates();
     } catch (const std::exception& e) {
