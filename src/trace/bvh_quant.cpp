@@ -52,9 +52,7 @@ uint8_t quantise_up(float x, float scale, float origin) {
     return static_cast<uint8_t>(q);
 }
 
-}  // namespace
-
-BvhQuantNode quantise_node(const BvhWideNode& w) {
+BvhQuantNode quantise(const BvhWideNode& w) {
     BvhQuantNode n{};
     const int count = static_cast<int>(w.count);
     n.valid = (1u << count) - 1u;
@@ -72,10 +70,12 @@ BvhQuantNode quantise_node(const BvhWideNode& w) {
     return n;
 }
 
+}  // namespace
+
 void build_quant_bvh(Bvh& bvh) {
     bvh.quant.clear();
     bvh.quant.reserve(bvh.wide.size());
-    for (const BvhWideNode& w : bvh.wide) bvh.quant.push_back(quantise_node(w));
+    for (const BvhWideNode& w : bvh.wide) bvh.quant.push_back(quantise(w));
 }
 
 }  // namespace shadelab

@@ -13,10 +13,6 @@ namespace shadelab {
 // scale): the build rounds each q outward against this very function.
 inline float quant_plane(uint8_t q, float scale, float origin) { return std::fma(static_cast<float>(q), scale, origin); }
 
-// One node: wide's children (slots 0 .. count - 1, finite boxes with lo <=
-// hi), each plane rounded outward to the tightest q that still contains it.
-BvhQuantNode quantise_node(const BvhWideNode& wide);
-
 // Fills bvh.quant from bvh.wide (which it leaves alone): quant[i] holds
 // wide[i]'s children, each box rounded outward so that the decoded box
 // contains the exact one on every axis. Deterministic, like the build.
