@@ -75,24 +75,6 @@ struct alignas(64) BvhWideNode {
 static_assert(sizeof(BvhWideNode) == 256, "BvhWideNode is four cache lines");
 inline constexpr uint32_t bvh_leaf_bit = 0x80000000u;
 
-// The same tree with each child box quantised (Ylitie, Karras & Laine 2017,
-// "Efficient incoherent ray traversal on GPUs using compressed wide BVHs"):
-// a plane is fma(q, scale[axis], origin[axis]) for an 8-bit q, origin the
-// node's own box lo and scale a power of two, and q rounded outward so the
-// decoded box always contains the exact child box (a superset of boxes is
-// visited, the answers do not change). 128 bytes, two cache lines instead
-// of BvhWideNode's four: the box test reads the first, the child refs are
-// in the second. quant[i] is wide[i]; the single-ray closest hit walks it.
-struct alignas(64) BvhQuantNode {
-    uint8_t q[2][3][bvh_width];     // [0 lo, 1 hi][axis][child]
-    float origin[3];                // the node's box lo (the least lo of its children)
-    uint32_t valid;                 // bit c set for the slots in use (the rest are never hit)
-    uint32_t child[bvh_width];      // as BvhWideNode::child
-    float scale[3];                 // a power of two: fma(255, scale, origin) >= the node's box hi
-    uint32_t unused[5];
-};
-static_assert(sizeof(BvhQuantNode) == 128, "BvhQuantNode is two cache lines");
-
 // One leaf's triangles, lane by lane. A leaf of fewer than 4 triangles repeats
 // its last one in the spare lanes (the same triangle twice changes no answer).
 struct alignas(32) BvhPacket {
@@ -107,7 +89,6 @@ struct Bvh {
     std::vector<uint32_t> triangle_ids;      // mesh triangle index of triangles[i]
     std::vector<BvhWideNode> wide;           // wide[0] is the root; empty exactly when nodes is
     std::vector<BvhPacket> packets;          // one per leaf of `nodes`
-    std::vector<BvhQuantNode> quant;         // wide, quantised: quant[i] bounds what wide[i] does
     // unit_face_normal of every mesh triangle, by mesh index (a zero vector
     // for an index out of range), made once with the tree: a hit's shading
     // reads its geometric normal here instead of recomputing it in double

@@ -22,7 +22,6 @@
 #include <cstdint>
 
 #include "trace/bvh.hpp"
-#include "trace/bvh_quant.hpp"
 #include "trace/watertight.hpp"
 
 namespace shadelab::simd {
@@ -81,23 +80,6 @@ inline bool make_wide_ray(const Ray& ray, WideRay& r) {
     return true;
 }
 
-// The slab test below (hit_boxes) on a node's planes, planes(side, axis) giving the 8
-// lanes of side 0 (lo) or 1 (hi) on that axis.
-template <class Planes>
-[[gnu::always_inline]] inline int slab_mask(const WideRay& r, float limit, __m256& tnear, Planes planes) {
-    const __m256 slack = _mm256_set1_ps(box_slack);
-    __m256 t0 = _mm256_setzero_ps();
-    __m256 t1 = _mm256_set1_ps(limit * box_slack);
-    for (int a = 0; a < 3; ++a) {
-        const __m256 tn = _mm256_mul_ps(_mm256_sub_ps(planes(r.near[a], a), r.org[a]), r.inv_dir[a]);
-        const __m256 tf = _mm256_mul_ps(_mm256_sub_ps(planes(1 - r.near[a], a), r.org[a]), r.inv_dir[a]);
-        t0 = _mm256_max_ps(tn, t0);
-        t1 = _mm256_min_ps(_mm256_mul_ps(tf, slack), t1);
-    }
-    tnear = t0;
-    return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
-}
-
 // Kay & Kajiya's slab test on the node's eight boxes: the mask of the children
 // the ray meets at some t in [0, limit], and their entry t. Per lane exactly
 // the binary traversal's scalar test: t0 = tnear > t0 ? tnear : t0 is maxps
@@ -111,23 +93,18 @@ template <class Planes>
 // says which child to follow (a second wait on memory per node otherwise).
 inline int hit_boxes(const BvhWideNode& n, const WideRay& r, float limit, __m256& tnear) {
     _mm_prefetch(reinterpret_cast<const char*>(n.child), _MM_HINT_T0);
-    return slab_mask(r, limit, tnear, [&n](int side, int a) { return _mm256_load_ps(n.bounds[side][a]); });
-}
-
-// The decoded planes of a quantised node, lane by lane exactly
-// quant_plane(q, scale, origin) (bvh_quant.hpp): the fma rounds once, as
-// std::fma does.
-inline __m256 quant_planes(const BvhQuantNode& n, int side, int a) {
-    const __m128i q8 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(n.q[side][a]));
-    const __m256 q = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(q8));
-    return _mm256_fmadd_ps(q, _mm256_set1_ps(n.scale[a]), _mm256_set1_ps(n.origin[a]));
-}
-
-// hit_boxes on the decoded (outward-rounded) boxes of a quantised node; the
-// empty slots are masked off by `valid` (a decoded box is never empty).
-inline int hit_quant_boxes(const BvhQuantNode& n, const WideRay& r, float limit, __m256& tnear) {
-    return slab_mask(r, limit, tnear, [&n](int side, int a) { return quant_planes(n, side, a); }) &
-           static_cast<int>(n.valid);
+    const __m256 slack = _mm256_set1_ps(box_slack);
+    __m256 t0 = _mm256_setzero_ps();
+    __m256 t1 = _mm256_set1_ps(limit * box_slack);
+    for (int a = 0; a < 3; ++a) {
+        const __m256 tn = _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.bounds[r.near[a]][a]), r.org[a]), r.inv_dir[a]);
+        const __m256 tf =
+            _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.bounds[1 - r.near[a]][a]), r.org[a]), r.inv_dir[a]);
+        t0 = _mm256_max_ps(tn, t0);
+        t1 = _mm256_min_ps(_mm256_mul_ps(tf, slack), t1);
+    }
+    tnear = t0;
+    return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
 }
 
 // The four lanes' results of watertight::hit_sheared.
@@ -241,16 +218,6 @@ inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m256 tnear, 
     }
 }
 
-// prefetch_ref for the quantised tree: a node there is 2 lines.
-[[gnu::always_inline]] inline void prefetch_quant_ref(const Bvh& bvh, uint32_t ref) {
-    if (ref & bvh_leaf_bit) {
-        prefetch_ref(bvh, ref);
-    } else {
-        const char* p = reinterpret_cast<const char*>(bvh.quant.data() + ref);
-        _mm_prefetch(p, _MM_HINT_T0), _mm_prefetch(p + 64, _MM_HINT_T0);
-    }
-}
-
 // --- Branch-free helpers of the single-ray closest hit (bvh_traverse.cpp) ---
 
 // A stack that push_sorted_children writes into needs this many entries: it
@@ -287,8 +254,7 @@ inline __m256i sort_keys_descending(__m256i k) {
 // t, so the pop's cull against the best hit stays conservative (it may
 // visit a box the exact t would cull, never the reverse), and no answer
 // changes. `stack` holds sorted_stack_size entries; `mask` is not 0.
-template <class Node>
-inline uint32_t push_sorted_children(const Node& n, int mask, __m256 tnear, StackEntry* stack, int& top) {
+inline uint32_t push_sorted_children(const BvhWideNode& n, int mask, __m256 tnear, StackEntry* stack, int& top) {
     const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     const __m256i low = _mm256_set1_epi32(bvh_width - 1);
     const __m256i lane_bits = _mm256_and_si256(_mm256_set1_epi32(mask), _mm256_sllv_epi32(_mm256_set1_epi32(1), lane));

@@ -28,9 +28,9 @@ bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
         if (ref & bvh_leaf_bit) {
             closest_in_packet(bvh.packets[ref & ~bvh_leaf_bit], r.tri, tmax, c);
         } else {
-            const BvhQuantNode& n = bvh.quant[ref];
+            const BvhWideNode& n = bvh.wide[ref];
             __m256 tnear;
-            const int mask = hit_quant_boxes(n, r, c.best.t, tnear);
+            const int mask = hit_boxes(n, r, c.best.t, tnear);
             if (mask) {
                 // A single hit child (the common case deep in the tree) is
                 // followed at once. Of several, the later ones load while
@@ -39,7 +39,7 @@ bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
                     ref = n.child[__builtin_ctz(static_cast<unsigned>(mask))];
                     continue;
                 }
-                for (int m = mask; m; m &= m - 1) prefetch_quant_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
+                for (int m = mask; m; m &= m - 1) prefetch_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
                 ref = push_sorted_children(n, mask, tnear, stack, top);
                 continue;
             }

@@ -10,7 +10,6 @@
 // binary one does. The fewer levels matter most on a tree larger than the
 // caches: each level is one dependent fetch that the ray waits for.
 #include "trace/bvh_wide.hpp"
-#include "trace/bvh_quant.hpp"
 
 #include <array>
 #include <limits>
@@ -98,7 +97,6 @@ void build_wide_bvh(Bvh& bvh) {
     bvh.wide.reserve(bvh.nodes.size() / 4 + 1);
     bvh.packets.reserve(bvh.nodes.size() / 2 + 1);
     add_wide(bvh, 0);
-    build_quant_bvh(bvh);
 }
 
 }  // namespace shadelab
