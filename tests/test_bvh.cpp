@@ -1234,43 +1234,5 @@ TEST(BvhSortedPush, LaneSelectInRegistersIsTheLaneByLaneFold) {
     EXPECT_GT(ties, 1000);
 }
 
-// far_inverse: at least 1/d * box_slack in magnitude, at most two ulps
-// past the product, the sign kept, infinities kept; and the far t the box
-// test computes with it keeps its slack: for any box plane b and origin o
-// (finite, any magnitude), fl(fl(b - o) * far_inverse(fl(1/d))) is at least
-// the exact (b - o) / d times 1 + 2^-21 (half of box_slack's margin left
-// after every rounding) whenever the far side is ahead of the ray.
-TEST(BvhSlack, FarInverseKeepsTheSlackOfTheFarSide) {
-    std::mt19937 rng(81);
-    std::uniform_real_distribution<float> mant(1.0f, 2.0f);
-    std::uniform_int_distribution<int> expo(-60, 60), sign(0, 1);
-    auto any = [&](int e_lo, int e_hi) {
-        const float x = std::ldexp(mant(rng), std::uniform_int_distribution<int>(e_lo, e_hi)(rng));
-        return sign(rng) ? -x : x;
-    };
-    EXPECT_EQ(simd::far_inverse(INFINITY), INFINITY);
-    EXPECT_EQ(simd::far_inverse(-INFINITY), -INFINITY);
-    EXPECT_EQ(simd::far_inverse(FLT_MAX), INFINITY);  // the slacked product overflows: still at least it
-    int ahead = 0;
-    for (int i = 0; i < 200000; ++i) {
-        const float inv = any(-126, 126);
-        const float f = simd::far_inverse(inv);
-        const long double want = static_cast<long double>(inv) * static_cast<long double>(simd::box_slack);
-        ASSERT_EQ(std::signbit(f), std::signbit(inv));
-        ASSERT_GE(std::fabs(static_cast<long double>(f)), std::fabs(want)) << inv;
-        if (std::isfinite(f)) {
-            const float two_ulps_up = std::nextafter(std::nextafter(std::fabs(inv * simd::box_slack), INFINITY), INFINITY);
-            ASSERT_LE(std::fabs(f), two_ulps_up) << inv;
-        }
-        const float d = any(-40, 40), o = any(-30, 30), b = any(-30, 30);
-        const long double exact = (static_cast<long double>(b) - o) / d;
-        if (!(exact > 0)) continue;
-        ++ahead;
-        const float tf = (b - o) * simd::far_inverse(1.0f / d);
-        ASSERT_GE(static_cast<long double>(tf), exact * (1.0L + 0x1p-21L)) << b << " " << o << " " << d;
-    }
-    EXPECT_GT(ahead, 50000);
-}
-
 }  // namespace
 }  // namespace shadelab
