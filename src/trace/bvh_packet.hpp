@@ -81,10 +81,7 @@ inline void load_intervals(RayPacket& p) {
 
 // The rays (lane mask) that meet child c's box, and their entry t. Lane for
 // lane simd::hit_boxes' test: tnear = neg ? thi : tlo, tfar likewise, max and
-// min in the same operand order (so NaN keeps the interval); the far t is
-// slacked by a second multiply here (the form simd::far_inverse compares
-// with), both conservative, so the boxes kept may differ by an ulp's worth
-// but never a box a hit is in, and the answers not at all.
+// min in the same operand order (so NaN keeps the interval).
 inline int hit_child(const BvhWideNode& n, int c, const RayPacket& p, __m256& tnear) {
     const __m256 slack = _mm256_set1_ps(box_slack);
     __m256 t0 = _mm256_setzero_ps(), t1 = p.limit;

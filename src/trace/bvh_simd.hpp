@@ -3,9 +3,8 @@
 // watertight test of a leaf's four triangles. Internal to src/trace.
 //
 // Every number that decides an answer is computed exactly as the scalar code
-// computes it (watertight.hpp for triangles), only 4 or 8 lanes at a time
-// with explicit AVX2 intrinsics; the box tests decide only which boxes are
-// visited, and keep every box a hit can be in (box_slack, far_inverse).
+// computes it (watertight.hpp for triangles, the binary traversal's slab test
+// for boxes), only 4 or 8 lanes at a time with explicit AVX2 intrinsics.
 // Each intrinsic is the IEEE operation the scalar line performs (a float
 // sub, an fma, a product of two floats in double, a double division, a
 // round-to-nearest double -> float), so a lane's t and barycentrics are bit
@@ -53,7 +52,6 @@ struct TriRay {
 struct WideRay {
     TriRay tri;
     __m256 org[3], inv_dir[3];
-    __m256 inv_dir_far[3];      // inv_dir * box_slack, rounded away from zero (far_inverse)
     int near[3];                // 1 where dir < 0: the box's hi side is entered first
 };
 
@@ -70,40 +68,22 @@ inline bool make_tri_ray(const Ray& ray, TriRay& r) {
     return true;
 }
 
-// inv * box_slack (inv = 1/d rounded), one ulp further from zero than the
-// product rounds to (±inf, for d = ±0, stays ±inf): at least the exact
-// product in magnitude. hit_boxes multiplies the far slab distance by it
-// once, where it would multiply by inv and then by the slack. Against the
-// exact product fl(b - o) * inv * box_slack, its far t fl(fl(b - o) *
-// far_inverse(inv)) can fall short by one rounding (the product's), where
-// fl(fl(fl(b - o) * inv) * box_slack) could by two: its lower bound is the
-// higher, so box_slack's argument (far side of every box with a hit in it
-// kept) holds as before, for one multiply less per axis and node.
-inline float far_inverse(float inv) {
-    const float slacked = inv * box_slack;
-    if (std::isinf(slacked)) return slacked;
-    return std::bit_cast<float>(std::bit_cast<uint32_t>(slacked) + 1u);  // sign and magnitude: +1 grows |x|
-}
-
 inline bool make_wide_ray(const Ray& ray, WideRay& r) {
     if (!make_tri_ray(ray, r.tri)) return false;
     for (int a = 0; a < 3; ++a) {
         r.org[a] = _mm256_set1_ps(ray.origin[a]);
         // 1/±0 = ±inf: the slabs of an axis the ray runs parallel to are then
         // at ±inf (outside) or NaN (origin exactly on the plane, see hit_boxes).
-        const float inv = 1.0f / ray.dir[a];
-        r.inv_dir[a] = _mm256_set1_ps(inv);
-        r.inv_dir_far[a] = _mm256_set1_ps(far_inverse(inv));
+        r.inv_dir[a] = _mm256_set1_ps(1.0f / ray.dir[a]);
         r.near[a] = std::signbit(ray.dir[a]) ? 1 : 0;
     }
     return true;
 }
 
 // Kay & Kajiya's slab test on the node's eight boxes: the mask of the children
-// the ray meets at some t in [0, limit], and their entry t, the far t with
-// its slack (far_inverse). Per lane the binary traversal's scalar test's
-// order: t0 = tnear > t0 ? tnear : t0 is maxps (which returns its second
-// operand when either is NaN), t1 likewise minps.
+// the ray meets at some t in [0, limit], and their entry t. Per lane exactly
+// the binary traversal's scalar test: t0 = tnear > t0 ? tnear : t0 is maxps
+// (which returns its second operand when either is NaN), t1 likewise minps.
 // So a NaN slab distance (0 * inf: the origin on the slab plane of an axis
 // the ray is parallel to, the ray on the closed box's boundary) does not
 // narrow the interval.
@@ -113,14 +93,15 @@ inline bool make_wide_ray(const Ray& ray, WideRay& r) {
 // says which child to follow (a second wait on memory per node otherwise).
 inline int hit_boxes(const BvhWideNode& n, const WideRay& r, float limit, __m256& tnear) {
     _mm_prefetch(reinterpret_cast<const char*>(n.child), _MM_HINT_T0);
+    const __m256 slack = _mm256_set1_ps(box_slack);
     __m256 t0 = _mm256_setzero_ps();
     __m256 t1 = _mm256_set1_ps(limit * box_slack);
     for (int a = 0; a < 3; ++a) {
         const __m256 tn = _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.bounds[r.near[a]][a]), r.org[a]), r.inv_dir[a]);
-        const __m256 tf =  // the far t with its slack (far_inverse)
-            _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.bounds[1 - r.near[a]][a]), r.org[a]), r.inv_dir_far[a]);
+        const __m256 tf =
+            _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.bounds[1 - r.near[a]][a]), r.org[a]), r.inv_dir[a]);
         t0 = _mm256_max_ps(tn, t0);
-        t1 = _mm256_min_ps(tf, t1);
+        t1 = _mm256_min_ps(_mm256_mul_ps(tf, slack), t1);
     }
     tnear = t0;
     return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
