@@ -13,51 +13,63 @@
 #include <bit>
 #include <cstdint>
 
+#include "base/lanes.hpp"
+
 namespace shadelab {
 
 // Range reduction to [sqrt(1/2), sqrt(2)) and t = (m-1)/(m+1): Cody & Waite 1980's log scheme.
 // log2(x) for finite x > 0 (normal floats): x = m * 2^e with m in
 // [sqrt(1/2), sqrt(2)), log2(m) = (2/ln 2) * atanh(t), t = (m-1)/(m+1),
 // atanh by its odd series to t^9 (|t| <= 0.1716: truncation < 3e-10).
-inline float log2_approx(float x) {
-    const int32_t bits = std::bit_cast<int32_t>(x);
+// Each function is a template over F (a float, or eight in Lanes): the
+// scalar and the lane code are the same operations (lanes.hpp).
+template <LaneFloat F>
+inline F log2_approx(F x) {
+    using I = IntOf<F>;
+    const I bits = bits_of(x);
     // Shift by the bits of sqrt(1/2) so the mantissa lands in [sqrt(1/2), sqrt(2)).
-    const int32_t offset = bits - 0x3f3504f3;
-    const int32_t e = offset >> 23;
-    const float m = std::bit_cast<float>(bits - (e << 23));
-    const float t = (m - 1.0f) / (m + 1.0f);
-    const float t2 = t * t;
-    const float series = t * (1.0f + t2 * (1.0f / 3 + t2 * (1.0f / 5 + t2 * (1.0f / 7 + t2 * (1.0f / 9)))));
-    return static_cast<float>(e) + 2.885390081777927f * series;  // 2/ln 2
+    const I offset = bits - 0x3f3504f3;
+    const I e = offset >> 23;
+    const F m = float_of_bits(bits - (e << 23));
+    const F t = (m - 1.0f) / (m + 1.0f);
+    const F t2 = t * t;
+    const F series = t * (1.0f + t2 * (1.0f / 3 + t2 * (1.0f / 5 + t2 * (1.0f / 7 + t2 * (1.0f / 9)))));
+    return to_float(e) + 2.885390081777927f * series;  // 2/ln 2
 }
 
 // 2^y for y in [-64, 0]: y = i + f, f in [0, 1), 2^f by its Taylor
 // polynomial in f*ln 2 to degree 7 (error < 1e-7 relative), 2^i put
 // straight into the exponent field.
-inline float exp2_approx(float y) {
+template <LaneFloat F>
+inline F exp2_approx(F y) {
+    using I = IntOf<F>;
     // floor(y) by truncation and a correction for negative y: std::floor
     // itself stops g++ from vectorising.
-    int32_t i = static_cast<int32_t>(y);
-    i -= static_cast<int32_t>(static_cast<float>(i) > y);
-    const float fl = static_cast<float>(i);
-    const float z = (y - fl) * 0.6931471805599453f;
-    const float p = 1.0f + z * (1.0f + z * (0.5f + z * (1.0f / 6 + z * (1.0f / 24 + z * (1.0f / 120 + z * (1.0f / 720 + z * (1.0f / 5040)))))));
-    const int32_t scale_bits = (i + 127) << 23;
-    return p * std::bit_cast<float>(scale_bits);
+    I i = truncate_to_int(y);
+    i -= int_if(to_float(i) > y);
+    const F fl = to_float(i);
+    const F z = (y - fl) * 0.6931471805599453f;
+    const F p = 1.0f + z * (1.0f + z * (0.5f + z * (1.0f / 6 + z * (1.0f / 24 + z * (1.0f / 120 + z * (1.0f / 720 + z * (1.0f / 5040)))))));
+    const I scale_bits = (i + 127) << 23;
+    return p * float_of_bits(scale_bits);
 }
 
 // x^n for x in [0, 1] and n >= 0, with 0^0 = 1 as in std::pow.
 // The special cases are masks multiplied in (0 or 1, exact), not selects:
 // g++ 12 turns these selects into control flow and then refuses to
 // vectorise the loop.
-inline float spec_pow(float x, float n) {
-    const float safe_x = std::min(std::max(x, 1.1754944e-38f), 1.0f);  // keep log2 finite
-    const float y = n * log2_approx(safe_x);
-    const float r = exp2_approx(std::max(y, -64.0f));
-    const float not_tiny = static_cast<float>(y > -64.0f);  // results under 2^-64 flushed to exactly 0
-    const float defined = std::max(static_cast<float>(x > 0.0f), static_cast<float>(n == 0.0f));  // 0^n = 0 for n > 0
+template <LaneFloat F>
+inline F spec_pow(F x, F n) {
+    const F safe_x = min_of(max_of(x, splat<F>(1.1754944e-38f)), splat<F>(1.0f));  // keep log2 finite
+    const F y = n * log2_approx(safe_x);
+    const F r = exp2_approx(max_of(y, splat<F>(-64.0f)));
+    const F not_tiny = one_if(y > -64.0f);  // results under 2^-64 flushed to exactly 0
+    const F defined = max_of(one_if(x > 0.0f), one_if(n == 0.0f));  // 0^n = 0 for n > 0
     return r * not_tiny * defined;
 }
+// The scalar forms for callers with other number types (converted to float).
+inline float log2_approx(float x) { return log2_approx<float>(x); }
+inline float spec_pow(float x, float n) { return spec_pow<float>(x, n); }
 
 }  // namespace shadelab
 

@@ -20,6 +20,7 @@
 #include <cstdint>
 
 #include "base/fast_pow.hpp"
+#include "base/lanes.hpp"
 #include "shadelab/scene.hpp"
 
 namespace shadelab {
@@ -28,25 +29,33 @@ namespace shadelab {
 // treated as zero (so it contributes no light) instead of dividing by ~0.
 inline constexpr float tiny_length2 = 1e-30f;
 
-inline float inverse_length(float len2) { return 1.0f / std::sqrt(std::max(len2, tiny_length2)); }
+// The formulas the plain kernel evaluates are templates over F, a float or
+// eight of them (base/lanes.hpp): the eight-lane kernel (shade_points) and
+// the scalar and auto-vectorised loops (add_light) use the same ones. The
+// float overloads after them serve callers with other number types.
+template <LaneFloat F>
+inline F inverse_length(F len2) { return 1.0f / sqrt_of(max_of(len2, splat<F>(tiny_length2))); }
 
 // Lambert 1760, Photometria: the cosine law, diffuse reflection ∝ max(0, N·L).
-inline float lambert(float n_dot_l) { return std::max(n_dot_l, 0.0f); }
+template <LaneFloat F>
+inline F lambert(F n_dot_l) { return max_of(n_dot_l, splat<F>(0.0f)); }
 
 // Phong 1975, "Illumination for computer generated pictures", CACM 18(6).
 // Phong's specular lobe: max(0, R·V)^Ns with R = 2(N·L)N − L, so
 // R·V = 2(N·L)(N·V) − L·V; zero where the light is below the surface.
-inline float phong_specular(float n_dot_l, float n_dot_v, float l_dot_v, float ns) {
-    const float r_dot_v = 2.0f * n_dot_l * n_dot_v - l_dot_v;
-    return spec_pow(std::max(r_dot_v, 0.0f), ns) * static_cast<float>(n_dot_l > 0.0f);
+template <LaneFloat F>
+inline F phong_specular(F n_dot_l, F n_dot_v, F l_dot_v, F ns) {
+    const F r_dot_v = 2.0f * n_dot_l * n_dot_v - l_dot_v;
+    return spec_pow(max_of(r_dot_v, splat<F>(0.0f)), ns) * one_if(n_dot_l > 0.0f);
 }
 
 // Blinn 1977, "Models of light reflection for computer synthesized pictures", SIGGRAPH.
 // Blinn-Phong's specular lobe: max(0, N·H)^Ns with H = normalize(L + V),
 // the normalised half vector. When L = −V the half vector is zero and
 // has no direction: N·H is taken as 0.
-inline float blinn_phong_specular(float n_dot_l, float n_dot_h, float ns) {
-    return spec_pow(std::max(n_dot_h, 0.0f), ns) * static_cast<float>(n_dot_l > 0.0f);
+template <LaneFloat F>
+inline F blinn_phong_specular(F n_dot_l, F n_dot_h, F ns) {
+    return spec_pow(max_of(n_dot_h, splat<F>(0.0f)), ns) * one_if(n_dot_l > 0.0f);
 }
 
 // Inverse-square falloff of a point light: E = I / r². A light closer
@@ -54,7 +63,20 @@ inline float blinn_phong_specular(float n_dot_l, float n_dot_h, float ns) {
 // there and adds nothing, instead of dividing by ~0; closer than 1e-11 it
 // counts as 1e-11 away (1/r² <= 1e22, see max_light below).
 inline constexpr float max_falloff = 1e22f;
-inline float inverse_square_falloff(float r2) { return r2 > tiny_length2 ? std::min(1.0f / r2, max_falloff) : 0.0f; }
+template <LaneFloat F>
+inline F inverse_square_falloff(F r2) {
+    return keep_if(r2 > tiny_length2, min_of(1.0f / r2, splat<F>(max_falloff)));
+}
+
+inline float inverse_length(float len2) { return inverse_length<float>(len2); }
+inline float lambert(float n_dot_l) { return lambert<float>(n_dot_l); }
+inline float phong_specular(float n_dot_l, float n_dot_v, float l_dot_v, float ns) {
+    return phong_specular<float>(n_dot_l, n_dot_v, l_dot_v, ns);
+}
+inline float blinn_phong_specular(float n_dot_l, float n_dot_h, float ns) {
+    return blinn_phong_specular<float>(n_dot_l, n_dot_h, ns);
+}
+inline float inverse_square_falloff(float r2) { return inverse_square_falloff<float>(r2); }
 
 // Bounds that keep every product in the kernel finite, so that no Inf can
 // form and hence no Inf * 0 = NaN: intensities and radiances are capped at
@@ -175,17 +197,22 @@ struct LightSource {
     float er = 0, eg = 0, eb = 0;                             // intensity / radiance
 };
 
-// Three floats: a point, a direction or a colour inside the kernel loops
-// (scalars, so that g++ keeps them in vector registers).
-struct Float3 {
-    float x, y, z;
+// Three numbers: a point, a direction or a colour inside the kernel loops
+// (scalars, so that g++ keeps them in vector registers), or eight of each
+// in lanes (the eight-lane kernel).
+template <LaneFloat F>
+struct Triple {
+    F x, y, z;
 };
-[[gnu::always_inline]] inline float dot(Float3 a, Float3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+using Float3 = Triple<float>;
+template <LaneFloat F>
+[[gnu::always_inline]] inline F dot(Triple<F> a, Triple<F> b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 
 // The unit vector from p towards q; zero when they (nearly) coincide.
-[[gnu::always_inline]] inline Float3 unit_towards(Float3 q, Float3 p) {
-    float vx = q.x - p.x, vy = q.y - p.y, vz = q.z - p.z;
-    const float inv_v = inverse_length(vx * vx + vy * vy + vz * vz);
+template <LaneFloat F>
+[[gnu::always_inline]] inline Triple<F> unit_towards(Triple<F> q, Triple<F> p) {
+    F vx = q.x - p.x, vy = q.y - p.y, vz = q.z - p.z;
+    const F inv_v = inverse_length(vx * vx + vy * vy + vz * vz);
     vx *= inv_v;
     vy *= inv_v;
     vz *= inv_v;
@@ -194,27 +221,28 @@ struct Float3 {
 
 // A light as seen from one point: the unit direction towards it and the
 // factor e that scales its intensity / radiance there.
+template <LaneFloat F>
 struct LightAt {
-    Float3 dir;
-    float e;
+    Triple<F> dir;
+    F e;
 };
 
 // Direction and strength of a light of kind K at point p. `at` is the
 // light's position (positional kinds) or its direction (directional kinds);
 // `weight` the per-point weight (read only by the weighted and sampled kinds).
-template <LightKind K>
-[[gnu::always_inline]] inline LightAt light_at(Float3 at, Float3 p, float weight) {
+template <LightKind K, LaneFloat F>
+[[gnu::always_inline]] inline LightAt<F> light_at(Triple<F> at, Triple<F> p, F weight) {
     constexpr bool positional = K == LightKind::point || K == LightKind::weighted_point || K == LightKind::sampled;
     constexpr bool weighted =
         K == LightKind::weighted_point || K == LightKind::weighted_directional || K == LightKind::sampled;
-    float dx = at.x, dy = at.y, dz = at.z, e = 1.0f;
+    F dx = at.x, dy = at.y, dz = at.z, e = splat<F>(1.0f);
     if constexpr (positional) {
         dx -= p.x;
         dy -= p.y;
         dz -= p.z;
-        const float r2 = dx * dx + dy * dy + dz * dz;
+        const F r2 = dx * dx + dy * dy + dz * dz;
         if constexpr (K != LightKind::sampled) e = inverse_square_falloff(r2);
-        const float inv_r = inverse_length(r2);
+        const F inv_r = inverse_length(r2);
         dx *= inv_r;
         dy *= inv_r;
         dz *= inv_r;
@@ -226,17 +254,17 @@ template <LightKind K>
 // The isotropic specular factor that multiplies Ks·E: Phong's or
 // Blinn-Phong's lobe, times cosθ_i for the energy-normalised form (the
 // normalisation factor itself is folded into Ks by the caller).
-template <Reflection R, bool Normalized>
-[[gnu::always_inline]] inline float isotropic_specular(Float3 n, Float3 l, Float3 v, float n_dot_l, float ns) {
-    float spec;
+template <Reflection R, bool Normalized, LaneFloat F>
+[[gnu::always_inline]] inline F isotropic_specular(Triple<F> n, Triple<F> l, Triple<F> v, F n_dot_l, F ns) {
+    F spec;
     if constexpr (R == Reflection::phong) {
-        const float n_dot_v = dot(n, v);
-        const float l_dot_v = dot(l, v);
+        const F n_dot_v = dot(n, v);
+        const F l_dot_v = dot(l, v);
         spec = phong_specular(n_dot_l, n_dot_v, l_dot_v, ns);
     } else {
-        const Float3 h{l.x + v.x, l.y + v.y, l.z + v.z};
-        const float h2 = dot(h, h);
-        const float n_dot_h = dot(n, h) * inverse_length(h2) * static_cast<float>(h2 > tiny_length2);
+        const Triple<F> h{l.x + v.x, l.y + v.y, l.z + v.z};
+        const F h2 = dot(h, h);
+        const F n_dot_h = dot(n, h) * inverse_length(h2) * one_if(h2 > tiny_length2);
         spec = blinn_phong_specular(n_dot_l, n_dot_h, ns);
     }
     if constexpr (Normalized) spec *= lambert(n_dot_l);
@@ -283,7 +311,7 @@ inline void add_light(const ShadePoints& s, int n, const LightSource& src, const
         float weight = 1.0f;
         if constexpr (K != LightKind::point && K != LightKind::directional) weight = w[i];
         const Float3 p{px[i], py[i], pz[i]}, nrm{nxs[i], nys[i], nzs[i]};
-        const LightAt l = light_at<K>(light, p, weight);
+        const LightAt<float> l = light_at<K>(light, p, weight);
         const float n_dot_l = dot(nrm, l.dir);
         float r = 0.0f, g = 0.0f, b = 0.0f;
         if constexpr (Diffuse) {
@@ -396,13 +424,153 @@ inline void add_lights(const ShadePoints& s, int n, const LightArrays& lights, f
     }
 }
 
+// ---- the plain kernel on eight lanes ----------------------------------------
+// shade_points lights eight points at a time through every light, with the
+// points' inputs, their view vector and the three sums in registers: the
+// same formulas (the templates above) in the same order as the loops
+// ambient_and_emission, add_lights and cap_radiance run one after another
+// over the whole span, so the same bits (test Kernel.LanesGiveTheBitsOfThePasses),
+// without storing and reloading the sums between lights or remaking the
+// view vector for each light. The last 1-7 points take masked loads and
+// stores (Tail).
+
+// Eight floats of array p from point i (Tail: only the lanes of `mask`, 0 elsewhere).
+template <bool Tail>
+[[gnu::always_inline]] inline Lanes lanes_at(const float* p, int i, IntLanes mask) {
+    if constexpr (Tail) return load_lanes(p + i, mask);
+    else return load_lanes(p + i);
+}
+
+// The eight points' inputs the lights read, loaded once.
+struct LanePoints {
+    Triple<Lanes> p, n, v, kd, ks;
+    Lanes ns;
+};
+
+// A point or directional light in every lane: its position or direction,
+// and its intensity or radiance (scalars: they multiply lanes directly).
+struct LaneLight {
+    Triple<Lanes> at;
+    Float3 e;
+};
+inline LaneLight lane_light(float x, float y, float z, float r, float g, float b) {
+    return {{splat<Lanes>(x), splat<Lanes>(y), splat<Lanes>(z)}, {r, g, b}};
+}
+
+// add_light's sum for one light of kind K on eight points (the same
+// expressions): E · (Kd·Lambert + Ks·lobe) added to sum.
+template <Reflection R, LightKind K, bool Diffuse, bool Specular, bool Normalized>
+[[gnu::always_inline]] inline void add_light_lanes(const LanePoints& in, const LaneLight& light, Triple<Lanes>& sum) {
+    const LightAt<Lanes> l = light_at<K>(light.at, in.p, splat<Lanes>(1.0f));
+    const Lanes n_dot_l = dot(in.n, l.dir);
+    Lanes r = splat<Lanes>(0.0f), g = r, b = r;
+    if constexpr (Diffuse) {
+        const Lanes d = lambert(n_dot_l);
+        r = in.kd.x * d;
+        g = in.kd.y * d;
+        b = in.kd.z * d;
+    }
+    if constexpr (Specular) {
+        const Lanes spec = isotropic_specular<R, Normalized>(in.n, l.dir, in.v, n_dot_l, in.ns);
+        r += in.ks.x * spec;
+        g += in.ks.y * spec;
+        b += in.ks.z * spec;
+    }
+    sum.x += light.e.x * l.e * r;
+    sum.y += light.e.y * l.e * g;
+    sum.z += light.e.z * l.e * b;
+}
+
+// The kernel's view of the lights. Fixed > 0: that many point lights and
+// no directional one, made into lanes once per call (the common case: the
+// loop over lights then disappears and the sums stay in registers);
+// Fixed = 0: any number, made into lanes in the loop over lights.
+template <int Fixed>
+struct LaneLights {
+    const LightArrays& arrays;
+    LaneLight point[Fixed > 0 ? Fixed : 1];
+    Triple<Lanes> eye;
+    explicit LaneLights(const LightArrays& l) : arrays(l), point{} {
+        for (int k = 0; k < Fixed; ++k)
+            point[k] = lane_light(l.pos_x[k], l.pos_y[k], l.pos_z[k], l.int_r[k], l.int_g[k], l.int_b[k]);
+        eye = {splat<Lanes>(l.eye_x), splat<Lanes>(l.eye_y), splat<Lanes>(l.eye_z)};
+    }
+};
+
+// Every light of `lights` added to sum at the eight points.
+template <Reflection R, bool Diffuse, bool Specular, bool Normalized, int Fixed>
+[[gnu::always_inline]] inline void add_lights_lanes(const LanePoints& pt, const LaneLights<Fixed>& lights,
+                                                    Triple<Lanes>& sum) {
+    if constexpr (Fixed > 0) {
+        for (int l = 0; l < Fixed; ++l)
+            add_light_lanes<R, LightKind::point, Diffuse, Specular, Normalized>(pt, lights.point[l], sum);
+    } else {
+        const LightArrays& a = lights.arrays;
+        for (int l = 0; l < a.point_count; ++l)
+            add_light_lanes<R, LightKind::point, Diffuse, Specular, Normalized>(
+                pt, lane_light(a.pos_x[l], a.pos_y[l], a.pos_z[l], a.int_r[l], a.int_g[l], a.int_b[l]), sum);
+        for (int l = 0; l < a.directional_count; ++l)
+            add_light_lanes<R, LightKind::directional, Diffuse, Specular, Normalized>(
+                pt, lane_light(a.dir_x[l], a.dir_y[l], a.dir_z[l], a.rad_r[l], a.rad_g[l], a.rad_b[l]), sum);
+    }
+}
+
+// Points [i, i + 8) (Tail: the lanes of `mask` only): ambient, every point
+// and directional light, the cap, stored into out.
+template <Reflection R, bool Ambient, bool Diffuse, bool Specular, bool Normalized, bool Tail, int Fixed>
+[[gnu::always_inline]] inline void shade_eight(const ShadePoints& s, int i, IntLanes mask,
+                                               const LaneLights<Fixed>& lights, float* out_r, float* out_g,
+                                               float* out_b) {
+    const auto in = [&](const float* a) { return lanes_at<Tail>(a, i, mask); };
+    Triple<Lanes> sum{splat<Lanes>(0.0f), splat<Lanes>(0.0f), splat<Lanes>(0.0f)};
+    if constexpr (Ambient) {
+        const LightArrays& a = lights.arrays;
+        sum = {in(s.ka_r) * a.ambient_r, in(s.ka_g) * a.ambient_g, in(s.ka_b) * a.ambient_b};
+        // The passes stored Ka·La (rounded) before adding the first light;
+        // without this g++ may fuse Ka·La into that light's multiply-add
+        // instead, which rounds once less and changes the bits.
+        asm("" : "+x"(sum.x), "+x"(sum.y), "+x"(sum.z));
+    }
+    if constexpr (Diffuse || Specular) {
+        LanePoints pt{{in(s.px), in(s.py), in(s.pz)}, {in(s.nx), in(s.ny), in(s.nz)}, {}, {}, {}, {}};
+        if constexpr (Diffuse) pt.kd = {in(s.kd_r), in(s.kd_g), in(s.kd_b)};
+        if constexpr (Specular) {
+            pt.ks = {in(s.ks_r), in(s.ks_g), in(s.ks_b)}, pt.ns = in(s.ns);
+            pt.v = unit_towards(lights.eye, pt.p);  // the same for every light
+        }
+        add_lights_lanes<R, Diffuse, Specular, Normalized>(pt, lights, sum);
+    }
+    const Lanes cap = splat<Lanes>(max_radiance);  // cap_radiance
+    const Lanes r = min_of(sum.x, cap), g = min_of(sum.y, cap), b = min_of(sum.z, cap);
+    if constexpr (Tail) store_lanes(out_r + i, mask, r), store_lanes(out_g + i, mask, g), store_lanes(out_b + i, mask, b);
+    else store_lanes(out_r + i, r), store_lanes(out_g + i, g), store_lanes(out_b + i, b);
+}
+
+// shade_points with the lights as LaneLights<Fixed>. The points' arrays
+// and the lights are copied into locals first: the stores into out could
+// otherwise alias them, and g++ would reload every pointer for every block.
+template <Reflection R, bool Ambient, bool Diffuse, bool Specular, bool Normalized, int Fixed>
+inline void shade_points_with(const ShadePoints& points, int n, const LightArrays& light_arrays, float* out_r,
+                              float* out_g, float* out_b) {
+    const ShadePoints s = points;
+    const LightArrays arrays = light_arrays;
+    const LaneLights<Fixed> lights(arrays);
+    int i = 0;
+    for (; i + lane_count <= n; i += lane_count)
+        shade_eight<R, Ambient, Diffuse, Specular, Normalized, false>(s, i, IntLanes{}, lights, out_r, out_g, out_b);
+    if (i < n)
+        shade_eight<R, Ambient, Diffuse, Specular, Normalized, true>(s, i, first_lanes(n - i), lights, out_r, out_g,
+                                                                     out_b);
+}
+
 // Radiance towards the eye at n points into out_r/g/b.
 template <Reflection R, bool Ambient, bool Diffuse, bool Specular, bool Normalized = false>
 inline void shade_points(const ShadePoints& s, int n, const LightArrays& lights, float* __restrict out_r,
                          float* __restrict out_g, float* __restrict out_b) {
-    ambient_and_emission<Ambient, false>(s, n, lights, out_r, out_g, out_b);
-    if constexpr (Diffuse || Specular) add_lights<R, Diffuse, Specular, Normalized, false>(s, n, lights, out_r, out_g, out_b);
-    cap_radiance(n, out_r, out_g, out_b);
+    // One branch per call: the default rig's two point lights, or any lights.
+    if (lights.point_count == 2 && lights.directional_count == 0)
+        return shade_points_with<R, Ambient, Diffuse, Specular, Normalized, 2>(s, n, lights, out_r, out_g, out_b);
+    shade_points_with<R, Ambient, Diffuse, Specular, Normalized, 0>(s, n, lights, out_r, out_g, out_b);
 }
 
 // The kernel the flags select, as a plain function pointer: chosen once
