@@ -441,9 +441,9 @@ template <bool Tail>
     else return load_lanes(p + i);
 }
 
-// The eight points' inputs the lights read, loaded once.
+// The eight points' inputs the lights read, loaded once, and the eye.
 struct LanePoints {
-    Triple<Lanes> p, n, v, kd, ks;
+    Triple<Lanes> p, n, kd, ks, eye;
     Lanes ns;
 };
 
@@ -469,9 +469,18 @@ template <Reflection R, LightKind K, bool Diffuse, bool Specular, bool Normalize
         r = in.kd.x * d;
         g = in.kd.y * d;
         b = in.kd.z * d;
+        // add_light rounds Kd·d and fuses Ks·spec onto it (its select in
+        // lambert splits the two); here g++ would fuse Kd·d instead.
+        if constexpr (Specular) asm("" : "+x"(r), "+x"(g), "+x"(b));
     }
     if constexpr (Specular) {
-        const Lanes spec = isotropic_specular<R, Normalized>(in.n, l.dir, in.v, n_dot_l, in.ns);
+        // The view vector is made here, for each light, as add_light makes
+        // it: g++ fuses its last multiply into the half vector's add (H =
+        // L + V) where both are in one expression, and so must we to give
+        // the same bits. (Written once per block, it cost nothing less: the
+        // several lights' copies are one computation after inlining.)
+        const Triple<Lanes> v = unit_towards(in.eye, in.p);
+        const Lanes spec = isotropic_specular<R, Normalized>(in.n, l.dir, v, n_dot_l, in.ns);
         r += in.ks.x * spec;
         g += in.ks.y * spec;
         b += in.ks.z * spec;
@@ -481,14 +490,13 @@ template <Reflection R, LightKind K, bool Diffuse, bool Specular, bool Normalize
     sum.z += light.e.z * l.e * b;
 }
 
-// The kernel's view of the lights. Fixed > 0: that many point lights and
-// no directional one, made into lanes once per call (the common case: the
-// loop over lights then disappears and the sums stay in registers);
-// Fixed = 0: any number, made into lanes in the loop over lights.
+// The kernel's view of the lights: Fixed point lights and no directional
+// one, made into lanes once per call. The loop over lights is then
+// unrolled and the sums stay in registers.
 template <int Fixed>
 struct LaneLights {
     const LightArrays& arrays;
-    LaneLight point[Fixed > 0 ? Fixed : 1];
+    LaneLight point[Fixed];
     Triple<Lanes> eye;
     explicit LaneLights(const LightArrays& l) : arrays(l), point{} {
         for (int k = 0; k < Fixed; ++k)
@@ -501,18 +509,8 @@ struct LaneLights {
 template <Reflection R, bool Diffuse, bool Specular, bool Normalized, int Fixed>
 [[gnu::always_inline]] inline void add_lights_lanes(const LanePoints& pt, const LaneLights<Fixed>& lights,
                                                     Triple<Lanes>& sum) {
-    if constexpr (Fixed > 0) {
-        for (int l = 0; l < Fixed; ++l)
-            add_light_lanes<R, LightKind::point, Diffuse, Specular, Normalized>(pt, lights.point[l], sum);
-    } else {
-        const LightArrays& a = lights.arrays;
-        for (int l = 0; l < a.point_count; ++l)
-            add_light_lanes<R, LightKind::point, Diffuse, Specular, Normalized>(
-                pt, lane_light(a.pos_x[l], a.pos_y[l], a.pos_z[l], a.int_r[l], a.int_g[l], a.int_b[l]), sum);
-        for (int l = 0; l < a.directional_count; ++l)
-            add_light_lanes<R, LightKind::directional, Diffuse, Specular, Normalized>(
-                pt, lane_light(a.dir_x[l], a.dir_y[l], a.dir_z[l], a.rad_r[l], a.rad_g[l], a.rad_b[l]), sum);
-    }
+    for (int l = 0; l < Fixed; ++l)
+        add_light_lanes<R, LightKind::point, Diffuse, Specular, Normalized>(pt, lights.point[l], sum);
 }
 
 // Points [i, i + 8) (Tail: the lanes of `mask` only): ambient, every point
@@ -532,12 +530,9 @@ template <Reflection R, bool Ambient, bool Diffuse, bool Specular, bool Normaliz
         asm("" : "+x"(sum.x), "+x"(sum.y), "+x"(sum.z));
     }
     if constexpr (Diffuse || Specular) {
-        LanePoints pt{{in(s.px), in(s.py), in(s.pz)}, {in(s.nx), in(s.ny), in(s.nz)}, {}, {}, {}, {}};
+        LanePoints pt{{in(s.px), in(s.py), in(s.pz)}, {in(s.nx), in(s.ny), in(s.nz)}, {}, {}, lights.eye, {}};
         if constexpr (Diffuse) pt.kd = {in(s.kd_r), in(s.kd_g), in(s.kd_b)};
-        if constexpr (Specular) {
-            pt.ks = {in(s.ks_r), in(s.ks_g), in(s.ks_b)}, pt.ns = in(s.ns);
-            pt.v = unit_towards(lights.eye, pt.p);  // the same for every light
-        }
+        if constexpr (Specular) pt.ks = {in(s.ks_r), in(s.ks_g), in(s.ks_b)}, pt.ns = in(s.ns);
         add_lights_lanes<R, Diffuse, Specular, Normalized>(pt, lights, sum);
     }
     const Lanes cap = splat<Lanes>(max_radiance);  // cap_radiance
@@ -567,10 +562,20 @@ inline void shade_points_with(const ShadePoints& points, int n, const LightArray
 template <Reflection R, bool Ambient, bool Diffuse, bool Specular, bool Normalized = false>
 inline void shade_points(const ShadePoints& s, int n, const LightArrays& lights, float* __restrict out_r,
                          float* __restrict out_g, float* __restrict out_b) {
-    // One branch per call: the default rig's two point lights, or any lights.
-    if (lights.point_count == 2 && lights.directional_count == 0)
-        return shade_points_with<R, Ambient, Diffuse, Specular, Normalized, 2>(s, n, lights, out_r, out_g, out_b);
-    shade_points_with<R, Ambient, Diffuse, Specular, Normalized, 0>(s, n, lights, out_r, out_g, out_b);
+    // One branch per call: 1-4 point lights (the default rigs have 2) on
+    // lanes; other light sets by the passes, one light after another.
+    if (lights.directional_count == 0) {
+        switch (lights.point_count) {
+            case 1: return shade_points_with<R, Ambient, Diffuse, Specular, Normalized, 1>(s, n, lights, out_r, out_g, out_b);
+            case 2: return shade_points_with<R, Ambient, Diffuse, Specular, Normalized, 2>(s, n, lights, out_r, out_g, out_b);
+            case 3: return shade_points_with<R, Ambient, Diffuse, Specular, Normalized, 3>(s, n, lights, out_r, out_g, out_b);
+            case 4: return shade_points_with<R, Ambient, Diffuse, Specular, Normalized, 4>(s, n, lights, out_r, out_g, out_b);
+            default: break;
+        }
+    }
+    ambient_and_emission<Ambient, false>(s, n, lights, out_r, out_g, out_b);
+    if constexpr (Diffuse || Specular) add_lights<R, Diffuse, Specular, Normalized, false>(s, n, lights, out_r, out_g, out_b);
+    cap_radiance(n, out_r, out_g, out_b);
 }
 
 // The kernel the flags select, as a plain function pointer: chosen once
