@@ -8,10 +8,12 @@
 //   spec = 0 where N·L <= 0.
 //
 // Each term of the theory is one inline function below, under its
-// textbook name. shade_points() applies them to a structure of arrays
-// (one float array per coordinate) so that g++ vectorises the loops: no
-// calls survive inlining, no branch depends on an option (the options
-// are template parameters chosen once by the effect plan). The same
+// textbook name, a template over float or eight lanes (base/lanes.hpp).
+// shade_points() applies them to a structure of arrays (one float array
+// per coordinate) eight points at a time on explicit lanes; add_light (the
+// traced path) in loops that g++ vectorises. No calls survive inlining,
+// no branch depends on an option (the options are template parameters
+// chosen once by the effect plan). The same
 // kernel lights vertices (Gouraud), triangle centroids (flat) and pixels
 // (Phong), so the formulas exist once.
 #pragma once
@@ -477,8 +479,7 @@ template <Reflection R, LightKind K, bool Diffuse, bool Specular, bool Normalize
         // The view vector is made here, for each light, as add_light makes
         // it: g++ fuses its last multiply into the half vector's add (H =
         // L + V) where both are in one expression, and so must we to give
-        // the same bits. (Written once per block, it cost nothing less: the
-        // several lights' copies are one computation after inlining.)
+        // the same bits (made once per block, V is rounded first: other bits).
         const Triple<Lanes> v = unit_towards(in.eye, in.p);
         const Lanes spec = isotropic_specular<R, Normalized>(in.n, l.dir, v, n_dot_l, in.ns);
         r += in.ks.x * spec;
