@@ -29,7 +29,8 @@ namespace {
 
 using namespace packet;
 
-// The rays origin i -> light (occluded_batch's RaySource).
+// The query's inputs: ray i runs from (ox, oy, oz)[i] along light - origin
+// to tmax, ignoring triangle ignore[i].
 struct PointRays {
     const float *ox, *oy, *oz;
     glm::vec3 light;
@@ -45,36 +46,155 @@ struct PointRays {
         r.ignore = ignore[i];
         return r;
     }
-
-    // The packet's lanes; spare lanes copy lane 0 (never in a mask). As
-    // bvh_packet.cpp's load_lanes for these rays: dir = light - origin lane
-    // by lane, 1/dir one vector division, neg the sign bit of dir, the limit
-    // tmax * box_slack.
-    void load(RayPacket& p) const {
-        alignas(32) float org[3][packet_size];
-        for (int lane = 0; lane < packet_size; ++lane) {
-            const size_t i = p.index[lane < p.count ? lane : 0];
-            org[0][lane] = ox[i], org[1][lane] = oy[i], org[2][lane] = oz[i];
-        }
-        const __m256 one = _mm256_set1_ps(1.0f);
-        for (int a = 0; a < 3; ++a) {
-            p.org[a] = _mm256_load_ps(org[a]);
-            const __m256 d = _mm256_sub_ps(_mm256_set1_ps(light[a]), p.org[a]);
-            p.inv_dir[a] = _mm256_div_ps(one, d);
-            p.neg[a] = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_castps_si256(d), 31));
-        }
-        p.limit_max = tmax * box_slack;
-        p.limit = _mm256_set1_ps(p.limit_max);
-        load_intervals(p);
-    }
 };
+
+// Eight consecutive rays of the batch, first .. first + 7, as the lanes of
+// one packet: the box test's lanes (RayPacket, bvh_packet.hpp's descend
+// reads them) and the leaf test's (the shear of every lane, or each lane's
+// own TriRay when the lanes pick different axes).
+struct PointPacket {
+    RayPacket p;
+    ShearLanes shear;
+    bool shared_axes = false;
+    float tmax = 0.0f;
+};
+
+// The lanes (bits) of ray i0 + lane, lane < count, that watertight::can_hit
+// passes: finite origin and direction, a nonzero direction (tmax > 0 is
+// checked once for the batch). One 8-lane test instead of one per Ray.
+int can_hit_lanes(const __m256 o[3], const __m256 d[3], int count) {
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256 inf = _mm256_set1_ps(INFINITY);
+    __m256 ok = _mm256_castsi256_ps(_mm256_set1_epi32(-1)), largest = _mm256_setzero_ps();
+    for (int a = 0; a < 3; ++a) {
+        const __m256 ad = _mm256_and_ps(d[a], abs_mask);
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps(_mm256_and_ps(o[a], abs_mask), inf, _CMP_LT_OQ));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps(ad, inf, _CMP_LT_OQ));
+        largest = _mm256_max_ps(largest, ad);
+    }
+    ok = _mm256_and_ps(ok, _mm256_cmp_ps(largest, _mm256_setzero_ps(), _CMP_GT_OQ));
+    return _mm256_movemask_ps(ok) & ((1 << count) - 1);
+}
+
+// Loads rays i0 .. i0 + count - 1 (count <= 8) into g and returns the lanes
+// that can hit something. Other lanes copy the first of those, so that the
+// packet's intervals and the shared-axes test see only rays of the batch;
+// they are in no mask. The lanes are PointRays[i]'s numbers (dir = light -
+// origin is the IEEE subtraction lane by lane, 1/dir one vector division,
+// neg the sign bit), as bvh_packet.cpp's load_lanes makes them from Rays.
+int load_packet(const PointRays& rays, size_t i0, int count, PointPacket& g) {
+    alignas(32) float org[3][packet_size];
+    alignas(32) uint32_t ign[packet_size];
+    const float* src[3] = {rays.ox + i0, rays.oy + i0, rays.oz + i0};
+    for (int lane = 0; lane < packet_size; ++lane) {
+        const int i = lane < count ? lane : 0;
+        org[0][lane] = src[0][i], org[1][lane] = src[1][i], org[2][lane] = src[2][i];
+        ign[lane] = rays.ignore[i0 + static_cast<size_t>(i)];
+    }
+    __m256 o[3], d[3];
+    for (int a = 0; a < 3; ++a) {
+        o[a] = _mm256_load_ps(org[a]);
+        d[a] = _mm256_sub_ps(_mm256_set1_ps(rays.light[a]), o[a]);
+    }
+    const int valid = can_hit_lanes(o, d, count);
+    if (valid == 0) return 0;
+    const __m256i first = _mm256_set1_epi32(__builtin_ctz(static_cast<unsigned>(valid)));
+    const __m256i lane_bits = _mm256_and_si256(_mm256_set1_epi32(valid), _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128));
+    const __m256 keep = _mm256_castsi256_ps(_mm256_cmpgt_epi32(lane_bits, _mm256_setzero_si256()));
+    RayPacket& p = g.p;
+    for (int a = 0; a < 3; ++a) {
+        o[a] = _mm256_blendv_ps(_mm256_permutevar8x32_ps(o[a], first), o[a], keep);
+        d[a] = _mm256_blendv_ps(_mm256_permutevar8x32_ps(d[a], first), d[a], keep);
+        p.org[a] = o[a];
+        p.inv_dir[a] = _mm256_div_ps(_mm256_set1_ps(1.0f), d[a]);
+        p.neg[a] = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_castps_si256(d[a]), 31));
+    }
+    p.limit_max = rays.tmax * box_slack;
+    p.limit = _mm256_set1_ps(p.limit_max);
+    load_intervals(p);
+    g.tmax = rays.tmax;
+    g.shared_axes = make_shear_lanes(o, d, _mm256_load_si256(reinterpret_cast<const __m256i*>(ign)), g.shear);
+    if (!g.shared_axes)
+        for (int m = valid; m; m &= m - 1) {
+            const int lane = __builtin_ctz(static_cast<unsigned>(m));
+            make_tri_ray(rays[i0 + static_cast<size_t>(lane)], p.one[lane]);
+        }
+    return valid;
+}
+
+// The lanes of `want` that the leaf blocks: all 8 rays at once when they
+// share their axes, else ray by ray (hit_packet, as the single query).
+int leaf_blocks(const BvhPacket& leaf, const PointPacket& g, int want) {
+    if (g.shared_axes) return lanes_blocked(leaf, g.shear, g.tmax, want);
+    int blocked = 0;
+    for (int m = want; m; m &= m - 1) {
+        const int lane = __builtin_ctz(static_cast<unsigned>(m));
+        if (packet_blocks(leaf, g.p.one[lane], g.tmax)) blocked |= 1 << lane;
+    }
+    return blocked;
+}
+
+void mark_blocked(int lanes, uint8_t* blocked) {
+    for (; lanes; lanes &= lanes - 1) blocked[__builtin_ctz(static_cast<unsigned>(lanes))] = 1;
+}
+
+// Traces the `live` lanes of the packet down the tree (bvh_packet.hpp's
+// trace_packet with the 8-ray leaf test); blocked rays get blocked[lane] = 1
+// and `last` = the leaf that blocked them.
+void trace_lanes(const Bvh& bvh, const PointPacket& g, int live, uint8_t* blocked, uint32_t& last) {
+    PacketEntry stack[stack_size];
+    int top = 0;
+    uint32_t ref = 0;
+    int mask = live;
+    for (;;) {
+        mask &= live;
+        if (mask && !(ref & bvh_leaf_bit)) {
+            if (descend(bvh.wide[ref], g.p, ref, mask, stack, top)) continue;
+        } else if (mask) {
+            const uint32_t leaf = ref & ~bvh_leaf_bit;
+            const int hit = leaf_blocks(bvh.packets[leaf], g, mask);
+            if (hit) {
+                mark_blocked(hit, blocked);
+                live &= ~hit;
+                last = leaf;
+                if (live == 0) return;
+            }
+        }
+        if (top == 0) return;
+        --top;
+        ref = stack[top].ref, mask = stack[top].mask;
+    }
+}
 
 }  // namespace
 
+// The batch in packets of 8 consecutive rays. A packet first tries the
+// leaf that blocked the last blocked ray (neighbouring points in a shadow
+// are mostly blocked by the same triangles), all 8 rays at once; the rays
+// it does not block go down the tree. A packet of which that leaf blocks
+// none stops the test until another leaf blocks a ray. The answers do not
+// depend on which leaf blocks a ray first.
 void occluded_to_point(const Bvh& bvh, const float* ox, const float* oy, const float* oz, glm::vec3 light, float tmax,
                        const uint32_t* ignore, int n, uint8_t* blocked) {
     if (n <= 0) return;
-    occluded_batch(bvh, PointRays{ox, oy, oz, light, tmax, ignore}, static_cast<size_t>(n), blocked);
+    const auto count = static_cast<size_t>(n);
+    std::fill(blocked, blocked + count, uint8_t{0});
+    if (bvh.wide.empty() || !(tmax > 0.0f)) return;  // can_hit's tmax > 0, the same for every ray
+    const PointRays rays{ox, oy, oz, light, tmax, ignore};
+    uint32_t last = no_packet;
+    PointPacket g;
+    for (size_t i0 = 0; i0 < count; i0 += packet_size) {
+        const int live = load_packet(rays, i0, static_cast<int>(std::min<size_t>(packet_size, count - i0)), g);
+        if (live == 0) continue;
+        int rest = live;
+        if (last != no_packet) {
+            const int hit = leaf_blocks(bvh.packets[last], g, live);
+            mark_blocked(hit, blocked + i0);
+            rest &= ~hit;
+            if (hit == 0) last = no_packet;  // out of that shadow: stop paying for the test
+        }
+        if (rest) trace_lanes(bvh, g, rest, blocked + i0, last);
+    }
 }
 
 }  // namespace shadelab

@@ -307,4 +307,115 @@ inline void closest_in_packet(const BvhPacket& p, const TriRay& r, float tmax, C
     c.found = true;
 }
 
+
+// --- Eight rays against one leaf, triangle by triangle (bvh_point.cpp) ---
+//
+// hit_packet tests one ray on a leaf's 4 triangles; a packet of 8 shadow
+// rays would then make 8 scalar shears and run 8 such tests per leaf. The
+// functions below turn the test around: the 8 rays are the lanes, and a
+// leaf's triangles are tested one after another, each vertex broadcast. A
+// lane computes exactly watertight::hit_sheared's operations for its own ray
+// (the same float subtractions and fmas, the same exact double products, the
+// same det, T and t), so its answer is the single query's bit for bit. The
+// permuted axes are then one triple for the 8 rays: packets whose rays pick
+// different axes (make_shear's rule) are tested ray by ray instead.
+
+// The sheared spaces of 8 rays that share make_shear's axes kx, ky, kz.
+struct ShearLanes {
+    int kx, ky, kz;
+    __m256 org[3];      // each lane's origin: its kx, ky, kz coordinates
+    __m256 neg_sx, neg_sy;
+    __m256d sz[2];      // lanes 0-3 and 4-7: 1 / dir_kz in double
+    __m256i ignore;     // each lane's ignored triangle
+};
+
+// make_shear for the 8 rays (origin o, direction d per axis, every lane
+// can_hit): false when the lanes disagree on kx, ky or kz. Lane by lane
+// make_shear's lines: the largest |d| component with its ties, the swap
+// where dir_kz < 0, sx and sy one float division each, sz one double one.
+inline bool make_shear_lanes(const __m256 o[3], const __m256 d[3], __m256i ignore, ShearLanes& r) {
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256 ax = _mm256_and_ps(d[0], abs_mask), ay = _mm256_and_ps(d[1], abs_mask),
+                 az = _mm256_and_ps(d[2], abs_mask);
+    const int x_wins = _mm256_movemask_ps(
+        _mm256_and_ps(_mm256_cmp_ps(ax, ay, _CMP_GE_OQ), _mm256_cmp_ps(ax, az, _CMP_GE_OQ)));
+    const int y_wins = _mm256_movemask_ps(
+        _mm256_and_ps(_mm256_cmp_ps(ax, ay, _CMP_LT_OQ), _mm256_cmp_ps(ay, az, _CMP_GE_OQ)));
+    if ((x_wins != 0 && x_wins != 0xff) || (y_wins != 0 && y_wins != 0xff)) return false;
+    r.kz = 2 - 2 * (x_wins & 1) - (y_wins & 1);
+    const int flip = _mm256_movemask_ps(_mm256_cmp_ps(d[r.kz], _mm256_setzero_ps(), _CMP_LT_OQ));
+    if (flip != 0 && flip != 0xff) return false;
+    const int next = r.kz == 2 ? 0 : r.kz + 1, after = next == 2 ? 0 : next + 1;
+    r.kx = flip ? after : next;
+    r.ky = flip ? next : after;
+    r.org[0] = o[r.kx], r.org[1] = o[r.ky], r.org[2] = o[r.kz];
+    const __m256 sign = _mm256_set1_ps(-0.0f);
+    r.neg_sx = _mm256_xor_ps(_mm256_div_ps(d[r.kx], d[r.kz]), sign);
+    r.neg_sy = _mm256_xor_ps(_mm256_div_ps(d[r.ky], d[r.kz]), sign);
+    const __m256d one = _mm256_set1_pd(1.0);
+    r.sz[0] = _mm256_div_pd(one, _mm256_cvtps_pd(_mm256_castps256_ps128(d[r.kz])));
+    r.sz[1] = _mm256_div_pd(one, _mm256_cvtps_pd(_mm256_extractf128_ps(d[r.kz], 1)));
+    r.ignore = ignore;
+    return true;
+}
+
+// hit_packet's double part for 4 ray lanes and one triangle (sheared
+// vertices x, y, z in double): the lanes (bits) whose ray hits it with
+// 0 < t < tmax, of those in `want`.
+inline int hit_lanes_double(const __m256d x[3], const __m256d y[3], const __m256d z[3], __m256d sz, float tmax,
+                            int want) {
+    const __m256d u = _mm256_sub_pd(_mm256_mul_pd(x[2], y[1]), _mm256_mul_pd(y[2], x[1]));
+    const __m256d v = _mm256_sub_pd(_mm256_mul_pd(x[0], y[2]), _mm256_mul_pd(y[0], x[2]));
+    const __m256d w = _mm256_sub_pd(_mm256_mul_pd(x[1], y[0]), _mm256_mul_pd(y[1], x[0]));
+    const __m256d zero = _mm256_setzero_pd();
+    const __m256d neg = _mm256_or_pd(_mm256_or_pd(_mm256_cmp_pd(u, zero, _CMP_LT_OQ), _mm256_cmp_pd(v, zero, _CMP_LT_OQ)),
+                                     _mm256_cmp_pd(w, zero, _CMP_LT_OQ));
+    const __m256d pos = _mm256_or_pd(_mm256_or_pd(_mm256_cmp_pd(u, zero, _CMP_GT_OQ), _mm256_cmp_pd(v, zero, _CMP_GT_OQ)),
+                                     _mm256_cmp_pd(w, zero, _CMP_GT_OQ));
+    const __m256d det = _mm256_add_pd(_mm256_add_pd(u, v), w);
+    const __m256d abs_det = _mm256_andnot_pd(_mm256_set1_pd(-0.0), det);
+    const __m256d inside = _mm256_andnot_pd(_mm256_and_pd(neg, pos), _mm256_cmp_pd(abs_det, zero, _CMP_GT_OQ));
+    const int mask = _mm256_movemask_pd(inside) & want;
+    if (mask == 0) return 0;
+    const __m256d za = _mm256_mul_pd(sz, z[0]), zb = _mm256_mul_pd(sz, z[1]), zc = _mm256_mul_pd(sz, z[2]);
+    const __m256d tt = _mm256_fmadd_pd(u, za, _mm256_fmadd_pd(v, zb, _mm256_mul_pd(w, zc)));
+    const __m128 t = _mm256_cvtpd_ps(_mm256_mul_pd(tt, _mm256_div_pd(_mm256_set1_pd(1.0), det)));
+    const __m128 in_range = _mm_and_ps(_mm_cmpgt_ps(t, _mm_setzero_ps()), _mm_cmplt_ps(t, _mm_set1_ps(tmax)));
+    return mask & _mm_movemask_ps(in_range);
+}
+
+// The lanes of `want` whose ray hits triangle j of leaf p (not its ignored
+// one) with 0 < t < tmax: hit_packet's lane j, for 8 rays at once.
+inline int lanes_hit_triangle(const BvhPacket& p, int j, const ShearLanes& r, float tmax, int want) {
+    const int ax[3] = {r.kx, r.ky, r.kz};
+    __m256d x[2][3], y[2][3], z[2][3];
+    for (int k = 0; k < 3; ++k) {
+        const __m256 qx = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[0]][j]), r.org[0]);
+        const __m256 qy = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[1]][j]), r.org[1]);
+        const __m256 qz = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[2]][j]), r.org[2]);
+        const __m256 sx = _mm256_fmadd_ps(r.neg_sx, qz, qx), sy = _mm256_fmadd_ps(r.neg_sy, qz, qy);
+        x[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sx)), x[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sx, 1));
+        y[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sy)), y[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sy, 1));
+        z[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(qz)), z[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(qz, 1));
+    }
+    const __m256i id = _mm256_set1_epi32(static_cast<int>(p.id[j]));
+    want &= ~_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(r.ignore, id)));
+    if (want == 0) return 0;
+    return hit_lanes_double(x[0], y[0], z[0], r.sz[0], tmax, want & 0xf) |
+           hit_lanes_double(x[1], y[1], z[1], r.sz[1], tmax, want >> 4) << 4;
+}
+
+// The lanes of `want` that leaf p blocks: any of its triangles hit with
+// 0 < t < tmax. Spare lanes of a leaf repeat its last triangle (bvh_wide.cpp's
+// add_packet), so the test stops at the first repeat; and once every lane
+// of `want` is blocked.
+inline int lanes_blocked(const BvhPacket& p, const ShearLanes& r, float tmax, int want) {
+    int blocked = 0;
+    for (int j = 0; j < 4 && blocked != want; ++j) {
+        if (j > 0 && p.id[j] == p.id[j - 1]) break;
+        blocked |= lanes_hit_triangle(p, j, r, tmax, want & ~blocked);
+    }
+    return blocked;
+}
+
 }  // namespace shadelab::simd
