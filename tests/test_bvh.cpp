@@ -1234,5 +1234,106 @@ TEST(BvhSortedPush, LaneSelectInRegistersIsTheLaneByLaneFold) {
     EXPECT_GT(ties, 1000);
 }
 
+
+// The 8-ray leaf test of occluded_to_point (bvh_simd.hpp: make_shear_lanes,
+// lanes_hit_triangle, lanes_blocked) against the one-ray test it turns
+// around (make_tri_ray, hit_packet), lane by lane and triangle by triangle:
+// leaves of 1 to 4 triangles (spare lanes repeat the last, as add_packet
+// makes them) with shared edges, rays aimed at vertices and edge midpoints
+// (the tie cases), ignored triangles, a tmax at or next to a hit's t, and
+// every choice of make_shear's axes and sign (the scene permuted and
+// mirrored). Lanes whose axes differ must be refused, not tested.
+glm::vec3 permuted(glm::vec3 v, int perm, float mirror) {
+    static constexpr int axes[6][3] = {{0, 1, 2}, {1, 2, 0}, {2, 0, 1}, {0, 2, 1}, {2, 1, 0}, {1, 0, 2}};
+    glm::vec3 out;
+    for (int a = 0; a < 3; ++a) out[axes[perm][a]] = v[a];
+    out[axes[perm][2]] *= mirror;
+    return out;
+}
+
+TEST(BvhLanes, EightRayLeafTestIsTheOneRayTestLaneByLane) {
+    std::mt19937 rng(21);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::uniform_int_distribution<int> pick(0, 7), id(0, 30);
+    int shared = 0, refused = 0, hits = 0, blocked_lanes = 0;
+    for (int round = 0; round < 20000; ++round) {
+        const int perm = round % 6;
+        const float mirror = round / 6 % 2 ? -1.0f : 1.0f;
+        const int count = 1 + round % 4;
+        glm::vec3 tri[4][3];
+        alignas(32) BvhPacket p{};
+        for (int lane = 0; lane < 4; ++lane) {
+            const int j = std::min(lane, count - 1);
+            if (lane == j) {
+                for (glm::vec3& v : tri[j]) v = {u(rng), u(rng), 2.0f + u(rng)};
+                if (j > 0 && round % 3) tri[j][0] = tri[j - 1][1], tri[j][1] = tri[j - 1][0];  // a shared edge
+            }
+            for (int k = 0; k < 3; ++k) {
+                const glm::vec3 v = permuted(tri[j][k], perm, mirror);
+                for (int a = 0; a < 3; ++a) p.v[k][a][lane] = v[a];
+            }
+            p.id[lane] = lane == j ? static_cast<uint32_t>(10 * lane + id(rng) % 10) : p.id[j];
+        }
+        const float spread = round % 5 == 0 ? 3.0f : 0.3f;  // wide: the axes differ between lanes
+        Ray rays[8];
+        alignas(32) float o[3][8], d[3][8];
+        alignas(32) uint32_t ignore[8];
+        for (int lane = 0; lane < 8; ++lane) {
+            const glm::vec3 origin(spread * u(rng), spread * u(rng), 0.1f * u(rng));
+            const glm::vec3* t = tri[pick(rng) % count];
+            const int aim = pick(rng);  // 0-2 a vertex, 3-5 an edge midpoint, else anywhere near
+            const glm::vec3 target = aim < 3 ? t[aim] : aim < 6 ? 0.5f * (t[aim - 3] + t[(aim - 2) % 3])
+                                                                  : glm::vec3(u(rng), u(rng), 2.0f + u(rng));
+            rays[lane].origin = permuted(origin, perm, mirror);
+            rays[lane].dir = permuted(target - origin, perm, mirror);
+            rays[lane].ignore = ignore[lane] = pick(rng) == 0 ? p.id[pick(rng) % 4] : ~0u;
+            for (int a = 0; a < 3; ++a) o[a][lane] = rays[lane].origin[a], d[a][lane] = rays[lane].dir[a];
+        }
+        simd::TriRay one[8];
+        bool same_axes = true;
+        for (int lane = 0; lane < 8; ++lane) {
+            rays[lane].tmax = INFINITY;
+            ASSERT_TRUE(simd::make_tri_ray(rays[lane], one[lane]));
+            same_axes = same_axes && one[lane].s.kx == one[0].s.kx && one[lane].s.ky == one[0].s.ky &&
+                        one[lane].s.kz == one[0].s.kz;
+        }
+        float tmax = INFINITY;
+        const simd::PacketHits h0 = simd::hit_packet(p, one[0], INFINITY);
+        if (round % 4 == 1 && h0.mask) {  // at or one float off lane 0's nearest hit
+            alignas(16) float t[4];
+            _mm_store_ps(t, h0.t);
+            tmax = std::bit_cast<float>(std::bit_cast<uint32_t>(t[__builtin_ctz(static_cast<unsigned>(h0.mask))]) + round % 3 - 1);
+        }
+        const __m256 lo[3] = {_mm256_load_ps(o[0]), _mm256_load_ps(o[1]), _mm256_load_ps(o[2])};
+        const __m256 ld[3] = {_mm256_load_ps(d[0]), _mm256_load_ps(d[1]), _mm256_load_ps(d[2])};
+        simd::ShearLanes s;
+        const bool made = simd::make_shear_lanes(lo, ld, _mm256_load_si256(reinterpret_cast<const __m256i*>(ignore)), s);
+        ASSERT_EQ(made, same_axes) << round;
+        if (!made) {
+            ++refused;
+            continue;
+        }
+        ++shared;
+        EXPECT_EQ(s.kx, one[0].s.kx);
+        EXPECT_EQ(s.ky, one[0].s.ky);
+        EXPECT_EQ(s.kz, one[0].s.kz);
+        int any = 0;
+        for (int j = 0; j < 4; ++j) {
+            int want = 0;
+            for (int lane = 0; lane < 8; ++lane) want |= (simd::hit_packet(p, one[lane], tmax).mask >> j & 1) << lane;
+            ASSERT_EQ(simd::lanes_hit_triangle(p, j, s, tmax, 0xff), want) << round << " triangle " << j;
+            any |= want;
+            hits += std::popcount(static_cast<unsigned>(want));
+        }
+        const int subset = round % 2 ? 0xff : pick(rng) * 37 % 256;
+        ASSERT_EQ(simd::lanes_blocked(p, s, tmax, subset), any & subset) << round;
+        blocked_lanes += std::popcount(static_cast<unsigned>(any));
+    }
+    EXPECT_GT(shared, 10000);
+    EXPECT_GT(refused, 1000);
+    EXPECT_GT(hits, 20000);
+    EXPECT_GT(blocked_lanes, 20000);
+}
+
 }  // namespace
 }  // namespace shadelab

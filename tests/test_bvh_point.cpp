@@ -168,5 +168,43 @@ TEST(BvhPoint, BadRaysEmptyBatchesAndEmptyTree) {
     for (uint8_t x : b) ASSERT_EQ(x, 0);
 }
 
+
+// The packets of occluded_to_point: 8 consecutive rays. Batches of every
+// length 1 to 19 (a short last packet), a ray that can hit nothing at each
+// lane of a packet (the other lanes copy the first good one), a whole packet
+// of such rays, origins on a shell around the light (the lanes' axes differ:
+// the ray-by-ray leaf test) and close together (one axis triple: the 8-ray
+// test), and a shadowed run where the last-blocker test blocks whole
+// packets, some lanes of one, and none.
+TEST(BvhPoint, PacketsOfEveryLengthBadLanesAndMixedAxesMatchTheSingleQuery) {
+    const Scene s = make_scene(4.0f);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const glm::vec3 light(0.2f, 3.0f, 0.1f);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    Origins shell, floor;
+    for (int k = 0; k < 600; ++k) {
+        const glm::vec3 d = glm::normalize(glm::vec3(u(rng), u(rng), u(rng)) + glm::vec3(0, 0, 1e-3f));
+        shell.add(light + 3.5f * d, no_triangle);
+        // A strip across the sphere's shadow: in, partly in, out, in again.
+        floor.add(offset_ray_origin({-2.0f + 0.0067f * k, -1.0f, 0.05f * u(rng)}, {0, 1, 0}), k % 2);
+    }
+    size_t blocked = expect_matches_single(s.bvh, shell, light, shadow_tmax);
+    blocked += expect_matches_single(s.bvh, floor, light, shadow_tmax);
+    EXPECT_GT(blocked, 100u);
+    for (int n = 1; n < 20; ++n)
+        for (int bad = -1; bad < n; ++bad) {
+            Origins o;
+            for (int i = 0; i < n; ++i) {
+                const size_t at = static_cast<size_t>(3 * n + i) * 7 % floor.size();
+                o.add(glm::vec3(floor.x[at], floor.y[at], floor.z[at]), floor.ignore[at]);
+            }
+            if (bad >= 0) o.x[static_cast<size_t>(bad)] = bad % 2 ? nan : INFINITY;
+            if (bad >= 0 && n > 8 && bad < 8) o.y[0] = o.y[1] = o.y[2] = o.y[3] = o.y[4] = o.y[5] = o.y[6] = o.y[7] = nan;
+            expect_matches_single(s.bvh, o, light, shadow_tmax);
+            expect_matches_single(s.bvh, o, light, 0.3f);
+        }
+}
+
 }  // namespace
 }  // namespace shadelab
