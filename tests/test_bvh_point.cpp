@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "trace/bvh.hpp"
+#include "trace/bvh_point.hpp"
 #include "shadelab/geometry.hpp"
 
 namespace shadelab {
@@ -204,6 +205,42 @@ TEST(BvhPoint, PacketsOfEveryLengthBadLanesAndMixedAxesMatchTheSingleQuery) {
             expect_matches_single(s.bvh, o, light, shadow_tmax);
             expect_matches_single(s.bvh, o, light, 0.3f);
         }
+}
+
+
+// The selection (bvh_point.hpp): only rays with want > 0 are traced, the
+// others get 0 whatever their ray would answer; the traced ones answer as
+// the single query. Selections that leave whole packets out, single lanes,
+// every other ray, and the shade stage's -1 (rays it traces elsewhere).
+TEST(BvhPoint, SelectedRaysOnlyAndTheirAnswersAreTheSingleQuerys) {
+    const Scene s = make_scene(4.0f);
+    const glm::vec3 light(0.3f, 2.5f, -0.2f);
+    Origins o;
+    for (int k = 0; k < 301; ++k)
+        o.add(offset_ray_origin({-2.5f + 0.0166f * k, -1.0f, 0.01f * (k % 13)}, {0, 1, 0}), k % 2);
+    const int n = static_cast<int>(o.size());
+    std::vector<uint8_t> all(o.size(), 7);
+    occluded_to_point(s.bvh, o.x.data(), o.y.data(), o.z.data(), light, shadow_tmax, o.ignore.data(), n, all.data());
+    size_t blocked = 0;
+    for (int pattern = 0; pattern < 5; ++pattern) {
+        std::vector<int32_t> want(o.size());
+        for (size_t i = 0; i < o.size(); ++i) {
+            const int sel[5] = {1, int(i % 2), int(i / 8 % 2), i % 9 == 4 ? 1 : 0, int(i % 3) - 1};
+            want[i] = pattern == 4 ? sel[4] : sel[pattern] * (i % 5 == 0 ? 7 : 1);
+        }
+        std::vector<uint8_t> got(o.size(), 7);
+        occluded_to_point(s.bvh, o.x.data(), o.y.data(), o.z.data(), light, shadow_tmax, o.ignore.data(), want.data(), n,
+                          got.data());
+        for (size_t i = 0; i < o.size(); ++i) {
+            const uint8_t expect = want[i] > 0 ? (occluded(s.bvh, ray_to(o, i, light, shadow_tmax)) ? 1 : 0) : 0;
+            ASSERT_EQ(got[i], expect) << "pattern " << pattern << " ray " << i;
+            if (want[i] > 0) {
+                ASSERT_EQ(got[i], all[i]);
+            }
+            blocked += got[i];
+        }
+    }
+    EXPECT_GT(blocked, 50u);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 
 #include "shade/direct_light.hpp"
 #include "shade/subsurface.hpp"
+#include "trace/bvh_point.hpp"
 
 #include "scene/area_light.hpp"
 #include "base/basics.hpp"
@@ -123,76 +124,66 @@ void trace_batch(const Bvh& bvh, ShadowBatch& b) {
     occluded(bvh, std::span<const Ray>(b.rays, m), std::span<uint8_t>(b.blocked, m));
 }
 
-// A block's shadow rays to one point light as arrays, for
-// occluded_to_point (bvh.hpp): the query makes each ray (origin, light -
-// origin, shadow_ray_end, ignore) itself, so only the origin and the ignored
-// triangle are gathered per ray, not a whole Ray. Worker scratch; it only
-// grows.
-struct PointBatch {
-    float *x, *y, *z;
-    uint32_t* ignore;
-    uint8_t* blocked;
-    int* point;  // the block slot each ray belongs to
-    Origins origin;
-    int count = 0;
-};
-
-PointBatch point_batch(RowScratch& sc, int n) {
-    const auto need = static_cast<size_t>(n);
-    float* q = grown(sc.query_origins, 3 * need);
-    const float* o = sc.ray_origins.data();
-    return {q, q + n, q + 2 * n, grown(sc.query_ignore, need), grown(sc.query_blocked, need),
-            grown(sc.query_point, need), {o, o + n, o + 2 * n}};
-}
-
 // What point k needs from the light at `light` (point_light_visibility's
 // first pass): 0 no ray (it does not face the light), 1 a ray from the
-// block's origin on the normal's side, 2 a ray from the other side (rare: a
+// block's origin on the normal's side, -1 a ray from the other side (rare: a
 // shading normal that faces the light on a face that does not). The tests
 // of shadow_ray and gather_ray, written so that g++ vectorises the pass.
 template <bool Extended>
-[[gnu::always_inline]] inline int point_ray_kind(float* const* a, int k, glm::vec3 light) {
+[[gnu::always_inline]] inline int32_t point_ray_kind(float* const* a, int k, glm::vec3 light) {
     const glm::vec3 towards = light - load3(a, PX, k);
     const bool wanted = wants_light<Extended>(a, k, towards);
     const bool back = glm::dot(load3(a, GX, k), towards) < 0.0f;
-    return wanted ? (back ? 2 : 1) : 0;
+    return wanted ? (back ? -1 : 1) : 0;
 }
 
-// Appends point k's shadow ray of kind `kind` (point_ray_kind) to the batch
-// without a branch on whether it is wanted (gather_ray's way): the slot is
-// written either way and the count moves on only for a wanted ray. The
-// origin is shadow_ray's: the block's on the normal's side, or the offset
-// against the normal for kind 2. The query's direction light - origin and
-// tmax shadow_ray_end are shadow_ray's own, so the answers are the same bits.
-[[gnu::always_inline]] inline void gather_point_ray(PointBatch& b, float* const* a, const uint32_t* const* ids, int k,
-                                                    int kind) {
-    glm::vec3 origin(b.origin.x[k], b.origin.y[k], b.origin.z[k]);
-    if (kind == 2) [[unlikely]]
-        origin = offset_ray_origin(load3(a, PX, k), -load3(a, GX, k));
-    b.x[b.count] = origin.x, b.y[b.count] = origin.y, b.z[b.count] = origin.z;
-    b.ignore[b.count] = ids[TRI][k];
-    b.point[b.count] = k;
-    b.count += kind != 0 ? 1 : 0;
+// The rays from the other side of the surface (kind -1): few, so gathered
+// into arrays of their own (the origin offset against the normal, as
+// shadow_ray makes it) and traced as a second batch; their visibility into
+// vis. `kind` is overwritten with the gathered points (slot r <= k is written
+// after slot k is read). Ray i's answer is the same in either batch.
+void back_side_visibility(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n, glm::vec3 at,
+                          int worker, int32_t* kind, float* vis) {
+    RowScratch& sc = job.scratch[worker];
+    float* q = grown(sc.query_origins, 3 * static_cast<size_t>(n));
+    uint32_t* ignore = grown(sc.query_ignore, static_cast<size_t>(n));
+    int m = 0;
+    for (int k = 0; k < n; ++k) {
+        if (kind[k] >= 0) [[likely]]
+            continue;
+        const glm::vec3 origin = offset_ray_origin(load3(a, PX, k), -load3(a, GX, k));
+        q[m] = origin.x, q[n + m] = origin.y, q[2 * n + m] = origin.z;
+        ignore[m] = ids[TRI][k];
+        kind[m++] = k;
+    }
+    uint8_t* blocked = grown(sc.query_blocked, static_cast<size_t>(n));
+    occluded_to_point(*job.bvh, q, q + n, q + 2 * n, at, shadow_ray_end, ignore, m, blocked);
+    for (int r = 0; r < m; ++r) vis[kind[r]] = blocked[r] ? 0.0f : 1.0f;
 }
 
 // The visibility (0 or 1) of the point light at `at` for every point of the
-// block into vis, one shadow ray per point that faces it: the ray kinds in a
-// vectorised pass (kept in b.point, which the gathering then overwrites in
-// place: it writes slot count <= k after reading slot k), the rays gathered,
-// traced as one batch. Returns the rays traced.
+// block into vis, one shadow ray per point that faces it. The ray kinds
+// (point_ray_kind) in a vectorised pass; the rays from the block's origins
+// on the normal's side are traced straight from those arrays (the query
+// takes the kinds as its selection, want > 0), the few from the other side
+// as a second batch. Returns the rays traced.
 template <bool Extended>
 uint64_t point_light_visibility(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n,
                                 glm::vec3 at, int worker, float* vis) {
-    PointBatch b = point_batch(job.scratch[worker], n);
-    int* kind = b.point;
+    RowScratch& sc = job.scratch[worker];
+    int32_t* kind = grown(sc.query_point, static_cast<size_t>(n));
+    int front = 0, back = 0;
     for (int k = 0; k < n; ++k) {
-        vis[k] = 0.0f;
         kind[k] = point_ray_kind<Extended>(a, k, at);
+        front += kind[k] > 0 ? 1 : 0;
+        back += kind[k] < 0 ? 1 : 0;
     }
-    for (int k = 0; k < n; ++k) gather_point_ray(b, a, ids, k, kind[k]);
-    occluded_to_point(*job.bvh, b.x, b.y, b.z, at, shadow_ray_end, b.ignore, b.count, b.blocked);
-    for (int r = 0; r < b.count; ++r) vis[b.point[r]] = b.blocked[r] ? 0.0f : 1.0f;
-    return static_cast<uint64_t>(b.count);
+    const float* o = sc.ray_origins.data();
+    uint8_t* blocked = grown(sc.query_blocked, static_cast<size_t>(n));
+    occluded_to_point(*job.bvh, o, o + n, o + 2 * n, at, shadow_ray_end, ids[TRI], kind, n, blocked);
+    for (int k = 0; k < n; ++k) vis[k] = static_cast<float>(static_cast<int32_t>(kind[k] > 0) & static_cast<int32_t>(blocked[k] == 0));
+    if (back > 0) back_side_visibility(job, a, ids, n, at, worker, kind, vis);
+    return static_cast<uint64_t>(front + back);
 }
 
 // The same for the directional light towards `dir`: rays to infinity,

@@ -22,6 +22,7 @@
 // with mixed signs (origins on both sides of the light on an axis) get no
 // cull before the lane test. A hull cull for those is not made (not measured).
 #include "trace/bvh_packet.hpp"
+#include "trace/bvh_point.hpp"
 
 namespace shadelab {
 
@@ -36,6 +37,7 @@ struct PointRays {
     glm::vec3 light;
     float tmax;
     const uint32_t* ignore;
+    const int32_t* want;  // null: every ray; else ray i only where want[i] > 0
 
     // Ray i exactly as the caller's own loop would build it.
     Ray operator[](size_t i) const {
@@ -59,10 +61,9 @@ struct PointPacket {
     float tmax = 0.0f;
 };
 
-// The lanes (bits) of ray i0 + lane, lane < count, that watertight::can_hit
-// passes: finite origin and direction, a nonzero direction (tmax > 0 is
+// The lanes (bits) that watertight::can_hit passes: finite origin and direction, a nonzero direction (tmax > 0 is
 // checked once for the batch). One 8-lane test instead of one per Ray.
-int can_hit_lanes(const __m256 o[3], const __m256 d[3], int count) {
+int can_hit_lanes(const __m256 o[3], const __m256 d[3]) {
     const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     const __m256 inf = _mm256_set1_ps(INFINITY);
     __m256 ok = _mm256_castsi256_ps(_mm256_set1_epi32(-1)), largest = _mm256_setzero_ps();
@@ -73,30 +74,43 @@ int can_hit_lanes(const __m256 o[3], const __m256 d[3], int count) {
         largest = _mm256_max_ps(largest, ad);
     }
     ok = _mm256_and_ps(ok, _mm256_cmp_ps(largest, _mm256_setzero_ps(), _CMP_GT_OQ));
-    return _mm256_movemask_ps(ok) & ((1 << count) - 1);
+    return _mm256_movemask_ps(ok);
+}
+
+// The lanes whose want is > 0.
+int want_lanes(__m256i want) {
+    return _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(want, _mm256_setzero_si256())));
 }
 
 // Loads rays i0 .. i0 + count - 1 (count <= 8) into g and returns the lanes
-// that can hit something. Other lanes copy the first of those, so that the
+// that are wanted and can hit something. Other lanes copy the first of those, so that the
 // packet's intervals and the shared-axes test see only rays of the batch;
 // they are in no mask. The lanes are PointRays[i]'s numbers (dir = light -
 // origin is the IEEE subtraction lane by lane, 1/dir one vector division,
 // neg the sign bit), as bvh_packet.cpp's load_lanes makes them from Rays.
 int load_packet(const PointRays& rays, size_t i0, int count, PointPacket& g) {
-    alignas(32) float org[3][packet_size];
-    alignas(32) uint32_t ign[packet_size];
-    const float* src[3] = {rays.ox + i0, rays.oy + i0, rays.oz + i0};
-    for (int lane = 0; lane < packet_size; ++lane) {
-        const int i = lane < count ? lane : 0;
-        org[0][lane] = src[0][i], org[1][lane] = src[1][i], org[2][lane] = src[2][i];
-        ign[lane] = rays.ignore[i0 + static_cast<size_t>(i)];
-    }
     __m256 o[3], d[3];
-    for (int a = 0; a < 3; ++a) {
-        o[a] = _mm256_load_ps(org[a]);
-        d[a] = _mm256_sub_ps(_mm256_set1_ps(rays.light[a]), o[a]);
+    __m256i ignore;
+    int selected = (1 << count) - 1;
+    if (count == packet_size) {  // the common case: 8 rays straight from the arrays
+        o[0] = _mm256_loadu_ps(rays.ox + i0), o[1] = _mm256_loadu_ps(rays.oy + i0), o[2] = _mm256_loadu_ps(rays.oz + i0);
+        ignore = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rays.ignore + i0));
+        if (rays.want) selected = want_lanes(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(rays.want + i0)));
+    } else {
+        alignas(32) float org[3][packet_size];
+        alignas(32) int32_t ign[packet_size], want[packet_size];
+        for (int lane = 0; lane < packet_size; ++lane) {
+            const size_t i = i0 + static_cast<size_t>(lane < count ? lane : 0);
+            org[0][lane] = rays.ox[i], org[1][lane] = rays.oy[i], org[2][lane] = rays.oz[i];
+            ign[lane] = static_cast<int32_t>(rays.ignore[i]);
+            want[lane] = rays.want ? rays.want[i] : 1;
+        }
+        for (int a = 0; a < 3; ++a) o[a] = _mm256_load_ps(org[a]);
+        ignore = _mm256_load_si256(reinterpret_cast<const __m256i*>(ign));
+        selected &= want_lanes(_mm256_load_si256(reinterpret_cast<const __m256i*>(want)));
     }
-    const int valid = can_hit_lanes(o, d, count);
+    for (int a = 0; a < 3; ++a) d[a] = _mm256_sub_ps(_mm256_set1_ps(rays.light[a]), o[a]);
+    const int valid = can_hit_lanes(o, d) & selected;
     if (valid == 0) return 0;
     const __m256i first = _mm256_set1_epi32(__builtin_ctz(static_cast<unsigned>(valid)));
     const __m256i lane_bits = _mm256_and_si256(_mm256_set1_epi32(valid), _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128));
@@ -113,7 +127,7 @@ int load_packet(const PointRays& rays, size_t i0, int count, PointPacket& g) {
     p.limit = _mm256_set1_ps(p.limit_max);
     load_intervals(p);
     g.tmax = rays.tmax;
-    g.shared_axes = make_shear_lanes(o, d, _mm256_load_si256(reinterpret_cast<const __m256i*>(ign)), g.shear);
+    g.shared_axes = make_shear_lanes(o, d, ignore, g.shear);
     if (!g.shared_axes)
         for (int m = valid; m; m &= m - 1) {
             const int lane = __builtin_ctz(static_cast<unsigned>(m));
@@ -175,12 +189,12 @@ void trace_lanes(const Bvh& bvh, const PointPacket& g, int live, uint8_t* blocke
 // none stops the test until another leaf blocks a ray. The answers do not
 // depend on which leaf blocks a ray first.
 void occluded_to_point(const Bvh& bvh, const float* ox, const float* oy, const float* oz, glm::vec3 light, float tmax,
-                       const uint32_t* ignore, int n, uint8_t* blocked) {
+                       const uint32_t* ignore, const int32_t* want, int n, uint8_t* blocked) {
     if (n <= 0) return;
     const auto count = static_cast<size_t>(n);
     std::fill(blocked, blocked + count, uint8_t{0});
     if (bvh.wide.empty() || !(tmax > 0.0f)) return;  // can_hit's tmax > 0, the same for every ray
-    const PointRays rays{ox, oy, oz, light, tmax, ignore};
+    const PointRays rays{ox, oy, oz, light, tmax, ignore, want};
     uint32_t last = no_packet;
     PointPacket g;
     for (size_t i0 = 0; i0 < count; i0 += packet_size) {
@@ -195,6 +209,11 @@ void occluded_to_point(const Bvh& bvh, const float* ox, const float* oy, const f
         }
         if (rest) trace_lanes(bvh, g, rest, blocked + i0, last);
     }
+}
+
+void occluded_to_point(const Bvh& bvh, const float* ox, const float* oy, const float* oz, glm::vec3 light, float tmax,
+                       const uint32_t* ignore, int n, uint8_t* blocked) {
+    occluded_to_point(bvh, ox, oy, oz, light, tmax, ignore, nullptr, n, blocked);
 }
 
 }  // namespace shadelab
