@@ -327,6 +327,7 @@ struct ShearLanes {
     __m256 neg_sx, neg_sy;
     __m256d sz[2];      // lanes 0-3 and 4-7: 1 / dir_kz in double
     __m256i ignore;     // each lane's ignored triangle
+    __m256 kz_sign;     // the sign bit of dir_kz (the same in every lane)
 };
 
 // make_shear for the 8 rays (origin o, direction d per axis, every lane
@@ -356,6 +357,7 @@ inline bool make_shear_lanes(const __m256 o[3], const __m256 d[3], __m256i ignor
     r.sz[0] = _mm256_div_pd(one, _mm256_cvtps_pd(_mm256_castps256_ps128(d[r.kz])));
     r.sz[1] = _mm256_div_pd(one, _mm256_cvtps_pd(_mm256_extractf128_ps(d[r.kz], 1)));
     r.ignore = ignore;
+    r.kz_sign = _mm256_and_ps(d[r.kz], sign);
     return true;
 }
 
@@ -384,23 +386,55 @@ inline int hit_lanes_double(const __m256d x[3], const __m256d y[3], const __m256
     return mask & _mm_movemask_ps(in_range);
 }
 
+// The lanes whose ray certainly misses the triangle with sheared vertices
+// (sx, sy) and translated kz coordinates qz, by two exact arguments on
+// hit_sheared's numbers, so that the double part can be skipped for them:
+// - All three sx > 0 (or all < 0, or the same for sy): the edge functions
+//   U, V, W have their exact signs, and if they agreed (not all 0) the
+//   identity U A + V B + W C = (U + V + W) * origin = 0 would fail on that
+//   coordinate, so the sign test fails or det = 0.
+// - All three qz on the far side of the origin from dir_kz (qz * dir_kz <= 0,
+//   so z' = sz * qz <= 0): t = T / det with T = U z'_a + V z'_b + W z'_c, the
+//   weights of one sign, is then <= 0 or NaN after any rounding (a sum of
+//   terms of one sign keeps it), and t > 0 fails.
+// A NaN anywhere makes det NaN in hit_sheared (no hit), so what min and max
+// make of it here does not matter.
+inline int cannot_hit_lanes(const __m256 sx[3], const __m256 sy[3], const __m256 qz[3], __m256 kz_sign) {
+    const __m256 zero = _mm256_setzero_ps();
+    const __m256 lo_x = _mm256_min_ps(_mm256_min_ps(sx[0], sx[1]), sx[2]);
+    const __m256 hi_x = _mm256_max_ps(_mm256_max_ps(sx[0], sx[1]), sx[2]);
+    const __m256 lo_y = _mm256_min_ps(_mm256_min_ps(sy[0], sy[1]), sy[2]);
+    const __m256 hi_y = _mm256_max_ps(_mm256_max_ps(sy[0], sy[1]), sy[2]);
+    // qz with the sign of dir_kz folded in: the far side is <= 0.
+    const __m256 ahead = _mm256_max_ps(_mm256_max_ps(_mm256_xor_ps(qz[0], kz_sign), _mm256_xor_ps(qz[1], kz_sign)),
+                                       _mm256_xor_ps(qz[2], kz_sign));
+    const __m256 out = _mm256_or_ps(_mm256_or_ps(_mm256_cmp_ps(lo_x, zero, _CMP_GT_OQ), _mm256_cmp_ps(hi_x, zero, _CMP_LT_OQ)),
+                                    _mm256_or_ps(_mm256_cmp_ps(lo_y, zero, _CMP_GT_OQ), _mm256_cmp_ps(hi_y, zero, _CMP_LT_OQ)));
+    return _mm256_movemask_ps(_mm256_or_ps(out, _mm256_cmp_ps(ahead, zero, _CMP_LE_OQ)));
+}
+
 // The lanes of `want` whose ray hits triangle j of leaf p (not its ignored
 // one) with 0 < t < tmax: hit_packet's lane j, for 8 rays at once.
 inline int lanes_hit_triangle(const BvhPacket& p, int j, const ShearLanes& r, float tmax, int want) {
     const int ax[3] = {r.kx, r.ky, r.kz};
-    __m256d x[2][3], y[2][3], z[2][3];
-    for (int k = 0; k < 3; ++k) {
-        const __m256 qx = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[0]][j]), r.org[0]);
-        const __m256 qy = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[1]][j]), r.org[1]);
-        const __m256 qz = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[2]][j]), r.org[2]);
-        const __m256 sx = _mm256_fmadd_ps(r.neg_sx, qz, qx), sy = _mm256_fmadd_ps(r.neg_sy, qz, qy);
-        x[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sx)), x[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sx, 1));
-        y[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sy)), y[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sy, 1));
-        z[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(qz)), z[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(qz, 1));
-    }
     const __m256i id = _mm256_set1_epi32(static_cast<int>(p.id[j]));
     want &= ~_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(r.ignore, id)));
     if (want == 0) return 0;
+    __m256 sx[3], sy[3], qz[3];
+    for (int k = 0; k < 3; ++k) {
+        const __m256 qx = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[0]][j]), r.org[0]);
+        const __m256 qy = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[1]][j]), r.org[1]);
+        qz[k] = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[2]][j]), r.org[2]);
+        sx[k] = _mm256_fmadd_ps(r.neg_sx, qz[k], qx), sy[k] = _mm256_fmadd_ps(r.neg_sy, qz[k], qy);
+    }
+    want &= ~cannot_hit_lanes(sx, sy, qz, r.kz_sign);
+    if (want == 0) return 0;
+    __m256d x[2][3], y[2][3], z[2][3];
+    for (int k = 0; k < 3; ++k) {
+        x[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sx[k])), x[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sx[k], 1));
+        y[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sy[k])), y[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sy[k], 1));
+        z[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(qz[k])), z[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(qz[k], 1));
+    }
     return hit_lanes_double(x[0], y[0], z[0], r.sz[0], tmax, want & 0xf) |
            hit_lanes_double(x[1], y[1], z[1], r.sz[1], tmax, want >> 4) << 4;
 }
