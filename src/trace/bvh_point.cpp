@@ -4,14 +4,17 @@
 // The hard-shadow rays of a block are the batched occlusion query's rays
 // with one end point in common: ray i runs from origin i along
 // dir = light - origin i to tmax. Given the origins as arrays (the shade
-// stage has them so, from offset_ray_origins), the query builds each ray
-// where it needs it, from three loads and three subtractions, instead of
-// reading a 32-byte Ray the caller wrote: a packet's lanes are the origins
-// gathered lane by lane and dir one vector subtraction, tmax (and so the box
-// limit) one value for all. The traversal is bvh_packet.hpp's, the same one
-// occluded(bvh, rays, blocked) runs, so blocked[i] is exactly what
-// occluded(bvh, ray i) answers: the rays are bit for bit the same (a vector
-// subtraction is the IEEE float subtraction lane by lane).
+// stage has them so, from offset_ray_origins), the query builds each packet
+// of 8 consecutive rays from vector loads and one vector subtraction, tmax
+// (and so the box limit) one value for all, instead of reading 32-byte Rays
+// the caller wrote. The node step is bvh_packet.hpp's (interval cull, 8-ray
+// box test: descend), the one occluded(bvh, rays, blocked) runs; the leaf
+// test takes the 8 rays at once (bvh_simd.hpp's lanes_blocked), each lane
+// computing exactly what hit_packet computes for its ray. So blocked[i] is
+// exactly what occluded(bvh, ray i) answers: the rays are bit for bit the
+// same (a vector subtraction is the IEEE float subtraction lane by lane),
+// they enter every box the single query would, and each triangle test gives
+// the one-ray test's answer.
 //
 // A packet's rays lie in the convex hull of their origins and the light, and
 // a node box missing that hull is missed by every ray. For a packet whose
