@@ -1,7 +1,7 @@
-// bvh_packet.hpp — the packet traversal shared by the batched occlusion
-// queries (bvh_packet.cpp: rays given as Ray; bvh_point.cpp: rays to one
-// point, given as origin arrays), and the node step the batched closest hit
-// uses too. Internal to src/trace. How a packet walks the tree, and why its
+// bvh_packet.hpp — the packet traversal of the batched occlusion query
+// (bvh_packet.cpp: rays given as Ray), and the node step (descend) that the
+// batched closest hit and bvh_point.cpp's 8-ray traversal (rays to one
+// point, given as origin arrays, with a leaf test of its own) use too. Internal to src/trace. How a packet walks the tree, and why its
 // answers are the single query's, is explained at the top of bvh_packet.cpp.
 //
 // A ray source (RaySource below) is a small struct with
