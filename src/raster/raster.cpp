@@ -79,40 +79,72 @@ bool set_bounds(const RasterVertex& a, const RasterVertex& b, const RasterVertex
     return true;
 }
 
-// One edge function in window fixed point, E = ea*px + eb*py + ec (the
-// 2-D cross product of the directed edge with the point), > 0 inside.
-struct FixedEdge {
-    int64_t ea, eb, ec;
+// The three edge functions of a counter-clockwise triangle in AVX2 lanes:
+// lane i is edge i (opposite corner i, from corner i+1 to corner i+2), lane
+// 3 repeats edge 0 so that every lane holds a real edge. The int32 lanes
+// hold ea, eb (|.| < 2^30 within the guard band, raster.hpp), the int64
+// lanes the same widened and ec (|ec| < 2^59); every operation is exact, so
+// the lanes give the bits of the one-edge integer expressions.
+struct EdgeLanes {
+    __m128i ea32, eb32;  // E = ea*px + eb*py + ec in window fixed point
+    __m256i ea, eb, ec;
 };
 
+EdgeLanes edge_lanes(const RasterVertex* const v[3]) {
+    const __m128i x = _mm_setr_epi32(v[0]->x, v[1]->x, v[2]->x, v[0]->x);
+    const __m128i y = _mm_setr_epi32(v[0]->y, v[1]->y, v[2]->y, v[0]->y);
+    // p = corner i+1, q = corner i+2 (mod 3) in lane i.
+    const __m128i px = _mm_shuffle_epi32(x, _MM_SHUFFLE(1, 0, 2, 1)), qx = _mm_shuffle_epi32(x, _MM_SHUFFLE(2, 1, 0, 2));
+    const __m128i py = _mm_shuffle_epi32(y, _MM_SHUFFLE(1, 0, 2, 1)), qy = _mm_shuffle_epi32(y, _MM_SHUFFLE(2, 1, 0, 2));
+    EdgeLanes e;
+    // Edge function of the directed edge p -> q (2-D cross product
+    // (q - p) x (pt - p)): ea = py - qy, eb = qx - px, ec = qy*px - qx*py,
+    // > 0 on the inside. _mm256_mul_epi32 multiplies the low (sign-extended
+    // 32-bit) halves into full 64-bit products.
+    e.ea32 = _mm_sub_epi32(py, qy), e.eb32 = _mm_sub_epi32(qx, px);
+    e.ea = _mm256_cvtepi32_epi64(e.ea32), e.eb = _mm256_cvtepi32_epi64(e.eb32);
+    e.ec = _mm256_sub_epi64(_mm256_mul_epi32(_mm256_cvtepi32_epi64(qy), _mm256_cvtepi32_epi64(px)),
+                            _mm256_mul_epi32(_mm256_cvtepi32_epi64(qx), _mm256_cvtepi32_epi64(py)));
+    return e;
+}
+
+// The first three int64 lanes of `v` to dst[0..2].
+inline void store3(int64_t* dst, __m256i v) {
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(dst), _mm256_castsi256_si128(v));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(dst + 2), _mm256_extracti128_si256(v, 1));
+}
+inline void store3(double* dst, __m256d v) {
+    _mm_storeu_pd(dst, _mm256_castpd256_pd128(v));
+    _mm_store_sd(dst + 2, _mm256_extractf128_pd(v, 1));
+}
+
 // The three edge functions in pixel-index form with the fill rule folded
-// in (raster.hpp). `v` is the counter-clockwise corner order; `fixed`
-// receives the edges in window fixed point for the barycentric planes.
-void set_edges(const RasterVertex* const v[3], TriangleSetup& out, FixedEdge fixed[3]) {
-    const int64_t half = subpixel_one / 2;
-    for (int i = 0; i < 3; ++i) {
-        const RasterVertex& p = *v[(i + 1) % 3];
-        const RasterVertex& q = *v[(i + 2) % 3];
-        // Edge function of the directed edge p -> q (2-D cross product
-        // (q - p) x (pt - p)): E = ea*px + eb*py + ec, > 0 on the inside.
-        const int64_t ea = int64_t{p.y} - q.y;
-        const int64_t eb = int64_t{q.x} - p.x;
-        const int64_t ec = int64_t{q.y} * p.x - int64_t{q.x} * p.y;
-        // Fill rule: with y up and counter-clockwise order, a left edge runs
-        // downwards (ea > 0) and a bottom edge runs right (ea == 0, eb > 0).
-        // That is (ea, eb) > (0, 0) in lexicographic order, i.e. ea * 2^32 + eb > 0
-        // (|ea| < 2^30 and |eb| < 2^31 within the guard band): one comparison.
-        const int64_t bias = (ea * (int64_t{1} << 32) + eb) <= 0;
-        // E(256x+128, 256y+128) - bias >= 0, regrouped in pixel indices.
-        out.e_a[i] = ea * subpixel_one;
-        out.e_b[i] = eb * subpixel_one;
-        out.e_c[i] = ec + half * (ea + eb) - bias;
-        // row_span's first guess; a narrow triangle is scanned instead.
-        out.e_inv[i] = ea != 0 && out.xmax - out.xmin >= narrow_width
-                           ? 1.0 / static_cast<double>(ea > 0 ? out.e_a[i] : -out.e_a[i])
-                           : 0.0;
-        fixed[i] = {ea, eb, ec};
+// in (raster.hpp), from the lanes of edge_lanes.
+__m256i set_edges(const EdgeLanes& e, TriangleSetup& out) {
+    // Fill rule: with y up and counter-clockwise order, a left edge runs
+    // downwards (ea > 0) and a bottom edge runs right (ea == 0, eb > 0).
+    // That is (ea, eb) > (0, 0) in lexicographic order, i.e. ea * 2^32 + eb > 0
+    // (|ea| < 2^30 and |eb| < 2^31 within the guard band): one comparison.
+    // `owns` is -1 for such an edge, 0 otherwise, so its bias is 1 + owns.
+    const __m256i owns = _mm256_cmpgt_epi64(_mm256_add_epi64(_mm256_slli_epi64(e.ea, 32), e.eb), _mm256_setzero_si256());
+    const __m256i bias = _mm256_add_epi64(owns, _mm256_set1_epi64x(1));
+    // E(256x+128, 256y+128) - bias >= 0, regrouped in pixel indices:
+    // e_a = 256 ea, e_b = 256 eb, e_c = ec + 128 (ea + eb) - bias.
+    store3(out.e_a, _mm256_slli_epi64(e.ea, subpixel_bits));
+    store3(out.e_b, _mm256_slli_epi64(e.eb, subpixel_bits));
+    const __m256i half_sum = _mm256_slli_epi64(_mm256_add_epi64(e.ea, e.eb), subpixel_bits - 1);
+    const __m256i e_c = _mm256_sub_epi64(_mm256_add_epi64(e.ec, half_sum), bias);
+    store3(out.e_c, e_c);
+    // row_span's first guess, 1 / |e_a| (0 for a horizontal edge); a narrow
+    // triangle is scanned instead and needs none.
+    if (out.xmax - out.xmin < narrow_width) {
+        out.e_inv[0] = out.e_inv[1] = out.e_inv[2] = 0.0;
+        return e_c;
     }
+    const __m256d abs_a = _mm256_mul_pd(_mm256_cvtepi32_pd(_mm_abs_epi32(e.ea32)), _mm256_set1_pd(subpixel_one));
+    const __m256d horizontal = _mm256_cmp_pd(abs_a, _mm256_setzero_pd(), _CMP_EQ_OQ);
+    store3(out.e_inv, _mm256_andnot_pd(horizontal, _mm256_div_pd(_mm256_set1_pd(1.0), abs_a)));
+    return e_c;
 }
 
 // Where candidate pixel c (0..15) of a small triangle's bounds lies,
@@ -129,21 +161,31 @@ constexpr std::array<CandidateGrid, max_small_candidates + 1> candidate_grids = 
     return grids;
 }();
 
+// |v| in int64 lanes (v > -2^63): (v ^ s) - s with s the sign mask.
+inline __m256i abs64(__m256i v) {
+    const __m256i s = _mm256_cmpgt_epi64(_mm256_setzero_si256(), v);
+    return _mm256_sub_epi64(_mm256_xor_si256(v, s), s);
+}
+
 // The three edge values of a small triangle at its first candidate (xmin,
 // ymin), exact in int64, and whether every candidate's value fits in 32
 // bits: |E| <= |E(xmin, ymin)| + (w-1)|e_a| + (h-1)|e_b| < 2^31. It does
 // for any triangle whose corners are near its candidates (|E| < 2^23 for
 // bounds of 16 candidates); a huge triangle that only a few pixels of the
-// viewport see may not, and then takes the general path.
-bool small_edge_origins(const TriangleSetup& t, int64_t origin[3]) {
-    const int64_t w = t.xmax - t.xmin, h = t.ymax - t.ymin;
-    bool fits = true;
-    for (int i = 0; i < 3; ++i) {
-        origin[i] = t.e_a[i] * t.xmin + t.e_b[i] * t.ymin + t.e_c[i];
-        const int64_t bound = std::abs(origin[i]) + w * std::abs(t.e_a[i]) + h * std::abs(t.e_b[i]);
-        fits &= bound < (int64_t{1} << 31);
-    }
-    return fits;
+// viewport see may not, and then takes the general path. In lanes: e_a =
+// 256 ea, so e_a * xmin = ea * (256 xmin), a product of two int32 values
+// (|ea| < 2^30, 256 xmin < 2^23) that _mm256_mul_epi32 makes exactly.
+bool small_edge_origins(const EdgeLanes& e, __m256i e_c, const TriangleSetup& t, int64_t origin[4]) {
+    const auto times = [](__m256i lanes, int64_t k) { return _mm256_mul_epi32(lanes, _mm256_set1_epi64x(k)); };
+    const __m256i at = _mm256_add_epi64(_mm256_add_epi64(times(e.ea, int64_t{t.xmin} * subpixel_one),
+                                                         times(e.eb, int64_t{t.ymin} * subpixel_one)), e_c);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(origin), at);
+    const __m256i abs_a = _mm256_cvtepi32_epi64(_mm_abs_epi32(e.ea32));
+    const __m256i abs_b = _mm256_cvtepi32_epi64(_mm_abs_epi32(e.eb32));
+    const __m256i bound = _mm256_add_epi64(abs64(at), _mm256_add_epi64(times(abs_a, int64_t{t.xmax - t.xmin} * subpixel_one),
+                                                                     times(abs_b, int64_t{t.ymax - t.ymin} * subpixel_one)));
+    const __m256i fits = _mm256_cmpgt_epi64(_mm256_set1_epi64x(int64_t{1} << 31), bound);
+    return _mm256_movemask_pd(_mm256_castsi256_pd(fits)) == 0xf;  // lane 3 is edge 0 again
 }
 
 // The coverage of a triangle of at most max_small_candidates candidate
@@ -176,49 +218,67 @@ uint32_t candidate_coverage(const TriangleSetup& t, const int64_t origin[3]) {
     return ~negative & ((1u << count) - 1);
 }
 
+// int64 lanes to double, each rounded to nearest as static_cast<double>
+// would (AVX2 has no such conversion): v = hi * 2^32 + lo with hi the
+// signed and lo the unsigned 32-bit half; both convert exactly, hi * 2^32
+// is exact, and the one sum rounds once.
+inline __m256d to_double(__m256i v) {
+    const __m128i hi = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(v, _mm256_setr_epi32(1, 3, 5, 7, 1, 3, 5, 7)));
+    const __m128i lo = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(v, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
+    const __m256d lo_signed = _mm256_cvtepi32_pd(lo);  // lo - 2^32 where lo >= 2^31
+    const __m256d wrap = _mm256_and_pd(_mm256_cmp_pd(lo_signed, _mm256_setzero_pd(), _CMP_LT_OQ), _mm256_set1_pd(0x1p32));
+    const __m256d lo_d = _mm256_add_pd(lo_signed, wrap);
+    return _mm256_add_pd(_mm256_mul_pd(_mm256_cvtepi32_pd(hi), _mm256_set1_pd(0x1p32)), lo_d);
+}
+
 // Barycentric coordinate of each corner as an affine function of the pixel
 // indices: lambda_i = E_i / (2 * area) (edge-function form), at the
-// reference pixel and per step in x and y.
+// reference pixel and per step in x and y; lane i is corner i.
 struct BarycentricPlanes {
-    double at_ref[3], dx[3], dy[3];
+    __m256d at_ref, dx, dy;
 };
 
-BarycentricPlanes barycentric_planes(const FixedEdge fixed[3], int64_t twice_area, const TriangleSetup& t) {
+BarycentricPlanes barycentric_planes(const EdgeLanes& e, int64_t twice_area, const TriangleSetup& t) {
     const int64_t half = subpixel_one / 2;
-    const int64_t px_ref = int64_t{t.x_ref} * subpixel_one + half;
-    const int64_t py_ref = int64_t{t.y_ref} * subpixel_one + half;
-    const double inv_area = 1.0 / static_cast<double>(twice_area);
-    BarycentricPlanes lam;
-    for (int i = 0; i < 3; ++i) {
-        const int64_t e_ref = fixed[i].ea * px_ref + fixed[i].eb * py_ref + fixed[i].ec;  // exact, |E| < 2^60
-        lam.at_ref[i] = static_cast<double>(e_ref) * inv_area;
-        lam.dx[i] = static_cast<double>(t.e_a[i]) * inv_area;
-        lam.dy[i] = static_cast<double>(t.e_b[i]) * inv_area;
-    }
-    return lam;
+    const __m256i px_ref = _mm256_set1_epi64x(int64_t{t.x_ref} * subpixel_one + half);  // < 2^23
+    const __m256i py_ref = _mm256_set1_epi64x(int64_t{t.y_ref} * subpixel_one + half);
+    // E at the reference centre, exact: |E| < 2^60 (raster.hpp).
+    const __m256i e_ref = _mm256_add_epi64(_mm256_add_epi64(_mm256_mul_epi32(e.ea, px_ref), _mm256_mul_epi32(e.eb, py_ref)), e.ec);
+    const __m256d inv_area = _mm256_set1_pd(1.0 / static_cast<double>(twice_area));
+    const __m256d one_subpixel = _mm256_set1_pd(subpixel_one);
+    // e_a = 256 ea and e_b = 256 eb convert exactly (< 2^38).
+    return {_mm256_mul_pd(to_double(e_ref), inv_area),
+            _mm256_mul_pd(_mm256_mul_pd(_mm256_cvtepi32_pd(e.ea32), one_subpixel), inv_area),
+            _mm256_mul_pd(_mm256_mul_pd(_mm256_cvtepi32_pd(e.eb32), one_subpixel), inv_area)};
+}
+
+// Lane i of v in every lane.
+template <int i>
+inline __m256d broadcast_lane(__m256d v) {
+    return _mm256_permute4x64_pd(v, i * 0x55);
 }
 
 // Perspective-correct interpolation: q = 1/w and q*b are affine in window
 // space (attributes linear in clip space, divided by w), so each is the
-// barycentric blend of its corner values.
+// barycentric blend of its corner values. Lanes k = 0, 1, 2 are q, q*b1,
+// q*b2 (products of two floats, exact in double); each plane is summed
+// over the corners in order 0, 1, 2 by fused multiply-adds from +0, the
+// contraction g++ gives the scalar loop `p += f * lambda` (test
+// Raster.LaneSetupMatchesTheScalarSetup).
 void set_planes(const RasterVertex* const v[3], const BarycentricPlanes& lam, TriangleSetup& out) {
-    double f[3][3];  // [q, q*b1, q*b2][corner]
-    for (int i = 0; i < 3; ++i) {
-        const double q = v[i]->q;
-        f[0][i] = q, f[1][i] = q * v[i]->b1, f[2][i] = q * v[i]->b2;
-    }
-    float* planes[3][3] = {{&out.q0, &out.qx, &out.qy}, {&out.u0, &out.ux, &out.uy}, {&out.v0, &out.vx, &out.vy}};
-    for (int k = 0; k < 3; ++k) {
-        double p0 = 0, px = 0, py = 0;
-        for (int i = 0; i < 3; ++i) {
-            p0 += f[k][i] * lam.at_ref[i];
-            px += f[k][i] * lam.dx[i];
-            py += f[k][i] * lam.dy[i];
-        }
-        *planes[k][0] = static_cast<float>(p0);
-        *planes[k][1] = static_cast<float>(px);
-        *planes[k][2] = static_cast<float>(py);
-    }
+    __m256d p0 = _mm256_setzero_pd(), px = p0, py = p0;
+    const auto add_corner = [&](const RasterVertex& c, __m256d at, __m256d dx, __m256d dy) {
+        const __m256d f = _mm256_mul_pd(_mm256_set1_pd(c.q), _mm256_cvtps_pd(_mm_setr_ps(1.0f, c.b1, c.b2, 0.0f)));
+        p0 = _mm256_fmadd_pd(f, at, p0), px = _mm256_fmadd_pd(f, dx, px), py = _mm256_fmadd_pd(f, dy, py);
+    };
+    add_corner(*v[0], broadcast_lane<0>(lam.at_ref), broadcast_lane<0>(lam.dx), broadcast_lane<0>(lam.dy));
+    add_corner(*v[1], broadcast_lane<1>(lam.at_ref), broadcast_lane<1>(lam.dx), broadcast_lane<1>(lam.dy));
+    add_corner(*v[2], broadcast_lane<2>(lam.at_ref), broadcast_lane<2>(lam.dx), broadcast_lane<2>(lam.dy));
+    alignas(16) float f0[4], fx[4], fy[4];
+    _mm_store_ps(f0, _mm256_cvtpd_ps(p0)), _mm_store_ps(fx, _mm256_cvtpd_ps(px)), _mm_store_ps(fy, _mm256_cvtpd_ps(py));
+    out.q0 = f0[0], out.qx = fx[0], out.qy = fy[0];
+    out.u0 = f0[1], out.ux = fx[1], out.uy = fy[1];
+    out.v0 = f0[2], out.vx = fx[2], out.vy = fy[2];
 }
 
 }  // namespace
@@ -236,17 +296,17 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
     const RasterVertex* const v[3] = {&a, back ? &c : &b, back ? &b : &c};
     if (!set_bounds(a, b, c, width, height, out)) return false;
     out.back_facing = back;
-    FixedEdge fixed[3];
-    set_edges(v, out, fixed);
+    const EdgeLanes edges = edge_lanes(v);
+    const __m256i e_c = set_edges(edges, out);
     // On a dense mesh most triangles are smaller than a pixel and many
     // cover no pixel centre at all: their coverage is found first, and for
     // those the planes (a division and some 30 double operations) are not made.
     const int64_t candidates = (int64_t{out.xmax} - out.xmin + 1) * (int64_t{out.ymax} - out.ymin + 1);
-    int64_t origin[3];
-    const bool small = candidates <= max_small_candidates && small_edge_origins(out, origin);
+    alignas(32) int64_t origin[4];
+    const bool small = candidates <= max_small_candidates && small_edge_origins(edges, e_c, out, origin);
     out.small_coverage = small ? static_cast<uint16_t>(candidate_coverage(out, origin)) : 0;
     if (small && out.small_coverage == 0) return false;
-    set_planes(v, barycentric_planes(fixed, back ? -area2 : area2, out), out);
+    set_planes(v, barycentric_planes(edges, back ? -area2 : area2, out), out);
     return true;
 }
 
