@@ -3,10 +3,13 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cfloat>
 #include <cmath>
 #include <cstdint>
 #include <numeric>
 #include <random>
+#include <type_traits>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -920,4 +923,167 @@ TEST(Raster, SmallCoverageBitsMatchTheSpans) {
         ASSERT_EQ(t.small_coverage, from_spans) << i;
     }
     EXPECT_GT(small, 10000);
+}
+
+namespace {
+
+// The scalar triangle setup that the AVX2 lanes of setup_triangle replaced,
+// kept as their reference: edges one by one in int64, the coverage of a
+// small triangle pixel by pixel, the planes by `p += f * lambda`.
+void reference_edges(const RasterVertex* const v[3], TriangleSetup& out, int64_t fixed[3][3]) {
+    for (int i = 0; i < 3; ++i) {
+        const RasterVertex& p = *v[(i + 1) % 3];
+        const RasterVertex& q = *v[(i + 2) % 3];
+        const int64_t ea = int64_t{p.y} - q.y, eb = int64_t{q.x} - p.x;
+        const int64_t ec = int64_t{q.y} * p.x - int64_t{q.x} * p.y;
+        const int64_t bias = (ea > 0 || (ea == 0 && eb > 0)) ? 0 : 1;
+        out.e_a[i] = ea * 256, out.e_b[i] = eb * 256, out.e_c[i] = ec + 128 * (ea + eb) - bias;
+        out.e_inv[i] = ea != 0 && out.xmax - out.xmin >= 8 ? 1.0 / static_cast<double>(std::abs(out.e_a[i])) : 0.0;
+        fixed[i][0] = ea, fixed[i][1] = eb, fixed[i][2] = ec;
+    }
+}
+
+// Whether the triangle is a small one (raster.hpp), and then its coverage bits.
+bool reference_small(const TriangleSetup& t, uint16_t& coverage) {
+    const int64_t w = t.xmax - t.xmin, h = t.ymax - t.ymin;
+    coverage = 0;
+    if ((w + 1) * (h + 1) > max_small_candidates) return false;
+    uint32_t bits = 0;
+    for (int i = 0; i < 3; ++i) {
+        const int64_t origin = t.e_a[i] * t.xmin + t.e_b[i] * t.ymin + t.e_c[i];
+        if (std::abs(origin) + w * std::abs(t.e_a[i]) + h * std::abs(t.e_b[i]) >= (int64_t{1} << 31)) return false;
+    }
+    for (int64_t k = 0; k < (w + 1) * (h + 1); ++k) {
+        const int64_t x = t.xmin + k % (w + 1), y = t.ymin + k / (w + 1);
+        bool in = true;
+        for (int i = 0; i < 3; ++i) in &= t.e_a[i] * x + t.e_b[i] * y + t.e_c[i] >= 0;
+        bits |= static_cast<uint32_t>(in) << k;
+    }
+    coverage = static_cast<uint16_t>(bits);
+    return true;
+}
+
+void reference_planes(const RasterVertex* const v[3], const int64_t fixed[3][3], int64_t area, TriangleSetup& out) {
+    const int64_t px_ref = int64_t{out.x_ref} * 256 + 128, py_ref = int64_t{out.y_ref} * 256 + 128;
+    const double inv_area = 1.0 / static_cast<double>(area);
+    double at[3], dx[3], dy[3], f[3][3];
+    for (int i = 0; i < 3; ++i) {
+        at[i] = static_cast<double>(fixed[i][0] * px_ref + fixed[i][1] * py_ref + fixed[i][2]) * inv_area;
+        dx[i] = static_cast<double>(out.e_a[i]) * inv_area, dy[i] = static_cast<double>(out.e_b[i]) * inv_area;
+        const double q = v[i]->q;
+        f[0][i] = q, f[1][i] = q * v[i]->b1, f[2][i] = q * v[i]->b2;
+    }
+    float* planes[3][3] = {{&out.q0, &out.qx, &out.qy}, {&out.u0, &out.ux, &out.uy}, {&out.v0, &out.vx, &out.vy}};
+    for (int k = 0; k < 3; ++k) {
+        double p0 = 0, px = 0, py = 0;
+        for (int i = 0; i < 3; ++i) p0 += f[k][i] * at[i], px += f[k][i] * dx[i], py += f[k][i] * dy[i];
+        *planes[k][0] = static_cast<float>(p0), *planes[k][1] = static_cast<float>(px), *planes[k][2] = static_cast<float>(py);
+    }
+}
+
+bool reference_setup(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int width, int height,
+                     bool cull, TriangleSetup& out) {
+    const int64_t area2 = twice_signed_area(a, b, c);
+    if (area2 == 0 || (area2 < 0 && cull)) return false;
+    const bool back = area2 < 0;
+    const RasterVertex* const v[3] = {&a, back ? &c : &b, back ? &b : &c};
+    int64_t xmin, xmax, ymin, ymax;
+    pixel_centre_range(min3(a.x, b.x, c.x), max3(a.x, b.x, c.x), width, xmin, xmax);
+    pixel_centre_range(min3(a.y, b.y, c.y), max3(a.y, b.y, c.y), height, ymin, ymax);
+    if (xmin > xmax || ymin > ymax) return false;
+    out.xmin = static_cast<int>(xmin), out.xmax = static_cast<int>(xmax);
+    out.ymin = static_cast<int>(ymin), out.ymax = static_cast<int>(ymax);
+    out.x_ref = static_cast<int32_t>(std::clamp(centroid_pixel(int64_t{a.x} + b.x + c.x), xmin, xmax));
+    out.y_ref = static_cast<int32_t>(std::clamp(centroid_pixel(int64_t{a.y} + b.y + c.y), ymin, ymax));
+    out.back_facing = back;
+    int64_t fixed[3][3];
+    reference_edges(v, out, fixed);
+    const bool small = reference_small(out, out.small_coverage);
+    if (small && out.small_coverage == 0) return false;
+    reference_planes(v, fixed, back ? -area2 : area2, out);
+    return true;
+}
+
+}  // namespace
+
+namespace {
+
+// Every field of two setups, floats and doubles by their bits.
+void expect_same_setup(const TriangleSetup& s, const TriangleSetup& r, int case_index) {
+    const auto bits = [](auto v) { return std::bit_cast<std::conditional_t<sizeof(v) == 8, uint64_t, uint32_t>>(v); };
+    for (int i = 0; i < 3; ++i) {
+        ASSERT_EQ(s.e_a[i], r.e_a[i]) << case_index;
+        ASSERT_EQ(s.e_b[i], r.e_b[i]) << case_index;
+        ASSERT_EQ(s.e_c[i], r.e_c[i]) << case_index;
+        ASSERT_EQ(bits(s.e_inv[i]), bits(r.e_inv[i])) << case_index;
+    }
+    const float TriangleSetup::*planes[] = {&TriangleSetup::q0, &TriangleSetup::qx, &TriangleSetup::qy,
+                                            &TriangleSetup::u0, &TriangleSetup::ux, &TriangleSetup::uy,
+                                            &TriangleSetup::v0, &TriangleSetup::vx, &TriangleSetup::vy};
+    for (const auto plane : planes) ASSERT_EQ(bits(s.*plane), bits(r.*plane)) << case_index;
+    ASSERT_EQ(s.x_ref, r.x_ref) << case_index;
+    ASSERT_EQ(s.y_ref, r.y_ref) << case_index;
+    ASSERT_EQ(s.xmin, r.xmin) << case_index;
+    ASSERT_EQ(s.xmax, r.xmax) << case_index;
+    ASSERT_EQ(s.ymin, r.ymin) << case_index;
+    ASSERT_EQ(s.ymax, r.ymax) << case_index;
+    ASSERT_EQ(s.small_coverage, r.small_coverage) << case_index;
+    ASSERT_EQ(s.back_facing, r.back_facing) << case_index;
+}
+
+// A corner coordinate of one of the test's kinds: near the pixels, anywhere
+// in the guard band, or on its very ends.
+int32_t corner_coordinate(std::mt19937& rng, int kind, int side, int32_t near) {
+    const int32_t lo = -(1 << 28), hi = (side + (1 << 20)) * 256;
+    switch (kind) {
+        case 0: return near + std::uniform_int_distribution<int32_t>(-6 * 256, 6 * 256)(rng);
+        case 1: return near + std::uniform_int_distribution<int32_t>(-80 * 256, 80 * 256)(rng);
+        case 2: return std::uniform_int_distribution<int32_t>(lo, hi)(rng);
+        default: return std::bernoulli_distribution(0.5)(rng) ? lo + static_cast<int32_t>(rng() % 3) : hi - static_cast<int32_t>(rng() % 3);
+    }
+}
+
+float corner_q(std::mt19937& rng) {
+    const float special[] = {FLT_MAX, 1e-30f, 1.0f, 0.5f, 1e30f, FLT_MIN};
+    if (rng() % 4 == 0) return special[rng() % 6];
+    return std::exp(std::uniform_real_distribution<float>(-20.0f, 20.0f)(rng));
+}
+
+}  // namespace
+
+// setup_triangle's AVX2 lanes give bit for bit the scalar setup they
+// replaced (reference_setup above), on random triangles near the pixels, of
+// tens of pixels (row_span's 1/|e_a|), across the guard band and at its
+// ends (the overflow bounds of raster.hpp), with zero area, slivers along
+// a line, both orientations, culling on and off, and corner q and b values
+// from tiny to FLT_MAX (the planes' products and fma chain).
+TEST(Raster, LaneSetupMatchesTheScalarSetup) {
+    std::mt19937 rng(11);
+    int set_up = 0, small = 0, wide = 0;
+    for (int i = 0; i < 400000; ++i) {
+        const int width = i % 5 == 0 ? 1920 : 1 + static_cast<int>(rng() % 64);
+        const int height = i % 5 == 0 ? 1080 : 1 + static_cast<int>(rng() % 64);
+        const int kind = static_cast<int>(rng() % 8) < 5 ? static_cast<int>(rng() % 2) : 2 + static_cast<int>(rng() % 2);
+        const int32_t nx = static_cast<int32_t>(rng() % (width * 256)), ny = static_cast<int32_t>(rng() % (height * 256));
+        RasterVertex v[3];
+        for (RasterVertex& c : v) {
+            c = {corner_coordinate(rng, kind, width, nx), corner_coordinate(rng, kind, height, ny), corner_q(rng),
+                 std::uniform_real_distribution<float>(-2.0f, 2.0f)(rng), std::uniform_real_distribution<float>(-2.0f, 2.0f)(rng)};
+        }
+        if (i % 7 == 0) {  // on one line (zero area) or a sliver just off it
+            const int64_t t = rng() % 1000;
+            v[2].x = static_cast<int32_t>(v[0].x + (int64_t{v[1].x} - v[0].x) * t / 1000);
+            v[2].y = static_cast<int32_t>(v[0].y + (int64_t{v[1].y} - v[0].y) * t / 1000) + static_cast<int32_t>(rng() % 3) - 1;
+        }
+        const bool cull = i % 3 == 0;
+        TriangleSetup s{}, r{};
+        const bool got = setup_triangle(v[0], v[1], v[2], width, height, cull, s);
+        ASSERT_EQ(got, reference_setup(v[0], v[1], v[2], width, height, cull, r)) << i;
+        if (!got) continue;
+        ++set_up, small += s.small_coverage != 0, wide += s.e_inv[0] != 0.0 || s.e_inv[1] != 0.0;
+        expect_same_setup(s, r, i);
+    }
+    EXPECT_GT(set_up, 100000);
+    EXPECT_GT(small, 20000);
+    EXPECT_GT(wide, 10000);
 }
