@@ -24,13 +24,13 @@ void lose_depth_ties(TriangleSetup& s) {
 }
 
 // Whether the corners' bounds reach into the viewport at all (a triangle
-// between pixel centres does: it is in view, it just covers none).
-// The four tests are combined with | rather than ||: they are cheap, and
-// short-circuit branches on them mispredicted often on dense meshes.
-inline bool reaches_viewport(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int W, int H) {
-    const int32_t x_lo = min3(a.x, b.x, c.x), x_hi = max3(a.x, b.x, c.x);
-    const int32_t y_lo = min3(a.y, b.y, c.y), y_hi = max3(a.y, b.y, c.y);
-    return !((x_hi < 0) | (y_hi < 0) | (x_lo > int64_t{W} * subpixel_one) | (y_lo > int64_t{H} * subpixel_one));
+// between pixel centres does: it is in view, it just covers none). Both
+// axes in the lanes of one compare, no branch per test: short-circuit
+// branches on them mispredicted often on dense meshes.
+inline bool reaches_viewport(const CornerBox& box, int W, int H) {
+    const __m128i beyond = _mm_or_si128(_mm_cmpgt_epi32(_mm_setzero_si128(), box.hi),
+                                        _mm_cmpgt_epi32(box.lo, _mm_setr_epi32(W * subpixel_one, H * subpixel_one, 0, 0)));
+    return (_mm_movemask_ps(_mm_castsi128_ps(beyond)) & 3) == 0;
 }
 
 // Sets up one triangle (or clipped piece) of triangle `index` once, stores
@@ -54,8 +54,8 @@ void bin_unclipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, i
     // The corners' positions only: their barycentrics (window_corners) are
     // needed only by a triangle set up here, a local one gets them in the
     // rasterizer (callgrind: 12M instructions per 2 frames of the 500k sphere).
-    const RasterVertex c[3] = {v.window[tri.x], v.window[tri.y], v.window[tri.z]};
-    const int64_t area = twice_signed_area(c[0], c[1], c[2]);
+    const RasterVertex &c0 = v.window[tri.x], &c1 = v.window[tri.y], &c2 = v.window[tri.z];
+    const int64_t area = twice_signed_area(c0, c1, c2);
     if (area == 0) {
         ++r.zero_area;
         return;
@@ -64,13 +64,17 @@ void bin_unclipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, i
         ++r.culled;
         return;
     }
-    if (!reaches_viewport(c[0], c[1], c[2], W, H)) {
+    const CornerBox box = corner_box(c0, c1, c2);
+    if (!reaches_viewport(box, W, H)) {
         ++r.outside;
         return;
     }
-    int64_t y0, y1;
-    pixel_centre_range(min3(c[0].y, c[1].y, c[2].y), max3(c[0].y, c[1].y, c[2].y), H, y0, y1);
-    if (y0 > y1) return;  // between pixel centres: covers none
+    // Between pixel centres, in x or in y: it covers none, and is not
+    // listed (its setup would find that again; in lanes both axes cost one test).
+    __m128i first, last;
+    pixel_centre_lanes(box, W, H, first, last);
+    if (no_pixel_centre(first, last)) return;
+    const int y0 = _mm_extract_epi32(first, 1), y1 = _mm_extract_epi32(last, 1);
     if (y0 / strip_rows == y1 / strip_rows) return r.strips[y0 / strip_rows].push_back(index | local_bit);
     RasterVertex corners[3];
     window_corners(v, tri, corners);
@@ -111,7 +115,7 @@ void bin_clipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, uin
         const int64_t piece = twice_signed_area(rv[0], rv[k], rv[k + 1]);
         const bool flip = (piece < 0) != (area < 0) && piece != 0;
         const RasterVertex &b = flip ? rv[k + 1] : rv[k], &c = flip ? rv[k] : rv[k + 1];
-        if (!reaches_viewport(rv[0], b, c, W, H)) continue;
+        if (!reaches_viewport(corner_box(rv[0], b, c), W, H)) continue;
         binned = true;
         store_setup(r, rv[0], b, c, W, H, cull, index);
     }

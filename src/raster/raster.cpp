@@ -62,28 +62,15 @@ namespace {
 // bounds, clamped to the viewport) and the reference pixel of the float
 // planes: the one holding the centroid, clamped to the bounds, so that dx,
 // dy stay small where the triangle is. False when no centre is inside.
-// Both axes at once in the lanes (x, y) of one vector: the bounds are
-// pixel_centre_range's and the centroid centroid_pixel's, computed so that
-// no lane can overflow for any int32 corner (test
-// Raster.LaneSetupMatchesTheScalarSetup checks them against those two).
+// Both axes at once in the lanes (x, y) of raster.hpp's CornerBox.
 bool set_bounds(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int width, int height,
                 TriangleSetup& out) {
-    // (x, y) of each corner: the first 8 bytes of a RasterVertex.
-    const __m128i pa = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(&a));
-    const __m128i pb = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(&b));
-    const __m128i pc = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(&c));
-    const __m128i lo = _mm_min_epi32(pa, _mm_min_epi32(pb, pc)), hi = _mm_max_epi32(pa, _mm_max_epi32(pb, pc));
-    // With v = 256 q + r (0 <= r < 256): ceil((lo - 128) / 256) = q + (r > 128)
-    // and floor((hi - 128) / 256) = q - (r < 128). A true compare is -1.
-    const __m128i half = _mm_set1_epi32(subpixel_one / 2), fraction = _mm_set1_epi32(subpixel_one - 1);
-    const __m128i first = _mm_max_epi32(_mm_setzero_si128(),
-                                        _mm_sub_epi32(_mm_srai_epi32(lo, subpixel_bits),
-                                                      _mm_cmpgt_epi32(_mm_and_si128(lo, fraction), half)));
-    const __m128i last = _mm_min_epi32(_mm_setr_epi32(width - 1, height - 1, 0, 0),
-                                       _mm_add_epi32(_mm_srai_epi32(hi, subpixel_bits),
-                                                     _mm_cmpgt_epi32(half, _mm_and_si128(hi, fraction))));
-    if (_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(first, last))) & 3) return false;
-    // The corners' sum converts exactly in double (< 2^33), as the int64 sum does.
+    const __m128i pa = corner_xy(a), pb = corner_xy(b), pc = corner_xy(c);
+    __m128i first, last;
+    pixel_centre_lanes(corner_box(pa, pb, pc), width, height, first, last);
+    if (no_pixel_centre(first, last)) return false;
+    // centroid_pixel of both axes. The corners' sum converts exactly in
+    // double (|sum| < 3 * 2^31 < 2^53), as the int64 sum does.
     const __m128d sum = _mm_add_pd(_mm_add_pd(_mm_cvtepi32_pd(pa), _mm_cvtepi32_pd(pb)), _mm_cvtepi32_pd(pc));
     const __m128d third = _mm_mul_pd(_mm_add_pd(sum, _mm_set1_pd(0.5)), _mm_set1_pd(1.0 / (3 * subpixel_one)));
     const __m128i centroid = _mm_cvttpd_epi32(_mm_floor_pd(third));  // |.| < 2^24

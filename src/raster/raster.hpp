@@ -19,6 +19,8 @@
 // bottom edge. Two triangles sharing an edge never both draw a pixel
 // and never leave a gap between them.
 #pragma once
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -68,6 +70,39 @@ inline void pixel_centre_range(int64_t lo, int64_t hi, int side, int64_t& first,
     // negative values too (arithmetic shifts round towards -infinity).
     first = std::max<int64_t>(0, -((half - lo) >> subpixel_bits));
     last = std::min<int64_t>(side - 1, (hi - half) >> subpixel_bits);
+}
+
+// The corners' bounds in window fixed point, both axes in one vector:
+// x in lane 0, y in lane 1 (lanes 2 and 3 are 0).
+struct CornerBox {
+    __m128i lo, hi;
+};
+// (x, y) of a corner in lanes 0 and 1: the first 8 bytes of a RasterVertex.
+inline __m128i corner_xy(const RasterVertex& v) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(&v)); }
+inline CornerBox corner_box(__m128i a, __m128i b, __m128i c) {
+    return {_mm_min_epi32(a, _mm_min_epi32(b, c)), _mm_max_epi32(a, _mm_max_epi32(b, c))};
+}
+inline CornerBox corner_box(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c) {
+    return corner_box(corner_xy(a), corner_xy(b), corner_xy(c));
+}
+
+// pixel_centre_range of both axes at once, in the lanes of CornerBox:
+// first..last of x in lane 0, of y in lane 1, exact for any int32 corner
+// (no lane can overflow): with v = 256 q + r (0 <= r < 256),
+// ceil((lo - 128) / 256) = q + (r > 128) and floor((hi - 128) / 256) =
+// q - (r < 128). Test Raster.LaneSetupMatchesTheScalarSetup.
+inline void pixel_centre_lanes(const CornerBox& box, int width, int height, __m128i& first, __m128i& last) {
+    const __m128i half = _mm_set1_epi32(subpixel_one / 2), fraction = _mm_set1_epi32(subpixel_one - 1);
+    // A true compare is -1.
+    const __m128i up = _mm_cmpgt_epi32(_mm_and_si128(box.lo, fraction), half);
+    const __m128i down = _mm_cmpgt_epi32(half, _mm_and_si128(box.hi, fraction));
+    first = _mm_max_epi32(_mm_setzero_si128(), _mm_sub_epi32(_mm_srai_epi32(box.lo, subpixel_bits), up));
+    last = _mm_min_epi32(_mm_setr_epi32(width - 1, height - 1, 0, 0), _mm_add_epi32(_mm_srai_epi32(box.hi, subpixel_bits), down));
+}
+
+// Whether first..last is empty along x or y (lanes 0 and 1).
+inline bool no_pixel_centre(__m128i first, __m128i last) {
+    return (_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(first, last))) & 3) != 0;
 }
 
 // The pixel holding the centroid along one axis: floor(sum / (3 * 256))
