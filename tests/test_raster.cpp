@@ -929,7 +929,7 @@ namespace {
 
 // The scalar triangle setup that the AVX2 lanes of setup_triangle replaced,
 // kept as their reference: edges one by one in int64, the coverage of a
-// small triangle pixel by pixel, the planes by `p += f * lambda`.
+// small triangle pixel by pixel, the planes by `p += f * lambda` (as fmas).
 void reference_edges(const RasterVertex* const v[3], TriangleSetup& out, int64_t fixed[3][3]) {
     for (int i = 0; i < 3; ++i) {
         const RasterVertex& p = *v[(i + 1) % 3];
@@ -976,7 +976,11 @@ void reference_planes(const RasterVertex* const v[3], const int64_t fixed[3][3],
     float* planes[3][3] = {{&out.q0, &out.qx, &out.qy}, {&out.u0, &out.ux, &out.uy}, {&out.v0, &out.vx, &out.vy}};
     for (int k = 0; k < 3; ++k) {
         double p0 = 0, px = 0, py = 0;
-        for (int i = 0; i < 3; ++i) p0 += f[k][i] * at[i], px += f[k][i] * dx[i], py += f[k][i] * dy[i];
+        // The fused multiply-adds g++ makes of `p += f * lambda` in the
+        // optimised build, written out so that any build (the sanitizer
+        // one contracts differently) computes the reference the same way.
+        for (int i = 0; i < 3; ++i)
+            p0 = std::fma(f[k][i], at[i], p0), px = std::fma(f[k][i], dx[i], px), py = std::fma(f[k][i], dy[i], py);
         *planes[k][0] = static_cast<float>(p0), *planes[k][1] = static_cast<float>(px), *planes[k][2] = static_cast<float>(py);
     }
 }
