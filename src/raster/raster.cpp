@@ -190,34 +190,35 @@ bool small_edge_origins(const EdgeLanes& e, __m256i e_c, const TriangleSetup& t,
     return _mm256_movemask_pd(_mm256_castsi256_pd(fits)) == 0xf;  // lane 3 is edge 0 again
 }
 
-// The coverage of a triangle of at most max_small_candidates candidate
-// pixels (raster.hpp), one bit per candidate: all 16 candidates' edge
-// values at once in two 8-lane 32-bit vectors per edge (exact, by
-// small_edge_origins), a pixel inside iff no edge value is negative, i.e.
-// iff the sign bit of their bitwise or is clear. One pass, no loop per
-// pixel: the scalar scan it replaced cost about 200 instructions a
-// triangle on a dense mesh.
-uint32_t candidate_coverage(const TriangleSetup& t, const int64_t origin[3]) {
-    const int w = t.xmax - t.xmin + 1, count = w * (t.ymax - t.ymin + 1);
-    const CandidateGrid& g = candidate_grids[w];
-    const __m256i col_lo = _mm256_load_si256(reinterpret_cast<const __m256i*>(g.column));
-    const __m256i col_hi = _mm256_load_si256(reinterpret_cast<const __m256i*>(g.column + 8));
-    const __m256i row_lo = _mm256_load_si256(reinterpret_cast<const __m256i*>(g.row));
-    const __m256i row_hi = _mm256_load_si256(reinterpret_cast<const __m256i*>(g.row + 8));
-    __m256i any_lo = _mm256_setzero_si256(), any_hi = _mm256_setzero_si256();
+// Bit k set when candidate first + k (k < 8) lies outside some edge: its
+// three edge values in 8-lane 32-bit vectors (exact, by
+// small_edge_origins); a pixel is inside iff no edge value is negative,
+// i.e. iff the sign bit of their bitwise or is clear.
+inline uint32_t outside_eight(const CandidateGrid& g, int first, const TriangleSetup& t, const int64_t origin[3]) {
+    const __m256i col = _mm256_load_si256(reinterpret_cast<const __m256i*>(g.column + first));
+    const __m256i row = _mm256_load_si256(reinterpret_cast<const __m256i*>(g.row + first));
+    __m256i any = _mm256_setzero_si256();
     for (int i = 0; i < 3; ++i) {
         const __m256i ea = _mm256_set1_epi32(static_cast<int32_t>(t.e_a[i]));
         const __m256i eb = _mm256_set1_epi32(static_cast<int32_t>(t.e_b[i]));
         const __m256i e0 = _mm256_set1_epi32(static_cast<int32_t>(origin[i]));
-        const auto at = [&](__m256i col, __m256i row) {
-            return _mm256_add_epi32(e0, _mm256_add_epi32(_mm256_mullo_epi32(col, ea), _mm256_mullo_epi32(row, eb)));
-        };
-        any_lo = _mm256_or_si256(any_lo, at(col_lo, row_lo));
-        any_hi = _mm256_or_si256(any_hi, at(col_hi, row_hi));
+        any = _mm256_or_si256(any, _mm256_add_epi32(e0, _mm256_add_epi32(_mm256_mullo_epi32(col, ea), _mm256_mullo_epi32(row, eb))));
     }
-    const uint32_t negative = static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(any_lo))) |
-                              static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(any_hi))) << 8;
-    return ~negative & ((1u << count) - 1);
+    return static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(any)));
+}
+
+// The coverage of a triangle of at most max_small_candidates candidate
+// pixels (raster.hpp), one bit per candidate, eight candidates per pass
+// (no loop per pixel: the scalar scan this replaced cost about 200
+// instructions a triangle on a dense mesh). The second eight only when
+// there are more than eight: 22M fewer instructions on the 500k sphere's
+// 2 frames, for 0.13M more mispredicted branches.
+uint32_t candidate_coverage(const TriangleSetup& t, const int64_t origin[3]) {
+    const int w = t.xmax - t.xmin + 1, count = w * (t.ymax - t.ymin + 1);
+    const CandidateGrid& g = candidate_grids[w];
+    uint32_t outside = outside_eight(g, 0, t, origin);
+    if (count > 8) outside |= outside_eight(g, 8, t, origin) << 8;
+    return ~outside & ((1u << count) - 1);
 }
 
 // int64 lanes to double, each rounded to nearest as static_cast<double>

@@ -146,7 +146,9 @@ inline constexpr int64_t max_small_candidates = 16;  // the bits of small_covera
 // covers no pixel centre: zero area, empty bounds, or (for a triangle of at
 // most max_small_candidates candidate pixels, whose coverage is found
 // before its planes are made) no candidate inside. `cull_back` also
-// rejects back-facing (clockwise) triangles.
+// rejects back-facing (clockwise) triangles. The corners must lie in the
+// guard band (as clipping and to_raster_vertex put them): the edges are
+// made in 32-bit lanes, exact because |ea|, |eb| < 2^30 there.
 bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c,
                     int width, int height, bool cull_back, TriangleSetup& out);
 
