@@ -307,4 +307,52 @@ inline void closest_in_packet(const BvhPacket& p, const TriRay& r, float tmax, C
     c.found = true;
 }
 
+
+// --- A float pre-filter of the single-ray leaf test (bvh_traverse.cpp) ---
+
+// The sign bit of the ray's dir_kz in every lane (sz has dir_kz's sign).
+inline __m128 kz_sign_lanes(const TriRay& r) {
+    return _mm_set1_ps(std::signbit(r.s.sz) ? -0.0f : 0.0f);
+}
+
+// The lanes of leaf p whose triangle hit_packet may report as hit, from
+// hit_packet's own float numbers (the same subtractions and fmas, so g++
+// computes them once for both); a lane left out certainly misses, so
+// testing only when this is not 0 changes no answer. The arguments, as for
+// the 8-ray test's cannot_hit_lanes (bvh_point.cpp), on exact values:
+// - A hit needs every sheared x and y finite: an infinite one makes an edge
+//   function infinite or NaN, and then det is infinite (t = T * 0 is 0 or
+//   NaN), NaN, or the signs disagree. With all of them finite the edge
+//   functions are exact in sign (watertight::edge_function).
+// - All three sheared x > 0 (or all < 0; or the same for y): exact U, V, W
+//   of one sign, not all 0, would break the identity U A + V B + W C =
+//   (U + V + W) * origin = 0 on that coordinate. So the sign test fails or
+//   det = 0: no hit. No margin is needed: these floats are the very inputs
+//   of the double part, not estimates of them.
+// - All three translated kz coordinates on the far side of the origin from
+//   dir_kz (qz * dir_kz <= 0, so every z' = sz * qz <= 0): T sums terms of
+//   one sign, the opposite of det's, so t <= 0 after any rounding.
+// NaN in a vertex makes hit_packet's det NaN (no hit), so what min and max
+// do with it here does not matter.
+inline int packet_may_hit(const BvhPacket& p, const TriRay& r, __m128 kz_sign) {
+    const int ax[3] = {r.s.kx, r.s.ky, r.s.kz};
+    __m128 sx[3], sy[3], qz[3];
+    for (int k = 0; k < 3; ++k) {
+        const __m128 qx = _mm_sub_ps(_mm_load_ps(p.v[k][ax[0]]), r.tri_org[0]);
+        const __m128 qy = _mm_sub_ps(_mm_load_ps(p.v[k][ax[1]]), r.tri_org[1]);
+        qz[k] = _mm_sub_ps(_mm_load_ps(p.v[k][ax[2]]), r.tri_org[2]);
+        sx[k] = _mm_fmadd_ps(r.neg_sx, qz[k], qx);
+        sy[k] = _mm_fmadd_ps(r.neg_sy, qz[k], qy);
+    }
+    const __m128 zero = _mm_setzero_ps();
+    const __m128 lo_x = _mm_min_ps(_mm_min_ps(sx[0], sx[1]), sx[2]), hi_x = _mm_max_ps(_mm_max_ps(sx[0], sx[1]), sx[2]);
+    const __m128 lo_y = _mm_min_ps(_mm_min_ps(sy[0], sy[1]), sy[2]), hi_y = _mm_max_ps(_mm_max_ps(sy[0], sy[1]), sy[2]);
+    // qz with dir_kz's sign folded in: the far side is <= 0.
+    const __m128 ahead =
+        _mm_max_ps(_mm_max_ps(_mm_xor_ps(qz[0], kz_sign), _mm_xor_ps(qz[1], kz_sign)), _mm_xor_ps(qz[2], kz_sign));
+    const __m128 out = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(lo_x, zero), _mm_cmplt_ps(hi_x, zero)),
+                                 _mm_or_ps(_mm_cmpgt_ps(lo_y, zero), _mm_cmplt_ps(hi_y, zero)));
+    return 0xf & ~_mm_movemask_ps(_mm_or_ps(out, _mm_cmple_ps(ahead, zero)));
+}
+
 }  // namespace shadelab::simd
