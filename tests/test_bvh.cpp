@@ -1234,5 +1234,70 @@ TEST(BvhSortedPush, LaneSelectInRegistersIsTheLaneByLaneFold) {
     EXPECT_GT(ties, 1000);
 }
 
+// packet_may_hit never leaves out a lane that hit_packet reports as hit
+// (tmax = inf, nothing ignored), and it does leave lanes out. Four kinds of
+// triangle and ray: random ones, axis-aligned rays exactly through vertices
+// and edge points (sheared x or y exactly 0, the ties), rays aimed at a
+// vertex or an edge point from anywhere, and rays nearly in the triangle's
+// plane; at scales from 1e-30 to 1e30 and offsets up to 1e6.
+TEST(BvhPrefilter, FloatPreFilterNeverDropsAHit) {
+    std::mt19937 rng(77);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::uniform_int_distribution<int> small(-3, 3), pick(0, 3), axis(0, 2);
+    const float scales[] = {1e-30f, 1e-6f, 1.0f, 1e6f, 1e30f};
+    int hit_lanes = 0, dropped = 0;
+    for (int round = 0; round < 200000; ++round) {
+        const float scale = scales[round % 5];
+        const glm::vec3 offset = round % 3 ? glm::vec3(0.0f) : glm::vec3(1e6f * u(rng), 1e6f * u(rng), 1e6f * u(rng));
+        const int kind = round % 4;
+        alignas(32) BvhPacket p{};
+        glm::vec3 tri[4][3];
+        for (int lane = 0; lane < 4; ++lane) {
+            for (glm::vec3& v : tri[lane])
+                v = kind == 1 ? scale * glm::vec3(small(rng), small(rng), small(rng))  // on a grid: exact ties
+                              : offset + scale * glm::vec3(u(rng), u(rng), u(rng));
+            for (int k = 0; k < 3; ++k)
+                for (int a = 0; a < 3; ++a) p.v[k][a][lane] = tri[lane][k][a];
+            p.id[lane] = static_cast<uint32_t>(lane);
+        }
+        const glm::vec3* t = tri[pick(rng)];
+        // A target on that triangle: a vertex, an edge's midpoint or a random point of it.
+        const int where = pick(rng);
+        const glm::vec3 target = where == 0 ? t[0] : where == 1 ? 0.5f * (t[0] + t[1])
+                                : where == 2 ? t[1] + 0.25f * (t[2] - t[1]) : (t[0] + t[1] + t[2]) / 3.0f;
+        Ray ray;
+        if (kind == 1) {  // axis-aligned, from either side
+            glm::vec3 d(0.0f);
+            d[axis(rng)] = u(rng) < 0.0f ? -1.0f : 1.0f;
+            ray.dir = d;
+            ray.origin = target - 4.0f * scale * d;
+        } else if (kind == 3) {  // nearly in the plane of the triangle
+            const glm::vec3 along = t[1] - t[0];
+            const glm::vec3 n = glm::cross(t[1] - t[0], t[2] - t[0]);
+            ray.dir = along + 1e-4f * u(rng) * n / std::max(glm::length(n), 1e-30f) * glm::length(along);
+            ray.origin = target - 2.0f * ray.dir;
+        } else {  // from a random point towards the target (kind 2), or a random ray (kind 0)
+            ray.origin = offset + 3.0f * scale * glm::vec3(u(rng), u(rng), u(rng));
+            ray.dir = kind == 2 ? target - ray.origin : glm::vec3(u(rng), u(rng), u(rng));
+        }
+        ray.tmax = INFINITY;
+        ray.ignore = ~0u;
+        simd::TriRay r;
+        if (!simd::make_tri_ray(ray, r)) continue;
+        const int may = simd::packet_may_hit(p, r, simd::kz_sign_lanes(r));
+        const int hits = simd::hit_packet(p, r, INFINITY).mask;
+        ASSERT_EQ(hits & ~may, 0) << "round " << round << " hits " << hits << " may " << may;
+        for (int lane = 0; lane < 4; ++lane) {  // the scalar test agrees
+            float tt, b1, b2;
+            const bool scalar = watertight::hit_sheared(r.s, tri[lane][0], tri[lane][1], tri[lane][2], INFINITY, tt, b1, b2);
+            ASSERT_FALSE(scalar && !(may >> lane & 1)) << "round " << round << " lane " << lane;
+        }
+        hit_lanes += std::popcount(static_cast<unsigned>(hits));
+        dropped += 4 - std::popcount(static_cast<unsigned>(may));
+    }
+    EXPECT_GT(hit_lanes, 100000);
+    EXPECT_GT(dropped, 100000);
+}
+
 }  // namespace
 }  // namespace shadelab
