@@ -23,14 +23,10 @@ bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
     int top = 0;
     Closest c;
     c.best.t = tmax;
-    const __m128 kz_sign = kz_sign_lanes(r.tri);
     uint32_t ref = 0;
     for (;;) {
         if (ref & bvh_leaf_bit) {
-            // Most leaves the box test lets through have no triangle the ray
-            // can hit: the float pre-filter skips their double test.
-            const BvhPacket& p = bvh.packets[ref & ~bvh_leaf_bit];
-            if (packet_may_hit(p, r.tri, kz_sign)) closest_in_packet(p, r.tri, tmax, c);
+            closest_in_packet(bvh.packets[ref & ~bvh_leaf_bit], r.tri, tmax, c);
         } else {
             const BvhWideNode& n = bvh.wide[ref];
             __m256 tnear;
