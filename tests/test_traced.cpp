@@ -12,6 +12,7 @@
 #include <fstream>
 #include <functional>
 #include <numbers>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "shade/secondary.hpp"
 #include "shade/shade.hpp"
 #include "scene/area_light.hpp"
 #include "scene/lights.hpp"
@@ -1088,4 +1090,75 @@ TEST(TracedGlass, OctantSortedBatchGivesEachRayTheSameHit) {
         }
     }
     EXPECT_GT(hits, 300);  // the refracted rays meet the sphere's far side
+}
+
+// The array path of the glass rays (bend_rays, the loop g++ vectorises)
+// against the scalar formulas of optics.hpp, lane by lane, bit for bit: unit
+// and unnormalised directions, normals on either side, interpolated normals
+// past the face, grazing and normal incidence, total internal reflection,
+// zero, huge and non-finite vectors, every Fresnel model; m odd, so the
+// vector loop's remainder runs too.
+TEST(TracedGlass, BendRaysMatchesTheScalarFormulasBitForBit) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    const int m = 4001;
+    std::vector<float> soa(static_cast<size_t>(BEND_SLOTS) * m);
+    float* s[BEND_SLOTS];
+    for (int k = 0; k < BEND_SLOTS; ++k) s[k] = soa.data() + static_cast<size_t>(k) * m;
+    const float odd[] = {0.0f, -0.0f, 1e30f, -1e-30f, INFINITY, NAN, 1e-40f};
+    std::vector<glm::vec3> ds(m), ns(m), gs(m);
+    std::vector<float> nis(m);
+    for (int k = 0; k < m; ++k) {
+        glm::vec3 d(u(rng), u(rng), u(rng)), n(u(rng), u(rng), u(rng)), g = n + 0.3f * glm::vec3(u(rng), u(rng), u(rng));
+        if (k % 3 == 0) d = glm::normalize(d);
+        if (k % 17 == 0) d = -g;  // normal incidence
+        if (k % 19 == 0) d = glm::cross(g, n);  // grazing the face
+        if (k % 23 == 0) n[k % 3] = odd[(k / 23) % 7];
+        if (k % 29 == 0) d[k % 3] = odd[(k / 29) % 7];
+        if (k % 31 == 0) g = glm::vec3(0.0f);
+        const float ni = k % 13 == 0 ? 1.0f : (k % 37 == 0 ? NAN : 1.0f + 1.5f * (u(rng) + 1.0f));
+        ds[k] = d, ns[k] = n, gs[k] = g, nis[k] = ni;
+    }
+    for (FresnelModel model : {FresnelModel::exact, FresnelModel::schlick, FresnelModel::none}) {
+        for (int k = 0; k < m; ++k) {
+            s[BEND_DX][k] = ds[k].x, s[BEND_DY][k] = ds[k].y, s[BEND_DZ][k] = ds[k].z;
+            s[BEND_NX][k] = ns[k].x, s[BEND_NY][k] = ns[k].y, s[BEND_NZ][k] = ns[k].z;
+            s[BEND_GX][k] = gs[k].x, s[BEND_GY][k] = gs[k].y, s[BEND_GZ][k] = gs[k].z;
+            s[BEND_NI][k] = nis[k];
+        }
+        bend_rays(model, m, s);
+        int refracted = 0, redone = 0;
+        const auto same = [](float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); };
+        for (int k = 0; k < m; ++k) {
+            // The scalar reference: the renderer's steps, one surface at a time.
+            const glm::vec3 d = ds[k], n = ns[k], g = gs[k];
+            const bool entering = glm::dot(d, g) < 0.0f;
+            const glm::vec3 gf = entering ? g : -g;
+            glm::vec3 nf = glm::dot(d, n) < 0.0f ? n : -n;
+            if (glm::dot(nf, gf) <= 0.0f) nf = gf;
+            const float cos_i = std::clamp(-glm::dot(d, nf), 0.0f, 1.0f);
+            const glm::vec3 r = reflect_dir(d, nf);
+            const float n_i = entering ? 1.0f : nis[k], n_t = entering ? nis[k] : 1.0f;
+            glm::vec3 t(0.0f);
+            const bool refracts = refract_dir(d, nf, n_i, n_t, t) && glm::dot(t, gf) < 0.0f;
+            const float f = !refracts                          ? 1.0f
+                            : model == FresnelModel::exact   ? fresnel_exact_r(cos_i, n_i, n_t)
+                            : model == FresnelModel::schlick ? fresnel_schlick(cos_i, n_i, n_t)
+                                                             : fresnel_exact_r(1.0f, n_i, n_t);
+            SCOPED_TRACE(k);
+            for (int c = 0; c < 3; ++c) {
+                EXPECT_TRUE(same(s[BEND_GFX + c][k], gf[c]));
+                EXPECT_TRUE(same(s[BEND_BACK_X + c][k], -gf[c]));
+                EXPECT_TRUE(same(s[BEND_RX + c][k], r[c]));
+                EXPECT_TRUE(same(s[BEND_TX + c][k], t[c]));
+            }
+            EXPECT_TRUE(same(s[BEND_COS][k], cos_i));
+            EXPECT_EQ(s[BEND_REDO][k], glm::dot(r, gf) <= 0.0f ? 1.0f : 0.0f);
+            EXPECT_EQ(s[BEND_REFRACTS][k], refracts ? 1.0f : 0.0f);
+            EXPECT_TRUE(same(s[BEND_F][k], f));
+            refracted += refracts, redone += glm::dot(r, gf) <= 0.0f;
+        }
+        EXPECT_GT(refracted, m / 4);  // the cases are all there
+        EXPECT_GT(redone, 0);
+    }
 }

@@ -71,6 +71,12 @@ namespace optics_detail {
 template <class T>
 using Vec3 = glm::vec<3, T, glm::defaultp>;
 
+// c ? a : b per component (on values, so that loops of these vectorise).
+template <class T>
+Vec3<T> select(bool c, Vec3<T> a, Vec3<T> b) {
+    return Vec3<T>(c ? a.x : b.x, c ? a.y : b.y, c ? a.z : b.z);
+}
+
 // An index usable for an interface: finite and > 0 (NaN fails both tests).
 template <class T>
 bool valid_index(T n) {
@@ -92,10 +98,10 @@ T clamp_cos(T c) {
 template <class T>
 T cos2_transmitted(T cos_i, T eta) {
     const T c = clamp_cos(cos_i);
-    if (!(eta >= T(0))) eta = T(1);
+    eta = eta >= T(0) ? eta : T(1);
     const T s2 = (T(1) - c) * (T(1) + c);  // sin²θi
-    if (s2 == T(0)) return T(1);
-    return c * c + (T(1) - eta) * (T(1) + eta) * s2;
+    const T cos2_t = c * c + (T(1) - eta) * (T(1) + eta) * s2;
+    return s2 == T(0) ? T(1) : cos2_t;
 }
 
 // The two indices of an interface, divided by the larger so that products
@@ -110,11 +116,11 @@ struct Interface {
 
 template <class T>
 Interface<T> make_interface(T n_i, T n_t) {
-    if (!valid_index(n_i) || !valid_index(n_t) || n_i == n_t) return {false, T(1), T(1), T(1)};
     const T eta = n_i / n_t;
-    if (eta == T(1)) return {false, T(1), T(1), T(1)};
-    const T m = std::max(n_i, n_t);
-    return {true, n_i / m, n_t / m, eta};
+    const bool present = valid_index(n_i) && valid_index(n_t) && n_i != n_t && eta != T(1);
+    const T m = n_i < n_t ? n_t : n_i;  // std::max, on values
+    const T si = n_i / m, st = n_t / m;
+    return {present, present ? si : T(1), present ? st : T(1), present ? eta : T(1)};
 }
 
 // Fresnel equations (Fresnel 1823; one polarisation, lossless dielectric): R = ((a − b)/(a + b))²
@@ -125,9 +131,8 @@ Interface<T> make_interface(T n_i, T n_t) {
 template <class T>
 T fresnel_reflectance(T a, T b) {
     const T sum = a + b;
-    if (!(sum > T(0))) return T(1);
     const T r = (a - b) / sum;
-    return r * r;
+    return sum > T(0) ? r * r : T(1);
 }
 
 template <class T>
@@ -137,63 +142,65 @@ struct Polarised {
 
 template <class T>
 Polarised<T> fresnel_polarised(T cos_i, const Interface<T>& f) {
-    if (!f.present) return {T(0), T(0)};
     const T c = clamp_cos(cos_i);
     const T cos2_t = cos2_transmitted(c, f.eta);
-    if (cos2_t < T(0)) return {T(1), T(1)};  // total internal reflection
-    const T ct = std::sqrt(cos2_t);
-    return {fresnel_reflectance(f.st * c, f.si * ct), fresnel_reflectance(f.si * c, f.st * ct)};
+    const bool tir = cos2_t < T(0);  // total internal reflection: everything reflects
+    const T ct = std::sqrt(tir ? T(0) : cos2_t);
+    const T par = fresnel_reflectance(f.st * c, f.si * ct), perp = fresnel_reflectance(f.si * c, f.st * ct);
+    return {f.present ? (tir ? T(1) : par) : T(0), f.present ? (tir ? T(1) : perp) : T(0)};
 }
 
 template <class T>
 T schlick(T cos_i, const Interface<T>& f) {
-    if (!f.present) return T(0);
-    T c = clamp_cos(cos_i);
-    if (f.eta > T(1)) {  // leaving the denser medium: use the angle on the rarer side
-        const T cos2_t = cos2_transmitted(c, f.eta);
-        if (cos2_t < T(0)) return T(1);  // total internal reflection
-        c = std::sqrt(cos2_t);
-    }
+    const T ci = clamp_cos(cos_i);
+    // Leaving the denser medium: use the angle on the rarer side.
+    const bool leaving = f.eta > T(1);
+    const T cos2_t = cos2_transmitted(ci, f.eta);
+    const bool tir = leaving && cos2_t < T(0);  // total internal reflection
+    const T c = leaving ? std::sqrt(tir ? T(0) : cos2_t) : ci;
     const T r0 = fresnel_reflectance(f.si, f.st);  // Fresnel at normal incidence
     const T m = T(1) - c;
     const T m2 = m * m;
     // Schlick's approximation (Schlick 1994): R ≈ R0 + (1 − R0)(1 − cos θ)^5
-    return r0 + (T(1) - r0) * (m2 * m2 * m);
+    const T r = r0 + (T(1) - r0) * (m2 * m2 * m);
+    return f.present ? (tir ? T(1) : r) : T(0);
 }
 
 template <class T>
 Vec3<T> reflect(Vec3<T> d, Vec3<T> n) {
-    Vec3<T> du, nu, out(T(0));
-    if (!unit_vector(d, du) || !unit_vector(n, nu)) return out;
+    bool ok_d, ok_n, ok_r;
+    const Vec3<T> du = unit_vector_select(d, ok_d), nu = unit_vector_select(n, ok_n);
     // Law of reflection: r = d − 2 (d·n) n (angle of reflection = angle of incidence)
     const Vec3<T> r = du - (T(2) * glm::dot(du, nu)) * nu;
-    unit_vector(r, out);  // |r| = 1 up to rounding; this removes the rounding
-    return out;
+    const Vec3<T> ru = unit_vector_select(r, ok_r);  // |r| = 1 up to rounding; this removes the rounding
+    return select(ok_d && ok_n && ok_r, ru, Vec3<T>(T(0)));
 }
 
+// Branch-free (selects), so that a loop of them vectorises: the renderer
+// refracts a block of glass rays at once (secondary.cpp), with the same bits
+// as one call here.
 template <class T>
 bool refract(Vec3<T> d, Vec3<T> n, T n_i, T n_t, Vec3<T>& out) {
-    Vec3<T> du, nu;
-    if (!unit_vector(d, du) || !unit_vector(n, nu)) return false;
+    bool ok_d, ok_n, ok_t;
+    const Vec3<T> du = unit_vector_select(d, ok_d), nu_given = unit_vector_select(n, ok_n);
     const Interface<T> f = make_interface(n_i, n_t);
-    T dn = glm::dot(du, nu);
-    if (!f.present || std::abs(dn) >= T(1)) {  // no interface / normal incidence: undeviated
-        out = du;
-        return true;
-    }
-    if (dn > T(0)) {  // face the normal towards d's side
-        nu = -nu;
-        dn = -dn;
-    }
+    const T dn_given = glm::dot(du, nu_given);
+    // No interface / normal incidence: undeviated.
+    const bool straight = !f.present || std::abs(dn_given) >= T(1);
+    const bool flip = dn_given > T(0);  // face the normal towards d's side
+    const Vec3<T> nu = select(flip, -nu_given, nu_given);
+    const T dn = flip ? -dn_given : dn_given;
     const T c = clamp_cos(-dn);
     const T cos2_t = cos2_transmitted(c, f.eta);
-    if (cos2_t < T(0)) return false;  // total internal reflection
+    const bool tir = !straight && cos2_t < T(0);  // total internal reflection
     // d = −cos θi n + tangential part (length sin θi). The transmitted ray is
     // −cos θt n + η · tangential part (Snell); multiplied through by n_t/max
     // so that no factor can overflow: t ∝ n_i (d + cos θi n) − n_t cos θt n.
-    const Vec3<T> t = f.si * (du + c * nu) - (f.st * std::sqrt(cos2_t)) * nu;
-    if (!unit_vector(t, out)) out = du;  // t = 0 cannot happen for a present interface
-    return true;
+    const Vec3<T> t = f.si * (du + c * nu) - (f.st * std::sqrt(tir ? T(0) : cos2_t)) * nu;
+    const Vec3<T> tu = unit_vector_select(t, ok_t);  // t = 0 cannot happen for a present interface
+    const bool ok = ok_d && ok_n && !tir;
+    out = select(ok, select(straight || !ok_t, du, tu), out);
+    return ok;
 }
 
 }  // namespace optics_detail

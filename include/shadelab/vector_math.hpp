@@ -8,23 +8,39 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <glm/glm.hpp>
 
 namespace shadelab {
 
-// out = v / |v| without over- or underflow: v is divided by its largest
+// v / |v| without over- or underflow: v is divided by its largest
 // |component| first, so the squared length lies in [1, 3] (a cross product
 // of 1e-160 vectors would square to a subnormal, of 1e160 ones to Inf).
-// False (out untouched) for a zero or non-finite v. For float and double.
+// Written without a branch, so that a loop of them vectorises (the
+// renderer's glass rays, optics.hpp): ok is false for a zero or non-finite
+// v, and the result is then meaningless (it may be NaN) and must not be used.
+template <class T, glm::qualifier Q>
+glm::vec<3, T, Q> unit_vector_select(glm::vec<3, T, Q> v, bool& ok) {
+    const T ax = std::abs(v.x), ay = std::abs(v.y), az = std::abs(v.z);
+    const T largest = std::numeric_limits<T>::max();
+    // std::max(ax, std::max(ay, az)), on values: std::max returns a reference,
+    // and a select between addresses keeps g++ from vectorising a loop of these.
+    const T myz = ay < az ? az : ay;
+    const T m = ax < myz ? myz : ax;
+    ok = ax <= largest && ay <= largest && az <= largest && m > T(0);  // false for NaN and Inf
+    const glm::vec<3, T, Q> w = v / m;
+    return w / std::sqrt(glm::dot(w, w));
+}
+
+// out = v / |v| (unit_vector_select). False (out untouched) for a zero or
+// non-finite v. For float and double.
 template <class T, glm::qualifier Q>
 bool unit_vector(glm::vec<3, T, Q> v, glm::vec<3, T, Q>& out) {
-    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return false;
-    const T m = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
-    if (!(m > T(0))) return false;
-    const glm::vec<3, T, Q> w = v / m;
-    out = w / std::sqrt(glm::dot(w, w));
-    return true;
+    bool ok;
+    const glm::vec<3, T, Q> u = unit_vector_select(v, ok);
+    if (ok) out = u;
+    return ok;
 }
 
 }  // namespace shadelab

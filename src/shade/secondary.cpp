@@ -40,14 +40,21 @@ constexpr float min_ray_weight = 1e-3f;
 float max3(glm::vec3 v) { return std::max(v.x, std::max(v.y, v.z)); }
 
 // The reflected fraction at incidence cos_i from n_i into n_t, by the
-// model the user picked.
+// model the user picked (a template, so a loop over rays picks it once).
+template <FresnelModel model>
+float fresnel_of(float cos_i, float n_i, float n_t) {
+    if constexpr (model == FresnelModel::exact) return fresnel_exact_r(cos_i, n_i, n_t);
+    if constexpr (model == FresnelModel::schlick) return fresnel_schlick(cos_i, n_i, n_t);
+    return fresnel_exact_r(1.0f, n_i, n_t);  // none: R0, angle independent
+}
+
 float fresnel_weight(FresnelModel model, float cos_i, float n_i, float n_t) {
     switch (model) {
-        case FresnelModel::exact: return fresnel_exact_r(cos_i, n_i, n_t);
-        case FresnelModel::schlick: return fresnel_schlick(cos_i, n_i, n_t);
+        case FresnelModel::exact: return fresnel_of<FresnelModel::exact>(cos_i, n_i, n_t);
+        case FresnelModel::schlick: return fresnel_of<FresnelModel::schlick>(cos_i, n_i, n_t);
         case FresnelModel::none: break;
     }
-    return fresnel_exact_r(1.0f, n_i, n_t);  // R0, angle independent
+    return fresnel_of<FresnelModel::none>(cos_i, n_i, n_t);
 }
 
 // A Fresnel mirror's reflectance per channel: the dielectric whose
@@ -61,6 +68,50 @@ glm::vec3 fresnel_mirror_weight(FresnelModel model, float cos_i, glm::vec3 r0) {
     return out;
 }
 
+// One lane of bend_rays (secondary.hpp): selects only, so the loop vectorises.
+template <FresnelModel model>
+[[gnu::always_inline]] inline void bend_ray(float* const* s, int k) {
+    const glm::vec3 d(s[BEND_DX][k], s[BEND_DY][k], s[BEND_DZ][k]);
+    const glm::vec3 n(s[BEND_NX][k], s[BEND_NY][k], s[BEND_NZ][k]);
+    const glm::vec3 g(s[BEND_GX][k], s[BEND_GY][k], s[BEND_GZ][k]);
+    // Both normals turned to face the incoming ray.
+    // (Selects on values: optics_detail::select; std::clamp's comparisons.)
+    const bool entering = glm::dot(d, g) < 0.0f;
+    const glm::vec3 gf = optics_detail::select(entering, g, -g);
+    const glm::vec3 ns = optics_detail::select(glm::dot(d, n) < 0.0f, n, -n);
+    // An interpolated normal past the surface: the face stands in.
+    const glm::vec3 nf = optics_detail::select(glm::dot(ns, gf) <= 0.0f, gf, ns);
+    const float cos_d = -glm::dot(d, nf);
+    const float cos_i = cos_d < 0.0f ? 0.0f : (1.0f < cos_d ? 1.0f : cos_d);  // std::clamp(cos_d, 0, 1)
+    // The law of reflection, kept on the side the ray came from (else redone about gf).
+    const glm::vec3 r = reflect_dir(d, nf);
+    // Glass in air: entering through the front face, leaving through the back.
+    const float n_i = entering ? 1.0f : s[BEND_NI][k], n_t = entering ? s[BEND_NI][k] : 1.0f;
+    glm::vec3 t(0.0f);
+    const bool bent = refract_dir(d, nf, n_i, n_t, t);
+    const bool refracts = bent && glm::dot(t, gf) < 0.0f;
+    const float f = fresnel_of<model>(cos_i, n_i, n_t);
+    s[BEND_GFX][k] = gf.x, s[BEND_GFY][k] = gf.y, s[BEND_GFZ][k] = gf.z;
+    s[BEND_BACK_X][k] = -gf.x, s[BEND_BACK_Y][k] = -gf.y, s[BEND_BACK_Z][k] = -gf.z;
+    s[BEND_COS][k] = cos_i;
+    s[BEND_RX][k] = r.x, s[BEND_RY][k] = r.y, s[BEND_RZ][k] = r.z;
+    s[BEND_REDO][k] = glm::dot(r, gf) <= 0.0f ? 1.0f : 0.0f;
+    s[BEND_TX][k] = t.x, s[BEND_TY][k] = t.y, s[BEND_TZ][k] = t.z;
+    s[BEND_REFRACTS][k] = refracts ? 1.0f : 0.0f;
+    s[BEND_F][k] = refracts ? f : 1.0f;  // total internal reflection: all reflects
+}
+
+// The slots are distinct arrays: no lane reads what another writes.
+template <FresnelModel model>
+[[gnu::flatten]] void bend_all(int m, float* const* s) {
+#pragma GCC ivdep
+    for (int k = 0; k < m; ++k) bend_ray<model>(s, k);
+}
+
+// The spawn scratch: bend_rays' slots, then the points and both ray origins.
+enum SpawnSlot { SPAWN_PX = BEND_SLOTS, SPAWN_PY, SPAWN_PZ, SPAWN_ROX, SPAWN_ROY, SPAWN_ROZ, SPAWN_TOX, SPAWN_TOY,
+                 SPAWN_TOZ, SPAWN_SLOTS };
+
 using Surface = RaySurface;
 
 void push_ray(RowScratch& sc, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight, const Surface& s, uint32_t depth) {
@@ -68,44 +119,57 @@ void push_ray(RowScratch& sc, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight,
     sc.next_rays.push_back({origin, dir, weight, s.pixel, s.triangle, hash_seed(s.seed, depth, 0x51ed)});
 }
 
-// The rays a surface sends on, and the factor its own radiance keeps (d).
-float spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface& s, uint32_t next_depth) {
-    const SurfaceOptics& o = job.optics[s.material];
-    const bool rays = next_depth <= static_cast<uint32_t>(job.opt.max_depth);
-    const glm::vec3 w = s.weight * o.d;
-    // Both normals turned to face the incoming ray.
-    const bool entering = glm::dot(s.dir, s.g) < 0.0f;
-    const glm::vec3 gf = entering ? s.g : -s.g;
-    glm::vec3 nf = glm::dot(s.dir, s.n) < 0.0f ? s.n : -s.n;
-    if (glm::dot(nf, gf) <= 0.0f) nf = gf;  // an interpolated normal past the surface: the face stands in
-    const float cos_i = std::clamp(-glm::dot(s.dir, nf), 0.0f, 1.0f);
-    if (!rays) return o.d;
+inline glm::vec3 lane3(float* const* s, int slot, int k) { return {s[slot][k], s[slot + 1][k], s[slot + 2][k]}; }
+
+// The rays surface k of the block sends on, pushed in the surface's order:
+// straight through (dissolve), reflected, refracted.
+void push_rays(const ShadeFrame& job, RowScratch& sc, const Surface& su, float* const* s, int k, uint32_t depth) {
+    const SurfaceOptics& o = job.optics[su.material];
     // Neither a ray straight on nor a reflected or refracted one (an opaque
-    // surface reached by a mirror or glass ray): no origins to offset.
-    if (o.kind == RayKind::none && !(o.d < 1.0f)) return o.d;
+    // surface reached by a mirror or glass ray).
+    if (o.kind == RayKind::none && !(o.d < 1.0f)) return;
     // Origins off the surface on the side the ray came from and beyond it.
-    glm::vec3 r_origin, t_origin;
-    offset_ray_origin_pair(s.p, gf, r_origin, t_origin);
+    const glm::vec3 r_origin = lane3(s, SPAWN_ROX, k), t_origin = lane3(s, SPAWN_TOX, k);
     if (o.d < 1.0f)  // dissolve: straight on through
-        push_ray(sc, t_origin, s.dir, s.weight * (1.0f - o.d), s, next_depth);
-    if (o.kind == RayKind::none) return o.d;
-    // The law of reflection, kept on the side the ray came from.
-    glm::vec3 r = reflect_dir(s.dir, nf);
-    if (glm::dot(r, gf) <= 0.0f) r = reflect_dir(s.dir, gf);
+        push_ray(sc, t_origin, su.dir, su.weight * (1.0f - o.d), su, depth);
+    if (o.kind == RayKind::none) return;
+    const glm::vec3 w = su.weight * o.d;
+    const glm::vec3 r = s[BEND_REDO][k] != 0.0f ? reflect_dir(su.dir, lane3(s, BEND_GFX, k)) : lane3(s, BEND_RX, k);
     if (o.kind == RayKind::mirror) {
-        push_ray(sc, r_origin, r, w * o.ks, s, next_depth);
+        push_ray(sc, r_origin, r, w * o.ks, su, depth);
     } else if (o.kind == RayKind::fresnel_mirror) {
-        push_ray(sc, r_origin, r, w * fresnel_mirror_weight(job.opt.fresnel, cos_i, o.ks), s, next_depth);
+        push_ray(sc, r_origin, r, w * fresnel_mirror_weight(job.opt.fresnel, s[BEND_COS][k], o.ks), su, depth);
     } else {
-        // Glass in air: entering through the front face, leaving through the back.
-        const float n_i = entering ? 1.0f : o.ni, n_t = entering ? o.ni : 1.0f;
-        glm::vec3 t;
-        const bool refracts = refract_dir(s.dir, nf, n_i, n_t, t) && glm::dot(t, gf) < 0.0f;
-        const float f = refracts ? fresnel_weight(job.opt.fresnel, cos_i, n_i, n_t) : 1.0f;  // TIR: all reflects
-        push_ray(sc, r_origin, r, w * f, s, next_depth);
-        if (refracts) push_ray(sc, t_origin, t, w * (1.0f - f) * o.tf, s, next_depth);
+        const float f = s[BEND_F][k];
+        push_ray(sc, r_origin, r, w * f, su, depth);
+        if (s[BEND_REFRACTS][k] != 0.0f) push_ray(sc, t_origin, lane3(s, BEND_TX, k), w * (1.0f - f) * o.tf, su, depth);
     }
-    return o.d;
+}
+
+// The rays m surfaces send on (depth `depth`), in the surfaces' order, as
+// arrays: directions and weights by bend_rays, origins by the vectorised
+// offset_ray_origins (with gf and with -gf: the same bits as
+// offset_ray_origin_pair), then pushed one surface after the other.
+void spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, int m, uint32_t depth) {
+    if (m == 0 || depth > static_cast<uint32_t>(job.opt.max_depth)) return;
+    const size_t stride = static_cast<size_t>(m);
+    float* const base = grown(sc.spawn, SPAWN_SLOTS * stride);
+    float* s[SPAWN_SLOTS];
+    for (int k = 0; k < SPAWN_SLOTS; ++k) s[k] = base + static_cast<size_t>(k) * stride;
+    for (int k = 0; k < m; ++k) {
+        const Surface& su = found[k];
+        s[BEND_DX][k] = su.dir.x, s[BEND_DY][k] = su.dir.y, s[BEND_DZ][k] = su.dir.z;
+        s[BEND_NX][k] = su.n.x, s[BEND_NY][k] = su.n.y, s[BEND_NZ][k] = su.n.z;
+        s[BEND_GX][k] = su.g.x, s[BEND_GY][k] = su.g.y, s[BEND_GZ][k] = su.g.z;
+        s[BEND_NI][k] = job.optics[su.material].ni;
+        s[SPAWN_PX][k] = su.p.x, s[SPAWN_PY][k] = su.p.y, s[SPAWN_PZ][k] = su.p.z;
+    }
+    bend_rays(job.opt.fresnel, m, s);
+    offset_ray_origins(m, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_GFX], s[BEND_GFY], s[BEND_GFZ], s[SPAWN_ROX],
+                       s[SPAWN_ROY], s[SPAWN_ROZ]);
+    offset_ray_origins(m, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_BACK_X], s[BEND_BACK_Y], s[BEND_BACK_Z],
+                       s[SPAWN_TOX], s[SPAWN_TOY], s[SPAWN_TOZ]);
+    for (int k = 0; k < m; ++k) push_rays(job, sc, found[k], s, k, depth);
 }
 
 // Fills slot k of the hit block with the surface the ray found.
@@ -188,9 +252,20 @@ std::span<const RayHit> trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base,
 
 }  // namespace
 
+void bend_rays(FresnelModel model, int m, float* const* s) {
+    switch (model) {
+        case FresnelModel::exact: return bend_all<FresnelModel::exact>(m, s);
+        case FresnelModel::schlick: return bend_all<FresnelModel::schlick>(m, s);
+        case FresnelModel::none: break;
+    }
+    bend_all<FresnelModel::none>(m, s);
+}
+
 void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* const* ids, int n,
                      int worker) {
     sc.next_rays.clear();
+    std::vector<RaySurface>& found = sc.surfaces;
+    found.clear();
     // Depth 0: the primary points of the span.
     for (int k = 0; k < n; ++k) {
         const uint32_t t = ids[TRI][k];
@@ -209,16 +284,17 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
         s.dir = view * inverse_length(vlen2);
         s.triangle = t, s.material = m, s.pixel = static_cast<uint32_t>(k), s.seed = ids[SEED][k];
         s.weight = glm::vec3(1.0f);
-        const float keep = spawn_rays(job, sc, s, 1);
-        a[OR][k] *= keep, a[OG][k] *= keep, a[OB][k] *= keep;
+        found.push_back(s);
+        // The surface's own radiance keeps the factor d (its rays carry the rest).
+        a[OR][k] *= o.d, a[OG][k] *= o.d, a[OB][k] *= o.d;
     }
+    spawn_rays(job, sc, found.data(), static_cast<int>(found.size()), 1);
     const glm::vec3 bg = job.settings.background;
     const size_t chunk = sc.stride;
     float* h[SLOTS];
     for (int k = 0; k < SLOTS; ++k) h[k] = sc.hit_soa.data() + static_cast<size_t>(k) * chunk;
     uint32_t* hid[ID_SLOTS];
     for (int k = 0; k < ID_SLOTS; ++k) hid[k] = sc.hit_ids.data() + static_cast<size_t>(k) * chunk;
-    std::vector<RaySurface>& found = sc.surfaces;
     for (uint32_t depth = 1; !sc.next_rays.empty(); ++depth) {
         std::swap(sc.rays, sc.next_rays);
         sc.next_rays.clear();
@@ -244,10 +320,10 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
             }
             if (m == 0) continue;
             traced_lighting(job, h, hid, m, worker);
+            spawn_rays(job, sc, found.data(), m, depth + 1);
             for (int k = 0; k < m; ++k) {
                 const Surface& s = found[k];
-                const float keep = spawn_rays(job, sc, s, depth + 1);
-                const glm::vec3 w = s.weight * keep;
+                const glm::vec3 w = s.weight * job.optics[s.material].d;  // the factor its own radiance keeps
                 a[OR][s.pixel] = std::min(a[OR][s.pixel] + w.r * h[OR][k], max_radiance);
                 a[OG][s.pixel] = std::min(a[OG][s.pixel] + w.g * h[OG][k], max_radiance);
                 a[OB][s.pixel] = std::min(a[OB][s.pixel] + w.b * h[OB][k], max_radiance);
