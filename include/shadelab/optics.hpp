@@ -80,7 +80,7 @@ Vec3<T> select(bool c, Vec3<T> a, Vec3<T> b) {
 // An index usable for an interface: finite and > 0 (NaN fails both tests).
 template <class T>
 bool valid_index(T n) {
-    return n > T(0) && n <= std::numeric_limits<T>::max();
+    return (n > T(0)) & (n <= std::numeric_limits<T>::max());
 }
 
 // cos in [0, 1]; NaN goes to 0.
@@ -109,7 +109,7 @@ T cos2_transmitted(T cos_i, T eta) {
 // the range of T, handled as its limit).
 template <class T>
 struct Interface {
-    bool present;  // false: no interface (invalid index or n_i == n_t)
+    int present;  // 0: no interface (invalid index or n_i == n_t); an int, not a bool: g++ keeps a bool member in memory, and then cannot vectorise a loop over it
     T si, st;      // n_i / max, n_t / max, in [0, 1]
     T eta;         // n_i / n_t; 0 or +inf only for ratios beyond the range of T
 };
@@ -117,7 +117,7 @@ struct Interface {
 template <class T>
 Interface<T> make_interface(T n_i, T n_t) {
     const T eta = n_i / n_t;
-    const bool present = valid_index(n_i) && valid_index(n_t) && n_i != n_t && eta != T(1);
+    const bool present = valid_index(n_i) & valid_index(n_t) & (n_i != n_t) & (eta != T(1));
     const T m = n_i < n_t ? n_t : n_i;  // std::max, on values
     const T si = n_i / m, st = n_t / m;
     return {present, present ? si : T(1), present ? st : T(1), present ? eta : T(1)};
@@ -141,7 +141,7 @@ struct Polarised {
 };
 
 template <class T>
-Polarised<T> fresnel_polarised(T cos_i, const Interface<T>& f) {
+Polarised<T> fresnel_polarised(T cos_i, Interface<T> f) {
     const T c = clamp_cos(cos_i);
     const T cos2_t = cos2_transmitted(c, f.eta);
     const bool tir = cos2_t < T(0);  // total internal reflection: everything reflects
@@ -151,12 +151,12 @@ Polarised<T> fresnel_polarised(T cos_i, const Interface<T>& f) {
 }
 
 template <class T>
-T schlick(T cos_i, const Interface<T>& f) {
+T schlick(T cos_i, Interface<T> f) {
     const T ci = clamp_cos(cos_i);
     // Leaving the denser medium: use the angle on the rarer side.
     const bool leaving = f.eta > T(1);
     const T cos2_t = cos2_transmitted(ci, f.eta);
-    const bool tir = leaving && cos2_t < T(0);  // total internal reflection
+    const bool tir = leaving & (cos2_t < T(0));  // total internal reflection
     const T c = leaving ? std::sqrt(tir ? T(0) : cos2_t) : ci;
     const T r0 = fresnel_reflectance(f.si, f.st);  // Fresnel at normal incidence
     const T m = T(1) - c;
@@ -173,39 +173,54 @@ Vec3<T> reflect(Vec3<T> d, Vec3<T> n) {
     // Law of reflection: r = d − 2 (d·n) n (angle of reflection = angle of incidence)
     const Vec3<T> r = du - (T(2) * glm::dot(du, nu)) * nu;
     const Vec3<T> ru = unit_vector_select(r, ok_r);  // |r| = 1 up to rounding; this removes the rounding
-    return select(ok_d && ok_n && ok_r, ru, Vec3<T>(T(0)));
+    return select(ok_d & ok_n & ok_r, ru, Vec3<T>(T(0)));
 }
 
 // Branch-free (selects), so that a loop of them vectorises: the renderer
 // refracts a block of glass rays at once (secondary.cpp), with the same bits
 // as one call here.
+// ok false: total internal reflection or a zero / non-finite d or n, and the
+// result is then meaningless (refract below leaves `out` untouched).
 template <class T>
-bool refract(Vec3<T> d, Vec3<T> n, T n_i, T n_t, Vec3<T>& out) {
+Vec3<T> refract_select(Vec3<T> d, Vec3<T> n, T n_i, T n_t, bool& ok) {
     bool ok_d, ok_n, ok_t;
     const Vec3<T> du = unit_vector_select(d, ok_d), nu_given = unit_vector_select(n, ok_n);
     const Interface<T> f = make_interface(n_i, n_t);
     const T dn_given = glm::dot(du, nu_given);
     // No interface / normal incidence: undeviated.
-    const bool straight = !f.present || std::abs(dn_given) >= T(1);
+    const bool straight = !f.present | (std::abs(dn_given) >= T(1));
     const bool flip = dn_given > T(0);  // face the normal towards d's side
     const Vec3<T> nu = select(flip, -nu_given, nu_given);
     const T dn = flip ? -dn_given : dn_given;
     const T c = clamp_cos(-dn);
     const T cos2_t = cos2_transmitted(c, f.eta);
-    const bool tir = !straight && cos2_t < T(0);  // total internal reflection
+    const bool tir = !straight & (cos2_t < T(0));  // total internal reflection
     // d = −cos θi n + tangential part (length sin θi). The transmitted ray is
     // −cos θt n + η · tangential part (Snell); multiplied through by n_t/max
     // so that no factor can overflow: t ∝ n_i (d + cos θi n) − n_t cos θt n.
     const Vec3<T> t = f.si * (du + c * nu) - (f.st * std::sqrt(tir ? T(0) : cos2_t)) * nu;
     const Vec3<T> tu = unit_vector_select(t, ok_t);  // t = 0 cannot happen for a present interface
-    const bool ok = ok_d && ok_n && !tir;
-    out = select(ok, select(straight || !ok_t, du, tu), out);
+    ok = ok_d & ok_n & !tir;
+    return select(straight | !ok_t, du, tu);
+}
+
+template <class T>
+bool refract(Vec3<T> d, Vec3<T> n, T n_i, T n_t, Vec3<T>& out) {
+    bool ok;
+    const Vec3<T> t = refract_select(d, n, n_i, n_t, ok);
+    if (ok) out = t;
     return ok;
 }
 
 }  // namespace optics_detail
 
 // Float overloads for the renderer's hot loops: the same formulas in float.
+// refract_dir_select: refract_dir without a branch (ok as refract_dir's
+// result; the direction is meaningless where ok is false), for loops that
+// g++ should vectorise.
+inline glm::vec3 refract_dir_select(glm::vec3 d, glm::vec3 n, float n_i, float n_t, bool& ok) {
+    return optics_detail::refract_select(d, n, n_i, n_t, ok);
+}
 inline glm::vec3 reflect_dir(glm::vec3 d, glm::vec3 n) { return optics_detail::reflect(d, n); }
 
 // True and `out` = unit refracted direction, or false (out untouched) on

@@ -28,7 +28,8 @@ glm::vec<3, T, Q> unit_vector_select(glm::vec<3, T, Q> v, bool& ok) {
     // and a select between addresses keeps g++ from vectorising a loop of these.
     const T myz = ay < az ? az : ay;
     const T m = ax < myz ? myz : ax;
-    ok = ax <= largest && ay <= largest && az <= largest && m > T(0);  // false for NaN and Inf
+    // & rather than &&: both are the same here, and g++ 12 vectorises only the first.
+    ok = (ax <= largest) & (ay <= largest) & (az <= largest) & (m > T(0));  // false for NaN and Inf
     const glm::vec<3, T, Q> w = v / m;
     return w / std::sqrt(glm::dot(w, w));
 }

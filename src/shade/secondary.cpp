@@ -68,9 +68,10 @@ glm::vec3 fresnel_mirror_weight(FresnelModel model, float cos_i, glm::vec3 r0) {
     return out;
 }
 
-// One lane of bend_rays (secondary.hpp): selects only, so the loop vectorises.
+// One lane of bend_rays (secondary.hpp), all but the refraction: selects
+// only, so the loop vectorises.
 template <FresnelModel model>
-[[gnu::always_inline]] inline void bend_ray(float* const* s, int k) {
+[[gnu::always_inline]] inline void bend_lane(float* const* s, int k) {
     const glm::vec3 d(s[BEND_DX][k], s[BEND_DY][k], s[BEND_DZ][k]);
     const glm::vec3 n(s[BEND_NX][k], s[BEND_NY][k], s[BEND_NZ][k]);
     const glm::vec3 g(s[BEND_GX][k], s[BEND_GY][k], s[BEND_GZ][k]);
@@ -86,26 +87,40 @@ template <FresnelModel model>
     // The law of reflection, kept on the side the ray came from (else redone about gf).
     const glm::vec3 r = reflect_dir(d, nf);
     // Glass in air: entering through the front face, leaving through the back.
-    const float n_i = entering ? 1.0f : s[BEND_NI][k], n_t = entering ? s[BEND_NI][k] : 1.0f;
-    glm::vec3 t(0.0f);
-    const bool bent = refract_dir(d, nf, n_i, n_t, t);
-    const bool refracts = bent && glm::dot(t, gf) < 0.0f;
-    const float f = fresnel_of<model>(cos_i, n_i, n_t);
+    const float ni = s[BEND_NI][k];  // read on every lane: a read under a select is a gather to g++
+    const float n_i = entering ? 1.0f : ni, n_t = entering ? ni : 1.0f;
     s[BEND_GFX][k] = gf.x, s[BEND_GFY][k] = gf.y, s[BEND_GFZ][k] = gf.z;
     s[BEND_BACK_X][k] = -gf.x, s[BEND_BACK_Y][k] = -gf.y, s[BEND_BACK_Z][k] = -gf.z;
+    s[BEND_NFX][k] = nf.x, s[BEND_NFY][k] = nf.y, s[BEND_NFZ][k] = nf.z;
+    s[BEND_N_I][k] = n_i, s[BEND_N_T][k] = n_t;
     s[BEND_COS][k] = cos_i;
     s[BEND_RX][k] = r.x, s[BEND_RY][k] = r.y, s[BEND_RZ][k] = r.z;
     s[BEND_REDO][k] = glm::dot(r, gf) <= 0.0f ? 1.0f : 0.0f;
+    s[BEND_F][k] = fresnel_of<model>(cos_i, n_i, n_t);
+}
+
+// The refraction of lane k (bend_lane first). g++ 12 does not vectorise a
+// loop of refract_dir_select (it cannot mix its total-internal-reflection
+// mask with the others), so this loop stays scalar, inlined.
+inline void refract_lane(float* const* s, int k) {
+    const glm::vec3 d(s[BEND_DX][k], s[BEND_DY][k], s[BEND_DZ][k]);
+    const glm::vec3 nf(s[BEND_NFX][k], s[BEND_NFY][k], s[BEND_NFZ][k]);
+    const glm::vec3 gf(s[BEND_GFX][k], s[BEND_GFY][k], s[BEND_GFZ][k]);
+    bool bent;
+    const glm::vec3 bent_dir = refract_dir_select(d, nf, s[BEND_N_I][k], s[BEND_N_T][k], bent);
+    const glm::vec3 t = optics_detail::select(bent, bent_dir, glm::vec3(0.0f));
+    const bool refracts = bent & (glm::dot(t, gf) < 0.0f);
     s[BEND_TX][k] = t.x, s[BEND_TY][k] = t.y, s[BEND_TZ][k] = t.z;
     s[BEND_REFRACTS][k] = refracts ? 1.0f : 0.0f;
-    s[BEND_F][k] = refracts ? f : 1.0f;  // total internal reflection: all reflects
+    s[BEND_F][k] = refracts ? s[BEND_F][k] : 1.0f;  // total internal reflection: all reflects
 }
 
 // The slots are distinct arrays: no lane reads what another writes.
 template <FresnelModel model>
 [[gnu::flatten]] void bend_all(int m, float* const* s) {
 #pragma GCC ivdep
-    for (int k = 0; k < m; ++k) bend_ray<model>(s, k);
+    for (int k = 0; k < m; ++k) bend_lane<model>(s, k);
+    for (int k = 0; k < m; ++k) refract_lane(s, k);
 }
 
 // The spawn scratch: bend_rays' slots, then the points and both ray origins.
@@ -114,9 +129,12 @@ enum SpawnSlot { SPAWN_PX = BEND_SLOTS, SPAWN_PY, SPAWN_PZ, SPAWN_ROX, SPAWN_ROY
 
 using Surface = RaySurface;
 
-void push_ray(RowScratch& sc, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight, const Surface& s, uint32_t depth) {
+// seed: hash_seed(s.seed, depth, 0x51ed), the same for every ray of s, so
+// made once per surface.
+inline void push_ray(RowScratch& sc, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight, const Surface& s,
+                     uint32_t seed) {
     if (max3(weight) < min_ray_weight) return;
-    sc.next_rays.push_back({origin, dir, weight, s.pixel, s.triangle, hash_seed(s.seed, depth, 0x51ed)});
+    sc.next_rays.push_back({origin, dir, weight, s.pixel, s.triangle, seed});
 }
 
 inline glm::vec3 lane3(float* const* s, int slot, int k) { return {s[slot][k], s[slot + 1][k], s[slot + 2][k]}; }
@@ -130,19 +148,20 @@ void push_rays(const ShadeFrame& job, RowScratch& sc, const Surface& su, float* 
     if (o.kind == RayKind::none && !(o.d < 1.0f)) return;
     // Origins off the surface on the side the ray came from and beyond it.
     const glm::vec3 r_origin = lane3(s, SPAWN_ROX, k), t_origin = lane3(s, SPAWN_TOX, k);
+    const uint32_t seed = hash_seed(su.seed, depth, 0x51ed);
     if (o.d < 1.0f)  // dissolve: straight on through
-        push_ray(sc, t_origin, su.dir, su.weight * (1.0f - o.d), su, depth);
+        push_ray(sc, t_origin, su.dir, su.weight * (1.0f - o.d), su, seed);
     if (o.kind == RayKind::none) return;
     const glm::vec3 w = su.weight * o.d;
     const glm::vec3 r = s[BEND_REDO][k] != 0.0f ? reflect_dir(su.dir, lane3(s, BEND_GFX, k)) : lane3(s, BEND_RX, k);
     if (o.kind == RayKind::mirror) {
-        push_ray(sc, r_origin, r, w * o.ks, su, depth);
+        push_ray(sc, r_origin, r, w * o.ks, su, seed);
     } else if (o.kind == RayKind::fresnel_mirror) {
-        push_ray(sc, r_origin, r, w * fresnel_mirror_weight(job.opt.fresnel, s[BEND_COS][k], o.ks), su, depth);
+        push_ray(sc, r_origin, r, w * fresnel_mirror_weight(job.opt.fresnel, s[BEND_COS][k], o.ks), su, seed);
     } else {
         const float f = s[BEND_F][k];
-        push_ray(sc, r_origin, r, w * f, su, depth);
-        if (s[BEND_REFRACTS][k] != 0.0f) push_ray(sc, t_origin, lane3(s, BEND_TX, k), w * (1.0f - f) * o.tf, su, depth);
+        push_ray(sc, r_origin, r, w * f, su, seed);
+        if (s[BEND_REFRACTS][k] != 0.0f) push_ray(sc, t_origin, lane3(s, BEND_TX, k), w * (1.0f - f) * o.tf, su, seed);
     }
 }
 
