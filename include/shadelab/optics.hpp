@@ -117,7 +117,8 @@ struct Interface {
 template <class T>
 Interface<T> make_interface(T n_i, T n_t) {
     const T eta = n_i / n_t;
-    const bool present = valid_index(n_i) & valid_index(n_t) & (n_i != n_t) & (eta != T(1));
+    const bool valid_i = valid_index(n_i), valid_t = valid_index(n_t);
+    const bool present = valid_i & valid_t & (n_i != n_t) & (eta != T(1));
     const T m = n_i < n_t ? n_t : n_i;  // std::max, on values
     const T si = n_i / m, st = n_t / m;
     return {present, present ? si : T(1), present ? st : T(1), present ? eta : T(1)};

@@ -118,7 +118,9 @@ inline void refract_lane(float* const* s, int k) {
 // The slots are distinct arrays: no lane reads what another writes.
 template <FresnelModel model>
 [[gnu::flatten]] void bend_all(int m, float* const* s) {
+#ifndef __clang__
 #pragma GCC ivdep
+#endif
     for (int k = 0; k < m; ++k) bend_lane<model>(s, k);
     for (int k = 0; k < m; ++k) refract_lane(s, k);
 }
