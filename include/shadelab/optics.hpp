@@ -157,14 +157,16 @@ T schlick(T cos_i, Interface<T> f) {
     // Leaving the denser medium: use the angle on the rarer side.
     const bool leaving = f.eta > T(1);
     const T cos2_t = cos2_transmitted(ci, f.eta);
-    const bool tir = leaving & (cos2_t < T(0));  // total internal reflection
-    const T c = leaving ? std::sqrt(tir ? T(0) : cos2_t) : ci;
+    // Leaving and below 0: total internal reflection. (Nested selects rather
+    // than a bool `leaving & below`, which g++ 12 does not vectorise.)
+    const bool below = cos2_t < T(0);
+    const T c = leaving ? std::sqrt(below ? T(0) : cos2_t) : ci;
     const T r0 = fresnel_reflectance(f.si, f.st);  // Fresnel at normal incidence
     const T m = T(1) - c;
     const T m2 = m * m;
     // Schlick's approximation (Schlick 1994): R ≈ R0 + (1 − R0)(1 − cos θ)^5
     const T r = r0 + (T(1) - r0) * (m2 * m2 * m);
-    return f.present ? (tir ? T(1) : r) : T(0);
+    return f.present ? (leaving ? (below ? T(1) : r) : r) : T(0);
 }
 
 template <class T>
