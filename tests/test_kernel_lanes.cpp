@@ -13,6 +13,7 @@
 
 #include "base/lanes.hpp"
 #include "shade/shade.hpp"
+#include "light_fixture.hpp"
 
 using namespace shadelab;
 
@@ -50,28 +51,10 @@ struct PointArrays {
     }
 };
 
-struct LightSet {
-    std::vector<float> pp[3], pi[3], dd[3], dr[3];
+// The lights, the eye and La of one test case.
+struct LightSet : fixture::Lights {
     glm::vec3 eye{0.0f, 0.0f, 3.0f}, la{1.0f, 0.5f, 0.25f};
-    LightArrays arrays() const {
-        LightArrays l;
-        l.point_count = static_cast<int>(pp[0].size());
-        l.directional_count = static_cast<int>(dd[0].size());
-        l.pos_x = pp[0].data(), l.pos_y = pp[1].data(), l.pos_z = pp[2].data();
-        l.int_r = pi[0].data(), l.int_g = pi[1].data(), l.int_b = pi[2].data();
-        l.dir_x = dd[0].data(), l.dir_y = dd[1].data(), l.dir_z = dd[2].data();
-        l.rad_r = dr[0].data(), l.rad_g = dr[1].data(), l.rad_b = dr[2].data();
-        l.ambient_r = la.r, l.ambient_g = la.g, l.ambient_b = la.b;
-        l.eye_x = eye.x, l.eye_y = eye.y, l.eye_z = eye.z;
-        return l;
-    }
-    void point(glm::vec3 p, glm::vec3 i) {
-        for (int c = 0; c < 3; ++c) pp[c].push_back(p[c]), pi[c].push_back(i[c]);
-    }
-    void towards(glm::vec3 d, glm::vec3 r) {
-        d = glm::normalize(d);
-        for (int c = 0; c < 3; ++c) dd[c].push_back(d[c]), dr[c].push_back(r[c]);
-    }
+    LightArrays arrays() const { return fixture::Lights::arrays(eye, la); }
 };
 
 glm::vec3 random_unit(std::mt19937& rng) {

@@ -10,6 +10,7 @@
 #include "base/fast_pow.hpp"
 #include "shade/shade.hpp"
 #include "shade/tag_runs.hpp"
+#include "light_fixture.hpp"
 
 using namespace shadelab;
 
@@ -24,28 +25,7 @@ struct OnePoint {
     }
 };
 
-struct Lights {
-    std::vector<float> pp[3], pi[3], dd[3], dr[3];
-    LightArrays arrays(glm::vec3 eye, glm::vec3 la) {
-        LightArrays l;
-        l.point_count = static_cast<int>(pp[0].size());
-        l.directional_count = static_cast<int>(dd[0].size());
-        l.pos_x = pp[0].data(), l.pos_y = pp[1].data(), l.pos_z = pp[2].data();
-        l.int_r = pi[0].data(), l.int_g = pi[1].data(), l.int_b = pi[2].data();
-        l.dir_x = dd[0].data(), l.dir_y = dd[1].data(), l.dir_z = dd[2].data();
-        l.rad_r = dr[0].data(), l.rad_g = dr[1].data(), l.rad_b = dr[2].data();
-        l.ambient_r = la.r, l.ambient_g = la.g, l.ambient_b = la.b;
-        l.eye_x = eye.x, l.eye_y = eye.y, l.eye_z = eye.z;
-        return l;
-    }
-    void point(glm::vec3 p, glm::vec3 i) {
-        for (int c = 0; c < 3; ++c) pp[c].push_back(p[c]), pi[c].push_back(i[c]);
-    }
-    void towards(glm::vec3 d, glm::vec3 r) {
-        d = glm::normalize(d);
-        for (int c = 0; c < 3; ++c) dd[c].push_back(d[c]), dr[c].push_back(r[c]);
-    }
-};
+using fixture::Lights;
 
 OnePoint point_at_origin_facing_z(float ns) {
     return OnePoint{{0, 0, 0}, {0, 0, 1}, {0.1f, 0.2f, 0.3f}, {0.5f, 0.6f, 0.7f}, {0.4f, 0.4f, 0.4f}, ns};

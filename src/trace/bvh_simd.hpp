@@ -107,6 +107,29 @@ inline int hit_boxes(const BvhWideNode& n, const WideRay& r, float limit, __m256
     return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
 }
 
+// The watertight test's edge functions on four lanes of sheared vertices
+// (x, y) in double: U: B->C, V: C->A, W: A->B (edge_function(p, q) =
+// q.x p.y - q.y p.x, differences of exact products), det = U + V + W, and
+// the lanes inside: no two edge values of opposite signs, and det != 0.
+struct LaneEdges {
+    __m256d u, v, w, det;
+    int inside;  // lane bits
+};
+inline LaneEdges lane_edges(const __m256d x[3], const __m256d y[3]) {
+    const __m256d u = _mm256_sub_pd(_mm256_mul_pd(x[2], y[1]), _mm256_mul_pd(y[2], x[1]));
+    const __m256d v = _mm256_sub_pd(_mm256_mul_pd(x[0], y[2]), _mm256_mul_pd(y[0], x[2]));
+    const __m256d w = _mm256_sub_pd(_mm256_mul_pd(x[1], y[0]), _mm256_mul_pd(y[1], x[0]));
+    const __m256d zero = _mm256_setzero_pd();
+    const __m256d neg = _mm256_or_pd(_mm256_or_pd(_mm256_cmp_pd(u, zero, _CMP_LT_OQ), _mm256_cmp_pd(v, zero, _CMP_LT_OQ)),
+                                     _mm256_cmp_pd(w, zero, _CMP_LT_OQ));
+    const __m256d pos = _mm256_or_pd(_mm256_or_pd(_mm256_cmp_pd(u, zero, _CMP_GT_OQ), _mm256_cmp_pd(v, zero, _CMP_GT_OQ)),
+                                     _mm256_cmp_pd(w, zero, _CMP_GT_OQ));
+    const __m256d det = _mm256_add_pd(_mm256_add_pd(u, v), w);
+    const __m256d abs_det = _mm256_andnot_pd(_mm256_set1_pd(-0.0), det);
+    const __m256d inside = _mm256_andnot_pd(_mm256_and_pd(neg, pos), _mm256_cmp_pd(abs_det, zero, _CMP_GT_OQ));
+    return {u, v, w, det, _mm256_movemask_pd(inside)};
+}
+
 // The four lanes' results of watertight::hit_sheared.
 struct PacketHits {
     int mask;  // lanes hit with 0 < t < tmax and not ray.ignore
@@ -129,20 +152,10 @@ inline PacketHits hit_packet(const BvhPacket& p, const TriRay& r, float tmax) {
         y[k] = _mm256_cvtps_pd(_mm_fmadd_ps(r.neg_sy, qz, qy));
         z[k] = _mm256_cvtps_pd(qz);
     }
-    // edge_function(p, q) = q.x p.y - q.y p.x; U: B->C, V: C->A, W: A->B.
-    const __m256d u = _mm256_sub_pd(_mm256_mul_pd(x[2], y[1]), _mm256_mul_pd(y[2], x[1]));
-    const __m256d v = _mm256_sub_pd(_mm256_mul_pd(x[0], y[2]), _mm256_mul_pd(y[0], x[2]));
-    const __m256d w = _mm256_sub_pd(_mm256_mul_pd(x[1], y[0]), _mm256_mul_pd(y[1], x[0]));
-    const __m256d zero = _mm256_setzero_pd();
-    const __m256d neg = _mm256_or_pd(_mm256_or_pd(_mm256_cmp_pd(u, zero, _CMP_LT_OQ), _mm256_cmp_pd(v, zero, _CMP_LT_OQ)),
-                                     _mm256_cmp_pd(w, zero, _CMP_LT_OQ));
-    const __m256d pos = _mm256_or_pd(_mm256_or_pd(_mm256_cmp_pd(u, zero, _CMP_GT_OQ), _mm256_cmp_pd(v, zero, _CMP_GT_OQ)),
-                                     _mm256_cmp_pd(w, zero, _CMP_GT_OQ));
-    const __m256d det = _mm256_add_pd(_mm256_add_pd(u, v), w);
-    const __m256d abs_det = _mm256_andnot_pd(_mm256_set1_pd(-0.0), det);
-    const __m256d inside = _mm256_andnot_pd(_mm256_and_pd(neg, pos), _mm256_cmp_pd(abs_det, zero, _CMP_GT_OQ));
+    const LaneEdges e = lane_edges(x, y);
+    const __m256d u = e.u, v = e.v, w = e.w, det = e.det;
     PacketHits h;
-    h.mask = _mm256_movemask_pd(inside);
+    h.mask = e.inside;
     const __m128i ignored = _mm_cmpeq_epi32(_mm_load_si128(reinterpret_cast<const __m128i*>(p.id)), r.ignore);
     h.mask &= ~_mm_movemask_ps(_mm_castsi128_ps(ignored));
     if (h.mask == 0) return h;
@@ -366,18 +379,9 @@ inline bool make_shear_lanes(const __m256 o[3], const __m256 d[3], __m256i ignor
 // 0 < t < tmax, of those in `want`.
 inline int hit_lanes_double(const __m256d x[3], const __m256d y[3], const __m256d z[3], __m256d sz, float tmax,
                             int want) {
-    const __m256d u = _mm256_sub_pd(_mm256_mul_pd(x[2], y[1]), _mm256_mul_pd(y[2], x[1]));
-    const __m256d v = _mm256_sub_pd(_mm256_mul_pd(x[0], y[2]), _mm256_mul_pd(y[0], x[2]));
-    const __m256d w = _mm256_sub_pd(_mm256_mul_pd(x[1], y[0]), _mm256_mul_pd(y[1], x[0]));
-    const __m256d zero = _mm256_setzero_pd();
-    const __m256d neg = _mm256_or_pd(_mm256_or_pd(_mm256_cmp_pd(u, zero, _CMP_LT_OQ), _mm256_cmp_pd(v, zero, _CMP_LT_OQ)),
-                                     _mm256_cmp_pd(w, zero, _CMP_LT_OQ));
-    const __m256d pos = _mm256_or_pd(_mm256_or_pd(_mm256_cmp_pd(u, zero, _CMP_GT_OQ), _mm256_cmp_pd(v, zero, _CMP_GT_OQ)),
-                                     _mm256_cmp_pd(w, zero, _CMP_GT_OQ));
-    const __m256d det = _mm256_add_pd(_mm256_add_pd(u, v), w);
-    const __m256d abs_det = _mm256_andnot_pd(_mm256_set1_pd(-0.0), det);
-    const __m256d inside = _mm256_andnot_pd(_mm256_and_pd(neg, pos), _mm256_cmp_pd(abs_det, zero, _CMP_GT_OQ));
-    const int mask = _mm256_movemask_pd(inside) & want;
+    const LaneEdges e = lane_edges(x, y);
+    const __m256d u = e.u, v = e.v, w = e.w, det = e.det;
+    const int mask = e.inside & want;
     if (mask == 0) return 0;
     const __m256d za = _mm256_mul_pd(sz, z[0]), zb = _mm256_mul_pd(sz, z[1]), zc = _mm256_mul_pd(sz, z[2]);
     const __m256d tt = _mm256_fmadd_pd(u, za, _mm256_fmadd_pd(v, zb, _mm256_mul_pd(w, zc)));
