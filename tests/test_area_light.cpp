@@ -706,9 +706,10 @@ template <class F>
 void for_each_span_sample(const std::vector<glm::vec3>& pts, F&& f) {
     const int n = static_cast<int>(pts.size());
     std::vector<float> px, py, pz;
-    std::vector<uint32_t> seeds;
+    std::vector<uint32_t> seeds, sequences;
     for (int k = 0; k < n; ++k) px.push_back(pts[k].x), py.push_back(pts[k].y), pz.push_back(pts[k].z);
     for (int k = 0; k < n; ++k) seeds.push_back(hash_seed(uint32_t(k), 3u, 9u));
+    for (uint32_t seed : seeds) sequences.push_back(sample_sequence(seed));
     for (AreaLight l : span_lights()) {
         for (bool two : {false, true}) {
             l.two_sided = two;
@@ -717,7 +718,7 @@ void for_each_span_sample(const std::vector<glm::vec3>& pts, F&& f) {
                 const StrataLayout layout = strata_layout(count);
                 for (int i = 0; i < count; ++i) {
                     std::vector<float> sx(n), sy(n), sz(n), w(n);
-                    sample_light_span(pl, layout, i, n, seeds.data(), px.data(), py.data(), pz.data(), sx.data(),
+                    sample_light_span(pl, layout, i, n, sequences.data(), px.data(), py.data(), pz.data(), sx.data(),
                                       sy.data(), sz.data(), w.data());
                     for (int k = 0; k < n; ++k) f(pl, count, i, k, seeds[k], glm::vec3(sx[k], sy[k], sz[k]), w[k]);
                 }

@@ -299,7 +299,9 @@ Stratum stratum_of(const StrataLayout& L, int i) {
 
 }  // namespace
 
-glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) { return lane::jittered(stratum_of(L, i), seed); }
+glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) {
+    return lane::jittered(stratum_of(L, i), sample_sequence(seed));
+}
 
 float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 p, int n) {
     return light.two_sided ? lane::sample_weight<true, double>(s.pdf_area, n, s.normal, s.position, p)
@@ -348,9 +350,9 @@ namespace {
 enum class Jitter { general, pow2, int_lanes };
 
 template <Jitter J>
-[[gnu::always_inline]] inline glm::vec2 jitter(const Stratum& s, uint32_t seed) {
-    if constexpr (J == Jitter::int_lanes) return lane::jittered_in_int_lanes(s, seed);
-    return lane::jittered<J == Jitter::pow2>(s, seed);
+[[gnu::always_inline]] inline glm::vec2 jitter(const Stratum& s, uint32_t sequence) {
+    if constexpr (J == Jitter::int_lanes) return lane::jittered_in_int_lanes(s, sequence);
+    return lane::jittered<J == Jitter::pow2>(s, sequence);
 }
 
 // The span loop for one shape: once per point the jitter, the point on the
@@ -360,7 +362,7 @@ template <Jitter J>
 // corner and edges are floats already (a disk's basis is rounded once here).
 // The arrays are distinct SoA slots (__restrict: no run-time alias checks).
 template <AreaShape S, bool TwoSided, Jitter J>
-void sample_span(const PreparedLight& light, const Stratum& stratum, int samples, int n, const uint32_t* __restrict seeds,
+void sample_span(const PreparedLight& light, const Stratum& stratum, int samples, int n, const uint32_t* __restrict sequences,
                  const float* __restrict px, const float* __restrict py, const float* __restrict pz,
                  float* __restrict sx, float* __restrict sy, float* __restrict sz, float* __restrict weight) {
     const float pdf = light.pdf_area;
@@ -368,10 +370,13 @@ void sample_span(const PreparedLight& light, const Stratum& stratum, int samples
     const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
     const Stratum st = stratum;
     for (int k = 0; k < n; ++k) {
-        const glm::vec2 u = jitter<J>(st, seeds[k]);
+        const glm::vec2 u = jitter<J>(st, sequences[k]);
         const glm::vec3 y = lane::point_on_light<S, float>(origin, ea, eb, u.x, u.y);
-        weight[k] = lane::sample_weight<TwoSided, float>(pdf, samples, normal, y, glm::vec3(px[k], py[k], pz[k]));
         sx[k] = y.x, sy[k] = y.y, sz[k] = y.z;
+    }
+    for (int k = 0; k < n; ++k) {
+        const glm::vec3 y(sx[k], sy[k], sz[k]);
+        weight[k] = lane::sample_weight<TwoSided, float>(pdf, samples, normal, y, glm::vec3(px[k], py[k], pz[k]));
     }
 }
 
@@ -396,7 +401,7 @@ Span pick_span(AreaShape shape, bool two_sided, Jitter j) {
 
 }  // namespace
 
-void sample_light_span(const PreparedLight& light, const StrataLayout& layout, int i, int n, const uint32_t* seeds,
+void sample_light_span(const PreparedLight& light, const StrataLayout& layout, int i, int n, const uint32_t* sequences,
                        const float* px, const float* py, const float* pz, float* sx, float* sy, float* sz,
                        float* weight) {
     const Stratum stratum = stratum_of(layout, i);
@@ -409,7 +414,7 @@ void sample_light_span(const PreparedLight& light, const StrataLayout& layout, i
     const bool pow2 = lane::power_of_two(stratum.cells) && lane::power_of_two(stratum.count);
     const Jitter j = lane::jitter_in_int_lanes(stratum) ? Jitter::int_lanes : pow2 ? Jitter::pow2 : Jitter::general;
     const Span span = pick_span<AreaShape::rect>(light.shape, light.two_sided, j);
-    span(light, stratum, samples, n, seeds, px, py, pz, sx, sy, sz, weight);
+    span(light, stratum, samples, n, sequences, px, py, pz, sx, sy, sz, weight);
 }
 
 }  // namespace shadelab

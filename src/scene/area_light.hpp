@@ -11,7 +11,6 @@
 #pragma once
 #include <bit>
 #include <cstdint>
-#include <initializer_list>
 
 #include <glm/glm.hpp>
 
@@ -79,19 +78,22 @@ glm::vec2 stratified_sample(const StrataLayout& layout, int i, uint32_t seed);
 // well-mixed seed for per-pixel, per-light sample sequences. Images are
 // reproducible and independent of the thread count when seeds depend only on
 // (pixel x, pixel y, light / bounce). Inline: the span loops that seed and
-// jitter every point (light_sample_lane.hpp) vectorise it.
-inline uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c) {
-    // The body over three 32-bit blocks, seed 0, then its fmix32.
-    uint32_t h = 0;
-    for (uint32_t k : {a, b, c}) {
-        k *= 0xcc9e2d51u;
-        k = std::rotl(k, 15);
-        k *= 0x1b873593u;
-        h ^= k;
-        h = std::rotl(h, 13);
-        h = h * 5 + 0xe6546b64u;
-    }
-    h ^= 12u;  // length in bytes
+// jitter every point (light_sample_lane.hpp) vectorise it. Written as its
+// steps (murmur3_block for each 32-bit block, seed 0, then murmur3_final) so
+// that a caller hashing many word triples that start with the same word can
+// mix that word once (sample_sequence).
+inline uint32_t murmur3_block(uint32_t h, uint32_t k) {
+    k *= 0xcc9e2d51u;
+    k = std::rotl(k, 15);
+    k *= 0x1b873593u;
+    h ^= k;
+    h = std::rotl(h, 13);
+    return h * 5 + 0xe6546b64u;
+}
+
+// The length (12 bytes: three blocks) and fmix32.
+inline uint32_t murmur3_final(uint32_t h) {
+    h ^= 12u;
     h ^= h >> 16;
     h *= 0x85ebca6bu;
     h ^= h >> 13;
@@ -99,6 +101,16 @@ inline uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c) {
     h ^= h >> 16;
     return h;
 }
+
+inline uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c) {
+    return murmur3_final(murmur3_block(murmur3_block(murmur3_block(0u, a), b), c));
+}
+
+// hash_seed(seed, ·, ·) with its first block mixed: hash_seed(seed, b, c) is
+// murmur3_final(murmur3_block(murmur3_block(sample_sequence(seed), b), c)).
+// The jitter of a point's samples hashes (seed, sample, axis) for every
+// sample; its first block is mixed once per point and light instead.
+inline uint32_t sample_sequence(uint32_t seed) { return murmur3_block(0u, seed); }
 
 // The seed of area light `light`'s sample sequence at a shaded point (its
 // strata's jitter, stratified_sample): one definition for every place that
@@ -121,16 +133,17 @@ float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, i
 float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 p, int n);
 
 // Sample i of `layout` (layout.count samples in all) for n receiver points
-// at once, one seed each: sx/sy/sz get the points on the light and weight
-// the sample_weight of each. The same jitter, bit for bit, as n calls of
-// stratified_sample; the point and the weight are the float instantiation
+// at once, one sequence each (sequences[k] = sample_sequence(seed of point
+// k), made once for all samples): sx/sy/sz get the points on the light and
+// weight the sample_weight of each. The same jitter, bit for bit, as n calls
+// of stratified_sample(layout, i, seed of point k); the point and the weight are the float instantiation
 // of the formulas sample_light and sample_weight compute in double
 // (light_sample_lane.hpp), within a few float ulps of them (the weight to
 // 1e-5 of the head-on weight min(2π, 1/(r²·pdf·n)), the point to 4 ulps of
 // the light's extent). The stratum is found and the shape picked once for
 // the span, and the loop over points is vectorised 8 wide (rect and
 // triangle lights; a disk's cos/sin stay scalar). The renderer's hot loop.
-void sample_light_span(const PreparedLight& light, const StrataLayout& layout, int i, int n, const uint32_t* seeds,
+void sample_light_span(const PreparedLight& light, const StrataLayout& layout, int i, int n, const uint32_t* sequences,
                        const float* px, const float* py, const float* pz, float* sx, float* sy, float* sz,
                        float* weight);
 

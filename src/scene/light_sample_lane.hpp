@@ -61,12 +61,25 @@ inline double divide(double x, double d) {
 
 inline bool power_of_two(int64_t v) { return v > 0 && (v & (v - 1)) == 0; }
 
-// The jittered point of stratum s for the sequence `seed`, in [0,1)².
+// The two hashes of a stratum's jitter, hash_seed(seed, idx, 0) and
+// hash_seed(seed, idx, 1), from the sequence sample_sequence(seed): the
+// first two blocks are common to both.
+struct JitterHashes {
+    uint32_t x, y;
+};
+inline JitterHashes jitter_hashes(uint32_t sequence, int64_t idx) {
+    const uint32_t h = murmur3_block(sequence, uint32_t(idx));
+    return {murmur3_final(murmur3_block(h, 0u)), murmur3_final(murmur3_block(h, 1u))};
+}
+
+// The jittered point of stratum s for the sequence `sequence`
+// (sample_sequence of the seed), in [0,1)².
 // Pow2: s.cells and s.count are powers of two (n = 4, 8, 16, 64 ...).
 template <bool Pow2 = false>
-inline glm::vec2 jittered(const Stratum& s, uint32_t seed) {
-    const double jx = unit_from_hash(hash_seed(seed, uint32_t(s.idx), 0u));
-    const double jy = unit_from_hash(hash_seed(seed, uint32_t(s.idx), 1u));
+inline glm::vec2 jittered(const Stratum& s, uint32_t sequence) {
+    const JitterHashes hash = jitter_hashes(sequence, s.idx);
+    const double jx = unit_from_hash(hash.x);
+    const double jy = unit_from_hash(hash.y);
     const double x = divide<Pow2>(double(s.col) + jx, double(s.cells));
     const double y = divide<Pow2>(double(s.start) + jy * double(s.cells), double(s.count));
     return {keep_in_stratum(x, double(s.col), double(s.col + 1), double(s.cells)),
@@ -91,10 +104,11 @@ inline float keep_in_stratum_float(float x, float lo, float hi, float den) {
     return std::bit_cast<float>(bits);
 }
 
-inline glm::vec2 jittered_in_int_lanes(const Stratum& s, uint32_t seed) {
+inline glm::vec2 jittered_in_int_lanes(const Stratum& s, uint32_t sequence) {
     const auto col = int32_t(s.col), start = int32_t(s.start), cells = int32_t(s.cells), count = int32_t(s.count);
-    const auto mx = int32_t(hash_seed(seed, uint32_t(s.idx), 0u) >> 8);
-    const auto my = int32_t(hash_seed(seed, uint32_t(s.idx), 1u) >> 8);
+    const JitterHashes hash = jitter_hashes(sequence, s.idx);
+    const auto mx = int32_t(hash.x >> 8);
+    const auto my = int32_t(hash.y >> 8);
     const float x = float(col * (1 << 24) + mx) * (0x1p-24f / float(cells));
     const float y = float(start * (1 << 24) + my * cells) * (0x1p-24f / float(count));
     return {keep_in_stratum_float(x, float(col), float(col + 1), float(cells)),

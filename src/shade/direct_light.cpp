@@ -280,7 +280,7 @@ uint64_t add_area_light(const ShadeFrame& job, const ShadePoints& s, float* cons
     const PreparedLight prepared = prepare_light(light);
     const StrataLayout strata = strata_layout(samples);
     uint32_t* seed = ids[LIGHT_SEED];
-    for (int k = 0; k < n; ++k) seed[k] = area_light_sample_seed(ids[SEED][k], li);
+    for (int k = 0; k < n; ++k) seed[k] = sample_sequence(area_light_sample_seed(ids[SEED][k], li));
     float *sx = a[LPX], *sy = a[LPY], *sz = a[LPZ], *w = a[LW];
     for (int smp = 0; smp < samples; ++smp) {
         sample_light_span(prepared, strata, smp, n, seed, a[PX], a[PY], a[PZ], sx, sy, sz, w);
