@@ -15,6 +15,8 @@
 
 #include "scene/area_light.hpp"
 #include "scene/light_sample_lane.hpp"
+#include "shadelab/geometry.hpp"
+#include "trace/bvh_area.hpp"
 
 namespace shadelab {
 namespace {
@@ -815,6 +817,95 @@ TEST(AreaLightSpan, KeepInStratumIsNextafter) {
         }
     }
     EXPECT_GT(nudged, 0);  // the cases where rounding leaves the stratum were met
+}
+
+}  // namespace
+}  // namespace shadelab
+
+namespace shadelab {
+namespace {
+
+// ---------------------------------------------------------------- sample shadow rays
+
+// occluded_to_samples (trace/bvh_area.cpp), the batched occlusion of soft-
+// shadow rays from gathered origins to end points read at their slots,
+// against the single occluded query ray for ray, bit for bit: floor points
+// under a sphere to samples on a square light above it (some rays blocked,
+// some not), the slots out of order and repeated, a ray that can hit
+// nothing (zero length), an empty batch and an empty tree.
+TEST(AreaLightShadowRays, SampleRaysMatchTheSingleQuery) {
+    constexpr float tmax = 1.0f - 1e-4f;  // direct_light.cpp's shadow_ray_end
+    Mesh scene = make_uv_sphere(24, 12);
+    const auto base = static_cast<uint32_t>(scene.positions.size());
+    for (glm::vec3 p : {glm::vec3(-4, -1, -4), glm::vec3(4, -1, -4), glm::vec3(4, -1, 4), glm::vec3(-4, -1, 4)})
+        scene.positions.push_back(p);
+    scene.triangles.push_back({base, base + 2, base + 1});
+    scene.triangles.push_back({base, base + 3, base + 2});
+    const Bvh bvh = build_bvh(scene.positions, scene.triangles);
+    const auto floor = static_cast<uint32_t>(scene.triangles.size() - 2);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<float> ex, ey, ez, ox, oy, oz;
+    std::vector<int> slot;
+    std::vector<uint32_t> ignore;
+    for (int k = 0; k < 300; ++k)  // the block's samples, one per slot
+        ex.push_back(-1 + 2 * u(rng)), ey.push_back(3.0f), ez.push_back(-1 + 2 * u(rng));
+    for (int i = 0; i < 600; ++i) {  // the gathered rays
+        const int k = i < 300 ? i : int(rng() % 300);
+        ox.push_back(-3 + 6 * u(rng)), oy.push_back(-1 + 1e-4f), oz.push_back(-3 + 6 * u(rng));
+        slot.push_back(k), ignore.push_back(floor + uint32_t(i % 2));
+    }
+    ox.push_back(ex[5]), oy.push_back(ey[5]), oz.push_back(ez[5]), slot.push_back(5), ignore.push_back(no_triangle);
+    const int n = static_cast<int>(ox.size());
+    std::vector<uint8_t> got(ox.size(), 7);
+    occluded_to_samples(bvh, ox.data(), oy.data(), oz.data(), slot.data(), ex.data(), ey.data(), ez.data(), tmax,
+                        ignore.data(), n, got.data());
+    int blocked = 0;
+    for (int i = 0; i < n; ++i) {
+        const auto k = static_cast<size_t>(slot[i]);
+        Ray r;
+        r.origin = glm::vec3(ox[i], oy[i], oz[i]);
+        r.dir = glm::vec3(ex[k], ey[k], ez[k]) - r.origin;
+        r.tmax = tmax, r.ignore = ignore[i];
+        ASSERT_EQ(got[i], occluded(bvh, r) ? 1 : 0) << "ray " << i;
+        blocked += got[i];
+    }
+    EXPECT_GT(blocked, 20);  // the sphere's shadow is in the batch
+    EXPECT_LT(blocked, n - 20);
+    EXPECT_EQ(got[n - 1], 0);  // zero length: can hit nothing
+    std::vector<uint8_t> none(1, 7);
+    occluded_to_samples(bvh, ox.data(), oy.data(), oz.data(), slot.data(), ex.data(), ey.data(), ez.data(), tmax,
+                        ignore.data(), 0, none.data());
+    EXPECT_EQ(none[0], 7);
+    const Bvh empty = build_bvh({}, {});
+    occluded_to_samples(empty, ox.data(), oy.data(), oz.data(), slot.data(), ex.data(), ey.data(), ez.data(), tmax,
+                        ignore.data(), 1, none.data());
+    EXPECT_EQ(none[0], 0);
+}
+
+// hash_seed is MurmurHash3 x86_32 of its three words, seed 0, whatever its
+// split into steps (murmur3_block, sample_sequence): the golden images of
+// area-lit scenes depend on every bit. Against the byte-wise reference
+// (Appleby 2011) over 12 little-endian bytes.
+TEST(AreaLightHash, StepsAreMurmurHash3) {
+    const auto reference = [](const uint32_t w[3]) {
+        uint32_t h = 0;
+        for (int b = 0; b < 3; ++b) {
+            uint32_t k = w[b];
+            k *= 0xcc9e2d51u, k = (k << 15) | (k >> 17), k *= 0x1b873593u;
+            h ^= k, h = (h << 13) | (h >> 19), h = h * 5 + 0xe6546b64u;
+        }
+        h ^= 12u, h ^= h >> 16, h *= 0x85ebca6bu, h ^= h >> 13, h *= 0xc2b2ae35u, h ^= h >> 16;
+        return h;
+    };
+    std::mt19937 rng(5);
+    for (int t = 0; t < 1000; ++t) {
+        const uint32_t w[3] = {uint32_t(rng()), uint32_t(rng()), uint32_t(rng() % 4)};
+        ASSERT_EQ(hash_seed(w[0], w[1], w[2]), reference(w));
+        ASSERT_EQ(murmur3_final(murmur3_block(murmur3_block(sample_sequence(w[0]), w[1]), w[2])), reference(w));
+    }
+    const uint32_t zero[3] = {0, 0, 0};
+    EXPECT_EQ(hash_seed(0, 0, 0), reference(zero));
 }
 
 }  // namespace

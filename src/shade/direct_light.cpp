@@ -15,6 +15,7 @@
 
 #include "shade/direct_light.hpp"
 #include "shade/subsurface.hpp"
+#include "trace/bvh_area.hpp"
 
 #include "scene/area_light.hpp"
 #include "base/basics.hpp"
@@ -238,30 +239,53 @@ uint64_t add_shadowed_light(const ShadeFrame& job, const ShadePoints& s, float* 
     return rays;
 }
 
+// What each point needs for its sample at (LPX, LPY, LPZ) (shadow_samples'
+// first pass), as point_ray_kind for a point light: 0 no ray (the sample
+// weighs 0, or the point does not face it: its weight LW becomes 0), 1 a ray
+// from the block's origin on the normal's side, 2 a ray from the other side.
+// wants_light and shadow_ray's side test, as selects over __restrict arrays
+// (the weight is written, so g++ needs to see it alias no input), so that
+// g++ vectorises the pass. Not inlined: inlined into the gathering, the
+// parameters' __restrict was lost and the loop stayed scalar.
+template <bool Extended>
+[[gnu::noinline]] void sample_ray_kinds(int n, const float* __restrict px, const float* __restrict py, const float* __restrict pz,
+                      const float* __restrict sx, const float* __restrict sy, const float* __restrict sz,
+                      const float* __restrict nx, const float* __restrict ny, const float* __restrict nz,
+                      const float* __restrict gx, const float* __restrict gy, const float* __restrict gz,
+                      const float* __restrict kt_r, const float* __restrict kt_g, const float* __restrict kt_b,
+                      float* __restrict w, int* __restrict kind) {
+    for (int k = 0; k < n; ++k) {
+        const glm::vec3 towards = glm::vec3(sx[k], sy[k], sz[k]) - glm::vec3(px[k], py[k], pz[k]);
+        bool faces = glm::dot(glm::vec3(nx[k], ny[k], nz[k]), towards) > 0.0f;
+        if constexpr (Extended) faces = faces | (kt_r[k] + kt_g[k] + kt_b[k] > 0.0f);
+        const float weight = w[k];
+        const bool weighs = weight > 0.0f;
+        const bool wanted = weighs & faces;
+        const bool back = glm::dot(glm::vec3(gx[k], gy[k], gz[k]), towards) < 0.0f;
+        w[k] = (wanted | !weighs) ? weight : 0.0f;
+        kind[k] = wanted ? (back ? 2 : 1) : 0;
+    }
+}
+
 // With shadows, each sample's shadow ray (for the points that want it),
-// traced as one batch; a blocked or unwanted sample gets weight 0. Returns
-// the rays traced.
+// traced as one batch; a blocked or unwanted sample gets weight 0. The ray
+// kinds in a vectorised pass (kept in b.point, overwritten in place by the
+// gathering, as in point_light_visibility); only the origins and ignored
+// triangles are gathered (gather_point_ray), the query reads each ray's end,
+// the sample, at its slot. Returns the rays traced.
 template <bool Extended>
 uint64_t shadow_samples(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n, int worker) {
-    const float *sx = a[LPX], *sy = a[LPY], *sz = a[LPZ];
+    PointBatch b = point_batch(job.scratch[worker], n);
+    int* kind = b.point;
+    sample_ray_kinds<Extended>(n, a[PX], a[PY], a[PZ], a[LPX], a[LPY], a[LPZ], a[NX], a[NY], a[NZ], a[GX], a[GY], a[GZ],
+                               a[KTR], a[KTG], a[KTB], a[LW], kind);
+    for (int k = 0; k < n; ++k) gather_point_ray(b, a, ids, k, kind[k]);
+    occluded_to_samples(*job.bvh, b.x, b.y, b.z, b.point, a[LPX], a[LPY], a[LPZ], shadow_ray_end, b.ignore, b.count,
+                        b.blocked);
     float* w = a[LW];
-    uint64_t rays = 0;
-    ShadowBatch batch = shadow_batch(job.scratch[worker], n);
-    for (int k = 0; k < n; ++k) {
-        if (!(w[k] > 0.0f)) continue;
-        const glm::vec3 y(sx[k], sy[k], sz[k]);
-        if (!wants_light<Extended>(a, k, y - load3(a, PX, k))) {
-            w[k] = 0.0f;
-            continue;
-        }
-        batch.rays[batch.count] = shadow_ray(a, ids, batch.origin, k, y, false, true);
-        batch.point[batch.count++] = k;
-    }
-    rays += static_cast<uint64_t>(batch.count);
-    trace_batch(*job.bvh, batch);
-    for (int r = 0; r < batch.count; ++r)
-        if (batch.blocked[r]) w[batch.point[r]] = 0.0f;
-    return rays;
+    for (int r = 0; r < b.count; ++r)
+        if (b.blocked[r]) w[b.point[r]] = 0.0f;
+    return static_cast<uint64_t>(b.count);
 }
 
 // Area light j of frame.area over the block: N stratified samples per
