@@ -91,17 +91,10 @@ inline glm::vec2 jittered(const Stratum& s, uint32_t sequence) {
 // are powers of two up to 128 (jitter_in_int_lanes): x·cells·2²⁴ =
 // col·2²⁴ + m and y·count·2²⁴ = start·2²⁴ + m·cells are integers below 2³¹,
 // so their one int→float conversion rounds exactly as float(double) does in
-// keep_in_stratum, the power-of-two scales are exact in float, and so are
-// the products of the stratum tests. Test AreaLightSpan.LanesAreTheFloatFormulaBitForBit.
+// keep_in_stratum, the power-of-two scales are exact in float, and the
+// stratum tests become one compare each (below). Test AreaLightSpan.LanesAreTheFloatFormulaBitForBit.
 inline bool jitter_in_int_lanes(const Stratum& s) {
     return power_of_two(s.cells) && power_of_two(s.count) && s.count <= 128;
-}
-
-inline float keep_in_stratum_float(float x, float lo, float hi, float den) {
-    uint32_t bits = std::bit_cast<uint32_t>(x);
-    bits -= std::bit_cast<float>(bits) * den >= hi ? 1u : 0u;
-    bits += std::bit_cast<float>(bits) * den < lo ? 1u : 0u;
-    return std::bit_cast<float>(bits);
 }
 
 inline glm::vec2 jittered_in_int_lanes(const Stratum& s, uint32_t sequence) {
@@ -109,10 +102,17 @@ inline glm::vec2 jittered_in_int_lanes(const Stratum& s, uint32_t sequence) {
     const JitterHashes hash = jitter_hashes(sequence, s.idx);
     const auto mx = int32_t(hash.x >> 8);
     const auto my = int32_t(hash.y >> 8);
-    const float x = float(col * (1 << 24) + mx) * (0x1p-24f / float(cells));
-    const float y = float(start * (1 << 24) + my * cells) * (0x1p-24f / float(count));
-    return {keep_in_stratum_float(x, float(col), float(col + 1), float(cells)),
-            keep_in_stratum_float(y, float(start), float(start + cells), float(count))};
+    const float vx = float(col * (1 << 24) + mx), vy = float(start * (1 << 24) + my * cells);
+    const float x = vx * (0x1p-24f / float(cells)), y = vy * (0x1p-24f / float(count));
+    // keep_in_stratum's tests, in float and unscaled: x·cells = vx·2⁻²⁴ exactly (a
+    // power-of-two scale of a normal float), so x·cells >= hi is
+    // vx >= hi·2²⁴. The test x·cells < lo is never true: lo·2²⁴ is a float
+    // <= the integer vx rounds from, and rounding is monotonic (nor after
+    // the step down, from vx >= hi·2²⁴ >= (lo + 1)·2²⁴).
+    const uint32_t down_x = vx >= float(col + 1) * 0x1p24f ? 1u : 0u;
+    const uint32_t down_y = vy >= float(start + cells) * 0x1p24f ? 1u : 0u;
+    return {std::bit_cast<float>(std::bit_cast<uint32_t>(x) - down_x),
+            std::bit_cast<float>(std::bit_cast<uint32_t>(y) - down_y)};
 }
 
 // Concentric map of [0,1)² onto the unit disk (Shirley & Chiu 1997, "A low
