@@ -61,12 +61,25 @@ inline double divide(double x, double d) {
 
 inline bool power_of_two(int64_t v) { return v > 0 && (v & (v - 1)) == 0; }
 
-// The jittered point of stratum s for the sequence `seed`, in [0,1)².
+// The two hashes of a stratum's jitter, hash_seed(seed, idx, 0) and
+// hash_seed(seed, idx, 1), from the sequence sample_sequence(seed): the
+// first two blocks are common to both.
+struct JitterHashes {
+    uint32_t x, y;
+};
+inline JitterHashes jitter_hashes(uint32_t sequence, int64_t idx) {
+    const uint32_t h = murmur3_block(sequence, uint32_t(idx));
+    return {murmur3_final(murmur3_block(h, 0u)), murmur3_final(murmur3_block(h, 1u))};
+}
+
+// The jittered point of stratum s for the sequence `sequence`
+// (sample_sequence of the seed), in [0,1)².
 // Pow2: s.cells and s.count are powers of two (n = 4, 8, 16, 64 ...).
 template <bool Pow2 = false>
-inline glm::vec2 jittered(const Stratum& s, uint32_t seed) {
-    const double jx = unit_from_hash(hash_seed(seed, uint32_t(s.idx), 0u));
-    const double jy = unit_from_hash(hash_seed(seed, uint32_t(s.idx), 1u));
+inline glm::vec2 jittered(const Stratum& s, uint32_t sequence) {
+    const JitterHashes hash = jitter_hashes(sequence, s.idx);
+    const double jx = unit_from_hash(hash.x);
+    const double jy = unit_from_hash(hash.y);
     const double x = divide<Pow2>(double(s.col) + jx, double(s.cells));
     const double y = divide<Pow2>(double(s.start) + jy * double(s.cells), double(s.count));
     return {keep_in_stratum(x, double(s.col), double(s.col + 1), double(s.cells)),
@@ -78,27 +91,28 @@ inline glm::vec2 jittered(const Stratum& s, uint32_t seed) {
 // are powers of two up to 128 (jitter_in_int_lanes): x·cells·2²⁴ =
 // col·2²⁴ + m and y·count·2²⁴ = start·2²⁴ + m·cells are integers below 2³¹,
 // so their one int→float conversion rounds exactly as float(double) does in
-// keep_in_stratum, the power-of-two scales are exact in float, and so are
-// the products of the stratum tests. Test AreaLightSpan.LanesAreTheFloatFormulaBitForBit.
+// keep_in_stratum, the power-of-two scales are exact in float, and the
+// stratum tests become one compare each (below). Test AreaLightSpan.LanesAreTheFloatFormulaBitForBit.
 inline bool jitter_in_int_lanes(const Stratum& s) {
     return power_of_two(s.cells) && power_of_two(s.count) && s.count <= 128;
 }
 
-inline float keep_in_stratum_float(float x, float lo, float hi, float den) {
-    uint32_t bits = std::bit_cast<uint32_t>(x);
-    bits -= std::bit_cast<float>(bits) * den >= hi ? 1u : 0u;
-    bits += std::bit_cast<float>(bits) * den < lo ? 1u : 0u;
-    return std::bit_cast<float>(bits);
-}
-
-inline glm::vec2 jittered_in_int_lanes(const Stratum& s, uint32_t seed) {
+inline glm::vec2 jittered_in_int_lanes(const Stratum& s, uint32_t sequence) {
     const auto col = int32_t(s.col), start = int32_t(s.start), cells = int32_t(s.cells), count = int32_t(s.count);
-    const auto mx = int32_t(hash_seed(seed, uint32_t(s.idx), 0u) >> 8);
-    const auto my = int32_t(hash_seed(seed, uint32_t(s.idx), 1u) >> 8);
-    const float x = float(col * (1 << 24) + mx) * (0x1p-24f / float(cells));
-    const float y = float(start * (1 << 24) + my * cells) * (0x1p-24f / float(count));
-    return {keep_in_stratum_float(x, float(col), float(col + 1), float(cells)),
-            keep_in_stratum_float(y, float(start), float(start + cells), float(count))};
+    const JitterHashes hash = jitter_hashes(sequence, s.idx);
+    const auto mx = int32_t(hash.x >> 8);
+    const auto my = int32_t(hash.y >> 8);
+    const float vx = float(col * (1 << 24) + mx), vy = float(start * (1 << 24) + my * cells);
+    const float x = vx * (0x1p-24f / float(cells)), y = vy * (0x1p-24f / float(count));
+    // keep_in_stratum's tests, in float and unscaled: x·cells = vx·2⁻²⁴ exactly (a
+    // power-of-two scale of a normal float), so x·cells >= hi is
+    // vx >= hi·2²⁴. The test x·cells < lo is never true: lo·2²⁴ is a float
+    // <= the integer vx rounds from, and rounding is monotonic (nor after
+    // the step down, from vx >= hi·2²⁴ >= (lo + 1)·2²⁴).
+    const uint32_t down_x = vx >= float(col + 1) * 0x1p24f ? 1u : 0u;
+    const uint32_t down_y = vy >= float(start + cells) * 0x1p24f ? 1u : 0u;
+    return {std::bit_cast<float>(std::bit_cast<uint32_t>(x) - down_x),
+            std::bit_cast<float>(std::bit_cast<uint32_t>(y) - down_y)};
 }
 
 // Concentric map of [0,1)² onto the unit disk (Shirley & Chiu 1997, "A low
