@@ -47,7 +47,9 @@ inline float sqrt_of(float x) { return __builtin_sqrtf(x); }
 inline Lanes sqrt_of(Lanes x) { return _mm256_sqrt_ps(x); }
 
 // 1.0f where a comparison held, else 0.0f: static_cast<float>(bool) per lane.
-inline float one_if(bool c) { return static_cast<float>(c); }
+// (As a select: written static_cast<float>(c), this function stops g++ 12
+// from vectorising add_light's loop once inlined there, as it did.)
+inline float one_if(bool c) { return c ? 1.0f : 0.0f; }
 inline Lanes one_if(IntLanes c) { return std::bit_cast<Lanes>(c & std::bit_cast<int32_t>(1.0f)); }
 
 // x where a comparison held, else +0.0f: c ? x : 0.0f per lane (one and).

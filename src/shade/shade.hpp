@@ -471,9 +471,9 @@ template <Reflection R, LightKind K, bool Diffuse, bool Specular, bool Normalize
         r = in.kd.x * d;
         g = in.kd.y * d;
         b = in.kd.z * d;
-        // add_light rounds Kd·d and fuses Ks·spec onto it (its select in
-        // lambert splits the two); here g++ would fuse Kd·d instead.
-        if constexpr (Specular) asm("" : "+x"(r), "+x"(g), "+x"(b));
+        // As in add_light's vectorised body, g++ fuses Kd·d into the Ks·spec
+        // multiply-add. (Its scalar epilogue, the last n % 4 points of a
+        // span, rounds Kd·d first instead: the lanes do not copy that.)
     }
     if constexpr (Specular) {
         // The view vector is made here, for each light, as add_light makes
