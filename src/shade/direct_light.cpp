@@ -41,8 +41,6 @@ ShadePoints extended_view(float* const* a) {
     return s;
 }
 
-glm::vec3 load3(float* const* a, int slot, int k) { return {a[slot][k], a[slot + 1][k], a[slot + 2][k]}; }
-
 // Whether point k needs light from direction `l` at all: lit from the
 // front, or translucent (lit from behind too). Other points skip the ray.
 template <bool Extended>

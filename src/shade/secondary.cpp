@@ -139,8 +139,6 @@ inline void push_ray(RowScratch& sc, glm::vec3 origin, glm::vec3 dir, glm::vec3 
     sc.next_rays.push_back({origin, dir, weight, s.pixel, s.triangle, seed});
 }
 
-inline glm::vec3 lane3(float* const* s, int slot, int k) { return {s[slot][k], s[slot + 1][k], s[slot + 2][k]}; }
-
 // The rays surface k of the block sends on, pushed in the surface's order:
 // straight through (dissolve), reflected, refracted.
 void push_rays(const ShadeFrame& job, RowScratch& sc, const Surface& su, float* const* s, int k, uint32_t depth) {
@@ -149,13 +147,13 @@ void push_rays(const ShadeFrame& job, RowScratch& sc, const Surface& su, float* 
     // surface reached by a mirror or glass ray).
     if (o.kind == RayKind::none && !(o.d < 1.0f)) return;
     // Origins off the surface on the side the ray came from and beyond it.
-    const glm::vec3 r_origin = lane3(s, SPAWN_ROX, k), t_origin = lane3(s, SPAWN_TOX, k);
+    const glm::vec3 r_origin = load3(s, SPAWN_ROX, k), t_origin = load3(s, SPAWN_TOX, k);
     const uint32_t seed = hash_seed(su.seed, depth, 0x51ed);
     if (o.d < 1.0f)  // dissolve: straight on through
         push_ray(sc, t_origin, su.dir, su.weight * (1.0f - o.d), su, seed);
     if (o.kind == RayKind::none) return;
     const glm::vec3 w = su.weight * o.d;
-    const glm::vec3 r = s[BEND_REDO][k] != 0.0f ? reflect_dir(su.dir, lane3(s, BEND_GFX, k)) : lane3(s, BEND_RX, k);
+    const glm::vec3 r = s[BEND_REDO][k] != 0.0f ? reflect_dir(su.dir, load3(s, BEND_GFX, k)) : load3(s, BEND_RX, k);
     if (o.kind == RayKind::mirror) {
         push_ray(sc, r_origin, r, w * o.ks, su, seed);
     } else if (o.kind == RayKind::fresnel_mirror) {
@@ -163,7 +161,7 @@ void push_rays(const ShadeFrame& job, RowScratch& sc, const Surface& su, float* 
     } else {
         const float f = s[BEND_F][k];
         push_ray(sc, r_origin, r, w * f, su, seed);
-        if (s[BEND_REFRACTS][k] != 0.0f) push_ray(sc, t_origin, lane3(s, BEND_TX, k), w * (1.0f - f) * o.tf, su, seed);
+        if (s[BEND_REFRACTS][k] != 0.0f) push_ray(sc, t_origin, load3(s, BEND_TX, k), w * (1.0f - f) * o.tf, su, seed);
     }
 }
 

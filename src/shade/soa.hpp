@@ -55,6 +55,10 @@ T* grown(std::vector<T>& v, size_t need) {
     return v.data();
 }
 
+// Point k of the three consecutive slots slot, slot + 1, slot + 2 of a
+// block's SoA arrays (a position, normal or direction) as one vector.
+inline glm::vec3 load3(float* const* a, int slot, int k) { return {a[slot][k], a[slot + 1][k], a[slot + 2][k]}; }
+
 // Per-thread scratch for the shading of one row (or one lighting batch).
 struct RowScratch {
     size_t stride = 0;       // floats per slot: the longest row (or lighting batch)

@@ -36,7 +36,6 @@ namespace {
 // A probe passes through at most this many surfaces of its material.
 constexpr int max_probe_hits = 4;
 
-glm::vec3 load3(float* const* a, int slot, int k) { return {a[slot][k], a[slot + 1][k], a[slot + 2][k]}; }
 double unit(uint32_t h) { return double(h >> 8) * 0x1p-24; }
 
 // The fraction of light crossing the surface at incidence cos (exact Fresnel, outside index 1).
