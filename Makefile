@@ -6,7 +6,8 @@ PACKAGES := g++ make libglm-dev libstb-dev libtinyobjloader-dev libgtest-dev lib
 # -Wno-restrict: g++ 12 at -O3 reports a false -Wrestrict inside
 # std::string's own char_traits (GCC bug 105329); no other warning is off.
 WARN     := -Wall -Wextra -Werror -Wno-restrict
-CPPFLAGS := -Iinclude -Isrc -I/usr/include/stb -MMD -MP
+INCLUDES := -Iinclude -Isrc -I/usr/include/stb
+CPPFLAGS := $(INCLUDES) -MMD -MP
 # -fno-math-errno: sqrt may not set errno, so it is one instruction and the
 # span loops vectorise; -fno-trapping-math: selects may be evaluated on both
 # sides. Neither changes a computed value (this is not -ffast-math: no
@@ -157,12 +158,22 @@ fuzz: $(FUZZ_BINS) fuzz-seeds
 # Every test, optimised and then under AddressSanitizer + UBSan (the CLI
 # tests then drive bin/shadelab-asan); the last line is "N passed, N failed"
 # summed over both runs.
+# Then the guard on vectorised loops (tests/vectorised_loops.sh: one test
+# per row of tests/vectorised_loops.txt).
+VEC_COMPILE := $(CXX) $(INCLUDES) $(CXXFLAGS)
 test: all bin/shadelab-tests bin/shadelab-tests-asan bin/shadelab-asan $(FUZZ_BINS) fuzz-seeds
-	@FUZZ_SECONDS=$(FUZZ_SECONDS) tests/run_all.sh bin/shadelab-tests bin/shadelab-tests-asan:bin/shadelab-asan $(FUZZ_RUNS)
+	@FUZZ_SECONDS=$(FUZZ_SECONDS) VEC_COMPILE="$(VEC_COMPILE)" tests/run_all.sh bin/shadelab-tests \
+	  bin/shadelab-tests-asan:bin/shadelab-asan $(FUZZ_RUNS) script:tests/vectorised_loops.sh
 
 # Only the optimised run (quick iteration).
 test-fast: all bin/shadelab-tests
 	@tests/run_all.sh bin/shadelab-tests
+
+# Prints today's vectorised-loop counts in the format of
+# tests/vectorised_loops.txt (to update that floor on purpose).
+.PHONY: vectorised-loops-table
+vectorised-loops-table: deps
+	@VEC_COMPILE="$(VEC_COMPILE)" tests/vectorised_loops.sh --table
 
 # Regenerates tests/golden/ from the current build: only on purpose, and
 # the commit says why.

@@ -7,6 +7,8 @@
 # $FUZZ_SECONDS (default 30; 0 only replays them) over CORPUS (kept, grows)
 # and SEEDS; the run counts as one test, failed on any crash, leak or
 # sanitizer report (the corpus grows across runs; `make clean` resets it).
+# An argument script:PATH runs a script that ends with its own line
+# "N passed, N failed" (tests/vectorised_loops.sh) and adds its counts.
 set -u
 cd "$(dirname "$0")/.." || exit 2
 passed=0; failed=0; status=0
@@ -27,6 +29,21 @@ for arg in "$@"; do
             failed=$((failed + 1)); status=1
             tail -40 "$log"; echo "$bin: FAILED (full log: $log; input kept in build/fuzz/crashes/)"
         fi
+        continue
+    fi
+    if [ "${arg%%:*}" = script ]; then
+        script=${arg#script:}
+        echo "== $script"
+        log=$(mktemp)
+        "$script" 2>&1 | tee "$log"
+        rc=${PIPESTATUS[0]}
+        p=$(sed -n 's/^\([0-9]*\) passed, \([0-9]*\) failed$/\1/p' "$log" | tail -1)
+        f=$(sed -n 's/^\([0-9]*\) passed, \([0-9]*\) failed$/\2/p' "$log" | tail -1)
+        p=${p:-0}; f=${f:-0}
+        if [ "$rc" != 0 ] && [ "$f" = 0 ]; then f=1; echo "$script exited with $rc"; fi
+        passed=$((passed + p)); failed=$((failed + f))
+        [ "$rc" = 0 ] || status=1
+        rm -f "$log"
         continue
     fi
     bin=${arg%%:*}
