@@ -31,33 +31,29 @@ for arg in "$@"; do
         fi
         continue
     fi
-    if [ "${arg%%:*}" = script ]; then
-        script=${arg#script:}
-        echo "== $script"
-        log=$(mktemp)
-        "$script" 2>&1 | tee "$log"
-        rc=${PIPESTATUS[0]}
-        p=$(sed -n 's/^\([0-9]*\) passed, \([0-9]*\) failed$/\1/p' "$log" | tail -1)
-        f=$(sed -n 's/^\([0-9]*\) passed, \([0-9]*\) failed$/\2/p' "$log" | tail -1)
-        p=${p:-0}; f=${f:-0}
-        if [ "$rc" != 0 ] && [ "$f" = 0 ]; then f=1; echo "$script exited with $rc"; fi
-        passed=$((passed + p)); failed=$((failed + f))
-        [ "$rc" = 0 ] || status=1
-        rm -f "$log"
-        continue
-    fi
-    bin=${arg%%:*}
-    cli=bin/shadelab
-    [ "$arg" != "$bin" ] && cli=${arg#*:}
-    echo "== $bin (CLI: $cli)"
     log=$(mktemp)
-    SHADELAB_BIN=$cli SHADELAB_CHECK_INVARIANTS=1 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-        "$bin" --gtest_brief=1 2>&1 | tee "$log"
-    rc=${PIPESTATUS[0]}
-    p=$(sed -n 's/^\[  PASSED  \] \([0-9]*\) test.*/\1/p' "$log" | tail -1)
-    f=$(sed -n 's/^\[  FAILED  \] \([0-9]*\) test.*/\1/p' "$log" | tail -1)
+    if [ "${arg%%:*}" = script ]; then
+        name=${arg#script:}
+        echo "== $name"
+        "$name" 2>&1 | tee "$log"
+        rc=${PIPESTATUS[0]}
+        pass_pattern='^\([0-9]*\) passed, [0-9]* failed$'
+        fail_pattern='^[0-9]* passed, \([0-9]*\) failed$'
+    else
+        name=${arg%%:*}
+        cli=bin/shadelab
+        [ "$arg" != "$name" ] && cli=${arg#*:}
+        echo "== $name (CLI: $cli)"
+        SHADELAB_BIN=$cli SHADELAB_CHECK_INVARIANTS=1 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+            "$name" --gtest_brief=1 2>&1 | tee "$log"
+        rc=${PIPESTATUS[0]}
+        pass_pattern='^\[  PASSED  \] \([0-9]*\) test.*'
+        fail_pattern='^\[  FAILED  \] \([0-9]*\) test.*'
+    fi
+    p=$(sed -n "s/$pass_pattern/\\1/p" "$log" | tail -1)
+    f=$(sed -n "s/$fail_pattern/\\1/p" "$log" | tail -1)
     p=${p:-0}; f=${f:-0}
-    if [ "$rc" != 0 ] && [ "$f" = 0 ]; then f=1; echo "$bin exited with $rc"; fi
+    if [ "$rc" != 0 ] && [ "$f" = 0 ]; then f=1; echo "$name exited with $rc"; fi
     passed=$((passed + p)); failed=$((failed + f))
     [ "$rc" = 0 ] || status=1
     rm -f "$log"
