@@ -14,10 +14,6 @@ namespace shadelab {
 
 namespace {
 
-// Triangles whose bounds are narrower than this many pixels are scanned
-// pixel by pixel in row_span instead of solving for the span's ends.
-constexpr int narrow_width = 8;
-
 // x rounded to the nearest integer, halves away from zero (std::llround),
 // for |x| < 2^52, without a library call: x - trunc(x) is exact there, so
 // comparing it with ±0.5 decides the rounding exactly (adding 0.5 first

@@ -141,6 +141,10 @@ struct TriangleSetup {
 };
 
 inline constexpr int64_t max_small_candidates = 16;  // the bits of small_coverage
+// Triangles whose bounds are narrower than this many pixels are scanned
+// pixel by pixel (row_span; the rasterizer's 8 lanes, zbuffer.cpp) instead
+// of solving for the span's ends; they need no e_inv.
+inline constexpr int narrow_width = 8;
 
 // Sets up a triangle for a width x height viewport. Returns false when it
 // covers no pixel centre: zero area, empty bounds, or (for a triangle of at

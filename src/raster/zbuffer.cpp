@@ -3,7 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
-#include <bit>
+#include <immintrin.h>
 
 #include "raster/screen_gradients.hpp"
 #include "scene/texture_filter.hpp"
@@ -68,31 +68,105 @@ inline void depth_test_row(const TriangleSetup& s, PlaneRow row, int x0, int x1,
     }
 }
 
-// A small triangle's rows [y0, y1) from its coverage bits: each row's
-// covered candidates are contiguous, so its span runs from the row's
-// lowest set bit to its highest (no edge function is evaluated again).
+// The pixels x0 + k (k < 8) of one row whose lane k of `wanted` is set
+// (-1) through the depth test, in one pass of masked AVX2 lanes. A small
+// or narrow triangle's row of 1 to 8 pixels took g++'s vectorised loop of
+// depth_test_row through its scalar tail, whose branches mispredicted
+// (callgrind, 500k sphere: 1.9M of the frame's 3.4M). The same operations
+// per pixel as depth_test_row (q = fma(qx, dx, q_row), g++'s contraction
+// there), so the same bits. Masked loads and stores touch no pixel whose
+// lane is clear, so the lanes may run past the row's end.
+template <bool Barycentrics>
+inline void depth_test_lanes(const TriangleSetup& s, PlaneRow row, int x0, __m256i wanted, uint32_t tag,
+                             float* vq, float* vu, float* vv, uint32_t* vid) {
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m256 dx = _mm256_cvtepi32_ps(_mm256_add_epi32(lane, _mm256_set1_epi32(x0 - s.x_ref)));
+    const __m256 q = _mm256_fmadd_ps(_mm256_set1_ps(s.qx), dx, _mm256_set1_ps(row.q));
+    const __m256 old = _mm256_maskload_ps(vq + x0, wanted);
+    const __m256i pass = _mm256_and_si256(wanted, _mm256_castps_si256(_mm256_cmp_ps(q, old, _CMP_GT_OQ)));
+    _mm256_maskstore_ps(vq + x0, pass, q);
+    if constexpr (Barycentrics) {
+        _mm256_maskstore_ps(vu + x0, pass, _mm256_fmadd_ps(_mm256_set1_ps(s.ux), dx, _mm256_set1_ps(row.qb1)));
+        _mm256_maskstore_ps(vv + x0, pass, _mm256_fmadd_ps(_mm256_set1_ps(s.vx), dx, _mm256_set1_ps(row.qb2)));
+    }
+    _mm256_maskstore_epi32(reinterpret_cast<int*>(vid + x0), pass, _mm256_set1_epi32(static_cast<int32_t>(tag)));
+}
+
+// Lane k is -1 when bit k of `bits` is set.
+inline __m256i lanes_of_bits(uint32_t bits) {
+    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    return _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(static_cast<int32_t>(bits)), bit), bit);
+}
+
+// Row y's buffer rows, with depth_test_lanes on them.
+struct BufferRow {
+    float *q, *qb1, *qb2;
+    uint32_t* tag;
+};
+inline BufferRow buffer_row(VisibilityBuffer& vis, int y) {
+    const size_t row = vis.row_offset(y);
+    return {vis.q.data() + row, vis.qb1.data() + row, vis.qb2.data() + row, vis.tag.data() + row};
+}
+
+// A small triangle's rows [y0, y1) from its coverage bits (no edge
+// function is evaluated again), each row's candidates in one or two
+// passes of depth_test_lanes (w > 8 only for a triangle one row high).
 template <bool Barycentrics>
 void draw_small_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
     const int w = s.xmax - s.xmin + 1;
     const uint32_t row_bits = (1u << w) - 1;  // w <= max_small_candidates
     for (int y = std::max(y0, s.ymin); y <= std::min(y1 - 1, s.ymax); ++y) {
         const uint32_t bits = (s.small_coverage >> ((y - s.ymin) * w)) & row_bits;
-        if (bits == 0) continue;
-        const size_t row = vis.row_offset(y);
-        const int x0 = s.xmin + std::countr_zero(bits), x1 = s.xmin + 32 - std::countl_zero(bits);
-        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, vis.q.data() + row, vis.qb1.data() + row,
-                                     vis.qb2.data() + row, vis.tag.data() + row);
+        const BufferRow b = buffer_row(vis, y);
+        const PlaneRow planes = planes_at_row(s, y);
+        depth_test_lanes<Barycentrics>(s, planes, s.xmin, lanes_of_bits(bits), tag, b.q, b.qb1, b.qb2, b.tag);
+        if (w > 8) depth_test_lanes<Barycentrics>(s, planes, s.xmin + 8, lanes_of_bits(bits >> 8), tag, b.q, b.qb1, b.qb2, b.tag);
     }
+}
+
+// A narrow triangle's rows [y0, y1) (bounds at most 8 pixels wide, as
+// row_span's narrow scan): the three edge values of the row's 8 pixels in
+// int32 lanes, stepped by e_b per row, and a pixel is covered iff no value
+// is negative (the sign of their bitwise or), the test row_span makes in
+// int64. Exact when every value in the rows drawn fits in 32 bits:
+// |E(xmin, y_first)| + (w-1)|e_a| + (rows-1)|e_b| < 2^31 (as a small
+// triangle's, raster.cpp); false, drawing nothing, when some edge does not
+// (a huge triangle only a sliver of which is in view), and then row_span
+// draws it. The rows' covered pixels are contiguous (a convex triangle),
+// so the pixels are row_span's. Test Raster.NarrowLaneRowsMatchTheSpans.
+template <bool Barycentrics>
+bool draw_narrow_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
+    const int ya = std::max(y0, s.ymin), yb = std::min(y1 - 1, s.ymax);
+    const int64_t w = s.xmax - s.xmin, h = std::max(0, yb - ya);
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    __m256i e[3], step[3];
+    for (int i = 0; i < 3; ++i) {
+        const int64_t origin = s.e_a[i] * s.xmin + s.e_b[i] * ya + s.e_c[i];
+        if (std::abs(origin) + w * std::abs(s.e_a[i]) + h * std::abs(s.e_b[i]) >= (int64_t{1} << 31)) return false;
+        // Lanes past w may wrap (defined for the intrinsics); they are masked off.
+        e[i] = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int32_t>(origin)),
+                                _mm256_mullo_epi32(lane, _mm256_set1_epi32(static_cast<int32_t>(s.e_a[i]))));
+        step[i] = _mm256_set1_epi32(static_cast<int32_t>(s.e_b[i]));
+    }
+    const __m256i in_bounds = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int32_t>(w) + 1), lane);
+    for (int y = ya; y <= yb; ++y) {
+        const __m256i any = _mm256_or_si256(e[0], _mm256_or_si256(e[1], e[2]));
+        const __m256i inside = _mm256_and_si256(in_bounds, _mm256_cmpgt_epi32(any, _mm256_set1_epi32(-1)));
+        const BufferRow b = buffer_row(vis, y);
+        depth_test_lanes<Barycentrics>(s, planes_at_row(s, y), s.xmin, inside, tag, b.q, b.qb1, b.qb2, b.tag);
+        for (int i = 0; i < 3; ++i) e[i] = _mm256_add_epi32(e[i], step[i]);
+    }
+    return true;
 }
 
 // One triangle's covered pixels of rows [y0, y1) through the depth test.
 template <bool Barycentrics>
 void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
     if (s.small_coverage != 0) return draw_small_triangle<Barycentrics>(s, tag, y0, y1, vis);
+    if (s.xmax - s.xmin < narrow_width && draw_narrow_triangle<Barycentrics>(s, tag, y0, y1, vis)) return;
     raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
-        const size_t row = vis.row_offset(y);
-        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, vis.q.data() + row, vis.qb1.data() + row,
-                                     vis.qb2.data() + row, vis.tag.data() + row);
+        const BufferRow b = buffer_row(vis, y);
+        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, b.q, b.qb1, b.qb2, b.tag);
     });
 }
 
