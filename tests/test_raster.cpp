@@ -16,10 +16,12 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "raster/clip.hpp"
+#include "raster/bin.hpp"
 #include "raster/raster.hpp"
 #include "shadelab/geometry.hpp"
 #include "shadelab/scene.hpp"
 #include "raster/transform.hpp"
+#include "raster/zbuffer.hpp"
 
 using namespace shadelab;
 
@@ -1090,4 +1092,112 @@ TEST(Raster, LaneSetupMatchesTheScalarSetup) {
     EXPECT_GT(set_up, 100000);
     EXPECT_GT(small, 20000);
     EXPECT_GT(wide, 10000);
+}
+
+namespace {
+
+// The depth test pixel by pixel over row_span's spans, as the rasterizer
+// made it before its lanes: q and the numerators by fma from the row's
+// planes (g++'s contraction of `row.q + qx * dx`, written out so that any
+// build computes it the same way), a strictly greater q wins.
+struct ReferenceBuffer {
+    int width, height;
+    std::vector<float> q, qb1, qb2;
+    std::vector<uint32_t> tag;
+};
+
+void reference_draw(const TriangleSetup& s, uint32_t tag, ReferenceBuffer& ref) {
+    raster_spans(s, 0, ref.height, [&](int y, int x0, int x1) {
+        const PlaneRow row = planes_at_row(s, y);
+        for (int x = x0; x < x1; ++x) {
+            const float dx = static_cast<float>(x - s.x_ref);
+            const float q = std::fma(s.qx, dx, row.q);
+            const size_t i = static_cast<size_t>(y) * ref.width + x;
+            if (!(q > ref.q[i])) continue;
+            ref.q[i] = q, ref.qb1[i] = std::fma(s.ux, dx, row.qb1), ref.qb2[i] = std::fma(s.vx, dx, row.qb2);
+            ref.tag[i] = tag;
+        }
+    });
+}
+
+}  // namespace
+
+// The rasterizer's lanes (zbuffer.cpp: a small triangle's coverage bits, a
+// triangle up to 32 pixels wide tested against its edges in int32 lanes,
+// one masked pass of 8 pixels per row and group) draw bit for bit what
+// row_span's spans and a pixel-by-pixel depth test draw: the same pixels,
+// depth keys, numerators and tags. On overlapping random triangles near
+// the pixels and tens of pixels wide, slivers and zero-area ones, both
+// orientations with culling on and off, and huge ones across the guard
+// band, whose edge values in a narrow viewport leave int32 (they take the
+// span path) or do not.
+TEST(Raster, LaneRowsDrawWhatTheSpansDraw) {
+    std::mt19937 rng(17);
+    int lanes = 0, too_big = 0, small = 0, drawn = 0;
+    for (int image = 0; image < 1500; ++image) {
+        const int width = image % 10 == 0 ? 300 : 1 + static_cast<int>(rng() % 70);
+        const int height = image % 10 == 0 ? 200 : 1 + static_cast<int>(rng() % 70);
+        const bool cull = image % 3 == 0;
+        Bins bins;
+        bins.width = width, bins.height = height, bins.cull = cull, bins.chunks = 1;
+        bins.ranges.resize(1);
+        BinnedRange& r = bins.ranges[0];
+        r.strips.resize(strip_count(height));
+        for (int k = 0; k < 40; ++k) {
+            const int kind = static_cast<int>(rng() % 10) < 8 ? static_cast<int>(rng() % 2) : 2 + static_cast<int>(rng() % 2);
+            const int32_t nx = static_cast<int32_t>(rng() % (width * 256)), ny = static_cast<int32_t>(rng() % (height * 256));
+            RasterVertex v[3];
+            for (RasterVertex& c : v) {
+                c = {corner_coordinate(rng, kind, width, nx), corner_coordinate(rng, kind, height, ny),
+                     std::uniform_real_distribution<float>(0.5f, 2.0f)(rng), 0.0f, 0.0f};
+            }
+            v[1].b1 = 1.0f, v[2].b2 = 1.0f;
+            if (k % 7 == 0) {  // on one line (zero area) or a sliver just off it
+                const int64_t t = rng() % 1000;
+                v[2].x = static_cast<int32_t>(v[0].x + (int64_t{v[1].x} - v[0].x) * t / 1000);
+                v[2].y = static_cast<int32_t>(v[0].y + (int64_t{v[1].y} - v[0].y) * t / 1000) + static_cast<int32_t>(rng() % 3) - 1;
+            }
+            TriangleSetup s;
+            uint32_t tag;
+            if (!set_up_triangle(v[0], v[1], v[2], width, height, cull, static_cast<uint32_t>(k), s, tag)) continue;
+            if (s.small_coverage != 0) ++small;
+            else if (s.xmax - s.xmin < 32) {
+                // The lanes' int32 bound over the whole bounds (rasterize
+                // checks it per strip, over fewer rows).
+                bool fits = true;
+                for (int i = 0; i < 3; ++i) {
+                    const int64_t origin = s.e_a[i] * s.xmin + s.e_b[i] * s.ymin + s.e_c[i];
+                    fits &= std::abs(origin) + (s.xmax - s.xmin) * std::abs(s.e_a[i]) + (s.ymax - s.ymin) * std::abs(s.e_b[i]) < (int64_t{1} << 31);
+                }
+                fits ? ++lanes : ++too_big;
+            }
+            const uint32_t entry = static_cast<uint32_t>(r.setups.size());
+            r.setups.push_back(s), r.tags.push_back(tag);
+            for (int strip = s.ymin / strip_rows; strip <= s.ymax / strip_rows; ++strip) r.strips[strip].push_back(entry);
+        }
+        const size_t pixels = static_cast<size_t>(width) * height;
+        ReferenceBuffer ref{width, height, std::vector<float>(pixels, 0.0f), std::vector<float>(pixels, 0.0f),
+                            std::vector<float>(pixels, 0.0f), std::vector<uint32_t>(pixels, no_triangle)};
+        for (size_t e = 0; e < r.setups.size(); ++e) reference_draw(r.setups[e], r.tags[e], ref);
+        VisibilityBuffer vis;
+        vis.resize(width, height);
+        for (int strip = 0; strip < strip_count(height); ++strip)
+            rasterize_strip(bins, {}, ClipSpaceVertices{}, strip, true, AlphaCutouts{}, vis);
+        for (int y = 0; y < height; ++y) {
+            for (int x = 0; x < width; ++x) {
+                const size_t i = static_cast<size_t>(y) * width + x, j = vis.row_offset(y) + x;
+                ASSERT_EQ(vis.tag[j], ref.tag[i]) << image << " " << x << " " << y;
+                ASSERT_EQ(std::bit_cast<uint32_t>(vis.q[j]), std::bit_cast<uint32_t>(ref.q[i])) << image;
+                if (ref.tag[i] == no_triangle) continue;
+                ++drawn;
+                ASSERT_EQ(std::bit_cast<uint32_t>(vis.qb1[j]), std::bit_cast<uint32_t>(ref.qb1[i])) << image;
+                ASSERT_EQ(std::bit_cast<uint32_t>(vis.qb2[j]), std::bit_cast<uint32_t>(ref.qb2[i])) << image;
+            }
+        }
+    }
+    RecordProperty("lanes", lanes), RecordProperty("too_big", too_big), RecordProperty("drawn", drawn);
+    EXPECT_GT(lanes, 5000);
+    EXPECT_GT(too_big, 200);
+    EXPECT_GT(small, 3000);
+    EXPECT_GT(drawn, 500000);
 }

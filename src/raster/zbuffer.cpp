@@ -124,37 +124,61 @@ void draw_small_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, V
     }
 }
 
-// A narrow triangle's rows [y0, y1) (bounds at most 8 pixels wide, as
-// row_span's narrow scan): the three edge values of the row's 8 pixels in
-// int32 lanes, stepped by e_b per row, and a pixel is covered iff no value
-// is negative (the sign of their bitwise or), the test row_span makes in
-// int64. Exact when every value in the rows drawn fits in 32 bits:
-// |E(xmin, y_first)| + (w-1)|e_a| + (rows-1)|e_b| < 2^31 (as a small
-// triangle's, raster.cpp); false, drawing nothing, when some edge does not
-// (a huge triangle only a sliver of which is in view), and then row_span
-// draws it. The rows' covered pixels are contiguous (a convex triangle),
-// so the pixels are row_span's. Test Raster.NarrowLaneRowsMatchTheSpans.
+// The rows [ya, yb] of a triangle at most 8 * Groups pixels wide, from the
+// edge values `e` of its first row's pixels xmin + k (k < 8) in int32 lanes
+// (exact, see draw_lane_triangle): a pixel is covered iff no edge value is
+// negative (the sign of their bitwise or), the test row_span makes in int64.
+// Group g holds the pixels 8g + k, its values e + 8g e_a; every row steps
+// the values by e_b.
+template <bool Barycentrics, int Groups>
+void draw_lane_rows(const TriangleSetup& s, uint32_t tag, int ya, int yb, const __m256i e_first[3], VisibilityBuffer& vis) {
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    __m256i e[Groups][3], in_bounds[Groups];
+    for (int g = 0; g < Groups; ++g) {
+        for (int i = 0; i < 3; ++i)
+            e[g][i] = _mm256_add_epi32(e_first[i], _mm256_set1_epi32(static_cast<int32_t>(8 * g * s.e_a[i])));
+        in_bounds[g] = _mm256_cmpgt_epi32(_mm256_set1_epi32(s.xmax - s.xmin + 1 - 8 * g), lane);
+    }
+    for (int y = ya; y <= yb; ++y) {
+        const BufferRow b = buffer_row(vis, y);
+        const PlaneRow planes = planes_at_row(s, y);
+        for (int g = 0; g < Groups; ++g) {
+            const __m256i any = _mm256_or_si256(e[g][0], _mm256_or_si256(e[g][1], e[g][2]));
+            const __m256i inside = _mm256_and_si256(in_bounds[g], _mm256_cmpgt_epi32(any, _mm256_set1_epi32(-1)));
+            depth_test_lanes<Barycentrics>(s, planes, s.xmin + 8 * g, inside, tag, b.q, b.qb1, b.qb2, b.tag);
+            for (int i = 0; i < 3; ++i) e[g][i] = _mm256_add_epi32(e[g][i], _mm256_set1_epi32(static_cast<int32_t>(s.e_b[i])));
+        }
+    }
+}
+
+// A triangle's rows [y0, y1) when its bounds are at most lane_width pixels
+// wide: each row's pixels tested against the edges in int32 lanes
+// (draw_lane_rows), with no span search and no loop per pixel. Exact when
+// every value in the rows drawn fits in 32 bits: |E(xmin, y_first)| +
+// (w-1)|e_a| + (rows-1)|e_b| < 2^31 (as a small triangle's, raster.cpp);
+// false, drawing nothing, when some edge does not (a huge triangle only a
+// sliver of which is in view), and then row_span draws it. A convex
+// triangle's covered pixels in a row are contiguous, so they are the span
+// row_span finds. Test Raster.LaneRowsDrawWhatTheSpansDraw.
+constexpr int lane_width = 32;
 template <bool Barycentrics>
-bool draw_narrow_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
+bool draw_lane_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
     const int ya = std::max(y0, s.ymin), yb = std::min(y1 - 1, s.ymax);
     const int64_t w = s.xmax - s.xmin, h = std::max(0, yb - ya);
     const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    __m256i e[3], step[3];
+    __m256i e[3];
     for (int i = 0; i < 3; ++i) {
         const int64_t origin = s.e_a[i] * s.xmin + s.e_b[i] * ya + s.e_c[i];
         if (std::abs(origin) + w * std::abs(s.e_a[i]) + h * std::abs(s.e_b[i]) >= (int64_t{1} << 31)) return false;
         // Lanes past w may wrap (defined for the intrinsics); they are masked off.
         e[i] = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int32_t>(origin)),
                                 _mm256_mullo_epi32(lane, _mm256_set1_epi32(static_cast<int32_t>(s.e_a[i]))));
-        step[i] = _mm256_set1_epi32(static_cast<int32_t>(s.e_b[i]));
     }
-    const __m256i in_bounds = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int32_t>(w) + 1), lane);
-    for (int y = ya; y <= yb; ++y) {
-        const __m256i any = _mm256_or_si256(e[0], _mm256_or_si256(e[1], e[2]));
-        const __m256i inside = _mm256_and_si256(in_bounds, _mm256_cmpgt_epi32(any, _mm256_set1_epi32(-1)));
-        const BufferRow b = buffer_row(vis, y);
-        depth_test_lanes<Barycentrics>(s, planes_at_row(s, y), s.xmin, inside, tag, b.q, b.qb1, b.qb2, b.tag);
-        for (int i = 0; i < 3; ++i) e[i] = _mm256_add_epi32(e[i], step[i]);
+    switch (w / 8) {
+        case 0: draw_lane_rows<Barycentrics, 1>(s, tag, ya, yb, e, vis); break;
+        case 1: draw_lane_rows<Barycentrics, 2>(s, tag, ya, yb, e, vis); break;
+        case 2: draw_lane_rows<Barycentrics, 3>(s, tag, ya, yb, e, vis); break;
+        default: draw_lane_rows<Barycentrics, 4>(s, tag, ya, yb, e, vis); break;
     }
     return true;
 }
@@ -163,7 +187,7 @@ bool draw_narrow_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, 
 template <bool Barycentrics>
 void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
     if (s.small_coverage != 0) return draw_small_triangle<Barycentrics>(s, tag, y0, y1, vis);
-    if (s.xmax - s.xmin < narrow_width && draw_narrow_triangle<Barycentrics>(s, tag, y0, y1, vis)) return;
+    if (s.xmax - s.xmin < lane_width && draw_lane_triangle<Barycentrics>(s, tag, y0, y1, vis)) return;
     raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
         const BufferRow b = buffer_row(vis, y);
         depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, b.q, b.qb1, b.qb2, b.tag);
