@@ -1122,9 +1122,10 @@ void reference_draw(const TriangleSetup& s, uint32_t tag, ReferenceBuffer& ref) 
 
 }  // namespace
 
-// The rasterizer's lanes (zbuffer.cpp: a small triangle's coverage bits, a
-// triangle up to 32 pixels wide tested against its edges in int32 lanes,
-// one masked pass of 8 pixels per row and group) draw bit for bit what
+// The rasterizer's lanes (zbuffer.cpp: a triangle up to 32 pixels wide
+// tested against its edges in int32 lanes, one pass of 8 pixels per row
+// and group, blended and stored whole inside the row, masked at its right
+// end) and a small triangle's coverage bits draw bit for bit what
 // row_span's spans and a pixel-by-pixel depth test draw: the same pixels,
 // depth keys, numerators and tags. On overlapping random triangles near
 // the pixels and tens of pixels wide, slivers and zero-area ones, both

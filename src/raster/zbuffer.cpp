@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <immintrin.h>
 
 #include "raster/screen_gradients.hpp"
@@ -69,19 +70,37 @@ inline void depth_test_row(const TriangleSetup& s, PlaneRow row, int x0, int x1,
 }
 
 // The pixels x0 + k (k < 8) of one row whose lane k of `wanted` is set
-// (-1) through the depth test, in one pass of masked AVX2 lanes. A small
-// or narrow triangle's row of 1 to 8 pixels took g++'s vectorised loop of
-// depth_test_row through its scalar tail, whose branches mispredicted
-// (callgrind, 500k sphere: 1.9M of the frame's 3.4M). The same operations
-// per pixel as depth_test_row (q = fma(qx, dx, q_row), g++'s contraction
-// there), so the same bits. Masked loads and stores touch no pixel whose
-// lane is clear, so the lanes may run past the row's end.
+// (-1) through the depth test, in one pass of AVX2 lanes, with no loop and
+// no branch per pixel (the span loop's scalar tail mispredicted on short
+// rows). The same operations per pixel as depth_test_row (q = fma(qx, dx,
+// q_row), g++'s contraction there), so the same bits. Where the 8 pixels
+// lie in the row (x0 + 8 <= width) they are read, blended and written back
+// whole: a lane not drawn gets its own value back, and the row is this
+// worker's alone. Masked stores (vmaskmovps) instead, everywhere, made the
+// floor rows 17-24 % slower on this machine's AMD cores, where they are
+// microcoded; they are kept for the row's right end only, where they touch
+// no pixel whose lane is clear.
 template <bool Barycentrics>
-inline void depth_test_lanes(const TriangleSetup& s, PlaneRow row, int x0, __m256i wanted, uint32_t tag,
+inline void depth_test_lanes(const TriangleSetup& s, PlaneRow row, int x0, int width, __m256i wanted, uint32_t tag,
                              float* vq, float* vu, float* vv, uint32_t* vid) {
     const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     const __m256 dx = _mm256_cvtepi32_ps(_mm256_add_epi32(lane, _mm256_set1_epi32(x0 - s.x_ref)));
     const __m256 q = _mm256_fmadd_ps(_mm256_set1_ps(s.qx), dx, _mm256_set1_ps(row.q));
+    const __m256 id = _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int32_t>(tag)));
+    float* const vid_f = reinterpret_cast<float*>(vid);
+    if (x0 + 8 <= width) {
+        const __m256 old = _mm256_loadu_ps(vq + x0);
+        const __m256 pass = _mm256_and_ps(_mm256_castsi256_ps(wanted), _mm256_cmp_ps(q, old, _CMP_GT_OQ));
+        _mm256_storeu_ps(vq + x0, _mm256_blendv_ps(old, q, pass));
+        if constexpr (Barycentrics) {
+            const __m256 u = _mm256_fmadd_ps(_mm256_set1_ps(s.ux), dx, _mm256_set1_ps(row.qb1));
+            const __m256 v = _mm256_fmadd_ps(_mm256_set1_ps(s.vx), dx, _mm256_set1_ps(row.qb2));
+            _mm256_storeu_ps(vu + x0, _mm256_blendv_ps(_mm256_loadu_ps(vu + x0), u, pass));
+            _mm256_storeu_ps(vv + x0, _mm256_blendv_ps(_mm256_loadu_ps(vv + x0), v, pass));
+        }
+        _mm256_storeu_ps(vid_f + x0, _mm256_blendv_ps(_mm256_loadu_ps(vid_f + x0), id, pass));
+        return;
+    }
     const __m256 old = _mm256_maskload_ps(vq + x0, wanted);
     const __m256i pass = _mm256_and_si256(wanted, _mm256_castps_si256(_mm256_cmp_ps(q, old, _CMP_GT_OQ)));
     _mm256_maskstore_ps(vq + x0, pass, q);
@@ -89,13 +108,7 @@ inline void depth_test_lanes(const TriangleSetup& s, PlaneRow row, int x0, __m25
         _mm256_maskstore_ps(vu + x0, pass, _mm256_fmadd_ps(_mm256_set1_ps(s.ux), dx, _mm256_set1_ps(row.qb1)));
         _mm256_maskstore_ps(vv + x0, pass, _mm256_fmadd_ps(_mm256_set1_ps(s.vx), dx, _mm256_set1_ps(row.qb2)));
     }
-    _mm256_maskstore_epi32(reinterpret_cast<int*>(vid + x0), pass, _mm256_set1_epi32(static_cast<int32_t>(tag)));
-}
-
-// Lane k is -1 when bit k of `bits` is set.
-inline __m256i lanes_of_bits(uint32_t bits) {
-    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-    return _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(static_cast<int32_t>(bits)), bit), bit);
+    _mm256_maskstore_ps(vid_f + x0, pass, id);
 }
 
 // Row y's buffer rows, with depth_test_lanes on them.
@@ -108,19 +121,22 @@ inline BufferRow buffer_row(VisibilityBuffer& vis, int y) {
     return {vis.q.data() + row, vis.qb1.data() + row, vis.qb2.data() + row, vis.tag.data() + row};
 }
 
-// A small triangle's rows [y0, y1) from its coverage bits (no edge
-// function is evaluated again), each row's candidates in one or two
-// passes of depth_test_lanes (w > 8 only for a triangle one row high).
+// A small triangle's rows [y0, y1) from its coverage bits: each row's
+// covered candidates are contiguous, so its span runs from the row's
+// lowest set bit to its highest (no edge function is evaluated again).
+// (Through depth_test_lanes instead, one pass per row, callgrind counted
+// 1.2M fewer mispredicted branches on the 500k sphere, but the row ran
+// slower: see the README's "What did not pay off".)
 template <bool Barycentrics>
 void draw_small_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
     const int w = s.xmax - s.xmin + 1;
     const uint32_t row_bits = (1u << w) - 1;  // w <= max_small_candidates
     for (int y = std::max(y0, s.ymin); y <= std::min(y1 - 1, s.ymax); ++y) {
         const uint32_t bits = (s.small_coverage >> ((y - s.ymin) * w)) & row_bits;
+        if (bits == 0) continue;
         const BufferRow b = buffer_row(vis, y);
-        const PlaneRow planes = planes_at_row(s, y);
-        depth_test_lanes<Barycentrics>(s, planes, s.xmin, lanes_of_bits(bits), tag, b.q, b.qb1, b.qb2, b.tag);
-        if (w > 8) depth_test_lanes<Barycentrics>(s, planes, s.xmin + 8, lanes_of_bits(bits >> 8), tag, b.q, b.qb1, b.qb2, b.tag);
+        const int x0 = s.xmin + std::countr_zero(bits), x1 = s.xmin + 32 - std::countl_zero(bits);
+        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, b.q, b.qb1, b.qb2, b.tag);
     }
 }
 
@@ -145,7 +161,7 @@ void draw_lane_rows(const TriangleSetup& s, uint32_t tag, int ya, int yb, const 
         for (int g = 0; g < Groups; ++g) {
             const __m256i any = _mm256_or_si256(e[g][0], _mm256_or_si256(e[g][1], e[g][2]));
             const __m256i inside = _mm256_and_si256(in_bounds[g], _mm256_cmpgt_epi32(any, _mm256_set1_epi32(-1)));
-            depth_test_lanes<Barycentrics>(s, planes, s.xmin + 8 * g, inside, tag, b.q, b.qb1, b.qb2, b.tag);
+            depth_test_lanes<Barycentrics>(s, planes, s.xmin + 8 * g, vis.width, inside, tag, b.q, b.qb1, b.qb2, b.tag);
             for (int i = 0; i < 3; ++i) e[g][i] = _mm256_add_epi32(e[g][i], _mm256_set1_epi32(static_cast<int32_t>(s.e_b[i])));
         }
     }
