@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#include <immintrin.h>
 
 #include "raster/screen_gradients.hpp"
 #include "scene/texture_filter.hpp"
@@ -68,9 +69,64 @@ inline void depth_test_row(const TriangleSetup& s, PlaneRow row, int x0, int x1,
     }
 }
 
+// The pixels x0 + k (k < 8) of one row whose lane k of `wanted` is set
+// (-1) through the depth test, in one pass of AVX2 lanes, with no loop and
+// no branch per pixel (the span loop's scalar tail mispredicted on short
+// rows). The same operations per pixel as depth_test_row (q = fma(qx, dx,
+// q_row), g++'s contraction there), so the same bits. Where the 8 pixels
+// lie in the row (x0 + 8 <= width) they are read, blended and written back
+// whole: a lane not drawn gets its own value back, and the row is this
+// worker's alone. Masked stores (vmaskmovps) instead, everywhere, made the
+// floor rows 17-24 % slower on this machine's AMD cores, where they are
+// microcoded; they are kept for the row's right end only, where they touch
+// no pixel whose lane is clear.
+template <bool Barycentrics>
+inline void depth_test_lanes(const TriangleSetup& s, PlaneRow row, int x0, int width, __m256i wanted, uint32_t tag,
+                             float* vq, float* vu, float* vv, uint32_t* vid) {
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m256 dx = _mm256_cvtepi32_ps(_mm256_add_epi32(lane, _mm256_set1_epi32(x0 - s.x_ref)));
+    const __m256 q = _mm256_fmadd_ps(_mm256_set1_ps(s.qx), dx, _mm256_set1_ps(row.q));
+    const __m256 id = _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int32_t>(tag)));
+    float* const vid_f = reinterpret_cast<float*>(vid);
+    if (x0 + 8 <= width) {
+        const __m256 old = _mm256_loadu_ps(vq + x0);
+        const __m256 pass = _mm256_and_ps(_mm256_castsi256_ps(wanted), _mm256_cmp_ps(q, old, _CMP_GT_OQ));
+        _mm256_storeu_ps(vq + x0, _mm256_blendv_ps(old, q, pass));
+        if constexpr (Barycentrics) {
+            const __m256 u = _mm256_fmadd_ps(_mm256_set1_ps(s.ux), dx, _mm256_set1_ps(row.qb1));
+            const __m256 v = _mm256_fmadd_ps(_mm256_set1_ps(s.vx), dx, _mm256_set1_ps(row.qb2));
+            _mm256_storeu_ps(vu + x0, _mm256_blendv_ps(_mm256_loadu_ps(vu + x0), u, pass));
+            _mm256_storeu_ps(vv + x0, _mm256_blendv_ps(_mm256_loadu_ps(vv + x0), v, pass));
+        }
+        _mm256_storeu_ps(vid_f + x0, _mm256_blendv_ps(_mm256_loadu_ps(vid_f + x0), id, pass));
+        return;
+    }
+    const __m256 old = _mm256_maskload_ps(vq + x0, wanted);
+    const __m256i pass = _mm256_and_si256(wanted, _mm256_castps_si256(_mm256_cmp_ps(q, old, _CMP_GT_OQ)));
+    _mm256_maskstore_ps(vq + x0, pass, q);
+    if constexpr (Barycentrics) {
+        _mm256_maskstore_ps(vu + x0, pass, _mm256_fmadd_ps(_mm256_set1_ps(s.ux), dx, _mm256_set1_ps(row.qb1)));
+        _mm256_maskstore_ps(vv + x0, pass, _mm256_fmadd_ps(_mm256_set1_ps(s.vx), dx, _mm256_set1_ps(row.qb2)));
+    }
+    _mm256_maskstore_ps(vid_f + x0, pass, id);
+}
+
+// Row y's buffer rows, with depth_test_lanes on them.
+struct BufferRow {
+    float *q, *qb1, *qb2;
+    uint32_t* tag;
+};
+inline BufferRow buffer_row(VisibilityBuffer& vis, int y) {
+    const size_t row = vis.row_offset(y);
+    return {vis.q.data() + row, vis.qb1.data() + row, vis.qb2.data() + row, vis.tag.data() + row};
+}
+
 // A small triangle's rows [y0, y1) from its coverage bits: each row's
 // covered candidates are contiguous, so its span runs from the row's
 // lowest set bit to its highest (no edge function is evaluated again).
+// (Through depth_test_lanes instead, one pass per row, callgrind counted
+// 1.2M fewer mispredicted branches on the 500k sphere, but the row ran
+// slower: see the README's "What did not pay off".)
 template <bool Barycentrics>
 void draw_small_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
     const int w = s.xmax - s.xmin + 1;
@@ -78,21 +134,79 @@ void draw_small_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, V
     for (int y = std::max(y0, s.ymin); y <= std::min(y1 - 1, s.ymax); ++y) {
         const uint32_t bits = (s.small_coverage >> ((y - s.ymin) * w)) & row_bits;
         if (bits == 0) continue;
-        const size_t row = vis.row_offset(y);
+        const BufferRow b = buffer_row(vis, y);
         const int x0 = s.xmin + std::countr_zero(bits), x1 = s.xmin + 32 - std::countl_zero(bits);
-        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, vis.q.data() + row, vis.qb1.data() + row,
-                                     vis.qb2.data() + row, vis.tag.data() + row);
+        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, b.q, b.qb1, b.qb2, b.tag);
     }
+}
+
+// The rows [ya, yb] of a triangle at most 8 * Groups pixels wide, from the
+// edge values `e` of its first row's pixels xmin + k (k < 8) in int32 lanes
+// (exact, see draw_lane_triangle): a pixel is covered iff no edge value is
+// negative (the sign of their bitwise or), the test row_span makes in int64.
+// Group g holds the pixels 8g + k, its values e + 8g e_a; every row steps
+// the values by e_b.
+template <bool Barycentrics, int Groups>
+void draw_lane_rows(const TriangleSetup& s, uint32_t tag, int ya, int yb, const __m256i e_first[3], VisibilityBuffer& vis) {
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    __m256i e[Groups][3], in_bounds[Groups];
+    for (int g = 0; g < Groups; ++g) {
+        for (int i = 0; i < 3; ++i)
+            e[g][i] = _mm256_add_epi32(e_first[i], _mm256_set1_epi32(static_cast<int32_t>(8 * g * s.e_a[i])));
+        in_bounds[g] = _mm256_cmpgt_epi32(_mm256_set1_epi32(s.xmax - s.xmin + 1 - 8 * g), lane);
+    }
+    for (int y = ya; y <= yb; ++y) {
+        const BufferRow b = buffer_row(vis, y);
+        const PlaneRow planes = planes_at_row(s, y);
+        for (int g = 0; g < Groups; ++g) {
+            const __m256i any = _mm256_or_si256(e[g][0], _mm256_or_si256(e[g][1], e[g][2]));
+            const __m256i inside = _mm256_and_si256(in_bounds[g], _mm256_cmpgt_epi32(any, _mm256_set1_epi32(-1)));
+            depth_test_lanes<Barycentrics>(s, planes, s.xmin + 8 * g, vis.width, inside, tag, b.q, b.qb1, b.qb2, b.tag);
+            for (int i = 0; i < 3; ++i) e[g][i] = _mm256_add_epi32(e[g][i], _mm256_set1_epi32(static_cast<int32_t>(s.e_b[i])));
+        }
+    }
+}
+
+// A triangle's rows [y0, y1) when its bounds are at most lane_width pixels
+// wide: each row's pixels tested against the edges in int32 lanes
+// (draw_lane_rows), with no span search and no loop per pixel. Exact when
+// every value in the rows drawn fits in 32 bits: |E(xmin, y_first)| +
+// (w-1)|e_a| + (rows-1)|e_b| < 2^31 (as a small triangle's, raster.cpp);
+// false, drawing nothing, when some edge does not (a huge triangle only a
+// sliver of which is in view), and then row_span draws it. A convex
+// triangle's covered pixels in a row are contiguous, so they are the span
+// row_span finds. Test Raster.LaneRowsDrawWhatTheSpansDraw.
+constexpr int lane_width = 32;
+template <bool Barycentrics>
+bool draw_lane_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
+    const int ya = std::max(y0, s.ymin), yb = std::min(y1 - 1, s.ymax);
+    const int64_t w = s.xmax - s.xmin, h = std::max(0, yb - ya);
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    __m256i e[3];
+    for (int i = 0; i < 3; ++i) {
+        const int64_t origin = s.e_a[i] * s.xmin + s.e_b[i] * ya + s.e_c[i];
+        if (std::abs(origin) + w * std::abs(s.e_a[i]) + h * std::abs(s.e_b[i]) >= (int64_t{1} << 31)) return false;
+        // Lanes past w may wrap (defined for the intrinsics); they are masked off.
+        e[i] = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int32_t>(origin)),
+                                _mm256_mullo_epi32(lane, _mm256_set1_epi32(static_cast<int32_t>(s.e_a[i]))));
+    }
+    switch (w / 8) {
+        case 0: draw_lane_rows<Barycentrics, 1>(s, tag, ya, yb, e, vis); break;
+        case 1: draw_lane_rows<Barycentrics, 2>(s, tag, ya, yb, e, vis); break;
+        case 2: draw_lane_rows<Barycentrics, 3>(s, tag, ya, yb, e, vis); break;
+        default: draw_lane_rows<Barycentrics, 4>(s, tag, ya, yb, e, vis); break;
+    }
+    return true;
 }
 
 // One triangle's covered pixels of rows [y0, y1) through the depth test.
 template <bool Barycentrics>
 void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, VisibilityBuffer& vis) {
     if (s.small_coverage != 0) return draw_small_triangle<Barycentrics>(s, tag, y0, y1, vis);
+    if (s.xmax - s.xmin < lane_width && draw_lane_triangle<Barycentrics>(s, tag, y0, y1, vis)) return;
     raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
-        const size_t row = vis.row_offset(y);
-        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, vis.q.data() + row, vis.qb1.data() + row,
-                                     vis.qb2.data() + row, vis.tag.data() + row);
+        const BufferRow b = buffer_row(vis, y);
+        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, b.q, b.qb1, b.qb2, b.tag);
     });
 }
 
