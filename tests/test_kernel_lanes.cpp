@@ -236,3 +236,55 @@ TEST(Kernel, LaneEdgeCasesStayFinite) {
         }
     }
 }
+
+// The kernels select_kernel hands out are compiled in shade.cpp with GCC's
+// first scheduler on (a file pragma there); this test's copies of
+// shade_points are compiled in the default order. Reordering must not
+// change one bit: the same outputs for every flag combination, both lobes,
+// plain and normalised, every light set above and tail lengths.
+template <Reflection R, bool A, bool D, bool S, bool N>
+int scheduled_mismatches(const LightSet& lights, int n, uint32_t seed) {
+    const PointArrays pts = edge_and_random_points(n, lights, seed);
+    const LightArrays l = lights.arrays();
+    std::vector<float> want(3 * n), got(3 * n);
+    shade_points<R, A, D, S, N>(pts.view(), n, l, &want[0], &want[n], &want[2 * n]);
+    const ShadeKernel kernel = select_kernel(KernelFlags{R, A, D, S, N});
+    kernel(pts.view(), n, l, &got[0], &got[n], &got[2 * n]);
+    int bad = 0;
+    for (size_t i = 0; i < got.size(); ++i) {
+#if defined(__SANITIZE_ADDRESS__)
+        // As above: the sanitizer build may fuse multiply-adds differently in two copies.
+        bad += !(same_bits(got[i], want[i]) || (std::isnan(got[i]) && std::isnan(want[i])) ||
+                 std::abs(got[i] - want[i]) <= 1e-5f * std::abs(want[i]) + 1e-30f);
+#else
+        bad += !same_bits(got[i], want[i]);
+#endif
+    }
+    return bad;
+}
+
+template <Reflection R, bool N>
+int scheduled_mismatches_all_flags(const LightSet& lights, int n, uint32_t seed) {
+    return scheduled_mismatches<R, true, true, true, N>(lights, n, seed) +
+           scheduled_mismatches<R, false, true, true, N>(lights, n, seed) +
+           scheduled_mismatches<R, true, false, true, N>(lights, n, seed) +
+           scheduled_mismatches<R, true, true, false, N>(lights, n, seed) +
+           scheduled_mismatches<R, false, true, false, N>(lights, n, seed) +
+           scheduled_mismatches<R, false, false, true, N>(lights, n, seed) +
+           scheduled_mismatches<R, true, false, false, N>(lights, n, seed);
+}
+
+TEST(Kernel, ScheduledKernelsGiveTheSameBits) {
+    int bad = 0, set = 0;
+    for (const LightSet& lights : light_sets()) {
+        for (int n : {1, 7, 8, 9, 16, 23, 1024}) {
+            const uint32_t seed = static_cast<uint32_t>(5000 + 1000 * set + n);
+            bad += scheduled_mismatches_all_flags<Reflection::blinn, false>(lights, n, seed);
+            bad += scheduled_mismatches_all_flags<Reflection::blinn, true>(lights, n, seed);
+            bad += scheduled_mismatches_all_flags<Reflection::phong, false>(lights, n, seed);
+            bad += scheduled_mismatches_all_flags<Reflection::phong, true>(lights, n, seed);
+        }
+        ++set;
+    }
+    EXPECT_EQ(bad, 0);
+}

@@ -1,4 +1,19 @@
 // shade.cpp — one instantiation of the shading kernel per effect combination.
+//
+// The kernels are compiled with GCC's first instruction scheduler on
+// (-fschedule-insns, register-pressure aware: -fsched-pressure), which
+// x86 builds leave off. A block of 8 points through 2 lights is one basic
+// block of ~250 instructions with two long chains (sqrt -> div -> ... ->
+// log2's div -> two polynomials), one per light. Scheduled before register
+// allocation, the two lights' divides and square roots are interleaved
+// and issue back to back; in g++'s default order they come one light after
+// the other, and the out-of-order window cannot find the second light's
+// work early enough. Same instructions, same bits: only their order
+// changes (test Kernel.LanesGiveTheBitsOfThePasses, the goldens). Measured
+// in README "Performance" (the plain kernel on eight lanes).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("schedule-insns", "sched-pressure")
+#endif
 #include "shade/shade.hpp"
 
 namespace shadelab {
