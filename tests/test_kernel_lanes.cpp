@@ -105,6 +105,15 @@ void reference_passes(const ShadePoints& s, int n, const LightArrays& l, float* 
     cap_radiance(n, r, g, b);
 }
 
+// The lane kernel as a function of its own, as shade.cpp compiles it: g++'s
+// multiply-add fusion depends on the context a template is inlined into
+// (shade_points is always inlined), and inlined straight into the test
+// loops below it fuses differently (a few thousand last-bit differences).
+template <Reflection R, bool A, bool D, bool S, bool N>
+[[gnu::noinline]] void lane_kernel(const ShadePoints& s, int n, const LightArrays& l, float* r, float* g, float* b) {
+    shade_points<R, A, D, S, N>(s, n, l, r, g, b);
+}
+
 // Counts the outputs where the lane kernel and the passes differ.
 template <Reflection R, bool A, bool D, bool S, bool N>
 int mismatches_for(const LightSet& lights, int n, uint32_t seed) {
@@ -113,7 +122,7 @@ int mismatches_for(const LightSet& lights, int n, uint32_t seed) {
     // One float past each output's end: the masked tail must not write it.
     std::vector<float> want(3 * (n + 1), -7.0f), got(3 * (n + 1), -7.0f);
     reference_passes<R, A, D, S, N>(pts.view(), n, l, &want[0], &want[n + 1], &want[2 * (n + 1)]);
-    shade_points<R, A, D, S, N>(pts.view(), n, l, &got[0], &got[n + 1], &got[2 * (n + 1)]);
+    lane_kernel<R, A, D, S, N>(pts.view(), n, l, &got[0], &got[n + 1], &got[2 * (n + 1)]);
     int bad = 0;
     for (size_t i = 0; i < got.size(); ++i) {
         // The passes' own bits differ between g++'s vector body and its scalar
@@ -229,7 +238,7 @@ TEST(Kernel, LaneEdgeCasesStayFinite) {
         const int n = 1024;
         const PointArrays pts = edge_and_random_points(n, lights, 99);
         std::vector<float> out(3 * n);
-        shade_points<Reflection::blinn, true, true, true>(pts.view(), n, lights.arrays(), &out[0], &out[n], &out[2 * n]);
+        lane_kernel<Reflection::blinn, true, true, true, false>(pts.view(), n, lights.arrays(), &out[0], &out[n], &out[2 * n]);
         for (int k = 0; k < n; ++k) {
             if (k % 13 == 8 || k % 13 == 9) continue;  // NaN inputs
             for (int c = 0; c < 3; ++c) ASSERT_TRUE(std::isfinite(out[c * n + k])) << k;
@@ -238,8 +247,9 @@ TEST(Kernel, LaneEdgeCasesStayFinite) {
 }
 
 // The kernels select_kernel hands out are compiled in shade.cpp with GCC's
-// first scheduler on (a file pragma there); this test's copies of
-// shade_points are compiled in the default order. Reordering must not
+// first scheduler on (a file pragma there); this file's copies
+// (lane_kernel) in the default order. shade_points is always inlined, so
+// the two are separate code, not one weak copy the linker shares. Reordering must not
 // change one bit: the same outputs for every flag combination, both lobes,
 // plain and normalised, every light set above and tail lengths.
 template <Reflection R, bool A, bool D, bool S, bool N>
@@ -247,7 +257,7 @@ int scheduled_mismatches(const LightSet& lights, int n, uint32_t seed) {
     const PointArrays pts = edge_and_random_points(n, lights, seed);
     const LightArrays l = lights.arrays();
     std::vector<float> want(3 * n), got(3 * n);
-    shade_points<R, A, D, S, N>(pts.view(), n, l, &want[0], &want[n], &want[2 * n]);
+    lane_kernel<R, A, D, S, N>(pts.view(), n, l, &want[0], &want[n], &want[2 * n]);
     const ShadeKernel kernel = select_kernel(KernelFlags{R, A, D, S, N});
     kernel(pts.view(), n, l, &got[0], &got[n], &got[2 * n]);
     int bad = 0;

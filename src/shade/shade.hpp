@@ -545,8 +545,11 @@ template <Reflection R, bool Ambient, bool Diffuse, bool Specular, bool Normaliz
 // shade_points with the lights as LaneLights<Fixed>. The points' arrays
 // and the lights are copied into locals first: the stores into out could
 // otherwise alias them, and g++ would reload every pointer for every block.
+// Always inlined, as shade_points is: each file's copy is then its own,
+// compiled with that file's options (shade.cpp schedules its kernels, see
+// there), never one weak copy the linker picks from some other file.
 template <Reflection R, bool Ambient, bool Diffuse, bool Specular, bool Normalized, int Fixed>
-inline void shade_points_with(const ShadePoints& points, int n, const LightArrays& light_arrays, float* out_r,
+[[gnu::always_inline]] inline void shade_points_with(const ShadePoints& points, int n, const LightArrays& light_arrays, float* out_r,
                               float* out_g, float* out_b) {
     const ShadePoints s = points;
     const LightArrays arrays = light_arrays;
@@ -561,7 +564,7 @@ inline void shade_points_with(const ShadePoints& points, int n, const LightArray
 
 // Radiance towards the eye at n points into out_r/g/b.
 template <Reflection R, bool Ambient, bool Diffuse, bool Specular, bool Normalized = false>
-inline void shade_points(const ShadePoints& s, int n, const LightArrays& lights, float* __restrict out_r,
+[[gnu::always_inline]] inline void shade_points(const ShadePoints& s, int n, const LightArrays& lights, float* __restrict out_r,
                          float* __restrict out_g, float* __restrict out_b) {
     // One branch per call: 1-4 point lights (the default rigs have 2) on
     // lanes; other light sets by the passes, one light after another.
