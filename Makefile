@@ -77,10 +77,19 @@ deps:
 define compile_rule
 build/$(1)/%.o: %.cpp | deps $(4)
 	@mkdir -p $$(@D)
-	$(2) $$(CPPFLAGS) $(3) -c $$< -o $$@
+	$(2) $$(CPPFLAGS) $(3) $$(FILE_FLAGS) -c $$< -o $$@
 endef
 $(eval $(call compile_rule,rel,$$(CXX),$$(CXXFLAGS)))
 $(eval $(call compile_rule,asan,$$(CXX),$$(SANFLAGS)))
+
+# Flags of single files (FILE_FLAGS). shade.cpp's lane kernels are compiled
+# with g++'s first instruction scheduler, register-pressure aware, which x86
+# builds leave off: it interleaves the lights' divide and square-root chains
+# (src/shade/shade.cpp says why). It reorders, it computes nothing else: the
+# same bits (test Kernel.ScheduledKernelsGiveTheSameBits). The clang fuzz
+# build has no such pass and keeps its order.
+KERNEL_SCHEDULE := -fschedule-insns -fsched-pressure
+build/rel/src/shade/shade.o build/asan/src/shade/shade.o: FILE_FLAGS := $(KERNEL_SCHEDULE)
 
 lib/libshadelab.a: $(LIB_OBJ)
 	@mkdir -p $(@D)

@@ -247,7 +247,7 @@ TEST(Kernel, LaneEdgeCasesStayFinite) {
 }
 
 // The kernels select_kernel hands out are compiled in shade.cpp with GCC's
-// first scheduler on (a file pragma there); this file's copies
+// first scheduler on (the Makefile's KERNEL_SCHEDULE); this file's copies
 // (lane_kernel) in the default order. shade_points is always inlined, so
 // the two are separate code, not one weak copy the linker shares. Reordering must not
 // change one bit: the same outputs for every flag combination, both lobes,

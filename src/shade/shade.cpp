@@ -1,8 +1,9 @@
 // shade.cpp — one instantiation of the shading kernel per effect combination.
 //
 // The kernels are compiled with GCC's first instruction scheduler on
-// (-fschedule-insns, register-pressure aware: -fsched-pressure), which
-// x86 builds leave off. A block of 8 points through 2 lights is one basic
+// (-fschedule-insns, register-pressure aware: -fsched-pressure; the
+// Makefile's KERNEL_SCHEDULE, for this file only), which x86 builds leave
+// off. A block of 8 points through 2 lights is one basic
 // block of ~250 instructions with two long chains (sqrt -> div -> ... ->
 // log2's div -> two polynomials), one per light. Scheduled before register
 // allocation, the two lights' divides and square roots are interleaved
@@ -11,9 +12,6 @@
 // work early enough. Same instructions, same bits: only their order
 // changes (test Kernel.LanesGiveTheBitsOfThePasses, the goldens). Measured
 // in README "Performance" (the plain kernel on eight lanes).
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("schedule-insns", "sched-pressure")
-#endif
 #include "shade/shade.hpp"
 
 namespace shadelab {
