@@ -228,50 +228,13 @@ uint64_t add_shadowed_light(const ShadeFrame& job, const ShadePoints& s, float* 
     return rays;
 }
 
-// A block's area-light sample rays as arrays for occluded_to_samples: the
-// origins and ignored triangles of the wanted rays, gathered (the end of
-// each ray is its sample, read by the query at the ray's block slot). The
-// vectors only ever grow, so after the first block nothing is allocated.
-struct SampleBatch {
-    float *x, *y, *z;
-    uint32_t* ignore;
-    uint8_t* blocked;
-    int* point;  // the block slot each ray belongs to
-    Origins origin;
-    int count = 0;
-};
-
-SampleBatch sample_batch(RowScratch& sc, int n) {
-    const auto need = static_cast<size_t>(n);
-    float* q = grown(sc.query_origins, 3 * need);
-    const float* o = sc.ray_origins.data();
-    return {q, q + n, q + 2 * n, grown(sc.query_ignore, need), grown(sc.query_blocked, need),
-            grown(sc.query_point, need), {o, o + n, o + 2 * n}};
-}
-
-// Appends point k's sample ray of kind `kind` (sample_ray_kinds) to the
-// batch without a branch on whether it is wanted (gather_ray's way): the
-// slot is written either way and the count moves on only for a wanted ray.
-// The origin is shadow_ray's: the block's on the normal's side, or the
-// offset against the normal for kind 2, so the answers are the same bits.
-[[gnu::always_inline]] inline void gather_sample_ray(SampleBatch& b, float* const* a, const uint32_t* const* ids,
-                                                     int k, int kind) {
-    glm::vec3 origin(b.origin.x[k], b.origin.y[k], b.origin.z[k]);
-    if (kind == 2) [[unlikely]]
-        origin = offset_ray_origin(load3(a, PX, k), -load3(a, GX, k));
-    b.x[b.count] = origin.x, b.y[b.count] = origin.y, b.z[b.count] = origin.z;
-    b.ignore[b.count] = ids[TRI][k];
-    b.point[b.count] = k;
-    b.count += kind != 0 ? 1 : 0;
-}
-
 // What each point needs for its sample at (LPX, LPY, LPZ) (shadow_samples'
 // first pass), as point_ray_kind for a point light: 0 no ray (the sample
 // weighs 0, or the point does not face it: its weight LW becomes 0), 1 a ray
-// from the block's origin on the normal's side, 2 a ray from the other side.
+// from the block's origin on the normal's side, -1 a ray from the other side.
 // wants_light and shadow_ray's side test, as selects over __restrict arrays
 // (the weight is written, so g++ needs to see it alias no input), so that
-// g++ vectorises the pass. Not inlined: inlined into the gathering, the
+// g++ vectorises the pass. Not inlined: inlined into the caller, the
 // parameters' __restrict was lost and the loop stayed scalar.
 template <bool Extended>
 [[gnu::noinline]] void sample_ray_kinds(int n, const float* __restrict px, const float* __restrict py, const float* __restrict pz,
@@ -279,7 +242,7 @@ template <bool Extended>
                       const float* __restrict nx, const float* __restrict ny, const float* __restrict nz,
                       const float* __restrict gx, const float* __restrict gy, const float* __restrict gz,
                       const float* __restrict kt_r, const float* __restrict kt_g, const float* __restrict kt_b,
-                      float* __restrict w, int* __restrict kind) {
+                      float* __restrict w, int32_t* __restrict kind) {
     for (int k = 0; k < n; ++k) {
         const glm::vec3 towards = glm::vec3(sx[k], sy[k], sz[k]) - glm::vec3(px[k], py[k], pz[k]);
         bool faces = glm::dot(glm::vec3(nx[k], ny[k], nz[k]), towards) > 0.0f;
@@ -289,29 +252,60 @@ template <bool Extended>
         const bool wanted = weighs & faces;
         const bool back = glm::dot(glm::vec3(gx[k], gy[k], gz[k]), towards) < 0.0f;
         w[k] = (wanted | !weighs) ? weight : 0.0f;
-        kind[k] = wanted ? (back ? 2 : 1) : 0;
+        kind[k] = wanted ? (back ? -1 : 1) : 0;
     }
+}
+
+// The sample rays from the other side of the surface (kind -1): few, so
+// gathered (the origin offset against the normal, as shadow_ray makes it,
+// and the point's slot, where the query reads the ray's end) and traced as a
+// second batch; a blocked one's weight becomes 0. `kind` is overwritten
+// with the gathered points (slot r <= k is written after slot k is read).
+void back_side_samples(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n, int worker,
+                       int32_t* kind) {
+    RowScratch& sc = job.scratch[worker];
+    float* q = grown(sc.query_origins, 3 * static_cast<size_t>(n));
+    uint32_t* ignore = grown(sc.query_ignore, static_cast<size_t>(n));
+    int m = 0;
+    for (int k = 0; k < n; ++k) {
+        if (kind[k] >= 0) [[likely]]
+            continue;
+        const glm::vec3 origin = offset_ray_origin(load3(a, PX, k), -load3(a, GX, k));
+        q[m] = origin.x, q[n + m] = origin.y, q[2 * n + m] = origin.z;
+        ignore[m] = ids[TRI][k];
+        kind[m++] = k;
+    }
+    uint8_t* blocked = grown(sc.query_blocked, static_cast<size_t>(n));
+    occluded_to_samples(*job.bvh, q, q + n, q + 2 * n, kind, a[LPX], a[LPY], a[LPZ], shadow_ray_end, ignore, m,
+                        blocked);
+    float* w = a[LW];
+    for (int r = 0; r < m; ++r)
+        if (blocked[r]) w[kind[r]] = 0.0f;
 }
 
 // With shadows, each sample's shadow ray (for the points that want it),
 // traced as one batch; a blocked or unwanted sample gets weight 0. The ray
-// kinds in a vectorised pass (kept in b.point, overwritten in place by the
-// gathering, as in point_light_visibility); only the origins and ignored
-// triangles are gathered (gather_sample_ray), the query reads each ray's end,
-// the sample, at its slot. Returns the rays traced.
+// kinds in a vectorised pass; the rays from the block's origins on the
+// normal's side are traced straight from those arrays to the block's
+// sample arrays (the kinds are the query's selection, want > 0), so nothing
+// is gathered for them; the few from the other side as a second batch.
+// Returns the rays traced.
 template <bool Extended>
 uint64_t shadow_samples(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n, int worker) {
-    SampleBatch b = sample_batch(job.scratch[worker], n);
-    int* kind = b.point;
+    RowScratch& sc = job.scratch[worker];
+    int32_t* kind = grown(sc.query_point, static_cast<size_t>(n));
     sample_ray_kinds<Extended>(n, a[PX], a[PY], a[PZ], a[LPX], a[LPY], a[LPZ], a[NX], a[NY], a[NZ], a[GX], a[GY], a[GZ],
                                a[KTR], a[KTG], a[KTB], a[LW], kind);
-    for (int k = 0; k < n; ++k) gather_sample_ray(b, a, ids, k, kind[k]);
-    occluded_to_samples(*job.bvh, b.x, b.y, b.z, b.point, a[LPX], a[LPY], a[LPZ], shadow_ray_end, b.ignore, b.count,
-                        b.blocked);
+    int front = 0, back = 0;
+    for (int k = 0; k < n; ++k) front += kind[k] > 0 ? 1 : 0, back += kind[k] < 0 ? 1 : 0;
+    const float* o = sc.ray_origins.data();
+    uint8_t* blocked = grown(sc.query_blocked, static_cast<size_t>(n));
+    occluded_to_samples(*job.bvh, o, o + n, o + 2 * n, a[LPX], a[LPY], a[LPZ], shadow_ray_end, ids[TRI], kind, n,
+                        blocked);
     float* w = a[LW];
-    for (int r = 0; r < b.count; ++r)
-        if (b.blocked[r]) w[b.point[r]] = 0.0f;
-    return static_cast<uint64_t>(b.count);
+    for (int k = 0; k < n; ++k) w[k] = blocked[k] ? 0.0f : w[k];
+    if (back > 0) back_side_samples(job, a, ids, n, worker, kind);
+    return static_cast<uint64_t>(front + back);
 }
 
 // Area light j of frame.area over the block: N stratified samples per

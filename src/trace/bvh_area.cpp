@@ -2,38 +2,46 @@
 // origins and end points given as arrays.
 //
 // A soft shadow sends, for sample j of a block, one ray from each point to
-// its own sample on the light (shade/direct_light.cpp). Gathered as Ray
-// structs for the span query, each ray was written (32 bytes) and then read
-// back lane by lane and transposed into the packet (bvh_packet.cpp's
-// load_lanes). Here the shade stage gathers only the origin and the ignored
-// triangle of each ray (the origin is the block's, or the offset to the
-// other side, per ray) and the block slot it belongs to; the end point is
-// read from the sample arrays at that slot. A packet's lanes are made from
-// the arrays: dir = end - origin one vector subtraction (the IEEE float
-// subtraction lane by lane, as glm's), 1/dir one vector division, one tmax
-// and one box limit for all. The traversal is bvh_packet.hpp's, the one
-// occluded(bvh, rays, blocked) runs, so blocked[i] is exactly what
-// occluded(bvh, ray i) answers.
+// its own sample on the light (shade/direct_light.cpp). The rays of
+// neighbouring points end at different points of one small light, so they
+// run nearly side by side: a packet of 8 of them goes down the tree as the
+// hard-shadow rays to a point light do (bvh_lanes.hpp, after bvh_point.cpp):
+// the lanes loaded from the arrays (dir = end - origin one vector
+// subtraction, the IEEE float subtraction lane by lane, as glm's), the
+// last blocker tried once per packet for all 8 rays, and each leaf tested on
+// the 8 rays at once. Before that, the rays went through bvh_packet.hpp's
+// occluded_batch, which made a sheared ray (3 divisions) per ray for the
+// last-blocker test and per ray and leaf reached, and read each end point
+// through the ray's slot.
+//
+// Two sources: the block's own arrays, ray k from origin k to sample k with
+// a selection (the common case: no gathering at all), and gathered origins
+// with the slot of the sample each ray ends at (the few rays that leave
+// from the other side of the surface, and the earlier interface).
 #include "trace/bvh_area.hpp"
-#include "trace/bvh_packet.hpp"
+#include "trace/bvh_lanes.hpp"
 
 namespace shadelab {
 
 namespace {
 
-using namespace packet;
+using namespace lanes;
 
-// The rays origin i -> end(slot[i]) (occluded_batch's RaySource).
+// Ray i is Ray{origin, end - origin, tmax, ignore[i]}, origin i and end
+// k = slot ? slot[i] : i; only the rays with want[i] > 0 (want null: all).
 struct SampleRays {
     const float *ox, *oy, *oz;
     const int* slot;
     const float *ex, *ey, *ez;
     float tmax;
     const uint32_t* ignore;
+    const int32_t* want;
+
+    size_t end_of(size_t i) const { return slot ? static_cast<size_t>(slot[i]) : i; }
 
     // Ray i exactly as the caller's own loop would build it.
     Ray operator[](size_t i) const {
-        const auto k = static_cast<size_t>(slot[i]);
+        const size_t k = end_of(i);
         Ray r;
         r.origin = glm::vec3(ox[i], oy[i], oz[i]);
         r.dir = glm::vec3(ex[k], ey[k], ez[k]) - r.origin;
@@ -42,27 +50,30 @@ struct SampleRays {
         return r;
     }
 
-    // The packet's lanes; spare lanes copy lane 0 (never in a mask). As
-    // load_lanes for these rays: dir = end - origin lane by lane, 1/dir one
-    // vector division, neg the sign bit of dir, the limit tmax * box_slack.
-    void load(RayPacket& p) const {
+    // Rays i0 .. i0 + count - 1 into lanes (spare lanes copy ray i0): eight
+    // consecutive rays without slots straight from the arrays.
+    int load(size_t i0, int count, __m256 o[3], __m256 d[3], __m256i& ign) const {
+        if (count == packet_size && !slot) {
+            const float* org[3] = {ox + i0, oy + i0, oz + i0};
+            const float* end[3] = {ex + i0, ey + i0, ez + i0};
+            for (int a = 0; a < 3; ++a)
+                o[a] = _mm256_loadu_ps(org[a]), d[a] = _mm256_sub_ps(_mm256_loadu_ps(end[a]), o[a]);
+            ign = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ignore + i0));
+            return want ? want_lanes(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(want + i0))) : 0xff;
+        }
         alignas(32) float org[3][packet_size], end[3][packet_size];
+        alignas(32) int32_t ig[packet_size], wanted[packet_size];
         for (int lane = 0; lane < packet_size; ++lane) {
-            const size_t i = p.index[lane < p.count ? lane : 0];
-            const auto k = static_cast<size_t>(slot[i]);
+            const size_t i = i0 + static_cast<size_t>(lane < count ? lane : 0), k = end_of(i);
             org[0][lane] = ox[i], org[1][lane] = oy[i], org[2][lane] = oz[i];
             end[0][lane] = ex[k], end[1][lane] = ey[k], end[2][lane] = ez[k];
+            ig[lane] = static_cast<int32_t>(ignore[i]);
+            wanted[lane] = want ? want[i] : 1;
         }
-        const __m256 one = _mm256_set1_ps(1.0f);
-        for (int a = 0; a < 3; ++a) {
-            p.org[a] = _mm256_load_ps(org[a]);
-            const __m256 d = _mm256_sub_ps(_mm256_load_ps(end[a]), p.org[a]);
-            p.inv_dir[a] = _mm256_div_ps(one, d);
-            p.neg[a] = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_castps_si256(d), 31));
-        }
-        p.limit_max = tmax * box_slack;
-        p.limit = _mm256_set1_ps(p.limit_max);
-        load_intervals(p);
+        for (int a = 0; a < 3; ++a)
+            o[a] = _mm256_load_ps(org[a]), d[a] = _mm256_sub_ps(_mm256_load_ps(end[a]), o[a]);
+        ign = _mm256_load_si256(reinterpret_cast<const __m256i*>(ig));
+        return want_lanes(_mm256_load_si256(reinterpret_cast<const __m256i*>(wanted)));
     }
 };
 
@@ -72,7 +83,16 @@ void occluded_to_samples(const Bvh& bvh, const float* ox, const float* oy, const
                          const float* ex, const float* ey, const float* ez, float tmax, const uint32_t* ignore, int n,
                          uint8_t* blocked) {
     if (n <= 0) return;
-    occluded_batch(bvh, SampleRays{ox, oy, oz, slot, ex, ey, ez, tmax, ignore}, static_cast<size_t>(n), blocked);
+    occluded_lanes(bvh, SampleRays{ox, oy, oz, slot, ex, ey, ez, tmax, ignore, nullptr}, tmax,
+                   static_cast<size_t>(n), blocked);
+}
+
+void occluded_to_samples(const Bvh& bvh, const float* ox, const float* oy, const float* oz, const float* ex,
+                         const float* ey, const float* ez, float tmax, const uint32_t* ignore, const int32_t* want,
+                         int n, uint8_t* blocked) {
+    if (n <= 0) return;
+    occluded_lanes(bvh, SampleRays{ox, oy, oz, nullptr, ex, ey, ez, tmax, ignore, want}, tmax,
+                   static_cast<size_t>(n), blocked);
 }
 
 }  // namespace shadelab

@@ -1,0 +1,170 @@
+// bvh_lanes.hpp — batched occlusion of rays given as arrays, in packets of 8
+// consecutive rays with the 8-ray leaf test (bvh_simd.hpp's lanes_blocked).
+// Internal to src/trace; bvh_area.cpp's soft-shadow rays use it.
+//
+// The loop is bvh_point.cpp's (shadow6) made generic over where a packet's
+// origins and directions come from, so that rays which each end at a point
+// of their own (area-light samples) get the treatment rays to one point
+// light get: the lanes loaded from the arrays, one last-blocker test per
+// packet for all 8 rays at once, the node step of bvh_packet.hpp (descend:
+// interval cull, then the exact 8-ray box test), and each leaf tested on the
+// 8 rays triangle by triangle, each lane computing exactly what hit_packet
+// computes for its ray. So blocked[i] is exactly occluded(bvh, ray i).
+// (bvh_point.cpp keeps its own copy of this loop; it could be a LaneSource
+// too, which is left to that file's owner.)
+//
+// A LaneSource is a small struct with
+//   Ray operator[](size_t i) const  // ray i, as the single query takes it
+//   int load(size_t i0, int count, __m256 o[3], __m256 d[3], __m256i& ignore) const
+//       // rays i0 .. i0 + count - 1 (count <= 8) into the lanes (other lanes
+//       // anything finite or not: they are never in a mask); returns the
+//       // lanes that are wanted (the query's selection)
+// and all its rays share one tmax.
+#pragma once
+#include "trace/bvh_packet.hpp"
+
+namespace shadelab::lanes {
+
+using namespace packet;
+
+// A packet of up to 8 rays as the box test's lanes (RayPacket, read by
+// descend) and the leaf test's (the shear of every lane, or each lane's own
+// TriRay when the lanes pick different axes).
+struct LanePacket {
+    RayPacket p;
+    ShearLanes shear;
+    bool shared_axes = false;
+    float tmax = 0.0f;
+};
+
+// The lanes (bits) that watertight::can_hit passes: finite origin and
+// direction, a nonzero direction (tmax > 0 is checked once for the batch).
+inline int can_hit_lanes(const __m256 o[3], const __m256 d[3]) {
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256 inf = _mm256_set1_ps(INFINITY);
+    __m256 ok = _mm256_castsi256_ps(_mm256_set1_epi32(-1)), largest = _mm256_setzero_ps();
+    for (int a = 0; a < 3; ++a) {
+        const __m256 ad = _mm256_and_ps(d[a], abs_mask);
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps(_mm256_and_ps(o[a], abs_mask), inf, _CMP_LT_OQ));
+        ok = _mm256_and_ps(ok, _mm256_cmp_ps(ad, inf, _CMP_LT_OQ));
+        largest = _mm256_max_ps(largest, ad);
+    }
+    ok = _mm256_and_ps(ok, _mm256_cmp_ps(largest, _mm256_setzero_ps(), _CMP_GT_OQ));
+    return _mm256_movemask_ps(ok);
+}
+
+// The lanes whose selection value is > 0.
+inline int want_lanes(__m256i want) {
+    return _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(want, _mm256_setzero_si256())));
+}
+
+// Rays i0 .. i0 + count - 1 into g; returns the lanes that are wanted and
+// can hit something (0: nothing to trace, g not made). The other lanes copy
+// the first of those, so that the packet's intervals and the shared-axes
+// test see only rays of the batch. 1/dir is one vector division (the IEEE
+// quotient lane by lane, as the scalar 1.0f / dir), neg the sign bit, the
+// box limit tmax * box_slack: bvh_packet.cpp's load_lanes for these rays.
+template <class LaneSource>
+int load_packet(const LaneSource& rays, size_t i0, int count, float tmax, LanePacket& g) {
+    __m256 o[3], d[3];
+    __m256i ignore;
+    const int valid = rays.load(i0, count, o, d, ignore) & ((1 << count) - 1);
+    if (valid == 0) return 0;
+    const int live = can_hit_lanes(o, d) & valid;
+    if (live == 0) return 0;
+    const __m256i first = _mm256_set1_epi32(__builtin_ctz(static_cast<unsigned>(live)));
+    const __m256i lane_bits = _mm256_and_si256(_mm256_set1_epi32(live), _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128));
+    const __m256 keep = _mm256_castsi256_ps(_mm256_cmpgt_epi32(lane_bits, _mm256_setzero_si256()));
+    RayPacket& p = g.p;
+    for (int a = 0; a < 3; ++a) {
+        o[a] = _mm256_blendv_ps(_mm256_permutevar8x32_ps(o[a], first), o[a], keep);
+        d[a] = _mm256_blendv_ps(_mm256_permutevar8x32_ps(d[a], first), d[a], keep);
+        p.org[a] = o[a];
+        p.inv_dir[a] = _mm256_div_ps(_mm256_set1_ps(1.0f), d[a]);
+        p.neg[a] = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_castps_si256(d[a]), 31));
+    }
+    p.limit_max = tmax * box_slack;
+    p.limit = _mm256_set1_ps(p.limit_max);
+    load_intervals(p);
+    g.tmax = tmax;
+    g.shared_axes = make_shear_lanes(o, d, ignore, g.shear);
+    if (!g.shared_axes)
+        for (int m = live; m; m &= m - 1) {
+            const int lane = __builtin_ctz(static_cast<unsigned>(m));
+            make_tri_ray(rays[i0 + static_cast<size_t>(lane)], p.one[lane]);
+        }
+    return live;
+}
+
+// The lanes of `want` that the leaf blocks: all 8 rays at once when they
+// share their axes, else ray by ray (hit_packet, as the single query).
+inline int leaf_blocks(const BvhPacket& leaf, const LanePacket& g, int want) {
+    if (g.shared_axes) return lanes_blocked(leaf, g.shear, g.tmax, want);
+    int blocked = 0;
+    for (int m = want; m; m &= m - 1) {
+        const int lane = __builtin_ctz(static_cast<unsigned>(m));
+        if (packet_blocks(leaf, g.p.one[lane], g.tmax)) blocked |= 1 << lane;
+    }
+    return blocked;
+}
+
+inline void mark_blocked(int lanes, uint8_t* blocked) {
+    for (; lanes; lanes &= lanes - 1) blocked[__builtin_ctz(static_cast<unsigned>(lanes))] = 1;
+}
+
+// Traces the `live` lanes of the packet down the tree (bvh_packet.hpp's
+// trace_packet with the 8-ray leaf test); blocked rays get blocked[lane] = 1
+// and `last` = the leaf that blocked them.
+inline void trace_lanes(const Bvh& bvh, const LanePacket& g, int live, uint8_t* blocked, uint32_t& last) {
+    PacketEntry stack[stack_size];
+    int top = 0;
+    uint32_t ref = 0;
+    int mask = live;
+    for (;;) {
+        mask &= live;
+        if (mask && !(ref & bvh_leaf_bit)) {
+            if (descend(bvh.wide[ref], g.p, ref, mask, stack, top)) continue;
+        } else if (mask) {
+            const uint32_t leaf = ref & ~bvh_leaf_bit;
+            const int hit = leaf_blocks(bvh.packets[leaf], g, mask);
+            if (hit) {
+                mark_blocked(hit, blocked);
+                live &= ~hit;
+                last = leaf;
+                if (live == 0) return;
+            }
+        }
+        if (top == 0) return;
+        --top;
+        ref = stack[top].ref, mask = stack[top].mask;
+    }
+}
+
+// The batch in packets of 8 consecutive rays; blocked[i] for every i < n (0
+// for rays not wanted or that can hit nothing). A packet first tries the
+// leaf that blocked the last blocked ray (neighbouring points in a shadow
+// are mostly blocked by the same triangles), all 8 rays at once; the rays
+// it does not block go down the tree. A packet of which that leaf blocks
+// none stops the test until another leaf blocks a ray. The answers do not
+// depend on which leaf blocks a ray first.
+template <class LaneSource>
+void occluded_lanes(const Bvh& bvh, const LaneSource& rays, float tmax, size_t n, uint8_t* blocked) {
+    std::fill(blocked, blocked + n, uint8_t{0});
+    if (bvh.wide.empty() || !(tmax > 0.0f)) return;  // can_hit's tmax > 0, the same for every ray
+    uint32_t last = no_packet;
+    LanePacket g;
+    for (size_t i0 = 0; i0 < n; i0 += packet_size) {
+        const int live = load_packet(rays, i0, static_cast<int>(std::min<size_t>(packet_size, n - i0)), tmax, g);
+        if (live == 0) continue;
+        int rest = live;
+        if (last != no_packet) {
+            const int hit = leaf_blocks(bvh.packets[last], g, live);
+            mark_blocked(hit, blocked + i0);
+            rest &= ~hit;
+            if (hit == 0) last = no_packet;  // out of that shadow: stop paying for the test
+        }
+        if (rest) trace_lanes(bvh, g, rest, blocked + i0, last);
+    }
+}
+
+}  // namespace shadelab::lanes
