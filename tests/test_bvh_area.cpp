@@ -1,0 +1,234 @@
+// test_bvh_area.cpp — occluded_to_samples (bvh_area.cpp, on bvh_lanes.hpp),
+// the batched occlusion of soft-shadow rays that each end at a point of
+// their own, against the single occluded query ray for ray, bit for bit:
+// floor points to jittered samples on a small light (the soft-shadow case,
+// the last blocker blocking all, some or none of a packet), random origins
+// and ends (packets whose rays pick different axes or direction signs), rays
+// through mesh vertices and edges, bad lanes at every position, both
+// sources (in place with a selection, gathered with slots).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "trace/bvh.hpp"
+#include "trace/bvh_area.hpp"
+#include "shadelab/geometry.hpp"
+
+namespace shadelab {
+namespace {
+
+constexpr float shadow_tmax = 1.0f - 1e-4f;  // direct_light.cpp's shadow_ray_end
+
+// A floor quad at y = -1 (triangles 0 and 1) under a UV sphere of radius 1.
+struct Scene {
+    std::vector<glm::vec3> positions;
+    std::vector<glm::uvec3> triangles;
+    Bvh bvh;
+};
+
+Scene make_scene() {
+    Scene s;
+    s.positions = {{-4, -1, -4}, {4, -1, -4}, {4, -1, 4}, {-4, -1, 4}};
+    s.triangles = {{0, 2, 1}, {0, 3, 2}};
+    const Mesh sphere = make_uv_sphere(32, 16);
+    const auto base = static_cast<uint32_t>(s.positions.size());
+    s.positions.insert(s.positions.end(), sphere.positions.begin(), sphere.positions.end());
+    for (const glm::uvec3& t : sphere.triangles) s.triangles.push_back(t + base);
+    s.bvh = build_bvh(s.positions, s.triangles);
+    return s;
+}
+
+// Ray k from origin k to end k, as arrays (the shade stage's block arrays).
+struct Rays {
+    std::vector<float> ox, oy, oz, ex, ey, ez;
+    std::vector<uint32_t> ignore;
+    void add(glm::vec3 o, glm::vec3 e, uint32_t ign) {
+        ox.push_back(o.x), oy.push_back(o.y), oz.push_back(o.z);
+        ex.push_back(e.x), ey.push_back(e.y), ez.push_back(e.z);
+        ignore.push_back(ign);
+    }
+    size_t size() const { return ox.size(); }
+    // Ray i exactly as direct_light.cpp builds a sample's shadow ray.
+    Ray ray(size_t i, size_t end, float tmax) const {
+        Ray r;
+        r.origin = glm::vec3(ox[i], oy[i], oz[i]);
+        r.dir = glm::vec3(ex[end], ey[end], ez[end]) - r.origin;
+        r.tmax = tmax;
+        r.ignore = ignore[i];
+        return r;
+    }
+};
+
+// Both sources against the single query: in place (want null, then the
+// given selection) and gathered with slots (a permutation with repeats).
+// Returns how many rays the single query finds blocked.
+size_t expect_matches_single(const Bvh& bvh, const Rays& r, float tmax, const std::vector<int32_t>& want = {}) {
+    const int n = static_cast<int>(r.size());
+    std::vector<uint8_t> all(r.size(), 7), chosen(r.size(), 7), slotted(r.size(), 7);
+    occluded_to_samples(bvh, r.ox.data(), r.oy.data(), r.oz.data(), r.ex.data(), r.ey.data(), r.ez.data(), tmax,
+                        r.ignore.data(), nullptr, n, all.data());
+    if (!want.empty())
+        occluded_to_samples(bvh, r.ox.data(), r.oy.data(), r.oz.data(), r.ex.data(), r.ey.data(), r.ez.data(), tmax,
+                            r.ignore.data(), want.data(), n, chosen.data());
+    std::vector<int> slot(r.size());
+    for (size_t i = 0; i < r.size(); ++i) slot[i] = static_cast<int>(i % 3 == 1 ? (i * 7919) % r.size() : i);
+    occluded_to_samples(bvh, r.ox.data(), r.oy.data(), r.oz.data(), slot.data(), r.ex.data(), r.ey.data(),
+                        r.ez.data(), tmax, r.ignore.data(), n, slotted.data());
+    size_t blocked = 0;
+    for (size_t i = 0; i < r.size(); ++i) {
+        const uint8_t single = occluded(bvh, r.ray(i, i, tmax)) ? 1 : 0;
+        EXPECT_EQ(all[i], single) << "ray " << i;
+        if (!want.empty()) {
+            EXPECT_EQ(chosen[i], want[i] > 0 ? single : 0) << "selected ray " << i;
+        }
+        EXPECT_EQ(slotted[i], occluded(bvh, r.ray(i, static_cast<size_t>(slot[i]), tmax)) ? 1 : 0) << "slot ray " << i;
+        if (::testing::Test::HasFailure()) return blocked;
+        blocked += single;
+    }
+    return blocked;
+}
+
+// The soft-shadow case: a grid of floor points, offset off the floor as the
+// renderer does and ignoring their own floor triangle, each to its own
+// jittered sample on a small square light above the sphere (16 strata, one
+// stratum per pass, as a block's sample pass). Across the penumbra the
+// last blocker blocks all, some or none of a packet. The selection patterns
+// are the shade stage's kinds (-1, 0, 1) and values above 1.
+TEST(BvhArea, FloorToLightSamplesMatchTheSingleQuery) {
+    const Scene s = make_scene();
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    size_t blocked = 0, total = 0;
+    for (int stratum = 0; stratum < 16; stratum += 5) {
+        Rays r;
+        for (int k = 0; k < 400; ++k) {
+            const glm::vec3 p(-3.0f + 0.015f * k, -1.0f, -0.6f + 0.003f * (k % 37));
+            const glm::vec3 e(-0.25f + 0.125f * (stratum % 4 + u(rng)), 3.0f, -0.25f + 0.125f * (stratum / 4 + u(rng)));
+            r.add(offset_ray_origin(p, {0, 1, 0}), e, static_cast<uint32_t>(k % 2));
+        }
+        std::vector<int32_t> want(r.size());
+        for (size_t i = 0; i < r.size(); ++i) want[i] = int32_t(i % 3) - 1 + (i % 10 == 0 ? 5 : 0) - (i / 8 % 4 == 3 ? 9 : 0);
+        blocked += expect_matches_single(s.bvh, r, shadow_tmax, want);
+        total += r.size();
+    }
+    EXPECT_GT(blocked, 100u);
+    EXPECT_LT(blocked, total - 100);
+}
+
+// The ignored triangle: floor points under a card (two triangles at
+// y = 1) to samples above it, each ray ignoring the card triangle it
+// crosses, the other one, or nothing; a ray that ignores its only blocker
+// is free, so the answers depend on each lane's own ignore.
+TEST(BvhArea, EachRaysIgnoredTriangleIsItsOwn) {
+    const std::vector<glm::vec3> positions = {{-1, 1, -1}, {1, 1, -1}, {1, 1, 1}, {-1, 1, 1}};
+    const std::vector<glm::uvec3> triangles = {{0, 2, 1}, {0, 3, 2}};
+    const Bvh bvh = build_bvh(positions, triangles);
+    Rays r;
+    for (int k = 0; k < 203; ++k) {
+        const glm::vec3 p(-0.9f + 0.009f * k, 0.0f, 0.8f - 0.008f * k);
+        const uint32_t ign = k % 3 == 0 ? no_triangle : static_cast<uint32_t>(k % 3 - 1);
+        r.add(p, p + glm::vec3(0.01f * (k % 5), 2.0f, -0.01f * (k % 7)), ign);
+    }
+    const size_t blocked = expect_matches_single(bvh, r, shadow_tmax);
+    EXPECT_GT(blocked, 100u);
+    EXPECT_LT(blocked, r.size() - 40);
+}
+
+// Random origins and ends in a box around the sphere: packets whose rays
+// go every way (mixed signs, mixed shear axes), long and short rays, ends
+// inside the sphere, at every batch length 1..19.
+TEST(BvhArea, RandomRaysAndEveryBatchLengthMatchTheSingleQuery) {
+    const Scene s = make_scene();
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<float> u(-2.5f, 2.5f);
+    Rays r;
+    for (int k = 0; k < 2000; ++k) {
+        const glm::vec3 o(u(rng), u(rng), u(rng));
+        const glm::vec3 e = k % 4 == 0 ? o + 0.01f * glm::vec3(u(rng), u(rng), u(rng)) : glm::vec3(u(rng), u(rng), u(rng));
+        r.add(o, e, k % 5 == 0 ? static_cast<uint32_t>(rng() % s.triangles.size()) : no_triangle);
+    }
+    const size_t blocked = expect_matches_single(s.bvh, r, shadow_tmax);
+    EXPECT_GT(blocked, 200u);
+    EXPECT_LT(blocked, r.size() - 200);
+    expect_matches_single(s.bvh, r, 0.37f);
+    for (int n = 1; n < 20; ++n) {
+        Rays part;
+        for (int i = 0; i < n; ++i) {
+            const auto at = static_cast<size_t>(11 * n + 3 * i);
+            part.add({r.ox[at], r.oy[at], r.oz[at]}, {r.ex[at], r.ey[at], r.ez[at]}, r.ignore[at]);
+        }
+        expect_matches_single(s.bvh, part, shadow_tmax);
+    }
+}
+
+// Rays at the edges of the triangle test: from floor points to the
+// sphere's vertices and to its edge midpoints (rays through shared edges
+// and vertices of the mesh beyond), from a vertex to another (origin on the
+// mesh, its own triangle not ignored), and ending just short of or just
+// past a surface (t next to tmax).
+TEST(BvhArea, RaysThroughVerticesAndEdgesMatchTheSingleQuery) {
+    const Scene s = make_scene();
+    Rays r;
+    const auto vertex = [&](size_t i) { return s.positions[4 + i % (s.positions.size() - 4)]; };
+    for (size_t k = 0; k < 600; ++k) {
+        const glm::vec3 v = vertex(k * 37), w = vertex(k * 37 + 1);
+        const glm::vec3 floor = offset_ray_origin({-2.0f + 0.007f * float(k), -1.0f, 0.5f}, {0, 1, 0});
+        const glm::vec3 beyond_v = floor + (v - floor) * (1.0f / shadow_tmax);
+        switch (k % 4) {
+            case 0: r.add(floor, 2.0f * v - floor, 0); break;          // through a vertex
+            case 1: r.add(floor, 3.0f * (0.5f * (v + w)) - 2.0f * floor, 1); break;  // through an edge
+            case 2: r.add(v, vertex(k * 53 + 7), no_triangle); break;  // vertex to vertex
+            default: r.add(floor, k % 8 == 3 ? beyond_v : v, 0); break;  // the hit at t next to tmax
+        }
+    }
+    EXPECT_GT(expect_matches_single(s.bvh, r, shadow_tmax), 50u);
+}
+
+// Rays that can hit nothing (NaN or infinite origin or end, zero length)
+// at every lane of packets of every length, a whole bad packet, tmax 0,
+// negative or NaN (nothing blocked), an empty batch and an empty tree.
+TEST(BvhArea, BadLanesBadTmaxEmptyBatchAndEmptyTree) {
+    const Scene s = make_scene();
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    Rays good;
+    for (int k = 0; k < 40; ++k)
+        good.add(offset_ray_origin({-1.2f + 0.06f * k, -1.0f, 0.1f}, {0, 1, 0}), {0.1f, 3.0f, 0.05f * k}, 0);
+    for (int n = 1; n < 20; ++n)
+        for (int bad = 0; bad < n; ++bad) {
+            Rays r;
+            for (int i = 0; i < n; ++i)
+                r.add({good.ox[size_t(i)], good.oy[size_t(i)], good.oz[size_t(i)]},
+                      {good.ex[size_t(i)], good.ey[size_t(i)], good.ez[size_t(i)]}, 0);
+            const auto b = static_cast<size_t>(bad);
+            switch (bad % 4) {
+                case 0: r.ox[b] = nan; break;
+                case 1: r.ey[b] = INFINITY; break;
+                case 2: r.ex[b] = r.ox[b], r.ey[b] = r.oy[b], r.ez[b] = r.oz[b]; break;
+                default: r.oz[b] = -INFINITY; break;
+            }
+            if (n > 8 && bad < 8)
+                for (size_t i = 0; i < 8; ++i) r.oy[i] = nan;
+            expect_matches_single(s.bvh, r, shadow_tmax);
+        }
+    for (float tmax : {0.0f, -1.0f, nan}) {
+        std::vector<uint8_t> got(good.size(), 7);
+        occluded_to_samples(s.bvh, good.ox.data(), good.oy.data(), good.oz.data(), good.ex.data(), good.ey.data(),
+                            good.ez.data(), tmax, good.ignore.data(), nullptr, int(good.size()), got.data());
+        for (uint8_t g : got) EXPECT_EQ(g, 0);
+    }
+    EXPECT_GT(expect_matches_single(s.bvh, good, shadow_tmax), 5u);
+    std::vector<uint8_t> none(1, 7);
+    occluded_to_samples(s.bvh, good.ox.data(), good.oy.data(), good.oz.data(), good.ex.data(), good.ey.data(),
+                        good.ez.data(), shadow_tmax, good.ignore.data(), nullptr, 0, none.data());
+    EXPECT_EQ(none[0], 7);
+    const Bvh empty = build_bvh({}, {});
+    occluded_to_samples(empty, good.ox.data(), good.oy.data(), good.oz.data(), good.ex.data(), good.ey.data(),
+                        good.ez.data(), shadow_tmax, good.ignore.data(), nullptr, 1, none.data());
+    EXPECT_EQ(none[0], 0);
+}
+
+}  // namespace
+}  // namespace shadelab
