@@ -185,6 +185,19 @@ TEST(BvhArea, RaysThroughVerticesAndEdgesMatchTheSingleQuery) {
         }
     }
     EXPECT_GT(expect_matches_single(s.bvh, r, shadow_tmax), 50u);
+    // Origins on the planes of the tree's boxes (the coordinates of the
+    // floor's and the sphere's extreme vertices), in packets whose rays go
+    // both ways along those axes: the partial interval cull's P - o = 0.
+    Rays planes;
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    const float at[4] = {-4.0f, -1.0f, 1.0f, 4.0f};
+    for (int k = 0; k < 800; ++k) {
+        const float c = at[k / 8 % 4];
+        const glm::vec3 o = k % 16 < 8 ? glm::vec3(c, 0.9f * u(rng), u(rng)) : glm::vec3(u(rng), u(rng), c);
+        planes.add(o, glm::vec3(3.0f * u(rng), 3.0f * u(rng), 3.0f * u(rng)), no_triangle);
+    }
+    EXPECT_GT(expect_matches_single(s.bvh, planes, shadow_tmax), 50u);
 }
 
 // Rays that can hit nothing (NaN or infinite origin or end, zero length)

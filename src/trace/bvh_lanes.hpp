@@ -58,6 +58,29 @@ inline int want_lanes(__m256i want) {
     return _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(want, _mm256_setzero_si256())));
 }
 
+// The interval cull for a packet that load_intervals leaves without one
+// (some axis has 1/dir of both signs or infinite: rays from points on both
+// sides of a light across that axis, 24 % of the soft-shadow row's packets):
+// that axis is left out of packet_children's test and the other axes kept.
+// Each axis's bound holds alone (packet_children's argument is per axis), so
+// fewer axes give a weaker bound, never a wrong one. The axis is left out by
+// 1/dir's bounds -inf and +inf: its slab products are then -inf and +inf, or
+// NaN where P - o is 0, and packet_children's max and min keep the other
+// operand for a NaN (the operand order that keeps the interval, as
+// hit_child's), so t0 and t1 are what the other axes make them. Origins are
+// finite (can_hit), so the origin bounds are.
+inline void partial_intervals(RayPacket& p) {
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256 inf = _mm256_set1_ps(INFINITY);
+    for (int a = 0; a < 3; ++a) {
+        const int finite = _mm256_movemask_ps(_mm256_cmp_ps(_mm256_and_ps(p.inv_dir[a], abs_mask), inf, _CMP_LT_OQ));
+        const int negative = _mm256_movemask_ps(p.inv_dir[a]);
+        if (finite == 0xff && (negative == 0 || negative == 0xff)) continue;
+        p.inv_lo[a] = _mm256_set1_ps(-INFINITY), p.inv_hi[a] = inf;
+    }
+    p.intervals = true;
+}
+
 // Rays i0 .. i0 + count - 1 into g; returns the lanes that are wanted and
 // can hit something (0: nothing to trace, g not made). The other lanes copy
 // the first of those, so that the packet's intervals and the shared-axes
@@ -86,6 +109,7 @@ int load_packet(const LaneSource& rays, size_t i0, int count, float tmax, LanePa
     p.limit_max = tmax * box_slack;
     p.limit = _mm256_set1_ps(p.limit_max);
     load_intervals(p);
+    if (!p.intervals) partial_intervals(p);
     g.tmax = tmax;
     g.shared_axes = make_shear_lanes(o, d, ignore, g.shear);
     if (!g.shared_axes)
