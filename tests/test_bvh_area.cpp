@@ -154,6 +154,8 @@ TEST(BvhArea, RandomRaysAndEveryBatchLengthMatchTheSingleQuery) {
     EXPECT_GT(blocked, 200u);
     EXPECT_LT(blocked, r.size() - 200);
     expect_matches_single(s.bvh, r, 0.37f);
+    expect_matches_single(s.bvh, r, 1.0f);  // to the end point and beyond: no segment-box cull
+    expect_matches_single(s.bvh, r, 2.5f);
     for (int n = 1; n < 20; ++n) {
         Rays part;
         for (int i = 0; i < n; ++i) {

@@ -52,12 +52,12 @@ struct SampleRays {
 
     // Rays i0 .. i0 + count - 1 into lanes (spare lanes copy ray i0): eight
     // consecutive rays without slots straight from the arrays.
-    int load(size_t i0, int count, __m256 o[3], __m256 d[3], __m256i& ign) const {
+    int load(size_t i0, int count, __m256 o[3], __m256 e[3], __m256i& ign) const {
         if (count == packet_size && !slot) {
             const float* org[3] = {ox + i0, oy + i0, oz + i0};
             const float* end[3] = {ex + i0, ey + i0, ez + i0};
             for (int a = 0; a < 3; ++a)
-                o[a] = _mm256_loadu_ps(org[a]), d[a] = _mm256_sub_ps(_mm256_loadu_ps(end[a]), o[a]);
+                o[a] = _mm256_loadu_ps(org[a]), e[a] = _mm256_loadu_ps(end[a]);
             ign = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ignore + i0));
             return want ? want_lanes(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(want + i0))) : 0xff;
         }
@@ -71,7 +71,7 @@ struct SampleRays {
             wanted[lane] = want ? want[i] : 1;
         }
         for (int a = 0; a < 3; ++a)
-            o[a] = _mm256_load_ps(org[a]), d[a] = _mm256_sub_ps(_mm256_load_ps(end[a]), o[a]);
+            o[a] = _mm256_load_ps(org[a]), e[a] = _mm256_load_ps(end[a]);
         ign = _mm256_load_si256(reinterpret_cast<const __m256i*>(ig));
         return want_lanes(_mm256_load_si256(reinterpret_cast<const __m256i*>(wanted)));
     }

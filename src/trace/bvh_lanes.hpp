@@ -15,10 +15,10 @@
 //
 // A LaneSource is a small struct with
 //   Ray operator[](size_t i) const  // ray i, as the single query takes it
-//   int load(size_t i0, int count, __m256 o[3], __m256 d[3], __m256i& ignore) const
-//       // rays i0 .. i0 + count - 1 (count <= 8) into the lanes (other lanes
-//       // anything finite or not: they are never in a mask); returns the
-//       // lanes that are wanted (the query's selection)
+//   int load(size_t i0, int count, __m256 o[3], __m256 e[3], __m256i& ignore) const
+//       // the origins and ends (dir = e - o) of rays i0 .. i0 + count - 1
+//       // (count <= 8) into the lanes (other lanes anything: they are never
+//       // in a mask); returns the lanes that are wanted (the query's selection)
 // and all its rays share one tmax.
 #pragma once
 #include "trace/bvh_packet.hpp"
@@ -58,25 +58,52 @@ inline int want_lanes(__m256i want) {
     return _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(want, _mm256_setzero_si256())));
 }
 
-// The interval cull for a packet that load_intervals leaves without one
-// (some axis has 1/dir of both signs or infinite: rays from points on both
-// sides of a light across that axis, 24 % of the soft-shadow row's packets):
-// that axis is left out of packet_children's test and the other axes kept.
-// Each axis's bound holds alone (packet_children's argument is per axis), so
-// fewer axes give a weaker bound, never a wrong one. The axis is left out by
-// 1/dir's bounds -inf and +inf: its slab products are then -inf and +inf, or
-// NaN where P - o is 0, and packet_children's max and min keep the other
-// operand for a NaN (the operand order that keeps the interval, as
-// hit_child's), so t0 and t1 are what the other axes make them. Origins are
-// finite (can_hit), so the origin bounds are.
-inline void partial_intervals(RayPacket& p) {
+// The cull for a packet that load_intervals leaves without intervals (some
+// axis has 1/dir of both signs, or an infinite one: rays from points on both
+// sides of a light across that axis, 24 % of the soft-shadow row's
+// packets). Axes where 1/dir is finite and of one sign keep their interval
+// bounds (packet_children's argument holds axis by axis). On another axis
+// the packet is the box of its segments, widened: with M the greatest
+// origin or end coordinate of the lanes and A a float above M + 2^-60, a
+// child with lo > A is missed by every lane's own test (hit_child):
+// - dir > 0: lo > M >= e > o, so by monotonic rounding fl(lo - o) >=
+//   fl(e - o) = dir, and the near distance fl(fl(lo - o) * fl(1 / dir)) >=
+//   fl(dir * fl(1 / dir)) >= 1 - 2^-24 is above the limit
+//   fl(tmax * box_slack), which is below 1 - 2^-24 for tmax < 1 - 2^-19
+//   (a shadow ray to a sample stops short of it; other tmax: no cull);
+// - dir < 0: fl(lo - o) >= 2^-60 and |1/dir| >= 2^-60 (checked, else no
+//   cull on the axis), so the far distance is negative, at most -2^-120 (no
+//   underflow to -0, which t0 = +0 would meet), and t1 < t0;
+// - dir = 0: lo > o makes the near distance +inf (dir = +0) or the far one
+//   -inf (dir = -0).
+// A child with hi < B, B below m - 2^-60 for the least coordinate m, the
+// same way round. packet_children computes exactly this test from near =
+// 0, near_org = A, far_org = B and 1/dir bounds +inf: lo - A > 0 gives
+// t0 = +inf, hi - B < 0 gives t1 = -inf, and any other difference gives
+// -inf, +inf or (for 0) NaN, which its max and min leave out (they keep the
+// other operand, the operand order of hit_child). So this leans on
+// packet_children's formula; tests/test_bvh_area.cpp would catch a change.
+// An axis that fails the 1/dir check is left out (bounds -inf and +inf:
+// products -inf, +inf or NaN, so t0 and t1 are what the other axes make).
+inline void segment_box_intervals(RayPacket& p, const __m256 end[3], float tmax) {
     const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     const __m256 inf = _mm256_set1_ps(INFINITY);
+    const bool short_of_end = tmax < 1.0f - 0x1p-19f;
     for (int a = 0; a < 3; ++a) {
-        const int finite = _mm256_movemask_ps(_mm256_cmp_ps(_mm256_and_ps(p.inv_dir[a], abs_mask), inf, _CMP_LT_OQ));
+        const __m256 abs_inv = _mm256_and_ps(p.inv_dir[a], abs_mask);
+        const int finite = _mm256_movemask_ps(_mm256_cmp_ps(abs_inv, inf, _CMP_LT_OQ));
         const int negative = _mm256_movemask_ps(p.inv_dir[a]);
         if (finite == 0xff && (negative == 0 || negative == 0xff)) continue;
-        p.inv_lo[a] = _mm256_set1_ps(-INFINITY), p.inv_hi[a] = inf;
+        if (!short_of_end || !(lane_min(abs_inv) >= 0x1p-60f)) {
+            p.inv_lo[a] = _mm256_set1_ps(-INFINITY), p.inv_hi[a] = inf;
+            continue;
+        }
+        // nextafter of the rounded sum lies beyond the exact sum.
+        const float hi = lane_max(_mm256_max_ps(p.org[a], end[a])), lo = lane_min(_mm256_min_ps(p.org[a], end[a]));
+        p.near[a] = 0;
+        p.near_org[a] = _mm256_set1_ps(std::nextafter(hi + 0x1p-60f, INFINITY));
+        p.far_org[a] = _mm256_set1_ps(std::nextafter(lo - 0x1p-60f, -INFINITY));
+        p.inv_lo[a] = inf, p.inv_hi[a] = inf;
     }
     p.intervals = true;
 }
@@ -84,15 +111,17 @@ inline void partial_intervals(RayPacket& p) {
 // Rays i0 .. i0 + count - 1 into g; returns the lanes that are wanted and
 // can hit something (0: nothing to trace, g not made). The other lanes copy
 // the first of those, so that the packet's intervals and the shared-axes
-// test see only rays of the batch. 1/dir is one vector division (the IEEE
+// test see only rays of the batch. dir = e - o is the IEEE float
+// subtraction lane by lane (as glm's, in the single query's Ray), 1/dir is one vector division (the IEEE
 // quotient lane by lane, as the scalar 1.0f / dir), neg the sign bit, the
 // box limit tmax * box_slack: bvh_packet.cpp's load_lanes for these rays.
 template <class LaneSource>
 int load_packet(const LaneSource& rays, size_t i0, int count, float tmax, LanePacket& g) {
-    __m256 o[3], d[3];
+    __m256 o[3], e[3], d[3];
     __m256i ignore;
-    const int valid = rays.load(i0, count, o, d, ignore) & ((1 << count) - 1);
+    const int valid = rays.load(i0, count, o, e, ignore) & ((1 << count) - 1);
     if (valid == 0) return 0;
+    for (int a = 0; a < 3; ++a) d[a] = _mm256_sub_ps(e[a], o[a]);
     const int live = can_hit_lanes(o, d) & valid;
     if (live == 0) return 0;
     const __m256i first = _mm256_set1_epi32(__builtin_ctz(static_cast<unsigned>(live)));
@@ -102,6 +131,7 @@ int load_packet(const LaneSource& rays, size_t i0, int count, float tmax, LanePa
     for (int a = 0; a < 3; ++a) {
         o[a] = _mm256_blendv_ps(_mm256_permutevar8x32_ps(o[a], first), o[a], keep);
         d[a] = _mm256_blendv_ps(_mm256_permutevar8x32_ps(d[a], first), d[a], keep);
+        e[a] = _mm256_blendv_ps(_mm256_permutevar8x32_ps(e[a], first), e[a], keep);
         p.org[a] = o[a];
         p.inv_dir[a] = _mm256_div_ps(_mm256_set1_ps(1.0f), d[a]);
         p.neg[a] = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_castps_si256(d[a]), 31));
@@ -109,7 +139,7 @@ int load_packet(const LaneSource& rays, size_t i0, int count, float tmax, LanePa
     p.limit_max = tmax * box_slack;
     p.limit = _mm256_set1_ps(p.limit_max);
     load_intervals(p);
-    if (!p.intervals) partial_intervals(p);
+    if (!p.intervals) segment_box_intervals(p, e, tmax);
     g.tmax = tmax;
     g.shared_axes = make_shear_lanes(o, d, ignore, g.shear);
     if (!g.shared_axes)
