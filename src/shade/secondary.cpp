@@ -125,109 +125,79 @@ template <FresnelModel model>
     for (int k = 0; k < m; ++k) refract_lane(s, k);
 }
 
-// The surfaces that send rays on (a primary span's, or a chunk's hits), as
-// arrays of sc.stride: bend_rays' slots (their inputs written where the
-// surface is found), then the points, both ray origins and the share of the
-// pixel each surface stands for; and four integer slots.
+// The spawn scratch: bend_rays' slots, then the points and both ray origins.
 enum SpawnSlot { SPAWN_PX = BEND_SLOTS, SPAWN_PY, SPAWN_PZ, SPAWN_ROX, SPAWN_ROY, SPAWN_ROZ, SPAWN_TOX, SPAWN_TOY,
-                 SPAWN_TOZ, SPAWN_WR, SPAWN_WG, SPAWN_WB, SPAWN_SLOTS };
-enum SpawnId { SPAWN_PIXEL, SPAWN_TRIANGLE, SPAWN_MATERIAL, SPAWN_SEED, SPAWN_IDS };
+                 SPAWN_TOZ, SPAWN_SLOTS };
 
-struct SpawnBlock {
-    float* s[SPAWN_SLOTS];
-    uint32_t* id[SPAWN_IDS];
-};
+using Surface = RaySurface;
 
-SpawnBlock spawn_block(RowScratch& sc) {
-    SpawnBlock b;
-    float* const base = grown(sc.spawn, SPAWN_SLOTS * sc.stride);
-    uint32_t* const ids = grown(sc.spawn_ids, SPAWN_IDS * sc.stride);
-    for (int k = 0; k < SPAWN_SLOTS; ++k) b.s[k] = base + static_cast<size_t>(k) * sc.stride;
-    for (int k = 0; k < SPAWN_IDS; ++k) b.id[k] = ids + static_cast<size_t>(k) * sc.stride;
-    return b;
-}
-
-// A surface that sends rays on, found at p (shading normal n, geometric g)
-// along the unit direction dir, standing for `weight` of its pixel.
-struct FoundSurface {
-    glm::vec3 p, n, g, dir, weight;
-    uint32_t pixel, triangle, material, seed;
-};
-
-inline void put_surface(const ShadeFrame& job, const SpawnBlock& b, int k, const FoundSurface& f) {
-    float* const* s = b.s;
-    s[BEND_DX][k] = f.dir.x, s[BEND_DY][k] = f.dir.y, s[BEND_DZ][k] = f.dir.z;
-    s[BEND_NX][k] = f.n.x, s[BEND_NY][k] = f.n.y, s[BEND_NZ][k] = f.n.z;
-    s[BEND_GX][k] = f.g.x, s[BEND_GY][k] = f.g.y, s[BEND_GZ][k] = f.g.z;
-    s[BEND_NI][k] = job.optics[f.material].ni;
-    s[SPAWN_PX][k] = f.p.x, s[SPAWN_PY][k] = f.p.y, s[SPAWN_PZ][k] = f.p.z;
-    s[SPAWN_WR][k] = f.weight.r, s[SPAWN_WG][k] = f.weight.g, s[SPAWN_WB][k] = f.weight.b;
-    b.id[SPAWN_PIXEL][k] = f.pixel, b.id[SPAWN_TRIANGLE][k] = f.triangle;
-    b.id[SPAWN_MATERIAL][k] = f.material, b.id[SPAWN_SEED][k] = f.seed;
-}
-
-// seed: hash_seed(seed of the surface, depth, 0x51ed), the same for every
-// ray of a surface, so made once per surface.
-inline void push_ray(RowScratch& sc, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight, uint32_t pixel,
-                     uint32_t triangle, uint32_t seed) {
+// seed: hash_seed(s.seed, depth, 0x51ed), the same for every ray of s, so
+// made once per surface.
+inline void push_ray(RowScratch& sc, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight, const Surface& s,
+                     uint32_t seed) {
     if (max3(weight) < min_ray_weight) return;
-    sc.next_rays.push_back({origin, dir, weight, pixel, triangle, seed});
+    sc.next_rays.push_back({origin, dir, weight, s.pixel, s.triangle, seed});
 }
 
 // The rays surface k of the block sends on, pushed in the surface's order:
 // straight through (dissolve), reflected, refracted.
-void push_rays(const ShadeFrame& job, RowScratch& sc, const SpawnBlock& b, int k, uint32_t depth) {
-    float* const* s = b.s;
-    const SurfaceOptics& o = job.optics[b.id[SPAWN_MATERIAL][k]];
+void push_rays(const ShadeFrame& job, RowScratch& sc, const Surface& su, float* const* s, int k, uint32_t depth) {
+    const SurfaceOptics& o = job.optics[su.material];
     // Neither a ray straight on nor a reflected or refracted one (an opaque
     // surface reached by a mirror or glass ray).
     if (o.kind == RayKind::none && !(o.d < 1.0f)) return;
     // Origins off the surface on the side the ray came from and beyond it.
     const glm::vec3 r_origin = load3(s, SPAWN_ROX, k), t_origin = load3(s, SPAWN_TOX, k);
-    const glm::vec3 dir = load3(s, BEND_DX, k), weight = load3(s, SPAWN_WR, k);
-    const uint32_t pixel = b.id[SPAWN_PIXEL][k], tri = b.id[SPAWN_TRIANGLE][k];
-    const uint32_t seed = hash_seed(b.id[SPAWN_SEED][k], depth, 0x51ed);
+    const uint32_t seed = hash_seed(su.seed, depth, 0x51ed);
     if (o.d < 1.0f)  // dissolve: straight on through
-        push_ray(sc, t_origin, dir, weight * (1.0f - o.d), pixel, tri, seed);
+        push_ray(sc, t_origin, su.dir, su.weight * (1.0f - o.d), su, seed);
     if (o.kind == RayKind::none) return;
-    const glm::vec3 w = weight * o.d;
-    const glm::vec3 r = s[BEND_REDO][k] != 0.0f ? reflect_dir(dir, load3(s, BEND_GFX, k)) : load3(s, BEND_RX, k);
+    const glm::vec3 w = su.weight * o.d;
+    const glm::vec3 r = s[BEND_REDO][k] != 0.0f ? reflect_dir(su.dir, load3(s, BEND_GFX, k)) : load3(s, BEND_RX, k);
     if (o.kind == RayKind::mirror) {
-        push_ray(sc, r_origin, r, w * o.ks, pixel, tri, seed);
+        push_ray(sc, r_origin, r, w * o.ks, su, seed);
     } else if (o.kind == RayKind::fresnel_mirror) {
-        push_ray(sc, r_origin, r, w * fresnel_mirror_weight(job.opt.fresnel, s[BEND_COS][k], o.ks), pixel, tri, seed);
+        push_ray(sc, r_origin, r, w * fresnel_mirror_weight(job.opt.fresnel, s[BEND_COS][k], o.ks), su, seed);
     } else {
         const float f = s[BEND_F][k];
-        push_ray(sc, r_origin, r, w * f, pixel, tri, seed);
-        if (s[BEND_REFRACTS][k] != 0.0f)
-            push_ray(sc, t_origin, load3(s, BEND_TX, k), w * (1.0f - f) * o.tf, pixel, tri, seed);
+        push_ray(sc, r_origin, r, w * f, su, seed);
+        if (s[BEND_REFRACTS][k] != 0.0f) push_ray(sc, t_origin, load3(s, BEND_TX, k), w * (1.0f - f) * o.tf, su, seed);
     }
 }
 
-// The rays the m surfaces of block b send on (depth `depth`), in the
-// surfaces' order: directions and weights by bend_rays, origins by the
-// vectorised offset_ray_origins (with gf and with -gf: the same bits as
+// The rays m surfaces send on (depth `depth`), in the surfaces' order, as
+// arrays: directions and weights by bend_rays, origins by the vectorised
+// offset_ray_origins (with gf and with -gf: the same bits as
 // offset_ray_origin_pair), then pushed one surface after the other.
-void spawn_rays(const ShadeFrame& job, RowScratch& sc, const SpawnBlock& b, int m, uint32_t depth) {
+void spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, int m, uint32_t depth) {
     if (m == 0 || depth > static_cast<uint32_t>(job.opt.max_depth)) return;
-    float* const* s = b.s;
+    const size_t stride = static_cast<size_t>(m);
+    float* const base = grown(sc.spawn, SPAWN_SLOTS * stride);
+    float* s[SPAWN_SLOTS];
+    for (int k = 0; k < SPAWN_SLOTS; ++k) s[k] = base + static_cast<size_t>(k) * stride;
+    for (int k = 0; k < m; ++k) {
+        const Surface& su = found[k];
+        s[BEND_DX][k] = su.dir.x, s[BEND_DY][k] = su.dir.y, s[BEND_DZ][k] = su.dir.z;
+        s[BEND_NX][k] = su.n.x, s[BEND_NY][k] = su.n.y, s[BEND_NZ][k] = su.n.z;
+        s[BEND_GX][k] = su.g.x, s[BEND_GY][k] = su.g.y, s[BEND_GZ][k] = su.g.z;
+        s[BEND_NI][k] = job.optics[su.material].ni;
+        s[SPAWN_PX][k] = su.p.x, s[SPAWN_PY][k] = su.p.y, s[SPAWN_PZ][k] = su.p.z;
+    }
     bend_rays(job.opt.fresnel, m, s);
     offset_ray_origins(m, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_GFX], s[BEND_GFY], s[BEND_GFZ], s[SPAWN_ROX],
                        s[SPAWN_ROY], s[SPAWN_ROZ]);
     offset_ray_origins(m, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_BACK_X], s[BEND_BACK_Y], s[BEND_BACK_Z],
                        s[SPAWN_TOX], s[SPAWN_TOY], s[SPAWN_TOZ]);
-    for (int k = 0; k < m; ++k) push_rays(job, sc, b, k, depth);
+    for (int k = 0; k < m; ++k) push_rays(job, sc, found[k], s, k, depth);
 }
 
-// Fills slot k of the hit block (to be lit) and of the spawn block (the
-// rays it sends on) with the surface the ray found.
-void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, const SpawnBlock& b, int k,
-             const PendingRay& ray, const RayHit& hit) {
+// Fills slot k of the hit block with the surface the ray found.
+void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, int k, const PendingRay& ray,
+             const RayHit& hit, Surface& s) {
     const Mesh& mesh = job.mesh;
     const glm::uvec3 tri = mesh.triangles[hit.triangle];
     const float b1 = hit.b1, b2 = hit.b2, b0 = 1.0f - b1 - b2;
     const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
-    FoundSurface s;
     s.p = b0 * p0 + b1 * p1 + b2 * p2;
     s.g = face_normal(*job.bvh, hit.triangle);
     glm::vec3 n = b0 * mesh.normals[tri.x] + b1 * mesh.normals[tri.y] + b2 * mesh.normals[tri.z];
@@ -240,7 +210,6 @@ void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, const
     s.pixel = ray.pixel;
     s.seed = ray.seed;
     s.weight = ray.weight;
-    put_surface(job, b, k, s);
     // Lit as seen from the ray: back faces lit from behind when the scene is
     // two-sided, and always for glass (its inside is seen through it).
     const bool back = glm::dot(ray.dir, s.g) > 0.0f;
@@ -311,20 +280,19 @@ void bend_rays(FresnelModel model, int m, float* const* s) {
     bend_all<FresnelModel::none>(m, s);
 }
 
-namespace {
-
-// The primary points of the span that send rays on, into block b; their own
-// radiance keeps the factor d (their rays carry the rest). Returns how many.
-int primary_surfaces(const ShadeFrame& job, const SpawnBlock& b, float* const* a, const uint32_t* const* ids,
-                     int n) {
-    int m = 0;
+void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* const* ids, int n,
+                     int worker) {
+    sc.next_rays.clear();
+    std::vector<RaySurface>& found = sc.surfaces;
+    found.clear();
+    // Depth 0: the primary points of the span.
     for (int k = 0; k < n; ++k) {
         const uint32_t t = ids[TRI][k];
         if (t == no_triangle) continue;
-        const uint32_t mat = ids[MAT][k];
-        const SurfaceOptics& o = job.optics[mat];
+        const uint32_t m = ids[MAT][k];
+        const SurfaceOptics& o = job.optics[m];
         if (o.kind == RayKind::none && o.d >= 1.0f) continue;
-        FoundSurface s;
+        Surface s;
         s.p = glm::vec3(a[PX][k], a[PY][k], a[PZ][k]);
         s.n = glm::vec3(a[NX][k], a[NY][k], a[NZ][k]);
         s.g = face_normal(*job.bvh, t);
@@ -333,54 +301,14 @@ int primary_surfaces(const ShadeFrame& job, const SpawnBlock& b, float* const* a
         const float vlen2 = glm::dot(view, view);
         if (!(vlen2 > tiny_length2)) continue;
         s.dir = view * inverse_length(vlen2);
-        s.triangle = t, s.material = mat, s.pixel = static_cast<uint32_t>(k), s.seed = ids[SEED][k];
+        s.triangle = t, s.material = m, s.pixel = static_cast<uint32_t>(k), s.seed = ids[SEED][k];
         s.weight = glm::vec3(1.0f);
-        put_surface(job, b, m++, s);
+        found.push_back(s);
+        // The surface's own radiance keeps the factor d (its rays carry the rest).
         a[OR][k] *= o.d, a[OG][k] *= o.d, a[OB][k] *= o.d;
     }
-    return m;
-}
-
-// Rays [base, end) of sc.rays (depth `depth`): traced, escaping ones adding
-// the background, hits lit (into h) and adding to their pixels, and the
-// rays of depth + 1 they send on pushed to sc.next_rays.
-void trace_rays(const ShadeFrame& job, RowScratch& sc, float* const* a, float* const* h, uint32_t* const* hid,
-                const SpawnBlock& b, size_t base, size_t end, uint32_t depth, int worker) {
+    spawn_rays(job, sc, found.data(), static_cast<int>(found.size()), 1);
     const glm::vec3 bg = job.settings.background;
-    const std::span<const RayHit> hits = trace_chunk(*job.bvh, sc, base, end);
-    int m = 0;
-    for (size_t i = base; i < end; ++i) {
-        const PendingRay& ray = sc.rays[i];
-        const RayHit& hit = hits[i - base];
-        if (hit.triangle == no_triangle) {
-            // Escaped: the background, as the primary rays see it.
-            a[OR][ray.pixel] += ray.weight.r * bg.r;
-            a[OG][ray.pixel] += ray.weight.g * bg.g;
-            a[OB][ray.pixel] += ray.weight.b * bg.b;
-            continue;
-        }
-        put_hit(job, h, hid, b, m++, ray, hit);
-    }
-    if (m == 0) return;
-    traced_lighting(job, h, hid, m, worker);
-    spawn_rays(job, sc, b, m, depth + 1);
-    for (int k = 0; k < m; ++k) {
-        const uint32_t pixel = b.id[SPAWN_PIXEL][k];
-        // the factor its own radiance keeps
-        const glm::vec3 w = load3(b.s, SPAWN_WR, k) * job.optics[b.id[SPAWN_MATERIAL][k]].d;
-        a[OR][pixel] = std::min(a[OR][pixel] + w.r * h[OR][k], max_radiance);
-        a[OG][pixel] = std::min(a[OG][pixel] + w.g * h[OG][k], max_radiance);
-        a[OB][pixel] = std::min(a[OB][pixel] + w.b * h[OB][k], max_radiance);
-    }
-}
-
-}  // namespace
-
-void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* const* ids, int n,
-                     int worker) {
-    sc.next_rays.clear();
-    const SpawnBlock b = spawn_block(sc);
-    spawn_rays(job, sc, b, primary_surfaces(job, b, a, ids, n), 1);
     const size_t chunk = sc.stride;
     float* h[SLOTS];
     for (int k = 0; k < SLOTS; ++k) h[k] = sc.hit_soa.data() + static_cast<size_t>(k) * chunk;
@@ -391,8 +319,35 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
         sc.next_rays.clear();
         job.counters[worker].rays_by_depth[depth] += sc.rays.size();
         job.counters[worker].secondary_rays += sc.rays.size();
-        for (size_t base = 0; base < sc.rays.size(); base += chunk)
-            trace_rays(job, sc, a, h, hid, b, base, std::min(sc.rays.size(), base + chunk), depth, worker);
+        for (size_t base = 0; base < sc.rays.size(); base += chunk) {
+            const size_t end = std::min(sc.rays.size(), base + chunk);
+            found.clear();
+            const std::span<const RayHit> hits = trace_chunk(*job.bvh, sc, base, end);
+            int m = 0;
+            for (size_t i = base; i < end; ++i) {
+                const PendingRay& ray = sc.rays[i];
+                const RayHit& hit = hits[i - base];
+                if (hit.triangle == no_triangle) {
+                    // Escaped: the background, as the primary rays see it.
+                    a[OR][ray.pixel] += ray.weight.r * bg.r;
+                    a[OG][ray.pixel] += ray.weight.g * bg.g;
+                    a[OB][ray.pixel] += ray.weight.b * bg.b;
+                    continue;
+                }
+                found.emplace_back();
+                put_hit(job, h, hid, m++, ray, hit, found.back());
+            }
+            if (m == 0) continue;
+            traced_lighting(job, h, hid, m, worker);
+            spawn_rays(job, sc, found.data(), m, depth + 1);
+            for (int k = 0; k < m; ++k) {
+                const Surface& s = found[k];
+                const glm::vec3 w = s.weight * job.optics[s.material].d;  // the factor its own radiance keeps
+                a[OR][s.pixel] = std::min(a[OR][s.pixel] + w.r * h[OR][k], max_radiance);
+                a[OG][s.pixel] = std::min(a[OG][s.pixel] + w.g * h[OG][k], max_radiance);
+                a[OB][s.pixel] = std::min(a[OB][s.pixel] + w.b * h[OB][k], max_radiance);
+            }
+        }
     }
 }
 

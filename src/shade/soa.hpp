@@ -39,6 +39,14 @@ struct PendingRay {
     uint32_t pixel, ignore, seed;
 };
 
+// A surface a secondary ray found (or a primary point that sends rays on).
+struct RaySurface {
+    glm::vec3 p, n, g;  // position, shading normal, geometric (front) normal
+    glm::vec3 dir;      // the unit direction the surface is seen along
+    uint32_t triangle, material, pixel, seed;
+    glm::vec3 weight;   // the share of the pixel's radiance it stands for
+};
+
 // The first `need` elements of a worker's scratch vector. Scratch only
 // grows, so after the first block nothing is allocated.
 template <class T>
@@ -62,8 +70,8 @@ struct RowScratch {
     std::vector<float> hit_soa;
     std::vector<uint32_t> hit_ids;
     std::vector<PendingRay> rays, next_rays;
-    std::vector<float> spawn;          // the surfaces that send rays on, as arrays (secondary.cpp)
-    std::vector<uint32_t> spawn_ids;   // and their integer slots
+    std::vector<RaySurface> surfaces;  // the hits of one chunk of rays
+    std::vector<float> spawn;          // their next rays as arrays (secondary.cpp, spawn_rays)
     // batched BVH queries (direct_light.cpp, secondary.cpp): one block's
     // rays, their answers and the slot each belongs to; they only grow
     std::vector<Ray> query_rays;
