@@ -283,8 +283,10 @@ void bend_rays(FresnelModel model, int m, float* const* s) {
 void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* const* ids, int n,
                      int worker) {
     sc.next_rays.clear();
-    std::vector<RaySurface>& found = sc.surfaces;
-    found.clear();
+    // The surfaces that send rays on: at most a span's or a chunk's, both at
+    // most sc.stride; written in place (no per-surface push_back).
+    Surface* const found = grown(sc.surfaces, sc.stride);
+    int found_n = 0;
     // Depth 0: the primary points of the span.
     for (int k = 0; k < n; ++k) {
         const uint32_t t = ids[TRI][k];
@@ -292,7 +294,7 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
         const uint32_t m = ids[MAT][k];
         const SurfaceOptics& o = job.optics[m];
         if (o.kind == RayKind::none && o.d >= 1.0f) continue;
-        Surface s;
+        Surface& s = found[found_n];
         s.p = glm::vec3(a[PX][k], a[PY][k], a[PZ][k]);
         s.n = glm::vec3(a[NX][k], a[NY][k], a[NZ][k]);
         s.g = face_normal(*job.bvh, t);
@@ -303,11 +305,11 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
         s.dir = view * inverse_length(vlen2);
         s.triangle = t, s.material = m, s.pixel = static_cast<uint32_t>(k), s.seed = ids[SEED][k];
         s.weight = glm::vec3(1.0f);
-        found.push_back(s);
+        ++found_n;
         // The surface's own radiance keeps the factor d (its rays carry the rest).
         a[OR][k] *= o.d, a[OG][k] *= o.d, a[OB][k] *= o.d;
     }
-    spawn_rays(job, sc, found.data(), static_cast<int>(found.size()), 1);
+    spawn_rays(job, sc, found, found_n, 1);
     const glm::vec3 bg = job.settings.background;
     const size_t chunk = sc.stride;
     float* h[SLOTS];
@@ -321,7 +323,6 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
         job.counters[worker].secondary_rays += sc.rays.size();
         for (size_t base = 0; base < sc.rays.size(); base += chunk) {
             const size_t end = std::min(sc.rays.size(), base + chunk);
-            found.clear();
             const std::span<const RayHit> hits = trace_chunk(*job.bvh, sc, base, end);
             int m = 0;
             for (size_t i = base; i < end; ++i) {
@@ -334,12 +335,12 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
                     a[OB][ray.pixel] += ray.weight.b * bg.b;
                     continue;
                 }
-                found.emplace_back();
-                put_hit(job, h, hid, m++, ray, hit, found.back());
+                put_hit(job, h, hid, m, ray, hit, found[m]);
+                ++m;
             }
             if (m == 0) continue;
             traced_lighting(job, h, hid, m, worker);
-            spawn_rays(job, sc, found.data(), m, depth + 1);
+            spawn_rays(job, sc, found, m, depth + 1);
             for (int k = 0; k < m; ++k) {
                 const Surface& s = found[k];
                 const glm::vec3 w = s.weight * job.optics[s.material].d;  // the factor its own radiance keeps
