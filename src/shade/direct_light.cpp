@@ -14,6 +14,7 @@
 #include <span>
 
 #include "shade/direct_light.hpp"
+#include "shade/sampled_light.hpp"
 #include "shade/subsurface.hpp"
 #include "trace/bvh_area.hpp"
 #include "trace/bvh_point.hpp"
@@ -339,8 +340,10 @@ uint64_t add_area_light(const ShadeFrame& job, const ShadePoints& s, float* cons
         src.sx = sx, src.sy = sy, src.sz = sz, src.weight = w;
         const glm::vec3 le = glm::min(light.radiance, glm::vec3(max_light));
         src.er = le.r, src.eg = le.g, src.eb = le.b;
-        add_light<R, LightKind::sampled, true, true, Normalized, Extended, true, true>(s, n, src, job.lights, a[OR],
-                                                                                 a[OG], a[OB]);
+        if constexpr (Extended)
+            add_light<R, LightKind::sampled, true, true, Normalized, true, true, true>(s, n, src, job.lights, a[OR],
+                                                                                  a[OG], a[OB]);
+        else add_sample_lanes<R, Normalized>(s, n, src, job.lights, a[OR], a[OG], a[OB]);
     }
     return rays;
 }

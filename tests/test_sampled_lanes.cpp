@@ -1,0 +1,157 @@
+// test_sampled_lanes.cpp — the area-light sample kernel on lanes
+// (add_sample_lanes, src/shade/sampled_light.hpp) against the loop it
+// replaces in the traced path, add_light<R, LightKind::sampled, ...,
+// ViewGiven>, bit for bit: random points and samples, and every few points
+// an edge case, on block sizes with and without a tail.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "shade/sampled_light.hpp"
+
+using namespace shadelab;
+
+namespace {
+
+constexpr float nan_f = std::numeric_limits<float>::quiet_NaN();
+
+bool same_bits(float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); }
+
+// One block of points with their view vectors, one sample per point, and
+// the sums the sample is added to.
+struct Block {
+    enum { PX, PY, PZ, NX, NY, NZ, KDR, KDG, KDB, KSR, KSG, KSB, NS, VX, VY, VZ, SX, SY, SZ, W, SLOTS };
+    std::vector<float> a[SLOTS];
+    std::vector<float> out[3];
+    explicit Block(int n) {
+        for (auto& v : a) v.assign(static_cast<size_t>(n), 0.0f);
+        // One float past the end: the kernel must not write it.
+        for (auto& v : out) v.assign(static_cast<size_t>(n) + 1, 0.0f);
+    }
+    ShadePoints points() const {
+        ShadePoints s{a[PX].data(),  a[PY].data(),  a[PZ].data(),  a[NX].data(),  a[NY].data(),  a[NZ].data(),
+                      nullptr,       nullptr,       nullptr,       a[KDR].data(), a[KDG].data(), a[KDB].data(),
+                      a[KSR].data(), a[KSG].data(), a[KSB].data(), a[NS].data()};
+        s.vx = a[VX].data(), s.vy = a[VY].data(), s.vz = a[VZ].data();
+        return s;
+    }
+    LightSource sample() const {
+        LightSource src;
+        src.sx = a[SX].data(), src.sy = a[SY].data(), src.sz = a[SZ].data(), src.weight = a[W].data();
+        src.er = 3.5f, src.eg = 2.0f, src.eb = 0.75f;
+        return src;
+    }
+    void set3(int slot, int k, glm::vec3 v) {
+        for (int c = 0; c < 3; ++c) a[slot + c][static_cast<size_t>(k)] = v[c];
+    }
+};
+
+glm::vec3 random_unit(std::mt19937& rng) {
+    std::normal_distribution<float> g;
+    for (;;) {
+        const glm::vec3 v(g(rng), g(rng), g(rng));
+        if (glm::dot(v, v) > 1e-6f) return glm::normalize(v);
+    }
+}
+
+// Points on and around a floor under a rect light, as the traced path sees
+// them, and every few points an edge case: the sample on the point (r = 0)
+// or 1e-20 from it, a zero normal, a zero view vector, L = -V (zero half
+// vector), grazing light, weight 0 and 2π, Ns 0 and huge, reflectances at
+// the kernel's bound, huge coordinates, NaN in a position or a normal.
+Block edge_and_random_block(int n, uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f), pos(-4.0f, 4.0f);
+    Block b(n);
+    for (int k = 0; k < n; ++k) {
+        glm::vec3 p(pos(rng), pos(rng), pos(rng)), nrm = random_unit(rng), v = random_unit(rng);
+        glm::vec3 y(pos(rng), 4.0f + u(rng), pos(rng)), kd(u(rng), u(rng), u(rng)), ks(u(rng), u(rng), u(rng));
+        float ns = 200.0f * u(rng) * u(rng), w = (k % 2 ? 6.2831855f : 0.05f) * u(rng);
+        switch (k % 17) {
+            case 1: y = p; break;
+            case 2: y = p + glm::vec3(1e-20f, 0.0f, 0.0f); break;
+            case 3: nrm = glm::vec3(0.0f); break;
+            case 4: v = glm::vec3(0.0f); break;
+            case 5: v = -glm::normalize(y - p); break;
+            case 6: nrm = glm::normalize(glm::cross(y - p, random_unit(rng))); break;
+            case 7: w = 0.0f; break;
+            case 8: w = 6.2831855f, ns = 0.0f; break;
+            case 9: ns = 1e6f; break;
+            case 10: kd = ks = glm::vec3(max_kernel_reflectance); break;
+            case 11: p *= 1e18f; break;
+            case 12: p.y = nan_f; break;
+            case 13: nrm.x = nan_f; break;
+            case 14: v = nrm; y = p + 2.0f * nrm; break;  // head-on: N·L = N·H = 1
+            default: break;
+        }
+        b.set3(Block::PX, k, p), b.set3(Block::NX, k, nrm), b.set3(Block::VX, k, v), b.set3(Block::SX, k, y);
+        b.set3(Block::KDR, k, kd), b.set3(Block::KSR, k, ks);
+        b.a[Block::NS][static_cast<size_t>(k)] = ns, b.a[Block::W][static_cast<size_t>(k)] = w;
+        for (int c = 0; c < 3; ++c) b.out[c][static_cast<size_t>(k)] = (k % 3 ? 0.5f : 1e-3f) * u(rng);  // earlier samples' sums
+    }
+    return b;
+}
+
+// Outputs (sums, and the float past each one's end) where the lanes and
+// add_light differ, after two samples added one after the other.
+template <Reflection R, bool Normalized>
+int mismatches(int n, uint32_t seed) {
+    Block want = edge_and_random_block(n, seed), got = want;
+    const LightArrays lights{};
+    for (int pass = 0; pass < 2; ++pass) {
+        add_light<R, LightKind::sampled, true, true, Normalized, false, true, true>(
+            want.points(), n, want.sample(), lights, want.out[0].data(), want.out[1].data(), want.out[2].data());
+        add_sample_lanes<R, Normalized>(got.points(), n, got.sample(), lights, got.out[0].data(), got.out[1].data(),
+                                        got.out[2].data());
+    }
+    int bad = 0;
+    for (int c = 0; c < 3; ++c)
+        for (size_t i = 0; i < want.out[c].size(); ++i) {
+            const float g = got.out[c][i], w = want.out[c][i];
+#if defined(__SANITIZE_ADDRESS__)
+            // The sanitizer build fuses multiply-adds differently in the two forms.
+            const bool ok = same_bits(g, w) || (std::isnan(g) && std::isnan(w)) ||
+                            std::abs(g - w) <= 1e-5f * std::abs(w) + 1e-30f;
+#else
+            const bool ok = same_bits(g, w);
+#endif
+            bad += !ok;
+        }
+    return bad;
+}
+
+}  // namespace
+
+// Every block size from 1 to 40 (tails of 1-7 points after 0-4 groups of
+// eight) and the traced path's larger blocks, both lobes, plain and
+// normalised: the same bits as add_light.
+TEST(SampledLanes, AreAddLightBitForBit) {
+    std::vector<int> sizes;
+    for (int n = 1; n <= 40; ++n) sizes.push_back(n);
+    for (int n : {255, 256, 257, 1021}) sizes.push_back(n);
+    int bad = 0;
+    for (int n : sizes) {
+        const auto seed = static_cast<uint32_t>(n);
+        bad += mismatches<Reflection::phong, false>(n, seed) + mismatches<Reflection::phong, true>(n, seed) +
+               mismatches<Reflection::blinn, false>(n, seed) + mismatches<Reflection::blinn, true>(n, seed);
+    }
+    EXPECT_EQ(bad, 0);
+}
+
+// The edge cases give finite sums, never NaN, except where an input itself
+// is NaN (a NaN position or normal): the lanes add no NaN of their own.
+TEST(SampledLanes, EdgeCasesStayFinite) {
+    const int n = 17 * 8;
+    Block b = edge_and_random_block(n, 99);
+    add_sample_lanes<Reflection::blinn, false>(b.points(), n, b.sample(), LightArrays{}, b.out[0].data(),
+                                                 b.out[1].data(), b.out[2].data());
+    for (int k = 0; k < n; ++k) {
+        if (k % 17 == 12 || k % 17 == 13) continue;  // NaN in, NaN out is add_light's answer too
+        for (int c = 0; c < 3; ++c) EXPECT_TRUE(std::isfinite(b.out[c][static_cast<size_t>(k)])) << k << " " << c;
+    }
+}
