@@ -155,3 +155,116 @@ TEST(SampledLanes, EdgeCasesStayFinite) {
         for (int c = 0; c < 3; ++c) EXPECT_TRUE(std::isfinite(b.out[c][static_cast<size_t>(k)])) << k << " " << c;
     }
 }
+
+namespace {
+
+// The fused kernel (weights made on lanes, add_weighed_sample_lanes) against
+// the path it replaces: sample_light_span with its weights, then add_light,
+// for every sample of `light` at the block's points. Returns the outputs
+// whose bits differ.
+template <Reflection R, bool Normalized>
+int fused_mismatches(const AreaLight& area, int n, int samples, uint32_t seed) {
+    Block want = edge_and_random_block(n, seed);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    const PreparedLight light = prepare_light(area);
+    for (int k = 0; k < n; ++k) {  // receivers in the light's plane, on it, far away, and around it
+        glm::vec3 p(2.0f * u(rng), 2.0f * u(rng), 2.0f * u(rng));
+        if (k % 11 == 1) p.z = area.corner.z;
+        if (k % 11 == 2) p = area.corner + 0.5f * area.edge1;
+        if (k % 11 == 3) p *= 1e13f;
+        if (k % 11 == 4) p.x = nan_f;
+        want.set3(Block::PX, k, p);
+    }
+    Block got = want;
+    std::vector<uint32_t> sequences(static_cast<size_t>(n));
+    for (int k = 0; k < n; ++k) sequences[static_cast<size_t>(k)] = sample_sequence(seed * 7919u + static_cast<uint32_t>(k));
+    const StrataLayout strata = strata_layout(samples);
+    const LightArrays lights{};
+    for (int smp = 0; smp < samples; ++smp) {
+        for (Block* b : {&want, &got}) {
+            float* w = b == &want ? b->a[Block::W].data() : nullptr;
+            sample_light_span(light, strata, smp, n, sequences.data(), b->a[Block::PX].data(), b->a[Block::PY].data(),
+                              b->a[Block::PZ].data(), b->a[Block::SX].data(), b->a[Block::SY].data(),
+                              b->a[Block::SZ].data(), w);
+        }
+        add_light<R, LightKind::sampled, true, true, Normalized, false, true, true>(
+            want.points(), n, want.sample(), lights, want.out[0].data(), want.out[1].data(), want.out[2].data());
+        std::vector<float> scratch(static_cast<size_t>(n), -1.0f);
+        add_weighed_sample_lanes<R, Normalized>(got.points(), n, got.sample(), light, samples, scratch.data(), lights,
+                                                got.out[0].data(), got.out[1].data(), got.out[2].data());
+    }
+    int bad = 0;
+    for (int c = 0; c < 3; ++c)
+        for (size_t i = 0; i < want.out[c].size(); ++i) {
+            const float g = got.out[c][i], w = want.out[c][i];
+#if defined(__SANITIZE_ADDRESS__)
+            const bool ok = same_bits(g, w) || (std::isnan(g) && std::isnan(w)) ||
+                            std::abs(g - w) <= 1e-5f * std::abs(w) + 1e-30f;
+#else
+            const bool ok = same_bits(g, w);
+#endif
+            bad += !ok;
+        }
+    return bad;
+}
+
+}  // namespace
+
+// One- and two-sided rect lights and a triangle light, 16 and 7 samples, on
+// block sizes with and without a tail: the fused weights and sums are the
+// span loop's and add_light's, bit for bit.
+TEST(SampledLanes, FusedWeightsAreTheSpanLoopsBitForBit) {
+    AreaLight rect;
+    rect.corner = {-0.5f, -0.5f, 1.5f}, rect.edge1 = {1.0f, 0.0f, 0.0f}, rect.edge2 = {0.0f, 1.0f, 0.0f};
+    AreaLight down = rect;  // facing -z, towards most receivers
+    down.edge1 = {0.0f, 1.0f, 0.0f}, down.edge2 = {1.0f, 0.0f, 0.0f};
+    AreaLight both = rect;
+    both.two_sided = true;
+    AreaLight tri = down;
+    tri.shape = AreaShape::triangle;
+    int bad = 0;
+    for (const AreaLight& light : {rect, down, both, tri})
+        for (int n : {1, 7, 8, 13, 64, 259})
+            for (int samples : {16, 7}) {
+                const auto seed = static_cast<uint32_t>(n * 31 + samples);
+                bad += fused_mismatches<Reflection::blinn, false>(light, n, samples, seed) +
+                       fused_mismatches<Reflection::phong, false>(light, n, samples, seed) +
+                       fused_mismatches<Reflection::blinn, true>(light, n, samples, seed) +
+                       fused_mismatches<Reflection::phong, true>(light, n, samples, seed);
+            }
+    EXPECT_EQ(bad, 0);
+}
+
+// The fused kernel's weights on lanes are sample_weight's float ones, lane by
+// lane, on the edge cases of the formula: r = 0, r² overflowing, receivers
+// behind and in the plane, NaN, both sidednesses, and bad sizes.
+TEST(SampledLanes, LaneWeightIsTheFloatWeight) {
+    const std::vector<float> coords = {0.0f, -0.0f, 1e-20f, -1e-20f, 0.5f, -0.5f, 3.0f, 1e13f, -1e13f, 3e38f, nan_f};
+    std::vector<glm::vec3> ds;
+    for (float x : coords)
+        for (float y : coords)
+            for (float z : coords) ds.push_back({x, y, z});
+    const glm::vec3 normal = glm::normalize(glm::vec3(0.2f, -0.3f, 1.0f));
+    int bad = 0;
+    for (float pdf : {0.25f, 0.0f, 1e-38f, 3e38f})
+        for (int count : {16, 1, 0}) {
+            const bool ok = lane::weight_sizes_ok(pdf, count);
+            for (size_t i = 0; i + lane_count <= ds.size(); i += lane_count) {
+                Lanes dx, dy, dz;
+                for (int k = 0; k < lane_count; ++k) dx[k] = ds[i + k].x, dy[k] = ds[i + k].y, dz[k] = ds[i + k].z;
+                const auto s = [](float v) { return splat<Lanes>(v); };
+                const Lanes one = lane::sample_weight_of<false>(dx, dy, dz, s(normal.x), s(normal.y), s(normal.z),
+                                                                s(pdf), s(float(count)), ok);
+                const Lanes two = lane::sample_weight_of<true>(dx, dy, dz, s(normal.x), s(normal.y), s(normal.z),
+                                                               s(pdf), s(float(count)), ok);
+                for (int k = 0; k < lane_count; ++k) {
+                    const glm::vec3 p = ds[i + k];  // y = 0: d = p
+                    bad += !same_bits(one[k], lane::sample_weight<false, float>(pdf, count, normal, glm::vec3(0), p));
+                    bad += !same_bits(two[k], lane::sample_weight<true, float>(pdf, count, normal, glm::vec3(0), p));
+                    bad += !(one[k] >= 0.0f && one[k] <= 6.2831855f);  // never NaN, never past 2π
+                }
+            }
+        }
+    EXPECT_EQ(bad, 0);
+}

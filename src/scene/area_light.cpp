@@ -374,6 +374,7 @@ void sample_span(const PreparedLight& light, const Stratum& stratum, int samples
         const glm::vec3 y = lane::point_on_light<S, float>(origin, ea, eb, u.x, u.y);
         sx[k] = y.x, sy[k] = y.y, sz[k] = y.z;
     }
+    if (weight == nullptr) return;  // points only: the caller weighs them (sample_weight_of)
     for (int k = 0; k < n; ++k) {
         const glm::vec3 y(sx[k], sy[k], sz[k]);
         weight[k] = lane::sample_weight<TwoSided, float>(pdf, samples, normal, y, glm::vec3(px[k], py[k], pz[k]));
@@ -408,7 +409,8 @@ void sample_light_span(const PreparedLight& light, const StrataLayout& layout, i
     const int samples = static_cast<int>(layout.count);
     if (!light.ok) {  // sample_light's degenerate sample: the anchor, weight 0
         const glm::vec3 y(light.origin);
-        for (int k = 0; k < n; ++k) sx[k] = y.x, sy[k] = y.y, sz[k] = y.z, weight[k] = 0.0f;
+        for (int k = 0; k < n; ++k) sx[k] = y.x, sy[k] = y.y, sz[k] = y.z;
+        if (weight != nullptr) std::fill(weight, weight + n, 0.0f);
         return;
     }
     const bool pow2 = lane::power_of_two(stratum.cells) && lane::power_of_two(stratum.count);

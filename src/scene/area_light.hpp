@@ -143,6 +143,10 @@ float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 
 // the light's extent). The stratum is found and the shape picked once for
 // the span, and the loop over points is vectorised 8 wide (rect and
 // triangle lights; a disk's cos/sin stay scalar). The renderer's hot loop.
+// weight == nullptr: the points only (for a caller that computes the
+// weights with its own arithmetic, the same formula: the traced path's
+// fused kernel, shade/sampled_light.hpp); a degenerate light still gets
+// its anchor as every point.
 void sample_light_span(const PreparedLight& light, const StrataLayout& layout, int i, int n, const uint32_t* sequences,
                        const float* px, const float* py, const float* pz, float* sx, float* sy, float* sz,
                        float* weight);

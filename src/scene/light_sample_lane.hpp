@@ -13,7 +13,10 @@
 // span loop over points, which calls them once per point, is vectorised by
 // g++: the hash in 32-bit integer lanes, the geometry and the weight in
 // 8 float lanes (AVX2) where the double reference had 4 double lanes with a
-// double division and square root per sample.
+// double division and square root per sample. The weight is also written
+// for explicit eight-float lanes (sample_weight_of, T = Lanes): the traced
+// path's fused kernel (shade/sampled_light.cpp) weighs the samples there,
+// with the span loop's bits (test SampledLanes.LaneWeightIsTheFloatWeight).
 // Internal to src/scene (and the shade stage that samples lights).
 #pragma once
 #include <bit>
@@ -24,7 +27,9 @@
 #include <numbers>
 
 #include <glm/glm.hpp>
+#include <type_traits>
 
+#include "base/lanes.hpp"
 #include "scene/area_light.hpp"
 
 namespace shadelab::lane {
@@ -167,33 +172,79 @@ inline glm::vec3 point_on_light(glm::vec<3, T> origin, glm::vec<3, T> ea, glm::v
     }
 }
 
+// The few operations sample_weight needs, for each number type it runs in:
+// double (the reference), float (the span loop, which g++ vectorises) and
+// Lanes, eight floats (the traced path's fused kernel, sampled_light.cpp).
+// For the scalar types they are std's; on Lanes the instructions with the
+// same results (lanes.hpp: vmaxps/vminps with swapped operands are std::max
+// and std::min, NaN and signed zeros included; one vfmadd is std::fma; the
+// sign bit cleared is std::abs). A comparison gives a bool or a lane mask.
+template <class T>
+inline T fma_of(T a, T b, T c) { return std::fma(a, b, c); }
+inline Lanes fma_of(Lanes a, Lanes b, Lanes c) { return _mm256_fmadd_ps(a, b, c); }
+template <class T>
+inline T sqrt_t(T x) { return std::sqrt(x); }
+inline Lanes sqrt_t(Lanes x) { return sqrt_of(x); }
+template <class T>
+inline T min_t(T a, T b) { return std::min(a, b); }
+inline Lanes min_t(Lanes a, Lanes b) { return min_of(a, b); }
+template <class T>
+inline T max_t(T a, T b) { return std::max(a, b); }
+inline Lanes max_t(Lanes a, Lanes b) { return max_of(a, b); }
+template <class T>
+inline T abs_t(T x) { return std::abs(x); }
+inline Lanes abs_t(Lanes x) { return float_of_bits(bits_of(x) & 0x7fffffff); }
+template <class T>
+inline T splat_t(double x) { return T(x); }
+template <>
+inline Lanes splat_t<Lanes>(double x) { return splat<Lanes>(float(x)); }
+// valid ? float(x) : 0
+inline float float_if(bool valid, double x) { return valid ? float(x) : 0.0f; }
+inline float float_if(bool valid, float x) { return valid ? x : 0.0f; }
+inline Lanes float_if(IntLanes valid, Lanes x) { return keep_if(valid, x); }
+
 // The weight of one of n samples drawn with density pdf_area, the light's
-// unit normal `normal`, at receiver point p (area_light.hpp, sample_weight):
+// unit normal (nx, ny, nz), for d = p - y (p the receiver point, y the
+// sample; area_light.hpp, sample_weight):
 //   G = cosθ_light / r² / pdf_area / n, capped at 2π,
-// r = |p - y|, cosθ_light = min(1, n_l·(p - y)/r) (|·| when two_sided).
-// 0 for r = 0, r² not finite in T, cosθ_light <= 0, n < 1 or pdf_area <= 0.
+// r = |d|, cosθ_light = min(1, n_l·d/r) (|·| when two_sided).
+// 0 for r = 0, r² not finite in T, cosθ_light <= 0, and where `sizes_ok`
+// (n >= 1, 0 < pdf_area <= FLT_MAX: weight_sizes_ok) fails.
 // In float lanes a sample more than about 7·10¹² away (where r·r² overflows)
 // also weighs 0: it stands for less than 1/(r²·pdf·n) of the hemisphere.
 // TwoSided is a template parameter: a select on a loop-invariant bool does
-// not vectorise.
+// not vectorise. T: double, float or Lanes (one formula for all three).
+inline bool weight_sizes_ok(float pdf_area, int n) { return (n >= 1) & (pdf_area > 0) & (pdf_area <= FLT_MAX); }
+
 template <bool TwoSided, class T>
-inline float sample_weight(float pdf_area, int n, glm::vec3 normal, glm::vec3 y, glm::vec3 p) {
-    constexpr T two_pi = T(2 * std::numbers::pi);
-    using V = glm::vec<3, T>;
-    const V d = V(p) - V(y);
-    const T r2 = fma_dot(d, d);
-    const T r = std::sqrt(r2);
+inline auto sample_weight_of(T dx, T dy, T dz, T nx, T ny, T nz, T pdf_area, T n, bool sizes_ok) {
+    const T two_pi = splat_t<T>(2 * std::numbers::pi);
+    const T zero = splat_t<T>(0.0);
+    // fma_dot's rounding: fma(z, z', fma(y, y', x·x')).
+    const T r2 = fma_of(dz, dz, fma_of(dy, dy, dx * dx));
+    const T r = sqrt_t(r2);
     // r·cosθ_light = n_l·d, kept as one division below.
-    const T c = fma_dot(V(normal), d);
-    const T r_cos_l = std::min(r, TwoSided ? std::abs(c) : std::max(T(0), c));
+    const T c = fma_of(nz, dz, fma_of(ny, dy, nx * dx));
+    const T r_cos_l = min_t(r, TwoSided ? abs_t(c) : max_t(zero, c));
     // Area-to-solid-angle conversion (inverse-square law): dω = cosθ_light dA / r²,
     // dA = 1/(pdf·n) per sample; capped at the hemisphere's 2π.
-    const T g = r_cos_l / (r * r2 * T(pdf_area) * T(n));
+    const T g = r_cos_l / (r * r2 * pdf_area * n);
     // & rather than &&: one select, no branches (g++ does not if-convert
     // the short-circuit form of the float instantiation).
-    const bool valid = (n >= 1) & (pdf_area > 0) & (pdf_area <= FLT_MAX) & (r2 > 0) &
-                       (r2 <= std::numeric_limits<T>::max()) & (r_cos_l > 0);
-    return valid ? float(std::min(g, two_pi)) : 0.0f;
+    const T finite_max = splat_t<T>(double(std::numeric_limits<std::conditional_t<std::is_same_v<T, double>, double, float>>::max()));
+    const auto valid = (r2 > zero) & (r2 <= finite_max) & (r_cos_l > zero);
+    if constexpr (std::is_same_v<T, Lanes>) return float_if(valid & (sizes_ok ? -1 : 0), min_t(g, two_pi));
+    else return float_if(sizes_ok & valid, min_t(g, two_pi));
+}
+
+// The same for the sample at y and the receiver at p, in the number type T
+// (double: the reference; float: the span loop).
+template <bool TwoSided, class T>
+inline float sample_weight(float pdf_area, int n, glm::vec3 normal, glm::vec3 y, glm::vec3 p) {
+    using V = glm::vec<3, T>;
+    const V d = V(p) - V(y);
+    return sample_weight_of<TwoSided, T>(d.x, d.y, d.z, T(normal.x), T(normal.y), T(normal.z), T(pdf_area), T(n),
+                                         weight_sizes_ok(pdf_area, n));
 }
 
 }  // namespace shadelab::lane

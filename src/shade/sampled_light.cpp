@@ -5,16 +5,30 @@ namespace shadelab {
 
 namespace {
 
+enum class Weigh { given, one_sided, two_sided };
+
+// The light's part of the sample weight, in lanes once per call.
+struct SampleLight {
+    Lanes nx, ny, nz, pdf, count;
+    bool sizes_ok;
+};
+
 // add_light's body for points [i, i + 8): E·(Kd·Lambert + Ks·lobe) of the
 // sample at (sx, sy, sz) with weight w (cosθ_light/r²/pdf/N), added to out.
 // The view vectors are given (s.vx/vy/vz, view_vectors).
-template <Reflection R, bool Normalized>
-[[gnu::always_inline]] inline void add_sample_eight(const ShadePoints& s, const LightSource& src, int i,
-                                                    float* out_r, float* out_g, float* out_b) {
+// Weigh: the sample's weight is computed here from the light (sample_weight_of
+// on lanes, the span loop's formula) instead of read from src.weight.
+template <Reflection R, bool Normalized, Weigh W>
+[[gnu::always_inline]] inline void add_sample_eight(const ShadePoints& s, const LightSource& src, const SampleLight& light,
+                                                    int i, float* out_r, float* out_g, float* out_b) {
     const auto in = [i](const float* a) { return load_lanes(a + i); };
     const Triple<Lanes> p{in(s.px), in(s.py), in(s.pz)}, nrm{in(s.nx), in(s.ny), in(s.nz)};
     const Triple<Lanes> y{in(src.sx), in(src.sy), in(src.sz)};
-    const LightAt<Lanes> l = light_at<LightKind::sampled>(y, p, in(src.weight));
+    Lanes weight;
+    if constexpr (W == Weigh::given) weight = in(src.weight);
+    else weight = lane::sample_weight_of<W == Weigh::two_sided>(p.x - y.x, p.y - y.y, p.z - y.z, light.nx, light.ny,
+                                                                  light.nz, light.pdf, light.count, light.sizes_ok);
+    const LightAt<Lanes> l = light_at<LightKind::sampled>(y, p, weight);
     const Lanes n_dot_l = dot(nrm, l.dir);
     const Lanes d = lambert(n_dot_l);
     Lanes r = in(s.kd_r) * d, g = in(s.kd_g) * d, b = in(s.kd_b) * d;
@@ -43,10 +57,41 @@ void add_sample_lanes(const ShadePoints& points, int n, const LightSource& sampl
     const ShadePoints s = points;
     const LightSource src = sample;
     int i = 0;
-    for (; i + lane_count <= n; i += lane_count) add_sample_eight<R, Normalized>(s, src, i, out_r, out_g, out_b);
+    for (; i + lane_count <= n; i += lane_count)
+        add_sample_eight<R, Normalized, Weigh::given>(s, src, SampleLight{}, i, out_r, out_g, out_b);
     if (i < n)
         add_light<R, LightKind::sampled, true, true, Normalized, false, true, true>(
             points_from(s, i), n - i, sample_from(src, i), lights, out_r + i, out_g + i, out_b + i);
+}
+
+template <Reflection R, bool Normalized>
+void add_weighed_sample_lanes(const ShadePoints& points, int n, const LightSource& sample, const PreparedLight& light,
+                              int samples, float* weight, const LightArrays& lights, float* out_r, float* out_g,
+                              float* out_b) {
+    const ShadePoints s = points;
+    const LightSource src = sample;
+    const SampleLight at{splat<Lanes>(light.normal.x), splat<Lanes>(light.normal.y), splat<Lanes>(light.normal.z),
+                         splat<Lanes>(light.pdf_area), splat<Lanes>(float(samples)),
+                         lane::weight_sizes_ok(light.pdf_area, samples)};
+    int i = 0;
+    if (light.two_sided)
+        for (; i + lane_count <= n; i += lane_count)
+            add_sample_eight<R, Normalized, Weigh::two_sided>(s, src, at, i, out_r, out_g, out_b);
+    else
+        for (; i + lane_count <= n; i += lane_count)
+            add_sample_eight<R, Normalized, Weigh::one_sided>(s, src, at, i, out_r, out_g, out_b);
+    if (i == n) return;
+    // The last points as the span loop and add_light do them (the float
+    // instantiation of the same weight formula).
+    for (int k = i; k < n; ++k) {
+        const glm::vec3 y(src.sx[k], src.sy[k], src.sz[k]), p(s.px[k], s.py[k], s.pz[k]);
+        weight[k] = light.two_sided ? lane::sample_weight<true, float>(light.pdf_area, samples, light.normal, y, p)
+                                    : lane::sample_weight<false, float>(light.pdf_area, samples, light.normal, y, p);
+    }
+    LightSource tail = sample_from(src, i);
+    tail.weight = weight + i;
+    add_light<R, LightKind::sampled, true, true, Normalized, false, true, true>(points_from(s, i), n - i, tail, lights,
+                                                                                out_r + i, out_g + i, out_b + i);
 }
 
 template void add_sample_lanes<Reflection::phong, false>(const ShadePoints&, int, const LightSource&, const LightArrays&,
@@ -57,5 +102,18 @@ template void add_sample_lanes<Reflection::blinn, false>(const ShadePoints&, int
                                                   float*, float*, float*);
 template void add_sample_lanes<Reflection::blinn, true>(const ShadePoints&, int, const LightSource&, const LightArrays&,
                                                   float*, float*, float*);
+
+template void add_weighed_sample_lanes<Reflection::phong, false>(const ShadePoints&, int, const LightSource&,
+                                                             const PreparedLight&, int, float*, const LightArrays&,
+                                                             float*, float*, float*);
+template void add_weighed_sample_lanes<Reflection::phong, true>(const ShadePoints&, int, const LightSource&,
+                                                             const PreparedLight&, int, float*, const LightArrays&,
+                                                             float*, float*, float*);
+template void add_weighed_sample_lanes<Reflection::blinn, false>(const ShadePoints&, int, const LightSource&,
+                                                             const PreparedLight&, int, float*, const LightArrays&,
+                                                             float*, float*, float*);
+template void add_weighed_sample_lanes<Reflection::blinn, true>(const ShadePoints&, int, const LightSource&,
+                                                             const PreparedLight&, int, float*, const LightArrays&,
+                                                             float*, float*, float*);
 
 }  // namespace shadelab

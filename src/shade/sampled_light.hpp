@@ -15,7 +15,16 @@
 // epilogue (the last n % 4 points) fuses multiply-adds differently, so the
 // last n % 8 points are left to add_light itself: the block's answer is
 // add_light's, bit for bit (test SampledLanes.AreAddLightBitForBit).
+//
+// Unshadowed lights on plain materials go one step further
+// (add_weighed_sample_lanes): the span loop writes only the sample points,
+// and the kernel makes each weight itself on lanes (lane::sample_weight_of,
+// the span loop's formula and bits), so the weights are neither stored nor
+// reloaded and the weight's square root and division overlap the lobe's
+// (test SampledLanes.FusedWeightsAreTheSpanLoopsBitForBit).
 #pragma once
+#include "scene/area_light.hpp"
+#include "scene/light_sample_lane.hpp"
 #include "shade/shade.hpp"
 
 namespace shadelab {
@@ -60,5 +69,32 @@ extern template void add_sample_lanes<Reflection::blinn, false>(const ShadePoint
                                                          const LightArrays&, float*, float*, float*);
 extern template void add_sample_lanes<Reflection::blinn, true>(const ShadePoints&, int, const LightSource&,
                                                          const LightArrays&, float*, float*, float*);
+
+// The same with the sample weights computed in the kernel (fused: the span
+// loop then writes only the points, sample_light_span with no weight
+// array): for each point the weight of the sample at (src.sx, sy, sz) on
+// `light` (prepared, not degenerate), one of `samples`, by
+// lane::sample_weight_of on lanes, the formula and the bits of the span
+// loop's float weights; then add_light's sum as above. src.weight is not
+// read; `weight` is scratch for the last n % 8 points (their weights are
+// written there and added through add_light). Unshadowed lights only: with
+// shadows the weights are needed before the rays.
+template <Reflection R, bool Normalized>
+void add_weighed_sample_lanes(const ShadePoints& points, int n, const LightSource& sample, const PreparedLight& light,
+                              int samples, float* weight, const LightArrays& lights, float* out_r, float* out_g,
+                              float* out_b);
+
+extern template void add_weighed_sample_lanes<Reflection::phong, false>(const ShadePoints&, int, const LightSource&,
+                                                                    const PreparedLight&, int, float*,
+                                                                    const LightArrays&, float*, float*, float*);
+extern template void add_weighed_sample_lanes<Reflection::phong, true>(const ShadePoints&, int, const LightSource&,
+                                                                    const PreparedLight&, int, float*,
+                                                                    const LightArrays&, float*, float*, float*);
+extern template void add_weighed_sample_lanes<Reflection::blinn, false>(const ShadePoints&, int, const LightSource&,
+                                                                    const PreparedLight&, int, float*,
+                                                                    const LightArrays&, float*, float*, float*);
+extern template void add_weighed_sample_lanes<Reflection::blinn, true>(const ShadePoints&, int, const LightSource&,
+                                                                    const PreparedLight&, int, float*,
+                                                                    const LightArrays&, float*, float*, float*);
 
 }  // namespace shadelab
