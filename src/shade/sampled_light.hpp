@@ -29,10 +29,14 @@
 
 namespace shadelab {
 
+// Array p from element i on; an absent (null) array stays absent:
+// offsetting a null pointer is undefined.
+inline const float* from_element(const float* p, int i) { return p ? p + i : nullptr; }
+
 // The points' arrays and the sample's arrays from point i on: add_light's
 // view of the block's last points.
 inline ShadePoints points_from(const ShadePoints& s, int i) {
-    const auto at = [i](const float* p) { return p ? p + i : nullptr; };
+    const auto at = [i](const float* p) { return from_element(p, i); };
     ShadePoints t = s;
     t.px = at(s.px), t.py = at(s.py), t.pz = at(s.pz), t.nx = at(s.nx), t.ny = at(s.ny), t.nz = at(s.nz);
     t.ka_r = at(s.ka_r), t.ka_g = at(s.ka_g), t.ka_b = at(s.ka_b);
@@ -45,8 +49,10 @@ inline ShadePoints points_from(const ShadePoints& s, int i) {
     return t;
 }
 inline LightSource sample_from(const LightSource& src, int i) {
+    // The fused path's src.weight is null (the weights are made in the kernel).
+    const auto at = [i](const float* p) { return from_element(p, i); };
     LightSource t = src;
-    t.sx = src.sx + i, t.sy = src.sy + i, t.sz = src.sz + i, t.weight = src.weight + i;
+    t.sx = at(src.sx), t.sy = at(src.sy), t.sz = at(src.sz), t.weight = at(src.weight);
     return t;
 }
 
