@@ -8,8 +8,10 @@
 #include <cfloat>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <random>
 #include <tuple>
@@ -1294,8 +1296,8 @@ TEST(BvhLanes, EightRayLeafTestIsTheOneRayTestLaneByLane) {
         for (int lane = 0; lane < 8; ++lane) {
             rays[lane].tmax = INFINITY;
             ASSERT_TRUE(simd::make_tri_ray(rays[lane], one[lane]));
-            same_axes = same_axes && one[lane].s.kx == one[0].s.kx && one[lane].s.ky == one[0].s.ky &&
-                        one[lane].s.kz == one[0].s.kz;
+            same_axes = same_axes && one[lane].kx == one[0].kx && one[lane].ky == one[0].ky &&
+                        one[lane].kz == one[0].kz;
         }
         float tmax = INFINITY;
         const simd::PacketHits h0 = simd::hit_packet(p, one[0], INFINITY);
@@ -1314,9 +1316,9 @@ TEST(BvhLanes, EightRayLeafTestIsTheOneRayTestLaneByLane) {
             continue;
         }
         ++shared;
-        EXPECT_EQ(s.kx, one[0].s.kx);
-        EXPECT_EQ(s.ky, one[0].s.ky);
-        EXPECT_EQ(s.kz, one[0].s.kz);
+        EXPECT_EQ(s.kx, one[0].kx);
+        EXPECT_EQ(s.ky, one[0].ky);
+        EXPECT_EQ(s.kz, one[0].kz);
         int any = 0;
         for (int j = 0; j < 4; ++j) {
             int want = 0;
@@ -1335,5 +1337,154 @@ TEST(BvhLanes, EightRayLeafTestIsTheOneRayTestLaneByLane) {
     EXPECT_GT(blocked_lanes, 20000);
 }
 
+
+// --- rays8: the ray setup by table and shuffle, and the box test's one slack product ---
+
+// Values that make every tie and sign of make_shear's axis rule: equal
+// magnitudes of both signs, ±0, subnormals, huge and non-finite values.
+std::vector<float> setup_values() {
+    const float inf = INFINITY, nan = std::numeric_limits<float>::quiet_NaN();
+    std::vector<float> v = {0.0f, -0.0f, 1.0f, -1.0f, 2.0f, -2.0f, 0.5f, 1e-40f, -1e-40f, FLT_MAX, -FLT_MAX,
+                            std::nextafter(1.0f, 2.0f), 3e38f, inf, -inf, nan};
+    return v;
+}
+
+// The scalar definitions the lane setup replaces: make_shear for the triangle
+// part, 1 / dir and std::signbit for the box part.
+void expect_setup_is_scalar(const Ray& ray, const char* what) {
+    watertight::RayShear s;
+    const bool want = watertight::make_shear(ray, s);
+    simd::TriRay t;
+    simd::WideRay w;
+    ASSERT_EQ(simd::make_tri_ray(ray, t), want) << what;
+    ASSERT_EQ(simd::make_wide_ray(ray, w), want) << what;
+    if (!want) return;
+    const auto bits = [](float f) { return std::bit_cast<uint32_t>(f); };
+    for (const simd::TriRay* r : {&t, &w.tri}) {
+        ASSERT_EQ(r->kx, s.kx) << what;
+        ASSERT_EQ(r->ky, s.ky) << what;
+        ASSERT_EQ(r->kz, s.kz) << what;
+        alignas(16) float lanes[4];
+        const float org[3] = {ray.origin[s.kx], ray.origin[s.ky], ray.origin[s.kz]};
+        for (int k = 0; k < 3; ++k) {
+            _mm_store_ps(lanes, r->tri_org[k]);
+            for (float f : lanes) ASSERT_EQ(bits(f), bits(org[k])) << what;
+        }
+        _mm_store_ps(lanes, r->neg_sx);
+        for (float f : lanes) ASSERT_EQ(bits(f), bits(-s.sx)) << what;
+        _mm_store_ps(lanes, r->neg_sy);
+        for (float f : lanes) ASSERT_EQ(bits(f), bits(-s.sy)) << what;
+        alignas(32) double sz[4];
+        _mm256_store_pd(sz, r->sz);
+        for (double z : sz) ASSERT_EQ(std::bit_cast<uint64_t>(z), std::bit_cast<uint64_t>(s.sz)) << what;
+        alignas(16) uint32_t ignore[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(ignore), r->ignore);
+        for (uint32_t i : ignore) ASSERT_EQ(i, ray.ignore) << what;
+    }
+    for (int a = 0; a < 3; ++a) {
+        alignas(32) float lanes[8];
+        _mm256_store_ps(lanes, w.org[a]);
+        for (float f : lanes) ASSERT_EQ(bits(f), bits(ray.origin[a])) << what;
+        _mm256_store_ps(lanes, w.inv_dir[a]);
+        for (float f : lanes) ASSERT_EQ(bits(f), bits(1.0f / ray.dir[a])) << what;
+        const int hi_first = std::signbit(ray.dir[a]) ? 1 : 0;
+        ASSERT_EQ(w.near_plane[a], offsetof(BvhWideNode, bounds[0][0]) + sizeof(float) * bvh_width * (3 * hi_first + a));
+        ASSERT_EQ(w.far_plane[a], offsetof(BvhWideNode, bounds[0][0]) + sizeof(float) * bvh_width * (3 * (1 - hi_first) + a));
+    }
+}
+
+TEST(BvhRaySetup, LaneSetupIsMakeShearOnEveryTieAndSign) {
+    const std::vector<float> v = setup_values();
+    int made = 0;
+    // Every direction over the crafted values (ties of equal magnitude, every
+    // sign pattern, zero, subnormal, huge, inf and NaN components).
+    for (float x : v)
+        for (float y : v)
+            for (float z : v) {
+                Ray ray{{0.25f, -3.0f, 1e6f}, {x, y, z}, 7.0f, 5u};
+                expect_setup_is_scalar(ray, "crafted dir");
+                if (HasFatalFailure()) return;
+                made += watertight::can_hit(ray);
+            }
+    EXPECT_GT(made, 1000);
+    // The other rules of can_hit: the origin and tmax.
+    for (float o : v)
+        for (float tmax : {1.0f, 0.0f, -0.0f, -1.0f, INFINITY, std::numeric_limits<float>::quiet_NaN(), 1e-45f}) {
+            expect_setup_is_scalar(Ray{{1.0f, o, 2.0f}, {0.0f, -1.0f, 1.0f}, tmax, no_triangle}, "origin, tmax");
+            expect_setup_is_scalar(Ray{{o, 0.0f, -o}, {1.0f, 1.0f, -1.0f}, tmax, 0u}, "origin, tmax");
+            if (HasFatalFailure()) return;
+        }
+    // Random rays, with magnitudes over many binades.
+    std::mt19937 rng(811);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::uniform_int_distribution<int> e(-60, 60);
+    for (int i = 0; i < 100000; ++i) {
+        Ray ray{{std::ldexp(u(rng), e(rng)), std::ldexp(u(rng), e(rng)), std::ldexp(u(rng), e(rng))},
+                {std::ldexp(u(rng), e(rng) / 4), std::ldexp(u(rng), e(rng) / 4), std::ldexp(u(rng), e(rng) / 4)},
+                std::ldexp(std::abs(u(rng)), e(rng)), static_cast<uint32_t>(i)};
+        if (i % 3 == 0) ray.dir.y = (i % 2 ? -1.0f : 1.0f) * std::abs(ray.dir.x);  // a tie between x and y
+        if (i % 5 == 0) ray.dir.z = (i % 2 ? 1.0f : -1.0f) * std::abs(ray.dir.y);  // and between y and z
+        expect_setup_is_scalar(ray, "random");
+        if (HasFatalFailure()) return;
+    }
+}
+
+// hit_boxes' mask and entry t, against the slab test with the slack applied
+// to each axis' far distance (the form before the one product after the
+// minimum), on nodes whose planes go through the ray origins and rays
+// parallel to an axis (NaN slab distances), empty slots, huge and tiny
+// boxes, and limits from 0 up to infinity.
+TEST(BvhRaySetup, OneSlackProductIsTheSlackOnEveryAxis) {
+    std::mt19937 rng(812);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::uniform_int_distribution<int> pick(0, 15);
+    const float values[] = {0.0f, -0.0f, 1.0f, -1.0f, 1e-38f, 1e30f, -1e30f, INFINITY, -INFINITY};
+    int hits = 0, nan_lanes = 0;
+    for (int round = 0; round < 50000; ++round) {
+        Ray ray{{u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}, INFINITY, no_triangle};
+        for (int a = 0; a < 3; ++a)
+            if (pick(rng) < 3) ray.dir[a] = pick(rng) < 8 ? 0.0f : -0.0f;
+        if (!watertight::can_hit(ray)) continue;
+        alignas(64) BvhWideNode n{};
+        for (int c = 0; c < bvh_width; ++c)
+            for (int a = 0; a < 3; ++a) {
+                // Mostly boxes near the origin, so that both answers occur often.
+                float lo = ray.origin[a] - 1.5f * std::abs(u(rng)), hi = lo + 2.0f * std::abs(u(rng));
+                if (pick(rng) == 0) lo = ray.origin[a];  // a plane through the origin
+                if (pick(rng) == 0) hi = ray.origin[a];
+                if (pick(rng) == 0) lo = values[pick(rng) % 9], hi = std::max(lo, hi);
+                if (pick(rng) == 0) lo = INFINITY, hi = -INFINITY;  // an empty slot
+                n.bounds[0][a][c] = lo, n.bounds[1][a][c] = hi;
+            }
+        const float limits[] = {INFINITY, 0.0f, 1e-30f, std::abs(u(rng)), 4.0f * std::abs(u(rng)), FLT_MAX};
+        const float limit = limits[round % 6];
+        simd::WideRay r;
+        ASSERT_TRUE(simd::make_wide_ray(ray, r));
+        __m256 tnear;
+        const int mask = simd::hit_boxes(n, r, _mm256_set1_ps(limit), tnear);
+        alignas(32) float t[8];
+        _mm256_store_ps(t, tnear);
+        for (int c = 0; c < bvh_width; ++c) {
+            float t0 = 0.0f, t1 = limit * simd::box_slack;
+            for (int a = 0; a < 3; ++a) {
+                const float inv = 1.0f / ray.dir[a];
+                const int hi_first = std::signbit(ray.dir[a]);
+                const float tn = (n.bounds[hi_first][a][c] - ray.origin[a]) * inv;
+                const float tf = (n.bounds[1 - hi_first][a][c] - ray.origin[a]) * inv * simd::box_slack;
+                nan_lanes += std::isnan(tn) || std::isnan(tf);
+                t0 = tn > t0 ? tn : t0;  // maxps(tn, t0), minps(tf, t1)
+                t1 = tf < t1 ? tf : t1;
+            }
+            const int want = t0 <= t1;
+            ASSERT_EQ(mask >> c & 1, want) << round << " child " << c;
+            if (want) {
+                ASSERT_EQ(std::bit_cast<uint32_t>(t[c]), std::bit_cast<uint32_t>(t0)) << round;
+            }
+            hits += want;
+        }
+    }
+    EXPECT_GT(hits, 50000);
+    EXPECT_GT(nan_lanes, 1000);
+}
 }  // namespace
 }  // namespace shadelab

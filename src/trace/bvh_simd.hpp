@@ -17,16 +17,16 @@
 #pragma once
 #include <immintrin.h>
 
+#include <array>
 #include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 
 #include "trace/bvh.hpp"
 #include "trace/watertight.hpp"
 
 namespace shadelab::simd {
-
-using watertight::RayShear;
 
 // Relative slack on the far end of a box's t interval, and on the t limit a
 // box is culled at. It covers the rounding of the slab distances (pbrt-v4
@@ -41,7 +41,7 @@ inline constexpr int stack_size = (bvh_width - 1) * bvh_max_depth + 1;
 
 // One ray, broadcast into lanes, for the triangle test.
 struct TriRay {
-    RayShear s;
+    int kx, ky, kz;             // watertight::make_shear's permuted axes
     __m128 tri_org[3];          // origin's kx, ky, kz coordinates
     __m128 neg_sx, neg_sy;      // -sx, -sy
     __m256d sz;
@@ -52,32 +52,130 @@ struct TriRay {
 struct WideRay {
     TriRay tri;
     __m256 org[3], inv_dir[3];
-    int near[3];                // 1 where dir < 0: the box's hi side is entered first
+    uint32_t near_plane[3], far_plane[3];  // byte offsets in a BvhWideNode of each axis' near and far planes
 };
+
+// The ray's origin and direction as vectors: lanes x, y, z, then the next
+// field (dir.x for the origin, tmax for dir), which no lane test reads.
+static_assert(offsetof(Ray, dir) == offsetof(Ray, origin) + 12 && offsetof(Ray, tmax) == offsetof(Ray, dir) + 12,
+              "Ray is origin, dir, tmax in a row");
+inline __m128 load_origin(const Ray& ray) { return _mm_loadu_ps(&ray.origin.x); }
+inline __m128 load_dir(const Ray& ray) { return _mm_loadu_ps(&ray.dir.x); }
+
+// watertight::can_hit on the loaded vectors: origin and dir finite (|v| <
+// inf is false for NaN), some |dir| > 0, tmax > 0. One compare per rule on
+// all three lanes at once, where can_hit tests six values one by one.
+inline bool can_hit_lanes(__m128 o, __m128 d, float tmax) {
+    const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+    const __m128 inf = _mm_set1_ps(INFINITY);
+    const __m128 ad = _mm_and_ps(d, abs_mask);
+    const int finite = _mm_movemask_ps(_mm_and_ps(_mm_cmplt_ps(_mm_and_ps(o, abs_mask), inf), _mm_cmplt_ps(ad, inf)));
+    const int moving = _mm_movemask_ps(_mm_cmpgt_ps(ad, _mm_setzero_ps()));
+    return (finite & 7) == 7 && (moving & 7) != 0 && tmax > 0.0f;
+}
+
+// make_shear's axes as a table row: lanes kx, ky, kz, kz (a permute
+// index). The row's number holds the three comparisons make_shear decides
+// kz by and the signs of dir: bit 0 |dx| >= |dy|, bit 1 |dy| >= |dz|, bit 2
+// |dz| > |dx|, bits 3-5 dir < 0 per axis (sign bits; dir_kz is not ±0, being
+// the largest |dir| of a ray that can hit).
+struct ShearAxes {
+    int32_t axis[4];
+};
+constexpr ShearAxes shear_axes_of(int row) {
+    const bool x_ge_y = row & 1, y_ge_z = row >> 1 & 1, z_gt_x = row >> 2 & 1;
+    // make_shear's rule: x if >= y and z, else y if > x and >= z, else z.
+    const int kz = x_ge_y && !z_gt_x ? 0 : !x_ge_y && y_ge_z ? 1 : 2;
+    const bool flip = row >> (3 + kz) & 1;
+    const int next = kz == 2 ? 0 : kz + 1, after = next == 2 ? 0 : next + 1;
+    return {{flip ? after : next, flip ? next : after, kz, kz}};
+}
+constexpr std::array<ShearAxes, 64> make_shear_table() {
+    std::array<ShearAxes, 64> t{};
+    for (int row = 0; row < 64; ++row) t[static_cast<size_t>(row)] = shear_axes_of(row);
+    return t;
+}
+alignas(16) inline constexpr std::array<ShearAxes, 64> shear_table = make_shear_table();
+
+// The near and far planes of each axis for each sign mask of dir (bit a:
+// dir_a < 0, the hi side entered first), as byte offsets in a BvhWideNode.
+struct SlabPlanes {
+    uint32_t near[3], far[3];
+};
+constexpr std::array<SlabPlanes, 8> make_slab_table() {
+    std::array<SlabPlanes, 8> t{};
+    constexpr uint32_t side = sizeof(float) * 3 * bvh_width, axis = sizeof(float) * bvh_width;
+    for (uint32_t m = 0; m < 8; ++m)
+        for (uint32_t a = 0; a < 3; ++a) {
+            const uint32_t hi_first = m >> a & 1;
+            t[m].near[a] = hi_first * side + a * axis;
+            t[m].far[a] = (1 - hi_first) * side + a * axis;
+        }
+    return t;
+}
+inline constexpr std::array<SlabPlanes, 8> slab_table = make_slab_table();
+static_assert(offsetof(BvhWideNode, bounds) == 0 && sizeof(BvhWideNode::bounds) == 2 * 3 * bvh_width * sizeof(float));
+
+// make_shear's numbers without its scalar steps: its three comparisons of
+// |dir| at once (the same ties), and with the signs of dir they name a row
+// of shear_table, whose permute index gives the origin and dir in kx, ky,
+// kz order in one shuffle each, where make_shear indexes vec3s by run-time
+// axes (a switch each in glm). sx and sy are one vector division, lane by
+// lane the IEEE quotients make_shear takes, and sz the same double division.
+// `sign` is the movemask of d.
+inline void shear_lanes(__m128 o, __m128 d, int sign, TriRay& r) {
+    const __m128 ad = _mm_and_ps(d, _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff)));
+    const __m128 next = _mm_permute_ps(ad, _MM_SHUFFLE(3, 0, 2, 1));  // |dy|, |dz|, |dx|
+    const int ge = _mm_movemask_ps(_mm_cmpge_ps(ad, next)), gt = _mm_movemask_ps(_mm_cmpgt_ps(ad, next));
+    const ShearAxes& axes = shear_table[static_cast<size_t>((ge & 3) | (gt & 4) | (sign & 7) << 3)];
+    const __m128i perm = _mm_load_si128(reinterpret_cast<const __m128i*>(axes.axis));
+    r.kx = axes.axis[0], r.ky = axes.axis[1], r.kz = axes.axis[2];
+    const __m128 po = _mm_permutevar_ps(o, perm), pd = _mm_permutevar_ps(d, perm);
+    r.tri_org[0] = _mm_permute_ps(po, 0x00);
+    r.tri_org[1] = _mm_permute_ps(po, 0x55);
+    r.tri_org[2] = _mm_permute_ps(po, 0xAA);
+    const __m128 dz = _mm_permute_ps(pd, 0xAA);
+    const __m128 neg_s = _mm_xor_ps(_mm_div_ps(pd, dz), _mm_set1_ps(-0.0f));
+    r.neg_sx = _mm_permute_ps(neg_s, 0x00);
+    r.neg_sy = _mm_permute_ps(neg_s, 0x55);
+    r.sz = _mm256_set1_pd(1.0 / static_cast<double>(_mm_cvtss_f32(dz)));
+}
 
 // False for a ray that can hit nothing (watertight::make_shear's rule).
 inline bool make_tri_ray(const Ray& ray, TriRay& r) {
-    if (!watertight::make_shear(ray, r.s)) return false;
-    r.tri_org[0] = _mm_set1_ps(ray.origin[r.s.kx]);
-    r.tri_org[1] = _mm_set1_ps(ray.origin[r.s.ky]);
-    r.tri_org[2] = _mm_set1_ps(ray.origin[r.s.kz]);
-    r.neg_sx = _mm_set1_ps(-r.s.sx);
-    r.neg_sy = _mm_set1_ps(-r.s.sy);
-    r.sz = _mm256_set1_pd(r.s.sz);
+    const __m128 o = load_origin(ray), d = load_dir(ray);
+    if (!can_hit_lanes(o, d, ray.tmax)) return false;
+    shear_lanes(o, d, _mm_movemask_ps(d), r);
     r.ignore = _mm_set1_epi32(static_cast<int>(ray.ignore));
     return true;
 }
 
+// The box part of a WideRay, for a ray that can hit.
+inline void box_lanes(__m128 o, __m128 d, int sign, WideRay& r) {
+    // 1/±0 = ±inf: the slabs of an axis the ray runs parallel to are then
+    // at ±inf (outside) or NaN (origin exactly on the plane, see hit_boxes).
+    const __m256 o8 = _mm256_set_m128(o, o);
+    const __m256 inv8 = _mm256_div_ps(_mm256_set1_ps(1.0f), _mm256_set_m128(d, d));
+    r.org[0] = _mm256_permute_ps(o8, 0x00), r.inv_dir[0] = _mm256_permute_ps(inv8, 0x00);
+    r.org[1] = _mm256_permute_ps(o8, 0x55), r.inv_dir[1] = _mm256_permute_ps(inv8, 0x55);
+    r.org[2] = _mm256_permute_ps(o8, 0xAA), r.inv_dir[2] = _mm256_permute_ps(inv8, 0xAA);
+    const SlabPlanes& planes = slab_table[static_cast<size_t>(sign & 7)];  // std::signbit lane by lane
+    for (int a = 0; a < 3; ++a) r.near_plane[a] = planes.near[a], r.far_plane[a] = planes.far[a];
+}
+
 inline bool make_wide_ray(const Ray& ray, WideRay& r) {
-    if (!make_tri_ray(ray, r.tri)) return false;
-    for (int a = 0; a < 3; ++a) {
-        r.org[a] = _mm256_set1_ps(ray.origin[a]);
-        // 1/±0 = ±inf: the slabs of an axis the ray runs parallel to are then
-        // at ±inf (outside) or NaN (origin exactly on the plane, see hit_boxes).
-        r.inv_dir[a] = _mm256_set1_ps(1.0f / ray.dir[a]);
-        r.near[a] = std::signbit(ray.dir[a]) ? 1 : 0;
-    }
+    const __m128 o = load_origin(ray), d = load_dir(ray);
+    if (!can_hit_lanes(o, d, ray.tmax)) return false;
+    const int sign = _mm_movemask_ps(d);
+    shear_lanes(o, d, sign, r.tri);
+    r.tri.ignore = _mm_set1_epi32(static_cast<int>(ray.ignore));
+    box_lanes(o, d, sign, r);
     return true;
+}
+
+// One axis' plane array of a node's children (a byte offset of slab_table).
+inline __m256 load_planes(const BvhWideNode& n, uint32_t offset) {
+    return _mm256_load_ps(reinterpret_cast<const float*>(reinterpret_cast<const char*>(n.bounds) + offset));
 }
 
 // Kay & Kajiya's slab test on the node's eight boxes: the mask of the children
@@ -88,23 +186,28 @@ inline bool make_wide_ray(const Ray& ray, WideRay& r) {
 // the ray is parallel to, the ray on the closed box's boundary) does not
 // narrow the interval.
 //
+// The far side's slack is one product after the minimum, not one per axis:
+// rounding is monotonic, so fl(min(a, b) * slack) = min(fl(a * slack),
+// fl(b * slack)) for slack > 0, and the NaN distances are skipped by minps
+// either way, so t1 is bit for bit min(tf_x * slack, tf_y * slack, tf_z *
+// slack, limit * slack). `limit` is broadcast by the caller, once per new
+// limit rather than once per node.
+//
 // The node's child indices are in its fourth cache line, which the box test
 // does not read: it is fetched here, with the boxes, not only once the mask
 // says which child to follow (a second wait on memory per node otherwise).
-inline int hit_boxes(const BvhWideNode& n, const WideRay& r, float limit, __m256& tnear) {
+inline int hit_boxes(const BvhWideNode& n, const WideRay& r, __m256 limit, __m256& tnear) {
     _mm_prefetch(reinterpret_cast<const char*>(n.child), _MM_HINT_T0);
-    const __m256 slack = _mm256_set1_ps(box_slack);
     __m256 t0 = _mm256_setzero_ps();
-    __m256 t1 = _mm256_set1_ps(limit * box_slack);
+    __m256 t1 = limit;
     for (int a = 0; a < 3; ++a) {
-        const __m256 tn = _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.bounds[r.near[a]][a]), r.org[a]), r.inv_dir[a]);
-        const __m256 tf =
-            _mm256_mul_ps(_mm256_sub_ps(_mm256_load_ps(n.bounds[1 - r.near[a]][a]), r.org[a]), r.inv_dir[a]);
+        const __m256 tn = _mm256_mul_ps(_mm256_sub_ps(load_planes(n, r.near_plane[a]), r.org[a]), r.inv_dir[a]);
+        const __m256 tf = _mm256_mul_ps(_mm256_sub_ps(load_planes(n, r.far_plane[a]), r.org[a]), r.inv_dir[a]);
         t0 = _mm256_max_ps(tn, t0);
-        t1 = _mm256_min_ps(_mm256_mul_ps(tf, slack), t1);
+        t1 = _mm256_min_ps(tf, t1);
     }
     tnear = t0;
-    return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
+    return _mm256_movemask_ps(_mm256_cmp_ps(t0, _mm256_mul_ps(t1, _mm256_set1_ps(box_slack)), _CMP_LE_OQ));
 }
 
 // The watertight test's edge functions on four lanes of sheared vertices
@@ -142,7 +245,7 @@ struct PacketHits {
 // functions as differences of exact double products, the sign test, det,
 // T by explicit fmas, t = float(T / det) tested against (0, tmax).
 inline PacketHits hit_packet(const BvhPacket& p, const TriRay& r, float tmax) {
-    const int ax[3] = {r.s.kx, r.s.ky, r.s.kz};
+    const int ax[3] = {r.kx, r.ky, r.kz};
     __m256d x[3], y[3], z[3];
     for (int k = 0; k < 3; ++k) {
         const __m128 qx = _mm_sub_ps(_mm_load_ps(p.v[k][ax[0]]), r.tri_org[0]);

@@ -18,19 +18,21 @@ namespace {
 
 using namespace simd;
 
-bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
+[[gnu::always_inline]] inline bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
     StackEntry stack[sorted_stack_size];
     int top = 0;
     Closest c;
     c.best.t = tmax;
+    __m256 limit = _mm256_set1_ps(tmax);  // c.best.t in every lane
     uint32_t ref = 0;
     for (;;) {
         if (ref & bvh_leaf_bit) {
             closest_in_packet(bvh.packets[ref & ~bvh_leaf_bit], r.tri, tmax, c);
+            limit = _mm256_set1_ps(c.best.t);
         } else {
             const BvhWideNode& n = bvh.wide[ref];
             __m256 tnear;
-            const int mask = hit_boxes(n, r, c.best.t, tnear);
+            const int mask = hit_boxes(n, r, limit, tnear);
             if (mask) {
                 // A single hit child (the common case deep in the tree) is
                 // followed at once. Of several, the later ones load while
@@ -64,6 +66,7 @@ bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
 bool occluded_wide(const Bvh& bvh, const WideRay& r, float tmax, uint32_t& blocker) {
     StackEntry stack[stack_size];
     int top = 0;
+    const __m256 limit = _mm256_set1_ps(tmax);
     uint32_t ref = 0;
     for (;;) {
         if (ref & bvh_leaf_bit) {
@@ -74,7 +77,7 @@ bool occluded_wide(const Bvh& bvh, const WideRay& r, float tmax, uint32_t& block
         } else {
             const BvhWideNode& n = bvh.wide[ref];
             __m256 tnear;
-            const int mask = hit_boxes(n, r, tmax, tnear);
+            const int mask = hit_boxes(n, r, limit, tnear);
             if (mask) {
                 ref = push_hit_children(n, mask, tnear, stack, top);
                 continue;
