@@ -1486,5 +1486,26 @@ TEST(BvhRaySetup, OneSlackProductIsTheSlackOnEveryAxis) {
     EXPECT_GT(hits, 50000);
     EXPECT_GT(nan_lanes, 1000);
 }
+
+// The slot push_sorted_children reports for the child it returns (the one
+// the single query then leaves out of its prefetches): that very child, on
+// every hit mask, with ties and infinities among the entry distances.
+TEST(BvhSortedPush, NearestSlotIsTheReturnedChild) {
+    BvhWideNode n{};
+    for (int c = 0; c < bvh_width; ++c) n.child[c] = (c % 2 ? bvh_leaf_bit : 0u) | static_cast<uint32_t>(200 + c);
+    std::mt19937 rng(813);
+    const float pool[5] = {0.0f, 1.0f, 1.0f, 1e30f, INFINITY};
+    std::uniform_int_distribution<int> pick(0, 4);
+    for (int round = 0; round < 10; ++round)
+        for (int mask = 1; mask < (1 << bvh_width); ++mask) {
+            alignas(32) float t[bvh_width];
+            for (float& x : t) x = pool[pick(rng)];
+            simd::StackEntry a[simd::sorted_stack_size];
+            int top = 0, nearest = -1;
+            const uint32_t ref = simd::push_sorted_children(n, mask, _mm256_load_ps(t), a, top, nearest);
+            ASSERT_TRUE(nearest >= 0 && nearest < bvh_width && (mask >> nearest & 1)) << mask;
+            ASSERT_EQ(n.child[nearest], ref) << mask;
+        }
+}
 }  // namespace
 }  // namespace shadelab

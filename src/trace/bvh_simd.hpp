@@ -370,15 +370,17 @@ inline __m256i sort_keys_descending(__m256i k) {
 // t, so the pop's cull against the best hit stays conservative (it may
 // visit a box the exact t would cull, never the reverse), and no answer
 // changes. `stack` holds sorted_stack_size entries; `mask` is not 0.
-inline uint32_t push_sorted_children(const BvhWideNode& n, int mask, __m256 tnear, StackEntry* stack, int& top) {
+// `nearest` is the returned child's slot.
+inline uint32_t push_sorted_children(const BvhWideNode& n, int mask, __m256 tnear, StackEntry* stack, int& top,
+                                     int& nearest) {
     const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     const __m256i low = _mm256_set1_epi32(bvh_width - 1);
     const __m256i lane_bits = _mm256_and_si256(_mm256_set1_epi32(mask), _mm256_sllv_epi32(_mm256_set1_epi32(1), lane));
     const __m256i hit = _mm256_cmpgt_epi32(lane_bits, _mm256_setzero_si256());
     const __m256i keys = _mm256_or_si256(_mm256_andnot_si256(low, _mm256_castps_si256(tnear)), lane);
     const __m256i sorted = sort_keys_descending(_mm256_blendv_epi8(_mm256_set1_epi32(INT32_MIN), keys, hit));
-    const __m256i refs = _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(n.child)),
-                                                     _mm256_and_si256(sorted, low));
+    const __m256i slots = _mm256_and_si256(sorted, low);
+    const __m256i refs = _mm256_permutevar8x32_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(n.child)), slots);
     const __m256i t = _mm256_andnot_si256(low, sorted);
     const __m256i lo = _mm256_unpacklo_epi32(refs, t), hi = _mm256_unpackhi_epi32(refs, t);  // {ref, t} pairs
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(stack + top), _mm256_permute2x128_si256(lo, hi, 0x20));
@@ -387,7 +389,13 @@ inline uint32_t push_sorted_children(const BvhWideNode& n, int mask, __m256 tnea
     // load inside a wide store that is still in flight waits for it).
     const int pushed = std::popcount(static_cast<unsigned>(mask)) - 1;
     top += pushed;
-    return static_cast<uint32_t>(_mm256_cvtsi256_si32(_mm256_permutevar8x32_epi32(refs, _mm256_set1_epi32(pushed))));
+    const __m256i at = _mm256_set1_epi32(pushed);
+    nearest = _mm256_cvtsi256_si32(_mm256_permutevar8x32_epi32(slots, at));
+    return static_cast<uint32_t>(_mm256_cvtsi256_si32(_mm256_permutevar8x32_epi32(refs, at)));
+}
+inline uint32_t push_sorted_children(const BvhWideNode& n, int mask, __m256 tnear, StackEntry* stack, int& top) {
+    int nearest;
+    return push_sorted_children(n, mask, tnear, stack, top, nearest);
 }
 
 // Folds a packet's lanes into `c`: the least (t, triangle index) wins, so the

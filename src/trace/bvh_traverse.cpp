@@ -36,13 +36,17 @@ using namespace simd;
             if (mask) {
                 // A single hit child (the common case deep in the tree) is
                 // followed at once. Of several, the later ones load while
-                // the nearest is worked on, and the sort has no branch.
+                // the nearest is worked on, and the sort has no branch. The
+                // nearest is not prefetched: its box test, next, asks for
+                // all four of its lines at once anyway.
                 if ((mask & (mask - 1)) == 0) {
                     ref = n.child[__builtin_ctz(static_cast<unsigned>(mask))];
                     continue;
                 }
-                for (int m = mask; m; m &= m - 1) prefetch_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
-                ref = push_sorted_children(n, mask, tnear, stack, top);
+                int nearest;
+                ref = push_sorted_children(n, mask, tnear, stack, top, nearest);
+                for (int m = mask & ~(1 << nearest); m; m &= m - 1)
+                    prefetch_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
                 continue;
             }
         }
