@@ -18,6 +18,7 @@
 #include <utility>
 
 #include "trace/bvh.hpp"
+#include "trace/bvh_packet.hpp"
 #include "trace/bvh_simd.hpp"
 #include "trace/watertight.hpp"
 #include "shadelab/vector_math.hpp"
@@ -1506,6 +1507,79 @@ TEST(BvhSortedPush, NearestSlotIsTheReturnedChild) {
             ASSERT_TRUE(nearest >= 0 && nearest < bvh_width && (mask >> nearest & 1)) << mask;
             ASSERT_EQ(n.child[nearest], ref) << mask;
         }
+}
+
+// The batch's 8-ray box test (packet::hit_child) with its one slack product,
+// lane by lane against the per-axis form, on rays parallel to axes (NaN
+// distances), planes through the origins, empty slots and lane limits from
+// 0 to infinity.
+TEST(BvhRaySetup, PacketBoxTestKeepsThePerAxisSlack) {
+    std::mt19937 rng(814);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::uniform_int_distribution<int> pick(0, 15);
+    int hits = 0, misses = 0, slack_decides = 0;
+    for (int round = 0; round < 5000; ++round) {
+        packet::RayPacket p;
+        alignas(32) float org[3][8], inv[3][8], neg[3][8], limit[8];
+        for (int lane = 0; lane < 8; ++lane) {
+            for (int a = 0; a < 3; ++a) {
+                const float d = pick(rng) < 3 ? (pick(rng) < 8 ? 0.0f : -0.0f) : u(rng);
+                org[a][lane] = u(rng), inv[a][lane] = 1.0f / d;
+                neg[a][lane] = std::bit_cast<float>(std::signbit(d) ? ~0u : 0u);
+            }
+            const float limits[] = {INFINITY, 0.0f, std::abs(u(rng)), 3.0f * std::abs(u(rng))};
+            limit[lane] = limits[pick(rng) % 4] * simd::box_slack;
+        }
+        for (int a = 0; a < 3; ++a)
+            p.org[a] = _mm256_load_ps(org[a]), p.inv_dir[a] = _mm256_load_ps(inv[a]), p.neg[a] = _mm256_load_ps(neg[a]);
+        p.limit = _mm256_load_ps(limit);
+        alignas(64) BvhWideNode n{};
+        for (int c = 0; c < bvh_width; ++c)
+            for (int a = 0; a < 3; ++a) {
+                float lo = org[a][c] - 1.5f * std::abs(u(rng)), hi = lo + 2.0f * std::abs(u(rng));
+                if (pick(rng) == 0) lo = org[a][pick(rng) % 8];  // a plane through some lane's origin
+                if (pick(rng) == 0) hi = std::max(lo, org[a][pick(rng) % 8]);
+                if (pick(rng) == 0) lo = INFINITY, hi = -INFINITY;
+                n.bounds[0][a][c] = lo, n.bounds[1][a][c] = hi;
+            }
+        // Boxes that lane c grazes: its far y side a hair (2^-22, inside the
+        // slack) before its near x side, so that the slack decides the answer.
+        for (int c = 0; c < bvh_width; ++c) {
+            if (pick(rng) < 8 || !(std::abs(inv[0][c]) < INFINITY) || !(std::abs(inv[1][c]) < INFINITY)) continue;
+            const float dx = 1.0f / inv[0][c], dy = 1.0f / inv[1][c];
+            const float tx = 0.5f + std::abs(u(rng));
+            const float near_x = org[0][c] + tx * dx, far_y = org[1][c] + tx * (1.0f - 0x1p-22f) * dy;
+            n.bounds[0][0][c] = std::min(near_x, near_x + 4.0f * dx), n.bounds[1][0][c] = std::max(near_x, near_x + 4.0f * dx);
+            n.bounds[0][1][c] = std::min(far_y, far_y - 4.0f * dy), n.bounds[1][1][c] = std::max(far_y, far_y - 4.0f * dy);
+            n.bounds[0][2][c] = -INFINITY, n.bounds[1][2][c] = INFINITY;
+        }
+        for (int c = 0; c < bvh_width; ++c) {
+            __m256 tnear;
+            const int mask = packet::hit_child(n, c, p, tnear);
+            alignas(32) float t[8];
+            _mm256_store_ps(t, tnear);
+            for (int lane = 0; lane < 8; ++lane) {
+                float t0 = 0.0f, t1 = limit[lane], t1_exact = INFINITY;
+                for (int a = 0; a < 3; ++a) {
+                    const bool hi_first = std::bit_cast<uint32_t>(neg[a][lane]) != 0;
+                    const float tlo = (n.bounds[0][a][c] - org[a][lane]) * inv[a][lane];
+                    const float thi = (n.bounds[1][a][c] - org[a][lane]) * inv[a][lane];
+                    const float tn = hi_first ? thi : tlo, tf = (hi_first ? tlo : thi) * simd::box_slack;
+                    t0 = tn > t0 ? tn : t0;
+                    t1 = tf < t1 ? tf : t1;
+                    t1_exact = tf / simd::box_slack < t1_exact ? tf / simd::box_slack : t1_exact;
+                }
+                const int want = t0 <= t1;
+                ASSERT_EQ(mask >> lane & 1, want) << round << " child " << c << " lane " << lane;
+                ASSERT_EQ(std::bit_cast<uint32_t>(t[lane]), std::bit_cast<uint32_t>(t0)) << round;
+                hits += want, misses += !want;
+                slack_decides += want && !(t0 <= t1_exact);
+            }
+        }
+    }
+    EXPECT_GT(hits, 20000);
+    EXPECT_GT(misses, 20000);
+    EXPECT_GT(slack_decides, 500);
 }
 }  // namespace
 }  // namespace shadelab

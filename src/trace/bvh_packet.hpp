@@ -81,19 +81,23 @@ inline void load_intervals(RayPacket& p) {
 
 // The rays (lane mask) that meet child c's box, and their entry t. Lane for
 // lane simd::hit_boxes' test: tnear = neg ? thi : tlo, tfar likewise, max and
-// min in the same operand order (so NaN keeps the interval).
+// min in the same operand order (so NaN keeps the interval). As there, the
+// far side's slack is one product after the minimum: the least far distance
+// that is not NaN (+inf if none), times the slack, is the least of the
+// products by monotonic rounding, and then the lane's limit (already
+// scaled) caps it, as it capped the products.
 inline int hit_child(const BvhWideNode& n, int c, const RayPacket& p, __m256& tnear) {
-    const __m256 slack = _mm256_set1_ps(box_slack);
-    __m256 t0 = _mm256_setzero_ps(), t1 = p.limit;
+    __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_set1_ps(INFINITY);
     for (int a = 0; a < 3; ++a) {
         const __m256 tlo = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(n.bounds[0][a][c]), p.org[a]), p.inv_dir[a]);
         const __m256 thi = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(n.bounds[1][a][c]), p.org[a]), p.inv_dir[a]);
         const __m256 tn = _mm256_blendv_ps(tlo, thi, p.neg[a]);
-        const __m256 tf = _mm256_mul_ps(_mm256_blendv_ps(thi, tlo, p.neg[a]), slack);
+        const __m256 tf = _mm256_blendv_ps(thi, tlo, p.neg[a]);
         t0 = _mm256_max_ps(tn, t0);
         t1 = _mm256_min_ps(tf, t1);
     }
     tnear = t0;
+    t1 = _mm256_min_ps(_mm256_mul_ps(t1, _mm256_set1_ps(box_slack)), p.limit);
     return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
 }
 
@@ -109,15 +113,18 @@ inline int hit_child(const BvhWideNode& n, int c, const RayPacket& p, __m256& tn
 // missed by every lane's own test, so leaving it out changes nothing.
 inline int packet_children(const BvhWideNode& n, const RayPacket& p) {
     if (!p.intervals) return (1 << n.count) - 1;
-    __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_set1_ps(p.limit_max);
+    __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_set1_ps(INFINITY);
     for (int a = 0; a < 3; ++a) {
         const __m256 xn = _mm256_sub_ps(_mm256_load_ps(n.bounds[p.near[a]][a]), p.near_org[a]);
         const __m256 xf = _mm256_sub_ps(_mm256_load_ps(n.bounds[1 - p.near[a]][a]), p.far_org[a]);
         const __m256 tn = _mm256_min_ps(_mm256_mul_ps(xn, p.inv_lo[a]), _mm256_mul_ps(xn, p.inv_hi[a]));
         const __m256 tf = _mm256_max_ps(_mm256_mul_ps(xf, p.inv_lo[a]), _mm256_mul_ps(xf, p.inv_hi[a]));
         t0 = _mm256_max_ps(tn, t0);
-        t1 = _mm256_min_ps(_mm256_mul_ps(tf, _mm256_set1_ps(box_slack)), t1);
+        t1 = _mm256_min_ps(tf, t1);
     }
+    // The slack once, after the minimum (hit_child says why that is the
+    // same bound), then the packet's greatest limit.
+    t1 = _mm256_min_ps(_mm256_mul_ps(t1, _mm256_set1_ps(box_slack)), _mm256_set1_ps(p.limit_max));
     return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
 }
 
