@@ -14,7 +14,11 @@
 #
 # The table is a floor, like the golden images: lower a number only on
 # purpose (a loop removed or replaced by explicit lanes) and say why in
-# the commit; raise it when loops are added. `--table` prints the current
+# the commit; raise it when loops are added. A count also falls when g++
+# inlines a function into fewer callers (one shared out-of-line copy
+# instead of several inlined ones, each counted): compare the loops line
+# by line, old tree against new, before lowering a row (`--lines FILE`
+# prints one file's vectorised loops per source line). `--table` prints the current
 # counts in the table's format (make vectorised-loops-table).
 #
 # Environment: VEC_COMPILE, the compiler and flags (the Makefile passes
@@ -30,6 +34,12 @@ counts_of() {
         sed -n 's/^\([^:]*\):[0-9]*:[0-9]*: optimized: loop vectorized.*/\1/p' | sort | uniq -c |
         awk '{ print $2, $1 }'
 }
+
+if [ "${1:-}" = --lines ]; then
+    $compile -c "$2" -o /dev/null -fopt-info-vec-optimized 2>&1 |
+        sed -n 's/^\([^:]*:[0-9]*\):[0-9]*: optimized: loop vectorized.*/\1/p' | sort | uniq -c
+    exit 0
+fi
 
 sources=$(grep -v '^#' "$table" | awk 'NF == 3 { print $1 }' | sort -u)
 # Every source file compiled once, in parallel, its counts into $tmp.
