@@ -51,6 +51,25 @@ struct Block {
     }
 };
 
+// The sums of `got` that are not those of `want`, bit for bit (the
+// sanitizer build fuses multiply-adds differently in the two forms: there,
+// within 1e-5 relative).
+int output_mismatches(const Block& got, const Block& want) {
+    int bad = 0;
+    for (int c = 0; c < 3; ++c)
+        for (size_t i = 0; i < want.out[c].size(); ++i) {
+            const float g = got.out[c][i], w = want.out[c][i];
+#if defined(__SANITIZE_ADDRESS__)
+            const bool ok = same_bits(g, w) || (std::isnan(g) && std::isnan(w)) ||
+                            std::abs(g - w) <= 1e-5f * std::abs(w) + 1e-30f;
+#else
+            const bool ok = same_bits(g, w);
+#endif
+            bad += !ok;
+        }
+    return bad;
+}
+
 glm::vec3 random_unit(std::mt19937& rng) {
     std::normal_distribution<float> g;
     for (;;) {
@@ -109,20 +128,7 @@ int mismatches(int n, uint32_t seed) {
         add_sample_lanes<R, Normalized>(got.points(), n, got.sample(), lights, got.out[0].data(), got.out[1].data(),
                                         got.out[2].data());
     }
-    int bad = 0;
-    for (int c = 0; c < 3; ++c)
-        for (size_t i = 0; i < want.out[c].size(); ++i) {
-            const float g = got.out[c][i], w = want.out[c][i];
-#if defined(__SANITIZE_ADDRESS__)
-            // The sanitizer build fuses multiply-adds differently in the two forms.
-            const bool ok = same_bits(g, w) || (std::isnan(g) && std::isnan(w)) ||
-                            std::abs(g - w) <= 1e-5f * std::abs(w) + 1e-30f;
-#else
-            const bool ok = same_bits(g, w);
-#endif
-            bad += !ok;
-        }
-    return bad;
+    return output_mismatches(got, want);
 }
 
 }  // namespace
@@ -194,19 +200,7 @@ int fused_mismatches(const AreaLight& area, int n, int samples, uint32_t seed) {
         add_weighed_sample_lanes<R, Normalized>(got.points(), n, got.sample(), light, samples, scratch.data(), lights,
                                                 got.out[0].data(), got.out[1].data(), got.out[2].data());
     }
-    int bad = 0;
-    for (int c = 0; c < 3; ++c)
-        for (size_t i = 0; i < want.out[c].size(); ++i) {
-            const float g = got.out[c][i], w = want.out[c][i];
-#if defined(__SANITIZE_ADDRESS__)
-            const bool ok = same_bits(g, w) || (std::isnan(g) && std::isnan(w)) ||
-                            std::abs(g - w) <= 1e-5f * std::abs(w) + 1e-30f;
-#else
-            const bool ok = same_bits(g, w);
-#endif
-            bad += !ok;
-        }
-    return bad;
+    return output_mismatches(got, want);
 }
 
 }  // namespace

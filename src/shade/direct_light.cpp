@@ -137,14 +137,18 @@ template <bool Extended>
     return wanted ? (back ? -1 : 1) : 0;
 }
 
-// The rays from the other side of the surface (kind -1): few, so gathered
-// into arrays of their own (the origin offset against the normal, as
-// shadow_ray makes it) and traced as a second batch; their visibility into
-// vis. `kind` is overwritten with the gathered points (slot r <= k is written
-// after slot k is read). Ray i's answer is the same in either batch.
-void back_side_visibility(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n, glm::vec3 at,
-                          int worker, int32_t* kind, float* vis) {
-    RowScratch& sc = job.scratch[worker];
+// The shadow rays from the other side of the surface (kind -1): few, so
+// gathered into arrays of their own (the origin offset against the normal,
+// as shadow_ray makes it, and the point's triangle to ignore) and traced as
+// a second batch. `kind` is overwritten with the gathered points' slots
+// (slot r <= k is written after slot k is read). Ray i's answer is the same
+// in either batch.
+struct BackSideRays {
+    float* origin;  // x, y, z arrays of n floats each
+    uint32_t* ignore;
+    int count;
+};
+BackSideRays gather_back_side_rays(RowScratch& sc, float* const* a, const uint32_t* const* ids, int n, int32_t* kind) {
     float* q = grown(sc.query_origins, 3 * static_cast<size_t>(n));
     uint32_t* ignore = grown(sc.query_ignore, static_cast<size_t>(n));
     int m = 0;
@@ -156,9 +160,18 @@ void back_side_visibility(const ShadeFrame& job, float* const* a, const uint32_t
         ignore[m] = ids[TRI][k];
         kind[m++] = k;
     }
+    return {q, ignore, m};
+}
+
+// The back-side rays to a point light at `at`; their visibility into vis.
+void back_side_visibility(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n, glm::vec3 at,
+                          int worker, int32_t* kind, float* vis) {
+    RowScratch& sc = job.scratch[worker];
+    const BackSideRays b = gather_back_side_rays(sc, a, ids, n, kind);
+    const float* q = b.origin;
     uint8_t* blocked = grown(sc.query_blocked, static_cast<size_t>(n));
-    occluded_to_point(*job.bvh, q, q + n, q + 2 * n, at, shadow_ray_end, ignore, m, blocked);
-    for (int r = 0; r < m; ++r) vis[kind[r]] = blocked[r] ? 0.0f : 1.0f;
+    occluded_to_point(*job.bvh, q, q + n, q + 2 * n, at, shadow_ray_end, b.ignore, b.count, blocked);
+    for (int r = 0; r < b.count; ++r) vis[kind[r]] = blocked[r] ? 0.0f : 1.0f;
 }
 
 // The visibility (0 or 1) of the point light at `at` for every point of the
@@ -257,30 +270,18 @@ template <bool Extended>
     }
 }
 
-// The sample rays from the other side of the surface (kind -1): few, so
-// gathered (the origin offset against the normal, as shadow_ray makes it,
-// and the point's slot, where the query reads the ray's end) and traced as a
-// second batch; a blocked one's weight becomes 0. `kind` is overwritten
-// with the gathered points (slot r <= k is written after slot k is read).
+// The back-side rays to each point's sample (the query reads the ray's end
+// at the point's slot); a blocked one's weight becomes 0.
 void back_side_samples(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n, int worker,
                        int32_t* kind) {
     RowScratch& sc = job.scratch[worker];
-    float* q = grown(sc.query_origins, 3 * static_cast<size_t>(n));
-    uint32_t* ignore = grown(sc.query_ignore, static_cast<size_t>(n));
-    int m = 0;
-    for (int k = 0; k < n; ++k) {
-        if (kind[k] >= 0) [[likely]]
-            continue;
-        const glm::vec3 origin = offset_ray_origin(load3(a, PX, k), -load3(a, GX, k));
-        q[m] = origin.x, q[n + m] = origin.y, q[2 * n + m] = origin.z;
-        ignore[m] = ids[TRI][k];
-        kind[m++] = k;
-    }
+    const BackSideRays b = gather_back_side_rays(sc, a, ids, n, kind);
+    const float* q = b.origin;
     uint8_t* blocked = grown(sc.query_blocked, static_cast<size_t>(n));
-    occluded_to_samples(*job.bvh, q, q + n, q + 2 * n, kind, a[LPX], a[LPY], a[LPZ], shadow_ray_end, ignore, m,
-                        blocked);
+    occluded_to_samples(*job.bvh, q, q + n, q + 2 * n, kind, a[LPX], a[LPY], a[LPZ], shadow_ray_end, b.ignore,
+                        b.count, blocked);
     float* w = a[LW];
-    for (int r = 0; r < m; ++r)
+    for (int r = 0; r < b.count; ++r)
         if (blocked[r]) w[kind[r]] = 0.0f;
 }
 
