@@ -245,3 +245,69 @@ TEST(BvhPoint, SelectedRaysOnlyAndTheirAnswersAreTheSingleQuerys) {
 
 }  // namespace
 }  // namespace shadelab
+
+namespace shadelab {
+namespace {
+
+// occluded_to_point's blocked[] against the single query, ray for ray,
+// with the ray printed. (Not the Ray-span batch: bvh_packet.hpp's
+// occluded_batch tries the last blocker without its box and so can answer 1
+// where the single query answers 0 for the rays of the test below.)
+size_t expect_point_matches_single(const Bvh& bvh, const Origins& o, glm::vec3 light, float tmax) {
+    std::vector<uint8_t> got(o.size(), 7);
+    occluded_to_point(bvh, o.x.data(), o.y.data(), o.z.data(), light, tmax, o.ignore.data(), static_cast<int>(o.size()),
+                      got.data());
+    size_t blocked = 0;
+    for (size_t i = 0; i < o.size(); ++i) {
+        const uint8_t want = occluded(bvh, ray_to(o, i, light, tmax)) ? 1 : 0;
+        EXPECT_EQ(got[i], want) << "ray " << i << " origin " << o.x[i] << " " << o.y[i] << " " << o.z[i] << " light "
+                                << light.x << " " << light.y << " " << light.z << " tmax " << tmax;
+        blocked += want;
+    }
+    return blocked;
+}
+
+// Packets whose directions have both signs on an axis (origins on both
+// sides of the light), which bvh_lanes.hpp culls by the box of the segments
+// on that axis: lights at mesh vertices and on the planes of the leaves'
+// boxes (x = 2, y = -1, the sphere's poles), at the float next to them,
+// origins around them at scales from 1e-3 to 3 (rays that stop just short of
+// a triangle at the light, or cross one), origins level with the light on an
+// axis (dir 0, 1/dir inf: that axis is left out), and tmax on both sides of
+// the cull's guard 1 - 2^-19. Among them, rays that stop 2^-19 short of
+// the tetrahedron's face x = 2 at the light, whose triangle test finds t <
+// tmax but whose leaf box the single query culls: the last-blocker test
+// must not block them (bvh_lanes.hpp's occluded_lanes).
+TEST(BvhPoint, MixedSignPacketsAroundTheLightMatchTheSingleQuery) {
+    const Scene s = make_scene(4.0f);
+    std::vector<glm::vec3> lights = {{2, 0, 0}, {2.5f, 0, 0}, {2, 0.5f, 0}, {0, 1, 0}, {0, -1, 0}, {1, 0, 0},
+                                     {2, 0.1f, 0.1f}, {0.3f, -1, 0.2f}, {-4, -1, -4}};
+    const size_t base = lights.size();
+    for (size_t k = 0; k < base; ++k) {
+        lights.push_back({std::nextafter(lights[k].x, 9.0f), lights[k].y, lights[k].z});
+        lights.push_back({lights[k].x, std::nextafter(lights[k].y, -9.0f), lights[k].z});
+    }
+    const float tmaxes[] = {shadow_tmax, std::nextafter(1.0f - 0x1p-19f, 0.0f), 1.0f - 0x1p-19f, 0.3f, 1.0f};
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    size_t blocked = 0, rays = 0;
+    for (size_t k = 0; k < lights.size(); ++k) {
+        const glm::vec3 light = lights[k];
+        for (float scale : {1e-3f, 0.1f, 1.0f, 3.0f}) {
+            Origins o;
+            for (int i = 0; i < 64; ++i) {
+                glm::vec3 d(u(rng), u(rng), u(rng));
+                if (i % 8 == 3) d[i / 8 % 3] = 0;  // level with the light on one axis
+                if (i % 8 == 5) d = glm::vec3(i % 16 < 8 ? 1 : -1) * glm::abs(d);  // one octant
+                o.add(light + scale * d, i % 3 == 0 ? no_triangle : static_cast<uint32_t>(i) % 6);
+            }
+            for (float tmax : tmaxes) blocked += expect_point_matches_single(s.bvh, o, light, tmax);
+            rays += 5 * o.size();
+        }
+    }
+    EXPECT_GT(blocked, rays / 20);
+    EXPECT_LT(blocked, rays - rays / 20);
+}
+
+}  // namespace
+}  // namespace shadelab

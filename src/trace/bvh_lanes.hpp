@@ -1,8 +1,10 @@
 // bvh_lanes.hpp — batched occlusion of rays given as arrays, in packets of 8
 // consecutive rays with the 8-ray leaf test (bvh_simd.hpp's lanes_blocked).
-// Internal to src/trace; bvh_area.cpp's soft-shadow rays use it.
+// Internal to src/trace; the one loop of bvh_point.cpp's hard-shadow rays
+// (every end the light) and bvh_area.cpp's soft-shadow rays (each end its own
+// sample on the light).
 //
-// The loop is bvh_point.cpp's (shadow6) made generic over where a packet's
+// The loop is shadow6's point-light loop made generic over where a packet's
 // origins and directions come from, so that rays which each end at a point
 // of their own (area-light samples) get the treatment rays to one point
 // light get: the lanes loaded from the arrays, one last-blocker test per
@@ -10,8 +12,6 @@
 // interval cull, then the exact 8-ray box test), and each leaf tested on the
 // 8 rays triangle by triangle, each lane computing exactly what hit_packet
 // computes for its ray. So blocked[i] is exactly occluded(bvh, ray i).
-// (bvh_point.cpp keeps its own copy of this loop; it could be a LaneSource
-// too, which is left to that file's owner.)
 //
 // A LaneSource is a small struct with
 //   Ray operator[](size_t i) const  // ray i, as the single query takes it
@@ -194,25 +194,52 @@ inline void trace_lanes(const Bvh& bvh, const LanePacket& g, int live, uint8_t* 
     }
 }
 
+// The box of a leaf's triangles (min and max of their vertices) as child 0
+// of n, for hit_child. Every box on the path to the leaf contains it.
+inline void box_of_leaf(const BvhPacket& leaf, BvhWideNode& n) {
+    for (int a = 0; a < 3; ++a) {
+        float lo = leaf.v[0][a][0], hi = lo;
+        for (int k = 0; k < 3; ++k)
+            for (int j = 0; j < 4; ++j) lo = std::min(lo, leaf.v[k][a][j]), hi = std::max(hi, leaf.v[k][a][j]);
+        n.bounds[0][a][0] = lo, n.bounds[1][a][0] = hi;
+    }
+}
+
 // The batch in packets of 8 consecutive rays; blocked[i] for every i < n (0
 // for rays not wanted or that can hit nothing). A packet first tries the
 // leaf that blocked the last blocked ray (neighbouring points in a shadow
 // are mostly blocked by the same triangles), all 8 rays at once; the rays
 // it does not block go down the tree. A packet of which that leaf blocks
-// none stops the test until another leaf blocks a ray. The answers do not
-// depend on which leaf blocks a ray first.
+// none stops the test until another leaf blocks a ray.
+//
+// Only the lanes that pass hit_child on the box of that leaf's triangles
+// try it: the triangle test alone can find a hit at t < tmax that the
+// single query never tests, its box being culled (a short ray ending on a
+// triangle: t's rounding error is relative to the triangle's coordinates,
+// not to the ray's length; tests/test_bvh_point.cpp's mixed-sign test has
+// such rays). A lane that passes that box passes every box on the path to
+// the leaf (each contains it, and hit_child is monotonic in the bounds: the
+// rounding of P - o, of the products and of the slack is monotonic, and a
+// NaN, 0 * inf, leaves the interval as it is, a weaker constraint than
+// any number), so the single query reaches the leaf and gets the same
+// triangle answers. So the answers do not depend on which leaf blocks a ray
+// first.
 template <class LaneSource>
 void occluded_lanes(const Bvh& bvh, const LaneSource& rays, float tmax, size_t n, uint8_t* blocked) {
     std::fill(blocked, blocked + n, uint8_t{0});
     if (bvh.wide.empty() || !(tmax > 0.0f)) return;  // can_hit's tmax > 0, the same for every ray
-    uint32_t last = no_packet;
+    uint32_t last = no_packet, boxed = no_packet;
+    BvhWideNode last_box{};  // child 0: the box of leaf `boxed`'s triangles
     LanePacket g;
     for (size_t i0 = 0; i0 < n; i0 += packet_size) {
         const int live = load_packet(rays, i0, static_cast<int>(std::min<size_t>(packet_size, n - i0)), tmax, g);
         if (live == 0) continue;
         int rest = live;
         if (last != no_packet) {
-            const int hit = leaf_blocks(bvh.packets[last], g, live);
+            if (last != boxed) box_of_leaf(bvh.packets[last], last_box), boxed = last;
+            __m256 tnear;
+            const int reach = hit_child(last_box, 0, g.p, tnear) & live;
+            const int hit = reach ? leaf_blocks(bvh.packets[last], g, reach) : 0;
             mark_blocked(hit, blocked + i0);
             rest &= ~hit;
             if (hit == 0) last = no_packet;  // out of that shadow: stop paying for the test
