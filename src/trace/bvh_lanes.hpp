@@ -168,8 +168,11 @@ inline void mark_blocked(int lanes, uint8_t* blocked) {
 
 // Traces the `live` lanes of the packet down the tree (bvh_packet.hpp's
 // trace_packet with the 8-ray leaf test); blocked rays get blocked[lane] = 1
-// and `last` = the leaf that blocked them.
-inline void trace_lanes(const Bvh& bvh, const LanePacket& g, int live, uint8_t* blocked, uint32_t& last) {
+// and `last` = the leaf that blocked them. Always inlined: as a function
+// of its own (g++ 12 does not inline an extern inline function of this size
+// into its one caller) the hard-shadow row ran 24 M more instructions,
+// callgrind, 3.4 % of the query.
+[[gnu::always_inline]] inline void trace_lanes(const Bvh& bvh, const LanePacket& g, int live, uint8_t* blocked, uint32_t& last) {
     PacketEntry stack[stack_size];
     int top = 0;
     uint32_t ref = 0;
