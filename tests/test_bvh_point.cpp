@@ -249,24 +249,6 @@ TEST(BvhPoint, SelectedRaysOnlyAndTheirAnswersAreTheSingleQuerys) {
 namespace shadelab {
 namespace {
 
-// occluded_to_point's blocked[] against the single query, ray for ray,
-// with the ray printed. (Not the Ray-span batch: bvh_packet.hpp's
-// occluded_batch tries the last blocker without its box and so can answer 1
-// where the single query answers 0 for the rays of the test below.)
-size_t expect_point_matches_single(const Bvh& bvh, const Origins& o, glm::vec3 light, float tmax) {
-    std::vector<uint8_t> got(o.size(), 7);
-    occluded_to_point(bvh, o.x.data(), o.y.data(), o.z.data(), light, tmax, o.ignore.data(), static_cast<int>(o.size()),
-                      got.data());
-    size_t blocked = 0;
-    for (size_t i = 0; i < o.size(); ++i) {
-        const uint8_t want = occluded(bvh, ray_to(o, i, light, tmax)) ? 1 : 0;
-        EXPECT_EQ(got[i], want) << "ray " << i << " origin " << o.x[i] << " " << o.y[i] << " " << o.z[i] << " light "
-                                << light.x << " " << light.y << " " << light.z << " tmax " << tmax;
-        blocked += want;
-    }
-    return blocked;
-}
-
 // Packets whose directions have both signs on an axis (origins on both
 // sides of the light), which bvh_lanes.hpp culls by the box of the segments
 // on that axis: lights at mesh vertices and on the planes of the leaves'
@@ -277,7 +259,9 @@ size_t expect_point_matches_single(const Bvh& bvh, const Origins& o, glm::vec3 l
 // the cull's guard 1 - 2^-19. Among them, rays that stop 2^-19 short of
 // the tetrahedron's face x = 2 at the light, whose triangle test finds t <
 // tmax but whose leaf box the single query culls: the last-blocker test
-// must not block them (bvh_lanes.hpp's occluded_lanes).
+// must not block them (bvh_lanes.hpp's occluded_lanes, and the Ray-span
+// batch's occluded_batch in bvh_packet.hpp, which both check the leaf's box
+// first).
 TEST(BvhPoint, MixedSignPacketsAroundTheLightMatchTheSingleQuery) {
     const Scene s = make_scene(4.0f);
     std::vector<glm::vec3> lights = {{2, 0, 0}, {2.5f, 0, 0}, {2, 0.5f, 0}, {0, 1, 0}, {0, -1, 0}, {1, 0, 0},
@@ -301,7 +285,7 @@ TEST(BvhPoint, MixedSignPacketsAroundTheLightMatchTheSingleQuery) {
                 if (i % 8 == 5) d = glm::vec3(i % 16 < 8 ? 1 : -1) * glm::abs(d);  // one octant
                 o.add(light + scale * d, i % 3 == 0 ? no_triangle : static_cast<uint32_t>(i) % 6);
             }
-            for (float tmax : tmaxes) blocked += expect_point_matches_single(s.bvh, o, light, tmax);
+            for (float tmax : tmaxes) blocked += expect_matches_single(s.bvh, o, light, tmax);
             rays += 5 * o.size();
         }
     }

@@ -197,17 +197,6 @@ inline void mark_blocked(int lanes, uint8_t* blocked) {
     }
 }
 
-// The box of a leaf's triangles (min and max of their vertices) as child 0
-// of n, for hit_child. Every box on the path to the leaf contains it.
-inline void box_of_leaf(const BvhPacket& leaf, BvhWideNode& n) {
-    for (int a = 0; a < 3; ++a) {
-        float lo = leaf.v[0][a][0], hi = lo;
-        for (int k = 0; k < 3; ++k)
-            for (int j = 0; j < 4; ++j) lo = std::min(lo, leaf.v[k][a][j]), hi = std::max(hi, leaf.v[k][a][j]);
-        n.bounds[0][a][0] = lo, n.bounds[1][a][0] = hi;
-    }
-}
-
 // The batch in packets of 8 consecutive rays; blocked[i] for every i < n (0
 // for rays not wanted or that can hit nothing). A packet first tries the
 // leaf that blocked the last blocked ray (neighbouring points in a shadow
@@ -233,7 +222,7 @@ void occluded_lanes(const Bvh& bvh, const LaneSource& rays, float tmax, size_t n
     if (bvh.wide.empty() || !(tmax > 0.0f)) return;  // can_hit's tmax > 0, the same for every ray
     uint32_t last = no_packet, boxed = no_packet;
     BvhWideNode last_box{};  // child 0: the box of leaf `boxed`'s triangles
-    LanePacket g;
+    LanePacket g{};  // zeroed once per batch: g++ 12 cannot see that lanes a packet leaves unloaded are never read
     for (size_t i0 = 0; i0 < n; i0 += packet_size) {
         const int live = load_packet(rays, i0, static_cast<int>(std::min<size_t>(packet_size, n - i0)), tmax, g);
         if (live == 0) continue;

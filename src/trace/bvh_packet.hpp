@@ -201,22 +201,45 @@ void trace_packet(const Bvh& bvh, const RaySource rays, RayPacket& p, uint8_t* b
     }
 }
 
+// The box of a leaf's triangles (min and max of their vertices; a packet's
+// spare lanes repeat its last triangle) as child 0 of n, for hit_child and
+// hit_boxes. Every box on the path to the leaf contains it.
+inline void box_of_leaf(const BvhPacket& leaf, BvhWideNode& n) {
+    for (int a = 0; a < 3; ++a) {
+        float lo = leaf.v[0][a][0], hi = lo;
+        for (int k = 0; k < 3; ++k)
+            for (int j = 0; j < 4; ++j) lo = std::min(lo, leaf.v[k][a][j]), hi = std::max(hi, leaf.v[k][a][j]);
+        n.bounds[0][a][0] = lo, n.bounds[1][a][0] = hi;
+    }
+}
+
 // Each ray first tries the leaf that blocked the last blocked ray (shadow
 // rays of neighbouring points are mostly blocked by the same triangles) until
-// one ray gets past it; the rest go into packets.
+// one ray gets past it; the rest go into packets. Only a ray that passes the
+// single query's box test (hit_boxes) on the box of that leaf's triangles
+// tries it: the single query reaches the leaf exactly then (the argument is
+// bvh_lanes.hpp's occluded_lanes'), and the triangle test alone can find a
+// hit the single query never tests (a short ray ending on a triangle whose
+// box it misses by rounding).
 template <class RaySource>
 void occluded_batch(const Bvh& bvh, const RaySource rays, size_t n, uint8_t* blocked) {
     std::fill(blocked, blocked + n, uint8_t{0});
     if (bvh.wide.empty()) return;
-    uint32_t last = no_packet;
+    uint32_t last = no_packet, boxed = no_packet;
+    BvhWideNode last_box{};
     RayPacket p;
     for (size_t i = 0; i < n; ++i) {
         const auto& ray = rays[i];  // a reference, or the ray made from the source's arrays
         if (!watertight::can_hit(ray)) continue;
         if (last != no_packet) {
+            WideRay w;
+            if (!make_wide_ray(ray, w)) continue;  // as the single query: a ray that cannot hit is not blocked
+            if (last != boxed) box_of_leaf(bvh.packets[last], last_box), boxed = last;
+            __m256 tnear;
+            const bool reaches = hit_boxes(last_box, w, _mm256_set1_ps(ray.tmax), tnear) & 1;
             TriRay& r = p.one[p.count];
-            make_tri_ray(ray, r);
-            if (packet_blocks(bvh.packets[last], r, ray.tmax)) {
+            r = w.tri;
+            if (reaches && packet_blocks(bvh.packets[last], r, ray.tmax)) {
                 blocked[i] = 1;
                 continue;
             }
