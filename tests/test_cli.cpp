@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
@@ -1132,12 +1133,30 @@ TEST_F(Cli, BadSubsurfaceModelIsOneLineError) {
     EXPECT_TRUE(one_error_line(all, {"--subsurface", "'all'"}));
 }
 
+// The frame time the CLI reports ("first frame N ms"), or -1.
+double first_frame_ms(const std::string& out) {
+    const size_t at = out.find("first frame ");
+    if (at == std::string::npos) return -1.0;
+    return std::atof(out.c_str() + at + std::string_view("first frame ").size());
+}
+
 TEST_F(Cli, ProgressBarOnlyOnATerminal) {
-    // A render of a second or more: the area light with many samples, one thread.
-    const std::string args = "render models/cornell-area.scn --size 160x160 --light-samples 640 --threads 1 -o ";
-    const Result piped = run(args + sh_quote(path("p.png")));
+    // The bar shows for frames expected to take over a second. The piped run
+    // measures this build's speed on the area light (one thread); the
+    // terminal runs then take more samples, and past 4096 a larger image, so
+    // that theirs takes about 3 s whatever the build (a fixed 640 samples
+    // fell under the second once the sampled kernel got faster).
+    const std::string scene = "render models/cornell-area.scn --threads 1 ";
+    const Result piped = run(scene + "--size 160x160 --light-samples 640 -o " + sh_quote(path("p.png")));
     ASSERT_EQ(piped.status, 0) << piped.err;
     EXPECT_EQ(piped.err, "");  // nothing but the result in pipes and logs
+    const double ms = first_frame_ms(piped.out);
+    ASSERT_GT(ms, 0.0) << piped.out;
+    const double scale = std::clamp(3000.0 / ms, 1.0, 400.0);
+    const int samples = static_cast<int>(std::min(640.0 * scale, 4096.0));
+    const int size = static_cast<int>(160.0 * std::sqrt(std::max(1.0, 640.0 * scale / 4096.0)));
+    const std::string args = scene + "--size " + std::to_string(size) + "x" + std::to_string(size) +
+                             " --light-samples " + std::to_string(samples) + " -o ";
     if (std::system("command -v script >/dev/null 2>&1") != 0) GTEST_SKIP() << "no script(1) for a pseudo-terminal";
     // script(1) runs the CLI on a pseudo-terminal: stderr is then a terminal.
     const auto on_terminal = [&](const std::string& extra) {

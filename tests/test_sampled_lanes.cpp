@@ -25,7 +25,7 @@ bool same_bits(float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit
 // One block of points with their view vectors, one sample per point, and
 // the sums the sample is added to.
 struct Block {
-    enum { PX, PY, PZ, NX, NY, NZ, KDR, KDG, KDB, KSR, KSG, KSB, NS, VX, VY, VZ, SX, SY, SZ, W, SLOTS };
+    enum { PX, PY, PZ, NX, NY, NZ, KDR, KDG, KDB, KSR, KSG, KSB, NS, VX, VY, VZ, EX, EY, EZ, SX, SY, SZ, W, SLOTS };
     std::vector<float> a[SLOTS];
     std::vector<float> out[3];
     explicit Block(int n) {
@@ -38,6 +38,9 @@ struct Block {
                       nullptr,       nullptr,       nullptr,       a[KDR].data(), a[KDG].data(), a[KDB].data(),
                       a[KSR].data(), a[KSG].data(), a[KSB].data(), a[NS].data()};
         s.vx = a[VX].data(), s.vy = a[VY].data(), s.vz = a[VZ].data();
+        // The traced path's per-point eyes (add_light<..., PointEye> reads
+        // them even where the view vectors are given): all at the origin.
+        s.ex = a[EX].data(), s.ey = a[EY].data(), s.ez = a[EZ].data();
         return s;
     }
     LightSource sample() const {
