@@ -50,30 +50,20 @@ struct SampleRays {
         return r;
     }
 
-    // Rays i0 .. i0 + count - 1 into lanes (spare lanes copy ray i0): eight
-    // consecutive rays without slots straight from the arrays.
+    // Rays i0 .. i0 + count - 1 into lanes (spare lanes copy ray i0); the
+    // ends of eight consecutive rays without slots straight from the arrays.
     int load(size_t i0, int count, __m256 o[3], __m256 e[3], __m256i& ign) const {
         if (count == packet_size && !slot) {
-            const float* org[3] = {ox + i0, oy + i0, oz + i0};
-            const float* end[3] = {ex + i0, ey + i0, ez + i0};
-            for (int a = 0; a < 3; ++a)
-                o[a] = _mm256_loadu_ps(org[a]), e[a] = _mm256_loadu_ps(end[a]);
-            ign = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ignore + i0));
-            return want ? want_lanes(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(want + i0))) : 0xff;
+            e[0] = _mm256_loadu_ps(ex + i0), e[1] = _mm256_loadu_ps(ey + i0), e[2] = _mm256_loadu_ps(ez + i0);
+        } else {
+            alignas(32) float end[3][packet_size];
+            for (int lane = 0; lane < packet_size; ++lane) {
+                const size_t k = end_of(i0 + static_cast<size_t>(lane < count ? lane : 0));
+                end[0][lane] = ex[k], end[1][lane] = ey[k], end[2][lane] = ez[k];
+            }
+            for (int a = 0; a < 3; ++a) e[a] = _mm256_load_ps(end[a]);
         }
-        alignas(32) float org[3][packet_size], end[3][packet_size];
-        alignas(32) int32_t ig[packet_size], wanted[packet_size];
-        for (int lane = 0; lane < packet_size; ++lane) {
-            const size_t i = i0 + static_cast<size_t>(lane < count ? lane : 0), k = end_of(i);
-            org[0][lane] = ox[i], org[1][lane] = oy[i], org[2][lane] = oz[i];
-            end[0][lane] = ex[k], end[1][lane] = ey[k], end[2][lane] = ez[k];
-            ig[lane] = static_cast<int32_t>(ignore[i]);
-            wanted[lane] = want ? want[i] : 1;
-        }
-        for (int a = 0; a < 3; ++a)
-            o[a] = _mm256_load_ps(org[a]), e[a] = _mm256_load_ps(end[a]);
-        ign = _mm256_load_si256(reinterpret_cast<const __m256i*>(ig));
-        return want_lanes(_mm256_load_si256(reinterpret_cast<const __m256i*>(wanted)));
+        return load_origins(ox, oy, oz, ignore, want, i0, count, o, ign);
     }
 };
 

@@ -58,6 +58,30 @@ inline int want_lanes(__m256i want) {
     return _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(want, _mm256_setzero_si256())));
 }
 
+// A LaneSource's common part: the origins, ignored triangles and selection
+// (want null: every ray) of rays i0 .. i0 + count - 1 into lanes, spare lanes
+// copying ray i0; returns the lanes that are wanted. Eight rays are vector
+// loads straight from the arrays.
+inline int load_origins(const float* ox, const float* oy, const float* oz, const uint32_t* ignore,
+                        const int32_t* want, size_t i0, int count, __m256 o[3], __m256i& ign) {
+    if (count == packet_size) {
+        o[0] = _mm256_loadu_ps(ox + i0), o[1] = _mm256_loadu_ps(oy + i0), o[2] = _mm256_loadu_ps(oz + i0);
+        ign = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ignore + i0));
+        return want ? want_lanes(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(want + i0))) : 0xff;
+    }
+    alignas(32) float org[3][packet_size];
+    alignas(32) int32_t ig[packet_size], wanted[packet_size];
+    for (int lane = 0; lane < packet_size; ++lane) {
+        const size_t i = i0 + static_cast<size_t>(lane < count ? lane : 0);
+        org[0][lane] = ox[i], org[1][lane] = oy[i], org[2][lane] = oz[i];
+        ig[lane] = static_cast<int32_t>(ignore[i]);
+        wanted[lane] = want ? want[i] : 1;
+    }
+    for (int a = 0; a < 3; ++a) o[a] = _mm256_load_ps(org[a]);
+    ign = _mm256_load_si256(reinterpret_cast<const __m256i*>(ig));
+    return want_lanes(_mm256_load_si256(reinterpret_cast<const __m256i*>(wanted)));
+}
+
 // The cull for a packet that load_intervals leaves without intervals (some
 // axis has 1/dir of both signs, or an infinite one: rays from points on both
 // sides of a light across that axis, 24 % of the soft-shadow row's

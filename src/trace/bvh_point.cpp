@@ -50,25 +50,10 @@ struct PointRays {
     }
 
     // Rays i0 .. i0 + count - 1 into lanes (spare lanes copy ray i0), every
-    // end the light: eight consecutive rays straight from the arrays.
+    // end the light.
     int load(size_t i0, int count, __m256 o[3], __m256 e[3], __m256i& ign) const {
         for (int a = 0; a < 3; ++a) e[a] = _mm256_set1_ps(light[a]);
-        if (count == packet_size) {
-            o[0] = _mm256_loadu_ps(ox + i0), o[1] = _mm256_loadu_ps(oy + i0), o[2] = _mm256_loadu_ps(oz + i0);
-            ign = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ignore + i0));
-            return want ? want_lanes(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(want + i0))) : 0xff;
-        }
-        alignas(32) float org[3][packet_size];
-        alignas(32) int32_t ig[packet_size], wanted[packet_size];
-        for (int lane = 0; lane < packet_size; ++lane) {
-            const size_t i = i0 + static_cast<size_t>(lane < count ? lane : 0);
-            org[0][lane] = ox[i], org[1][lane] = oy[i], org[2][lane] = oz[i];
-            ig[lane] = static_cast<int32_t>(ignore[i]);
-            wanted[lane] = want ? want[i] : 1;
-        }
-        for (int a = 0; a < 3; ++a) o[a] = _mm256_load_ps(org[a]);
-        ign = _mm256_load_si256(reinterpret_cast<const __m256i*>(ig));
-        return want_lanes(_mm256_load_si256(reinterpret_cast<const __m256i*>(wanted)));
+        return load_origins(ox, oy, oz, ignore, want, i0, count, o, ign);
     }
 };
 
