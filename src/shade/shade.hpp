@@ -331,8 +331,9 @@ inline void add_light(const ShadePoints& s, int n, const LightSource& src, const
             b += kt_b[i] * t;
         }
         if constexpr (Specular) {
+            // The eye only makes the view vector: with the view given it is not read.
             Float3 eye{lights.eye_x, lights.eye_y, lights.eye_z};
-            if constexpr (PointEye) eye = {exs[i], eys[i], ezs[i]};
+            if constexpr (PointEye && !ViewGiven) eye = {exs[i], eys[i], ezs[i]};
             Float3 v;
             if constexpr (ViewGiven) v = {vxs[i], vys[i], vzs[i]};
             else v = unit_towards(eye, p);
