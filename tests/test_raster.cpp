@@ -1202,3 +1202,122 @@ TEST(Raster, LaneRowsDrawWhatTheSpansDraw) {
     EXPECT_GT(small, 3000);
     EXPECT_GT(drawn, 500000);
 }
+
+namespace {
+
+// One random corner of a triangle meant for the span path (wider than the
+// lanes' 32 pixels): kind 0 anywhere around a width x height image, 1 on a
+// near-vertical left edge at fixed-point x `left` (the span's first pixel
+// is near there, its last beyond the right end: x1 == width), 2 anywhere in
+// the guard band, 3 on its very ends.
+int32_t span_corner(std::mt19937& rng, int kind, int side, int32_t near) {
+    if (kind == 0) return std::uniform_int_distribution<int32_t>(-100 * 256, (side + 100) * 256)(rng);
+    if (kind == 1) return near + std::uniform_int_distribution<int32_t>(-300, 300)(rng);
+    return corner_coordinate(rng, kind, side, near);
+}
+
+// Triangles whose rows end at the image's right end, spans of 1 to 17
+// pixels there: a left edge near x = width - length, the others far right.
+void right_end_triangle(std::mt19937& rng, int width, int height, RasterVertex v[3]) {
+    const int length = 1 + static_cast<int>(rng() % 17);
+    const int32_t left = (width - length) * 256 + static_cast<int32_t>(rng() % 256);
+    v[0].x = left, v[0].y = -20 * 256;
+    v[1].x = (width + 40 + static_cast<int32_t>(rng() % 200)) * 256, v[1].y = span_corner(rng, 0, height, 0);
+    v[2].x = left + static_cast<int32_t>(rng() % 512) - 256, v[2].y = (height + 20) * 256;
+    if (rng() % 2) std::swap(v[1], v[2]);  // both orientations
+}
+
+// Whether rasterize draws strip `strip` of a set-up triangle through its
+// spans (draw_triangle): not small, and wider than the lanes' 32 pixels or
+// beyond their int32 bound over the strip's rows (draw_lane_triangle).
+bool takes_spans(const TriangleSetup& s, int strip) {
+    if (s.small_coverage != 0) return false;
+    if (s.xmax - s.xmin >= 32) return true;
+    const int ya = std::max(strip * strip_rows, s.ymin), yb = std::min(strip * strip_rows + strip_rows - 1, s.ymax);
+    for (int i = 0; i < 3; ++i) {
+        const int64_t origin = s.e_a[i] * s.xmin + s.e_b[i] * ya + s.e_c[i];
+        if (std::abs(origin) + (s.xmax - s.xmin) * std::abs(s.e_a[i]) + std::max(0, yb - ya) * std::abs(s.e_b[i]) >= (int64_t{1} << 31))
+            return true;
+    }
+    return false;
+}
+
+}  // namespace
+
+// The span path's AVX2 depth test (zbuffer.cpp, depth_test_span: 8 pixels
+// per step, a plain load, blend and store, its last step moved left to end
+// inside the row, masked stores only in rows narrower than 8 pixels) draws
+// bit for bit what row_span's spans and a pixel-by-pixel fma depth test
+// draw: the same pixels, depth keys, numerators and tags; without
+// barycentrics it writes no numerator. Overlapping triangles wider than
+// the lanes: random ones, spans of 1 to 17 pixels ending at the row's
+// right end (x1 == width), huge ones across the guard band and at its
+// ends, slivers and zero-area ones, both orientations with culling on and
+// off, in images 1 to 300 pixels wide.
+TEST(Raster, SpanDepthTestDrawsWhatThePixelLoopDraws) {
+    std::mt19937 rng(23);
+    int spans = 0, at_right_end = 0, narrow_rows = 0;
+    for (int image = 0; image < 1200; ++image) {
+        const int width = image % 4 == 0 ? 1 + static_cast<int>(rng() % 8) : 8 + static_cast<int>(rng() % 293);
+        const int height = 1 + static_cast<int>(rng() % 60);
+        const bool cull = image % 3 == 0, barycentrics = image % 2 == 0;
+        Bins bins;
+        bins.width = width, bins.height = height, bins.cull = cull, bins.chunks = 1;
+        bins.ranges.resize(1);
+        BinnedRange& r = bins.ranges[0];
+        r.strips.resize(strip_count(height));
+        for (int k = 0; k < 12; ++k) {
+            const int kind = std::min(3, static_cast<int>(rng() % 5));  // 3 twice as often: narrow rows
+            RasterVertex v[3];
+            if (kind == 1 || k % 2 == 1) {
+                right_end_triangle(rng, width, height, v);
+            } else {
+                for (RasterVertex& c : v) c.x = span_corner(rng, kind, width, 0), c.y = span_corner(rng, kind, height, 0);
+            }
+            for (RasterVertex& c : v) c.q = std::uniform_real_distribution<float>(0.5f, 2.0f)(rng), c.b1 = c.b2 = 0.0f;
+            v[1].b1 = 1.0f, v[2].b2 = 1.0f;
+            if (k % 5 == 4) {  // on one line (zero area) or a sliver just off it
+                const int64_t t = rng() % 1000;
+                v[2].x = static_cast<int32_t>(v[0].x + (int64_t{v[1].x} - v[0].x) * t / 1000);
+                v[2].y = static_cast<int32_t>(v[0].y + (int64_t{v[1].y} - v[0].y) * t / 1000) + static_cast<int32_t>(rng() % 3) - 1;
+            }
+            TriangleSetup s;
+            uint32_t tag;
+            if (!set_up_triangle(v[0], v[1], v[2], width, height, cull, static_cast<uint32_t>(k), s, tag)) continue;
+            for (int strip = s.ymin / strip_rows; strip <= s.ymax / strip_rows; ++strip) {
+                if (!takes_spans(s, strip)) continue;
+                ++spans;
+                raster_spans(s, strip * strip_rows, (strip + 1) * strip_rows, [&](int, int x0, int x1) {
+                    at_right_end += x1 == width && x1 - x0 <= 17;
+                    narrow_rows += width < 8;
+                });
+            }
+            const uint32_t entry = static_cast<uint32_t>(r.setups.size());
+            r.setups.push_back(s), r.tags.push_back(tag);
+            for (int strip = s.ymin / strip_rows; strip <= s.ymax / strip_rows; ++strip) r.strips[strip].push_back(entry);
+        }
+        const size_t pixels = static_cast<size_t>(width) * height;
+        ReferenceBuffer ref{width, height, std::vector<float>(pixels, 0.0f), std::vector<float>(pixels, 0.0f),
+                            std::vector<float>(pixels, 0.0f), std::vector<uint32_t>(pixels, no_triangle)};
+        for (size_t e = 0; e < r.setups.size(); ++e) reference_draw(r.setups[e], r.tags[e], ref);
+        VisibilityBuffer vis;
+        vis.resize(width, height);
+        std::fill(vis.qb1.begin(), vis.qb1.end(), -7.0f), std::fill(vis.qb2.begin(), vis.qb2.end(), -7.0f);
+        for (int strip = 0; strip < strip_count(height); ++strip)
+            rasterize_strip(bins, {}, ClipSpaceVertices{}, strip, barycentrics, AlphaCutouts{}, vis);
+        for (int y = 0; y < height; ++y) {
+            for (int x = 0; x < width; ++x) {
+                const size_t i = static_cast<size_t>(y) * width + x, j = vis.row_offset(y) + x;
+                ASSERT_EQ(vis.tag[j], ref.tag[i]) << image << " " << x << " " << y;
+                ASSERT_EQ(std::bit_cast<uint32_t>(vis.q[j]), std::bit_cast<uint32_t>(ref.q[i])) << image;
+                const bool numerators = barycentrics && ref.tag[i] != no_triangle;
+                ASSERT_EQ(std::bit_cast<uint32_t>(vis.qb1[j]), std::bit_cast<uint32_t>(numerators ? ref.qb1[i] : -7.0f)) << image;
+                ASSERT_EQ(std::bit_cast<uint32_t>(vis.qb2[j]), std::bit_cast<uint32_t>(numerators ? ref.qb2[i] : -7.0f)) << image;
+            }
+        }
+    }
+    RecordProperty("spans", spans), RecordProperty("at_right_end", at_right_end), RecordProperty("narrow_rows", narrow_rows);
+    EXPECT_GT(spans, 5000);
+    EXPECT_GT(at_right_end, 5000);
+    EXPECT_GT(narrow_rows, 1000);
+}

@@ -111,6 +111,31 @@ inline void depth_test_lanes(const TriangleSetup& s, PlaneRow row, int x0, int w
     _mm256_maskstore_ps(vid_f + x0, pass, id);
 }
 
+// A big triangle's span [x0, x1) of one row through the depth test, 8
+// pixels per step in AVX2 lanes, each step depth_test_lanes' (the same fma
+// per pixel as depth_test_row, so the same bits) with a plain load, blend
+// and store. This replaced depth_test_row here, whose loop g++ vectorised
+// with masked stores (vmaskmovps), microcoded on this machine's AMD cores:
+// they were ~70 % of the full-image triangle's raster time. The span's last
+// pixels (fewer than 8) take one more step, moved left so that it ends
+// inside the row where the row's right end is near; its lanes outside the
+// span are cleared, and pixels it covers twice pass the second time only
+// if they did not pass the first (q > q is false). Only a row narrower
+// than 8 pixels needs depth_test_lanes' masked stores.
+template <bool Barycentrics>
+inline void depth_test_span(const TriangleSetup& s, PlaneRow row, int x0, int x1, int width, uint32_t tag,
+                            float* vq, float* vu, float* vv, uint32_t* vid) {
+    const __m256i all = _mm256_set1_epi32(-1);
+    int x = x0;
+    for (; x + 8 <= x1; x += 8) depth_test_lanes<Barycentrics>(s, row, x, width, all, tag, vq, vu, vv, vid);
+    if (x == x1) return;
+    const int at = width >= 8 ? std::min(x, width - 8) : x;
+    const __m256i k = _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_epi32(at));
+    const __m256i wanted = _mm256_andnot_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32(x), k),
+                                               _mm256_cmpgt_epi32(_mm256_set1_epi32(x1), k));
+    depth_test_lanes<Barycentrics>(s, row, at, width, wanted, tag, vq, vu, vv, vid);
+}
+
 // Row y's buffer rows, with depth_test_lanes on them.
 struct BufferRow {
     float *q, *qb1, *qb2;
@@ -206,7 +231,7 @@ void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, Visibil
     if (s.xmax - s.xmin < lane_width && draw_lane_triangle<Barycentrics>(s, tag, y0, y1, vis)) return;
     raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
         const BufferRow b = buffer_row(vis, y);
-        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, b.q, b.qb1, b.qb2, b.tag);
+        depth_test_span<Barycentrics>(s, planes_at_row(s, y), x0, x1, vis.width, tag, b.q, b.qb1, b.qb2, b.tag);
     });
 }
 
