@@ -9,6 +9,7 @@
 #include <cmath>
 #include <array>
 #include <cstring>
+#include <immintrin.h>
 
 #include "base/encode.hpp"
 #include "shade/shade_rows.hpp"
@@ -305,31 +306,88 @@ inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, f
     }
 }
 
+// Whether the 16 tags from tags[x] all equal `tag`: two AVX2 compares.
+inline bool sixteen_equal(const uint32_t* tags, int x, uint32_t tag) {
+    const __m256i t = _mm256_set1_epi32(static_cast<int32_t>(tag));
+    const __m256i lo = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags + x)), t);
+    const __m256i hi = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags + x + 8)), t);
+    return _mm256_movemask_epi8(_mm256_and_si256(lo, hi)) == -1;
+}
+
+// 16 pixels of one colour (rgb's low three bytes, r lowest) stored at
+// `out`: 48 bytes, three 16-byte vectors shuffled from the colour (byte k
+// of the run is byte k mod 3 of the pixel).
+inline void store_sixteen_rgb(uint8_t* out, uint32_t rgb) {
+    const __m128i c = _mm_cvtsi32_si128(static_cast<int32_t>(rgb));
+    const __m128i a = _mm_shuffle_epi8(c, _mm_setr_epi8(0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0));
+    const __m128i b = _mm_shuffle_epi8(c, _mm_setr_epi8(1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1));
+    const __m128i d = _mm_shuffle_epi8(c, _mm_setr_epi8(2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out), a);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 16), b);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 32), d);
+}
+
+// What flat_row writes: the row's bytes, its triangles' encoded colours
+// (bit 31: not finite) and the background's, and its counts.
+struct FlatRow {
+    const uint32_t* vid;
+    uint8_t* out;
+    const uint32_t *front, *back;
+    uint32_t bg;
+    uint64_t n = 0, bad = 0;
+};
+
+// The encoded colour of a tag (the background's where nothing was drawn).
+inline uint32_t flat_colour(const FlatRow& r, uint32_t tag) {
+    if (tag == no_triangle) return r.bg;
+    return (tag & back_bit) ? r.back[tag & ~back_bit] : r.front[tag];
+}
+
+// Pixels [x0, x1) one by one: one 4-byte store each, whose fourth byte the
+// next pixel overwrites; the row's last pixel (x1 == W) byte by byte, so
+// nothing spills past the row.
+inline void flat_pixels(FlatRow& r, int x0, int x1, int W) {
+    for (int x = x0; x < x1; ++x) {
+        const uint32_t tag = r.vid[x], v = flat_colour(r, tag);
+        const bool hit = tag != no_triangle;
+        r.n += hit, r.bad += hit && (v >> 31);
+        if (x + 1 < W) std::memcpy(r.out + 3 * x, &v, 4);
+        else r.out[3 * x] = static_cast<uint8_t>(v), r.out[3 * x + 1] = static_cast<uint8_t>(v >> 8), r.out[3 * x + 2] = static_cast<uint8_t>(v >> 16);
+    }
+}
+
 // Flat shading needs no per-pixel arithmetic at all: each covered pixel
-// copies its triangle's encoded colour.
+// copies its triangle's encoded colour. The row goes in blocks of 16
+// pixels: a block of one tag (every block inside a big triangle) is one
+// compare and three 16-byte stores, a mixed one (at edges, on a dense
+// mesh) pixel by pixel. This replaced runs found by tag_run_end and filled
+// by fill_rgb_run: the run search (a scalar xor/or chain, not vectorised)
+// and the run loop were ~half of the full-image flat frame's shading. The
+// blocks end before the row's last pixel, so a mixed block's 4-byte
+// stores never spill past the row. TwoSided: back-facing tags take the
+// back colours (one-sided, back = front).
 template <bool TwoSided>
 void flat_row(const ShadeFrame& job, int y, uint64_t& covered, uint64_t& nonfinite) {
     const int W = job.W;
-    const uint32_t* vid = job.vis.tag.data() + job.vis.row_offset(y);
-    uint8_t* out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
-    const uint32_t bg = packed_rgb(job.background);
     const uint32_t* front = job.lit.face_front_rgb.data();
-    const uint32_t* back = TwoSided ? job.lit.face_back_rgb.data() : front;
-    uint64_t n = 0, bad = 0;
-    // Runs of one triangle (or of background) get one colour (tag_runs.hpp).
-    for (int x0 = 0; x0 < W;) {
-        const uint32_t tag = vid[x0];
-        const int x1 = tag_run_end(vid, x0, W);
+    FlatRow r{job.vis.tag.data() + job.vis.row_offset(y), job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3,
+              front, TwoSided ? job.lit.face_back_rgb.data() : front, packed_rgb(job.background)};
+    const int blocks_end = (W - 1) / 16 * 16;
+    int x = 0;
+    for (; x < blocks_end; x += 16) {
+        const uint32_t tag = r.vid[x];
+        if (!sixteen_equal(r.vid, x, tag)) {
+            flat_pixels(r, x, x + 16, W);
+            continue;
+        }
+        const uint32_t v = flat_colour(r, tag);
+        store_sixteen_rgb(r.out + 3 * x, v);
         const bool hit = tag != no_triangle;
-        const uint32_t t = tag & ~back_bit;
-        const uint32_t v = !hit ? bg : ((tag & back_bit) ? back[t] : front[t]);
-        fill_rgb_run(out, x0, x1, v, x1 == W);
-        n += hit ? static_cast<uint64_t>(x1 - x0) : 0;
-        bad += hit && (v >> 31) ? static_cast<uint64_t>(x1 - x0) : 0;
-        x0 = x1;
+        r.n += hit ? 16 : 0, r.bad += hit && (v >> 31) ? 16 : 0;
     }
-    covered += n;
-    nonfinite += bad;
+    flat_pixels(r, x, W, W);
+    covered += r.n;
+    nonfinite += r.bad;
 }
 
 // Flat shading of a textured frame: each run takes its triangle's diffuse
