@@ -1321,3 +1321,53 @@ TEST(Raster, SpanDepthTestDrawsWhatThePixelLoopDraws) {
     EXPECT_GT(at_right_end, 5000);
     EXPECT_GT(narrow_rows, 1000);
 }
+
+// raster_spans' stepped edges (raster.hpp, EdgeStep: the first row's
+// bounds by integer division, then one add and one carry per row and edge)
+// give row_span's spans row by row, and the same rows: on random triangles
+// near the pixels, tens to hundreds of pixels wide, across the guard band
+// and at its very ends (edge values near 2^60), slivers and zero-area
+// ones, both orientations with culling on and off, horizontal and vertical
+// edges, over random row ranges (a strip's rows, as the rasterizer asks).
+TEST(Raster, SteppedSpansAreRowSpans) {
+    std::mt19937 rng(31);
+    int stepped = 0, rows = 0, horizontal = 0;
+    for (int i = 0; i < 60000; ++i) {
+        const int width = i % 3 == 0 ? 1920 : 8 + static_cast<int>(rng() % 400);
+        const int height = i % 3 == 0 ? 1080 : 1 + static_cast<int>(rng() % 300);
+        const int kind = static_cast<int>(rng() % 8) < 5 ? static_cast<int>(rng() % 2) : 2 + static_cast<int>(rng() % 2);
+        const int32_t nx = static_cast<int32_t>(rng() % (width * 256)), ny = static_cast<int32_t>(rng() % (height * 256));
+        RasterVertex v[3];
+        for (RasterVertex& c : v) {
+            c = {span_corner(rng, kind, width, nx), span_corner(rng, kind, height, ny), 1.0f, 0.0f, 0.0f};
+            if (kind == 1) c.x = nx + (c.x - nx) * 8;  // hundreds of pixels wide
+        }
+        if (i % 7 == 0) {  // on one line (zero area) or a sliver just off it
+            const int64_t t = rng() % 1000;
+            v[2].x = static_cast<int32_t>(v[0].x + (int64_t{v[1].x} - v[0].x) * t / 1000);
+            v[2].y = static_cast<int32_t>(v[0].y + (int64_t{v[1].y} - v[0].y) * t / 1000) + static_cast<int32_t>(rng() % 3) - 1;
+        }
+        if (i % 11 == 0) v[1].y = v[0].y;  // a horizontal edge
+        if (i % 13 == 0) v[2].x = v[1].x;  // a vertical one
+        TriangleSetup s;
+        if (!setup_triangle(v[0], v[1], v[2], width, height, i % 4 == 0, s)) continue;
+        const int y_begin = static_cast<int>(rng() % height), y_end = y_begin + 1 + static_cast<int>(rng() % (height + 1));
+        std::vector<std::array<int, 3>> got, want;
+        raster_spans(s, y_begin, y_end, [&](int y, int x0, int x1) { got.push_back({y, x0, x1}); });
+        for (int y = std::max(y_begin, s.ymin); y <= std::min(y_end - 1, s.ymax); ++y) {
+            int x0, x1;
+            row_span(s, y, x0, x1);
+            if (x0 < x1) want.push_back({y, x0, x1});
+        }
+        ASSERT_EQ(got, want) << i;
+        const int span_rows = std::min(y_end - 1, s.ymax) - std::max(y_begin, s.ymin) + 1;
+        if (s.xmax - s.xmin >= narrow_width && span_rows >= stepped_min_rows) {
+            ++stepped, rows += static_cast<int>(want.size());
+            horizontal += s.e_a[0] == 0 || s.e_a[1] == 0 || s.e_a[2] == 0;
+        }
+    }
+    RecordProperty("stepped", stepped), RecordProperty("rows", rows), RecordProperty("horizontal", horizontal);
+    EXPECT_GT(stepped, 10000);
+    EXPECT_GT(rows, 500000);
+    EXPECT_GT(horizontal, 500);
+}

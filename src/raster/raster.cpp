@@ -309,6 +309,38 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
     return true;
 }
 
+namespace {
+
+// floor(n / d) for d > 0, and n - d floor(n / d) in [0, d).
+inline void floor_divide(int64_t n, int64_t d, int64_t& quotient, int64_t& remainder) {
+    quotient = n / d, remainder = n % d;
+    if (remainder < 0) --quotient, remainder += d;
+}
+
+}  // namespace
+
+// Exact in int64: |K| < 2^60 on the viewport's rows (raster.hpp), |e_b| < 2^30.
+EdgeStep edge_step(const TriangleSetup& t, int i, int y) {
+    const int64_t A = t.e_a[i], B = t.e_b[i], K = B * y + t.e_c[i];
+    EdgeStep e{};
+    if (A == 0) {
+        e.kind = EdgeStep::horizontal, e.k = K, e.b = B;
+        return e;
+    }
+    // Left: a x + k >= 0 inside. Right: (-A) x + (-K - 1) >= 0 outside.
+    const bool left = A > 0;
+    e.kind = left ? EdgeStep::left : EdgeStep::right;
+    e.a = left ? A : -A;
+    const int64_t k = left ? K : -K - 1, b = left ? B : -B;
+    // The least x with a x + k >= 0 is -floor(k / a), where it is k mod a.
+    int64_t f;
+    floor_divide(k, e.a, f, e.r);
+    e.x = -f;
+    // k + b = k + q a + m: x moves by -q and r by m (then one carry).
+    floor_divide(b, e.a, e.q, e.m);
+    return e;
+}
+
 void row_span(const TriangleSetup& t, int y, int& x0, int& x1) {
     if (t.xmax - t.xmin < narrow_width) {
         // Narrow (most triangles of a dense mesh): test each candidate

@@ -161,15 +161,68 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
 // corrected against the integer edge functions; no heap, no division.
 void row_span(const TriangleSetup& t, int y, int& x0, int& x1);
 
+// One edge's bound on a triangle's spans, stepped exactly from row to row
+// (the incremental form of a line's x at each row, after Bresenham, 1965).
+// Edge i as `a x + k >= 0` with a > 0: for a left edge (e_a > 0) the
+// pixels x >= x are inside it, for a right edge (e_a < 0, the test written
+// as (-e_a) x + (-K - 1) >= 0 for "outside") those x < x are. x is the
+// least x passing the test on the current row and r = a x + k, in [0, a).
+// The next row adds b to k: x - q with r + m (b = q a + m, 0 <= m < a),
+// then at most one step back. A horizontal edge (e_a == 0) lets a row in
+// iff k >= 0.
+struct EdgeStep {
+    enum Kind : int { left, right, horizontal };
+    Kind kind;
+    int64_t x, r, a, q, m;  // left/right
+    int64_t k, b;           // horizontal
+};
+
+// Edge i of t stepped to row y (two integer divisions).
+EdgeStep edge_step(const TriangleSetup& t, int i, int y);
+
+// Moves an EdgeStep one row up, exact: one add, one compare.
+inline void next_row(EdgeStep& e) {
+    if (e.kind == EdgeStep::horizontal) {
+        e.k += e.b;
+        return;
+    }
+    e.x -= e.q, e.r += e.m;
+    const bool carry = e.r >= e.a;
+    e.x -= carry, e.r -= carry ? e.a : 0;
+}
+
+// The row's span within [lo, hi) from one edge's bound.
+inline void bound_span(const EdgeStep& e, int64_t& lo, int64_t& hi) {
+    if (e.kind == EdgeStep::left) lo = std::max(lo, e.x);
+    else if (e.kind == EdgeStep::right) hi = std::min(hi, e.x);
+    else if (e.k < 0) hi = lo;
+}
+
+// A triangle at least narrow_width pixels wide with at least this many
+// rows in the rows asked for has its spans stepped (EdgeStep: two
+// divisions per edge, then a few adds per row) instead of solved per row
+// by row_span (a float guess and its integer corrections, per edge).
+inline constexpr int stepped_min_rows = 3;
+
 // Calls span(y, x0, x1) for every non-empty row y in [y_begin, y_end)
-// intersected with the triangle's bounds, bottom to top.
+// intersected with the triangle's bounds, bottom to top: row_span's spans
+// (test Raster.SteppedSpansAreRowSpans).
 template <class SpanFn>
 inline void raster_spans(const TriangleSetup& t, int y_begin, int y_end, SpanFn&& span) {
     const int y0 = std::max(y_begin, t.ymin), y1 = std::min(y_end - 1, t.ymax);
+    if (t.xmax - t.xmin < narrow_width || y1 - y0 + 1 < stepped_min_rows) {
+        for (int y = y0; y <= y1; ++y) {
+            int x0, x1;
+            row_span(t, y, x0, x1);
+            if (x0 < x1) span(y, x0, x1);
+        }
+        return;
+    }
+    EdgeStep e[3] = {edge_step(t, 0, y0), edge_step(t, 1, y0), edge_step(t, 2, y0)};
     for (int y = y0; y <= y1; ++y) {
-        int x0, x1;
-        row_span(t, y, x0, x1);
-        if (x0 < x1) span(y, x0, x1);
+        int64_t lo = t.xmin, hi = int64_t{t.xmax} + 1;
+        for (EdgeStep& edge : e) bound_span(edge, lo, hi), next_row(edge);
+        if (lo < hi) span(y, static_cast<int>(lo), static_cast<int>(hi));
     }
 }
 

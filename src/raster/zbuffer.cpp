@@ -112,9 +112,9 @@ inline void depth_test_lanes(const TriangleSetup& s, PlaneRow row, int x0, int w
 }
 
 // A big triangle's span [x0, x1) of one row through the depth test, 8
-// pixels per step in AVX2 lanes, each step depth_test_lanes' (the same fma
-// per pixel as depth_test_row, so the same bits) with a plain load, blend
-// and store. This replaced depth_test_row here, whose loop g++ vectorised
+// pixels per step in AVX2 lanes, each step depth_test_lanes' operations
+// (the same fma per pixel as depth_test_row, so the same bits) with a
+// plain load, blend and store. This replaced depth_test_row here, whose loop g++ vectorised
 // with masked stores (vmaskmovps), microcoded on this machine's AMD cores:
 // they were ~70 % of the full-image triangle's raster time. The span's last
 // pixels (fewer than 8) take one more step, moved left so that it ends
@@ -125,9 +125,26 @@ inline void depth_test_lanes(const TriangleSetup& s, PlaneRow row, int x0, int w
 template <bool Barycentrics>
 inline void depth_test_span(const TriangleSetup& s, PlaneRow row, int x0, int x1, int width, uint32_t tag,
                             float* vq, float* vu, float* vv, uint32_t* vid) {
-    const __m256i all = _mm256_set1_epi32(-1);
+    // The setup's values in registers: stores through vq may alias s, so
+    // g++ would load them again on every step.
+    const __m256 qx = _mm256_set1_ps(s.qx), q_row = _mm256_set1_ps(row.q);
+    const __m256 ux = _mm256_set1_ps(s.ux), u_row = _mm256_set1_ps(row.qb1);
+    const __m256 vx = _mm256_set1_ps(s.vx), v_row = _mm256_set1_ps(row.qb2);
+    const __m256 id = _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int32_t>(tag)));
+    float* const vid_f = reinterpret_cast<float*>(vid);
+    __m256i d = _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_epi32(x0 - s.x_ref));
     int x = x0;
-    for (; x + 8 <= x1; x += 8) depth_test_lanes<Barycentrics>(s, row, x, width, all, tag, vq, vu, vv, vid);
+    for (; x + 8 <= x1; x += 8, d = _mm256_add_epi32(d, _mm256_set1_epi32(8))) {
+        const __m256 dx = _mm256_cvtepi32_ps(d);
+        const __m256 q = _mm256_fmadd_ps(qx, dx, q_row), old = _mm256_loadu_ps(vq + x);
+        const __m256 pass = _mm256_cmp_ps(q, old, _CMP_GT_OQ);
+        _mm256_storeu_ps(vq + x, _mm256_blendv_ps(old, q, pass));
+        if constexpr (Barycentrics) {
+            _mm256_storeu_ps(vu + x, _mm256_blendv_ps(_mm256_loadu_ps(vu + x), _mm256_fmadd_ps(ux, dx, u_row), pass));
+            _mm256_storeu_ps(vv + x, _mm256_blendv_ps(_mm256_loadu_ps(vv + x), _mm256_fmadd_ps(vx, dx, v_row), pass));
+        }
+        _mm256_storeu_ps(vid_f + x, _mm256_blendv_ps(_mm256_loadu_ps(vid_f + x), id, pass));
+    }
     if (x == x1) return;
     const int at = width >= 8 ? std::min(x, width - 8) : x;
     const __m256i k = _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_epi32(at));
