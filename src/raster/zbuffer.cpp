@@ -111,6 +111,48 @@ inline void depth_test_lanes(const TriangleSetup& s, PlaneRow row, int x0, int w
     _mm256_maskstore_ps(vid_f + x0, pass, id);
 }
 
+// A big triangle's span [x0, x1) of one row through the depth test, 8
+// pixels per step in AVX2 lanes, each step depth_test_lanes' operations
+// (the same fma per pixel as depth_test_row, so the same bits) with a
+// plain load, blend and store. This replaced depth_test_row here, whose loop g++ vectorised
+// with masked stores (vmaskmovps), microcoded on this machine's AMD cores:
+// they were ~70 % of the full-image triangle's raster time. The span's last
+// pixels (fewer than 8) take one more step, moved left so that it ends
+// inside the row where the row's right end is near; its lanes outside the
+// span are cleared, and pixels it covers twice pass the second time only
+// if they did not pass the first (q > q is false). Only a row narrower
+// than 8 pixels needs depth_test_lanes' masked stores.
+template <bool Barycentrics>
+inline void depth_test_span(const TriangleSetup& s, PlaneRow row, int x0, int x1, int width, uint32_t tag,
+                            float* vq, float* vu, float* vv, uint32_t* vid) {
+    // The setup's values in registers: stores through vq may alias s, so
+    // g++ would load them again on every step.
+    const __m256 qx = _mm256_set1_ps(s.qx), q_row = _mm256_set1_ps(row.q);
+    const __m256 ux = _mm256_set1_ps(s.ux), u_row = _mm256_set1_ps(row.qb1);
+    const __m256 vx = _mm256_set1_ps(s.vx), v_row = _mm256_set1_ps(row.qb2);
+    const __m256 id = _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int32_t>(tag)));
+    float* const vid_f = reinterpret_cast<float*>(vid);
+    __m256i d = _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_epi32(x0 - s.x_ref));
+    int x = x0;
+    for (; x + 8 <= x1; x += 8, d = _mm256_add_epi32(d, _mm256_set1_epi32(8))) {
+        const __m256 dx = _mm256_cvtepi32_ps(d);
+        const __m256 q = _mm256_fmadd_ps(qx, dx, q_row), old = _mm256_loadu_ps(vq + x);
+        const __m256 pass = _mm256_cmp_ps(q, old, _CMP_GT_OQ);
+        _mm256_storeu_ps(vq + x, _mm256_blendv_ps(old, q, pass));
+        if constexpr (Barycentrics) {
+            _mm256_storeu_ps(vu + x, _mm256_blendv_ps(_mm256_loadu_ps(vu + x), _mm256_fmadd_ps(ux, dx, u_row), pass));
+            _mm256_storeu_ps(vv + x, _mm256_blendv_ps(_mm256_loadu_ps(vv + x), _mm256_fmadd_ps(vx, dx, v_row), pass));
+        }
+        _mm256_storeu_ps(vid_f + x, _mm256_blendv_ps(_mm256_loadu_ps(vid_f + x), id, pass));
+    }
+    if (x == x1) return;
+    const int at = width >= 8 ? std::min(x, width - 8) : x;
+    const __m256i k = _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_epi32(at));
+    const __m256i wanted = _mm256_andnot_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32(x), k),
+                                               _mm256_cmpgt_epi32(_mm256_set1_epi32(x1), k));
+    depth_test_lanes<Barycentrics>(s, row, at, width, wanted, tag, vq, vu, vv, vid);
+}
+
 // Row y's buffer rows, with depth_test_lanes on them.
 struct BufferRow {
     float *q, *qb1, *qb2;
@@ -206,7 +248,7 @@ void draw_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, Visibil
     if (s.xmax - s.xmin < lane_width && draw_lane_triangle<Barycentrics>(s, tag, y0, y1, vis)) return;
     raster_spans(s, y0, y1, [&](int y, int x0, int x1) {
         const BufferRow b = buffer_row(vis, y);
-        depth_test_row<Barycentrics>(s, planes_at_row(s, y), x0, x1, tag, b.q, b.qb1, b.qb2, b.tag);
+        depth_test_span<Barycentrics>(s, planes_at_row(s, y), x0, x1, vis.width, tag, b.q, b.qb1, b.qb2, b.tag);
     });
 }
 
