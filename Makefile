@@ -87,9 +87,13 @@ $(eval $(call compile_rule,asan,$$(CXX),$$(SANFLAGS)))
 # builds leave off: it interleaves the lights' divide and square-root chains
 # (src/shade/shade.cpp says why). It reorders, it computes nothing else: the
 # same bits (test Kernel.ScheduledKernelsGiveTheSameBits). The clang fuzz
-# build has no such pass and keeps its order.
+# build has no such pass and keeps its order. sampled_light.cpp's area-light
+# sample kernels likewise: one sample's weight, direction and lobe are a
+# chain of five divides and square roots, and the scheduler interleaves two
+# groups of points' chains (same bits: SampledLanes.*).
 KERNEL_SCHEDULE := -fschedule-insns -fsched-pressure
 build/rel/src/shade/shade.o build/asan/src/shade/shade.o: FILE_FLAGS := $(KERNEL_SCHEDULE)
+build/rel/src/shade/sampled_light.o build/asan/src/shade/sampled_light.o: FILE_FLAGS := $(KERNEL_SCHEDULE)
 
 lib/libshadelab.a: $(LIB_OBJ)
 	@mkdir -p $(@D)

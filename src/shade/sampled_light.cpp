@@ -14,13 +14,15 @@ struct SampleLight {
 };
 
 // add_light's body for points [i, i + 8): E·(Kd·Lambert + Ks·lobe) of the
-// sample at (sx, sy, sz) with weight w (cosθ_light/r²/pdf/N), added to out.
+// sample at (sx, sy, sz) with weight w (cosθ_light/r²/pdf/N), added to the
+// sums out[i, i + 8), which are returned (the caller stores them).
 // The view vectors are given (s.vx/vy/vz, view_vectors).
 // Weigh: the sample's weight is computed here from the light (sample_weight_of
 // on lanes, the span loop's formula) instead of read from src.weight.
 template <Reflection R, bool Normalized, Weigh W>
-[[gnu::always_inline]] inline void add_sample_eight(const ShadePoints& s, const LightSource& src, const SampleLight& light,
-                                                    int i, float* out_r, float* out_g, float* out_b) {
+[[gnu::always_inline]] inline Triple<Lanes> sample_eight(const ShadePoints& s, const LightSource& src,
+                                                         const SampleLight& light, int i, const float* out_r,
+                                                         const float* out_g, const float* out_b) {
     const auto in = [i](const float* a) { return load_lanes(a + i); };
     const Triple<Lanes> p{in(s.px), in(s.py), in(s.pz)}, nrm{in(s.nx), in(s.ny), in(s.nz)};
     const Triple<Lanes> y{in(src.sx), in(src.sy), in(src.sz)};
@@ -42,9 +44,40 @@ template <Reflection R, bool Normalized, Weigh W>
     r += ks_spec.x;
     g += ks_spec.y;
     b += ks_spec.z;
-    store_lanes(out_r + i, in(out_r) + src.er * l.e * r);
-    store_lanes(out_g + i, in(out_g) + src.eg * l.e * g);
-    store_lanes(out_b + i, in(out_b) + src.eb * l.e * b);
+    return {in(out_r) + src.er * l.e * r, in(out_g) + src.eg * l.e * g, in(out_b) + src.eb * l.e * b};
+}
+
+inline void store_eight(const Triple<Lanes>& sum, int i, float* out_r, float* out_g, float* out_b) {
+    store_lanes(out_r + i, sum.x);
+    store_lanes(out_g + i, sum.y);
+    store_lanes(out_b + i, sum.z);
+}
+
+// The groups [i, i + 8) and [i + 8, i + 16) in one basic block, both
+// computed before either is stored: a group is one chain of five divides
+// and square roots (the weight's, light_at's, the lobe's), about 100 cycles
+// of latency, and the out-of-order window holds little more than one group.
+// Side by side (and with the file compiled by g++'s first scheduler, the
+// Makefile's KERNEL_SCHEDULE) the divider works on both chains at once.
+// The stores come last because g++ cannot tell that they alias none of
+// the second group's inputs; the sums of the two groups are disjoint.
+// Each lane's operations are those of sample_eight alone: the same bits.
+template <Reflection R, bool Normalized, Weigh W>
+[[gnu::always_inline]] inline int add_sample_groups(const ShadePoints& s, const LightSource& src,
+                                                    const SampleLight& light, int n, float* out_r, float* out_g,
+                                                    float* out_b) {
+    int i = 0;
+    for (; i + 2 * lane_count <= n; i += 2 * lane_count) {
+        const Triple<Lanes> a = sample_eight<R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
+        const Triple<Lanes> b = sample_eight<R, Normalized, W>(s, src, light, i + lane_count, out_r, out_g, out_b);
+        store_eight(a, i, out_r, out_g, out_b);
+        store_eight(b, i + lane_count, out_r, out_g, out_b);
+    }
+    if (i + lane_count <= n) {
+        store_eight(sample_eight<R, Normalized, W>(s, src, light, i, out_r, out_g, out_b), i, out_r, out_g, out_b);
+        i += lane_count;
+    }
+    return i;
 }
 
 }  // namespace
@@ -56,9 +89,7 @@ void add_sample_lanes(const ShadePoints& points, int n, const LightSource& sampl
     // structs' pointers, and g++ would reload them for every group.
     const ShadePoints s = points;
     const LightSource src = sample;
-    int i = 0;
-    for (; i + lane_count <= n; i += lane_count)
-        add_sample_eight<R, Normalized, Weigh::given>(s, src, SampleLight{}, i, out_r, out_g, out_b);
+    const int i = add_sample_groups<R, Normalized, Weigh::given>(s, src, SampleLight{}, n, out_r, out_g, out_b);
     if (i < n)
         add_light<R, LightKind::sampled, true, true, Normalized, false, true, true>(
             points_from(s, i), n - i, sample_from(src, i), lights, out_r + i, out_g + i, out_b + i);
@@ -73,13 +104,8 @@ void add_weighed_sample_lanes(const ShadePoints& points, int n, const LightSourc
     const SampleLight at{splat<Lanes>(light.normal.x), splat<Lanes>(light.normal.y), splat<Lanes>(light.normal.z),
                          splat<Lanes>(light.pdf_area), splat<Lanes>(float(samples)),
                          lane::weight_sizes_ok(light.pdf_area, samples)};
-    int i = 0;
-    if (light.two_sided)
-        for (; i + lane_count <= n; i += lane_count)
-            add_sample_eight<R, Normalized, Weigh::two_sided>(s, src, at, i, out_r, out_g, out_b);
-    else
-        for (; i + lane_count <= n; i += lane_count)
-            add_sample_eight<R, Normalized, Weigh::one_sided>(s, src, at, i, out_r, out_g, out_b);
+    const int i = light.two_sided ? add_sample_groups<R, Normalized, Weigh::two_sided>(s, src, at, n, out_r, out_g, out_b)
+                                  : add_sample_groups<R, Normalized, Weigh::one_sided>(s, src, at, n, out_r, out_g, out_b);
     if (i == n) return;
     // The last points as the span loop and add_light do them (the float
     // instantiation of the same weight formula).
