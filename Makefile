@@ -90,10 +90,13 @@ $(eval $(call compile_rule,asan,$$(CXX),$$(SANFLAGS)))
 # build has no such pass and keeps its order. sampled_light.cpp's area-light
 # sample kernels likewise: one sample's weight, direction and lobe are a
 # chain of five divides and square roots, and the scheduler interleaves two
-# groups of points' chains (same bits: SampledLanes.*).
+# groups of points' chains (same bits: SampledLanes.*). bvh_area.cpp's
+# soft-shadow packet loop (bvh_lanes.hpp) too: its per-packet divisions
+# (1/dir, the shear) overlap the box tests (same answers: BvhArea.*).
 KERNEL_SCHEDULE := -fschedule-insns -fsched-pressure
 build/rel/src/shade/shade.o build/asan/src/shade/shade.o: FILE_FLAGS := $(KERNEL_SCHEDULE)
 build/rel/src/shade/sampled_light.o build/asan/src/shade/sampled_light.o: FILE_FLAGS := $(KERNEL_SCHEDULE)
+build/rel/src/trace/bvh_area.o build/asan/src/trace/bvh_area.o: FILE_FLAGS := $(KERNEL_SCHEDULE)
 
 lib/libshadelab.a: $(LIB_OBJ)
 	@mkdir -p $(@D)

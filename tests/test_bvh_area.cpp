@@ -202,6 +202,43 @@ TEST(BvhArea, RaysThroughVerticesAndEdgesMatchTheSingleQuery) {
     EXPECT_GT(expect_matches_single(s.bvh, planes, shadow_tmax), 50u);
 }
 
+// The leaf test's shear is made at a packet's first leaf (bvh_lanes.hpp's
+// shear_packet), in the last-blocker test or down the tree, and never
+// carried over from the packet before: packets of rays up through the
+// sphere (shear axis y), across it (axis x), along z, with mixed axes (ray
+// by ray TriRays) and ones that miss everything (no leaf, no shear), in
+// every order, so that a stale shear or a stale TriRay would answer another
+// packet's rays.
+TEST(BvhArea, EachPacketsShearIsItsOwn) {
+    const Scene s = make_scene();
+    std::mt19937 rng(29);
+    std::uniform_real_distribution<float> u(-0.6f, 0.6f);
+    const auto packet = [&](Rays& r, int kind) {
+        for (int lane = 0; lane < 8; ++lane) {
+            const float a = u(rng), b = u(rng);
+            switch (kind) {
+                case 0: r.add(offset_ray_origin({a, -1.0f, b}, {0, 1, 0}), {a + 0.1f * b, 3.0f, b}, 0); break;  // up
+                case 1: r.add({-3.0f, a, b}, {3.0f, a + 0.2f * b, b}, no_triangle); break;  // across, along x
+                case 2: r.add({a, b, -3.0f}, {b, a, 3.0f}, no_triangle); break;  // along z
+                case 3: {  // each lane its own axis
+                    const glm::vec3 c(a, b, 0.5f * a);
+                    const glm::vec3 d = lane % 3 == 0 ? glm::vec3(3, 0.1f, 0) : lane % 3 == 1 ? glm::vec3(0, 3, 0.1f) : glm::vec3(0.1f, 0, 3);
+                    r.add(c - d, c + d, no_triangle);
+                    break;
+                }
+                default: r.add({3.0f + a, 2.0f, b}, {3.5f + a, 3.0f, b}, no_triangle); break;  // misses the tree
+            }
+        }
+    };
+    Rays r;
+    for (int first = 0; first < 5; ++first)
+        for (int second = 0; second < 5; ++second)
+            for (int third : {0, 1, 3, 4}) packet(r, first), packet(r, second), packet(r, third);
+    const size_t blocked = expect_matches_single(s.bvh, r, shadow_tmax);
+    EXPECT_GT(blocked, r.size() / 4);
+    EXPECT_LT(blocked, r.size() - r.size() / 8);  // the missing packets, 1/5 of them
+}
+
 // Rays that can hit nothing (NaN or infinite origin or end, zero length)
 // at every lane of packets of every length, a whole bad packet, tmax 0,
 // negative or NaN (nothing blocked), an empty batch and an empty tree.

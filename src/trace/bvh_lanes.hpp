@@ -29,12 +29,21 @@ using namespace packet;
 
 // A packet of up to 8 rays as the box test's lanes (RayPacket, read by
 // descend) and the leaf test's (the shear of every lane, or each lane's own
-// TriRay when the lanes pick different axes).
+// TriRay when the lanes pick different axes). The leaf test's part is made
+// at the packet's first leaf (shear_packet), from the lanes kept here: in
+// the soft-shadow row 43 % of the packets that go down the tree reach no
+// leaf (counted: 1.08 M of 2.53 M), and the shear is 4 of a packet's 7
+// divisions.
 struct LanePacket {
     RayPacket p;
     ShearLanes shear;
     bool shared_axes = false;
+    bool sheared = false;
     float tmax = 0.0f;
+    __m256 dir[3];   // each lane's direction (the spare lanes copy the first live one, as p's)
+    __m256i ignore;  // each lane's ignored triangle
+    size_t i0 = 0;   // the batch index of lane 0
+    int live = 0;    // the lanes that can hit something
 };
 
 // The lanes (bits) that watertight::can_hit passes: finite origin and
@@ -165,18 +174,30 @@ int load_packet(const LaneSource& rays, size_t i0, int count, float tmax, LanePa
     load_intervals(p);
     if (!p.intervals) segment_box_intervals(p, e, tmax);
     g.tmax = tmax;
-    g.shared_axes = make_shear_lanes(o, d, ignore, g.shear);
-    if (!g.shared_axes)
-        for (int m = live; m; m &= m - 1) {
-            const int lane = __builtin_ctz(static_cast<unsigned>(m));
-            make_tri_ray(rays[i0 + static_cast<size_t>(lane)], p.one[lane]);
-        }
+    for (int a = 0; a < 3; ++a) g.dir[a] = d[a];
+    g.ignore = ignore, g.i0 = i0, g.live = live, g.sheared = false;
     return live;
+}
+
+// The leaf test's part of g (before its first leaf): the 8 rays' sheared
+// spaces when they share make_shear's axes, else each live lane's own
+// TriRay, from the lanes load_packet made (the same values it had then).
+template <class LaneSource>
+void shear_packet(const LaneSource& rays, LanePacket& g) {
+    g.sheared = true;
+    g.shared_axes = make_shear_lanes(g.p.org, g.dir, g.ignore, g.shear);
+    if (!g.shared_axes)
+        for (int m = g.live; m; m &= m - 1) {
+            const int lane = __builtin_ctz(static_cast<unsigned>(m));
+            make_tri_ray(rays[g.i0 + static_cast<size_t>(lane)], g.p.one[lane]);
+        }
 }
 
 // The lanes of `want` that the leaf blocks: all 8 rays at once when they
 // share their axes, else ray by ray (hit_packet, as the single query).
-inline int leaf_blocks(const BvhPacket& leaf, const LanePacket& g, int want) {
+template <class LaneSource>
+inline int leaf_blocks(const BvhPacket& leaf, const LaneSource& rays, LanePacket& g, int want) {
+    if (!g.sheared) shear_packet(rays, g);
     if (g.shared_axes) return lanes_blocked(leaf, g.shear, g.tmax, want);
     int blocked = 0;
     for (int m = want; m; m &= m - 1) {
@@ -196,7 +217,9 @@ inline void mark_blocked(int lanes, uint8_t* blocked) {
 // of its own (g++ 12 does not inline an extern inline function of this size
 // into its one caller) the hard-shadow row ran 24 M more instructions,
 // callgrind, 3.4 % of the query.
-[[gnu::always_inline]] inline void trace_lanes(const Bvh& bvh, const LanePacket& g, int live, uint8_t* blocked, uint32_t& last) {
+template <class LaneSource>
+[[gnu::always_inline]] inline void trace_lanes(const Bvh& bvh, const LaneSource& rays, LanePacket& g, int live,
+                                               uint8_t* blocked, uint32_t& last) {
     PacketEntry stack[stack_size];
     int top = 0;
     uint32_t ref = 0;
@@ -207,7 +230,7 @@ inline void mark_blocked(int lanes, uint8_t* blocked) {
             if (descend(bvh.wide[ref], g.p, ref, mask, stack, top)) continue;
         } else if (mask) {
             const uint32_t leaf = ref & ~bvh_leaf_bit;
-            const int hit = leaf_blocks(bvh.packets[leaf], g, mask);
+            const int hit = leaf_blocks(bvh.packets[leaf], rays, g, mask);
             if (hit) {
                 mark_blocked(hit, blocked);
                 live &= ~hit;
@@ -255,12 +278,12 @@ void occluded_lanes(const Bvh& bvh, const LaneSource& rays, float tmax, size_t n
             if (last != boxed) box_of_leaf(bvh.packets[last], last_box), boxed = last;
             __m256 tnear;
             const int reach = hit_child(last_box, 0, g.p, tnear) & live;
-            const int hit = reach ? leaf_blocks(bvh.packets[last], g, reach) : 0;
+            const int hit = reach ? leaf_blocks(bvh.packets[last], rays, g, reach) : 0;
             mark_blocked(hit, blocked + i0);
             rest &= ~hit;
             if (hit == 0) last = no_packet;  // out of that shadow: stop paying for the test
         }
-        if (rest) trace_lanes(bvh, g, rest, blocked + i0, last);
+        if (rest) trace_lanes(bvh, rays, g, rest, blocked + i0, last);
     }
 }
 
