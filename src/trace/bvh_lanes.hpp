@@ -182,8 +182,10 @@ int load_packet(const LaneSource& rays, size_t i0, int count, float tmax, LanePa
 // The leaf test's part of g (before its first leaf): the 8 rays' sheared
 // spaces when they share make_shear's axes, else each live lane's own
 // TriRay, from the lanes load_packet made (the same values it had then).
+// Out of line: inlined into the traversal loop, the soft row ran 1.05x
+// slower (one-thread CPU time, 5 alternated rounds).
 template <class LaneSource>
-void shear_packet(const LaneSource& rays, LanePacket& g) {
+[[gnu::noinline]] void shear_packet(const LaneSource& rays, LanePacket& g) {
     g.sheared = true;
     g.shared_axes = make_shear_lanes(g.p.org, g.dir, g.ignore, g.shear);
     if (!g.shared_axes)
