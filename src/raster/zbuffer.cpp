@@ -7,6 +7,7 @@
 #include <immintrin.h>
 
 #include "raster/screen_gradients.hpp"
+#include "raster/setup_lanes.hpp"
 #include "scene/texture_filter.hpp"
 
 namespace shadelab {
@@ -255,22 +256,30 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
         else
             draw_triangle<Barycentrics>(s, tag, y0, y1, vis);
     };
+    // A triangle within this strip has its one setup made here, eight
+    // consecutive ones at a time (setup_lanes.hpp); the batch is drawn
+    // before any later entry, so the triangles are drawn in input order.
+    SetupBatch batch{};
+    const auto flush = [&] {
+        TriangleSetup setups[setup_batch_size];
+        uint32_t tags[setup_batch_size];
+        const uint32_t covered = set_up_batch(batch, triangles, vertices, bins.width, bins.height, bins.cull, setups, tags);
+        for (uint32_t left = covered; left != 0; left &= left - 1) draw(setups[std::countr_zero(left)], tags[std::countr_zero(left)]);
+        batch.count = 0;
+    };
     for (int chunk = 0; chunk < bins.chunks; ++chunk) {
         const BinnedRange& r = bins.ranges[chunk];
         for (const uint32_t entry : r.strips[strip]) {
-            if (!(entry & local_bit)) {
-                draw(r.setups[entry], r.tags[entry]);
+            if (entry & local_bit) {
+                add_to_batch(batch, vertices, triangles, entry & ~local_bit);
+                if (batch.count == setup_batch_size) flush();
                 continue;
             }
-            // A triangle within this strip: its one setup is made here.
-            const uint32_t index = entry & ~local_bit;
-            RasterVertex c[3];
-            window_corners(vertices, triangles[index], c);
-            TriangleSetup s;
-            uint32_t tag;
-            if (set_up_triangle(c[0], c[1], c[2], bins.width, bins.height, bins.cull, index, s, tag)) draw(s, tag);
+            if (batch.count != 0) flush();
+            draw(r.setups[entry], r.tags[entry]);
         }
     }
+    if (batch.count != 0) flush();
 }
 
 }  // namespace

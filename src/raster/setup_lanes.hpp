@@ -1,0 +1,56 @@
+// setup_lanes.hpp — the setup of up to 8 triangles at once, in AVX2 lanes.
+//
+// On a dense mesh most triangles are the rasterizer's local ones (bin.hpp),
+// a pixel or less in size, and about 40 % of those cover no pixel centre
+// (2M sphere). Set up one by one, each paid for its area, bounds, edges and
+// coverage test before that was known (setup_triangle was 31 % of the 2M
+// sphere's frame). Here eight triangles share those tests in int32 lanes;
+// only those that cover a pixel get their edges and planes (finish_setup),
+// one by one, by the same helpers as setup_triangle, so the setups are bit
+// for bit set_up_triangle's (test_setup_lanes.cpp).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "raster/bin.hpp"
+#include "raster/raster.hpp"
+#include "raster/transform.hpp"
+
+namespace shadelab {
+
+inline constexpr int setup_batch_size = 8;  // int32 lanes of an AVX2 vector
+
+// Triangles waiting for their setup, in input order: each one's index and
+// its corners' window positions (corner j of triangle k in x[j][k], y[j][k]).
+struct SetupBatch {
+    int count = 0;
+    alignas(32) int32_t x[3][setup_batch_size];
+    alignas(32) int32_t y[3][setup_batch_size];
+    uint32_t index[setup_batch_size];
+};
+
+// Appends triangle `index` (inside every clip plane, so its corners have
+// window positions); the caller flushes a full batch first.
+inline void add_to_batch(SetupBatch& b, const ClipSpaceVertices& v, const std::vector<glm::uvec3>& triangles,
+                         uint32_t index) {
+    const glm::uvec3 tri = triangles[index];
+    const int k = b.count++;
+    const RasterVertex &c0 = v.window[tri.x], &c1 = v.window[tri.y], &c2 = v.window[tri.z];
+    b.x[0][k] = c0.x, b.x[1][k] = c1.x, b.x[2][k] = c2.x;
+    b.y[0][k] = c0.y, b.y[1][k] = c1.y, b.y[2][k] = c2.y;
+    b.index[k] = index;
+}
+
+// set_up_triangle of each of the batch's triangles (window_corners of
+// `triangles`, for a width x height viewport, `cull` dropping back faces):
+// bit k of the result is set when triangle k covers a pixel centre, and
+// then setups[k] and tags[k] are exactly what set_up_triangle gives it.
+// Triangles whose corners' bounds reach 64 pixels (beyond the lanes' exact
+// int32 range) are set up by set_up_triangle itself.
+uint32_t set_up_batch(const SetupBatch& b, const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& v,
+                      int width, int height, bool cull, TriangleSetup setups[setup_batch_size],
+                      uint32_t tags[setup_batch_size]);
+
+}  // namespace shadelab
