@@ -135,16 +135,13 @@ void reset(BinnedRange& r, int strips) {
 bool set_up_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int width, int height,
                      bool cull, uint32_t index, TriangleSetup& s, uint32_t& tag) {
     if (!setup_triangle(a, b, c, width, height, cull, s)) return false;
-    if (s.back_facing) lose_depth_ties(s);
-    tag = index | (s.back_facing ? back_bit : 0u);
+    tag = finish_set_up(index, s);
     return true;
 }
 
-void finish_set_up(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int64_t area2,
-                   uint16_t small_coverage, int width, int height, uint32_t index, TriangleSetup& s, uint32_t& tag) {
-    finish_setup(a, b, c, area2, small_coverage, width, height, s);
+uint32_t finish_set_up(uint32_t index, TriangleSetup& s) {
     if (s.back_facing) lose_depth_ties(s);
-    tag = index | (s.back_facing ? back_bit : 0u);
+    return index | (s.back_facing ? back_bit : 0u);
 }
 
 void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& v, int W, int H, bool cull,

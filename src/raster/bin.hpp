@@ -75,11 +75,9 @@ void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVert
 bool set_up_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int width, int height,
                      bool cull, uint32_t index, TriangleSetup& s, uint32_t& tag);
 
-// set_up_triangle's contract for a triangle whose area, culling and
-// coverage the lanes of setup_lanes.hpp have decided: finish_setup, then the
-// same depth-tie rule and tag.
-void finish_set_up(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int64_t area2,
-                   uint16_t small_coverage, int width, int height, uint32_t index, TriangleSetup& s, uint32_t& tag);
+// set_up_triangle's last step for a setup made elsewhere (the lanes of
+// setup_lanes.hpp): a back face loses depth ties. Returns its tag.
+uint32_t finish_set_up(uint32_t index, TriangleSetup& s);
 
 // The window corners of an unclipped triangle, with the barycentrics of the
 // original corners ((0,0), (1,0), (0,1)).

@@ -309,18 +309,6 @@ bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVe
     return true;
 }
 
-void finish_setup(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int64_t area2,
-                  uint16_t small_coverage, int width, int height, TriangleSetup& out) {
-    const bool back = area2 < 0;
-    const RasterVertex* const v[3] = {&a, back ? &c : &b, back ? &b : &c};
-    set_bounds(a, b, c, width, height, out);  // true: a pixel centre is covered
-    out.back_facing = back;
-    const EdgeLanes edges = edge_lanes(v);
-    set_edges(edges, out);
-    out.small_coverage = small_coverage;
-    set_planes(v, barycentric_planes(edges, back ? -area2 : area2, out), out);
-}
-
 void row_span(const TriangleSetup& t, int y, int& x0, int& x1) {
     if (t.xmax - t.xmin < narrow_width) {
         // Narrow (most triangles of a dense mesh): test each candidate

@@ -156,13 +156,6 @@ inline constexpr int narrow_width = 8;
 bool setup_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c,
                     int width, int height, bool cull_back, TriangleSetup& out);
 
-// The rest of setup_triangle for a triangle already known to cover a pixel
-// centre (the lanes of setup_lanes.hpp found that): `area2` is its
-// twice_signed_area (not 0), `small_coverage` its coverage bits when it is
-// small (0 when it is not). Stores what setup_triangle would.
-void finish_setup(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int64_t area2,
-                  uint16_t small_coverage, int width, int height, TriangleSetup& out);
-
 // Covered pixels of one window row y as a half-open span [x0, x1) within
 // [xmin, xmax + 1]; x0 >= x1 when the row is empty. Exact: a float guess
 // corrected against the integer edge functions; no heap, no division.

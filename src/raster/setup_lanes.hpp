@@ -4,10 +4,11 @@
 // a pixel or less in size, and about 40 % of those cover no pixel centre
 // (2M sphere). Set up one by one, each paid for its area, bounds, edges and
 // coverage test before that was known (setup_triangle was 31 % of the 2M
-// sphere's frame). Here eight triangles share those tests in int32 lanes;
-// only those that cover a pixel get their edges and planes (finish_setup),
-// one by one, by the same helpers as setup_triangle, so the setups are bit
-// for bit set_up_triangle's (test_setup_lanes.cpp).
+// sphere's frame). Here eight triangles share those tests in int32 lanes,
+// and their edges, bounds and interpolation planes are made in the same
+// lanes by the same operations as setup_triangle's, so the setups are bit
+// for bit set_up_triangle's (test_setup_lanes.cpp); those that cover a
+// pixel are then stored one by one.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -28,6 +29,7 @@ struct SetupBatch {
     int count = 0;
     alignas(32) int32_t x[3][setup_batch_size];
     alignas(32) int32_t y[3][setup_batch_size];
+    alignas(32) float q[3][setup_batch_size];  // the corners' 1/w
     uint32_t index[setup_batch_size];
 };
 
@@ -40,6 +42,7 @@ inline void add_to_batch(SetupBatch& b, const ClipSpaceVertices& v, const std::v
     const RasterVertex &c0 = v.window[tri.x], &c1 = v.window[tri.y], &c2 = v.window[tri.z];
     b.x[0][k] = c0.x, b.x[1][k] = c1.x, b.x[2][k] = c2.x;
     b.y[0][k] = c0.y, b.y[1][k] = c1.y, b.y[2][k] = c2.y;
+    b.q[0][k] = c0.q, b.q[1][k] = c1.q, b.q[2][k] = c2.q;
     b.index[k] = index;
 }
 
