@@ -256,30 +256,38 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
         else
             draw_triangle<Barycentrics>(s, tag, y0, y1, vis);
     };
-    // A triangle within this strip has its one setup made here, eight
-    // consecutive ones at a time (setup_lanes.hpp); the batch is drawn
-    // before any later entry, so the triangles are drawn in input order.
+    // A triangle within this strip has its one setup made here, eight at a
+    // time (setup_lanes.hpp). The entries in between (setups from the bin
+    // stage) wait with them, and all are drawn in input order: a batch cut
+    // at every such entry held 2.8 triangles on the bunny, not 8.
     SetupBatch batch{};
+    struct Waiting {
+        const BinnedRange* range;
+        uint32_t entry;  // with local_bit: the batch's next triangle
+    };
+    constexpr int max_waiting = 4 * setup_batch_size;
+    Waiting waiting[max_waiting];
+    int n_waiting = 0;
     const auto flush = [&] {
         TriangleSetup setups[setup_batch_size];
         uint32_t tags[setup_batch_size];
         const uint32_t covered = set_up_batch(batch, triangles, vertices, bins.width, bins.height, bins.cull, setups, tags);
-        for (uint32_t left = covered; left != 0; left &= left - 1) draw(setups[std::countr_zero(left)], tags[std::countr_zero(left)]);
-        batch.count = 0;
+        for (int i = 0, k = 0; i < n_waiting; ++i) {
+            const Waiting& w = waiting[i];
+            if (!(w.entry & local_bit)) draw(w.range->setups[w.entry], w.range->tags[w.entry]);
+            else if (covered >> k++ & 1) draw(setups[k - 1], tags[k - 1]);
+        }
+        batch.count = 0, n_waiting = 0;
     };
     for (int chunk = 0; chunk < bins.chunks; ++chunk) {
         const BinnedRange& r = bins.ranges[chunk];
         for (const uint32_t entry : r.strips[strip]) {
-            if (entry & local_bit) {
-                add_to_batch(batch, vertices, triangles, entry & ~local_bit);
-                if (batch.count == setup_batch_size) flush();
-                continue;
-            }
-            if (batch.count != 0) flush();
-            draw(r.setups[entry], r.tags[entry]);
+            if (entry & local_bit) add_to_batch(batch, vertices, triangles, entry & ~local_bit);
+            waiting[n_waiting++] = {&r, entry};
+            if (batch.count == setup_batch_size || n_waiting == max_waiting) flush();
         }
     }
-    if (batch.count != 0) flush();
+    if (n_waiting != 0) flush();
 }
 
 }  // namespace
