@@ -12,7 +12,6 @@
 #include <glm/glm.hpp>
 
 #include "raster/bin.hpp"
-#include "raster/clip.hpp"
 #include "raster/raster.hpp"
 #include "raster/setup_lanes.hpp"
 #include "raster/transform.hpp"
@@ -152,83 +151,4 @@ TEST(SetupLanes, BatchSetsUpWhatSetUpTriangleSetsUp) {
     EXPECT_GT(small, 30000);
     EXPECT_GT(back, 30000);
     EXPECT_GT(scalar_size, 10000);
-}
-
-namespace {
-
-// A clip-space corner near NDC (cx, cy) within `spread` (in NDC units),
-// at w in [0.5, 4]; sometimes behind the eye or beyond the far plane, so
-// the triangle is clipped or dropped.
-glm::dvec4 clip_corner(std::mt19937& rng, double cx, double cy, double spread) {
-    std::uniform_real_distribution<double> u(-1.0, 1.0);
-    const double w = rng() % 16 == 0 ? -0.5 : 0.5 + 3.5 * (u(rng) * 0.5 + 0.5);
-    const double z = rng() % 32 == 0 ? 1.5 : u(rng) * 0.9;
-    return {(cx + spread * u(rng)) * w, (cy + spread * u(rng)) * w, z * std::abs(w), w};
-}
-
-// Random triangles' clip corners, outcodes and window corners (stale
-// garbage where a corner is outside, which binning must not read).
-void make_vertices(std::mt19937& rng, int n, int W, int H, ClipSpaceVertices& v, std::vector<glm::uvec3>& triangles) {
-    const ClipVolume volume = make_clip_volume(W, H);
-    const double spreads[] = {0.2 / W, 1.0 / W, 4.0 / W, 20.0 / W, 60.0 / W, 140.0 / W, 0.5, 3.0};
-    std::uniform_real_distribution<double> u(-1.3, 1.3);
-    for (int t = 0; t < n; ++t) {
-        const double cx = u(rng), cy = u(rng), spread = spreads[rng() % 8];
-        for (int k = 0; k < 3; ++k) {
-            const glm::dvec4 c = clip_corner(rng, cx, cy, spread);
-            v.clip.push_back(c);
-            v.outcodes.push_back(static_cast<uint8_t>(outcode(c, volume)));
-            v.window.push_back(v.outcodes.back() == 0 ? to_raster_vertex(c, {0.0, 0.0}, W, H)
-                                                      : RasterVertex{static_cast<int32_t>(rng()), static_cast<int32_t>(rng()), 1.0f, 0.0f, 0.0f});
-        }
-        const uint32_t f = static_cast<uint32_t>(3 * t);
-        // Both orientations; some with two corners the same (no area).
-        if (rng() % 16 == 0) triangles.push_back({f, f + 1, f + 1});
-        else triangles.push_back(rng() % 2 ? glm::uvec3{f, f + 1, f + 2} : glm::uvec3{f, f + 2, f + 1});
-    }
-}
-
-}  // namespace
-
-// bin_batch (8 triangles in lanes) lists, sets up and counts what
-// bin_triangle does one by one: random triangles from under a pixel to
-// several times the viewport (beyond the lanes' 64 pixels), with no area,
-// inside every
-// plane, crossing some (clipped), wholly outside one, both orientations
-// with culling on and off; batches of 1 to 8 at a range's end.
-TEST(SetupLanes, BinnedEightAtATimeAsOneByOne) {
-    std::mt19937 rng(88);
-    uint64_t local = 0, set_up = 0, culled = 0, outside = 0, zero = 0, clipped = 0;
-    for (int round = 0; round < 600; ++round) {
-        const int W = round % 3 == 0 ? 1920 : 1 + static_cast<int>(rng() % 200);
-        const int H = round % 3 == 0 ? 1080 : 1 + static_cast<int>(rng() % 200);
-        const bool cull = round % 2 == 0;
-        const int n = 8 * (1 + static_cast<int>(rng() % 60)) - static_cast<int>(rng() % 8);
-        ClipSpaceVertices v;
-        std::vector<glm::uvec3> triangles;
-        make_vertices(rng, n, W, H, v, triangles);
-        const ClipVolume volume = make_clip_volume(W, H);
-        BinnedRange lanes, one;
-        lanes.strips.resize(strip_count(H)), one.strips.resize(strip_count(H));
-        for (int i = 0; i < n; i += 8) bin_batch(lanes, triangles, v, static_cast<size_t>(i), std::min(8, n - i), volume, W, H, cull);
-        for (int i = 0; i < n; ++i) bin_triangle(one, triangles, v, static_cast<uint32_t>(i), volume, W, H, cull);
-        ASSERT_EQ(lanes.culled, one.culled) << round;
-        ASSERT_EQ(lanes.outside, one.outside) << round;
-        ASSERT_EQ(lanes.zero_area, one.zero_area) << round;
-        ASSERT_EQ(lanes.clipped, one.clipped) << round;
-        ASSERT_EQ(lanes.strips, one.strips) << round;
-        ASSERT_EQ(lanes.tags, one.tags) << round;
-        ASSERT_EQ(lanes.setups.size(), one.setups.size()) << round;
-        for (size_t s = 0; s < one.setups.size(); ++s) expect_same(lanes.setups[s], one.setups[s], round);
-        for (const auto& strip : one.strips)
-            for (const uint32_t e : strip) local += (e & local_bit) != 0;
-        set_up += one.setups.size(), culled += one.culled, outside += one.outside, zero += one.zero_area, clipped += one.clipped;
-    }
-    // Every kind of outcome is reached.
-    EXPECT_GT(local, 5000u);
-    EXPECT_GT(set_up, 2000u);
-    EXPECT_GT(culled, 2000u);
-    EXPECT_GT(outside, 2000u);
-    EXPECT_GT(zero, 100u);
-    EXPECT_GT(clipped, 500u);
 }

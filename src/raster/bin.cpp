@@ -3,10 +3,8 @@
 
 #include <algorithm>
 #include <atomic>
-#include <bit>
 
 #include "raster/clip.hpp"
-#include "raster/setup_lanes.hpp"
 
 namespace shadelab {
 
@@ -124,41 +122,6 @@ void bin_clipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, uin
     r.outside += !binned;
 }
 
-// What bin_unclipped decides, for 8 triangles at once in int32 lanes (bit
-// k: triangle k), for those inside every clip plane whose corners' bounds
-// are compact (setup_lanes.hpp; the area is exact in int32 there): the
-// drops it counts, in its order (no area, culled, outside the viewport),
-// and those it lists (`listed`), with their pixel rows.
-struct BinLanes {
-    uint32_t compact, zero_area, culled, outside, listed;
-    alignas(32) int32_t ymin[setup_batch_size], ymax[setup_batch_size];
-};
-
-BinLanes bin_lanes(const int32_t xs[3][setup_batch_size], const int32_t ys[3][setup_batch_size], int W, int H, bool cull) {
-    __m256i x[3], y[3];
-    for (int j = 0; j < 3; ++j)
-        x[j] = _mm256_load_si256(reinterpret_cast<const __m256i*>(xs[j])), y[j] = _mm256_load_si256(reinterpret_cast<const __m256i*>(ys[j]));
-    const LaneBox box = lane_box(x, y);
-    const __m256i area = lane_area(x, y), zero = _mm256_setzero_si256();
-    // reaches_viewport, both axes: beyond when hi < 0 or lo > side * 256.
-    const __m256i beyond = _mm256_or_si256(
-        _mm256_or_si256(_mm256_cmpgt_epi32(zero, box.xhi), _mm256_cmpgt_epi32(box.xlo, _mm256_set1_epi32(W * subpixel_one))),
-        _mm256_or_si256(_mm256_cmpgt_epi32(zero, box.yhi), _mm256_cmpgt_epi32(box.ylo, _mm256_set1_epi32(H * subpixel_one))));
-    __m256i xmin, xmax, ymin, ymax;
-    centre_range(box.xlo, box.xhi, W, xmin, xmax);
-    centre_range(box.ylo, box.yhi, H, ymin, ymax);
-    BinLanes b;
-    const uint32_t compact = b.compact = lane_bits(box.compact);
-    b.zero_area = lane_bits(_mm256_cmpeq_epi32(area, zero)) & compact;
-    b.culled = (cull ? lane_bits(_mm256_cmpgt_epi32(zero, area)) : 0u) & compact & ~b.zero_area;
-    b.outside = lane_bits(beyond) & compact & ~b.zero_area & ~b.culled;
-    const uint32_t no_centre = lane_bits(_mm256_or_si256(_mm256_cmpgt_epi32(xmin, xmax), _mm256_cmpgt_epi32(ymin, ymax)));
-    b.listed = compact & ~(b.zero_area | b.culled | b.outside | no_centre);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(b.ymin), ymin);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(b.ymax), ymax);
-    return b;
-}
-
 void reset(BinnedRange& r, int strips) {
     r.setups.clear();
     r.tags.clear();
@@ -168,51 +131,6 @@ void reset(BinnedRange& r, int strips) {
 }
 
 }  // namespace
-
-void bin_triangle(BinnedRange& r, const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& v, uint32_t index,
-                  const ClipVolume& volume, int W, int H, bool cull) {
-    const glm::uvec3 tri = triangles[index];
-    const uint32_t o0 = v.outcodes[tri.x], o1 = v.outcodes[tri.y], o2 = v.outcodes[tri.z];
-    if (o0 & o1 & o2) ++r.outside;  // wholly outside one plane
-    else if ((o0 | o1 | o2) == 0) bin_unclipped(r, v, tri, W, H, cull, index);
-    else bin_clipped(r, v, tri, o0 | o1 | o2, volume, W, H, cull, index);
-}
-
-// The triangles [first, first + n) (n <= 8) of a chunk, in order, as
-// bin_triangle would bin them one by one: those inside every clip plane
-// and compact decided in the lanes of bin_lanes (no branch on culling,
-// which mispredicted on the culled 2M sphere), the rest by bin_triangle.
-void bin_batch(BinnedRange& r, const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& v, size_t first,
-               int n, const ClipVolume& volume, int W, int H, bool cull) {
-    alignas(32) int32_t x[3][setup_batch_size] = {}, y[3][setup_batch_size] = {};
-    uint32_t inside = 0, beyond = 0;  // all corners inside / wholly outside one plane
-    for (int k = 0; k < n; ++k) {
-        const glm::uvec3 tri = triangles[first + k];
-        const uint32_t o0 = v.outcodes[tri.x], o1 = v.outcodes[tri.y], o2 = v.outcodes[tri.z];
-        beyond |= uint32_t{(o0 & o1 & o2) != 0} << k, inside |= uint32_t{(o0 | o1 | o2) == 0} << k;
-        // A corner outside some plane has a stale window position: its lane is not read.
-        const RasterVertex &c0 = v.window[tri.x], &c1 = v.window[tri.y], &c2 = v.window[tri.z];
-        x[0][k] = c0.x, x[1][k] = c1.x, x[2][k] = c2.x, y[0][k] = c0.y, y[1][k] = c1.y, y[2][k] = c2.y;
-    }
-    const BinLanes b = bin_lanes(x, y, W, H, cull);
-    const uint32_t lanes = inside & b.compact;
-    r.outside += std::popcount(beyond) + std::popcount(b.outside & lanes);
-    r.zero_area += std::popcount(b.zero_area & lanes), r.culled += std::popcount(b.culled & lanes);
-    const uint32_t one_by_one = ((1u << n) - 1) & ~beyond & ~lanes;
-    for (uint32_t left = one_by_one | (b.listed & lanes); left != 0; left &= left - 1) {
-        const int k = std::countr_zero(left);
-        const uint32_t index = static_cast<uint32_t>(first + k);
-        if (one_by_one >> k & 1) {
-            bin_triangle(r, triangles, v, index, volume, W, H, cull);
-        } else if (b.ymin[k] / strip_rows == b.ymax[k] / strip_rows) {
-            r.strips[b.ymin[k] / strip_rows].push_back(index | local_bit);
-        } else {
-            RasterVertex corners[3];
-            window_corners(v, triangles[index], corners);
-            store_setup(r, corners[0], corners[1], corners[2], W, H, cull, index);
-        }
-    }
-}
 
 bool set_up_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int width, int height,
                      bool cull, uint32_t index, TriangleSetup& s, uint32_t& tag) {
@@ -240,8 +158,13 @@ void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVert
             BinnedRange& r = out.ranges[chunk];
             reset(r, strip_count(H));
             const size_t b = bin_chunk_triangles * chunk, e = std::min(nt, b + bin_chunk_triangles);
-            for (size_t i = b; i < e; i += setup_batch_size)
-                bin_batch(r, triangles, v, i, static_cast<int>(std::min<size_t>(setup_batch_size, e - i)), volume, W, H, cull);
+            for (size_t i = b; i < e; ++i) {
+                const glm::uvec3 tri = triangles[i];
+                const uint32_t o0 = v.outcodes[tri.x], o1 = v.outcodes[tri.y], o2 = v.outcodes[tri.z];
+                if (o0 & o1 & o2) ++r.outside;  // wholly outside one plane
+                else if ((o0 | o1 | o2) == 0) bin_unclipped(r, v, tri, W, H, cull, static_cast<uint32_t>(i));
+                else bin_clipped(r, v, tri, o0 | o1 | o2, volume, W, H, cull, static_cast<uint32_t>(i));
+            }
         }
     });
 }

@@ -18,7 +18,6 @@
 #include <glm/glm.hpp>
 
 #include "base/parallel.hpp"
-#include "raster/clip.hpp"
 #include "raster/raster.hpp"
 #include "raster/transform.hpp"
 
@@ -69,21 +68,6 @@ struct Bins {
 // The stage. `cull` drops back faces (clipped or not, counted in `culled`).
 void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& vertices, int width,
                    int height, bool cull, WorkerPool& pool, int threads, Bins& out);
-
-// One triangle of a chunk binned into `r`: dropped (and counted), listed
-// as local, or set up and listed in every strip it reaches. The stage bins
-// 8 at a time in lanes (bin.cpp's bin_batch) with the same lists and
-// counts (test SetupLanes.BinnedEightAtATimeAsOneByOne); this is its path
-// for a triangle that crosses a clip plane or is not compact.
-void bin_triangle(BinnedRange& r, const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& v, uint32_t index,
-                  const ClipVolume& volume, int W, int H, bool cull);
-
-// The triangles [first, first + n) (n <= 8) of a chunk, in order, binned
-// as bin_triangle bins them one by one: those inside every clip plane and
-// compact (setup_lanes.hpp) decided in int32 lanes, with no branch on
-// culling (it mispredicted on the culled 2M sphere), the rest by bin_triangle.
-void bin_batch(BinnedRange& r, const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& v, size_t first,
-               int n, const ClipVolume& volume, int W, int H, bool cull);
 
 // The setup contract, shared by the bin stage and the rasterizer's local
 // triangles: setup_triangle, then a back face loses depth ties; `tag` is

@@ -11,8 +11,31 @@ namespace shadelab {
 
 namespace {
 
+// Corners' bounds below this many 1/256 pixels (64 pixels) on both axes
+// make a triangle "compact": every quantity below is then exact in int32.
+// Differences of its coordinates are < L = 2^14, so twice its area is below
+// 2 L^2 = 2^29; a candidate pixel centre lies within its bounds, so an edge
+// value there, ea (cx - Px) + eb (cy - Py), is below 2 L^2 as well. It also
+// makes setup_triangle's own int32 test for a small triangle
+// (small_edge_origins: |E| + w|e_a| + h|e_b| < 2^31, at most 4 L^2 + 1 here)
+// always pass, so "small" means the same here as there.
+constexpr int32_t compact_extent = 1 << 14;
+
 inline __m256i load(const int32_t* p) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(p)); }
 inline __m256i splat(int32_t v) { return _mm256_set1_epi32(v); }
+inline uint32_t lane_bits(__m256i m) { return static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(m))); }
+
+// raster.hpp's pixel_centre_lanes for one axis of 8 triangles: the pixels
+// first..last whose centres lie in [lo, hi], clamped to [0, side - 1]
+// (ceil((lo - 128) / 256) = q + (r > 128), floor((hi - 128) / 256) =
+// q - (r < 128) for v = 256 q + r; a true compare is -1).
+inline void centre_range(__m256i lo, __m256i hi, int side, __m256i& first, __m256i& last) {
+    const __m256i half = splat(subpixel_one / 2), fraction = splat(subpixel_one - 1);
+    const __m256i up = _mm256_cmpgt_epi32(_mm256_and_si256(lo, fraction), half);
+    const __m256i down = _mm256_cmpgt_epi32(half, _mm256_and_si256(hi, fraction));
+    first = _mm256_max_epi32(_mm256_setzero_si256(), _mm256_sub_epi32(_mm256_srai_epi32(lo, subpixel_bits), up));
+    last = _mm256_min_epi32(splat(side - 1), _mm256_add_epi32(_mm256_srai_epi32(hi, subpixel_bits), down));
+}
 
 // The three edges of each lane's counter-clockwise ordered triangle:
 // edge i runs from corner p = i+1 to q = i+2 (raster.cpp's edge_lanes),
@@ -183,12 +206,20 @@ void lane_edges_and_planes(const Edges& e, const __m256i cx[3], const __m256i cy
 void decide(const SetupBatch& b, int width, int height, bool cull, LaneSetups& out) {
     __m256i x[3], y[3];
     for (int j = 0; j < 3; ++j) x[j] = load(b.x[j]), y[j] = load(b.y[j]);
-    const LaneBox box = lane_box(x, y);
-    const __m256i compact = box.compact, area = lane_area(x, y);
+    const __m256i xlo = _mm256_min_epi32(x[0], _mm256_min_epi32(x[1], x[2]));
+    const __m256i xhi = _mm256_max_epi32(x[0], _mm256_max_epi32(x[1], x[2]));
+    const __m256i ylo = _mm256_min_epi32(y[0], _mm256_min_epi32(y[1], y[2]));
+    const __m256i yhi = _mm256_max_epi32(y[0], _mm256_max_epi32(y[1], y[2]));
+    // Corners lie in the guard band (|v| < 2^29), so the extents do not wrap.
+    const __m256i compact = _mm256_and_si256(_mm256_cmpgt_epi32(splat(compact_extent), _mm256_sub_epi32(xhi, xlo)),
+                                             _mm256_cmpgt_epi32(splat(compact_extent), _mm256_sub_epi32(yhi, ylo)));
+    // twice_signed_area (raster.hpp), exact for a compact lane.
+    const __m256i area = _mm256_sub_epi32(_mm256_mullo_epi32(_mm256_sub_epi32(x[1], x[0]), _mm256_sub_epi32(y[2], y[0])),
+                                          _mm256_mullo_epi32(_mm256_sub_epi32(x[2], x[0]), _mm256_sub_epi32(y[1], y[0])));
     const __m256i back = _mm256_cmpgt_epi32(_mm256_setzero_si256(), area);
     __m256i xmin, xmax, ymin, ymax;
-    centre_range(box.xlo, box.xhi, width, xmin, xmax);
-    centre_range(box.ylo, box.yhi, height, ymin, ymax);
+    centre_range(xlo, xhi, width, xmin, xmax);
+    centre_range(ylo, yhi, height, ymin, ymax);
     store(out.xmin, xmin), store(out.xmax, xmax), store(out.ymin, ymin), store(out.ymax, ymax);
     const __m256i empty = _mm256_or_si256(_mm256_cmpgt_epi32(xmin, xmax), _mm256_cmpgt_epi32(ymin, ymax));
     const __m256i rejected = _mm256_or_si256(_mm256_or_si256(_mm256_cmpeq_epi32(area, _mm256_setzero_si256()), empty),

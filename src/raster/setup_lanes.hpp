@@ -10,8 +10,6 @@
 // for bit set_up_triangle's (test_setup_lanes.cpp); those that cover a
 // pixel are then stored one by one.
 #pragma once
-#include <immintrin.h>
-
 #include <cstdint>
 #include <vector>
 
@@ -24,54 +22,6 @@
 namespace shadelab {
 
 inline constexpr int setup_batch_size = 8;  // int32 lanes of an AVX2 vector
-
-// Corners' bounds below this many 1/256 pixels (64 pixels) on both axes
-// make a triangle "compact": the lanes' int32 arithmetic is then exact.
-// Differences of its coordinates are < L = 2^14, so twice its area is below
-// 2 L^2 = 2^29; a candidate pixel centre lies within its bounds, so an edge
-// value there, ea (cx - Px) + eb (cy - Py), is below 2 L^2 as well. It also
-// makes setup_triangle's own int32 test for a small triangle
-// (small_edge_origins: |E| + w|e_a| + h|e_b| < 2^31, at most 4 L^2 + 1 here)
-// always pass, so "small" means the same in the lanes as there.
-inline constexpr int32_t compact_extent = 1 << 14;
-
-// Bit k set when int32 lane k of `m` is true (-1).
-inline uint32_t lane_bits(__m256i m) { return static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(m))); }
-
-// raster.hpp's pixel_centre_lanes for one axis of 8 triangles: the pixels
-// first..last whose centres lie in [lo, hi], clamped to [0, side - 1]
-// (ceil((lo - 128) / 256) = q + (r > 128), floor((hi - 128) / 256) =
-// q - (r < 128) for v = 256 q + r; a true compare is -1). Exact for any
-// int32 corner.
-inline void centre_range(__m256i lo, __m256i hi, int side, __m256i& first, __m256i& last) {
-    const __m256i half = _mm256_set1_epi32(subpixel_one / 2), fraction = _mm256_set1_epi32(subpixel_one - 1);
-    const __m256i up = _mm256_cmpgt_epi32(_mm256_and_si256(lo, fraction), half);
-    const __m256i down = _mm256_cmpgt_epi32(half, _mm256_and_si256(hi, fraction));
-    first = _mm256_max_epi32(_mm256_setzero_si256(), _mm256_sub_epi32(_mm256_srai_epi32(lo, subpixel_bits), up));
-    last = _mm256_min_epi32(_mm256_set1_epi32(side - 1), _mm256_add_epi32(_mm256_srai_epi32(hi, subpixel_bits), down));
-}
-
-// The corners' bounds of 8 triangles (corner j of lane k in x[j], y[j])
-// and whether each is compact (-1).
-struct LaneBox {
-    __m256i xlo, xhi, ylo, yhi, compact;
-};
-inline LaneBox lane_box(const __m256i x[3], const __m256i y[3]) {
-    LaneBox b;
-    b.xlo = _mm256_min_epi32(x[0], _mm256_min_epi32(x[1], x[2])), b.xhi = _mm256_max_epi32(x[0], _mm256_max_epi32(x[1], x[2]));
-    b.ylo = _mm256_min_epi32(y[0], _mm256_min_epi32(y[1], y[2])), b.yhi = _mm256_max_epi32(y[0], _mm256_max_epi32(y[1], y[2]));
-    // Corners lie in the guard band (|v| < 2^29), so the extents do not wrap.
-    const __m256i extent = _mm256_set1_epi32(compact_extent);
-    b.compact = _mm256_and_si256(_mm256_cmpgt_epi32(extent, _mm256_sub_epi32(b.xhi, b.xlo)),
-                                 _mm256_cmpgt_epi32(extent, _mm256_sub_epi32(b.yhi, b.ylo)));
-    return b;
-}
-
-// twice_signed_area (raster.hpp) of 8 triangles, exact for a compact lane.
-inline __m256i lane_area(const __m256i x[3], const __m256i y[3]) {
-    return _mm256_sub_epi32(_mm256_mullo_epi32(_mm256_sub_epi32(x[1], x[0]), _mm256_sub_epi32(y[2], y[0])),
-                            _mm256_mullo_epi32(_mm256_sub_epi32(x[2], x[0]), _mm256_sub_epi32(y[1], y[0])));
-}
 
 // Triangles waiting for their setup, in input order: each one's index and
 // its corners' window positions (corner j of triangle k in x[j][k], y[j][k]).

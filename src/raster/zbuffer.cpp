@@ -272,21 +272,10 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
         TriangleSetup setups[setup_batch_size];
         uint32_t tags[setup_batch_size];
         const uint32_t covered = set_up_batch(batch, triangles, vertices, bins.width, bins.height, bins.cull, setups, tags);
-        // The entries to draw, listed without a branch on `covered` (a
-        // branch per local triangle there mispredicted: 40 % of the 2M
-        // sphere's cover no pixel): entry i, and for a local one its lane.
-        uint8_t entry_of[max_waiting], lane_of[max_waiting];
-        int n_draws = 0;
         for (int i = 0, k = 0; i < n_waiting; ++i) {
-            const bool local = (waiting[i].entry & local_bit) != 0;
-            entry_of[n_draws] = static_cast<uint8_t>(i), lane_of[n_draws] = static_cast<uint8_t>(k);
-            n_draws += !local || (covered >> k & 1);
-            k += local;
-        }
-        for (int d = 0; d < n_draws; ++d) {
-            const Waiting& w = waiting[entry_of[d]];
-            if (w.entry & local_bit) draw(setups[lane_of[d]], tags[lane_of[d]]);
-            else draw(w.range->setups[w.entry], w.range->tags[w.entry]);
+            const Waiting& w = waiting[i];
+            if (!(w.entry & local_bit)) draw(w.range->setups[w.entry], w.range->tags[w.entry]);
+            else if (covered >> k++ & 1) draw(setups[k - 1], tags[k - 1]);
         }
         batch.count = 0, n_waiting = 0;
     };
