@@ -75,6 +75,10 @@ void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVert
 bool set_up_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int width, int height,
                      bool cull, uint32_t index, TriangleSetup& s, uint32_t& tag);
 
+// set_up_triangle's last step for a setup made elsewhere (the lanes of
+// setup_lanes.hpp): a back face loses depth ties. Returns its tag.
+uint32_t finish_set_up(uint32_t index, TriangleSetup& s);
+
 // The window corners of an unclipped triangle, with the barycentrics of the
 // original corners ((0,0), (1,0), (0,1)).
 inline void window_corners(const ClipSpaceVertices& v, glm::uvec3 tri, RasterVertex out[3]) {
