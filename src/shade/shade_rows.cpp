@@ -205,7 +205,9 @@ inline void barycentrics_of_span(const ShadeFrame& job, const uint32_t* ids, int
 // what keeps runs of one or two pixels, the common case on dense meshes,
 // cheap): position and normal by barycentric interpolation, the normal
 // renormalised (left zero where it cancels, counted for the caller), and
-// the material broadcast.
+// the material broadcast (WithMaterial; a span of one material reads it
+// from uniform_material instead, see plain_phong_inputs).
+template <bool WithMaterial = true>
 inline int phong_run(const float* __restrict b1s, const float* __restrict b2s, int k0, int k1, glm::vec3 p0,
                      glm::vec3 p1, glm::vec3 p2, glm::vec3 n0, glm::vec3 n1, glm::vec3 n2, const PackedMaterial& m,
                      float* __restrict px, float* __restrict py, float* __restrict pz, float* __restrict nx,
@@ -227,10 +229,12 @@ inline int phong_run(const float* __restrict b1s, const float* __restrict b2s, i
         const float inv = inverse_length(len2) * usable;
         nx[k] = x * inv, ny[k] = y * inv, nz[k] = z * inv;
         cancelled += static_cast<int>(1.0f - usable);
-        ka_r[k] = mat.ka.r, ka_g[k] = mat.ka.g, ka_b[k] = mat.ka.b;
-        kd_r[k] = mat.kd.r, kd_g[k] = mat.kd.g, kd_b[k] = mat.kd.b;
-        ks_r[k] = mat.ks.r, ks_g[k] = mat.ks.g, ks_b[k] = mat.ks.b;
-        ns[k] = mat.ns;
+        if constexpr (WithMaterial) {
+            ka_r[k] = mat.ka.r, ka_g[k] = mat.ka.g, ka_b[k] = mat.ka.b;
+            kd_r[k] = mat.kd.r, kd_g[k] = mat.kd.g, kd_b[k] = mat.kd.b;
+            ks_r[k] = mat.ks.r, ks_g[k] = mat.ks.g, ks_b[k] = mat.ks.b;
+            ns[k] = mat.ns;
+        }
     }
     return cancelled;
 }
@@ -276,7 +280,7 @@ void traced_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, int x0, in
     }
 }
 
-template <Shading S, bool Back, bool Textured>
+template <Shading S, bool Back, bool Textured, bool WithMaterial = true>
 inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, float* const* a) {
     const Mesh& mesh = job.mesh;
     const glm::uvec3 tri = mesh.triangles[t];
@@ -292,7 +296,7 @@ inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, f
         const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
         const float sign = Back ? -1.0f : 1.0f;
         const PackedMaterial& m = job.materials[mesh.material_of[t]];
-        const int cancelled = phong_run(a[B1], a[B2], k0, k1, p0, p1, p2, sign * mesh.normals[tri.x],
+        const int cancelled = phong_run<WithMaterial>(a[B1], a[B2], k0, k1, p0, p1, p2, sign * mesh.normals[tri.x],
                                         sign * mesh.normals[tri.y], sign * mesh.normals[tri.z], m, a[PX], a[PY],
                                         a[PZ], a[NX], a[NY], a[NZ], a[KAR], a[KAG], a[KAB], a[KDR], a[KDG], a[KDB],
                                         a[KSR], a[KSG], a[KSB], a[NS]);
@@ -398,6 +402,73 @@ void span_inputs(const ShadeFrame& job, float* const* a, uint32_t* const* id, co
     }
 }
 
+// The ten material slots (KAR .. NS) of points [k0, k1) set to material m.
+inline void fill_material(float* const* a, int k0, int k1, const PackedMaterial& m) {
+    const float v[10] = {m.ka.r, m.ka.g, m.ka.b, m.kd.r, m.kd.g, m.kd.b, m.ks.r, m.ks.g, m.ks.b, m.ns};
+    for (int j = 0; j < 10; ++j) fill_run(a[KAR + j], k0, k1, v[j]);
+}
+
+// The worker's ten arrays (Ka, Kd, Ks rgb, Ns; RowScratch::uniform) holding
+// material m for at least n points; `length` gets their stride. Refilled
+// only when m's values (bit for bit) differ from what they hold, or they
+// are too short: a frame of one material fills them once per worker.
+const float* uniform_material(RowScratch& sc, const PackedMaterial& m, int n, size_t& length) {
+    const float v[10] = {m.ka.r, m.ka.g, m.ka.b, m.kd.r, m.kd.g, m.kd.b, m.ks.r, m.ks.g, m.ks.b, m.ns};
+    const size_t need = std::max(sc.stride, static_cast<size_t>(n));
+    if (sc.uniform_length < need || std::memcmp(v, sc.uniform_values, sizeof v) != 0) {
+        const size_t len = std::max(sc.uniform_length, need);
+        float* u = grown(sc.uniform, 10 * len);
+        for (int j = 0; j < 10; ++j) std::fill(u + j * len, u + (j + 1) * len, v[j]);
+        sc.uniform_length = len;
+        std::memcpy(sc.uniform_values, v, sizeof v);
+    }
+    length = sc.uniform_length;
+    return sc.uniform.data();
+}
+
+// The plain Phong path's inputs (no rays, no maps) and the points to light.
+// Position and normal are interpolated per pixel as always. While the span
+// shows one material, its ten terms are not stored per pixel (ten of the
+// sixteen stores a pixel): the kernel reads them from uniform_material.
+// Once a second material shows, the runs so far get the first one broadcast
+// and the rest of the span is made as span_inputs makes it. The kernel
+// reads the same numbers either way, so the same bits; gaps (no triangle)
+// then have material terms but zero geometry: finite, and masked out.
+template <bool TwoSided>
+ShadePoints plain_phong_inputs(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* ids, int n,
+                               size_t first) {
+    constexpr Shading P = Shading::phong;
+    barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
+    constexpr uint32_t none = ~0u;
+    uint32_t material = none;  // the span's first material
+    bool mixed = false;
+    for (int k0 = 0; k0 < n;) {
+        const uint32_t tag = ids[k0];
+        const int k1 = tag_run_end(ids, k0, n);
+        const uint32_t t = tag & ~back_bit;
+        const bool back = TwoSided && (tag & back_bit);
+        if (tag == no_triangle) {
+            if (mixed) clear_run<P>(a, k0, k1);
+            else for (int slot = PX; slot <= NZ; ++slot) fill_run(a[slot], k0, k1, 0.0f);
+        } else {
+            const uint32_t m = job.mesh.material_of[t];
+            if (material == none) material = m;
+            if (!mixed && m != material) mixed = true, fill_material(a, 0, k0, job.materials[material]);
+            if (mixed) back ? run_inputs<P, true, false>(job, t, k0, k1, first, a) : run_inputs<P, false, false>(job, t, k0, k1, first, a);
+            else if (back) interpolate_run<P, true, false, false>(job, t, k0, k1, a);
+            else interpolate_run<P, false, false, false>(job, t, k0, k1, a);
+        }
+        k0 = k1;
+    }
+    ShadePoints s = points_view(a);
+    if (mixed || material == none) return s;
+    size_t len = 0;
+    const float* u = uniform_material(sc, job.materials[material], n, len);
+    s.ka_r = u, s.ka_g = u + len, s.ka_b = u + 2 * len, s.kd_r = u + 3 * len, s.kd_g = u + 4 * len;
+    s.kd_b = u + 5 * len, s.ks_r = u + 6 * len, s.ks_g = u + 7 * len, s.ks_b = u + 8 * len, s.ns = u + 9 * len;
+    return s;
+}
+
 // Lights the span's n pixels into its OR, OG, OB slots: flat copies each
 // triangle's colour, Gouraud interpolates the vertex colours, Phong
 // interpolates position and normal and runs the kernel; the traced path
@@ -408,10 +479,12 @@ void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
     const size_t first = job.vis.row_offset(y) + x0;  // in the visibility buffer
     if constexpr (S == Shading::flat) return flat_span<TwoSided, Textured>(job, a, ids, n, first);
+    if constexpr (S == Shading::phong && !Traced && !Textured)
+        return job.kernel(plain_phong_inputs<TwoSided>(job, sc, a, ids, n, first), n, job.lights, a[OR], a[OG], a[OB]);
     std::array<uint32_t*, ID_SLOTS> id{};  // the integer slots: the traced path only has them
     if constexpr (Traced) id = ids_of(sc);
     span_inputs<S, TwoSided, Traced, Textured>(job, a, id.data(), ids, n, first, x0, y);
-    if constexpr (S == Shading::phong && !Traced) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
+    if constexpr (S == Shading::phong && !Traced) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);  // textured
     if constexpr (Traced) {
         traced_lighting(job, a, id.data(), n, worker);
         if (job.opt.secondary) trace_secondary(job, sc, a, id.data(), n, worker);
