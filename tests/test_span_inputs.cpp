@@ -12,6 +12,7 @@
 #include <random>
 #include <vector>
 
+#include "shade/tag_runs.hpp"
 #include "shadelab/render.hpp"
 
 using namespace shadelab;
@@ -193,4 +194,23 @@ TEST(SpanInputs, MaterialArraysFollowTheMaterialFromFrameToFrame) {
     render(wide, nullptr, &wide_fresh);
     render_frame(wide, make_plan(wide), *ctx, nullptr, &wide_after);
     EXPECT_TRUE(same_bits(wide_fresh, wide_after));
+}
+
+TEST(SpanInputs, RunBeginIsWhereTheTagStartsAtEveryOffset) {
+    // tag_run_begin finds a row's trailing background: runs of every length
+    // 0..40 ending at every place of the 16-wide blocks, with and without a
+    // floor inside the run, against a pixel-by-pixel search.
+    constexpr uint32_t bg = 0xffffffffu;
+    for (int len = 0; len <= 40; ++len)
+        for (int end = len; end < 60; end += 3)
+            for (int floor : {0, end - len / 2, end - len, std::max(0, end - len - 2)}) {
+                std::vector<uint32_t> tags(64, 5u);
+                for (int k = end - len; k < end; ++k) tags[k] = bg;
+                int want = end;
+                while (want > floor && tags[want - 1] == bg) --want;
+                ASSERT_EQ(tag_run_begin(tags.data(), floor, end, bg), want) << len << " " << end << " " << floor;
+            }
+    std::vector<uint32_t> none(33, bg);
+    EXPECT_EQ(tag_run_begin(none.data(), 0, 33, bg), 0);  // a row of background only
+    EXPECT_EQ(tag_run_begin(none.data(), 0, 0, bg), 0);
 }

@@ -108,10 +108,25 @@ inline void compose_span(const uint32_t* __restrict ids, int n, const float* __r
                          const float* __restrict b, glm::vec3 bg, float* __restrict row_r, float* __restrict row_g,
                          float* __restrict row_b) {
     for (int k = 0; k < n; ++k) {
+        // Loaded whatever the tag: a load under `hit ? :` is conditional,
+        // which g++ vectorises with masked loads (vmaskmovps), not a blend.
         const bool hit = ids[k] != no_triangle;
-        row_r[k] = hit ? r[k] : bg.r;
-        row_g[k] = hit ? g[k] : bg.g;
-        row_b[k] = hit ? b[k] : bg.b;
+        const float rk = r[k], gk = g[k], bk = b[k];
+        row_r[k] = hit ? rk : bg.r;
+        row_g[k] = hit ? gk : bg.g;
+        row_b[k] = hit ? bk : bg.b;
+    }
+}
+
+// compose_span in place, for a row encoded from the span's own arrays.
+inline void mask_gaps(const uint32_t* __restrict ids, int n, glm::vec3 bg, float* __restrict r, float* __restrict g,
+                      float* __restrict b) {
+    for (int k = 0; k < n; ++k) {
+        const bool hit = ids[k] != no_triangle;
+        const float rk = r[k], gk = g[k], bk = b[k];
+        r[k] = hit ? rk : bg.r;
+        g[k] = hit ? gk : bg.g;
+        b[k] = hit ? bk : bg.b;
     }
 }
 
@@ -504,20 +519,27 @@ void finish_row(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     count.covered += hits;
     count.nonfinite += bad;
     const glm::vec3 bg = job.settings.background;
-    float *row_r = sc.arr(ROW_R), *row_g = sc.arr(ROW_G), *row_b = sc.arr(ROW_B);
-    compose_span(ids, n, out_r, out_g, out_b, bg, row_r + x0, row_g + x0, row_b + x0);
+    // The span's colours laid over the background: in place unless the
+    // whole linear row is wanted, and not at all when the span has no gap
+    // (a whole triangle's row, a convex mesh's): the same numbers encoded.
+    const float *enc_r = out_r, *enc_g = out_g, *enc_b = out_b;
     uint8_t* const out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
     if (job.linear) {
+        float *row_r = sc.arr(ROW_R), *row_g = sc.arr(ROW_G), *row_b = sc.arr(ROW_B);
+        compose_span(ids, n, out_r, out_g, out_b, bg, row_r + x0, row_g + x0, row_b + x0);
         fill_run(row_r, 0, x0, bg.r), fill_run(row_g, 0, x0, bg.g), fill_run(row_b, 0, x0, bg.b);
         fill_run(row_r, x1, W, bg.r), fill_run(row_g, x1, W, bg.g), fill_run(row_b, x1, W, bg.b);
         glm::vec3* lin = job.linear->data() + static_cast<size_t>(job.H - 1 - y) * W;
         for (int x = 0; x < W; ++x) lin[x] = glm::vec3(row_r[x], row_g[x], row_b[x]);
+        enc_r = row_r + x0, enc_g = row_g + x0, enc_b = row_b + x0;
+    } else if (hits < static_cast<uint64_t>(n)) {
+        mask_gaps(ids, n, bg, out_r, out_g, out_b);
     }
     // Only the span is encoded: around it the row is background, whose
     // bytes the frame encoded once (the same encode_8bit).
     const uint32_t bg_bytes = packed_rgb(job.background);
     fill_rgb_run(out, 0, x0, bg_bytes, x0 == W);  // a spill into pixel x0 is overwritten next
-    encode_row<Srgb>(row_r + x0, row_g + x0, row_b + x0, n, out + 3 * x0);
+    encode_row<Srgb>(enc_r, enc_g, enc_b, n, out + 3 * x0);
     fill_rgb_run(out, x1, W, bg_bytes, true);
 }
 
@@ -532,9 +554,9 @@ void shade_row(const ShadeFrame& job, RowScratch& sc, int y, ShadeCounters& coun
     // inside it are shaded too, from zero inputs, and masked out at the end:
     // that costs less than packing the covered pixels together, and every
     // array below is then read and written contiguously.
-    int x0 = 0, x1 = W;
-    while (x0 < W && vid[x0] == no_triangle) ++x0;
-    while (x1 > x0 && vid[x1 - 1] == no_triangle) --x1;
+    // The background runs at either end, 16 pixels at a time (tag_runs.hpp).
+    const int x0 = W > 0 && vid[0] == no_triangle ? tag_run_end(vid, 0, W) : 0;
+    const int x1 = tag_run_begin(vid, x0, W, no_triangle);
     light_span<S, TwoSided, Traced, Textured>(job, sc, vid + x0, x1 - x0, x0, y, worker);
     finish_row<Srgb>(job, sc, vid + x0, x0, x1, y, count);
 }

@@ -35,6 +35,26 @@ inline int tag_run_end(const uint32_t* __restrict tags, int begin, int n) {
     return end;
 }
 
+// The mirror of tag_run_end: the start of the run of tags equal to `tag`
+// that ends at `end` (tags[end - 1] is its last), not below `floor`: the
+// smallest b in [floor, end] with tags[b, end) all equal to tag. Whole
+// blocks of 16 as above, the rest one by one. It finds where a row's last
+// covered pixel is (the background run after it): one compare and branch
+// a pixel was ~5% of the frame on a small mesh, whose rows are mostly
+// background.
+inline int tag_run_begin(const uint32_t* __restrict tags, int floor, int end, uint32_t tag) {
+    constexpr int block = 16;
+    int begin = end;
+    while (begin - block >= floor) {
+        uint32_t differ = 0;
+        for (int k = 1; k <= block; ++k) differ |= tags[begin - k] ^ tag;
+        if (differ != 0) break;
+        begin -= block;
+    }
+    while (begin > floor && tags[begin - 1] == tag) --begin;
+    return begin;
+}
+
 // An encoded colour's three bytes as fill_rgb_run takes them (r lowest).
 inline uint32_t packed_rgb(const uint8_t (&rgb)[3]) {
     return uint32_t{rgb[0]} | uint32_t{rgb[1]} << 8 | uint32_t{rgb[2]} << 16;
