@@ -499,7 +499,8 @@ void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     std::array<uint32_t*, ID_SLOTS> id{};  // the integer slots: the traced path only has them
     if constexpr (Traced) id = ids_of(sc);
     span_inputs<S, TwoSided, Traced, Textured>(job, a, id.data(), ids, n, first, x0, y);
-    if constexpr (S == Shading::phong && !Traced) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);  // textured
+    // Here Phong without rays is textured (untextured returned above).
+    if constexpr (S == Shading::phong && !Traced) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
     if constexpr (Traced) {
         traced_lighting(job, a, id.data(), n, worker);
         if (job.opt.secondary) trace_secondary(job, sc, a, id.data(), n, worker);
