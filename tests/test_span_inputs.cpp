@@ -38,7 +38,8 @@ void add_triangle(Mesh& mesh, glm::vec3 a, glm::vec3 b, glm::vec3 c, glm::vec3 n
 // column 0 of every row in front of everything, material 1 in the mixed
 // variant (so a span turns mixed after its first pixel); then a soup of
 // small random triangles at random depths with random normals (some that
-// cancel), rows 40..47 and overlapping the staircase.
+// cancel, some zero: the face normal stands in), rows 40..47 and
+// overlapping the staircase.
 Mesh span_mesh(uint32_t seed) {
     Mesh mesh;
     const glm::vec3 up(0, 0, 1);
@@ -51,7 +52,8 @@ Mesh span_mesh(uint32_t seed) {
         const float cx = u(rng) * W, cy = u(rng) * H, size = 0.5f + 8.0f * u(rng) * u(rng), z = -0.3f * u(rng);
         auto corner = [&] { return at_pixel(cx + size * (u(rng) - 0.5f), cy + size * (u(rng) - 0.5f), z); };
         const glm::vec3 a = corner(), b = corner(), c = corner();
-        if (t % 23 == 0) add_triangle(mesh, a, b, c, up, -up, up);  // normals that cancel inside
+        if (t % 23 == 0) add_triangle(mesh, a, b, c, up, -up, up);  // normals that cancel along a line
+        else if (t % 23 == 11) add_triangle(mesh, a, b, c, glm::vec3(0), glm::vec3(0), glm::vec3(0));  // everywhere: face normal
         else add_triangle(mesh, a, b, c, normal(), normal(), normal());
     }
     // The strip: pixel column 0 (centres at x = 0.5), every row.

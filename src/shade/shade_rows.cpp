@@ -216,13 +216,40 @@ inline void barycentrics_of_span(const ShadeFrame& job, const uint32_t* ids, int
     else perspective_span(job, ids, n, first, b1, b2);
 }
 
+// An interpolated normal (x, y, z) to unit length into (ux, uy, uz), or to
+// zero where it cancels (|n|² <= tiny_length2); returns 1 or 0, which.
+[[gnu::always_inline]] inline float renormalise(float x, float y, float z, float& ux, float& uy, float& uz) {
+    const float len2 = x * x + y * y + z * z;
+    const float usable = static_cast<float>(len2 > tiny_length2);  // 1 or 0
+    const float inv = inverse_length(len2) * usable;
+    ux = x * inv, uy = y * inv, uz = z * inv;
+    return usable;
+}
+
+// phong_run's renormalisation over points [k0, k1) of a span at once (gaps
+// have zero normals and keep them); returns how many covered points'
+// normals cancelled. On a dense mesh, whose runs are one to three pixels,
+// this is the difference between a scalar square root and divide a pixel
+// (phong_run's epilogue) and one of each per eight pixels.
+inline int normalise_span(const uint32_t* __restrict ids, int k0, int k1, float* __restrict nx, float* __restrict ny,
+                          float* __restrict nz) {
+    int cancelled = 0;
+    for (int k = k0; k < k1; ++k) {
+        const float usable = renormalise(nx[k], ny[k], nz[k], nx[k], ny[k], nz[k]);
+        cancelled += static_cast<int>(ids[k] != no_triangle) & static_cast<int>(1.0f - usable);
+    }
+    return cancelled;
+}
+
 // Phong's inputs over one run of one triangle, in one loop (one loop is
 // what keeps runs of one or two pixels, the common case on dense meshes,
 // cheap): position and normal by barycentric interpolation, the normal
 // renormalised (left zero where it cancels, counted for the caller), and
 // the material broadcast (WithMaterial; a span of one material reads it
-// from uniform_material instead, see plain_phong_inputs).
-template <bool WithMaterial = true>
+// from uniform_material instead, see plain_phong_inputs). Without Normalise
+// the normal is stored as interpolated, and normalise_span renormalises the
+// whole span afterwards, eight pixels at a time.
+template <bool WithMaterial = true, bool Normalise = true>
 inline int phong_run(const float* __restrict b1s, const float* __restrict b2s, int k0, int k1, glm::vec3 p0,
                      glm::vec3 p1, glm::vec3 p2, glm::vec3 n0, glm::vec3 n1, glm::vec3 n2, const PackedMaterial& m,
                      float* __restrict px, float* __restrict py, float* __restrict pz, float* __restrict nx,
@@ -239,11 +266,12 @@ inline int phong_run(const float* __restrict b1s, const float* __restrict b2s, i
         const float x = b0 * n0.x + b1 * n1.x + b2 * n2.x;
         const float y = b0 * n0.y + b1 * n1.y + b2 * n2.y;
         const float z = b0 * n0.z + b1 * n1.z + b2 * n2.z;
-        const float len2 = x * x + y * y + z * z;
-        const float usable = static_cast<float>(len2 > tiny_length2);  // 1 or 0
-        const float inv = inverse_length(len2) * usable;
-        nx[k] = x * inv, ny[k] = y * inv, nz[k] = z * inv;
-        cancelled += static_cast<int>(1.0f - usable);
+        if constexpr (Normalise) {
+            const float usable = renormalise(x, y, z, nx[k], ny[k], nz[k]);
+            cancelled += static_cast<int>(1.0f - usable);
+        } else {
+            nx[k] = x, ny[k] = y, nz[k] = z;
+        }
         if constexpr (WithMaterial) {
             ka_r[k] = mat.ka.r, ka_g[k] = mat.ka.g, ka_b[k] = mat.ka.b;
             kd_r[k] = mat.kd.r, kd_g[k] = mat.kd.g, kd_b[k] = mat.kd.b;
@@ -295,7 +323,18 @@ void traced_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, int x0, in
     }
 }
 
-template <Shading S, bool Back, bool Textured, bool WithMaterial = true>
+// Interpolated normals that cancel over [k0, k1) of triangle t (zero
+// after renormalising): the face normal stands in.
+template <bool Back>
+void face_normal_where_cancelled(const ShadeFrame& job, uint32_t t, int k0, int k1, float* const* a) {
+    const glm::uvec3 tri = job.mesh.triangles[t];
+    const auto& pos = job.mesh.positions;
+    const glm::vec3 fn = (Back ? -1.0f : 1.0f) * unit_face_normal(pos[tri.x], pos[tri.y], pos[tri.z]);
+    for (int k = k0; k < k1; ++k)
+        if (a[NX][k] == 0.0f && a[NY][k] == 0.0f && a[NZ][k] == 0.0f) a[NX][k] = fn.x, a[NY][k] = fn.y, a[NZ][k] = fn.z;
+}
+
+template <Shading S, bool Back, bool Textured, bool WithMaterial = true, bool Normalise = true>
 inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, float* const* a) {
     const Mesh& mesh = job.mesh;
     const glm::uvec3 tri = mesh.triangles[t];
@@ -311,16 +350,11 @@ inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, f
         const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
         const float sign = Back ? -1.0f : 1.0f;
         const PackedMaterial& m = job.materials[mesh.material_of[t]];
-        const int cancelled = phong_run<WithMaterial>(a[B1], a[B2], k0, k1, p0, p1, p2, sign * mesh.normals[tri.x],
+        const int cancelled = phong_run<WithMaterial, Normalise>(a[B1], a[B2], k0, k1, p0, p1, p2, sign * mesh.normals[tri.x],
                                         sign * mesh.normals[tri.y], sign * mesh.normals[tri.z], m, a[PX], a[PY],
                                         a[PZ], a[NX], a[NY], a[NZ], a[KAR], a[KAG], a[KAB], a[KDR], a[KDG], a[KDB],
                                         a[KSR], a[KSG], a[KSB], a[NS]);
-        if (cancelled > 0) {
-            // Interpolated normals that cancel: the face normal stands in.
-            const glm::vec3 fn = sign * unit_face_normal(p0, p1, p2);
-            for (int k = k0; k < k1; ++k)
-                if (a[NX][k] == 0.0f && a[NY][k] == 0.0f && a[NZ][k] == 0.0f) a[NX][k] = fn.x, a[NY][k] = fn.y, a[NZ][k] = fn.z;
-        }
+        if (cancelled > 0) face_normal_where_cancelled<Back>(job, t, k0, k1, a);
     }
 }
 
@@ -441,12 +475,31 @@ const float* uniform_material(RowScratch& sc, const PackedMaterial& m, int n, si
     return sc.uniform.data();
 }
 
+// The normals of span points [k0, k1), interpolated but not renormalised
+// (phong_run without Normalise), to unit length; the face normal where
+// they cancel, as interpolate_run does it run by run.
+template <bool TwoSided>
+void unit_normals(const ShadeFrame& job, const uint32_t* ids, int k0, int k1, float* const* a) {
+    if (normalise_span(ids, k0, k1, a[NX], a[NY], a[NZ]) == 0) return;
+    for (int r0 = k0; r0 < k1;) {
+        const uint32_t tag = ids[r0];
+        const int r1 = tag_run_end(ids, r0, k1);
+        if (tag != no_triangle) {
+            if (TwoSided && (tag & back_bit)) face_normal_where_cancelled<true>(job, tag & ~back_bit, r0, r1, a);
+            else face_normal_where_cancelled<false>(job, tag & ~back_bit, r0, r1, a);
+        }
+        r0 = r1;
+    }
+}
+
 // The plain Phong path's inputs (no rays, no maps) and the points to light.
 // Position and normal are interpolated per pixel as always. While the span
 // shows one material, its ten terms are not stored per pixel (ten of the
-// sixteen stores a pixel): the kernel reads them from uniform_material.
-// Once a second material shows, the runs so far get the first one broadcast
-// and the rest of the span is made as span_inputs makes it. The kernel
+// sixteen stores a pixel): the kernel reads them from uniform_material;
+// and the normals are renormalised for the whole span at the end
+// (unit_normals), not run by run. Once a second material shows, the runs
+// so far get the first one broadcast and their normals renormalised, and
+// the rest of the span is made as span_inputs makes it. The kernel
 // reads the same numbers either way, so the same bits; gaps (no triangle)
 // then have material terms but zero geometry: finite, and masked out.
 template <bool TwoSided>
@@ -468,15 +521,21 @@ ShadePoints plain_phong_inputs(const ShadeFrame& job, RowScratch& sc, float* con
         } else {
             const uint32_t m = job.mesh.material_of[t];
             if (material == none) material = m;
-            if (!mixed && m != material) mixed = true, fill_material(a, 0, k0, job.materials[material]);
+            if (!mixed && m != material) {
+                mixed = true;
+                fill_material(a, 0, k0, job.materials[material]);
+                unit_normals<TwoSided>(job, ids, 0, k0, a);
+            }
             if (mixed) back ? run_inputs<P, true, false>(job, t, k0, k1, first, a) : run_inputs<P, false, false>(job, t, k0, k1, first, a);
-            else if (back) interpolate_run<P, true, false, false>(job, t, k0, k1, a);
-            else interpolate_run<P, false, false, false>(job, t, k0, k1, a);
+            else if (back) interpolate_run<P, true, false, false, false>(job, t, k0, k1, a);
+            else interpolate_run<P, false, false, false, false>(job, t, k0, k1, a);
         }
         k0 = k1;
     }
     ShadePoints s = points_view(a);
-    if (mixed || material == none) return s;
+    if (mixed) return s;
+    unit_normals<TwoSided>(job, ids, 0, n, a);
+    if (material == none) return s;
     size_t len = 0;
     const float* u = uniform_material(sc, job.materials[material], n, len);
     s.ka_r = u, s.ka_g = u + len, s.ka_b = u + 2 * len, s.kd_r = u + 3 * len, s.kd_g = u + 4 * len;
