@@ -131,6 +131,24 @@ TEST(SpanInputs, OneMaterialSpansGiveTheBitsOfPerPixelMaterials) {
                                                          << " affine " << (interp == Interpolation::affine)
                                                          << " light set " << lights;
                             ASSERT_EQ(ia.rgb, ib.rgb);
+                            // Without the strip the staircase's rows 16..39 start with a
+                            // long run (renormalised run by run, not at the end of the
+                            // span): the same bits again, but for column 0. Only on the
+                            // lanes (1-4 point lights): the passes' auto-vectorised loops
+                            // round a span's last n % 8 points differently (shade.hpp), so
+                            // there a pixel's bits depend on where its span starts.
+                            if (lights > 1) {
+                                ++compared;
+                                continue;
+                            }
+                            Scene bare = uniform;
+                            bare.mesh.triangles.resize(bare.mesh.triangles.size() - 2);
+                            bare.mesh.material_of.resize(bare.mesh.triangles.size());
+                            std::vector<glm::vec3> c;
+                            render(bare, nullptr, &c);
+                            for (int y = 0; y < H; ++y)
+                                ASSERT_EQ(std::memcmp(&a[y * W + 1], &c[y * W + 1], (W - 1) * sizeof(glm::vec3)), 0)
+                                    << "row " << y << " light set " << lights;
                             ++compared;
                         }
     EXPECT_EQ(compared, 3 * 2 * 2 * 2 * 2 * 4);

@@ -496,8 +496,8 @@ void unit_normals(const ShadeFrame& job, const uint32_t* ids, int k0, int k1, fl
 // Position and normal are interpolated per pixel as always. While the span
 // shows one material, its ten terms are not stored per pixel (ten of the
 // sixteen stores a pixel): the kernel reads them from uniform_material;
-// and the normals are renormalised for the whole span at the end
-// (unit_normals), not run by run. Once a second material shows, the runs
+// and, unless its first run is long, the normals are renormalised for the
+// whole span at the end (unit_normals), not run by run. Once a second material shows, the runs
 // so far get the first one broadcast and their normals renormalised, and
 // the rest of the span is made as span_inputs makes it. The kernel
 // reads the same numbers either way, so the same bits; gaps (no triangle)
@@ -510,6 +510,11 @@ ShadePoints plain_phong_inputs(const ShadeFrame& job, RowScratch& sc, float* con
     constexpr uint32_t none = ~0u;
     uint32_t material = none;  // the span's first material
     bool mixed = false;
+    // Renormalised at the end (unit_normals) unless the first run is long:
+    // on a large triangle's row phong_run's own loop is vectorised already,
+    // and a second pass over the normals would only add loads and stores.
+    bool deferred = true;
+    constexpr int long_run = 16;
     for (int k0 = 0; k0 < n;) {
         const uint32_t tag = ids[k0];
         const int k1 = tag_run_end(ids, k0, n);
@@ -520,21 +525,21 @@ ShadePoints plain_phong_inputs(const ShadeFrame& job, RowScratch& sc, float* con
             else for (int slot = PX; slot <= NZ; ++slot) fill_run(a[slot], k0, k1, 0.0f);
         } else {
             const uint32_t m = job.mesh.material_of[t];
-            if (material == none) material = m;
+            if (material == none) material = m, deferred = k1 - k0 < long_run;
             if (!mixed && m != material) {
                 mixed = true;
                 fill_material(a, 0, k0, job.materials[material]);
-                unit_normals<TwoSided>(job, ids, 0, k0, a);
+                if (deferred) unit_normals<TwoSided>(job, ids, 0, k0, a);
             }
             if (mixed) back ? run_inputs<P, true, false>(job, t, k0, k1, first, a) : run_inputs<P, false, false>(job, t, k0, k1, first, a);
-            else if (back) interpolate_run<P, true, false, false, false>(job, t, k0, k1, a);
-            else interpolate_run<P, false, false, false, false>(job, t, k0, k1, a);
+            else if (deferred) back ? interpolate_run<P, true, false, false, false>(job, t, k0, k1, a) : interpolate_run<P, false, false, false, false>(job, t, k0, k1, a);
+            else back ? interpolate_run<P, true, false, false>(job, t, k0, k1, a) : interpolate_run<P, false, false, false>(job, t, k0, k1, a);
         }
         k0 = k1;
     }
     ShadePoints s = points_view(a);
     if (mixed) return s;
-    unit_normals<TwoSided>(job, ids, 0, n, a);
+    if (deferred) unit_normals<TwoSided>(job, ids, 0, n, a);
     if (material == none) return s;
     size_t len = 0;
     const float* u = uniform_material(sc, job.materials[material], n, len);
