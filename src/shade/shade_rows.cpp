@@ -109,10 +109,25 @@ inline void compose_span(const uint32_t* __restrict ids, int n, const float* __r
                          const float* __restrict b, glm::vec3 bg, float* __restrict row_r, float* __restrict row_g,
                          float* __restrict row_b) {
     for (int k = 0; k < n; ++k) {
+        // Loaded whatever the tag: a load under `hit ? :` is conditional,
+        // which g++ vectorises with masked loads (vmaskmovps), not a blend.
         const bool hit = ids[k] != no_triangle;
-        row_r[k] = hit ? r[k] : bg.r;
-        row_g[k] = hit ? g[k] : bg.g;
-        row_b[k] = hit ? b[k] : bg.b;
+        const float rk = r[k], gk = g[k], bk = b[k];
+        row_r[k] = hit ? rk : bg.r;
+        row_g[k] = hit ? gk : bg.g;
+        row_b[k] = hit ? bk : bg.b;
+    }
+}
+
+// compose_span in place, for a row encoded from the span's own arrays.
+inline void mask_gaps(const uint32_t* __restrict ids, int n, glm::vec3 bg, float* __restrict r, float* __restrict g,
+                      float* __restrict b) {
+    for (int k = 0; k < n; ++k) {
+        const bool hit = ids[k] != no_triangle;
+        const float rk = r[k], gk = g[k], bk = b[k];
+        r[k] = hit ? rk : bg.r;
+        g[k] = hit ? gk : bg.g;
+        b[k] = hit ? bk : bg.b;
     }
 }
 
@@ -202,11 +217,40 @@ inline void barycentrics_of_span(const ShadeFrame& job, const uint32_t* ids, int
     else perspective_span(job, ids, n, first, b1, b2);
 }
 
+// An interpolated normal (x, y, z) to unit length into (ux, uy, uz), or to
+// zero where it cancels (|n|² <= tiny_length2); returns 1 or 0, which.
+[[gnu::always_inline]] inline float renormalise(float x, float y, float z, float& ux, float& uy, float& uz) {
+    const float len2 = x * x + y * y + z * z;
+    const float usable = static_cast<float>(len2 > tiny_length2);  // 1 or 0
+    const float inv = inverse_length(len2) * usable;
+    ux = x * inv, uy = y * inv, uz = z * inv;
+    return usable;
+}
+
+// phong_run's renormalisation over points [k0, k1) of a span at once (gaps
+// have zero normals and keep them); returns how many covered points'
+// normals cancelled. On a dense mesh, whose runs are one to three pixels,
+// this is the difference between a scalar square root and divide a pixel
+// (phong_run's epilogue) and one of each per eight pixels.
+inline int normalise_span(const uint32_t* __restrict ids, int k0, int k1, float* __restrict nx, float* __restrict ny,
+                          float* __restrict nz) {
+    int cancelled = 0;
+    for (int k = k0; k < k1; ++k) {
+        const float usable = renormalise(nx[k], ny[k], nz[k], nx[k], ny[k], nz[k]);
+        cancelled += static_cast<int>(ids[k] != no_triangle) & static_cast<int>(1.0f - usable);
+    }
+    return cancelled;
+}
+
 // Phong's inputs over one run of one triangle, in one loop (one loop is
 // what keeps runs of one or two pixels, the common case on dense meshes,
 // cheap): position and normal by barycentric interpolation, the normal
 // renormalised (left zero where it cancels, counted for the caller), and
-// the material broadcast.
+// the material broadcast (WithMaterial; a span of one material reads it
+// from uniform_material instead, see plain_phong_inputs). Without Normalise
+// the normal is stored as interpolated, and normalise_span renormalises the
+// whole span afterwards, eight pixels at a time.
+template <bool WithMaterial = true, bool Normalise = true>
 inline int phong_run(const float* __restrict b1s, const float* __restrict b2s, int k0, int k1, glm::vec3 p0,
                      glm::vec3 p1, glm::vec3 p2, glm::vec3 n0, glm::vec3 n1, glm::vec3 n2, const PackedMaterial& m,
                      float* __restrict px, float* __restrict py, float* __restrict pz, float* __restrict nx,
@@ -223,15 +267,18 @@ inline int phong_run(const float* __restrict b1s, const float* __restrict b2s, i
         const float x = b0 * n0.x + b1 * n1.x + b2 * n2.x;
         const float y = b0 * n0.y + b1 * n1.y + b2 * n2.y;
         const float z = b0 * n0.z + b1 * n1.z + b2 * n2.z;
-        const float len2 = x * x + y * y + z * z;
-        const float usable = static_cast<float>(len2 > tiny_length2);  // 1 or 0
-        const float inv = inverse_length(len2) * usable;
-        nx[k] = x * inv, ny[k] = y * inv, nz[k] = z * inv;
-        cancelled += static_cast<int>(1.0f - usable);
-        ka_r[k] = mat.ka.r, ka_g[k] = mat.ka.g, ka_b[k] = mat.ka.b;
-        kd_r[k] = mat.kd.r, kd_g[k] = mat.kd.g, kd_b[k] = mat.kd.b;
-        ks_r[k] = mat.ks.r, ks_g[k] = mat.ks.g, ks_b[k] = mat.ks.b;
-        ns[k] = mat.ns;
+        if constexpr (Normalise) {
+            const float usable = renormalise(x, y, z, nx[k], ny[k], nz[k]);
+            cancelled += static_cast<int>(1.0f - usable);
+        } else {
+            nx[k] = x, ny[k] = y, nz[k] = z;
+        }
+        if constexpr (WithMaterial) {
+            ka_r[k] = mat.ka.r, ka_g[k] = mat.ka.g, ka_b[k] = mat.ka.b;
+            kd_r[k] = mat.kd.r, kd_g[k] = mat.kd.g, kd_b[k] = mat.kd.b;
+            ks_r[k] = mat.ks.r, ks_g[k] = mat.ks.g, ks_b[k] = mat.ks.b;
+            ns[k] = mat.ns;
+        }
     }
     return cancelled;
 }
@@ -277,7 +324,18 @@ void traced_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, int x0, in
     }
 }
 
-template <Shading S, bool Back, bool Textured>
+// Interpolated normals that cancel over [k0, k1) of triangle t (zero
+// after renormalising): the face normal stands in.
+template <bool Back>
+void face_normal_where_cancelled(const ShadeFrame& job, uint32_t t, int k0, int k1, float* const* a) {
+    const glm::uvec3 tri = job.mesh.triangles[t];
+    const auto& pos = job.mesh.positions;
+    const glm::vec3 fn = (Back ? -1.0f : 1.0f) * unit_face_normal(pos[tri.x], pos[tri.y], pos[tri.z]);
+    for (int k = k0; k < k1; ++k)
+        if (a[NX][k] == 0.0f && a[NY][k] == 0.0f && a[NZ][k] == 0.0f) a[NX][k] = fn.x, a[NY][k] = fn.y, a[NZ][k] = fn.z;
+}
+
+template <Shading S, bool Back, bool Textured, bool WithMaterial = true, bool Normalise = true>
 inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, float* const* a) {
     const Mesh& mesh = job.mesh;
     const glm::uvec3 tri = mesh.triangles[t];
@@ -293,16 +351,11 @@ inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, f
         const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
         const float sign = Back ? -1.0f : 1.0f;
         const PackedMaterial& m = job.materials[mesh.material_of[t]];
-        const int cancelled = phong_run(a[B1], a[B2], k0, k1, p0, p1, p2, sign * mesh.normals[tri.x],
+        const int cancelled = phong_run<WithMaterial, Normalise>(a[B1], a[B2], k0, k1, p0, p1, p2, sign * mesh.normals[tri.x],
                                         sign * mesh.normals[tri.y], sign * mesh.normals[tri.z], m, a[PX], a[PY],
                                         a[PZ], a[NX], a[NY], a[NZ], a[KAR], a[KAG], a[KAB], a[KDR], a[KDG], a[KDB],
                                         a[KSR], a[KSG], a[KSB], a[NS]);
-        if (cancelled > 0) {
-            // Interpolated normals that cancel: the face normal stands in.
-            const glm::vec3 fn = sign * unit_face_normal(p0, p1, p2);
-            for (int k = k0; k < k1; ++k)
-                if (a[NX][k] == 0.0f && a[NY][k] == 0.0f && a[NZ][k] == 0.0f) a[NX][k] = fn.x, a[NY][k] = fn.y, a[NZ][k] = fn.z;
-        }
+        if (cancelled > 0) face_normal_where_cancelled<Back>(job, t, k0, k1, a);
     }
 }
 
@@ -456,6 +509,103 @@ void span_inputs(const ShadeFrame& job, float* const* a, uint32_t* const* id, co
     }
 }
 
+// The ten material slots (KAR .. NS) of points [k0, k1) set to material m.
+inline void fill_material(float* const* a, int k0, int k1, const PackedMaterial& m) {
+    const float v[10] = {m.ka.r, m.ka.g, m.ka.b, m.kd.r, m.kd.g, m.kd.b, m.ks.r, m.ks.g, m.ks.b, m.ns};
+    for (int j = 0; j < 10; ++j) fill_run(a[KAR + j], k0, k1, v[j]);
+}
+
+// The worker's ten arrays (Ka, Kd, Ks rgb, Ns; RowScratch::uniform) holding
+// material m for at least n points; `length` gets their stride. Refilled
+// only when m's values (bit for bit) differ from what they hold, or they
+// are too short: a frame of one material fills them once per worker.
+const float* uniform_material(RowScratch& sc, const PackedMaterial& m, int n, size_t& length) {
+    const float v[10] = {m.ka.r, m.ka.g, m.ka.b, m.kd.r, m.kd.g, m.kd.b, m.ks.r, m.ks.g, m.ks.b, m.ns};
+    const size_t need = std::max(sc.stride, static_cast<size_t>(n));
+    if (sc.uniform_length < need || std::memcmp(v, sc.uniform_values, sizeof v) != 0) {
+        const size_t len = std::max(sc.uniform_length, need);
+        float* u = grown(sc.uniform, 10 * len);
+        for (int j = 0; j < 10; ++j) std::fill(u + j * len, u + (j + 1) * len, v[j]);
+        sc.uniform_length = len;
+        std::memcpy(sc.uniform_values, v, sizeof v);
+    }
+    length = sc.uniform_length;
+    return sc.uniform.data();
+}
+
+// The normals of span points [k0, k1), interpolated but not renormalised
+// (phong_run without Normalise), to unit length; the face normal where
+// they cancel, as interpolate_run does it run by run.
+template <bool TwoSided>
+void unit_normals(const ShadeFrame& job, const uint32_t* ids, int k0, int k1, float* const* a) {
+    if (normalise_span(ids, k0, k1, a[NX], a[NY], a[NZ]) == 0) return;
+    for (int r0 = k0; r0 < k1;) {
+        const uint32_t tag = ids[r0];
+        const int r1 = tag_run_end(ids, r0, k1);
+        if (tag != no_triangle) {
+            if (TwoSided && (tag & back_bit)) face_normal_where_cancelled<true>(job, tag & ~back_bit, r0, r1, a);
+            else face_normal_where_cancelled<false>(job, tag & ~back_bit, r0, r1, a);
+        }
+        r0 = r1;
+    }
+}
+
+// The plain Phong path's inputs (no rays, no maps) and the points to light.
+// Position and normal are interpolated per pixel as always. While the span
+// shows one material, its ten terms are not stored per pixel (ten of the
+// sixteen stores a pixel): the kernel reads them from uniform_material;
+// and, unless its first run is long, the normals are renormalised for the
+// whole span at the end (unit_normals), not run by run. Once a second material shows, the runs
+// so far get the first one broadcast and their normals renormalised, and
+// the rest of the span is made as span_inputs makes it. The kernel
+// reads the same numbers either way, so the same bits; gaps (no triangle)
+// then have material terms but zero geometry: finite, and masked out.
+template <bool TwoSided>
+ShadePoints plain_phong_inputs(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* ids, int n,
+                               size_t first) {
+    constexpr Shading P = Shading::phong;
+    barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
+    constexpr uint32_t none = ~0u;
+    uint32_t material = none;  // the span's first material
+    bool mixed = false;
+    // Renormalised at the end (unit_normals) unless the first run is long:
+    // on a large triangle's row phong_run's own loop is vectorised already,
+    // and a second pass over the normals would only add loads and stores.
+    bool deferred = true;
+    constexpr int long_run = 16;
+    for (int k0 = 0; k0 < n;) {
+        const uint32_t tag = ids[k0];
+        const int k1 = tag_run_end(ids, k0, n);
+        const uint32_t t = tag & ~back_bit;
+        const bool back = TwoSided && (tag & back_bit);
+        if (tag == no_triangle) {
+            if (mixed) clear_run<P>(a, k0, k1);
+            else for (int slot = PX; slot <= NZ; ++slot) fill_run(a[slot], k0, k1, 0.0f);
+        } else {
+            const uint32_t m = job.mesh.material_of[t];
+            if (material == none) material = m, deferred = k1 - k0 < long_run;
+            if (!mixed && m != material) {
+                mixed = true;
+                fill_material(a, 0, k0, job.materials[material]);
+                if (deferred) unit_normals<TwoSided>(job, ids, 0, k0, a);
+            }
+            if (mixed) back ? run_inputs<P, true, false>(job, t, k0, k1, first, a) : run_inputs<P, false, false>(job, t, k0, k1, first, a);
+            else if (deferred) back ? interpolate_run<P, true, false, false, false>(job, t, k0, k1, a) : interpolate_run<P, false, false, false, false>(job, t, k0, k1, a);
+            else back ? interpolate_run<P, true, false, false>(job, t, k0, k1, a) : interpolate_run<P, false, false, false>(job, t, k0, k1, a);
+        }
+        k0 = k1;
+    }
+    ShadePoints s = points_view(a);
+    if (mixed) return s;
+    if (deferred) unit_normals<TwoSided>(job, ids, 0, n, a);
+    if (material == none) return s;
+    size_t len = 0;
+    const float* u = uniform_material(sc, job.materials[material], n, len);
+    s.ka_r = u, s.ka_g = u + len, s.ka_b = u + 2 * len, s.kd_r = u + 3 * len, s.kd_g = u + 4 * len;
+    s.kd_b = u + 5 * len, s.ks_r = u + 6 * len, s.ks_g = u + 7 * len, s.ks_b = u + 8 * len, s.ns = u + 9 * len;
+    return s;
+}
+
 // Lights the span's n pixels into its OR, OG, OB slots: flat copies each
 // triangle's colour, Gouraud interpolates the vertex colours, Phong
 // interpolates position and normal and runs the kernel; the traced path
@@ -466,9 +616,12 @@ void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
     const size_t first = job.vis.row_offset(y) + x0;  // in the visibility buffer
     if constexpr (S == Shading::flat) return flat_span<TwoSided, Textured>(job, a, ids, n, first);
+    if constexpr (S == Shading::phong && !Traced && !Textured)
+        return job.kernel(plain_phong_inputs<TwoSided>(job, sc, a, ids, n, first), n, job.lights, a[OR], a[OG], a[OB]);
     std::array<uint32_t*, ID_SLOTS> id{};  // the integer slots: the traced path only has them
     if constexpr (Traced) id = ids_of(sc);
     span_inputs<S, TwoSided, Traced, Textured>(job, a, id.data(), ids, n, first, x0, y);
+    // Here Phong without rays is textured (untextured returned above).
     if constexpr (S == Shading::phong && !Traced) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
     if constexpr (Traced) {
         traced_lighting(job, a, id.data(), n, worker);
@@ -489,20 +642,27 @@ void finish_row(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     count.covered += hits;
     count.nonfinite += bad;
     const glm::vec3 bg = job.settings.background;
-    float *row_r = sc.arr(ROW_R), *row_g = sc.arr(ROW_G), *row_b = sc.arr(ROW_B);
-    compose_span(ids, n, out_r, out_g, out_b, bg, row_r + x0, row_g + x0, row_b + x0);
+    // The span's colours laid over the background: in place unless the
+    // whole linear row is wanted, and not at all when the span has no gap
+    // (a whole triangle's row, a convex mesh's): the same numbers encoded.
+    const float *enc_r = out_r, *enc_g = out_g, *enc_b = out_b;
     uint8_t* const out = job.image.rgb.data() + static_cast<size_t>(job.H - 1 - y) * W * 3;
     if (job.linear) {
+        float *row_r = sc.arr(ROW_R), *row_g = sc.arr(ROW_G), *row_b = sc.arr(ROW_B);
+        compose_span(ids, n, out_r, out_g, out_b, bg, row_r + x0, row_g + x0, row_b + x0);
         fill_run(row_r, 0, x0, bg.r), fill_run(row_g, 0, x0, bg.g), fill_run(row_b, 0, x0, bg.b);
         fill_run(row_r, x1, W, bg.r), fill_run(row_g, x1, W, bg.g), fill_run(row_b, x1, W, bg.b);
         glm::vec3* lin = job.linear->data() + static_cast<size_t>(job.H - 1 - y) * W;
         for (int x = 0; x < W; ++x) lin[x] = glm::vec3(row_r[x], row_g[x], row_b[x]);
+        enc_r = row_r + x0, enc_g = row_g + x0, enc_b = row_b + x0;
+    } else if (hits < static_cast<uint64_t>(n)) {
+        mask_gaps(ids, n, bg, out_r, out_g, out_b);
     }
     // Only the span is encoded: around it the row is background, whose
     // bytes the frame encoded once (the same encode_8bit).
     const uint32_t bg_bytes = packed_rgb(job.background);
     fill_rgb_run(out, 0, x0, bg_bytes, x0 == W);  // a spill into pixel x0 is overwritten next
-    encode_row<Srgb>(row_r + x0, row_g + x0, row_b + x0, n, out + 3 * x0);
+    encode_row<Srgb>(enc_r, enc_g, enc_b, n, out + 3 * x0);
     fill_rgb_run(out, x1, W, bg_bytes, true);
 }
 
@@ -517,9 +677,9 @@ void shade_row(const ShadeFrame& job, RowScratch& sc, int y, ShadeCounters& coun
     // inside it are shaded too, from zero inputs, and masked out at the end:
     // that costs less than packing the covered pixels together, and every
     // array below is then read and written contiguously.
-    int x0 = 0, x1 = W;
-    while (x0 < W && vid[x0] == no_triangle) ++x0;
-    while (x1 > x0 && vid[x1 - 1] == no_triangle) --x1;
+    // The background runs at either end, 16 pixels at a time (tag_runs.hpp).
+    const int x0 = W > 0 && vid[0] == no_triangle ? tag_run_end(vid, 0, W) : 0;
+    const int x1 = tag_run_begin(vid, x0, W, no_triangle);
     light_span<S, TwoSided, Traced, Textured>(job, sc, vid + x0, x1 - x0, x0, y, worker);
     finish_row<Srgb>(job, sc, vid + x0, x0, x1, y, count);
 }
