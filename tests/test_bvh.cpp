@@ -1581,5 +1581,173 @@ TEST(BvhRaySetup, PacketBoxTestKeepsThePerAxisSlack) {
     EXPECT_GT(misses, 20000);
     EXPECT_GT(slack_decides, 500);
 }
+
+// The batched closest hit's 8-ray leaf fold (bvh_simd.hpp: closest_in_lanes,
+// the rays as lanes, the leaf's triangles one after another) against the
+// one-ray fold it replaces for packets that share make_shear's axes
+// (closest_in_packet with each lane's TriRay), bit for bit in t, triangle,
+// b1, b2 and "found", and the lanes it reports changed: leaves of 1 to 4
+// triangles with shared edges and one triangle repeated under another index
+// (ties inside the leaf), rays aimed at vertices and edge midpoints, ignored
+// triangles, per-lane tmax at, below and above a hit's t, and a best hit so
+// far at, above and below the leaf's with lower and higher indices; every
+// choice of axes and sign (the scene permuted and mirrored).
+TEST(BvhLanesClosest, EightRayLeafFoldIsTheOneRayFoldLaneByLane) {
+    std::mt19937 rng(31);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::uniform_int_distribution<int> pick(0, 7), id(0, 30);
+    int shared = 0, hits = 0, ties = 0, kept = 0;
+    for (int round = 0; round < 20000; ++round) {
+        const int perm = round % 6;
+        const float mirror = round / 6 % 2 ? -1.0f : 1.0f;
+        const int count = 1 + round % 4;
+        glm::vec3 tri[4][3];
+        alignas(32) BvhPacket p{};
+        for (int lane = 0; lane < 4; ++lane) {
+            const int j = std::min(lane, count - 1);
+            if (lane == j) {
+                for (glm::vec3& v : tri[j]) v = {u(rng), u(rng), 2.0f + u(rng)};
+                if (j > 0 && round % 3 == 1) tri[j][0] = tri[j - 1][1], tri[j][1] = tri[j - 1][0];  // a shared edge
+                if (j > 0 && round % 3 == 2) std::copy(tri[j - 1], tri[j - 1] + 3, tri[j]);        // the same triangle again
+            }
+            for (int k = 0; k < 3; ++k) {
+                const glm::vec3 v = permuted(tri[j][k], perm, mirror);
+                for (int a = 0; a < 3; ++a) p.v[k][a][lane] = v[a];
+            }
+            p.id[lane] = lane == j ? static_cast<uint32_t>(30 - 10 * lane + id(rng) % 10) : p.id[j];
+        }
+        Ray rays[8];
+        alignas(32) float o[3][8], d[3][8];
+        alignas(32) uint32_t ignore[8];
+        for (int lane = 0; lane < 8; ++lane) {
+            const glm::vec3 origin(0.3f * u(rng), 0.3f * u(rng), 0.1f * u(rng));
+            const glm::vec3* t = tri[pick(rng) % count];
+            const int aim = pick(rng);  // 0-2 a vertex, 3-5 an edge midpoint, else anywhere near
+            const glm::vec3 target = aim < 3 ? t[aim] : aim < 6 ? 0.5f * (t[aim - 3] + t[(aim - 2) % 3])
+                                                                  : glm::vec3(u(rng), u(rng), 2.0f + u(rng));
+            rays[lane].origin = permuted(origin, perm, mirror);
+            rays[lane].dir = permuted(target - origin, perm, mirror);
+            rays[lane].ignore = ignore[lane] = pick(rng) == 0 ? p.id[pick(rng) % 4] : ~0u;
+            for (int a = 0; a < 3; ++a) o[a][lane] = rays[lane].origin[a], d[a][lane] = rays[lane].dir[a];
+        }
+        simd::TriRay one[8];
+        simd::Closest want[8];
+        for (int lane = 0; lane < 8; ++lane) {
+            rays[lane].tmax = INFINITY;
+            ASSERT_TRUE(simd::make_tri_ray(rays[lane], one[lane]));
+            // A tmax at, just above or just below the leaf's nearest t for this ray, or none.
+            const simd::PacketHits h = simd::hit_packet(p, one[lane], INFINITY);
+            if (h.mask && pick(rng) < 3) {
+                alignas(16) float t[4];
+                _mm_store_ps(t, h.t);
+                const int nudge = pick(rng) % 3 - 1;
+                rays[lane].tmax = std::bit_cast<float>(std::bit_cast<uint32_t>(t[__builtin_ctz(static_cast<unsigned>(h.mask))]) + nudge);
+            }
+            want[lane].best.t = rays[lane].tmax;
+            if (h.mask && pick(rng) < 4) {  // a best hit so far near this leaf's
+                alignas(16) float t[4];
+                _mm_store_ps(t, h.t);
+                const int nudge = pick(rng) % 3 - 1;
+                const float bt = std::bit_cast<float>(std::bit_cast<uint32_t>(t[__builtin_ctz(static_cast<unsigned>(h.mask))]) + nudge);
+                if (bt < rays[lane].tmax) {
+                    want[lane].found = true;
+                    want[lane].best = {bt, static_cast<uint32_t>(id(rng)), 0.25f, 0.5f};
+                }
+            }
+        }
+        __m256 lo[3], dir[3];
+        for (int a = 0; a < 3; ++a) lo[a] = _mm256_load_ps(o[a]), dir[a] = _mm256_load_ps(d[a]);
+        simd::ShearLanes lanes;
+        if (!simd::make_shear_lanes(lo, dir, _mm256_load_si256(reinterpret_cast<const __m256i*>(ignore)), lanes)) continue;
+        ++shared;
+        alignas(32) float t0[8], b1[8], b2[8];
+        alignas(32) uint32_t id0[8], found0[8];
+        for (int lane = 0; lane < 8; ++lane) {
+            t0[lane] = want[lane].best.t, b1[lane] = want[lane].best.b1, b2[lane] = want[lane].best.b2;
+            id0[lane] = want[lane].found ? want[lane].best.triangle : no_triangle;
+            found0[lane] = want[lane].found ? ~0u : 0u;
+        }
+        simd::LaneClosest c{_mm256_load_ps(t0), _mm256_load_ps(b1), _mm256_load_ps(b2),
+                            _mm256_load_si256(reinterpret_cast<const __m256i*>(id0)),
+                            _mm256_load_si256(reinterpret_cast<const __m256i*>(found0))};
+        const int mask = round % 5 ? 0xff : pick(rng) * 31 % 256;
+        const int changed = simd::closest_in_lanes(p, lanes, mask, c);
+        alignas(32) float t[8], g1[8], g2[8];
+        alignas(32) uint32_t got_id[8], found[8];
+        _mm256_store_ps(t, c.t), _mm256_store_ps(g1, c.b1), _mm256_store_ps(g2, c.b2);
+        _mm256_store_si256(reinterpret_cast<__m256i*>(got_id), c.id);
+        _mm256_store_si256(reinterpret_cast<__m256i*>(found), c.found);
+        for (int lane = 0; lane < 8; ++lane) {
+            const RayHit before = want[lane].best;
+            const bool had = want[lane].found;
+            if (mask >> lane & 1) simd::closest_in_packet(p, one[lane], rays[lane].tmax, want[lane]);
+            const bool moved = want[lane].found && (!had || before.t != want[lane].best.t || before.triangle != want[lane].best.triangle);
+            ASSERT_EQ(changed >> lane & 1, moved ? 1 : 0) << round << " lane " << lane;
+            ASSERT_EQ(found[lane] != 0, want[lane].found) << round << " lane " << lane;
+            ASSERT_EQ(std::bit_cast<uint32_t>(t[lane]), std::bit_cast<uint32_t>(want[lane].best.t)) << round << " lane " << lane;
+            if (!want[lane].found) continue;
+            ASSERT_EQ(got_id[lane], want[lane].best.triangle) << round << " lane " << lane;
+            ASSERT_EQ(std::bit_cast<uint32_t>(g1[lane]), std::bit_cast<uint32_t>(want[lane].best.b1)) << round << " lane " << lane;
+            ASSERT_EQ(std::bit_cast<uint32_t>(g2[lane]), std::bit_cast<uint32_t>(want[lane].best.b2)) << round << " lane " << lane;
+            hits += moved;
+            kept += had && !moved && (mask >> lane & 1);
+            ties += moved && std::popcount(static_cast<unsigned>(simd::hit_packet(p, one[lane], INFINITY).mask)) > 1;
+        }
+    }
+    EXPECT_GT(shared, 15000);
+    EXPECT_GT(hits, 20000);
+    EXPECT_GT(ties, 10000);
+    EXPECT_GT(kept, 8000);
+}
+
+// The batch's packets that share make_shear's axes take the 8-ray leaf fold
+// (bvh_packet.cpp): coherent bundles of 8 rays through a tie-heavy mesh
+// (welded sphere and a grid cube: shared edges and vertices), aimed at
+// vertices and edges, with per-ray tmax and ignored triangles, in every
+// octant. The answers are the single query's, bit for bit, and most packets
+// do take that path.
+TEST(BvhLanesClosest, SharedAxisPacketsMatchSingleRays) {
+    Soup s = welded_sphere(40, 20, 1.0f, {0, 0, 0});
+    const Soup cube = grid_cube(4, {-0.5f, -0.5f, 1.2f}, 1.0f);
+    for (const glm::uvec3& t : cube.triangles) {
+        const auto base = static_cast<uint32_t>(s.positions.size());
+        s.triangles.push_back({base + t.x, base + t.y, base + t.z});
+    }
+    s.positions.insert(s.positions.end(), cube.positions.begin(), cube.positions.end());
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::uniform_int_distribution<size_t> pick(0, s.triangles.size() - 1);
+    std::vector<Ray> rays;
+    int shared = 0;
+    for (int packet = 0; packet < 2000; ++packet) {
+        const glm::vec3 from = 3.0f * glm::normalize(glm::vec3(u(rng), u(rng), u(rng)) - 0.5f);
+        const glm::uvec3 t = s.triangles[pick(rng)];
+        alignas(32) float o[3][8], d[3][8];
+        for (int k = 0; k < 8; ++k) {
+            Ray r;
+            r.origin = from + 0.05f * (glm::vec3(u(rng), u(rng), u(rng)) - 0.5f);
+            const glm::vec3 a = s.positions[t[k % 3]], b = s.positions[t[(k + 1) % 3]];
+            r.dir = (k % 4 == 0 ? a : k % 4 == 1 ? 0.5f * (a + b) : a + u(rng) * (b - a)) - r.origin;
+            if (k == 7) r.dir += 0.02f * (glm::vec3(u(rng), u(rng), u(rng)) - 0.5f);
+            if (packet % 3 == 0) r.tmax = (0.5f + u(rng)) * glm::length(r.dir) / glm::length(r.dir);
+            if (packet % 5 == 0 && k % 2) r.ignore = static_cast<uint32_t>(pick(rng) % 2 ? t.x : pick(rng));
+            for (int a2 = 0; a2 < 3; ++a2) o[a2][k] = r.origin[a2], d[a2][k] = r.dir[a2];
+            rays.push_back(r);
+        }
+        __m256 lo[3], dir[3];
+        for (int a2 = 0; a2 < 3; ++a2) lo[a2] = _mm256_load_ps(o[a2]), dir[a2] = _mm256_load_ps(d[a2]);
+        simd::ShearLanes lanes;
+        shared += simd::make_shear_lanes(lo, dir, _mm256_setzero_si256(), lanes);
+    }
+    expect_batch_matches_single(bvh, rays);
+    EXPECT_GT(shared, 1500);
+    int hits = 0;
+    for (const Ray& r : rays) {
+        RayHit h;
+        hits += intersect_closest(bvh, r, h);
+    }
+    EXPECT_GT(hits, 8000);
+}
 }  // namespace
 }  // namespace shadelab

@@ -41,7 +41,8 @@ using namespace packet;
 // arithmetic done 8 at a time: 1/dir is one vector division (the IEEE
 // quotient of each lane, as the scalar 1.0f / dir), neg the sign bit spread
 // over the lane (std::signbit), the limit one float product per lane.
-void load_lanes(RayPacket& p, std::span<const Ray> rays) {
+// `dirs`, when given, receives the directions lane by lane.
+void load_lanes(RayPacket& p, std::span<const Ray> rays, __m256* dirs = nullptr) {
     alignas(32) float org[3][packet_size], dir[3][packet_size], tmax[packet_size];
     for (int lane = 0; lane < packet_size; ++lane) {
         const Ray& r = rays[p.index[lane < p.count ? lane : 0]];
@@ -51,6 +52,7 @@ void load_lanes(RayPacket& p, std::span<const Ray> rays) {
     const __m256 one = _mm256_set1_ps(1.0f);
     for (int a = 0; a < 3; ++a) {
         const __m256 d = _mm256_load_ps(dir[a]);
+        if (dirs) dirs[a] = d;
         p.org[a] = _mm256_load_ps(org[a]);
         p.inv_dir[a] = _mm256_div_ps(one, d);
         p.neg[a] = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_castps_si256(d), 31));
@@ -67,21 +69,14 @@ struct SpanRays {
     void load(RayPacket& p) const { load_lanes(p, rays); }
 };
 
-// The packet's closest hits into hits[index]: every lane in the mask is
-// tested on each leaf reached; a lane that finds a nearer hit narrows its
-// own box limit (lane `limit`), so the boxes behind it drop out for that ray.
-//
-// Rays that go different ways (directions of different signs on an axis:
-// no intervals) share few boxes, and a packet of them costs more than its
-// rays do one by one; they are traced by the single query, which gives the
-// same answers by definition (and is the one the batch must equal).
-void trace_closest_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::span<RayHit> hits) {
-    load_lanes(p, rays);
-    if (!p.intervals) {
-        for (int lane = 0; lane < p.count; ++lane) intersect_closest(bvh, rays[p.index[lane]], hits[p.index[lane]]);
-        return;
-    }
-    Closest best[packet_size];
+// The packet's walk down the tree for closest hits: every lane in the mask
+// is tested on each leaf reached (leaf_test(leaf, mask) returns the lanes
+// whose best hit changed), and a lane that finds a nearer hit narrows its
+// own box limit (lane `limit`, best t times the slack, as the single
+// query's), so the boxes behind it drop out for that ray. `best_t` gives a
+// lane's best t.
+template <class LeafTest, class BestT>
+void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, BestT&& best_t) {
     alignas(32) float limit[packet_size];
     _mm256_store_ps(limit, p.limit);
     PacketEntry stack[stack_size];
@@ -91,29 +86,84 @@ void trace_closest_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& 
     for (;;) {
         if (!(ref & bvh_leaf_bit)) {
             if (descend(bvh.wide[ref], p, ref, mask, stack, top)) continue;
-        } else {
-            const BvhPacket& leaf = bvh.packets[ref & ~bvh_leaf_bit];
-            bool narrowed = false;
-            for (int m = mask; m; m &= m - 1) {
+        } else if (const int changed = leaf_test(bvh.packets[ref & ~bvh_leaf_bit], mask)) {
+            for (int m = changed; m; m &= m - 1) {
                 const int lane = __builtin_ctz(static_cast<unsigned>(m));
-                const RayHit before = best[lane].best;
-                closest_in_packet(leaf, p.one[lane], p.tmax[lane], best[lane]);
-                if (!best[lane].found || (before.t == best[lane].best.t && before.triangle == best[lane].best.triangle))
-                    continue;
-                limit[lane] = best[lane].best.t * box_slack;
-                narrowed = true;
+                limit[lane] = best_t(lane) * box_slack;
             }
-            if (narrowed) {
-                p.limit = _mm256_load_ps(limit);
-                p.limit_max = *std::max_element(limit, limit + packet_size);
-            }
+            p.limit = _mm256_load_ps(limit);
+            p.limit_max = *std::max_element(limit, limit + packet_size);
         }
         if (top == 0) break;
         --top;
         ref = stack[top].ref, mask = stack[top].mask;
     }
+}
+
+// The packet's closest hits into hits[index], each lane's leaf test on its
+// own (closest_in_packet with the lane's TriRay): for rays that do not
+// share make_shear's axes.
+void closest_lane_by_lane(const Bvh& bvh, RayPacket& p, std::span<RayHit> hits) {
+    Closest best[packet_size];
+    const auto leaf_test = [&](const BvhPacket& leaf, int mask) {
+        int changed = 0;
+        for (int m = mask; m; m &= m - 1) {
+            const int lane = __builtin_ctz(static_cast<unsigned>(m));
+            const RayHit before = best[lane].best;
+            closest_in_packet(leaf, p.one[lane], p.tmax[lane], best[lane]);
+            if (best[lane].found && (before.t != best[lane].best.t || before.triangle != best[lane].best.triangle))
+                changed |= 1 << lane;
+        }
+        return changed;
+    };
+    walk_closest(bvh, p, leaf_test, [&](int lane) { return best[lane].best.t; });
     for (int lane = 0; lane < p.count; ++lane)
         if (best[lane].found) hits[p.index[lane]] = best[lane].best;
+}
+
+// The same for rays that share the axes: each leaf tests the 8 rays at once,
+// triangle by triangle (closest_in_lanes, bvh_simd.hpp), with the same
+// answers lane for lane.
+void closest_lanes_together(const Bvh& bvh, RayPacket& p, const ShearLanes& lanes, std::span<RayHit> hits) {
+    alignas(32) float tmax[packet_size];
+    std::copy(p.tmax, p.tmax + p.count, tmax);
+    std::fill(tmax + p.count, tmax + packet_size, p.tmax[0]);
+    LaneClosest c{_mm256_load_ps(tmax), _mm256_setzero_ps(), _mm256_setzero_ps(),
+                  _mm256_set1_epi32(static_cast<int>(no_triangle)), _mm256_setzero_si256()};
+    alignas(32) float best_t[packet_size];
+    const auto leaf_test = [&](const BvhPacket& leaf, int mask) {
+        const int changed = closest_in_lanes(leaf, lanes, mask, c);
+        if (changed) _mm256_store_ps(best_t, c.t);
+        return changed;
+    };
+    walk_closest(bvh, p, leaf_test, [&](int lane) { return best_t[lane]; });
+    alignas(32) float t[packet_size], b1[packet_size], b2[packet_size];
+    alignas(32) uint32_t id[packet_size];
+    _mm256_store_ps(t, c.t), _mm256_store_ps(b1, c.b1), _mm256_store_ps(b2, c.b2);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(id), c.id);
+    const int found = _mm256_movemask_ps(_mm256_castsi256_ps(c.found));
+    for (int lane = 0; lane < p.count; ++lane)
+        if (found >> lane & 1) hits[p.index[lane]] = RayHit{t[lane], id[lane], b1[lane], b2[lane]};
+}
+
+// Rays that go different ways (directions of different signs on an axis:
+// no intervals) share few boxes, and a packet of them costs more than its
+// rays do one by one; they are traced by the single query, which gives the
+// same answers by definition (and is the one the batch must equal).
+void trace_closest_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::span<RayHit> hits) {
+    __m256 dir[3];
+    load_lanes(p, rays, dir);
+    if (!p.intervals) {
+        for (int lane = 0; lane < p.count; ++lane) intersect_closest(bvh, rays[p.index[lane]], hits[p.index[lane]]);
+        return;
+    }
+    alignas(32) uint32_t ignore[packet_size];
+    for (int lane = 0; lane < packet_size; ++lane) ignore[lane] = rays[p.index[lane < p.count ? lane : 0]].ignore;
+    ShearLanes lanes;
+    if (make_shear_lanes(p.org, dir, _mm256_load_si256(reinterpret_cast<const __m256i*>(ignore)), lanes))
+        closest_lanes_together(bvh, p, lanes, hits);
+    else
+        closest_lane_by_lane(bvh, p, hits);
 }
 
 }  // namespace

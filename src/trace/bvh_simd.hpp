@@ -245,12 +245,16 @@ struct PacketHits {
 // functions as differences of exact double products, the sign test, det,
 // T by explicit fmas, t = float(T / det) tested against (0, tmax).
 inline PacketHits hit_packet(const BvhPacket& p, const TriRay& r, float tmax) {
-    const int ax[3] = {r.kx, r.ky, r.kz};
+    size_t row[3] = {static_cast<size_t>(r.kx) * sizeof p.v[0][0], static_cast<size_t>(r.ky) * sizeof p.v[0][0],
+                     static_cast<size_t>(r.kz) * sizeof p.v[0][0]};
+    asm("" : "+r"(row[0]), "+r"(row[1]), "+r"(row[2]));
+    const char* base = reinterpret_cast<const char*>(p.v);
     __m256d x[3], y[3], z[3];
     for (int k = 0; k < 3; ++k) {
-        const __m128 qx = _mm_sub_ps(_mm_load_ps(p.v[k][ax[0]]), r.tri_org[0]);
-        const __m128 qy = _mm_sub_ps(_mm_load_ps(p.v[k][ax[1]]), r.tri_org[1]);
-        const __m128 qz = _mm_sub_ps(_mm_load_ps(p.v[k][ax[2]]), r.tri_org[2]);
+        const char* vk = base + k * sizeof p.v[0];
+        const __m128 qx = _mm_sub_ps(_mm_load_ps(reinterpret_cast<const float*>(vk + row[0])), r.tri_org[0]);
+        const __m128 qy = _mm_sub_ps(_mm_load_ps(reinterpret_cast<const float*>(vk + row[1])), r.tri_org[1]);
+        const __m128 qz = _mm_sub_ps(_mm_load_ps(reinterpret_cast<const float*>(vk + row[2])), r.tri_org[2]);
         x[k] = _mm256_cvtps_pd(_mm_fmadd_ps(r.neg_sx, qz, qx));
         y[k] = _mm256_cvtps_pd(_mm_fmadd_ps(r.neg_sy, qz, qy));
         z[k] = _mm256_cvtps_pd(qz);
@@ -565,6 +569,112 @@ inline int lanes_blocked(const BvhPacket& p, const ShearLanes& r, float tmax, in
         blocked |= lanes_hit_triangle(p, j, r, tmax, want & ~blocked);
     }
     return blocked;
+}
+
+
+// --- Eight rays' closest hits on one leaf (bvh_packet.cpp's batched closest hit) ---
+//
+// closest_in_packet, turned around as lanes_hit_triangle turns hit_packet:
+// the packet's 8 rays are the lanes, the leaf's triangles are tested one
+// after another. Each lane folds each triangle into its own best hit by the
+// same rule, the least (t, triangle index), so after the leaf it holds the
+// fold of closest_in_packet over the leaf's 4 lanes: that fold is the
+// lexicographic least of the 4 candidates and the best so far, and a least
+// is the same taken all at once or one candidate at a time. The limit a
+// triangle is tested against narrows within the leaf as a lane's best does;
+// a triangle it now rejects (t above the new best) would have lost the
+// comparison anyway, and a tie (t equal to the new best) is still tested.
+
+// Each lane's best hit so far. A lane's t starts at its ray's tmax, and
+// every hit has t < tmax, so "nearer than the best" needs no found flag; the
+// flag gives the limit: the next float up of the best t (ties are tested),
+// or tmax itself before the first hit, as in closest_in_packet.
+struct LaneClosest {
+    __m256 t, b1, b2;
+    __m256i id;     // the best hit's triangle (no_triangle before the first)
+    __m256i found;  // all ones in a lane with a hit
+};
+
+// The vector of the lane bits of an 8-bit mask (lane i all ones where bit i is set).
+inline __m256i lane_mask_vector(int mask) {
+    const __m256i bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    return _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mask), bits), bits);
+}
+
+// hit_packet's double part for 4 ray lanes and one triangle, with each
+// lane's own limit, giving t and the barycentrics as hit_sheared rounds
+// them: float(T * inv_det), float(V * inv_det), float(W * inv_det).
+struct LaneHits4 {
+    int mask;
+    __m128 t, b1, b2;
+};
+inline LaneHits4 closest_lanes_double(const __m256d x[3], const __m256d y[3], const __m256d z[3], __m256d sz,
+                                      __m128 limit, int want) {
+    const LaneEdges e = lane_edges(x, y);
+    LaneHits4 h{e.inside & want, _mm_setzero_ps(), _mm_setzero_ps(), _mm_setzero_ps()};
+    if (h.mask == 0) return h;
+    const __m256d za = _mm256_mul_pd(sz, z[0]), zb = _mm256_mul_pd(sz, z[1]), zc = _mm256_mul_pd(sz, z[2]);
+    const __m256d tt = _mm256_fmadd_pd(e.u, za, _mm256_fmadd_pd(e.v, zb, _mm256_mul_pd(e.w, zc)));
+    const __m256d inv_det = _mm256_div_pd(_mm256_set1_pd(1.0), e.det);
+    h.t = _mm256_cvtpd_ps(_mm256_mul_pd(tt, inv_det));
+    const __m128 in_range = _mm_and_ps(_mm_cmpgt_ps(h.t, _mm_setzero_ps()), _mm_cmplt_ps(h.t, limit));
+    h.mask &= _mm_movemask_ps(in_range);
+    h.b1 = _mm256_cvtpd_ps(_mm256_mul_pd(e.v, inv_det));
+    h.b2 = _mm256_cvtpd_ps(_mm256_mul_pd(e.w, inv_det));
+    return h;
+}
+
+// Folds triangle j of leaf p into the best hits of the lanes in `want`;
+// returns the lanes whose best changed.
+inline int closest_on_triangle(const BvhPacket& p, int j, const ShearLanes& r, int want, LaneClosest& c) {
+    const int ax[3] = {r.kx, r.ky, r.kz};
+    const __m256i id = _mm256_set1_epi32(static_cast<int>(p.id[j]));
+    want &= ~_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(r.ignore, id)));
+    if (want == 0) return 0;
+    __m256 sx[3], sy[3], qz[3];
+    for (int k = 0; k < 3; ++k) {
+        const __m256 qx = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[0]][j]), r.org[0]);
+        const __m256 qy = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[1]][j]), r.org[1]);
+        qz[k] = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[2]][j]), r.org[2]);
+        sx[k] = _mm256_fmadd_ps(r.neg_sx, qz[k], qx), sy[k] = _mm256_fmadd_ps(r.neg_sy, qz[k], qy);
+    }
+    want &= ~cannot_hit_lanes(sx, sy, qz, r.kz_sign);
+    if (want == 0) return 0;
+    __m256d x[2][3], y[2][3], z[2][3];
+    for (int k = 0; k < 3; ++k) {
+        x[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sx[k])), x[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sx[k], 1));
+        y[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sy[k])), y[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sy[k], 1));
+        z[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(qz[k])), z[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(qz[k], 1));
+    }
+    // next_float_up(best t) where a lane has a hit, else its tmax (= its t).
+    const __m256 limit = _mm256_castsi256_ps(
+        _mm256_sub_epi32(_mm256_castps_si256(c.t), c.found));  // found lanes are -1: the bits + 1
+    const LaneHits4 lo = closest_lanes_double(x[0], y[0], z[0], r.sz[0], _mm256_castps256_ps128(limit), want & 0xf);
+    const LaneHits4 hi = closest_lanes_double(x[1], y[1], z[1], r.sz[1], _mm256_extractf128_ps(limit, 1), want >> 4);
+    const int hit = lo.mask | hi.mask << 4;
+    if (hit == 0) return 0;
+    const __m256 t = _mm256_set_m128(hi.t, lo.t);
+    // Nearer: t < best t, or the same t and a lower index (unsigned, as closest_in_packet compares).
+    const __m256i flip = _mm256_set1_epi32(INT32_MIN);
+    const __m256i lower_id = _mm256_cmpgt_epi32(_mm256_xor_si256(c.id, flip), _mm256_xor_si256(id, flip));
+    const __m256 nearer = _mm256_or_ps(_mm256_cmp_ps(t, c.t, _CMP_LT_OQ),
+                                       _mm256_and_ps(_mm256_cmp_ps(t, c.t, _CMP_EQ_OQ), _mm256_castsi256_ps(lower_id)));
+    const __m256 take = _mm256_and_ps(nearer, _mm256_castsi256_ps(lane_mask_vector(hit)));
+    c.t = _mm256_blendv_ps(c.t, t, take);
+    c.b1 = _mm256_blendv_ps(c.b1, _mm256_set_m128(hi.b1, lo.b1), take);
+    c.b2 = _mm256_blendv_ps(c.b2, _mm256_set_m128(hi.b2, lo.b2), take);
+    c.id = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(c.id), _mm256_castsi256_ps(id), take));
+    c.found = _mm256_or_si256(c.found, _mm256_castps_si256(take));
+    return _mm256_movemask_ps(take);
+}
+
+// Folds leaf p into the best hits of the lanes in `want`; returns the lanes
+// whose best changed. A leaf's spare lanes repeat its last triangle
+// (bvh_wide.cpp's add_packet), which changes no best: the test stops there.
+inline int closest_in_lanes(const BvhPacket& p, const ShearLanes& r, int want, LaneClosest& c) {
+    int changed = closest_on_triangle(p, 0, r, want, c);
+    for (int j = 1; j < 4 && p.id[j] != p.id[j - 1]; ++j) changed |= closest_on_triangle(p, j, r, want, c);
+    return changed;
 }
 
 }  // namespace shadelab::simd
