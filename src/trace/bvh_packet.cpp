@@ -103,7 +103,8 @@ void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, BestT&& be
 // The packet's closest hits into hits[index], each lane's leaf test on its
 // own (closest_in_packet with the lane's TriRay): for rays that do not
 // share make_shear's axes.
-void closest_lane_by_lane(const Bvh& bvh, RayPacket& p, std::span<RayHit> hits) {
+void closest_lane_by_lane(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::span<RayHit> hits) {
+    for (int lane = 0; lane < p.count; ++lane) make_tri_ray(rays[p.index[lane]], p.one[lane]);  // they can hit
     Closest best[packet_size];
     const auto leaf_test = [&](const BvhPacket& leaf, int mask) {
         int changed = 0;
@@ -163,7 +164,7 @@ void trace_closest_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& 
     if (make_shear_lanes(p.org, dir, _mm256_load_si256(reinterpret_cast<const __m256i*>(ignore)), lanes))
         closest_lanes_together(bvh, p, lanes, hits);
     else
-        closest_lane_by_lane(bvh, p, hits);
+        closest_lane_by_lane(bvh, rays, p, hits);
 }
 
 }  // namespace
@@ -175,7 +176,9 @@ void intersect_closest(const Bvh& bvh, std::span<const Ray> rays, std::span<RayH
     if (bvh.wide.empty()) return;
     RayPacket p;
     for (size_t i = 0; i < n; ++i) {
-        if (!make_tri_ray(rays[i], p.one[p.count])) continue;
+        // make_tri_ray's rule; the lanes' TriRays are made only where a
+        // packet's leaf test needs them (closest_lane_by_lane).
+        if (!can_hit_lanes(load_origin(rays[i]), load_dir(rays[i]), rays[i].tmax)) continue;
         p.tmax[p.count] = rays[i].tmax;
         p.index[p.count++] = i;
         if (p.count < packet_size) continue;

@@ -245,6 +245,10 @@ struct PacketHits {
 // functions as differences of exact double products, the sign test, det,
 // T by explicit fmas, t = float(T / det) tested against (0, tmax).
 inline PacketHits hit_packet(const BvhPacket& p, const TriRay& r, float tmax) {
+    // The rows of axes kx, ky, kz as byte offsets, vertex k's at k * 48 more
+    // (the displacement of the load). The empty asm makes the offsets opaque
+    // here: without it g++ hoists all nine sums out of the traversal loop
+    // into the ray set-up and spills them, 25 instructions a ray more.
     size_t row[3] = {static_cast<size_t>(r.kx) * sizeof p.v[0][0], static_cast<size_t>(r.ky) * sizeof p.v[0][0],
                      static_cast<size_t>(r.kz) * sizeof p.v[0][0]};
     asm("" : "+r"(row[0]), "+r"(row[1]), "+r"(row[2]));
@@ -626,7 +630,7 @@ inline LaneHits4 closest_lanes_double(const __m256d x[3], const __m256d y[3], co
 
 // Folds triangle j of leaf p into the best hits of the lanes in `want`;
 // returns the lanes whose best changed.
-inline int closest_on_triangle(const BvhPacket& p, int j, const ShearLanes& r, int want, LaneClosest& c) {
+[[gnu::always_inline]] inline int closest_on_triangle(const BvhPacket& p, int j, const ShearLanes& r, int want, LaneClosest& c) {
     const int ax[3] = {r.kx, r.ky, r.kz};
     const __m256i id = _mm256_set1_epi32(static_cast<int>(p.id[j]));
     want &= ~_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(r.ignore, id)));

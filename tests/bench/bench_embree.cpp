@@ -13,6 +13,8 @@
 #include <cstdio>
 #include <functional>
 #include <random>
+#include <string>
+#include <ctime>
 #include <vector>
 
 #include "cli/ray_workloads.hpp"
@@ -73,6 +75,58 @@ void closest_row(RTCScene scene, const Mesh& mesh) {
     std::printf("%-40s %8zu %8.2f %8s %8s | %8.2f %8.2f | %6.2f\n", "random closest hit, sphere 100k", rays.size(),
                 embree, "-", "-", single, batched, single / embree);
     std::fflush(stdout);
+}
+
+// bench_bvh_cpu.cpp's hash of the hits (BvhPerf's rays give 14125293869685924993).
+unsigned long long hash_hits(const std::vector<RayHit>& hits) {
+    unsigned long long h = 0;
+    for (const RayHit& x : hits) h = h * 1000003u + x.triangle + (std::isfinite(x.t) ? static_cast<unsigned>(x.t * 1e6f) : 7u);
+    return h;
+}
+
+// One run's thread CPU time in seconds: other processes on the machine
+// take wall time, not this thread's CPU time.
+double thread_seconds(const std::function<void()>& run) {
+    timespec a{}, b{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &a);
+    run();
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &b);
+    return static_cast<double>(b.tv_sec - a.tv_sec) + 1e-9 * static_cast<double>(b.tv_nsec - a.tv_nsec);
+}
+
+// `bench-embree --closest ROUNDS`: the closest-hit row only, Embree's
+// rtcIntersect1 and shadelab's single query alternated run by run in thread
+// CPU time, so that each ratio compares two neighbouring runs on a loaded
+// machine. Prints each round's rates and ratio, then the median ratio (the
+// goal: >= 1). The hits hash is BvhPerf's.
+void closest_rounds(RTCScene scene, const Mesh& mesh, int rounds) {
+    const std::vector<Ray> rays = cli::random_rays();
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    const Bvh bvh = build_bvh(mesh.positions, mesh.triangles);
+    std::vector<RayHit> hits(rays.size());
+    const double n = static_cast<double>(rays.size()) * 1e-6;
+    std::vector<double> ratios;
+    for (int round = 0; round < rounds; ++round) {
+        const double embree = n / thread_seconds([&] {
+            for (const Ray& r : rays) {
+                RTCRayHit rh{};
+                rh.ray = to_rtc(r);
+                rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+                rtcIntersect1(scene, &ctx, &rh);
+            }
+        });
+        const double ours = n / thread_seconds([&] {
+            for (size_t i = 0; i < rays.size(); ++i) intersect_closest(bvh, rays[i], hits[i]);
+        });
+        ratios.push_back(ours / embree);
+        std::printf("round %d: embree-1 %.3f ours-1 %.3f Mrays/s (thread CPU time), ratio %.3f\n", round, embree, ours,
+                    ours / embree);
+    }
+    std::sort(ratios.begin(), ratios.end());
+    std::printf("closest hit, sphere 100k: ours-1 / embree-1 median %.3f over %d rounds (min %.3f, max %.3f), hash %llu\n",
+                ratios[ratios.size() / 2], rounds, ratios.front(), ratios.back(),
+                hash_hits(hits));
 }
 
 // Embree's packet of W rays (RTCRayW) from rays[b ..], spare lanes invalid.
@@ -160,11 +214,20 @@ void model_row(RTCDevice dev, const char* name, const char* path) {
 
 }  // namespace
 
-// Mrays/s, one thread, median of 5 runs each. The last column: shadelab
+// Mrays/s, one thread, median of 5 runs each (`--closest ROUNDS`: see
+// closest_rounds). The last column: shadelab
 // single / Embree single for closest hit, shadelab batched / (Embree 16-wide
 // / 2) for occlusion: issue 11's goal 2 is met where it is >= 1.
-int main() {
+int main(int argc, char** argv) {
     RTCDevice dev = rtcNewDevice("threads=1");
+    if (argc > 2 && std::string(argv[1]) == "--closest") {
+        const Mesh sphere = make_uv_sphere_with_about(100000);
+        RTCScene s = make_scene(dev, sphere);
+        closest_rounds(s, sphere, std::max(1, std::stoi(argv[2])));
+        rtcReleaseScene(s);
+        rtcReleaseDevice(dev);
+        return 0;
+    }
     std::printf("Embree %d.%d against shadelab, 1 thread, Mrays/s (median of 5 runs)\n", RTC_VERSION_MAJOR,
                 RTC_VERSION_MINOR);
     std::printf("%-40s %8s %8s %8s %8s | %8s %8s | %6s\n", "workload", "rays", "embree-1", "embree-8", "embree-16",
