@@ -1749,5 +1749,69 @@ TEST(BvhLanesClosest, SharedAxisPacketsMatchSingleRays) {
     }
     EXPECT_GT(hits, 8000);
 }
+
+// descend's box test for packets with intervals (hit_child_same_signs: the
+// planes picked once by the packet's signs) against the per-ray blend of
+// hit_child, bit for bit in the mask and the entry t: random nodes with
+// empty slots, boxes of zero width, origins on a plane and inside a box,
+// tiny and huge direction components of each sign, and narrowed limits.
+TEST(BvhPacketBoxes, SameSignPlanesAreThePerRayBlend) {
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    int compared = 0, hit_lanes = 0;
+    for (int round = 0; round < 20000; ++round) {
+        alignas(64) BvhWideNode n{};
+        for (int c = 0; c < bvh_width; ++c)
+            for (int a = 0; a < 3; ++a) {
+                float lo = 2.0f * u(rng), hi = lo + (round % 7 == 0 ? 0.0f : std::abs(u(rng)));
+                if (c >= 6) lo = INFINITY, hi = -INFINITY;  // empty slots
+                n.bounds[0][a][c] = lo, n.bounds[1][a][c] = hi;
+            }
+        const glm::vec3 sign(round & 1 ? 1.0f : -1.0f, round & 2 ? 1.0f : -1.0f, round & 4 ? 1.0f : -1.0f);
+        std::vector<Ray> rays(8);
+        packet::RayPacket p;
+        for (int k = 0; k < 8; ++k) {
+            Ray& r = rays[static_cast<size_t>(k)];
+            r.dir = sign * (glm::vec3(std::abs(u(rng)), std::abs(u(rng)), std::abs(u(rng))) + 1e-3f);
+            // Aimed near the centre of a box, from outside or inside it.
+            const int c = k % 6;
+            const glm::vec3 centre(0.5f * (n.bounds[0][0][c] + n.bounds[1][0][c]), 0.5f * (n.bounds[0][1][c] + n.bounds[1][1][c]),
+                                   0.5f * (n.bounds[0][2][c] + n.bounds[1][2][c]));
+            r.origin = centre - (round % 4 ? 2.0f : 0.0f) * r.dir + 0.3f * glm::vec3(u(rng), u(rng), u(rng));
+            if (round % 5 == 0) r.origin.x = n.bounds[0][0][c];  // on a plane
+            if (round % 9 == 0) r.dir[k % 3] = sign[k % 3] * 1e-37f;
+            r.tmax = round % 3 ? INFINITY : 4.0f * std::abs(u(rng));
+            p.index[k] = static_cast<size_t>(k);
+        }
+        p.count = 8;
+        alignas(32) float org[3][8], inv[3][8], neg[3][8], lim[8];
+        for (int k = 0; k < 8; ++k) {
+            for (int a = 0; a < 3; ++a) {
+                org[a][k] = rays[static_cast<size_t>(k)].origin[a];
+                inv[a][k] = 1.0f / rays[static_cast<size_t>(k)].dir[a];
+                neg[a][k] = std::bit_cast<float>(std::signbit(rays[static_cast<size_t>(k)].dir[a]) ? ~0u : 0u);
+            }
+            lim[k] = rays[static_cast<size_t>(k)].tmax * simd::box_slack;
+        }
+        for (int a = 0; a < 3; ++a)
+            p.org[a] = _mm256_load_ps(org[a]), p.inv_dir[a] = _mm256_load_ps(inv[a]), p.neg[a] = _mm256_load_ps(neg[a]);
+        p.limit = _mm256_load_ps(lim);
+        p.limit_max = packet::lane_max(p.limit);
+        packet::load_intervals(p);
+        if (!p.same_signs) continue;
+        for (int c = 0; c < bvh_width; ++c) {
+            __m256 ta, tb;
+            const int ma = packet::hit_child(n, c, p, ta), mb = packet::hit_child_same_signs(n, c, p, tb);
+            ASSERT_EQ(ma, mb) << round << " child " << c;
+            alignas(32) uint32_t a32[8], b32[8];
+            _mm256_store_ps(reinterpret_cast<float*>(a32), ta), _mm256_store_ps(reinterpret_cast<float*>(b32), tb);
+            for (int k = 0; k < 8; ++k) ASSERT_EQ(a32[k], b32[k]) << round << " child " << c << " lane " << k;
+            ++compared;
+            hit_lanes += std::popcount(static_cast<unsigned>(ma));
+        }
+    }
+    EXPECT_GT(compared, 100000);
+    EXPECT_GT(hit_lanes, 50000);
+}
 }  // namespace
 }  // namespace shadelab
