@@ -74,9 +74,7 @@ struct SpanRays {
 // whose best hit changed), and a lane that finds a nearer hit narrows its
 // own box limit (lane `limit`, best t times the slack, as the single
 // query's), so the boxes behind it drop out for that ray. `best_t` gives a
-// lane's best t. Only packets with intervals from load_intervals come here
-// (trace_closest_packet), so p.same_signs holds and the box test picks the
-// planes once per axis (hit_child_same_signs).
+// lane's best t.
 template <class LeafTest, class BestT>
 void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, BestT&& best_t) {
     alignas(32) float limit[packet_size];
@@ -87,7 +85,7 @@ void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, BestT&& be
     int mask = (1 << p.count) - 1;
     for (;;) {
         if (!(ref & bvh_leaf_bit)) {
-            if (descend_as<true>(bvh.wide[ref], p, ref, mask, stack, top)) continue;
+            if (descend(bvh.wide[ref], p, ref, mask, stack, top)) continue;
         } else if (const int changed = leaf_test(bvh.packets[ref & ~bvh_leaf_bit], mask)) {
             for (int m = changed; m; m &= m - 1) {
                 const int lane = __builtin_ctz(static_cast<unsigned>(m));

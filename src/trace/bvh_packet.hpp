@@ -36,9 +36,6 @@ struct RayPacket {
     bool intervals = false;
     __m256 near_org[3], far_org[3], inv_lo[3], inv_hi[3];
     int near[3];
-    // load_intervals found every 1/dir finite and of one sign per axis
-    // (bvh_lanes.hpp may give a packet of mixed signs intervals of its own).
-    bool same_signs = false;
     TriRay one[packet_size];            // each ray alone, for the leaf tests
     float tmax[packet_size];
     size_t index[packet_size];          // the ray's index in the batch
@@ -80,7 +77,6 @@ inline void load_intervals(RayPacket& p) {
         p.inv_lo[a] = _mm256_set1_ps(lane_min(inv)), p.inv_hi[a] = _mm256_set1_ps(lane_max(inv));
     }
     p.intervals = ok;
-    p.same_signs = ok;
 }
 
 // The rays (lane mask) that meet child c's box, and their entry t. Lane for
@@ -97,24 +93,6 @@ inline int hit_child(const BvhWideNode& n, int c, const RayPacket& p, __m256& tn
         const __m256 thi = _mm256_mul_ps(_mm256_sub_ps(_mm256_set1_ps(n.bounds[1][a][c]), p.org[a]), p.inv_dir[a]);
         const __m256 tn = _mm256_blendv_ps(tlo, thi, p.neg[a]);
         const __m256 tf = _mm256_blendv_ps(thi, tlo, p.neg[a]);
-        t0 = _mm256_max_ps(tn, t0);
-        t1 = _mm256_min_ps(tf, t1);
-    }
-    tnear = t0;
-    t1 = _mm256_min_ps(_mm256_mul_ps(t1, _mm256_set1_ps(box_slack)), p.limit);
-    return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
-}
-
-// hit_child for a packet with same_signs (load_intervals): its rays' signs
-// agree on every axis, so each ray's blend of the near and far planes picks
-// the same plane, and the planes are picked once instead (p.near); the same
-// operations on the same values lane by lane, so the same mask and tnear.
-inline int hit_child_same_signs(const BvhWideNode& n, int c, const RayPacket& p, __m256& tnear) {
-    __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_set1_ps(INFINITY);
-    for (int a = 0; a < 3; ++a) {
-        const __m256 near = _mm256_set1_ps(n.bounds[p.near[a]][a][c]), far = _mm256_set1_ps(n.bounds[1 - p.near[a]][a][c]);
-        const __m256 tn = _mm256_mul_ps(_mm256_sub_ps(near, p.org[a]), p.inv_dir[a]);
-        const __m256 tf = _mm256_mul_ps(_mm256_sub_ps(far, p.org[a]), p.inv_dir[a]);
         t0 = _mm256_max_ps(tn, t0);
         t1 = _mm256_min_ps(tf, t1);
     }
@@ -159,15 +137,13 @@ struct PacketEntry {
 // Pushes the node's children that some ray in `mask` meets, far to near by
 // their first ray's entry t, and pops the nearest into ref/mask. False when
 // no ray meets any child.
-template <bool SameSigns>
-inline bool descend_as(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask, PacketEntry* stack,
-                       int& top) {
+inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask, PacketEntry* stack, int& top) {
     PacketEntry hit[bvh_width];
     int count = 0;
     for (int candidates = packet_children(n, p); candidates; candidates &= candidates - 1) {
         const int c = __builtin_ctz(static_cast<unsigned>(candidates));
         __m256 tnear;
-        const int m = (SameSigns ? hit_child_same_signs(n, c, p, tnear) : hit_child(n, c, p, tnear)) & mask;
+        const int m = hit_child(n, c, p, tnear) & mask;
         if (m == 0) continue;
         alignas(32) float t[packet_size];
         _mm256_store_ps(t, tnear);
@@ -180,14 +156,6 @@ inline bool descend_as(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, 
     for (int i = 0; i + 1 < count; ++i) stack[top++] = hit[i];
     ref = hit[count - 1].ref, mask = hit[count - 1].mask;
     return true;
-}
-// The occlusion traversals take the blend for every packet: with the
-// choice here (a branch per node) the hard-shadow row's occluded_lanes ran
-// 8 % more instructions (callgrind, bench-traced -n 1 -t 1 hard: 697M ->
-// 755M). The batched closest hit walks only packets with same_signs and
-// takes descend_as<true> (bvh_packet.cpp's walk_closest).
-inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask, PacketEntry* stack, int& top) {
-    return descend_as<false>(n, p, ref, mask, stack, top);
 }
 
 // Lane `lane`'s triangle ray, made the first time a leaf needs it: most
