@@ -122,6 +122,17 @@ void bin_clipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, uin
     r.outside += !binned;
 }
 
+// The corners of triangle i + fetch_ahead, fetched while triangle i is
+// binned: the triangles are read in order, but the vertices they name are
+// scattered over tens of megabytes on a dense mesh, and binning waited on
+// those loads (perf: a fifth of the stage's samples on the 2M sphere sat
+// after the corner loads). A hint only: nothing read changes.
+constexpr size_t fetch_ahead = 8;
+[[gnu::always_inline]] inline void fetch_corners(const ClipSpaceVertices& v, glm::uvec3 tri) {
+    __builtin_prefetch(&v.window[tri.x]), __builtin_prefetch(&v.window[tri.y]), __builtin_prefetch(&v.window[tri.z]);
+    __builtin_prefetch(&v.outcodes[tri.x]), __builtin_prefetch(&v.outcodes[tri.y]), __builtin_prefetch(&v.outcodes[tri.z]);
+}
+
 void reset(BinnedRange& r, int strips) {
     r.setups.clear();
     r.tags.clear();
@@ -159,6 +170,7 @@ void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVert
             reset(r, strip_count(H));
             const size_t b = bin_chunk_triangles * chunk, e = std::min(nt, b + bin_chunk_triangles);
             for (size_t i = b; i < e; ++i) {
+                if (i + fetch_ahead < e) fetch_corners(v, triangles[i + fetch_ahead]);
                 const glm::uvec3 tri = triangles[i];
                 const uint32_t o0 = v.outcodes[tri.x], o1 = v.outcodes[tri.y], o2 = v.outcodes[tri.z];
                 if (o0 & o1 & o2) ++r.outside;  // wholly outside one plane

@@ -283,6 +283,26 @@ void draw_cutout_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, 
     });
 }
 
+// A strip's local triangles are read from the index and vertex arrays in
+// the order the strip lists them, tens of megabytes apart on a dense mesh:
+// add_to_batch waited on those loads (perf: about half of rasterize's own
+// samples on the 2M sphere). So entry i + 2 * fetch_ahead of the list has
+// its triangle's indices fetched, and entry i + fetch_ahead, whose indices
+// are by then in cache, its three corners. A hint only: nothing read
+// changes, and entries that are bin-stage setups (read in order) are skipped.
+// Always inlined: g++ 12 finds a function of loads and prefetches pure and
+// drops the call, prefetches and all (none reached the object otherwise).
+constexpr size_t fetch_ahead = 8;
+[[gnu::always_inline]] inline void fetch_ahead_of(const std::vector<uint32_t>& list, size_t i, const std::vector<glm::uvec3>& triangles,
+                           const ClipSpaceVertices& v) {
+    if (i + 2 * fetch_ahead < list.size() && (list[i + 2 * fetch_ahead] & local_bit))
+        __builtin_prefetch(&triangles[list[i + 2 * fetch_ahead] & ~local_bit]);
+    if (i + fetch_ahead < list.size() && (list[i + fetch_ahead] & local_bit)) {
+        const glm::uvec3 tri = triangles[list[i + fetch_ahead] & ~local_bit];
+        __builtin_prefetch(&v.window[tri.x]), __builtin_prefetch(&v.window[tri.y]), __builtin_prefetch(&v.window[tri.z]);
+    }
+}
+
 template <bool Barycentrics>
 void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& vertices,
                int strip, const AlphaCutouts& cut, VisibilityBuffer& vis) {
@@ -323,7 +343,10 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
     };
     for (int chunk = 0; chunk < bins.chunks; ++chunk) {
         const BinnedRange& r = bins.ranges[chunk];
-        for (const uint32_t entry : r.strips[strip]) {
+        const std::vector<uint32_t>& list = r.strips[strip];
+        for (size_t i = 0; i < list.size(); ++i) {
+            fetch_ahead_of(list, i, triangles, vertices);
+            const uint32_t entry = list[i];
             if (entry & local_bit) add_to_batch(batch, vertices, triangles, entry & ~local_bit);
             waiting[n_waiting++] = {&r, entry};
             if (batch.count == setup_batch_size || n_waiting == max_waiting) flush();
