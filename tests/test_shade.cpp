@@ -355,3 +355,51 @@ TEST(Kernel, GivenViewVectorsGiveTheSameBits) {
     expect_given_view_same_bits<Reflection::phong, false>(37);
     expect_given_view_same_bits<Reflection::phong, true>(37);
 }
+
+namespace {
+
+// log2_approx's m: every float in [sqrt(1/2), sqrt(2)), 2^23 of them.
+constexpr uint32_t first_m_bits = 0x3f3504f3u;  // sqrt(1/2) rounded, as log2_approx's offset
+constexpr uint32_t end_m_bits = 0x3fb504f3u;    // first_m_bits + 2^23: sqrt(2) rounded
+
+// Floats m whose quotient (m - 1) / (m + 1) from log2_ratio_quotient
+// differs from the IEEE divide in any bit; with lanes, eight m at a time.
+template <LaneFloat F>
+int64_t quotient_mismatches() {
+    int64_t bad = 0;
+    for (uint32_t u = first_m_bits; u < end_m_bits; u += sizeof(F) / sizeof(float)) {
+        F m;
+        if constexpr (std::same_as<F, float>) m = std::bit_cast<float>(u);
+        else {
+            const IntLanes k{0, 1, 2, 3, 4, 5, 6, 7};
+            m = std::bit_cast<Lanes>(static_cast<int32_t>(u) + k);
+        }
+        const F got = log2_ratio_quotient(m - 1.0f, m + 1.0f);
+        const F want = (m - 1.0f) / (m + 1.0f);
+        if constexpr (std::same_as<F, float>) bad += std::bit_cast<uint32_t>(got) != std::bit_cast<uint32_t>(want);
+        else bad -= __builtin_popcount(_mm256_movemask_ps(std::bit_cast<Lanes>(bits_of(got) != bits_of(want))));
+    }
+    return std::abs(bad);
+}
+
+}  // namespace
+
+// The proof that log2_approx's divide-free quotient is the IEEE quotient
+// (fast_pow.hpp, Markstein's correction): all 2^23 inputs, scalar and in
+// lanes. With one ordinary Newton step in place of y0 (1 + e + e^2) it
+// fails with 139 mismatches; without its b = 2 - 2^-23 case, one.
+TEST(ExactDivision, Log2QuotientIsTheIeeeQuotientForEveryM) {
+    EXPECT_EQ(end_m_bits - first_m_bits, 1u << 23);
+    EXPECT_EQ(std::bit_cast<float>(first_m_bits), std::sqrt(0.5f));
+    EXPECT_EQ(quotient_mismatches<float>(), 0);
+    EXPECT_EQ(quotient_mismatches<Lanes>(), 0);
+}
+
+// Its edges: m = 1 gives +0 as 0 / 2 does (not -0), and the largest m below
+// 1, whose b = 2 - 2^-23 has 1/b rounding to exactly 1/2.
+TEST(ExactDivision, Log2QuotientEdges) {
+    EXPECT_EQ(std::bit_cast<uint32_t>(log2_ratio_quotient(0.0f, 2.0f)), 0u);
+    const float m = std::nextafter(1.0f, 0.0f);
+    EXPECT_EQ(log2_ratio_quotient(m - 1.0f, m + 1.0f), (m - 1.0f) / (m + 1.0f));
+    EXPECT_EQ(log2_approx(1.0f), 0.0f);
+}
