@@ -17,28 +17,6 @@
 
 namespace shadelab {
 
-// (m - 1) / (m + 1) as log2_approx rounds it, a = m - 1 (exact) over
-// b = m + 1 (rounded), for m in [sqrt(1/2), sqrt(2)), without a divide:
-// the divider is the kernel's bottleneck, the FMA pipes have room. y0 is
-// 1/b by a quadratic through Chebyshev nodes on [1.7071, 2.4143] (relative
-// error < 2^-9.6); y = y0 (1 + e + e^2) with e = 1 - b y0 cuts it to ~e^3;
-// then Markstein's correction (Markstein 1990): q = a y, r = a - b q (exact
-// in one FMA), q + r y rounded once. No bound proves the result correctly
-// rounded (y is not 1/b rounded, and b = 2 - 2^-23 is the theorem's known
-// exception), so the proof is exhaustive: for each of the 2^23 floats m the
-// result equals the IEEE quotient bit for bit (ExactDivision.* in
-// tests/test_shade.cpp). Only IEEE multiplies and FMAs: the same bits on
-// every machine with FMA, scalar or in lanes.
-template <LaneFloat F>
-inline F log2_ratio_quotient(F a, F b) {
-    const F y0 = mul_add(mul_add(splat<F>(0x1.deab9ep-4f), b, splat<F>(-0x1.71e432p-1f)), b, splat<F>(0x1.7a4e36p+0f));
-    const F e = mul_add(-b, y0, splat<F>(1.0f));
-    const F y = mul_add(mul_add(e, e, e), y0, y0);
-    const F q = a * y;
-    const F r = mul_add(-b, q, a);
-    return mul_add(r, y, q);
-}
-
 // Range reduction to [sqrt(1/2), sqrt(2)) and t = (m-1)/(m+1): Cody & Waite 1980's log scheme.
 // log2(x) for finite x > 0 (normal floats): x = m * 2^e with m in
 // [sqrt(1/2), sqrt(2)), log2(m) = (2/ln 2) * atanh(t), t = (m-1)/(m+1),
@@ -53,7 +31,7 @@ inline F log2_approx(F x) {
     const I offset = bits - 0x3f3504f3;
     const I e = offset >> 23;
     const F m = float_of_bits(bits - (e << 23));
-    const F t = log2_ratio_quotient(m - 1.0f, m + 1.0f);  // = (m - 1) / (m + 1), bit for bit
+    const F t = (m - 1.0f) / (m + 1.0f);
     const F t2 = t * t;
     const F series = t * (1.0f + t2 * (1.0f / 3 + t2 * (1.0f / 5 + t2 * (1.0f / 7 + t2 * (1.0f / 9)))));
     return to_float(e) + 2.885390081777927f * series;  // 2/ln 2

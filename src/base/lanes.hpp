@@ -46,11 +46,6 @@ inline Lanes min_of(Lanes a, Lanes b) { return _mm256_min_ps(b, a); }
 inline float sqrt_of(float x) { return __builtin_sqrtf(x); }
 inline Lanes sqrt_of(Lanes x) { return _mm256_sqrt_ps(x); }
 
-// a*b + c rounded once (vfmadd), whatever -ffp-contract says: for formulas
-// whose exactness needs the fused product (an exact remainder a - b*q).
-inline float mul_add(float a, float b, float c) { return __builtin_fmaf(a, b, c); }
-inline Lanes mul_add(Lanes a, Lanes b, Lanes c) { return _mm256_fmadd_ps(a, b, c); }
-
 // 1.0f where a comparison held, else 0.0f: static_cast<float>(bool) per lane.
 // (As a select: written static_cast<float>(c), this function stops g++ 12
 // from vectorising add_light's loop once inlined there, as it did.)
