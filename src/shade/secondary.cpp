@@ -17,6 +17,7 @@
 // F is --fresnel: exact, Schlick, or none (the normal-incidence value at
 // every angle); total internal reflection always reflects everything.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <span>
 
@@ -131,17 +132,26 @@ enum SpawnSlot { SPAWN_PX = BEND_SLOTS, SPAWN_PY, SPAWN_PZ, SPAWN_ROX, SPAWN_ROY
 
 using Surface = RaySurface;
 
+// Where the next depth's rays go: storage grown once per block of surfaces
+// for the most they can send (3 each), and the count written so far. No
+// push_back per ray: its capacity check and end-pointer store cost more
+// than the ray (profile).
+struct RayOut {
+    PendingRay* at;
+    size_t n;
+};
+
 // seed: hash_seed(s.seed, depth, 0x51ed), the same for every ray of s, so
 // made once per surface.
-inline void push_ray(RowScratch& sc, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight, const Surface& s,
+inline void push_ray(RayOut& out, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight, const Surface& s,
                      uint32_t seed) {
     if (max3(weight) < min_ray_weight) return;
-    sc.next_rays.push_back({origin, dir, weight, s.pixel, s.triangle, seed});
+    out.at[out.n++] = {origin, dir, weight, s.pixel, s.triangle, seed};
 }
 
 // The rays surface k of the block sends on, pushed in the surface's order:
 // straight through (dissolve), reflected, refracted.
-void push_rays(const ShadeFrame& job, RowScratch& sc, const Surface& su, float* const* s, int k, uint32_t depth) {
+void push_rays(const ShadeFrame& job, RayOut& out, const Surface& su, float* const* s, int k, uint32_t depth) {
     const SurfaceOptics& o = job.optics[su.material];
     // Neither a ray straight on nor a reflected or refracted one (an opaque
     // surface reached by a mirror or glass ray).
@@ -150,27 +160,29 @@ void push_rays(const ShadeFrame& job, RowScratch& sc, const Surface& su, float* 
     const glm::vec3 r_origin = load3(s, SPAWN_ROX, k), t_origin = load3(s, SPAWN_TOX, k);
     const uint32_t seed = hash_seed(su.seed, depth, 0x51ed);
     if (o.d < 1.0f)  // dissolve: straight on through
-        push_ray(sc, t_origin, su.dir, su.weight * (1.0f - o.d), su, seed);
+        push_ray(out, t_origin, su.dir, su.weight * (1.0f - o.d), su, seed);
     if (o.kind == RayKind::none) return;
     const glm::vec3 w = su.weight * o.d;
     const glm::vec3 r = s[BEND_REDO][k] != 0.0f ? reflect_dir(su.dir, load3(s, BEND_GFX, k)) : load3(s, BEND_RX, k);
     if (o.kind == RayKind::mirror) {
-        push_ray(sc, r_origin, r, w * o.ks, su, seed);
+        push_ray(out, r_origin, r, w * o.ks, su, seed);
     } else if (o.kind == RayKind::fresnel_mirror) {
-        push_ray(sc, r_origin, r, w * fresnel_mirror_weight(job.opt.fresnel, s[BEND_COS][k], o.ks), su, seed);
+        push_ray(out, r_origin, r, w * fresnel_mirror_weight(job.opt.fresnel, s[BEND_COS][k], o.ks), su, seed);
     } else {
         const float f = s[BEND_F][k];
-        push_ray(sc, r_origin, r, w * f, su, seed);
-        if (s[BEND_REFRACTS][k] != 0.0f) push_ray(sc, t_origin, load3(s, BEND_TX, k), w * (1.0f - f) * o.tf, su, seed);
+        push_ray(out, r_origin, r, w * f, su, seed);
+        if (s[BEND_REFRACTS][k] != 0.0f) push_ray(out, t_origin, load3(s, BEND_TX, k), w * (1.0f - f) * o.tf, su, seed);
     }
 }
 
 // The rays m surfaces send on (depth `depth`), in the surfaces' order, as
 // arrays: directions and weights by bend_rays, origins by the vectorised
 // offset_ray_origins (with gf and with -gf: the same bits as
-// offset_ray_origin_pair), then pushed one surface after the other.
-void spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, int m, uint32_t depth) {
-    if (m == 0 || depth > static_cast<uint32_t>(job.opt.max_depth)) return;
+// offset_ray_origin_pair), then pushed one surface after the other after the
+// first `pushed` rays of sc.next_rays. Returns the new count.
+size_t spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, int m, uint32_t depth,
+                  size_t pushed) {
+    if (m == 0 || depth > static_cast<uint32_t>(job.opt.max_depth)) return pushed;
     const size_t stride = static_cast<size_t>(m);
     float* const base = grown(sc.spawn, SPAWN_SLOTS * stride);
     float* s[SPAWN_SLOTS];
@@ -188,10 +200,16 @@ void spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, int
                        s[SPAWN_ROY], s[SPAWN_ROZ]);
     offset_ray_origins(m, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_BACK_X], s[BEND_BACK_Y], s[BEND_BACK_Z],
                        s[SPAWN_TOX], s[SPAWN_TOY], s[SPAWN_TOZ]);
-    for (int k = 0; k < m; ++k) push_rays(job, sc, found[k], s, k, depth);
+    // At most 3 rays a surface: straight on, reflected, refracted.
+    RayOut out{grown(sc.next_rays, pushed + 3 * stride), pushed};
+    for (int k = 0; k < m; ++k) push_rays(job, out, found[k], s, k, depth);
+    return out.n;
 }
 
-// Fills slot k of the hit block with the surface the ray found.
+// Fills slot k of the hit block with the surface the ray found. Untextured,
+// the material slots are left to put_materials, after the chunk's hits
+// (textured, texture_hit overrides some of them, so they are put first).
+template <bool textured>
 void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, int k, const PendingRay& ray,
              const RayHit& hit, Surface& s) {
     const Mesh& mesh = job.mesh;
@@ -220,17 +238,25 @@ void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, int k
     h[NX][k] = ln.x, h[NY][k] = ln.y, h[NZ][k] = ln.z;
     h[GX][k] = lg.x, h[GY][k] = lg.y, h[GZ][k] = lg.z;
     h[EX][k] = ray.origin.x, h[EY][k] = ray.origin.y, h[EZ][k] = ray.origin.z;
-    put_material(h, k, m);
-    put_extended(h, hid, k, m, s.material, s.triangle, s.seed);
-    if (job.opt.textured) texture_hit(job, hit.triangle, b1, b2, h, k);
+    if constexpr (textured) {
+        put_material(h, k, m);
+        put_extended(h, hid, k, m, s.material, s.triangle, s.seed);
+        texture_hit(job, hit.triangle, b1, b2, h, k);
+    } else {
+        put_ids(hid, k, s.material, s.triangle, s.seed);
+    }
     const glm::vec3 t = tangent_at(mesh, tri, b0, b1, b2, ln, m);
     h[TX][k] = t.x, h[TY][k] = t.y, h[TZ][k] = t.z;
 }
 
 // The octant of a direction: one bit per axis, set where the component's
 // sign bit is (so -0 counts as negative, as 1/dir's sign does).
+// (The sign bits shifted into place: the same as std::signbit's tests, in
+// fewer instructions.)
 inline unsigned octant(glm::vec3 d) {
-    return (std::signbit(d.x) ? 1u : 0u) | (std::signbit(d.y) ? 2u : 0u) | (std::signbit(d.z) ? 4u : 0u);
+    const uint32_t x = std::bit_cast<uint32_t>(d.x), y = std::bit_cast<uint32_t>(d.y),
+                   z = std::bit_cast<uint32_t>(d.z);
+    return (x >> 31) | ((y >> 30) & 2u) | ((z >> 29) & 4u);
 }
 
 // The closest hits of rays [base, end) of sc.rays, as one batched query
@@ -239,13 +265,18 @@ inline unsigned octant(glm::vec3 d) {
 // query traces 8 consecutive rays as one packet only when their directions
 // share signs, and a glass surface's reflected and refracted rays, pushed
 // one after the other, never do. Each ray's answer is the single query's
-// whatever batch it is in (bvh.hpp), and the hits come back in ray order,
-// so the image's bits do not depend on the sorting. The buffers only grow,
-// so nothing is allocated after the first chunk.
-std::span<const RayHit> trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base, size_t end) {
+// whatever batch it is in (bvh.hpp), and ray i's hit is hits[slot[i - base]]
+// (read in ray order, so the image's bits do not depend on the sorting; no
+// copy back into ray order). The buffers only grow, so nothing is allocated
+// after the first chunk.
+struct ChunkHits {
+    const RayHit* hits;  // in sorted order
+    const int* slot;     // ray i - base's place in hits
+};
+ChunkHits trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base, size_t end) {
     const size_t m = end - base;
     grown(sc.query_rays, m);
-    grown(sc.query_hits, 2 * m);
+    grown(sc.query_hits, m);
     grown(sc.query_point, m);
     uint8_t* const oct = grown(sc.query_blocked, m);  // each ray's octant, here only
     size_t start[9] = {};
@@ -260,13 +291,35 @@ std::span<const RayHit> trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base,
         Ray& r = sc.query_rays[j];
         r = Ray{};
         r.origin = ray.origin, r.dir = ray.dir, r.ignore = ray.ignore;
-        sc.query_point[j] = static_cast<int>(i - base);
+        sc.query_point[i - base] = static_cast<int>(j);
     }
-    const std::span<RayHit> sorted(sc.query_hits.data() + m, m);
-    intersect_closest(bvh, std::span<const Ray>(sc.query_rays.data(), m), sorted);
-    const std::span<RayHit> hits(sc.query_hits.data(), m);
-    for (size_t j = 0; j < m; ++j) hits[static_cast<size_t>(sc.query_point[j])] = sorted[j];
-    return hits;
+    intersect_closest(bvh, std::span<const Ray>(sc.query_rays.data(), m), std::span<RayHit>(sc.query_hits.data(), m));
+    return {sc.query_hits.data(), sc.query_point.data()};
+}
+
+// The hits of rays [base, end) of sc.rays, in ray order, into the hit
+// block and `found`; the misses add the background to their pixels.
+// Returns the number of hits.
+template <bool textured>
+int put_hits(const ShadeFrame& job, const RowScratch& sc, ChunkHits hits, size_t base, size_t end, float* const* a,
+             float* const* h, uint32_t* const* hid, Surface* found) {
+    const glm::vec3 bg = job.settings.background;
+    int m = 0;
+    for (size_t i = base; i < end; ++i) {
+        const PendingRay& ray = sc.rays[i];
+        const RayHit& hit = hits.hits[hits.slot[i - base]];
+        if (hit.triangle == no_triangle) {
+            // Escaped: the background, as the primary rays see it.
+            a[OR][ray.pixel] += ray.weight.r * bg.r;
+            a[OG][ray.pixel] += ray.weight.g * bg.g;
+            a[OB][ray.pixel] += ray.weight.b * bg.b;
+            continue;
+        }
+        put_hit<textured>(job, h, hid, m, ray, hit, found[m]);
+        ++m;
+    }
+    if constexpr (!textured) put_materials(h, hid[MAT], m, job.materials.data());
+    return m;
 }
 
 }  // namespace
@@ -282,7 +335,6 @@ void bend_rays(FresnelModel model, int m, float* const* s) {
 
 void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* const* ids, int n,
                      int worker) {
-    sc.next_rays.clear();
     // The surfaces that send rays on: at most a span's or a chunk's, both at
     // most sc.stride; written in place (no per-surface push_back).
     Surface* const found = grown(sc.surfaces, sc.stride);
@@ -309,38 +361,28 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
         // The surface's own radiance keeps the factor d (its rays carry the rest).
         a[OR][k] *= o.d, a[OG][k] *= o.d, a[OB][k] *= o.d;
     }
-    spawn_rays(job, sc, found, found_n, 1);
-    const glm::vec3 bg = job.settings.background;
+    // The rays of the next depth are the first next_n of sc.next_rays (its
+    // size is only its storage).
+    size_t next_n = spawn_rays(job, sc, found, found_n, 1, 0);
     const size_t chunk = sc.stride;
     float* h[SLOTS];
     for (int k = 0; k < SLOTS; ++k) h[k] = sc.hit_soa.data() + static_cast<size_t>(k) * chunk;
     uint32_t* hid[ID_SLOTS];
     for (int k = 0; k < ID_SLOTS; ++k) hid[k] = sc.hit_ids.data() + static_cast<size_t>(k) * chunk;
-    for (uint32_t depth = 1; !sc.next_rays.empty(); ++depth) {
+    for (uint32_t depth = 1; next_n != 0; ++depth) {
         std::swap(sc.rays, sc.next_rays);
-        sc.next_rays.clear();
-        job.counters[worker].rays_by_depth[depth] += sc.rays.size();
-        job.counters[worker].secondary_rays += sc.rays.size();
-        for (size_t base = 0; base < sc.rays.size(); base += chunk) {
-            const size_t end = std::min(sc.rays.size(), base + chunk);
-            const std::span<const RayHit> hits = trace_chunk(*job.bvh, sc, base, end);
-            int m = 0;
-            for (size_t i = base; i < end; ++i) {
-                const PendingRay& ray = sc.rays[i];
-                const RayHit& hit = hits[i - base];
-                if (hit.triangle == no_triangle) {
-                    // Escaped: the background, as the primary rays see it.
-                    a[OR][ray.pixel] += ray.weight.r * bg.r;
-                    a[OG][ray.pixel] += ray.weight.g * bg.g;
-                    a[OB][ray.pixel] += ray.weight.b * bg.b;
-                    continue;
-                }
-                put_hit(job, h, hid, m, ray, hit, found[m]);
-                ++m;
-            }
+        const size_t rays_n = next_n;
+        next_n = 0;
+        job.counters[worker].rays_by_depth[depth] += rays_n;
+        job.counters[worker].secondary_rays += rays_n;
+        for (size_t base = 0; base < rays_n; base += chunk) {
+            const size_t end = std::min(rays_n, base + chunk);
+            const ChunkHits hits = trace_chunk(*job.bvh, sc, base, end);
+            const int m = job.opt.textured ? put_hits<true>(job, sc, hits, base, end, a, h, hid, found)
+                                           : put_hits<false>(job, sc, hits, base, end, a, h, hid, found);
             if (m == 0) continue;
             traced_lighting(job, h, hid, m, worker);
-            spawn_rays(job, sc, found, m, depth + 1);
+            next_n = spawn_rays(job, sc, found, m, depth + 1, next_n);
             for (int k = 0; k < m; ++k) {
                 const Surface& s = found[k];
                 const glm::vec3 w = s.weight * job.optics[s.material].d;  // the factor its own radiance keeps

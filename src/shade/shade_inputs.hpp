@@ -16,6 +16,11 @@ inline void put_material(float* const* a, int k, const PackedMaterial& m) {
     a[NS][k] = m.ns;
 }
 
+// The integer slots of point k.
+inline void put_ids(uint32_t* const* ids, int k, uint32_t material, uint32_t triangle, uint32_t seed) {
+    ids[SEED][k] = seed, ids[TRI][k] = triangle, ids[MAT][k] = material;
+}
+
 // The extended kernel's material slots, and the integer slots, of point k.
 inline void put_extended(float* const* a, uint32_t* const* ids, int k, const PackedMaterial& m, uint32_t material,
                          uint32_t triangle, uint32_t seed) {
@@ -23,7 +28,34 @@ inline void put_extended(float* const* a, uint32_t* const* ids, int k, const Pac
     a[KTR][k] = m.kt.r, a[KTG][k] = m.kt.g, a[KTB][k] = m.kt.b;
     a[KER][k] = m.ke.r, a[KEG][k] = m.ke.g, a[KEB][k] = m.ke.b;
     a[KEBOTH][k] = m.ke_both;
-    ids[SEED][k] = seed, ids[TRI][k] = triangle, ids[MAT][k] = material;
+    put_ids(ids, k, material, triangle, seed);
+}
+
+// put_material's and put_extended's material slots for points [0, n), whose
+// materials are material[k], one slot group at a time: each loop keeps its
+// ten slot pointers in registers, where one point at a time reloads all 20
+// (the secondary rays' hits, secondary.cpp). The same stores, so the same
+// values (test: SecondaryHits.MaterialColumnsArePutMaterialsPointByPoint).
+inline void put_materials(float* const* a, const uint32_t* material, int n, const PackedMaterial* mats) {
+    float *const kar = a[KAR], *const kag = a[KAG], *const kab = a[KAB], *const kdr = a[KDR], *const kdg = a[KDG],
+                 *const kdb = a[KDB], *const ksr = a[KSR], *const ksg = a[KSG], *const ksb = a[KSB],
+                 *const ns = a[NS];
+    for (int k = 0; k < n; ++k) {
+        const PackedMaterial& m = mats[material[k]];
+        kar[k] = m.ka.r, kag[k] = m.ka.g, kab[k] = m.ka.b;
+        kdr[k] = m.kd.r, kdg[k] = m.kd.g, kdb[k] = m.kd.b;
+        ksr[k] = m.ks.r, ksg[k] = m.ks.g, ksb[k] = m.ks.b;
+        ns[k] = m.ns;
+    }
+    float *const alt = a[ALT], *const alb = a[ALB], *const ktr = a[KTR], *const ktg = a[KTG], *const ktb = a[KTB],
+                 *const ker = a[KER], *const keg = a[KEG], *const keb = a[KEB], *const keboth = a[KEBOTH];
+    for (int k = 0; k < n; ++k) {
+        const PackedMaterial& m = mats[material[k]];
+        alt[k] = m.alpha_t, alb[k] = m.alpha_b;
+        ktr[k] = m.kt.r, ktg[k] = m.kt.g, ktb[k] = m.kt.b;
+        ker[k] = m.ke.r, keg[k] = m.ke.g, keb[k] = m.ke.b;
+        keboth[k] = m.ke_both;
+    }
 }
 
 // The brushing direction at a point: the interpolated tangent turned by
