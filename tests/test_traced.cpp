@@ -22,6 +22,7 @@
 
 #include "shade/secondary.hpp"
 #include "shade/shade.hpp"
+#include "shade/shade_inputs.hpp"
 #include "scene/area_light.hpp"
 #include "scene/lights.hpp"
 #include "shadelab/geometry.hpp"
@@ -1160,5 +1161,42 @@ TEST(TracedGlass, BendRaysMatchesTheScalarFormulasBitForBit) {
         }
         EXPECT_GT(refracted, m / 4);  // the cases are all there
         EXPECT_GT(redone, 0);
+    }
+}
+
+// The secondary hits' material slots, put one slot group at a time
+// (put_materials), are put_material's and put_extended's, point by point:
+// every slot of every point the same bits, and nothing past the n points
+// (or in the slots neither writes) touched.
+TEST(SecondaryHits, MaterialColumnsArePutMaterialsPointByPoint) {
+    std::mt19937 rng(911);
+    std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+    std::vector<PackedMaterial> mats(5);
+    for (PackedMaterial& m : mats)
+        m = {{u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}, u(rng),
+             {u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}, u(rng), u(rng), u(rng), u(rng), u(rng)};
+    const auto bits = [](float v) { return std::bit_cast<uint32_t>(v); };
+    for (int n : {0, 1, 7, 8, 37}) {
+        constexpr int stride = 40;
+        const float sentinel = std::bit_cast<float>(0x7fc01234u);
+        std::vector<float> one(SLOTS * stride, sentinel), cols(SLOTS * stride, sentinel);
+        std::vector<uint32_t> one_ids(ID_SLOTS * stride, 7u), col_ids(ID_SLOTS * stride, 7u);
+        float *a[SLOTS], *b[SLOTS];
+        uint32_t *ia[ID_SLOTS], *ib[ID_SLOTS];
+        for (int s = 0; s < SLOTS; ++s) a[s] = one.data() + s * stride, b[s] = cols.data() + s * stride;
+        for (int s = 0; s < ID_SLOTS; ++s) ia[s] = one_ids.data() + s * stride, ib[s] = col_ids.data() + s * stride;
+        for (int k = 0; k < n; ++k) {
+            const uint32_t material = static_cast<uint32_t>(rng() % mats.size());
+            const uint32_t triangle = static_cast<uint32_t>(rng()), seed = static_cast<uint32_t>(rng());
+            put_material(a, k, mats[material]);
+            put_extended(a, ia, k, mats[material], material, triangle, seed);
+            put_ids(ib, k, material, triangle, seed);
+        }
+        put_materials(b, ib[MAT], n, mats.data());
+        for (size_t i = 0; i < one.size(); ++i) ASSERT_EQ(bits(one[i]), bits(cols[i])) << "n " << n << " float " << i;
+        EXPECT_EQ(one_ids, col_ids) << "n " << n;
+        if (n > 0) {
+            EXPECT_NE(bits(cols[KDG * stride]), bits(sentinel));  // it did write
+        }
     }
 }
