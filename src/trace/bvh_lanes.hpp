@@ -222,7 +222,7 @@ inline void mark_blocked(int lanes, uint8_t* blocked) {
 template <class LaneSource>
 [[gnu::always_inline]] inline void trace_lanes(const Bvh& bvh, const LaneSource& rays, LanePacket& g, int live,
                                                uint8_t* blocked, uint32_t& last) {
-    PacketEntry stack[stack_size];
+    PacketEntry stack[sorted_stack_size];
     int top = 0;
     uint32_t ref = 0;
     int mask = live;

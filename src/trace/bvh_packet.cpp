@@ -79,7 +79,7 @@ template <class LeafTest, class BestT>
 void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, BestT&& best_t) {
     alignas(32) float limit[packet_size];
     _mm256_store_ps(limit, p.limit);
-    PacketEntry stack[stack_size];
+    PacketEntry stack[sorted_stack_size];
     int top = 0;
     uint32_t ref = 0;
     int mask = (1 << p.count) - 1;

@@ -136,9 +136,14 @@ struct PacketEntry {
 
 // Pushes the node's children that some ray in `mask` meets, far to near by
 // their first ray's entry t, and pops the nearest into ref/mask. False when
-// no ray meets any child.
+// no ray meets any child. The children are insertion-sorted in place above
+// the top of the stack, the nearest last, one entry past the new top (so
+// `stack` holds sorted_stack_size entries): sorting in a local array and
+// pushing count - 1 of them compiled to a memcpy call, which spilled and
+// reloaded the packet's ymm registers around it, and a fixed 8-entry copy
+// reads the narrow stores back as wide loads (a stalled store forward).
 inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask, PacketEntry* stack, int& top) {
-    PacketEntry hit[bvh_width];
+    PacketEntry* const hit = stack + top;
     int count = 0;
     for (int candidates = packet_children(n, p); candidates; candidates &= candidates - 1) {
         const int c = __builtin_ctz(static_cast<unsigned>(candidates));
@@ -153,8 +158,8 @@ inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int
         hit[i] = e;
     }
     if (count == 0) return false;
-    for (int i = 0; i + 1 < count; ++i) stack[top++] = hit[i];
-    ref = hit[count - 1].ref, mask = hit[count - 1].mask;
+    top += count - 1;
+    ref = stack[top].ref, mask = stack[top].mask;
     return true;
 }
 
@@ -175,7 +180,7 @@ inline const TriRay& lane_ray(RayPacket& p, const RaySource rays, int lane) {
 template <class RaySource>
 void trace_packet(const Bvh& bvh, const RaySource rays, RayPacket& p, uint8_t* blocked, uint32_t& last) {
     rays.load(p);
-    PacketEntry stack[stack_size];
+    PacketEntry stack[sorted_stack_size];
     int top = 0;
     int live = (1 << p.count) - 1;
     uint32_t ref = 0;

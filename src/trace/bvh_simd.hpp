@@ -344,8 +344,9 @@ inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m256 tnear, 
 
 // --- Branch-free helpers of the single-ray closest hit (bvh_traverse.cpp) ---
 
-// A stack that push_sorted_children writes into needs this many entries: it
-// stores all bvh_width lanes at once, the unused ones past the top.
+// A stack that push_sorted_children (or the packet step, packet::descend)
+// writes into needs this many entries: it stores all bvh_width lanes at
+// once, the unused ones past the top.
 inline constexpr int sorted_stack_size = stack_size + bvh_width;
 
 // One compare-exchange stage of the sorting network below: each lane meets
