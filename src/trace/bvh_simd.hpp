@@ -537,9 +537,16 @@ inline int cannot_hit_lanes(const __m256 sx[3], const __m256 sy[3], const __m256
     return _mm256_movemask_ps(_mm256_or_ps(out, _mm256_cmp_ps(ahead, zero, _CMP_LE_OQ)));
 }
 
-// The lanes of `want` whose ray hits triangle j of leaf p (not its ignored
-// one) with 0 < t < tmax: hit_packet's lane j, for 8 rays at once.
-inline int lanes_hit_triangle(const BvhPacket& p, int j, const ShearLanes& r, float tmax, int want) {
+// Triangle j of leaf p's corners relative to 8 rays' origins, sheared
+// (Woop et al. 2013's watertight test, its first step) and widened to
+// double in two halves of 4 lanes, for the lanes of `want` that are not
+// the triangle's ignored one and that cannot_hit_lanes keeps. Returns those
+// lanes (0: no lane left, and the corners are not made).
+struct ShearedCorners {
+    __m256d x[2][3], y[2][3], z[2][3];  // [half][corner]
+};
+[[gnu::always_inline]] inline int sheared_corners(const BvhPacket& p, int j, const ShearLanes& r, int want,
+                                                  ShearedCorners& s) {
     const int ax[3] = {r.kx, r.ky, r.kz};
     const __m256i id = _mm256_set1_epi32(static_cast<int>(p.id[j]));
     want &= ~_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(r.ignore, id)));
@@ -553,14 +560,22 @@ inline int lanes_hit_triangle(const BvhPacket& p, int j, const ShearLanes& r, fl
     }
     want &= ~cannot_hit_lanes(sx, sy, qz, r.kz_sign);
     if (want == 0) return 0;
-    __m256d x[2][3], y[2][3], z[2][3];
     for (int k = 0; k < 3; ++k) {
-        x[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sx[k])), x[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sx[k], 1));
-        y[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sy[k])), y[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sy[k], 1));
-        z[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(qz[k])), z[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(qz[k], 1));
+        s.x[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sx[k])), s.x[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sx[k], 1));
+        s.y[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sy[k])), s.y[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sy[k], 1));
+        s.z[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(qz[k])), s.z[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(qz[k], 1));
     }
-    return hit_lanes_double(x[0], y[0], z[0], r.sz[0], tmax, want & 0xf) |
-           hit_lanes_double(x[1], y[1], z[1], r.sz[1], tmax, want >> 4) << 4;
+    return want;
+}
+
+// The lanes of `want` whose ray hits triangle j of leaf p (not its ignored
+// one) with 0 < t < tmax: hit_packet's lane j, for 8 rays at once.
+inline int lanes_hit_triangle(const BvhPacket& p, int j, const ShearLanes& r, float tmax, int want) {
+    ShearedCorners s;
+    want = sheared_corners(p, j, r, want, s);
+    if (want == 0) return 0;
+    return hit_lanes_double(s.x[0], s.y[0], s.z[0], r.sz[0], tmax, want & 0xf) |
+           hit_lanes_double(s.x[1], s.y[1], s.z[1], r.sz[1], tmax, want >> 4) << 4;
 }
 
 // The lanes of `want` that leaf p blocks: any of its triangles hit with
@@ -632,30 +647,15 @@ inline LaneHits4 closest_lanes_double(const __m256d x[3], const __m256d y[3], co
 // Folds triangle j of leaf p into the best hits of the lanes in `want`;
 // returns the lanes whose best changed.
 [[gnu::always_inline]] inline int closest_on_triangle(const BvhPacket& p, int j, const ShearLanes& r, int want, LaneClosest& c) {
-    const int ax[3] = {r.kx, r.ky, r.kz};
+    ShearedCorners s;
+    want = sheared_corners(p, j, r, want, s);
+    if (want == 0) return 0;
     const __m256i id = _mm256_set1_epi32(static_cast<int>(p.id[j]));
-    want &= ~_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(r.ignore, id)));
-    if (want == 0) return 0;
-    __m256 sx[3], sy[3], qz[3];
-    for (int k = 0; k < 3; ++k) {
-        const __m256 qx = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[0]][j]), r.org[0]);
-        const __m256 qy = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[1]][j]), r.org[1]);
-        qz[k] = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[2]][j]), r.org[2]);
-        sx[k] = _mm256_fmadd_ps(r.neg_sx, qz[k], qx), sy[k] = _mm256_fmadd_ps(r.neg_sy, qz[k], qy);
-    }
-    want &= ~cannot_hit_lanes(sx, sy, qz, r.kz_sign);
-    if (want == 0) return 0;
-    __m256d x[2][3], y[2][3], z[2][3];
-    for (int k = 0; k < 3; ++k) {
-        x[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sx[k])), x[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sx[k], 1));
-        y[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sy[k])), y[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sy[k], 1));
-        z[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(qz[k])), z[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(qz[k], 1));
-    }
     // next_float_up(best t) where a lane has a hit, else its tmax (= its t).
     const __m256 limit = _mm256_castsi256_ps(
         _mm256_sub_epi32(_mm256_castps_si256(c.t), c.found));  // found lanes are -1: the bits + 1
-    const LaneHits4 lo = closest_lanes_double(x[0], y[0], z[0], r.sz[0], _mm256_castps256_ps128(limit), want & 0xf);
-    const LaneHits4 hi = closest_lanes_double(x[1], y[1], z[1], r.sz[1], _mm256_extractf128_ps(limit, 1), want >> 4);
+    const LaneHits4 lo = closest_lanes_double(s.x[0], s.y[0], s.z[0], r.sz[0], _mm256_castps256_ps128(limit), want & 0xf);
+    const LaneHits4 hi = closest_lanes_double(s.x[1], s.y[1], s.z[1], r.sz[1], _mm256_extractf128_ps(limit, 1), want >> 4);
     const int hit = lo.mask | hi.mask << 4;
     if (hit == 0) return 0;
     const __m256 t = _mm256_set_m128(hi.t, lo.t);
