@@ -22,6 +22,7 @@
 #include "shadelab/scene.hpp"
 #include "raster/transform.hpp"
 #include "raster/zbuffer.hpp"
+#include "setup_fixture.hpp"
 
 using namespace shadelab;
 
@@ -1014,29 +1015,6 @@ bool reference_setup(const RasterVertex& a, const RasterVertex& b, const RasterV
 
 namespace {
 
-// Every field of two setups, floats and doubles by their bits.
-void expect_same_setup(const TriangleSetup& s, const TriangleSetup& r, int case_index) {
-    const auto bits = [](auto v) { return std::bit_cast<std::conditional_t<sizeof(v) == 8, uint64_t, uint32_t>>(v); };
-    for (int i = 0; i < 3; ++i) {
-        ASSERT_EQ(s.e_a[i], r.e_a[i]) << case_index;
-        ASSERT_EQ(s.e_b[i], r.e_b[i]) << case_index;
-        ASSERT_EQ(s.e_c[i], r.e_c[i]) << case_index;
-        ASSERT_EQ(bits(s.e_inv[i]), bits(r.e_inv[i])) << case_index;
-    }
-    const float TriangleSetup::*planes[] = {&TriangleSetup::q0, &TriangleSetup::qx, &TriangleSetup::qy,
-                                            &TriangleSetup::u0, &TriangleSetup::ux, &TriangleSetup::uy,
-                                            &TriangleSetup::v0, &TriangleSetup::vx, &TriangleSetup::vy};
-    for (const auto plane : planes) ASSERT_EQ(bits(s.*plane), bits(r.*plane)) << case_index;
-    ASSERT_EQ(s.x_ref, r.x_ref) << case_index;
-    ASSERT_EQ(s.y_ref, r.y_ref) << case_index;
-    ASSERT_EQ(s.xmin, r.xmin) << case_index;
-    ASSERT_EQ(s.xmax, r.xmax) << case_index;
-    ASSERT_EQ(s.ymin, r.ymin) << case_index;
-    ASSERT_EQ(s.ymax, r.ymax) << case_index;
-    ASSERT_EQ(s.small_coverage, r.small_coverage) << case_index;
-    ASSERT_EQ(s.back_facing, r.back_facing) << case_index;
-}
-
 // A corner coordinate of one of the test's kinds: near the pixels, anywhere
 // in the guard band, or on its very ends.
 int32_t corner_coordinate(std::mt19937& rng, int kind, int side, int32_t near) {
@@ -1087,7 +1065,7 @@ TEST(Raster, LaneSetupMatchesTheScalarSetup) {
         ASSERT_EQ(got, reference_setup(v[0], v[1], v[2], width, height, cull, r)) << i;
         if (!got) continue;
         ++set_up, small += s.small_coverage != 0, wide += s.e_inv[0] != 0.0 || s.e_inv[1] != 0.0;
-        expect_same_setup(s, r, i);
+        fixture::expect_same_setup(s, r, i);
     }
     EXPECT_GT(set_up, 100000);
     EXPECT_GT(small, 20000);

@@ -15,33 +15,11 @@
 #include "raster/raster.hpp"
 #include "raster/setup_lanes.hpp"
 #include "raster/transform.hpp"
+#include "setup_fixture.hpp"
 
 using namespace shadelab;
 
 namespace {
-
-// Every field of two setups, floats and doubles by their bits.
-void expect_same(const TriangleSetup& s, const TriangleSetup& r, int case_index) {
-    const auto bits = [](auto v) { return std::bit_cast<std::conditional_t<sizeof(v) == 8, uint64_t, uint32_t>>(v); };
-    for (int i = 0; i < 3; ++i) {
-        ASSERT_EQ(s.e_a[i], r.e_a[i]) << case_index;
-        ASSERT_EQ(s.e_b[i], r.e_b[i]) << case_index;
-        ASSERT_EQ(s.e_c[i], r.e_c[i]) << case_index;
-        ASSERT_EQ(bits(s.e_inv[i]), bits(r.e_inv[i])) << case_index;
-    }
-    const float TriangleSetup::*planes[] = {&TriangleSetup::q0, &TriangleSetup::qx, &TriangleSetup::qy,
-                                            &TriangleSetup::u0, &TriangleSetup::ux, &TriangleSetup::uy,
-                                            &TriangleSetup::v0, &TriangleSetup::vx, &TriangleSetup::vy};
-    for (const auto plane : planes) ASSERT_EQ(bits(s.*plane), bits(r.*plane)) << case_index;
-    ASSERT_EQ(s.x_ref, r.x_ref) << case_index;
-    ASSERT_EQ(s.y_ref, r.y_ref) << case_index;
-    ASSERT_EQ(s.xmin, r.xmin) << case_index;
-    ASSERT_EQ(s.xmax, r.xmax) << case_index;
-    ASSERT_EQ(s.ymin, r.ymin) << case_index;
-    ASSERT_EQ(s.ymax, r.ymax) << case_index;
-    ASSERT_EQ(s.small_coverage, r.small_coverage) << case_index;
-    ASSERT_EQ(s.back_facing, r.back_facing) << case_index;
-}
 
 // A corner coordinate in 1/256 pixel: within `spread` of `near`, anywhere in
 // the guard band, or on its very ends (to_raster_vertex's clamp).
@@ -141,7 +119,7 @@ TEST(SetupLanes, BatchSetsUpWhatSetUpTriangleSetsUp) {
             scalar_size += std::max(max3(c[0].x, c[1].x, c[2].x) - min3(c[0].x, c[1].x, c[2].x),
                                     max3(c[0].y, c[1].y, c[2].y) - min3(c[0].y, c[1].y, c[2].y)) >= (1 << 14);
             ASSERT_EQ(tags[k], tag) << case_index;
-            expect_same(setups[k], r, case_index);
+            fixture::expect_same_setup(setups[k], r, case_index);
         }
     }
     // The cases are reached: lanes that cover nothing and something, small
