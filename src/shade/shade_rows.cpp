@@ -359,14 +359,6 @@ inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, f
     }
 }
 
-// Whether the 16 tags from tags[x] all equal `tag`: two AVX2 compares.
-inline bool sixteen_equal(const uint32_t* tags, int x, uint32_t tag) {
-    const __m256i t = _mm256_set1_epi32(static_cast<int32_t>(tag));
-    const __m256i lo = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags + x)), t);
-    const __m256i hi = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags + x + 8)), t);
-    return _mm256_movemask_epi8(_mm256_and_si256(lo, hi)) == -1;
-}
-
 // 16 pixels of one colour (rgb's low three bytes, r lowest) stored at
 // `out`: 48 bytes, three 16-byte vectors shuffled from the colour (byte k
 // of the run is byte k mod 3 of the pixel).
@@ -429,7 +421,7 @@ void flat_row(const ShadeFrame& job, int y, uint64_t& covered, uint64_t& nonfini
     int x = 0;
     for (; x < blocks_end; x += 16) {
         const uint32_t tag = r.vid[x];
-        if (!sixteen_equal(r.vid, x, tag)) {
+        if (!sixteen_equal(r.vid + x, tag)) {
             flat_pixels(r, x, x + 16, W);
             continue;
         }

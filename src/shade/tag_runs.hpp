@@ -9,13 +9,26 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <immintrin.h>
 
 namespace shadelab {
+
+// Whether the 16 tags from tags[0] all equal `tag`: two AVX2 compares.
+// Written out because g++ 12 leaves the loop form (differ |= tags[k] ^
+// tag) as a scalar xor/or chain of 16: it does not vectorise a reduction
+// it has unrolled. The one test of a block for tag_run_end, tag_run_begin
+// and flat_row (shade_rows.cpp).
+inline bool sixteen_equal(const uint32_t* tags, uint32_t tag) {
+    const __m256i t = _mm256_set1_epi32(static_cast<int32_t>(tag));
+    const __m256i lo = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags)), t);
+    const __m256i hi = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags + 8)), t);
+    return _mm256_movemask_epi8(_mm256_and_si256(lo, hi)) == -1;
+}
 
 // The end of the run of tags equal to tags[begin] that starts at begin:
 // the first index in (begin, n] whose tag differs, or n. The first 8 one
 // by one (on a dense mesh most runs end there), then whole blocks of 16
-// with a reduction g++ vectorises, then the rest one by one. One compare
+// (sixteen_equal), then the rest one by one. One compare
 // and branch per pixel was ~15% of light_span on the full-image triangle,
 // whose runs are whole rows.
 inline int tag_run_end(const uint32_t* __restrict tags, int begin, int n) {
@@ -25,12 +38,7 @@ inline int tag_run_end(const uint32_t* __restrict tags, int begin, int n) {
     while (end < first_few && tags[end] == tag) ++end;
     if (end < first_few) return end;
     constexpr int block = 16;
-    while (end + block <= n) {
-        uint32_t differ = 0;
-        for (int k = 0; k < block; ++k) differ |= tags[end + k] ^ tag;
-        if (differ != 0) break;
-        end += block;
-    }
+    while (end + block <= n && sixteen_equal(tags + end, tag)) end += block;
     while (end < n && tags[end] == tag) ++end;
     return end;
 }
@@ -45,12 +53,7 @@ inline int tag_run_end(const uint32_t* __restrict tags, int begin, int n) {
 inline int tag_run_begin(const uint32_t* __restrict tags, int floor, int end, uint32_t tag) {
     constexpr int block = 16;
     int begin = end;
-    while (begin - block >= floor) {
-        uint32_t differ = 0;
-        for (int k = 1; k <= block; ++k) differ |= tags[begin - k] ^ tag;
-        if (differ != 0) break;
-        begin -= block;
-    }
+    while (begin - block >= floor && sixteen_equal(tags + begin - block, tag)) begin -= block;
     while (begin > floor && tags[begin - 1] == tag) --begin;
     return begin;
 }
