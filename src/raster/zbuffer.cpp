@@ -70,88 +70,94 @@ inline void depth_test_row(const TriangleSetup& s, PlaneRow row, int x0, int x1,
     }
 }
 
-// The pixels x0 + k (k < 8) of one row whose lane k of `wanted` is set
-// (-1) through the depth test, in one pass of AVX2 lanes, with no loop and
-// no branch per pixel (the span loop's scalar tail mispredicted on short
-// rows). The same operations per pixel as depth_test_row (q = fma(qx, dx,
-// q_row), g++'s contraction there), so the same bits. Where the 8 pixels
-// lie in the row (x0 + 8 <= width) they are read, blended and written back
-// whole: a lane not drawn gets its own value back, and the row is this
-// worker's alone. Masked stores (vmaskmovps) instead, everywhere, made the
-// floor rows 17-24 % slower on this machine's AMD cores, where they are
-// microcoded; they are kept for the row's right end only, where they touch
-// no pixel whose lane is clear.
+// A triangle's terms of one row's depth test, each broadcast to 8 lanes
+// once per row: the buffer rows stored through may alias the setup, so
+// g++ would load them again on every 8-pixel step.
+struct RowLanes {
+    __m256 qx, q_row, ux, u_row, vx, v_row, id;
+    int x_ref;
+};
+inline RowLanes row_lanes(const TriangleSetup& s, PlaneRow row, uint32_t tag) {
+    return {_mm256_set1_ps(s.qx), _mm256_set1_ps(row.q),     _mm256_set1_ps(s.ux),
+            _mm256_set1_ps(row.qb1), _mm256_set1_ps(s.vx), _mm256_set1_ps(row.qb2),
+            _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int32_t>(tag))), s.x_ref};
+}
+
+// The offsets dx = x0 + k - x_ref (k < 8) of 8 pixels, as integers.
+inline __m256i lane_offsets(int x0, int x_ref) {
+    return _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_epi32(x0 - x_ref));
+}
+
+// The 8 pixels x0 + k of a row, inside the row (x0 + 8 <= width), whose
+// lane k of `wanted` is set (-1) through the depth test: the same
+// operations per pixel as depth_test_row (q = fma(qx, dx, q_row), g++'s
+// contraction there), so the same bits. They are read, blended and
+// written back whole: a lane not drawn gets its own value back, and the
+// row is this worker's alone. A `wanted` of all lanes costs nothing (g++
+// folds the and). The one step of depth_test_span and depth_test_lanes.
 template <bool Barycentrics>
-inline void depth_test_lanes(const TriangleSetup& s, PlaneRow row, int x0, int width, __m256i wanted, uint32_t tag,
-                             float* vq, float* vu, float* vv, uint32_t* vid) {
-    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    const __m256 dx = _mm256_cvtepi32_ps(_mm256_add_epi32(lane, _mm256_set1_epi32(x0 - s.x_ref)));
-    const __m256 q = _mm256_fmadd_ps(_mm256_set1_ps(s.qx), dx, _mm256_set1_ps(row.q));
-    const __m256 id = _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int32_t>(tag)));
-    float* const vid_f = reinterpret_cast<float*>(vid);
-    if (x0 + 8 <= width) {
-        const __m256 old = _mm256_loadu_ps(vq + x0);
-        const __m256 pass = _mm256_and_ps(_mm256_castsi256_ps(wanted), _mm256_cmp_ps(q, old, _CMP_GT_OQ));
-        _mm256_storeu_ps(vq + x0, _mm256_blendv_ps(old, q, pass));
-        if constexpr (Barycentrics) {
-            const __m256 u = _mm256_fmadd_ps(_mm256_set1_ps(s.ux), dx, _mm256_set1_ps(row.qb1));
-            const __m256 v = _mm256_fmadd_ps(_mm256_set1_ps(s.vx), dx, _mm256_set1_ps(row.qb2));
-            _mm256_storeu_ps(vu + x0, _mm256_blendv_ps(_mm256_loadu_ps(vu + x0), u, pass));
-            _mm256_storeu_ps(vv + x0, _mm256_blendv_ps(_mm256_loadu_ps(vv + x0), v, pass));
-        }
-        _mm256_storeu_ps(vid_f + x0, _mm256_blendv_ps(_mm256_loadu_ps(vid_f + x0), id, pass));
-        return;
+inline void depth_test_step(const RowLanes& l, int x0, __m256 dx, __m256i wanted, float* vq, float* vu, float* vv,
+                            float* vid_f) {
+    const __m256 q = _mm256_fmadd_ps(l.qx, dx, l.q_row), old = _mm256_loadu_ps(vq + x0);
+    const __m256 pass = _mm256_castsi256_ps(_mm256_and_si256(wanted, _mm256_castps_si256(_mm256_cmp_ps(q, old, _CMP_GT_OQ))));
+    _mm256_storeu_ps(vq + x0, _mm256_blendv_ps(old, q, pass));
+    if constexpr (Barycentrics) {
+        _mm256_storeu_ps(vu + x0, _mm256_blendv_ps(_mm256_loadu_ps(vu + x0), _mm256_fmadd_ps(l.ux, dx, l.u_row), pass));
+        _mm256_storeu_ps(vv + x0, _mm256_blendv_ps(_mm256_loadu_ps(vv + x0), _mm256_fmadd_ps(l.vx, dx, l.v_row), pass));
     }
+    _mm256_storeu_ps(vid_f + x0, _mm256_blendv_ps(_mm256_loadu_ps(vid_f + x0), l.id, pass));
+}
+
+// The pixels x0 + k (k < 8) of one row whose lane k of `wanted` is set
+// through the depth test, in one pass of AVX2 lanes, with no loop and no
+// branch per pixel (the span loop's scalar tail mispredicted on short
+// rows): depth_test_step where the 8 pixels lie in the row. Masked stores
+// (vmaskmovps) instead, everywhere, made the floor rows 17-24 % slower on
+// this machine's AMD cores, where they are microcoded; they are kept for
+// the row's right end only, where they touch no pixel whose lane is clear.
+template <bool Barycentrics>
+inline void depth_test_lanes(const RowLanes& l, int x0, int width, __m256i wanted, float* vq, float* vu, float* vv,
+                             uint32_t* vid) {
+    const __m256 dx = _mm256_cvtepi32_ps(lane_offsets(x0, l.x_ref));
+    float* const vid_f = reinterpret_cast<float*>(vid);
+    if (x0 + 8 <= width) return depth_test_step<Barycentrics>(l, x0, dx, wanted, vq, vu, vv, vid_f);
+    const __m256 q = _mm256_fmadd_ps(l.qx, dx, l.q_row);
     const __m256 old = _mm256_maskload_ps(vq + x0, wanted);
     const __m256i pass = _mm256_and_si256(wanted, _mm256_castps_si256(_mm256_cmp_ps(q, old, _CMP_GT_OQ)));
     _mm256_maskstore_ps(vq + x0, pass, q);
     if constexpr (Barycentrics) {
-        _mm256_maskstore_ps(vu + x0, pass, _mm256_fmadd_ps(_mm256_set1_ps(s.ux), dx, _mm256_set1_ps(row.qb1)));
-        _mm256_maskstore_ps(vv + x0, pass, _mm256_fmadd_ps(_mm256_set1_ps(s.vx), dx, _mm256_set1_ps(row.qb2)));
+        _mm256_maskstore_ps(vu + x0, pass, _mm256_fmadd_ps(l.ux, dx, l.u_row));
+        _mm256_maskstore_ps(vv + x0, pass, _mm256_fmadd_ps(l.vx, dx, l.v_row));
     }
-    _mm256_maskstore_ps(vid_f + x0, pass, id);
+    _mm256_maskstore_ps(vid_f + x0, pass, l.id);
 }
 
 // A big triangle's span [x0, x1) of one row through the depth test, 8
-// pixels per step in AVX2 lanes, each step depth_test_lanes' operations
-// (the same fma per pixel as depth_test_row, so the same bits) with a
-// plain load, blend and store. This replaced depth_test_row here, whose loop g++ vectorised
-// with masked stores (vmaskmovps), microcoded on this machine's AMD cores:
-// they were ~70 % of the full-image triangle's raster time. The span's last
-// pixels (fewer than 8) take one more step, moved left so that it ends
-// inside the row where the row's right end is near; its lanes outside the
-// span are cleared, and pixels it covers twice pass the second time only
-// if they did not pass the first (q > q is false). Only a row narrower
-// than 8 pixels needs depth_test_lanes' masked stores.
+// pixels per step (depth_test_step, all lanes wanted). This replaced
+// depth_test_row here, whose loop g++ vectorised with masked stores
+// (vmaskmovps), microcoded on this machine's AMD cores: they were ~70 % of
+// the full-image triangle's raster time. The span's last pixels (fewer
+// than 8) take one more step, moved left so that it ends inside the row
+// where the row's right end is near; its lanes outside the span are
+// cleared, and pixels it covers twice pass the second time only if they
+// did not pass the first (q > q is false). Only a row narrower than 8
+// pixels needs depth_test_lanes' masked stores.
 template <bool Barycentrics>
 inline void depth_test_span(const TriangleSetup& s, PlaneRow row, int x0, int x1, int width, uint32_t tag,
                             float* vq, float* vu, float* vv, uint32_t* vid) {
-    // The setup's values in registers: stores through vq may alias s, so
-    // g++ would load them again on every step.
-    const __m256 qx = _mm256_set1_ps(s.qx), q_row = _mm256_set1_ps(row.q);
-    const __m256 ux = _mm256_set1_ps(s.ux), u_row = _mm256_set1_ps(row.qb1);
-    const __m256 vx = _mm256_set1_ps(s.vx), v_row = _mm256_set1_ps(row.qb2);
-    const __m256 id = _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int32_t>(tag)));
+    const RowLanes l = row_lanes(s, row, tag);
     float* const vid_f = reinterpret_cast<float*>(vid);
-    __m256i d = _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_epi32(x0 - s.x_ref));
+    const __m256i all = _mm256_set1_epi32(-1);
+    __m256i d = lane_offsets(x0, l.x_ref);
     int x = x0;
-    for (; x + 8 <= x1; x += 8, d = _mm256_add_epi32(d, _mm256_set1_epi32(8))) {
-        const __m256 dx = _mm256_cvtepi32_ps(d);
-        const __m256 q = _mm256_fmadd_ps(qx, dx, q_row), old = _mm256_loadu_ps(vq + x);
-        const __m256 pass = _mm256_cmp_ps(q, old, _CMP_GT_OQ);
-        _mm256_storeu_ps(vq + x, _mm256_blendv_ps(old, q, pass));
-        if constexpr (Barycentrics) {
-            _mm256_storeu_ps(vu + x, _mm256_blendv_ps(_mm256_loadu_ps(vu + x), _mm256_fmadd_ps(ux, dx, u_row), pass));
-            _mm256_storeu_ps(vv + x, _mm256_blendv_ps(_mm256_loadu_ps(vv + x), _mm256_fmadd_ps(vx, dx, v_row), pass));
-        }
-        _mm256_storeu_ps(vid_f + x, _mm256_blendv_ps(_mm256_loadu_ps(vid_f + x), id, pass));
-    }
+    for (; x + 8 <= x1; x += 8, d = _mm256_add_epi32(d, _mm256_set1_epi32(8)))
+        depth_test_step<Barycentrics>(l, x, _mm256_cvtepi32_ps(d), all, vq, vu, vv, vid_f);
     if (x == x1) return;
     const int at = width >= 8 ? std::min(x, width - 8) : x;
     const __m256i k = _mm256_add_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), _mm256_set1_epi32(at));
     const __m256i wanted = _mm256_andnot_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32(x), k),
                                                _mm256_cmpgt_epi32(_mm256_set1_epi32(x1), k));
-    depth_test_lanes<Barycentrics>(s, row, at, width, wanted, tag, vq, vu, vv, vid);
+    depth_test_lanes<Barycentrics>(l, at, width, wanted, vq, vu, vv, vid);
 }
 
 // Row y's buffer rows, with depth_test_lanes on them.
@@ -200,11 +206,11 @@ void draw_lane_rows(const TriangleSetup& s, uint32_t tag, int ya, int yb, const 
     }
     for (int y = ya; y <= yb; ++y) {
         const BufferRow b = buffer_row(vis, y);
-        const PlaneRow planes = planes_at_row(s, y);
+        const RowLanes l = row_lanes(s, planes_at_row(s, y), tag);
         for (int g = 0; g < Groups; ++g) {
             const __m256i any = _mm256_or_si256(e[g][0], _mm256_or_si256(e[g][1], e[g][2]));
             const __m256i inside = _mm256_and_si256(in_bounds[g], _mm256_cmpgt_epi32(any, _mm256_set1_epi32(-1)));
-            depth_test_lanes<Barycentrics>(s, planes, s.xmin + 8 * g, vis.width, inside, tag, b.q, b.qb1, b.qb2, b.tag);
+            depth_test_lanes<Barycentrics>(l, s.xmin + 8 * g, vis.width, inside, b.q, b.qb1, b.qb2, b.tag);
             for (int i = 0; i < 3; ++i) e[g][i] = _mm256_add_epi32(e[g][i], _mm256_set1_epi32(static_cast<int32_t>(s.e_b[i])));
         }
     }
