@@ -491,25 +491,24 @@ TEST(Transform, FourLanesMatchOneByOne) {
         for (const glm::ivec2 size : {glm::ivec2(1920, 1080), glm::ivec2(7, 3)}) {
             const size_t n = points.size();
             std::vector<glm::dvec4> clip(n);
-            std::vector<uint8_t> codes(n);
-            std::vector<RasterVertex> window(n, RasterVertex{0, 0, 0.0f, 0.0f, 0.0f});
-            transform_range(points.data(), n, m, size.x, size.y, clip.data(), codes.data(), window.data());
+            std::vector<WindowVertex> window(n);
+            transform_range(points.data(), n, m, size.x, size.y, clip.data(), window.data());
             const ClipVolume volume = make_clip_volume(size.x, size.y);
             int inside = 0, codes_differ = 0;
             for (size_t i = 0; i < n; ++i) {
                 const OneVertex one = transform_one(points[i], m, volume, size.x, size.y);
                 if (exact) {
                     ASSERT_TRUE(same_bits(&one.clip, &clip[i], sizeof one.clip)) << i;
-                    ASSERT_EQ(one.code, codes[i]) << i;
+                    ASSERT_EQ(one.code, window[i].outcode) << i;
                 } else {
                     for (int c = 0; c < 4; ++c) {
                         if (std::isfinite(one.clip[c])) {
                             ASSERT_TRUE(near(one.clip[c], clip[i][c], m, points[i], c)) << i;
                         }
                     }
-                    codes_differ += one.code != codes[i];
+                    codes_differ += one.code != window[i].outcode;
                 }
-                if (one.code != 0 || codes[i] != 0) continue;
+                if (one.code != 0 || window[i].outcode != 0) continue;
                 ++inside;
                 if (exact) {
                     ASSERT_EQ(one.window.x, window[i].x) << i;

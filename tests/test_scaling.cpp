@@ -56,7 +56,7 @@ TEST(BinChunks, TheSameListsWhateverTheThreadCount) {
     for (int threads : {2, 3, 7}) {
         const Bins many = bin_with(s, threads, W, H, vn);
         ASSERT_EQ(many.chunks, one.chunks);
-        EXPECT_EQ(vn.outcodes, v1.outcodes) << threads;
+        EXPECT_EQ(vn.window, v1.window) << threads;
         for (int c = 0; c < one.chunks; ++c) {
             const BinnedRange &a = one.ranges[c], &b = many.ranges[c];
             EXPECT_EQ(a.tags, b.tags) << "chunk " << c << ", threads " << threads;

@@ -48,11 +48,13 @@ void add_triangle(std::mt19937& rng, int width, int height, ClipSpaceVertices& v
     const int32_t nx = static_cast<int32_t>(rng() % (width * 256)), ny = static_cast<int32_t>(rng() % (height * 256));
     const uint32_t first = static_cast<uint32_t>(v.window.size());
     for (int k = 0; k < 3; ++k) {
-        RasterVertex c{corner(rng, kind, width, nx, spread), corner(rng, kind, height, ny, spread), corner_q(rng),
-                       std::uniform_real_distribution<float>(-2.0f, 2.0f)(rng), 0.5f};
+        // The barycentric draw keeps the random sequence (and so the cases)
+        // of the RasterVertex corners this test first used.
+        WindowVertex c{corner(rng, kind, width, nx, spread), corner(rng, kind, height, ny, spread), corner_q(rng), 0};
+        std::uniform_real_distribution<float>(-2.0f, 2.0f)(rng);
         v.window.push_back(c);
     }
-    RasterVertex* c = &v.window[first];
+    WindowVertex* c = &v.window[first];
     switch (rng() % 8) {
         case 0: {  // on one line (zero area) or a sliver 1 subpixel off it
             const int64_t t = rng() % 1000;

@@ -49,12 +49,12 @@ void store_setup(BinnedRange& r, const RasterVertex& a, const RasterVertex& b, c
 
 // A triangle inside every clip plane: listed as local when its rows lie in
 // one strip (set up there), else set up here.
-void bin_unclipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, int W, int H, bool cull,
-                   uint32_t index) {
-    // The corners' positions only: their barycentrics (window_corners) are
-    // needed only by a triangle set up here, a local one gets them in the
-    // rasterizer (callgrind: 12M instructions per 2 frames of the 500k sphere).
-    const RasterVertex &c0 = v.window[tri.x], &c1 = v.window[tri.y], &c2 = v.window[tri.z];
+// c0, c1, c2 are its corners' records: their positions only, as their
+// barycentrics (window_corners) are needed only by a triangle set up here,
+// a local one gets them in the rasterizer (callgrind: 12M instructions per
+// 2 frames of the 500k sphere).
+void bin_unclipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, const WindowVertex& c0,
+                   const WindowVertex& c1, const WindowVertex& c2, int W, int H, bool cull, uint32_t index) {
     const int64_t area = twice_signed_area(c0, c1, c2);
     if (area == 0) {
         ++r.zero_area;
@@ -122,15 +122,15 @@ void bin_clipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, uin
     r.outside += !binned;
 }
 
-// The corners of triangle i + fetch_ahead, fetched while triangle i is
-// binned: the triangles are read in order, but the vertices they name are
-// scattered over tens of megabytes on a dense mesh, and binning waited on
-// those loads (perf: a fifth of the stage's samples on the 2M sphere sat
-// after the corner loads). A hint only: nothing read changes.
+// The corners (with their outcodes) of triangle i + fetch_ahead, fetched
+// while triangle i is binned: the triangles are read in order, but the
+// vertices they name are scattered over tens of megabytes on a dense mesh,
+// and binning waited on those loads (perf: a fifth of the stage's samples
+// on the 2M sphere sat after the corner loads). A hint only: nothing read
+// changes.
 constexpr size_t fetch_ahead = 8;
 [[gnu::always_inline]] inline void fetch_corners(const ClipSpaceVertices& v, glm::uvec3 tri) {
     __builtin_prefetch(&v.window[tri.x]), __builtin_prefetch(&v.window[tri.y]), __builtin_prefetch(&v.window[tri.z]);
-    __builtin_prefetch(&v.outcodes[tri.x]), __builtin_prefetch(&v.outcodes[tri.y]), __builtin_prefetch(&v.outcodes[tri.z]);
 }
 
 void reset(BinnedRange& r, int strips) {
@@ -172,9 +172,10 @@ void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVert
             for (size_t i = b; i < e; ++i) {
                 if (i + fetch_ahead < e) fetch_corners(v, triangles[i + fetch_ahead]);
                 const glm::uvec3 tri = triangles[i];
-                const uint32_t o0 = v.outcodes[tri.x], o1 = v.outcodes[tri.y], o2 = v.outcodes[tri.z];
+                const WindowVertex &c0 = v.window[tri.x], &c1 = v.window[tri.y], &c2 = v.window[tri.z];
+                const uint32_t o0 = c0.outcode, o1 = c1.outcode, o2 = c2.outcode;
                 if (o0 & o1 & o2) ++r.outside;  // wholly outside one plane
-                else if ((o0 | o1 | o2) == 0) bin_unclipped(r, v, tri, W, H, cull, static_cast<uint32_t>(i));
+                else if ((o0 | o1 | o2) == 0) bin_unclipped(r, v, tri, c0, c1, c2, W, H, cull, static_cast<uint32_t>(i));
                 else bin_clipped(r, v, tri, o0 | o1 | o2, volume, W, H, cull, static_cast<uint32_t>(i));
             }
         }

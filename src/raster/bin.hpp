@@ -82,8 +82,8 @@ uint32_t finish_set_up(uint32_t index, TriangleSetup& s);
 // The window corners of an unclipped triangle, with the barycentrics of the
 // original corners ((0,0), (1,0), (0,1)).
 inline void window_corners(const ClipSpaceVertices& v, glm::uvec3 tri, RasterVertex out[3]) {
-    out[0] = v.window[tri.x], out[1] = v.window[tri.y], out[2] = v.window[tri.z];
-    out[0].b1 = 0.0f, out[0].b2 = 0.0f, out[1].b1 = 1.0f, out[1].b2 = 0.0f, out[2].b1 = 0.0f, out[2].b2 = 1.0f;
+    const WindowVertex &a = v.window[tri.x], &b = v.window[tri.y], &c = v.window[tri.z];
+    out[0] = {a.x, a.y, a.q, 0.0f, 0.0f}, out[1] = {b.x, b.y, b.q, 1.0f, 0.0f}, out[2] = {c.x, c.y, c.q, 0.0f, 1.0f};
 }
 
 }  // namespace shadelab

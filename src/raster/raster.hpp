@@ -23,6 +23,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 
 #include <glm/glm.hpp>
@@ -41,6 +42,20 @@ struct RasterVertex {
     float b1, b2;  // barycentric coords in the original triangle
 };
 
+// A vertex as the transform stage stores it for the bin stage and the
+// rasterizer: its window corner and its outcode (clip.hpp) in one aligned
+// 16-byte record. Both stages read the corners in triangle order, scattered
+// over the vertex array (a UV sphere's column of triangles steps a whole
+// ring of vertices each time): one record is one cache line, where a
+// 20-byte RasterVertex and a byte in an outcode array were two or three.
+struct alignas(16) WindowVertex {
+    int32_t x, y;      // as RasterVertex's; meaningful only when outcode is 0
+    float q;           // as RasterVertex's
+    uint32_t outcode;  // 0: inside every clip plane
+    friend bool operator==(const WindowVertex&, const WindowVertex&) = default;
+};
+static_assert(sizeof(WindowVertex) == 16);
+
 // Window fixed-point corner from a clip-space position (w > 0, inside the
 // guard band). Uses double so that 8 sub-pixel bits survive at 2^20 pixels.
 // Defensive for any input: window coordinates are clamped to the guard
@@ -57,7 +72,9 @@ inline int32_t max3(int32_t a, int32_t b, int32_t c) { return std::max(a, std::m
 // Twice the signed area of a window-space triangle (2-D cross product of two
 // edges), exact in int64 (see the bound above): > 0 is counter-clockwise
 // with y up, i.e. front-facing.
-inline int64_t twice_signed_area(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c) {
+// Corner: RasterVertex or WindowVertex (both have x, y).
+template <class Corner>
+inline int64_t twice_signed_area(const Corner& a, const Corner& b, const Corner& c) {
     return (int64_t{b.x} - a.x) * (int64_t{c.y} - a.y) - (int64_t{c.x} - a.x) * (int64_t{b.y} - a.y);
 }
 
@@ -77,12 +94,18 @@ inline void pixel_centre_range(int64_t lo, int64_t hi, int side, int64_t& first,
 struct CornerBox {
     __m128i lo, hi;
 };
-// (x, y) of a corner in lanes 0 and 1: the first 8 bytes of a RasterVertex.
-inline __m128i corner_xy(const RasterVertex& v) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(&v)); }
+// (x, y) of a corner in lanes 0 and 1: the first 8 bytes of a RasterVertex
+// or a WindowVertex.
+template <class Corner>
+inline __m128i corner_xy(const Corner& v) {
+    static_assert(offsetof(Corner, x) == 0 && offsetof(Corner, y) == 4);
+    return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(&v));
+}
 inline CornerBox corner_box(__m128i a, __m128i b, __m128i c) {
     return {_mm_min_epi32(a, _mm_min_epi32(b, c)), _mm_max_epi32(a, _mm_max_epi32(b, c))};
 }
-inline CornerBox corner_box(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c) {
+template <class Corner>
+inline CornerBox corner_box(const Corner& a, const Corner& b, const Corner& c) {
     return corner_box(corner_xy(a), corner_xy(b), corner_xy(c));
 }
 

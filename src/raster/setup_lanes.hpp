@@ -39,7 +39,7 @@ inline void add_to_batch(SetupBatch& b, const ClipSpaceVertices& v, const std::v
                          uint32_t index) {
     const glm::uvec3 tri = triangles[index];
     const int k = b.count++;
-    const RasterVertex &c0 = v.window[tri.x], &c1 = v.window[tri.y], &c2 = v.window[tri.z];
+    const WindowVertex &c0 = v.window[tri.x], &c1 = v.window[tri.y], &c2 = v.window[tri.z];
     b.x[0][k] = c0.x, b.x[1][k] = c1.x, b.x[2][k] = c2.x;
     b.y[0][k] = c0.y, b.y[1][k] = c1.y, b.y[2][k] = c2.y;
     b.q[0][k] = c0.q, b.q[1][k] = c1.q, b.q[2][k] = c2.q;

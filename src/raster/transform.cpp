@@ -55,7 +55,7 @@ IntLanes fixed_lanes(Lanes ndc, int side) {
 }
 
 void transform_four(const glm::vec3* p, const glm::dmat4& m, const ClipVolume& volume, int width, int height,
-                    glm::dvec4* clip, uint8_t* outcodes, RasterVertex* window) {
+                    glm::dvec4* clip, WindowVertex* window) {
     const Lanes x = {p[0].x, p[1].x, p[2].x, p[3].x}, y = {p[0].y, p[1].y, p[2].y, p[3].y};
     const Lanes z = {p[0].z, p[1].z, p[2].z, p[3].z};
     const Lanes c[4] = {row_of(m, 0, x, y, z), row_of(m, 1, x, y, z), row_of(m, 2, x, y, z), row_of(m, 3, x, y, z)};
@@ -69,22 +69,22 @@ void transform_four(const glm::vec3* p, const glm::dmat4& m, const ClipVolume& v
     const Lanes q = 1.0 / w;
     const IntLanes fx = fixed_lanes(c[0] * q, width), fy = fixed_lanes(c[1] * q, height);
     const Lanes q_capped = q < static_cast<double>(FLT_MAX) ? q : broadcast(static_cast<double>(FLT_MAX));
+    // Every record written whole, inside or not (no branch per vertex): an
+    // outside vertex's corner is the clamped one, finite, and never read.
     for (int k = 0; k < 4; ++k) {
         clip[k] = {c[0][k], c[1][k], c[2][k], c[3][k]};
-        outcodes[k] = static_cast<uint8_t>(code[k]);
-        if (code[k] == 0)
-            window[k] = {static_cast<int32_t>(fx[k]), static_cast<int32_t>(fy[k]), static_cast<float>(q_capped[k]), 0.0f, 0.0f};
+        window[k] = {static_cast<int32_t>(fx[k]), static_cast<int32_t>(fy[k]), static_cast<float>(q_capped[k]),
+                     static_cast<uint32_t>(code[k])};
     }
 }
 
 }  // namespace
 
 void transform_range(const glm::vec3* positions, size_t n, const glm::dmat4& m, int width, int height,
-                     glm::dvec4* clip, uint8_t* outcodes, RasterVertex* window) {
+                     glm::dvec4* clip, WindowVertex* window) {
     const ClipVolume volume = make_clip_volume(width, height);
     size_t i = 0;
-    for (; i + 4 <= n; i += 4)
-        transform_four(positions + i, m, volume, width, height, clip + i, outcodes + i, window + i);
+    for (; i + 4 <= n; i += 4) transform_four(positions + i, m, volume, width, height, clip + i, window + i);
     if (i == n) return;
     // The last 1-3 vertices through the same lanes (padded with the last
     // one), so that every vertex has the same bits in any build: a scalar
@@ -92,14 +92,10 @@ void transform_range(const glm::vec3* positions, size_t n, const glm::dmat4& m, 
     // does that).
     glm::vec3 p[4];
     glm::dvec4 c[4];
-    uint8_t codes[4];
-    RasterVertex w[4];
+    WindowVertex w[4];
     for (int k = 0; k < 4; ++k) p[k] = positions[std::min(i + k, n - 1)];
-    transform_four(p, m, volume, width, height, c, codes, w);
-    for (size_t k = 0; i + k < n; ++k) {
-        clip[i + k] = c[k], outcodes[i + k] = codes[k];
-        if (codes[k] == 0) window[i + k] = w[k];
-    }
+    transform_four(p, m, volume, width, height, c, w);
+    for (size_t k = 0; i + k < n; ++k) clip[i + k] = c[k], window[i + k] = w[k];
 }
 
 void transform_vertices(const std::vector<glm::vec3>& positions, const glm::dmat4& m, int width, int height,
@@ -107,7 +103,6 @@ void transform_vertices(const std::vector<glm::vec3>& positions, const glm::dmat
     const size_t nv = positions.size();
     out.clip.resize(nv);
     out.window.resize(nv);
-    out.outcodes.resize(nv);
     // Chunks taken as they come free (each vertex depends only on itself):
     // a worker that starts late takes fewer instead of holding the others.
     const size_t chunks = std::max<size_t>(1, (nv + transform_chunk_vertices - 1) / transform_chunk_vertices);
@@ -115,8 +110,7 @@ void transform_vertices(const std::vector<glm::vec3>& positions, const glm::dmat
     run_workers(pool, static_cast<int>(std::min<size_t>(threads, chunks)), [&](int) {
         for (size_t chunk = next++; chunk < chunks; chunk = next++) {
             const size_t b = chunk * transform_chunk_vertices, e = std::min(nv, b + transform_chunk_vertices);
-            transform_range(positions.data() + b, e - b, m, width, height, out.clip.data() + b,
-                            out.outcodes.data() + b, out.window.data() + b);
+            transform_range(positions.data() + b, e - b, m, width, height, out.clip.data() + b, out.window.data() + b);
         }
     });
 }

@@ -22,13 +22,12 @@ glm::dmat4 projection_matrix(const Camera& camera, int width, int height);
 // Projection * view, the world -> clip transform.
 glm::dmat4 world_to_clip(const Camera& camera, int width, int height);
 
-// Per vertex: its clip-space position, its outcode against the clip volume
-// (clip.hpp; 0 = inside every plane) and, when inside, its window
-// fixed-point position (raster.hpp).
+// Per vertex: its clip-space position, and its outcode against the clip
+// volume (clip.hpp; 0 = inside every plane) with, when inside, its window
+// fixed-point position, in one record (raster.hpp's WindowVertex).
 struct ClipSpaceVertices {
     std::vector<glm::dvec4> clip;
-    std::vector<RasterVertex> window;
-    std::vector<uint8_t> outcodes;
+    std::vector<WindowVertex> window;
 };
 
 // Vertices per chunk of the transform stage, its unit of work (as
@@ -39,7 +38,7 @@ inline constexpr size_t transform_chunk_vertices = 16384;
 // (when inside) window corner, four at a time in double lanes (the last
 // 1-3 padded into one more group of four).
 void transform_range(const glm::vec3* positions, size_t n, const glm::dmat4& world_to_clip, int width, int height,
-                     glm::dvec4* clip, uint8_t* outcodes, RasterVertex* window);
+                     glm::dvec4* clip, WindowVertex* window);
 
 // The stage: every position through `world_to_clip` for a width x height
 // viewport, on up to `threads` workers of `pool`.
