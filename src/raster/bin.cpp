@@ -129,8 +129,8 @@ void bin_clipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, uin
 // on the 2M sphere sat after the corner loads). A hint only: nothing read
 // changes.
 constexpr size_t fetch_ahead = 8;
-[[gnu::always_inline]] inline void fetch_corners(const ClipSpaceVertices& v, glm::uvec3 tri) {
-    __builtin_prefetch(&v.window[tri.x]), __builtin_prefetch(&v.window[tri.y]), __builtin_prefetch(&v.window[tri.z]);
+[[gnu::always_inline]] inline void fetch_corners(const WindowVertex* window, glm::uvec3 tri) {
+    __builtin_prefetch(&window[tri.x]), __builtin_prefetch(&window[tri.y]), __builtin_prefetch(&window[tri.z]);
 }
 
 void reset(BinnedRange& r, int strips) {
@@ -169,10 +169,15 @@ void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVert
             BinnedRange& r = out.ranges[chunk];
             reset(r, strip_count(H));
             const size_t b = bin_chunk_triangles * chunk, e = std::min(nt, b + bin_chunk_triangles);
+            // The arrays' addresses held here: the stores to r (counts,
+            // lists) may alias the vectors, so g++ would load them again
+            // for every triangle.
+            const glm::uvec3* tris = triangles.data();
+            const WindowVertex* window = v.window.data();
             for (size_t i = b; i < e; ++i) {
-                if (i + fetch_ahead < e) fetch_corners(v, triangles[i + fetch_ahead]);
-                const glm::uvec3 tri = triangles[i];
-                const WindowVertex &c0 = v.window[tri.x], &c1 = v.window[tri.y], &c2 = v.window[tri.z];
+                if (i + fetch_ahead < e) fetch_corners(window, tris[i + fetch_ahead]);
+                const glm::uvec3 tri = tris[i];
+                const WindowVertex &c0 = window[tri.x], &c1 = window[tri.y], &c2 = window[tri.z];
                 const uint32_t o0 = c0.outcode, o1 = c1.outcode, o2 = c2.outcode;
                 if (o0 & o1 & o2) ++r.outside;  // wholly outside one plane
                 else if ((o0 | o1 | o2) == 0) bin_unclipped(r, v, tri, c0, c1, c2, W, H, cull, static_cast<uint32_t>(i));
