@@ -833,6 +833,23 @@ TEST(BvhWide, NextFloatUpIsNextafter) {
             << t;
 }
 
+// The segment-box cull's next float above and below (bit steps, zero to the
+// least subnormal) are std::nextafter(x, +inf) and (x, -inf) for every
+// finite x of either sign, zeros and subnormals included.
+TEST(BvhWide, NextFloatAboveAndBelowAreNextafter) {
+    std::vector<float> xs{0.0f, -0.0f, FLT_TRUE_MIN, -FLT_TRUE_MIN, FLT_MIN, -FLT_MIN, 1.0f, -1.0f, FLT_MAX, -FLT_MAX};
+    std::mt19937 rng(3);
+    std::uniform_int_distribution<uint32_t> bits(0u, 0x7f7fffffu);
+    for (int i = 0; i < 100000; ++i) xs.push_back(std::bit_cast<float>(bits(rng) | (i % 2 ? 0x80000000u : 0u)));
+    for (const float x : xs) {
+        ASSERT_EQ(std::bit_cast<uint32_t>(simd::next_float_above(x)), std::bit_cast<uint32_t>(std::nextafter(x, INFINITY)))
+            << x;
+        ASSERT_EQ(std::bit_cast<uint32_t>(simd::next_float_below(x)),
+                  std::bit_cast<uint32_t>(std::nextafter(x, -INFINITY)))
+            << x;
+    }
+}
+
 // The sheared space's axes (make_shear, now without branches) follow the
 // rule as it was written with branches: kz the largest |dir| component
 // (ties to the lower axis), kx, ky the next two cyclically, swapped where

@@ -134,8 +134,8 @@ inline void segment_box_intervals(RayPacket& p, const __m256 end[3], float tmax)
         // nextafter of the rounded sum lies beyond the exact sum.
         const float hi = lane_max(_mm256_max_ps(p.org[a], end[a])), lo = lane_min(_mm256_min_ps(p.org[a], end[a]));
         p.near[a] = 0;
-        p.near_org[a] = _mm256_set1_ps(std::nextafter(hi + 0x1p-60f, INFINITY));
-        p.far_org[a] = _mm256_set1_ps(std::nextafter(lo - 0x1p-60f, -INFINITY));
+        p.near_org[a] = _mm256_set1_ps(next_float_above(hi + 0x1p-60f));
+        p.far_org[a] = _mm256_set1_ps(next_float_below(lo - 0x1p-60f));
         p.inv_lo[a] = inf, p.inv_hi[a] = inf;
     }
     p.intervals = true;

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 #include "trace/bvh.hpp"
 #include "trace/watertight.hpp"
@@ -288,6 +289,19 @@ inline bool packet_blocks(const BvhPacket& p, const TriRay& r, float tmax) {
 // tmax): the next float up is the next bit pattern (FLT_MAX's is +inf's).
 // Inline, where g++ calls libm's nextafterf once per leaf with a hit.
 inline float next_float_up(float t) { return std::bit_cast<float>(std::bit_cast<uint32_t>(t) + 1u); }
+
+// std::nextafter(x, +inf) and std::nextafter(x, -inf) for a finite x of
+// either sign, inline: bvh_lanes.hpp's segment-box cull makes two per axis
+// and packet, and libm's nextafterf call (with the vzeroupper and ymm
+// spills around it) was 0.6 % of the soft-shadow row (perf). Away from 0
+// the next float outward is the next bit pattern, inward the previous one;
+// from ±0 it is the least subnormal of that side.
+inline float next_float_above(float x) {
+    if (x == 0.0f) return std::numeric_limits<float>::denorm_min();
+    const uint32_t b = std::bit_cast<uint32_t>(x);
+    return std::bit_cast<float>(x > 0.0f ? b + 1u : b - 1u);
+}
+inline float next_float_below(float x) { return -next_float_above(-x); }
 
 // The best hit so far of a closest-hit query.
 struct Closest {
