@@ -149,13 +149,15 @@ inline void push_ray(RayOut& out, glm::vec3 origin, glm::vec3 dir, glm::vec3 wei
     out.at[out.n++] = {origin, dir, weight, s.pixel, s.triangle, seed};
 }
 
-// The rays surface k of the block sends on, pushed in the surface's order:
-// straight through (dissolve), reflected, refracted.
+// Whether a surface of these optics sends any ray on: false for an opaque
+// surface reached by a mirror or glass ray (neither a ray straight on nor a
+// reflected or refracted one).
+inline bool sends_rays(const SurfaceOptics& o) { return o.kind != RayKind::none || o.d < 1.0f; }
+
+// The rays surface k of the block sends on (sends_rays), pushed in the
+// surface's order: straight through (dissolve), reflected, refracted.
 void push_rays(const ShadeFrame& job, RayOut& out, const Surface& su, float* const* s, int k, uint32_t depth) {
     const SurfaceOptics& o = job.optics[su.material];
-    // Neither a ray straight on nor a reflected or refracted one (an opaque
-    // surface reached by a mirror or glass ray).
-    if (o.kind == RayKind::none && !(o.d < 1.0f)) return;
     // Origins off the surface on the side the ray came from and beyond it.
     const glm::vec3 r_origin = load3(s, SPAWN_ROX, k), t_origin = load3(s, SPAWN_TOX, k);
     const uint32_t seed = hash_seed(su.seed, depth, 0x51ed);
@@ -179,30 +181,41 @@ void push_rays(const ShadeFrame& job, RayOut& out, const Surface& su, float* con
 // arrays: directions and weights by bend_rays, origins by the vectorised
 // offset_ray_origins (with gf and with -gf: the same bits as
 // offset_ray_origin_pair), then pushed one surface after the other after the
-// first `pushed` rays of sc.next_rays. Returns the new count.
+// first `pushed` rays of sc.next_rays. Returns the new count. Only the
+// surfaces that send rays on take a lane (a glass ray's hit on the opaque
+// floor sends none: it would cost a scalar refraction for nothing); each
+// lane's values depend on that lane alone, so the rays keep their bits and
+// their order.
 size_t spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, int m, uint32_t depth,
                   size_t pushed) {
     if (m == 0 || depth > static_cast<uint32_t>(job.opt.max_depth)) return pushed;
-    const size_t stride = static_cast<size_t>(m);
+    int* const sender = grown(sc.senders, static_cast<size_t>(m));
+    int lanes = 0;
+    for (int k = 0; k < m; ++k) {
+        sender[lanes] = k;
+        lanes += sends_rays(job.optics[found[k].material]) ? 1 : 0;
+    }
+    if (lanes == 0) return pushed;
+    const size_t stride = static_cast<size_t>(lanes);
     float* const base = grown(sc.spawn, SPAWN_SLOTS * stride);
     float* s[SPAWN_SLOTS];
     for (int k = 0; k < SPAWN_SLOTS; ++k) s[k] = base + static_cast<size_t>(k) * stride;
-    for (int k = 0; k < m; ++k) {
-        const Surface& su = found[k];
+    for (int k = 0; k < lanes; ++k) {
+        const Surface& su = found[sender[k]];
         s[BEND_DX][k] = su.dir.x, s[BEND_DY][k] = su.dir.y, s[BEND_DZ][k] = su.dir.z;
         s[BEND_NX][k] = su.n.x, s[BEND_NY][k] = su.n.y, s[BEND_NZ][k] = su.n.z;
         s[BEND_GX][k] = su.g.x, s[BEND_GY][k] = su.g.y, s[BEND_GZ][k] = su.g.z;
         s[BEND_NI][k] = job.optics[su.material].ni;
         s[SPAWN_PX][k] = su.p.x, s[SPAWN_PY][k] = su.p.y, s[SPAWN_PZ][k] = su.p.z;
     }
-    bend_rays(job.opt.fresnel, m, s);
-    offset_ray_origins(m, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_GFX], s[BEND_GFY], s[BEND_GFZ], s[SPAWN_ROX],
-                       s[SPAWN_ROY], s[SPAWN_ROZ]);
-    offset_ray_origins(m, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_BACK_X], s[BEND_BACK_Y], s[BEND_BACK_Z],
+    bend_rays(job.opt.fresnel, lanes, s);
+    offset_ray_origins(lanes, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_GFX], s[BEND_GFY], s[BEND_GFZ],
+                       s[SPAWN_ROX], s[SPAWN_ROY], s[SPAWN_ROZ]);
+    offset_ray_origins(lanes, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_BACK_X], s[BEND_BACK_Y], s[BEND_BACK_Z],
                        s[SPAWN_TOX], s[SPAWN_TOY], s[SPAWN_TOZ]);
     // At most 3 rays a surface: straight on, reflected, refracted.
     RayOut out{grown(sc.next_rays, pushed + 3 * stride), pushed};
-    for (int k = 0; k < m; ++k) push_rays(job, out, found[k], s, k, depth);
+    for (int k = 0; k < lanes; ++k) push_rays(job, out, found[sender[k]], s, k, depth);
     return out.n;
 }
 
