@@ -777,6 +777,40 @@ TEST(BvhWide, EveryNodeFillAgreesWithBruteForce) {
 // triangles at one corner of a cube: rays through it tie in t across
 // leaves (children of a wide node), and the lowest index wins in the single
 // and the batched query alike.
+// The single closest hit prefetches every leaf child of the nodes it visits
+// on a tree larger than the L2 (prefetches_leaves), and not on a small one:
+// that path gives the brute-force answers too, ignored triangle and tmax
+// included.
+TEST(BvhWide, LeafPrefetchPathAgreesWithBruteForce) {
+    const Mesh small = make_uv_sphere_with_about(1000);
+    EXPECT_FALSE(simd::prefetches_leaves(build_bvh(small.positions, small.triangles)));
+    const Mesh m = make_uv_sphere_with_about(30000);
+    const Bvh bvh = build_bvh(m.positions, m.triangles);
+    ASSERT_TRUE(simd::prefetches_leaves(bvh));
+    const Soup s{m.positions, m.triangles};
+    std::mt19937 rng(5);
+    std::uniform_int_distribution<uint32_t> any(0, static_cast<uint32_t>(m.triangles.size() - 1));
+    int hits = 0;
+    for (int i = 0; i < 400; ++i) {
+        Ray r;
+        r.origin = (i % 2 ? 0.9f : 3.0f) * random_unit(rng);
+        r.dir = random_unit(rng);
+        if (i % 3 == 0) r.tmax = 0.5f;
+        if (i % 4 == 0) r.ignore = any(rng);
+        RayHit got{}, want{};
+        const bool g = intersect_closest(bvh, r, got);
+        ASSERT_EQ(g, brute_closest(s, r, want)) << i;
+        ASSERT_EQ(occluded(bvh, r), g) << i;
+        if (!g) continue;
+        ++hits;
+        ASSERT_EQ(got.triangle, want.triangle) << i;
+        ASSERT_EQ(got.t, want.t) << i;
+        ASSERT_EQ(got.b1, want.b1) << i;
+        ASSERT_EQ(got.b2, want.b2) << i;
+    }
+    EXPECT_GT(hits, 150);
+}
+
 TEST(BvhWide, TiesAcrossChildrenGoToTheLowerIndex) {
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);

@@ -331,15 +331,42 @@ inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m256 tnear, 
 // `const` (the prefetch builtin has no side effect it tracks) and deletes
 // its calls, so an out-of-line prefetch_ref fetched nothing (it never did
 // before this attribute; no prefetch was in the compiled traversal).
+[[gnu::always_inline]] inline void prefetch_packet(const Bvh& bvh, uint32_t packet) {
+    const char* p = reinterpret_cast<const char*>(bvh.packets.data() + packet);
+    _mm_prefetch(p, _MM_HINT_T0), _mm_prefetch(p + 64, _MM_HINT_T0), _mm_prefetch(p + 128, _MM_HINT_T0);
+}
 [[gnu::always_inline]] inline void prefetch_ref(const Bvh& bvh, uint32_t ref) {
     if (ref & bvh_leaf_bit) {
-        const char* p = reinterpret_cast<const char*>(bvh.packets.data() + (ref & ~bvh_leaf_bit));
-        _mm_prefetch(p, _MM_HINT_T0), _mm_prefetch(p + 64, _MM_HINT_T0), _mm_prefetch(p + 128, _MM_HINT_T0);
+        prefetch_packet(bvh, ref & ~bvh_leaf_bit);
     } else {
         const char* p = reinterpret_cast<const char*>(bvh.wide.data() + ref);
         _mm_prefetch(p, _MM_HINT_T0), _mm_prefetch(p + 64, _MM_HINT_T0);
         _mm_prefetch(p + 128, _MM_HINT_T0), _mm_prefetch(p + 192, _MM_HINT_T0);
     }
+}
+
+// Starts fetching every leaf child of node n, before the box test says
+// which of them the ray meets. On a tree larger than the L2 the leaf is the
+// traversal's slowest load (a quarter of the single closest hit's samples
+// sat on it): fetched only once the mask names it, the ray waits the box
+// test, the branch and then the whole miss. Issued as soon as the child
+// line arrives, the miss overlaps the box test instead. The leaf slots are
+// the sign bits of the child refs (bvh_leaf_bit); empty slots, which also
+// carry it, are cut by the node's count. Always inlined, as prefetch_ref.
+[[gnu::always_inline]] inline void prefetch_leaf_children(const Bvh& bvh, const BvhWideNode& n) {
+    const __m256i refs = _mm256_load_si256(reinterpret_cast<const __m256i*>(n.child));
+    unsigned leaves = static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(refs))) & ((1u << n.count) - 1u);
+    for (; leaves; leaves &= leaves - 1) prefetch_packet(bvh, n.child[__builtin_ctz(leaves)] & ~bvh_leaf_bit);
+}
+
+// The tree size from which the single closest hit prefetches leaf children
+// (prefetch_leaf_children): the L2 of this machine's cores (AMD EPYC, 1 MiB).
+// A tree that fits there pays only the prefetch loop's instructions and
+// branches (0.86x on a 1k sphere, 1.02x on 10k, 1.09x on 30k, 1.19x on 100k;
+// see README, "Closest hit: the leaf children prefetched").
+inline constexpr size_t leaf_prefetch_tree_bytes = size_t{1} << 20;
+inline bool prefetches_leaves(const Bvh& bvh) {
+    return bvh.wide.size() * sizeof(BvhWideNode) + bvh.packets.size() * sizeof(BvhPacket) > leaf_prefetch_tree_bytes;
 }
 
 // --- Branch-free helpers of the single-ray closest hit (bvh_traverse.cpp) ---

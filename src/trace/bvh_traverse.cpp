@@ -18,6 +18,10 @@ namespace {
 
 using namespace simd;
 
+// PrefetchLeaves: prefetch_leaf_children at every node (trees larger than
+// the L2, prefetches_leaves). A template argument, so that neither loop
+// carries a branch on it: the query picks one once per ray.
+template <bool PrefetchLeaves>
 [[gnu::always_inline]] inline bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
     StackEntry stack[sorted_stack_size];
     int top = 0;
@@ -31,6 +35,7 @@ using namespace simd;
             limit = _mm256_set1_ps(c.best.t);
         } else {
             const BvhWideNode& n = bvh.wide[ref];
+            if constexpr (PrefetchLeaves) prefetch_leaf_children(bvh, n);
             __m256 tnear;
             const int mask = hit_boxes(n, r, limit, tnear);
             if (mask) {
@@ -97,7 +102,7 @@ bool occluded_wide(const Bvh& bvh, const WideRay& r, float tmax, uint32_t& block
 bool intersect_closest(const Bvh& bvh, const Ray& ray, RayHit& hit) {
     WideRay r;
     if (bvh.wide.empty() || !make_wide_ray(ray, r)) return false;
-    return closest_wide(bvh, r, ray.tmax, hit);
+    return prefetches_leaves(bvh) ? closest_wide<true>(bvh, r, ray.tmax, hit) : closest_wide<false>(bvh, r, ray.tmax, hit);
 }
 
 bool occluded(const Bvh& bvh, const Ray& ray) {
