@@ -777,21 +777,17 @@ TEST(BvhWide, EveryNodeFillAgreesWithBruteForce) {
 // triangles at one corner of a cube: rays through it tie in t across
 // leaves (children of a wide node), and the lowest index wins in the single
 // and the batched query alike.
-// The single closest hit prefetches every leaf child of the nodes it visits
-// on a tree larger than the L2 (prefetches_leaves), and not on a small one:
-// that path gives the brute-force answers too, ignored triangle and tmax
+// What the single closest hit prefetches at each node goes by the tree's
+// size (child_prefetch): nothing on a 1k sphere, the leaf children on a 30k
+// one (its nodes fit in the L2, not the whole tree), every child on a 100k
+// one. Each path gives the brute-force answers, ignored triangle and tmax
 // included.
-TEST(BvhWide, LeafPrefetchPathAgreesWithBruteForce) {
-    const Mesh small = make_uv_sphere_with_about(1000);
-    EXPECT_FALSE(simd::prefetches_leaves(build_bvh(small.positions, small.triangles)));
-    const Mesh m = make_uv_sphere_with_about(30000);
-    const Bvh bvh = build_bvh(m.positions, m.triangles);
-    ASSERT_TRUE(simd::prefetches_leaves(bvh));
+void expect_brute_force_answers(const Mesh& m, const Bvh& bvh, int rays) {
     const Soup s{m.positions, m.triangles};
     std::mt19937 rng(5);
     std::uniform_int_distribution<uint32_t> any(0, static_cast<uint32_t>(m.triangles.size() - 1));
     int hits = 0;
-    for (int i = 0; i < 400; ++i) {
+    for (int i = 0; i < rays; ++i) {
         Ray r;
         r.origin = (i % 2 ? 0.9f : 3.0f) * random_unit(rng);
         r.dir = random_unit(rng);
@@ -808,7 +804,18 @@ TEST(BvhWide, LeafPrefetchPathAgreesWithBruteForce) {
         ASSERT_EQ(got.b1, want.b1) << i;
         ASSERT_EQ(got.b2, want.b2) << i;
     }
-    EXPECT_GT(hits, 150);
+    EXPECT_GT(hits, rays * 3 / 8);  // the inside rays hit unless tmax or ignore cuts them
+}
+
+TEST(BvhWide, EachChildPrefetchPathAgreesWithBruteForce) {
+    const std::tuple<int64_t, simd::ChildPrefetch, int> cases[] = {
+        {1000, simd::ChildPrefetch::none, 400}, {30000, simd::ChildPrefetch::leaves, 400}, {100000, simd::ChildPrefetch::all, 150}};
+    for (const auto& [triangles, mode, rays] : cases) {
+        const Mesh m = make_uv_sphere_with_about(triangles);
+        const Bvh bvh = build_bvh(m.positions, m.triangles);
+        ASSERT_EQ(simd::child_prefetch(bvh), mode) << triangles;
+        expect_brute_force_answers(m, bvh, rays);
+    }
 }
 
 TEST(BvhWide, TiesAcrossChildrenGoToTheLowerIndex) {

@@ -359,14 +359,27 @@ inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m256 tnear, 
     for (; leaves; leaves &= leaves - 1) prefetch_packet(bvh, n.child[__builtin_ctz(leaves)] & ~bvh_leaf_bit);
 }
 
-// The tree size from which the single closest hit prefetches leaf children
-// (prefetch_leaf_children): the L2 of this machine's cores (AMD EPYC, 1 MiB).
-// A tree that fits there pays only the prefetch loop's instructions and
-// branches (0.86x on a 1k sphere, 1.02x on 10k, 1.09x on 30k, 1.19x on 100k;
-// see README, "Closest hit: the leaf children prefetched").
-inline constexpr size_t leaf_prefetch_tree_bytes = size_t{1} << 20;
-inline bool prefetches_leaves(const Bvh& bvh) {
-    return bvh.wide.size() * sizeof(BvhWideNode) + bvh.packets.size() * sizeof(BvhPacket) > leaf_prefetch_tree_bytes;
+// Starts fetching every child of node n, interior or leaf, before the box
+// test: prefetch_leaf_children for the nodes too, for a tree whose nodes
+// alone no longer fit in the L2.
+[[gnu::always_inline]] inline void prefetch_children(const Bvh& bvh, const BvhWideNode& n) {
+    for (uint32_t k = 0; k < n.count; ++k) prefetch_ref(bvh, n.child[k]);
+}
+
+// What the single closest hit prefetches at each node it visits, by where
+// the tree's levels stop fitting in the L2 of this machine's cores (AMD
+// EPYC, 1 MiB): nothing while the whole tree fits (the prefetch loop then
+// costs only its instructions and branches: 0.86x on a 1k sphere), the leaf
+// children once the tree does not (1.09x on a 30k sphere, 1.25x on 100k),
+// every child once the nodes alone do not (another 1.11x on 100k, but 0.97x
+// on 30k, whose nodes fit). See README, "Closest hit: the children
+// prefetched before the box test".
+inline constexpr size_t child_prefetch_l2_bytes = size_t{1} << 20;
+enum class ChildPrefetch { none, leaves, all };
+inline ChildPrefetch child_prefetch(const Bvh& bvh) {
+    const size_t nodes = bvh.wide.size() * sizeof(BvhWideNode), leaves = bvh.packets.size() * sizeof(BvhPacket);
+    if (nodes > child_prefetch_l2_bytes) return ChildPrefetch::all;
+    return nodes + leaves > child_prefetch_l2_bytes ? ChildPrefetch::leaves : ChildPrefetch::none;
 }
 
 // --- Branch-free helpers of the single-ray closest hit (bvh_traverse.cpp) ---

@@ -18,10 +18,10 @@ namespace {
 
 using namespace simd;
 
-// PrefetchLeaves: prefetch_leaf_children at every node (trees larger than
-// the L2, prefetches_leaves). A template argument, so that neither loop
-// carries a branch on it: the query picks one once per ray.
-template <bool PrefetchLeaves>
+// P: what each visited node prefetches before its box test (child_prefetch,
+// by the tree's size). A template argument, so that no loop carries a
+// branch on it: the query picks one once per ray.
+template <ChildPrefetch P>
 [[gnu::always_inline]] inline bool closest_wide(const Bvh& bvh, const WideRay& r, float tmax, RayHit& hit) {
     StackEntry stack[sorted_stack_size];
     int top = 0;
@@ -35,7 +35,8 @@ template <bool PrefetchLeaves>
             limit = _mm256_set1_ps(c.best.t);
         } else {
             const BvhWideNode& n = bvh.wide[ref];
-            if constexpr (PrefetchLeaves) prefetch_leaf_children(bvh, n);
+            if constexpr (P == ChildPrefetch::all) prefetch_children(bvh, n);
+            if constexpr (P == ChildPrefetch::leaves) prefetch_leaf_children(bvh, n);
             __m256 tnear;
             const int mask = hit_boxes(n, r, limit, tnear);
             if (mask) {
@@ -50,8 +51,9 @@ template <bool PrefetchLeaves>
                 }
                 int nearest;
                 ref = push_sorted_children(n, mask, tnear, stack, top, nearest);
-                for (int m = mask & ~(1 << nearest); m; m &= m - 1)
-                    prefetch_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
+                if constexpr (P != ChildPrefetch::all)  // else already on the way
+                    for (int m = mask & ~(1 << nearest); m; m &= m - 1)
+                        prefetch_ref(bvh, n.child[__builtin_ctz(static_cast<unsigned>(m))]);
                 continue;
             }
         }
@@ -102,7 +104,12 @@ bool occluded_wide(const Bvh& bvh, const WideRay& r, float tmax, uint32_t& block
 bool intersect_closest(const Bvh& bvh, const Ray& ray, RayHit& hit) {
     WideRay r;
     if (bvh.wide.empty() || !make_wide_ray(ray, r)) return false;
-    return prefetches_leaves(bvh) ? closest_wide<true>(bvh, r, ray.tmax, hit) : closest_wide<false>(bvh, r, ray.tmax, hit);
+    switch (child_prefetch(bvh)) {
+        case ChildPrefetch::all: return closest_wide<ChildPrefetch::all>(bvh, r, ray.tmax, hit);
+        case ChildPrefetch::leaves: return closest_wide<ChildPrefetch::leaves>(bvh, r, ray.tmax, hit);
+        case ChildPrefetch::none: break;
+    }
+    return closest_wide<ChildPrefetch::none>(bvh, r, ray.tmax, hit);
 }
 
 bool occluded(const Bvh& bvh, const Ray& ray) {
