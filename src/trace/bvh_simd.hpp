@@ -348,7 +348,7 @@ inline uint32_t push_hit_children(const BvhWideNode& n, int mask, __m256 tnear, 
 // Starts fetching every leaf child of node n, before the box test says
 // which of them the ray meets. On a tree larger than the L2 the leaf is the
 // traversal's slowest load (a quarter of the single closest hit's samples
-// sat on it): fetched only once the mask names it, the ray waits the box
+// sat on it): fetched only once the mask names it, the ray waits for the box
 // test, the branch and then the whole miss. Issued as soon as the child
 // line arrives, the miss overlaps the box test instead. The leaf slots are
 // the sign bits of the child refs (bvh_leaf_bit); empty slots, which also
