@@ -777,6 +777,47 @@ TEST(BvhWide, EveryNodeFillAgreesWithBruteForce) {
 // triangles at one corner of a cube: rays through it tie in t across
 // leaves (children of a wide node), and the lowest index wins in the single
 // and the batched query alike.
+// What the single closest hit prefetches at each node goes by the tree's
+// size (child_prefetch): nothing on a 1k sphere, the leaf children on a 30k
+// one (its nodes fit in the L2, not the whole tree), every child on a 100k
+// one. Each path gives the brute-force answers, ignored triangle and tmax
+// included.
+void expect_brute_force_answers(const Mesh& m, const Bvh& bvh, int rays) {
+    const Soup s{m.positions, m.triangles};
+    std::mt19937 rng(5);
+    std::uniform_int_distribution<uint32_t> any(0, static_cast<uint32_t>(m.triangles.size() - 1));
+    int hits = 0;
+    for (int i = 0; i < rays; ++i) {
+        Ray r;
+        r.origin = (i % 2 ? 0.9f : 3.0f) * random_unit(rng);
+        r.dir = random_unit(rng);
+        if (i % 3 == 0) r.tmax = 0.5f;
+        if (i % 4 == 0) r.ignore = any(rng);
+        RayHit got{}, want{};
+        const bool g = intersect_closest(bvh, r, got);
+        ASSERT_EQ(g, brute_closest(s, r, want)) << i;
+        ASSERT_EQ(occluded(bvh, r), g) << i;
+        if (!g) continue;
+        ++hits;
+        ASSERT_EQ(got.triangle, want.triangle) << i;
+        ASSERT_EQ(got.t, want.t) << i;
+        ASSERT_EQ(got.b1, want.b1) << i;
+        ASSERT_EQ(got.b2, want.b2) << i;
+    }
+    EXPECT_GT(hits, rays * 3 / 8);  // the inside rays hit unless tmax or ignore cuts them
+}
+
+TEST(BvhWide, EachChildPrefetchPathAgreesWithBruteForce) {
+    const std::tuple<int64_t, simd::ChildPrefetch, int> cases[] = {
+        {1000, simd::ChildPrefetch::none, 400}, {30000, simd::ChildPrefetch::leaves, 400}, {100000, simd::ChildPrefetch::all, 150}};
+    for (const auto& [triangles, mode, rays] : cases) {
+        const Mesh m = make_uv_sphere_with_about(triangles);
+        const Bvh bvh = build_bvh(m.positions, m.triangles);
+        ASSERT_EQ(simd::child_prefetch(bvh), mode) << triangles;
+        expect_brute_force_answers(m, bvh, rays);
+    }
+}
+
 TEST(BvhWide, TiesAcrossChildrenGoToTheLowerIndex) {
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);
