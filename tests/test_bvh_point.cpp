@@ -293,5 +293,52 @@ TEST(BvhPoint, MixedSignPacketsAroundTheLightMatchTheSingleQuery) {
     EXPECT_LT(blocked, rays - rays / 20);
 }
 
+// descend_to_leaves (bvh_packet.hpp): a packet goes into every interior
+// child its intervals keep with all its lanes, and each lane is tested
+// exactly only on a leaf's box. A soup of small triangles makes a tree
+// several wide levels deep, with clusters that a coherent packet grazes:
+// some lanes miss an interior box that others enter, and reach (or not)
+// leaves below it. Rays from a floor grid to lights over and inside the
+// soup, and rays that end on a soup triangle (tmax 1 and just below it),
+// each ray's answer the single query's.
+TEST(BvhPoint, PacketsThroughADeepTreeMatchTheSingleQuery) {
+    std::mt19937 rng(23);
+    std::uniform_real_distribution<float> u(-3.0f, 3.0f), small(-0.15f, 0.15f);
+    std::vector<glm::vec3> positions = {{-6, -1, -6}, {6, -1, -6}, {6, -1, 6}, {-6, -1, 6}};
+    std::vector<glm::uvec3> triangles = {{0, 2, 1}, {0, 3, 2}};
+    for (int t = 0; t < 3000; ++t) {
+        const glm::vec3 c(u(rng), 0.5f * u(rng) + 1.0f, u(rng));
+        const auto b = static_cast<uint32_t>(positions.size());
+        for (int k = 0; k < 3; ++k) positions.push_back(c + glm::vec3(small(rng), small(rng), small(rng)));
+        triangles.push_back({b, b + 1, b + 2});
+    }
+    const Bvh bvh = build_bvh(positions, triangles);
+    ASSERT_GT(bvh.wide.size(), 9u) << "a tree more than two levels deep";
+    const glm::vec3 lights[] = {{0.5f, 6, 0.25f}, {-4, 3, 2}, {1, 1, -1}, {0, 0.2f, 0}};
+    for (const glm::vec3& light : lights) {
+        Origins o;
+        for (int j = 0; j < 60; ++j)
+            for (int i = 0; i < 96; ++i) {
+                const glm::vec3 p(-4.8f + 9.6f * i / 96.0f, -1.0f, -4.8f + 9.6f * j / 60.0f);
+                o.add(offset_ray_origin(p, {0, 1, 0}), p.x > p.z ? 0u : 1u);
+            }
+        const size_t blocked = expect_matches_single(bvh, o, light, shadow_tmax);
+        EXPECT_GT(blocked, 0u);
+        EXPECT_LT(blocked, o.size());
+    }
+    // Rays that end on a soup triangle's centroid, through the soup's
+    // interior boxes, with tmax at, just below and well below that end.
+    for (const float tmax : {1.0f, shadow_tmax, 1.0f - 0x1p-19f}) {
+        for (uint32_t t = 2; t < triangles.size(); t += 97) {
+            const glm::uvec3 tri = triangles[t];
+            const glm::vec3 end = (positions[tri.x] + positions[tri.y] + positions[tri.z]) / 3.0f;
+            Origins o;
+            for (int i = 0; i < 16; ++i)
+                o.add(offset_ray_origin(glm::vec3(end.x + 0.3f * (i - 8), -1.0f, end.z - 0.2f * i), {0, 1, 0}), 0u);
+            expect_matches_single(bvh, o, end, tmax);
+        }
+    }
+}
+
 }  // namespace
 }  // namespace shadelab

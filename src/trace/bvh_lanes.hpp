@@ -229,7 +229,7 @@ template <class LaneSource>
     for (;;) {
         mask &= live;
         if (mask && !(ref & bvh_leaf_bit)) {
-            if (descend(bvh.wide[ref], g.p, ref, mask, stack, top)) continue;
+            if (descend_to_leaves(bvh.wide[ref], g.p, ref, mask, stack, top)) continue;
         } else if (mask) {
             const uint32_t leaf = ref & ~bvh_leaf_bit;
             const int hit = leaf_blocks(bvh.packets[leaf], rays, g, mask);

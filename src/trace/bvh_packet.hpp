@@ -111,7 +111,9 @@ inline int hit_child(const BvhWideNode& n, int c, const RayPacket& p, __m256& tn
 // one at most the max with the greatest P - o; the slack product and the
 // limit likewise. A child whose bounds say t0 > t1 for the whole packet is
 // missed by every lane's own test, so leaving it out changes nothing.
-inline int packet_children(const BvhWideNode& n, const RayPacket& p) {
+// `entry` gets each child's t0, the least entry distance of any lane (for
+// the visiting order); with no intervals it is left as it was.
+inline int packet_children(const BvhWideNode& n, const RayPacket& p, __m256& entry) {
     if (!p.intervals) return (1 << n.count) - 1;
     __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_set1_ps(INFINITY);
     for (int a = 0; a < 3; ++a) {
@@ -125,7 +127,12 @@ inline int packet_children(const BvhWideNode& n, const RayPacket& p) {
     // The slack once, after the minimum (hit_child says why that is the
     // same bound), then the packet's greatest limit.
     t1 = _mm256_min_ps(_mm256_mul_ps(t1, _mm256_set1_ps(box_slack)), _mm256_set1_ps(p.limit_max));
+    entry = t0;
     return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
+}
+inline int packet_children(const BvhWideNode& n, const RayPacket& p) {
+    __m256 entry;
+    return packet_children(n, p, entry);
 }
 
 struct PacketEntry {
@@ -216,6 +223,45 @@ inline void box_of_leaf(const BvhPacket& leaf, BvhWideNode& n) {
             for (int j = 0; j < 4; ++j) lo = std::min(lo, leaf.v[k][a][j]), hi = std::max(hi, leaf.v[k][a][j]);
         n.bounds[0][a][0] = lo, n.bounds[1][a][0] = hi;
     }
+}
+
+// descend for an occlusion query that tests each lane exactly only on the
+// boxes of leaves: an interior child that packet_children keeps gets the
+// whole mask, its exact 8-ray test (hit_child) left out. The answers stay
+// those of the single query: a lane tries a leaf only when it passes
+// hit_child on that leaf's box, and then it passes every box on the path
+// (each contains the leaf's box, and hit_child is monotonic in the bounds:
+// occluded_lanes' argument in bvh_lanes.hpp), so the single query reaches
+// the leaf too; and no lane loses a leaf it would reach, as packet_children
+// only leaves out children that no lane meets. The children are visited
+// near to far by the packet's interval entry t (packet_children's t0)
+// instead of the first ray's own. Without intervals, descend.
+inline bool descend_to_leaves(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask,
+                              PacketEntry* stack, int& top) {
+    if (!p.intervals) return descend(n, p, ref, mask, stack, top);
+    __m256 entry;
+    const int candidates = packet_children(n, p, entry);
+    alignas(32) float key[packet_size];
+    _mm256_store_ps(key, entry);
+    PacketEntry* const hit = stack + top;
+    int count = 0;
+    for (int left = candidates; left; left &= left - 1) {
+        const int c = __builtin_ctz(static_cast<unsigned>(left));
+        int m = mask;
+        if (n.child[c] & bvh_leaf_bit) {
+            __m256 tnear;
+            m &= hit_child(n, c, p, tnear);
+            if (m == 0) continue;
+        }
+        const PacketEntry e{n.child[c], m, key[c]};
+        int i = count++;
+        for (; i > 0 && hit[i - 1].key < e.key; --i) hit[i] = hit[i - 1];
+        hit[i] = e;
+    }
+    if (count == 0) return false;
+    top += count - 1;
+    ref = stack[top].ref, mask = stack[top].mask;
+    return true;
 }
 
 // Each ray first tries the leaf that blocked the last blocked ray (shadow
