@@ -141,6 +141,22 @@ struct PacketEntry {
     float key;  // entry t of the child's first ray: the visiting order
 };
 
+// Inserts e into hit[0, count), kept far to near by key (the nearest last).
+inline void insert_by_key(PacketEntry* hit, int& count, const PacketEntry& e) {
+    int i = count++;
+    for (; i > 0 && hit[i - 1].key < e.key; --i) hit[i] = hit[i - 1];
+    hit[i] = e;
+}
+
+// Pops the nearest of the `count` entries just placed above the top of the
+// stack into ref/mask, the others staying pushed; false when count is 0.
+inline bool take_nearest(PacketEntry* stack, int& top, int count, uint32_t& ref, int& mask) {
+    if (count == 0) return false;
+    top += count - 1;
+    ref = stack[top].ref, mask = stack[top].mask;
+    return true;
+}
+
 // Pushes the node's children that some ray in `mask` meets, far to near by
 // their first ray's entry t, and pops the nearest into ref/mask. False when
 // no ray meets any child. The children are insertion-sorted in place above
@@ -159,15 +175,9 @@ inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int
         if (m == 0) continue;
         alignas(32) float t[packet_size];
         _mm256_store_ps(t, tnear);
-        const PacketEntry e{n.child[c], m, t[__builtin_ctz(static_cast<unsigned>(m))]};
-        int i = count++;
-        for (; i > 0 && hit[i - 1].key < e.key; --i) hit[i] = hit[i - 1];
-        hit[i] = e;
+        insert_by_key(hit, count, PacketEntry{n.child[c], m, t[__builtin_ctz(static_cast<unsigned>(m))]});
     }
-    if (count == 0) return false;
-    top += count - 1;
-    ref = stack[top].ref, mask = stack[top].mask;
-    return true;
+    return take_nearest(stack, top, count, ref, mask);
 }
 
 // Lane `lane`'s triangle ray, made the first time a leaf needs it: most
@@ -253,15 +263,9 @@ inline bool descend_to_leaves(const BvhWideNode& n, const RayPacket& p, uint32_t
             m &= hit_child(n, c, p, tnear);
             if (m == 0) continue;
         }
-        const PacketEntry e{n.child[c], m, key[c]};
-        int i = count++;
-        for (; i > 0 && hit[i - 1].key < e.key; --i) hit[i] = hit[i - 1];
-        hit[i] = e;
+        insert_by_key(hit, count, PacketEntry{n.child[c], m, key[c]});
     }
-    if (count == 0) return false;
-    top += count - 1;
-    ref = stack[top].ref, mask = stack[top].mask;
-    return true;
+    return take_nearest(stack, top, count, ref, mask);
 }
 
 // Each ray first tries the leaf that blocked the last blocked ray (shadow
