@@ -19,7 +19,10 @@
 //       // the origins and ends (dir = e - o) of rays i0 .. i0 + count - 1
 //       // (count <= 8) into the lanes (other lanes anything: they are never
 //       // in a mask); returns the lanes that are wanted (the query's selection)
-// and all its rays share one tmax.
+// and all its rays share one tmax. A source with a static constexpr bool
+// exact_on_leaves_only = true goes down with descend_to_leaves (rays to one
+// point light, -3 % of the hard row's instructions), others with descend
+// (the area-light samples: descend_to_leaves cost the soft row +1.5 %).
 #pragma once
 #include "trace/bvh_packet.hpp"
 
@@ -229,7 +232,11 @@ template <class LaneSource>
     for (;;) {
         mask &= live;
         if (mask && !(ref & bvh_leaf_bit)) {
-            if (descend_to_leaves(bvh.wide[ref], g.p, ref, mask, stack, top)) continue;
+            if constexpr (requires { requires LaneSource::exact_on_leaves_only; }) {
+                if (descend_to_leaves(bvh.wide[ref], g.p, ref, mask, stack, top)) continue;
+            } else if (descend(bvh.wide[ref], g.p, ref, mask, stack, top)) {
+                continue;
+            }
         } else if (mask) {
             const uint32_t leaf = ref & ~bvh_leaf_bit;
             const int hit = leaf_blocks(bvh.packets[leaf], rays, g, mask);

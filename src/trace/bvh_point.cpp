@@ -33,6 +33,9 @@ using namespace lanes;
 // to tmax, ignoring triangle ignore[i]; only the rays with want[i] > 0
 // (want null: all).
 struct PointRays {
+    // Coherent: the packet's intervals pass few interior children its lanes
+    // miss, so each lane is tested exactly only on leaf boxes.
+    static constexpr bool exact_on_leaves_only = true;
     const float *ox, *oy, *oz;
     glm::vec3 light;
     float tmax;
