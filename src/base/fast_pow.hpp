@@ -37,17 +37,24 @@ inline F log2_approx(F x) {
     return to_float(e) + 2.885390081777927f * series;  // 2/ln 2
 }
 
+// floor(x) for |x| < 2^31. For a float by truncation and a correction
+// for negative x: std::floor itself stops g++ from vectorising add_light's
+// loops. On lanes one vroundps, the same value in fewer, shorter steps.
+inline float floor_of(float x) {
+    int32_t i = truncate_to_int(x);
+    i -= int_if(to_float(i) > x);
+    return to_float(i);
+}
+inline Lanes floor_of(Lanes x) { return _mm256_floor_ps(x); }
+
 // 2^y for y in [-64, 0]: y = i + f, f in [0, 1), 2^f by its Taylor
 // polynomial in f*ln 2 to degree 7 (error < 1e-7 relative), 2^i put
 // straight into the exponent field.
 template <LaneFloat F>
 inline F exp2_approx(F y) {
     using I = IntOf<F>;
-    // floor(y) by truncation and a correction for negative y: std::floor
-    // itself stops g++ from vectorising.
-    I i = truncate_to_int(y);
-    i -= int_if(to_float(i) > y);
-    const F fl = to_float(i);
+    const F fl = floor_of(y);
+    const I i = truncate_to_int(fl);  // exact: fl is an integer in [-64, 0]
     const F z = (y - fl) * 0.6931471805599453f;
     const F p = 1.0f + z * (1.0f + z * (0.5f + z * (1.0f / 6 + z * (1.0f / 24 + z * (1.0f / 120 + z * (1.0f / 720 + z * (1.0f / 5040)))))));
     const I scale_bits = (i + 127) << 23;
