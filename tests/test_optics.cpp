@@ -624,6 +624,41 @@ TEST(OpticsFloat, AnyMagnitudeAndSignedZeros) {
     EXPECT_EQ(untouched, glm::vec3(5.0f));
 }
 
+// reflect_units / refract_units (from unit d, n made once, as secondary.cpp
+// does) agree with reflect_dir and refract_dir_select, and a false units_ok
+// (a zero or non-finite d or n) reaches the result. Not bit for bit here:
+// two inlined copies in one function may fuse a dot product's multiply-adds
+// in another order (README, "A note on bits"); the renderer's copy is held
+// to the bits by TracedGlass.BendRaysMatchesTheScalarFormulasBitForBit.
+TEST(OpticsFloat, FromUnitsAgreesWithFromRawVectors) {
+    const glm::vec3 ds[] = {{3.0f, -4.0f, -12.0f}, {0.3f, 0.1f, -0.9f}, {1.0f, 0.0f, -1e-3f}, {0.0f, 0.0f, -2.0f}};
+    const glm::vec3 n(1.0f, 2.0f, 2.0f);
+    const auto near = [](glm::vec3 a, glm::vec3 b) { return glm::length(a - b) < 1e-6f; };
+    int refracted = 0;
+    for (const glm::vec3 d : ds) {
+        for (const float n_t : {1.0f, 1.5f, 0.6f}) {
+            bool ok_d, ok_n;
+            const glm::vec3 du = unit_vector_select(d, ok_d), nu = unit_vector_select(n, ok_n);
+            ASSERT_TRUE(ok_d && ok_n);
+            EXPECT_TRUE(near(optics_detail::reflect_units(du, nu, true), reflect_dir(d, n)));
+            bool ok_raw, ok_units;
+            const glm::vec3 raw = refract_dir_select(d, n, 1.0f, n_t, ok_raw);
+            const auto f = optics_detail::make_interface(1.0f, n_t);
+            const glm::vec3 units = optics_detail::refract_units(du, nu, true, f, ok_units);
+            EXPECT_EQ(ok_units, ok_raw);
+            if (ok_raw) {
+                EXPECT_TRUE(near(units, raw));
+                ++refracted;
+            }
+            EXPECT_EQ(optics_detail::reflect_units(du, nu, false), glm::vec3(0.0f));
+            optics_detail::refract_units(du, nu, false, f, ok_units);
+            EXPECT_FALSE(ok_units);
+        }
+    }
+    EXPECT_GT(refracted, 4);  // and some totally reflect (n_t = 0.6)
+    EXPECT_LT(refracted, 12);
+}
+
 TEST(OpticsFloat, EdgeValues) {
     EXPECT_EQ(fresnel_exact_r(0.0f, 1.0f, 1.5f), 1.0f);
     EXPECT_EQ(fresnel_exact_r(0.0f, 1.5f, 1.5f), 0.0f);

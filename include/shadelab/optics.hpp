@@ -169,14 +169,27 @@ T schlick(T cos_i, Interface<T> f) {
     return f.present ? (leaving ? (below ? T(1) : r) : r) : T(0);
 }
 
+// reflect_units and refract_units start from du = unit_vector_select(d),
+// nu = unit_vector_select(n) and units_ok = both ok: a loop that reflects
+// and refracts the same rays (secondary.cpp) makes them once, in its
+// vectorised part. Separate arguments, not a struct: with one, g++ 12 stops
+// vectorising that loop. always_inline: inlined, reflect and refract_select
+// below are the same code as before the split, so their FMA contraction (and
+// their bits) cannot depend on g++'s inlining choice.
 template <class T>
-Vec3<T> reflect(Vec3<T> d, Vec3<T> n) {
-    bool ok_d, ok_n, ok_r;
-    const Vec3<T> du = unit_vector_select(d, ok_d), nu = unit_vector_select(n, ok_n);
+[[gnu::always_inline]] inline Vec3<T> reflect_units(Vec3<T> du, Vec3<T> nu, bool units_ok) {
+    bool ok_r;
     // Law of reflection: r = d − 2 (d·n) n (angle of reflection = angle of incidence)
     const Vec3<T> r = du - (T(2) * glm::dot(du, nu)) * nu;
     const Vec3<T> ru = unit_vector_select(r, ok_r);  // |r| = 1 up to rounding; this removes the rounding
-    return select(ok_d & ok_n & ok_r, ru, Vec3<T>(T(0)));
+    return select(units_ok & ok_r, ru, Vec3<T>(T(0)));
+}
+
+template <class T>
+Vec3<T> reflect(Vec3<T> d, Vec3<T> n) {
+    bool ok_d, ok_n;
+    const Vec3<T> du = unit_vector_select(d, ok_d), nu = unit_vector_select(n, ok_n);
+    return reflect_units(du, nu, ok_d & ok_n);
 }
 
 // Branch-free (selects), so that a loop of them vectorises: the renderer
@@ -184,11 +197,12 @@ Vec3<T> reflect(Vec3<T> d, Vec3<T> n) {
 // as one call here.
 // ok false: total internal reflection or a zero / non-finite d or n, and the
 // result is then meaningless (refract below leaves `out` untouched).
+// refract_units: refract_select from du, nu_given and units_ok as for
+// reflect_units, and f = make_interface(n_i, n_t).
 template <class T>
-Vec3<T> refract_select(Vec3<T> d, Vec3<T> n, T n_i, T n_t, bool& ok) {
-    bool ok_d, ok_n, ok_t;
-    const Vec3<T> du = unit_vector_select(d, ok_d), nu_given = unit_vector_select(n, ok_n);
-    const Interface<T> f = make_interface(n_i, n_t);
+[[gnu::always_inline]] inline Vec3<T> refract_units(Vec3<T> du, Vec3<T> nu_given, bool units_ok, Interface<T> f,
+                                                    bool& ok) {
+    bool ok_t;
     const T dn_given = glm::dot(du, nu_given);
     // No interface / normal incidence: undeviated.
     const bool straight = !f.present | (std::abs(dn_given) >= T(1));
@@ -203,8 +217,15 @@ Vec3<T> refract_select(Vec3<T> d, Vec3<T> n, T n_i, T n_t, bool& ok) {
     // so that no factor can overflow: t ∝ n_i (d + cos θi n) − n_t cos θt n.
     const Vec3<T> t = f.si * (du + c * nu) - (f.st * std::sqrt(tir ? T(0) : cos2_t)) * nu;
     const Vec3<T> tu = unit_vector_select(t, ok_t);  // t = 0 cannot happen for a present interface
-    ok = ok_d & ok_n & !tir;
+    ok = units_ok & !tir;
     return select(straight | !ok_t, du, tu);
+}
+
+template <class T>
+Vec3<T> refract_select(Vec3<T> d, Vec3<T> n, T n_i, T n_t, bool& ok) {
+    bool ok_d, ok_n;
+    const Vec3<T> du = unit_vector_select(d, ok_d), nu = unit_vector_select(n, ok_n);
+    return refract_units(du, nu, ok_d & ok_n, make_interface(n_i, n_t), ok);
 }
 
 template <class T>

@@ -85,15 +85,24 @@ template <FresnelModel model>
     const glm::vec3 nf = optics_detail::select(glm::dot(ns, gf) <= 0.0f, gf, ns);
     const float cos_d = -glm::dot(d, nf);
     const float cos_i = cos_d < 0.0f ? 0.0f : (1.0f < cos_d ? 1.0f : cos_d);  // std::clamp(cos_d, 0, 1)
+    // d and nf made unit once, here in the vectorised loop, for the reflection
+    // and for refract_lane (reflect_dir's and refract_dir_select's first step).
+    bool ok_d, ok_n;
+    const glm::vec3 du = unit_vector_select(d, ok_d), nu = unit_vector_select(nf, ok_n);
+    const bool units_ok = ok_d & ok_n;
     // The law of reflection, kept on the side the ray came from (else redone about gf).
-    const glm::vec3 r = reflect_dir(d, nf);
+    const glm::vec3 r = optics_detail::reflect_units(du, nu, units_ok);
     // Glass in air: entering through the front face, leaving through the back.
     const float ni = s[BEND_NI][k];  // read on every lane: a read under a select is a gather to g++
     const float n_i = entering ? 1.0f : ni, n_t = entering ? ni : 1.0f;
+    const optics_detail::Interface<float> f = optics_detail::make_interface(n_i, n_t);
     s[BEND_GFX][k] = gf.x, s[BEND_GFY][k] = gf.y, s[BEND_GFZ][k] = gf.z;
     s[BEND_BACK_X][k] = -gf.x, s[BEND_BACK_Y][k] = -gf.y, s[BEND_BACK_Z][k] = -gf.z;
-    s[BEND_NFX][k] = nf.x, s[BEND_NFY][k] = nf.y, s[BEND_NFZ][k] = nf.z;
-    s[BEND_N_I][k] = n_i, s[BEND_N_T][k] = n_t;
+    s[BEND_DUX][k] = du.x, s[BEND_DUY][k] = du.y, s[BEND_DUZ][k] = du.z;
+    s[BEND_NUX][k] = nu.x, s[BEND_NUY][k] = nu.y, s[BEND_NUZ][k] = nu.z;
+    s[BEND_UNITS_OK][k] = units_ok ? 1.0f : 0.0f;
+    s[BEND_PRESENT][k] = f.present != 0 ? 1.0f : 0.0f;
+    s[BEND_SI][k] = f.si, s[BEND_ST][k] = f.st, s[BEND_ETA][k] = f.eta;
     s[BEND_COS][k] = cos_i;
     s[BEND_RX][k] = r.x, s[BEND_RY][k] = r.y, s[BEND_RZ][k] = r.z;
     s[BEND_REDO][k] = glm::dot(r, gf) <= 0.0f ? 1.0f : 0.0f;
@@ -102,13 +111,16 @@ template <FresnelModel model>
 
 // The refraction of lane k (bend_lane first). g++ 12 does not vectorise a
 // loop of refract_dir_select (it cannot mix its total-internal-reflection
-// mask with the others), so this loop stays scalar, inlined.
+// mask with the others), so this loop stays scalar, inlined. It starts from
+// bend_lane's unit d and nf and interface (refract_dir_select's first steps,
+// the same bits), so one unit vector is made here, not three.
 inline void refract_lane(float* const* s, int k) {
-    const glm::vec3 d(s[BEND_DX][k], s[BEND_DY][k], s[BEND_DZ][k]);
-    const glm::vec3 nf(s[BEND_NFX][k], s[BEND_NFY][k], s[BEND_NFZ][k]);
+    const optics_detail::Interface<float> f{s[BEND_PRESENT][k] != 0.0f ? 1 : 0, s[BEND_SI][k], s[BEND_ST][k],
+                                            s[BEND_ETA][k]};
     const glm::vec3 gf(s[BEND_GFX][k], s[BEND_GFY][k], s[BEND_GFZ][k]);
     bool bent;
-    const glm::vec3 bent_dir = refract_dir_select(d, nf, s[BEND_N_I][k], s[BEND_N_T][k], bent);
+    const glm::vec3 bent_dir = optics_detail::refract_units(load3(s, BEND_DUX, k), load3(s, BEND_NUX, k),
+                                                            s[BEND_UNITS_OK][k] != 0.0f, f, bent);
     const glm::vec3 t = optics_detail::select(bent, bent_dir, glm::vec3(0.0f));
     const bool refracts = bent & (glm::dot(t, gf) < 0.0f);
     s[BEND_TX][k] = t.x, s[BEND_TY][k] = t.y, s[BEND_TZ][k] = t.z;

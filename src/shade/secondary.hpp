@@ -26,7 +26,8 @@ void trace_secondary(const ShadeFrame& frame, RowScratch& sc, float* const* a, c
 enum BendSlot { BEND_DX, BEND_DY, BEND_DZ, BEND_NX, BEND_NY, BEND_NZ, BEND_GX, BEND_GY, BEND_GZ, BEND_NI,
                 BEND_GFX, BEND_GFY, BEND_GFZ, BEND_BACK_X, BEND_BACK_Y, BEND_BACK_Z, BEND_COS,
                 BEND_RX, BEND_RY, BEND_RZ, BEND_REDO, BEND_TX, BEND_TY, BEND_TZ, BEND_REFRACTS, BEND_F,
-                BEND_NFX, BEND_NFY, BEND_NFZ, BEND_N_I, BEND_N_T, BEND_SLOTS };  // the last five: scratch
+                BEND_DUX, BEND_DUY, BEND_DUZ, BEND_NUX, BEND_NUY, BEND_NUZ, BEND_UNITS_OK,
+                BEND_PRESENT, BEND_SI, BEND_ST, BEND_ETA, BEND_SLOTS };  // from BEND_DUX on: scratch
 void bend_rays(FresnelModel model, int m, float* const* s);
 
 }  // namespace shadelab
