@@ -247,7 +247,7 @@ inline int normalise_span(const uint32_t* __restrict ids, int k0, int k1, float*
 // cheap): position and normal by barycentric interpolation, the normal
 // renormalised (left zero where it cancels, counted for the caller), and
 // the material broadcast (WithMaterial; a span of one material reads it
-// from uniform_material instead, see plain_phong_inputs). Without Normalise
+// from uniform_slots instead, see one_material_inputs). Without Normalise
 // the normal is stored as interpolated, and normalise_span renormalises the
 // whole span afterwards, eight pixels at a time.
 template <bool WithMaterial = true, bool Normalise = true>
@@ -299,25 +299,64 @@ inline void clear_traced_run(float* const* a, uint32_t* const* ids, int k0, int 
     for (int k = k0; k < k1; ++k) ids[SEED][k] = 0, ids[TRI][k] = no_triangle, ids[MAT][k] = 0;
 }
 
-// Interpolates position and normal (Phong) or colour (Gouraud) over one
-// run of pixels [k0, k1) that all show triangle t: its data is loaded
-// once, the loops are plain arithmetic on arrays.
-// The traced path's extra inputs over a run of triangle t: geometric
-// normal, tangent, the extended material terms, seed, triangle, material.
+// The slots that hold one value for a whole span of one material, in the
+// order of span_constants: the ten material terms (the plain path's), then
+// the traced path's extended terms, eye and (isotropic) zero tangent.
+constexpr int plain_constants = 10, traced_constants = 25;
+constexpr int constant_slot[traced_constants] = {KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, KSB, NS,
+                                                 ALT, ALB, KTR, KTG, KTB, KER, KEG, KEB, KEBOTH,
+                                                 EX,  EY,  EZ,  TX,  TY,  TZ};
+
+// The values of constant_slot for material m (the first 10, or all 25 on
+// the traced path): the numbers put_material, put_extended and a zero
+// tangent_at store per pixel. Returns how many.
+inline int span_constants(const PackedMaterial& m, const LightArrays& l, bool traced, float* v) {
+    const float all[traced_constants] = {m.ka.r,   m.ka.g,   m.ka.b,   m.kd.r,  m.kd.g,   m.kd.b,   m.ks.r,
+                                         m.ks.g,   m.ks.b,   m.ns,     m.alpha_t, m.alpha_b, m.kt.r, m.kt.g,
+                                         m.kt.b,   m.ke.r,   m.ke.g,   m.ke.b,  m.ke_both, l.eye_x,  l.eye_y,
+                                         l.eye_z,  0.0f,     0.0f,     0.0f};
+    const int count = traced ? traced_constants : plain_constants;
+    std::copy(all, all + count, v);
+    return count;
+}
+
+// Constants [j0, j1) of v into their slots for points [k0, k1).
+inline void fill_constants(float* const* a, int k0, int k1, const float* v, int j0, int j1) {
+    for (int j = j0; j < j1; ++j) fill_run(a[constant_slot[j]], k0, k1, v[j]);
+}
+
+// What the traced path stores per pixel even for a span of one material,
+// over a run of triangle t: the geometric normal (one per triangle, as a
+// broadcast), the seed, the triangle and the material.
 template <bool Back>
-void traced_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, int x0, int y, float* const* a,
-                   uint32_t* const* ids) {
+void traced_run_ids(const ShadeFrame& job, uint32_t t, int k0, int k1, int x0, int y, float* const* a,
+                    uint32_t* const* ids) {
     const Mesh& mesh = job.mesh;
     const glm::uvec3 tri = mesh.triangles[t];
     const float sign = Back ? -1.0f : 1.0f;
     const glm::vec3 g = sign * unit_face_normal(mesh.positions[tri.x], mesh.positions[tri.y], mesh.positions[tri.z]);
+    fill_run(a[GX], k0, k1, g.x), fill_run(a[GY], k0, k1, g.y), fill_run(a[GZ], k0, k1, g.z);
     const uint32_t material = mesh.material_of[t];
-    const PackedMaterial& m = job.materials[material];
-    const LightArrays& l = job.lights;
+    uint32_t *const seed = ids[SEED], *const tris = ids[TRI], *const mats = ids[MAT];
+    for (int k = k0; k < k1; ++k)
+        seed[k] = hash_seed(static_cast<uint32_t>(x0 + k), static_cast<uint32_t>(y), 0), tris[k] = t, mats[k] = material;
+}
+
+// The traced path's extra inputs over a run of triangle t, per pixel:
+// traced_run_ids, the extended material terms and the eye, and the
+// brushing tangent (zero for an isotropic material, as tangent_at).
+template <bool Back>
+void traced_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, int x0, int y, float* const* a,
+                   uint32_t* const* ids) {
+    traced_run_ids<Back>(job, t, k0, k1, x0, y, a, ids);
+    const Mesh& mesh = job.mesh;
+    const PackedMaterial& m = job.materials[mesh.material_of[t]];
+    float v[traced_constants];
+    span_constants(m, job.lights, true, v);
+    fill_constants(a, k0, k1, v, plain_constants, traced_constants);
+    if (!(m.alpha_t > 0.0f)) return;
+    const glm::uvec3 tri = mesh.triangles[t];
     for (int k = k0; k < k1; ++k) {
-        a[GX][k] = g.x, a[GY][k] = g.y, a[GZ][k] = g.z;
-        a[EX][k] = l.eye_x, a[EY][k] = l.eye_y, a[EZ][k] = l.eye_z;
-        put_extended(a, ids, k, m, material, t, hash_seed(static_cast<uint32_t>(x0 + k), static_cast<uint32_t>(y), 0));
         const float b1 = a[B1][k], b2 = a[B2][k];
         const glm::vec3 tangent = tangent_at(mesh, tri, 1.0f - b1 - b2, b1, b2, glm::vec3(a[NX][k], a[NY][k], a[NZ][k]), m);
         a[TX][k] = tangent.x, a[TY][k] = tangent.y, a[TZ][k] = tangent.z;
@@ -335,6 +374,9 @@ void face_normal_where_cancelled(const ShadeFrame& job, uint32_t t, int k0, int 
         if (a[NX][k] == 0.0f && a[NY][k] == 0.0f && a[NZ][k] == 0.0f) a[NX][k] = fn.x, a[NY][k] = fn.y, a[NZ][k] = fn.z;
 }
 
+// Interpolates position and normal (Phong) or colour (Gouraud) over one
+// run of pixels [k0, k1) that all show triangle t: its data is loaded
+// once, the loops are plain arithmetic on arrays.
 template <Shading S, bool Back, bool Textured, bool WithMaterial = true, bool Normalise = true>
 inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, float* const* a) {
     const Mesh& mesh = job.mesh;
@@ -501,25 +543,19 @@ void span_inputs(const ShadeFrame& job, float* const* a, uint32_t* const* id, co
     }
 }
 
-// The ten material slots (KAR .. NS) of points [k0, k1) set to material m.
-inline void fill_material(float* const* a, int k0, int k1, const PackedMaterial& m) {
-    const float v[10] = {m.ka.r, m.ka.g, m.ka.b, m.kd.r, m.kd.g, m.kd.b, m.ks.r, m.ks.g, m.ks.b, m.ns};
-    for (int j = 0; j < 10; ++j) fill_run(a[KAR + j], k0, k1, v[j]);
-}
-
-// The worker's ten arrays (Ka, Kd, Ks rgb, Ns; RowScratch::uniform) holding
-// material m for at least n points; `length` gets their stride. Refilled
-// only when m's values (bit for bit) differ from what they hold, or they
-// are too short: a frame of one material fills them once per worker.
-const float* uniform_material(RowScratch& sc, const PackedMaterial& m, int n, size_t& length) {
-    const float v[10] = {m.ka.r, m.ka.g, m.ka.b, m.kd.r, m.kd.g, m.kd.b, m.ks.r, m.ks.g, m.ks.b, m.ns};
+// The worker's arrays (RowScratch::uniform) holding the `count` values v
+// for at least n points; `length` gets their stride. Refilled only when
+// the values (bit for bit) differ from what they hold, or they are too
+// short: a frame of one material fills them once per worker.
+float* uniform_slots(RowScratch& sc, const float* v, int count, int n, size_t& length) {
     const size_t need = std::max(sc.stride, static_cast<size_t>(n));
-    if (sc.uniform_length < need || std::memcmp(v, sc.uniform_values, sizeof v) != 0) {
+    const size_t bytes = sizeof(float) * static_cast<size_t>(count);
+    if (sc.uniform_length < need || sc.uniform_count != count || std::memcmp(v, sc.uniform_values, bytes) != 0) {
         const size_t len = std::max(sc.uniform_length, need);
-        float* u = grown(sc.uniform, 10 * len);
-        for (int j = 0; j < 10; ++j) std::fill(u + j * len, u + (j + 1) * len, v[j]);
-        sc.uniform_length = len;
-        std::memcpy(sc.uniform_values, v, sizeof v);
+        float* u = grown(sc.uniform, static_cast<size_t>(count) * len);
+        for (int j = 0; j < count; ++j) std::fill(u + j * len, u + (j + 1) * len, v[j]);
+        sc.uniform_length = len, sc.uniform_count = count;
+        std::memcpy(sc.uniform_values, v, bytes);
     }
     length = sc.uniform_length;
     return sc.uniform.data();
@@ -542,60 +578,91 @@ void unit_normals(const ShadeFrame& job, const uint32_t* ids, int k0, int k1, fl
     }
 }
 
-// The plain Phong path's inputs (no rays, no maps) and the points to light.
-// Position and normal are interpolated per pixel as always. While the span
-// shows one material, its ten terms are not stored per pixel (ten of the
-// sixteen stores a pixel): the kernel reads them from uniform_material;
-// and, unless its first run is long, the normals are renormalised for the
-// whole span at the end (unit_normals), not run by run. Once a second material shows, the runs
-// so far get the first one broadcast and their normals renormalised, and
-// the rest of the span is made as span_inputs makes it. The kernel
-// reads the same numbers either way, so the same bits; gaps (no triangle)
-// then have material terms but zero geometry: finite, and masked out.
-template <bool TwoSided>
-ShadePoints plain_phong_inputs(const ShadeFrame& job, RowScratch& sc, float* const* a, const uint32_t* ids, int n,
-                               size_t first) {
+// A span's inputs while it may show one material (one_material_inputs):
+// the first material, whether the span went per pixel, whether its normals
+// wait for unit_normals.
+struct SpanMaterial {
+    static constexpr uint32_t none = ~0u;
+    uint32_t material = none;
+    bool mixed = false, deferred = true;
+};
+
+// The span turns per pixel at k0: the runs so far get the first
+// material's constants broadcast and their normals renormalised, as
+// span_inputs would have made them.
+template <bool TwoSided, bool Traced>
+void go_per_pixel(const ShadeFrame& job, SpanMaterial& sm, float* const* a, const uint32_t* ids, int k0) {
+    sm.mixed = true;
+    if (sm.material == SpanMaterial::none) return;
+    float v[traced_constants];
+    fill_constants(a, 0, k0, v, 0, span_constants(job.materials[sm.material], job.lights, Traced, v));
+    if (sm.deferred) unit_normals<TwoSided>(job, ids, 0, k0, a);
+}
+
+// Run [k0, k1) of triangle t (seen from the back when Back) in a span of
+// one material: geometry only (and the traced path's per-pixel ids), the
+// normals renormalised here unless deferred; per pixel once mixed.
+template <bool TwoSided, bool Traced, bool Back>
+void one_material_run(const ShadeFrame& job, const SpanMaterial& sm, uint32_t t, int k0, int k1, size_t first,
+                      int x0, int y, float* const* a, uint32_t* const* id) {
     constexpr Shading P = Shading::phong;
+    if (sm.mixed) run_inputs<P, Back, false>(job, t, k0, k1, first, a);
+    else if (sm.deferred) interpolate_run<P, Back, false, false, false>(job, t, k0, k1, a);
+    else interpolate_run<P, Back, false, false>(job, t, k0, k1, a);
+    if constexpr (Traced) sm.mixed ? traced_inputs<Back>(job, t, k0, k1, x0, y, a, id) : traced_run_ids<Back>(job, t, k0, k1, x0, y, a, id);
+}
+
+// The Phong path's inputs without maps (plain, or traced: `id` its integer
+// slots). Position and normal are interpolated per pixel as always. While
+// the span shows one material, the terms that are the same at each of its
+// pixels (constant_slot: the ten material terms; traced, also the extended
+// terms, the eye and the zero tangent: ten or 25 of a pixel's 16 or 37
+// stores) are not stored per pixel: a's slots are pointed at
+// uniform_slots' arrays. Unless its first run is long, the normals are
+// renormalised for the whole span at the end (unit_normals), not run by
+// run. The span goes per pixel (go_per_pixel: the rest as span_inputs
+// makes it) when a second material shows; traced, also at a gap (which
+// the traced kernels must see with zero terms: no shadow ray from it) or
+// for an anisotropic material (its tangents need the unit normals). The
+// kernels read the same numbers either way, so the same bits; on the
+// plain path gaps then have material terms but zero geometry: finite, and
+// masked out.
+template <bool TwoSided, bool Traced>
+void one_material_inputs(const ShadeFrame& job, RowScratch& sc, float** a, uint32_t* const* id, const uint32_t* ids,
+                         int n, size_t first, int x0, int y) {
     barycentrics_of_span(job, ids, n, first, a[B1], a[B2]);
-    constexpr uint32_t none = ~0u;
-    uint32_t material = none;  // the span's first material
-    bool mixed = false;
-    // Renormalised at the end (unit_normals) unless the first run is long:
-    // on a large triangle's row phong_run's own loop is vectorised already,
-    // and a second pass over the normals would only add loads and stores.
-    bool deferred = true;
+    SpanMaterial sm;
+    // Renormalised at the end unless the first run is long: on a large
+    // triangle's row phong_run's own loop is vectorised already, and a
+    // second pass over the normals would only add loads and stores.
     constexpr int long_run = 16;
     for (int k0 = 0; k0 < n;) {
         const uint32_t tag = ids[k0];
         const int k1 = tag_run_end(ids, k0, n);
         const uint32_t t = tag & ~back_bit;
-        const bool back = TwoSided && (tag & back_bit);
         if (tag == no_triangle) {
-            if (mixed) clear_run<P>(a, k0, k1);
-            else for (int slot = PX; slot <= NZ; ++slot) fill_run(a[slot], k0, k1, 0.0f);
+            if (Traced && !sm.mixed) go_per_pixel<TwoSided, Traced>(job, sm, a, ids, k0);
+            if (!sm.mixed) for (int slot = PX; slot <= NZ; ++slot) fill_run(a[slot], k0, k1, 0.0f);
+            else clear_run<Shading::phong>(a, k0, k1);
+            if constexpr (Traced) clear_traced_run(a, id, k0, k1);
         } else {
             const uint32_t m = job.mesh.material_of[t];
-            if (material == none) material = m, deferred = k1 - k0 < long_run;
-            if (!mixed && m != material) {
-                mixed = true;
-                fill_material(a, 0, k0, job.materials[material]);
-                if (deferred) unit_normals<TwoSided>(job, ids, 0, k0, a);
-            }
-            if (mixed) back ? run_inputs<P, true, false>(job, t, k0, k1, first, a) : run_inputs<P, false, false>(job, t, k0, k1, first, a);
-            else if (deferred) back ? interpolate_run<P, true, false, false, false>(job, t, k0, k1, a) : interpolate_run<P, false, false, false, false>(job, t, k0, k1, a);
-            else back ? interpolate_run<P, true, false, false>(job, t, k0, k1, a) : interpolate_run<P, false, false, false>(job, t, k0, k1, a);
+            if (sm.material == SpanMaterial::none) sm.material = m, sm.deferred = k1 - k0 < long_run;
+            const bool anisotropic = Traced && job.materials[m].alpha_t > 0.0f;
+            if (!sm.mixed && (m != sm.material || anisotropic)) go_per_pixel<TwoSided, Traced>(job, sm, a, ids, k0);
+            if (TwoSided && (tag & back_bit)) one_material_run<TwoSided, Traced, true>(job, sm, t, k0, k1, first, x0, y, a, id);
+            else one_material_run<TwoSided, Traced, false>(job, sm, t, k0, k1, first, x0, y, a, id);
         }
         k0 = k1;
     }
-    ShadePoints s = points_view(a);
-    if (mixed) return s;
-    if (deferred) unit_normals<TwoSided>(job, ids, 0, n, a);
-    if (material == none) return s;
+    if (sm.mixed) return;
+    if (sm.deferred) unit_normals<TwoSided>(job, ids, 0, n, a);
+    if (sm.material == SpanMaterial::none) return;
+    float v[traced_constants];
+    const int count = span_constants(job.materials[sm.material], job.lights, Traced, v);
     size_t len = 0;
-    const float* u = uniform_material(sc, job.materials[material], n, len);
-    s.ka_r = u, s.ka_g = u + len, s.ka_b = u + 2 * len, s.kd_r = u + 3 * len, s.kd_g = u + 4 * len;
-    s.kd_b = u + 5 * len, s.ks_r = u + 6 * len, s.ks_g = u + 7 * len, s.ks_b = u + 8 * len, s.ns = u + 9 * len;
-    return s;
+    float* const u = uniform_slots(sc, v, count, n, len);
+    for (int j = 0; j < count; ++j) a[constant_slot[j]] = u + j * len;
 }
 
 // Lights the span's n pixels into its OR, OG, OB slots: flat copies each
@@ -608,11 +675,11 @@ void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     for (int k = 0; k < SLOTS; ++k) a[k] = sc.arr(k);
     const size_t first = job.vis.row_offset(y) + x0;  // in the visibility buffer
     if constexpr (S == Shading::flat) return flat_span<TwoSided, Textured>(job, a, ids, n, first);
-    if constexpr (S == Shading::phong && !Traced && !Textured)
-        return job.kernel(plain_phong_inputs<TwoSided>(job, sc, a, ids, n, first), n, job.lights, a[OR], a[OG], a[OB]);
     std::array<uint32_t*, ID_SLOTS> id{};  // the integer slots: the traced path only has them
     if constexpr (Traced) id = ids_of(sc);
-    span_inputs<S, TwoSided, Traced, Textured>(job, a, id.data(), ids, n, first, x0, y);
+    if constexpr (S == Shading::phong && !Textured) one_material_inputs<TwoSided, Traced>(job, sc, a, id.data(), ids, n, first, x0, y);
+    else span_inputs<S, TwoSided, Traced, Textured>(job, a, id.data(), ids, n, first, x0, y);
+    if constexpr (S == Shading::phong && !Traced && !Textured) return job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
     // Here Phong without rays is textured (untextured returned above).
     if constexpr (S == Shading::phong && !Traced) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
     if constexpr (Traced) {

@@ -85,15 +85,18 @@ struct RowScratch {
     std::vector<uint32_t> query_ignore;
     // the block's shadow-ray origins (x, y, z arrays), once per block (direct_light.cpp)
     std::vector<float> ray_origins;
-    // The plain Phong path's material arrays (Ka, Kd, Ks rgb and Ns, one
-    // after another, uniform_length floats each) for a span of one material
-    // (shade_rows.cpp, uniform_material): filled once, read by every span
-    // of that material, instead of ten stores a pixel. uniform_values is
-    // what they hold (compared bit for bit: scratch outlives a frame, and
-    // a later frame may number its materials differently).
+    // The Phong paths' per-span constants (Ka, Kd, Ks rgb and Ns; on the
+    // traced path also the extended terms, the eye and a zero tangent), one
+    // array after another, uniform_length floats each, for a span of one
+    // material (shade_rows.cpp, uniform_slots): filled once, read by every
+    // span of that material, instead of up to 25 stores a pixel.
+    // uniform_values (uniform_count of them) is what they hold (compared bit
+    // for bit: scratch outlives a frame, and a later frame may number its
+    // materials differently).
     std::vector<float> uniform;
     size_t uniform_length = 0;
-    float uniform_values[10] = {};
+    int uniform_count = 0;
+    float uniform_values[25] = {};
 };
 
 }  // namespace shadelab
