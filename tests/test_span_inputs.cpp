@@ -234,3 +234,36 @@ TEST(SpanInputs, RunBeginIsWhereTheTagStartsAtEveryOffset) {
     EXPECT_EQ(tag_run_begin(none.data(), 0, 33, bg), 0);  // a row of background only
     EXPECT_EQ(tag_run_begin(none.data(), 0, 0, bg), 0);
 }
+
+TEST(SpanInputs, TracedSpansOfOneMaterialGiveTheBitsOfPerPixelInputs) {
+    // The traced path (shadow rays, and the extended kernel for a
+    // translucent, emissive or anisotropic material) reads a one-material
+    // span's constant terms from the worker's arrays too; the strip's
+    // second material (same values) sends every span per pixel after its
+    // first pixel. Same bits, and the same shadow rays: a gap must not send
+    // rays as a translucent point would.
+    int compared = 0;
+    for (uint32_t seed : {1u, 2u})
+        for (int kind = 0; kind < 4; ++kind)  // plain material, translucent, emissive, anisotropic
+            for (bool two_sided : {false, true}) {
+                Scene uniform = span_scene(seed, false), mixed = span_scene(seed, true);
+                for (Scene* s : {&uniform, &mixed}) {
+                    s->settings.shadows = true, s->settings.two_sided = two_sided;
+                    set_lights(*s, 1);
+                    for (Material& m : s->mesh.materials) {
+                        if (kind == 1) m.kt = {0.3f, 0.2f, 0.1f};
+                        if (kind == 2) m.ke = {0.1f, 0.05f, 0.2f};
+                        if (kind == 3) m.aniso = 0.6f, m.anisor = 0.2f;
+                    }
+                }
+                std::vector<glm::vec3> a, b;
+                RenderStats sa, sb;
+                const Image ia = render(uniform, &sa, &a), ib = render(mixed, &sb, &b);
+                ASSERT_GT(sa.shadow_rays, 0u);
+                ASSERT_TRUE(same_bits(a, b)) << "seed " << seed << " kind " << kind << " two-sided " << two_sided;
+                ASSERT_EQ(ia.rgb, ib.rgb);
+                EXPECT_EQ(sa.shadow_rays, sb.shadow_rays) << "seed " << seed << " kind " << kind;
+                ++compared;
+            }
+    EXPECT_EQ(compared, 2 * 4 * 2);
+}
