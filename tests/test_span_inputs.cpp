@@ -1,6 +1,7 @@
-// test_span_inputs.cpp — the plain Phong path's span inputs (shade_rows.cpp,
-// plain_phong_inputs): a span of one material is lit from per-worker
-// material arrays instead of per-pixel broadcasts; a span of two materials
+// test_span_inputs.cpp — the span inputs of the plain Phong path and the
+// untextured traced path (shade_rows.cpp, one_material_inputs): a span of
+// one material is lit from per-worker arrays (uniform_slots) instead of
+// per-pixel broadcasts; a span of two materials
 // falls back to the per-pixel inputs from its second material on. Both
 // must give the kernel the same numbers, so the same bits: compared here on
 // spans of every length 1..40 and on soups of small triangles (runs of one
