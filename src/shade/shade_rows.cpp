@@ -679,8 +679,7 @@ void light_span(const ShadeFrame& job, RowScratch& sc, const uint32_t* ids, int 
     if constexpr (Traced) id = ids_of(sc);
     if constexpr (S == Shading::phong && !Textured) one_material_inputs<TwoSided, Traced>(job, sc, a, id.data(), ids, n, first, x0, y);
     else span_inputs<S, TwoSided, Traced, Textured>(job, a, id.data(), ids, n, first, x0, y);
-    if constexpr (S == Shading::phong && !Traced && !Textured) return job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
-    // Here Phong without rays is textured (untextured returned above).
+    // Phong without rays, textured or not: the plan's kernel lights the points.
     if constexpr (S == Shading::phong && !Traced) job.kernel(points_view(a), n, job.lights, a[OR], a[OG], a[OB]);
     if constexpr (Traced) {
         traced_lighting(job, a, id.data(), n, worker);
