@@ -1,11 +1,12 @@
 // ray_offset.hpp — the secondary-ray origin offset for one point (Wächter &
 // Binder 2019, "A Fast and Robust Method for Avoiding Self-Intersection",
 // Ray Tracing Gems ch. 6), the one home of the formula: offset_ray_origin
-// (bvh.cpp, the scalar API) and offset_ray_origins (a SoA span, the traced
-// lighting's block of points) both call it, so both give the same bits. It
-// is inline and written with selects (no early return); g++ 12 still keeps
-// the span loop scalar (it cannot mix the float and double lane masks), but
-// inlined, without a call per point.
+// (bvh.cpp, the scalar API) calls it, and so does offset_ray_origins (a SoA
+// span, the traced lighting's block of points) in a build without AVX2; its
+// AVX2 loop (ray_offset.cpp) is the same operations lane by lane, tested bit
+// for bit against offset. It is inline and written with selects (no early
+// return); g++ 12 still keeps the span loop scalar (it cannot mix the float
+// and double lane masks), but inlined, without a call per point.
 // Internal to src/trace (and the shade stage that starts rays).
 #pragma once
 #include <algorithm>
