@@ -154,7 +154,7 @@ struct RayOut {
 };
 
 // seed: hash_seed(s.seed, depth, 0x51ed), the same for every ray of s, so
-// made once per surface.
+// made once per surface (spawn_rays: for all senders in one loop).
 inline void push_ray(RayOut& out, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight, const Surface& s,
                      uint32_t seed) {
     if (max3(weight) < min_ray_weight) return;
@@ -168,11 +168,11 @@ inline bool sends_rays(const SurfaceOptics& o) { return o.kind != RayKind::none 
 
 // The rays surface k of the block sends on (sends_rays), pushed in the
 // surface's order: straight through (dissolve), reflected, refracted.
-void push_rays(const ShadeFrame& job, RayOut& out, const Surface& su, float* const* s, int k, uint32_t depth) {
+// seed: the rays' seed (push_ray).
+void push_rays(const ShadeFrame& job, RayOut& out, const Surface& su, float* const* s, int k, uint32_t seed) {
     const SurfaceOptics& o = job.optics[su.material];
     // Origins off the surface on the side the ray came from and beyond it.
     const glm::vec3 r_origin = load3(s, SPAWN_ROX, k), t_origin = load3(s, SPAWN_TOX, k);
-    const uint32_t seed = hash_seed(su.seed, depth, 0x51ed);
     if (o.d < 1.0f)  // dissolve: straight on through
         push_ray(out, t_origin, su.dir, su.weight * (1.0f - o.d), su, seed);
     if (o.kind == RayKind::none) return;
@@ -212,14 +212,19 @@ size_t spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, i
     float* const base = grown(sc.spawn, SPAWN_SLOTS * stride);
     float* s[SPAWN_SLOTS];
     for (int k = 0; k < SPAWN_SLOTS; ++k) s[k] = base + static_cast<size_t>(k) * stride;
+    uint32_t* const seed = grown(sc.spawn_seeds, stride);
     for (int k = 0; k < lanes; ++k) {
         const Surface& su = found[sender[k]];
+        seed[k] = su.seed;
         s[BEND_DX][k] = su.dir.x, s[BEND_DY][k] = su.dir.y, s[BEND_DZ][k] = su.dir.z;
         s[BEND_NX][k] = su.n.x, s[BEND_NY][k] = su.n.y, s[BEND_NZ][k] = su.n.z;
         s[BEND_GX][k] = su.g.x, s[BEND_GY][k] = su.g.y, s[BEND_GZ][k] = su.g.z;
         s[BEND_NI][k] = job.optics[su.material].ni;
         s[SPAWN_PX][k] = su.p.x, s[SPAWN_PY][k] = su.p.y, s[SPAWN_PZ][k] = su.p.z;
     }
+    // The rays' seeds, hashed in one loop (g++ vectorises it; one surface at
+    // a time the hash was a scalar chain of 13 integer operations a surface).
+    for (int k = 0; k < lanes; ++k) seed[k] = hash_seed(seed[k], depth, 0x51ed);
     bend_rays(job.opt.fresnel, lanes, s);
     offset_ray_origins(lanes, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_GFX], s[BEND_GFY], s[BEND_GFZ],
                        s[SPAWN_ROX], s[SPAWN_ROY], s[SPAWN_ROZ]);
@@ -227,7 +232,7 @@ size_t spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, i
                        s[SPAWN_TOX], s[SPAWN_TOY], s[SPAWN_TOZ]);
     // At most 3 rays a surface: straight on, reflected, refracted.
     RayOut out{grown(sc.next_rays, pushed + 3 * stride), pushed};
-    for (int k = 0; k < lanes; ++k) push_rays(job, out, found[sender[k]], s, k, depth);
+    for (int k = 0; k < lanes; ++k) push_rays(job, out, found[sender[k]], s, k, seed[k]);
     return out.n;
 }
 

@@ -73,6 +73,7 @@ struct RowScratch {
     std::vector<RaySurface> surfaces;  // the hits of one chunk of rays
     std::vector<float> spawn;          // their next rays as arrays (secondary.cpp, spawn_rays)
     std::vector<int> senders;          // which of them send rays on (spawn_rays)
+    std::vector<uint32_t> spawn_seeds; // the seeds of their next rays (spawn_rays)
     // batched BVH queries (direct_light.cpp, secondary.cpp): one block's
     // rays, their answers and the slot each belongs to; they only grow
     std::vector<Ray> query_rays;
