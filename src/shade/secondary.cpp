@@ -109,19 +109,31 @@ template <FresnelModel model>
     s[BEND_F][k] = fresnel_of<model>(cos_i, n_i, n_t);
 }
 
-// The refraction of lane k (bend_lane first). g++ 12 does not vectorise a
-// loop of refract_dir_select (it cannot mix its total-internal-reflection
-// mask with the others), so this loop stays scalar, inlined. It starts from
-// bend_lane's unit d and nf and interface (refract_dir_select's first steps,
-// the same bits), so one unit vector is made here, not three.
+// The refraction of lane k (bend_lane first): refract_units' direction and
+// whether it bent, into BEND_TX.. and BEND_REFRACTS (refract_finish turns
+// them into the ray). g++ 12 does not vectorise a loop of refract_units (its
+// jump threading and PRE turn the selects into masks chosen by masks), so
+// this loop stays scalar, inlined, and holds only what must be scalar. It
+// starts from bend_lane's unit d and nf and interface (refract_dir_select's
+// first steps, the same bits), so one unit vector is made here, not three.
 inline void refract_lane(float* const* s, int k) {
     const optics_detail::Interface<float> f{s[BEND_PRESENT][k] != 0.0f ? 1 : 0, s[BEND_SI][k], s[BEND_ST][k],
                                             s[BEND_ETA][k]};
-    const glm::vec3 gf(s[BEND_GFX][k], s[BEND_GFY][k], s[BEND_GFZ][k]);
     bool bent;
     const glm::vec3 bent_dir = optics_detail::refract_units(load3(s, BEND_DUX, k), load3(s, BEND_NUX, k),
                                                             s[BEND_UNITS_OK][k] != 0.0f, f, bent);
-    const glm::vec3 t = optics_detail::select(bent, bent_dir, glm::vec3(0.0f));
+    s[BEND_TX][k] = bent_dir.x, s[BEND_TY][k] = bent_dir.y, s[BEND_TZ][k] = bent_dir.z;
+    s[BEND_REFRACTS][k] = bent ? 1.0f : 0.0f;
+}
+
+// The rest of lane k's refraction, in a loop of its own, which g++
+// vectorises (in refract_lane's loop it ran scalar): the direction kept
+// only where it bent, refracting only through the face (else the ray is not
+// sent), and the reflected fraction 1 under total internal reflection.
+inline void refract_finish(float* const* s, int k) {
+    const glm::vec3 gf(s[BEND_GFX][k], s[BEND_GFY][k], s[BEND_GFZ][k]);
+    const bool bent = s[BEND_REFRACTS][k] != 0.0f;
+    const glm::vec3 t = optics_detail::select(bent, load3(s, BEND_TX, k), glm::vec3(0.0f));
     const bool refracts = bent & (glm::dot(t, gf) < 0.0f);
     s[BEND_TX][k] = t.x, s[BEND_TY][k] = t.y, s[BEND_TZ][k] = t.z;
     s[BEND_REFRACTS][k] = refracts ? 1.0f : 0.0f;
@@ -135,7 +147,14 @@ template <FresnelModel model>
 #pragma GCC ivdep
 #endif
     for (int k = 0; k < m; ++k) bend_lane<model>(s, k);
+#ifndef __clang__
+#pragma GCC ivdep
+#endif
     for (int k = 0; k < m; ++k) refract_lane(s, k);
+#ifndef __clang__
+#pragma GCC ivdep
+#endif
+    for (int k = 0; k < m; ++k) refract_finish(s, k);
 }
 
 // The spawn scratch: bend_rays' slots, then the points and both ray origins.
