@@ -109,19 +109,31 @@ template <FresnelModel model>
     s[BEND_F][k] = fresnel_of<model>(cos_i, n_i, n_t);
 }
 
-// The refraction of lane k (bend_lane first). g++ 12 does not vectorise a
-// loop of refract_dir_select (it cannot mix its total-internal-reflection
-// mask with the others), so this loop stays scalar, inlined. It starts from
-// bend_lane's unit d and nf and interface (refract_dir_select's first steps,
-// the same bits), so one unit vector is made here, not three.
+// The refraction of lane k (bend_lane first): refract_units' direction and
+// whether it bent, into BEND_TX.. and BEND_REFRACTS (refract_finish turns
+// them into the ray). g++ 12 does not vectorise a loop of refract_units (its
+// jump threading and PRE turn the selects into masks chosen by masks), so
+// this loop stays scalar, inlined, and holds only what must be scalar. It
+// starts from bend_lane's unit d and nf and interface (refract_dir_select's
+// first steps, the same bits), so one unit vector is made here, not three.
 inline void refract_lane(float* const* s, int k) {
     const optics_detail::Interface<float> f{s[BEND_PRESENT][k] != 0.0f ? 1 : 0, s[BEND_SI][k], s[BEND_ST][k],
                                             s[BEND_ETA][k]};
-    const glm::vec3 gf(s[BEND_GFX][k], s[BEND_GFY][k], s[BEND_GFZ][k]);
     bool bent;
     const glm::vec3 bent_dir = optics_detail::refract_units(load3(s, BEND_DUX, k), load3(s, BEND_NUX, k),
                                                             s[BEND_UNITS_OK][k] != 0.0f, f, bent);
-    const glm::vec3 t = optics_detail::select(bent, bent_dir, glm::vec3(0.0f));
+    s[BEND_TX][k] = bent_dir.x, s[BEND_TY][k] = bent_dir.y, s[BEND_TZ][k] = bent_dir.z;
+    s[BEND_REFRACTS][k] = bent ? 1.0f : 0.0f;
+}
+
+// The rest of lane k's refraction, in a loop of its own, which g++
+// vectorises (in refract_lane's loop it ran scalar): the direction kept
+// only where it bent, refracting only through the face (else the ray is not
+// sent), and the reflected fraction 1 under total internal reflection.
+inline void refract_finish(float* const* s, int k) {
+    const glm::vec3 gf(s[BEND_GFX][k], s[BEND_GFY][k], s[BEND_GFZ][k]);
+    const bool bent = s[BEND_REFRACTS][k] != 0.0f;
+    const glm::vec3 t = optics_detail::select(bent, load3(s, BEND_TX, k), glm::vec3(0.0f));
     const bool refracts = bent & (glm::dot(t, gf) < 0.0f);
     s[BEND_TX][k] = t.x, s[BEND_TY][k] = t.y, s[BEND_TZ][k] = t.z;
     s[BEND_REFRACTS][k] = refracts ? 1.0f : 0.0f;
@@ -135,7 +147,14 @@ template <FresnelModel model>
 #pragma GCC ivdep
 #endif
     for (int k = 0; k < m; ++k) bend_lane<model>(s, k);
+#ifndef __clang__
+#pragma GCC ivdep
+#endif
     for (int k = 0; k < m; ++k) refract_lane(s, k);
+#ifndef __clang__
+#pragma GCC ivdep
+#endif
+    for (int k = 0; k < m; ++k) refract_finish(s, k);
 }
 
 // The spawn scratch: bend_rays' slots, then the points and both ray origins.
@@ -154,7 +173,7 @@ struct RayOut {
 };
 
 // seed: hash_seed(s.seed, depth, 0x51ed), the same for every ray of s, so
-// made once per surface.
+// made once per surface (spawn_rays: for all senders in one loop).
 inline void push_ray(RayOut& out, glm::vec3 origin, glm::vec3 dir, glm::vec3 weight, const Surface& s,
                      uint32_t seed) {
     if (max3(weight) < min_ray_weight) return;
@@ -168,11 +187,11 @@ inline bool sends_rays(const SurfaceOptics& o) { return o.kind != RayKind::none 
 
 // The rays surface k of the block sends on (sends_rays), pushed in the
 // surface's order: straight through (dissolve), reflected, refracted.
-void push_rays(const ShadeFrame& job, RayOut& out, const Surface& su, float* const* s, int k, uint32_t depth) {
+// seed: the rays' seed (push_ray).
+void push_rays(const ShadeFrame& job, RayOut& out, const Surface& su, float* const* s, int k, uint32_t seed) {
     const SurfaceOptics& o = job.optics[su.material];
     // Origins off the surface on the side the ray came from and beyond it.
     const glm::vec3 r_origin = load3(s, SPAWN_ROX, k), t_origin = load3(s, SPAWN_TOX, k);
-    const uint32_t seed = hash_seed(su.seed, depth, 0x51ed);
     if (o.d < 1.0f)  // dissolve: straight on through
         push_ray(out, t_origin, su.dir, su.weight * (1.0f - o.d), su, seed);
     if (o.kind == RayKind::none) return;
@@ -212,14 +231,19 @@ size_t spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, i
     float* const base = grown(sc.spawn, SPAWN_SLOTS * stride);
     float* s[SPAWN_SLOTS];
     for (int k = 0; k < SPAWN_SLOTS; ++k) s[k] = base + static_cast<size_t>(k) * stride;
+    uint32_t* const seed = grown(sc.spawn_seeds, stride);
     for (int k = 0; k < lanes; ++k) {
         const Surface& su = found[sender[k]];
+        seed[k] = su.seed;
         s[BEND_DX][k] = su.dir.x, s[BEND_DY][k] = su.dir.y, s[BEND_DZ][k] = su.dir.z;
         s[BEND_NX][k] = su.n.x, s[BEND_NY][k] = su.n.y, s[BEND_NZ][k] = su.n.z;
         s[BEND_GX][k] = su.g.x, s[BEND_GY][k] = su.g.y, s[BEND_GZ][k] = su.g.z;
         s[BEND_NI][k] = job.optics[su.material].ni;
         s[SPAWN_PX][k] = su.p.x, s[SPAWN_PY][k] = su.p.y, s[SPAWN_PZ][k] = su.p.z;
     }
+    // The rays' seeds, hashed in one loop (g++ vectorises it; one surface at
+    // a time the hash was a scalar chain of 13 integer operations a surface).
+    for (int k = 0; k < lanes; ++k) seed[k] = hash_seed(seed[k], depth, 0x51ed);
     bend_rays(job.opt.fresnel, lanes, s);
     offset_ray_origins(lanes, s[SPAWN_PX], s[SPAWN_PY], s[SPAWN_PZ], s[BEND_GFX], s[BEND_GFY], s[BEND_GFZ],
                        s[SPAWN_ROX], s[SPAWN_ROY], s[SPAWN_ROZ]);
@@ -227,7 +251,7 @@ size_t spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, i
                        s[SPAWN_TOX], s[SPAWN_TOY], s[SPAWN_TOZ]);
     // At most 3 rays a surface: straight on, reflected, refracted.
     RayOut out{grown(sc.next_rays, pushed + 3 * stride), pushed};
-    for (int k = 0; k < lanes; ++k) push_rays(job, out, found[sender[k]], s, k, depth);
+    for (int k = 0; k < lanes; ++k) push_rays(job, out, found[sender[k]], s, k, seed[k]);
     return out.n;
 }
 
