@@ -33,7 +33,7 @@ inline constexpr uint64_t render_memory_budget = uint64_t{8} << 30;
 inline constexpr uint64_t frame_bytes_per_pixel = 16;
 inline constexpr uint64_t frame_bytes_per_vertex = 32 + 20 + 1 + 1 + 2 * 12 + 4 + 4;
 inline constexpr uint64_t frame_bytes_per_triangle = 160 + 4 + 4 + 1 + 3 * (2 * 12 + 4);
-inline constexpr uint64_t frame_scratch_bytes_per_row_pixel = 56 * 4;
+inline constexpr uint64_t frame_scratch_bytes_per_row_pixel = 55 * 4;
 inline constexpr uint64_t frame_bytes_per_aa_sample = 12;  // its linear radiance, for the box filter
 
 // The deepest chain of secondary rays (reflection/refraction) a render may

@@ -15,6 +15,7 @@
 
 #include "shade/direct_light.hpp"
 #include "shade/sampled_light.hpp"
+#include "shade/shadowed_lanes.hpp"
 #include "shade/subsurface.hpp"
 #include "trace/bvh_area.hpp"
 #include "trace/bvh_point.hpp"
@@ -214,32 +215,46 @@ uint64_t directional_light_visibility(const ShadeFrame& job, float* const* a, co
     return static_cast<uint64_t>(batch.count);
 }
 
-// Shadowed point or directional light l of frame.shadowed over the block:
-// one shadow ray per point that faces it; the visibility (0 or 1) is the
-// per-point weight of the kernel. Returns the rays traced.
+// The visibility (0 or 1) of shadowed light l of frame.shadowed at the
+// block's points into vis: one shadow ray per point that faces it.
+// Returns the rays traced.
+template <bool Extended>
+uint64_t shadowed_visibility(const ShadeFrame& job, float* const* a, const uint32_t* const* ids, int n, int l,
+                             int worker, float* vis) {
+    const LightSource src = shadowed_source(job.shadowed, l);
+    const glm::vec3 at(src.lx, src.ly, src.lz);
+    return l < job.shadowed.point_count ? point_light_visibility<Extended>(job, a, ids, n, at, worker, vis)
+                                        : directional_light_visibility<Extended>(job, a, ids, n, at, worker, vis);
+}
+
+// Every shadowed point and directional light over the block: first each
+// light's visibility (its per-point weights in the kernel), into an array
+// per light in the worker's scratch, then the lights added in that order:
+// the plain materials' in one pass (add_shadowed_lanes), the extended
+// ones' one add_light pass per light. Each light is counted its rays and
+// the time of its visibility plus an equal share of the lights' pass.
 template <Reflection R, bool Normalized, bool Extended>
-uint64_t add_shadowed_light(const ShadeFrame& job, const ShadePoints& s, float* const* a, const uint32_t* const* ids,
-                            int n, int l, int worker) {
-    const LightArrays& sh = job.shadowed;
-    float* vis = a[VIS];
-    const bool point = l < sh.point_count;
-    const int i = point ? l : l - sh.point_count;
-    const glm::vec3 at = point ? glm::vec3(sh.pos_x[i], sh.pos_y[i], sh.pos_z[i])
-                               : glm::vec3(sh.dir_x[i], sh.dir_y[i], sh.dir_z[i]);
-    const uint64_t rays = point ? point_light_visibility<Extended>(job, a, ids, n, at, worker, vis)
-                                : directional_light_visibility<Extended>(job, a, ids, n, at, worker, vis);
-    LightSource src;
-    src.lx = at.x, src.ly = at.y, src.lz = at.z, src.weight = vis;
-    if (point) {
-        src.er = sh.int_r[i], src.eg = sh.int_g[i], src.eb = sh.int_b[i];
-        add_light<R, LightKind::weighted_point, true, true, Normalized, Extended, true>(s, n, src, job.lights, a[OR],
-                                                                                  a[OG], a[OB]);
-    } else {
-        src.er = sh.rad_r[i], src.eg = sh.rad_g[i], src.eb = sh.rad_b[i];
-        add_light<R, LightKind::weighted_directional, true, true, Normalized, Extended, true>(s, n, src, job.lights,
-                                                                                        a[OR], a[OG], a[OB]);
+void add_shadowed_lights(const ShadeFrame& job, const ShadePoints& s, float* const* a, const uint32_t* const* ids,
+                         int n, int hard, int worker) {
+    ShadeCounters& count = job.counters[worker];
+    const auto stride = static_cast<size_t>(n);
+    float* vis = grown(job.scratch[worker].shadow_vis, static_cast<size_t>(hard) * stride);
+    for (int l = 0; l < hard; ++l) {
+        const auto t0 = Clock::now();
+        const uint64_t rays = shadowed_visibility<Extended>(job, a, ids, n, l, worker, vis + static_cast<size_t>(l) * stride);
+        count.light_rays[l] += rays, count.shadow_rays += rays;
+        count.light_ms[l] += ms_since(t0);
     }
-    return rays;
+    const auto t0 = Clock::now();
+    if constexpr (Extended) {
+        for (int l = 0; l < hard; ++l)
+            add_shadowed_pass<R, Normalized, true>(s, n, job.shadowed, l, vis + static_cast<size_t>(l) * stride,
+                                                   job.lights, a[OR], a[OG], a[OB]);
+    } else {
+        add_shadowed_lanes<R, Normalized>(s, n, job.shadowed, vis, job.lights, a[OR], a[OG], a[OB]);
+    }
+    const double share = ms_since(t0) / hard;
+    for (int l = 0; l < hard; ++l) count.light_ms[l] += share;
 }
 
 // What each point needs for its sample at (LPX, LPY, LPZ) (shadow_samples'
@@ -349,7 +364,7 @@ uint64_t add_area_light(const ShadeFrame& job, const ShadePoints& s, float* cons
 }
 
 // The whole block: the unshadowed lights in the vectorised kernel, then
-// each traced light, timed and counted per light.
+// the shadowed ones, then each area light, timed and counted per light.
 template <Reflection R, bool Normalized, bool Extended>
 void light_block(const ShadeFrame& job, float* const* a, uint32_t* const* ids, int n, int worker) {
     const ShadePoints s = extended_view(a);
@@ -360,12 +375,7 @@ void light_block(const ShadeFrame& job, float* const* a, uint32_t* const* ids, i
     const int hard = job.shadowed.point_count + job.shadowed.directional_count;
     const bool soft = std::any_of(job.area.shadows.begin(), job.area.shadows.end(), [](uint8_t on) { return on != 0; });
     if (hard > 0 || soft) offset_origins(job.scratch[worker], a, n);
-    for (int l = 0; l < hard; ++l) {
-        const auto t0 = Clock::now();
-        const uint64_t rays = add_shadowed_light<R, Normalized, Extended>(job, s, a, ids, n, l, worker);
-        count.light_rays[l] += rays, count.shadow_rays += rays;
-        count.light_ms[l] += ms_since(t0);
-    }
+    if (hard > 0) add_shadowed_lights<R, Normalized, Extended>(job, s, a, ids, n, hard, worker);
     // The view vectors once for every area-light sample (each sample is a
     // light of its own to the kernel).
     ShadePoints sv = s;

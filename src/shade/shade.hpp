@@ -461,10 +461,12 @@ inline LaneLight lane_light(float x, float y, float z, float r, float g, float b
 }
 
 // add_light's sum for one light of kind K on eight points (the same
-// expressions): E · (Kd·Lambert + Ks·lobe) added to sum.
+// expressions): E · (Kd·Lambert + Ks·lobe) added to sum. `weight`: the
+// weighted kinds' per-point weights (the traced path's visibility).
 template <Reflection R, LightKind K, bool Diffuse, bool Specular, bool Normalized>
-[[gnu::always_inline]] inline void add_light_lanes(const LanePoints& in, const LaneLight& light, Triple<Lanes>& sum) {
-    const LightAt<Lanes> l = light_at<K>(light.at, in.p, splat<Lanes>(1.0f));
+[[gnu::always_inline]] inline void add_light_lanes(const LanePoints& in, const LaneLight& light, Triple<Lanes>& sum,
+                                                   Lanes weight = splat<Lanes>(1.0f)) {
+    const LightAt<Lanes> l = light_at<K>(light.at, in.p, weight);
     const Lanes n_dot_l = dot(in.n, l.dir);
     Lanes r = splat<Lanes>(0.0f), g = r, b = r;
     if constexpr (Diffuse) {

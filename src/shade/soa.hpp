@@ -15,14 +15,14 @@ namespace shadelab {
 // Slots of a SoA block: the ShadePoints arrays (those after NS only for
 // the extended kernel), the kernel's outputs, the barycentrics, the whole
 // row (background included) before encoding, and what shadow and
-// secondary rays need: geometric normal, visibility, light sample
+// secondary rays need: geometric normal, light sample
 // positions and weights, where the point is seen from; and a texture map's
 // passes over a run (shade/texture_passes.hpp): its coordinates (s, t), level
 // of detail, anisotropic probe count and axis, and the filtered texels.
 enum SoaSlot { PX, PY, PZ, NX, NY, NZ, KAR, KAG, KAB, KDR, KDG, KDB, KSR, KSG, KSB, NS,
                TX, TY, TZ, ALT, ALB, KTR, KTG, KTB, KER, KEG, KEB, KEBOTH,
                OR, OG, OB, B1, B2, ROW_R, ROW_G, ROW_B,
-               GX, GY, GZ, VIS, LPX, LPY, LPZ, LW, EX, EY, EZ,
+               GX, GY, GZ, LPX, LPY, LPZ, LW, EX, EY, EZ,
                TEX_S, TEX_T, TEX_LOD, TEX_PROBES, TEX_AXS, TEX_AXT, TEX_R, TEX_G, TEX_B, SLOTS };
 // The lighting of a block reuses the texture passes' scratch (free once the
 // block's inputs are made, texture_inputs.cpp) for the unit view vectors its
@@ -85,6 +85,9 @@ struct RowScratch {
     std::vector<uint32_t> query_ignore;
     // the block's shadow-ray origins (x, y, z arrays), once per block (direct_light.cpp)
     std::vector<float> ray_origins;
+    // the visibility (0 or 1) of each shadowed light at the block's points,
+    // one array per light, traced before the lights are added (direct_light.cpp)
+    std::vector<float> shadow_vis;
     // The Phong paths' per-span constants (Ka, Kd, Ks rgb and Ns; on the
     // traced path also the extended terms, the eye and a zero tangent), one
     // array after another, uniform_length floats each, for a span of one
