@@ -74,7 +74,25 @@ struct SpanRays {
 // whose best hit changed), and a lane that finds a nearer hit narrows its
 // own box limit (lane `limit`, best t times the slack, as the single
 // query's), so the boxes behind it drop out for that ray. `best_t` gives a
-// lane's best t.
+// lane's best t. The packet has intervals (trace_closest_packet).
+//
+// The node step is descend_to_leaves: the exact 8-ray box test only on
+// leaves' boxes. In the glass frame 93 % of the interior children it was run
+// on kept every lane of the mask (and only 3.4 % of the lanes dropped out),
+// so it was mostly paid for nothing. A lane still tests a leaf only when its
+// own hit_child passes on that leaf's box with its current limit, which
+// means it passes every box on the path (each contains the leaf's box;
+// hit_child is monotonic in the bounds): the lanes reach no leaf the
+// per-node exact test would not let them reach at that limit, and the
+// least (t, triangle index) is the same whatever the order.
+//
+// A popped entry keeps only the lanes whose limit its key reaches. The key
+// is packet_children's interval entry t, a lower bound of every lane's own
+// entry t on that box, and on every box inside it (the near planes are
+// further on): a lane whose limit is below it would fail its own box test
+// there and below (the single query's cull on pop, e.tnear <= best t *
+// slack), so dropping it changes nothing. An entry with no lane left is
+// skipped (8 % of the pops in the glass frame, a fifth of them leaves).
 template <class LeafTest, class BestT>
 void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, BestT&& best_t) {
     alignas(32) float limit[packet_size];
@@ -85,7 +103,7 @@ void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, BestT&& be
     int mask = (1 << p.count) - 1;
     for (;;) {
         if (!(ref & bvh_leaf_bit)) {
-            if (descend(bvh.wide[ref], p, ref, mask, stack, top)) continue;
+            if (descend_to_leaves(bvh.wide[ref], p, ref, mask, stack, top)) continue;
         } else if (const int changed = leaf_test(bvh.packets[ref & ~bvh_leaf_bit], mask)) {
             for (int m = changed; m; m &= m - 1) {
                 const int lane = __builtin_ctz(static_cast<unsigned>(m));
@@ -94,9 +112,12 @@ void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, BestT&& be
             p.limit = _mm256_load_ps(limit);
             p.limit_max = *std::max_element(limit, limit + packet_size);
         }
-        if (top == 0) break;
-        --top;
-        ref = stack[top].ref, mask = stack[top].mask;
+        do {
+            if (top == 0) return;
+            --top;
+            ref = stack[top].ref;
+            mask = stack[top].mask & _mm256_movemask_ps(_mm256_cmp_ps(_mm256_set1_ps(stack[top].key), p.limit, _CMP_LE_OQ));
+        } while (mask == 0);
     }
 }
 
