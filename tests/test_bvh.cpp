@@ -1078,6 +1078,60 @@ TEST(BvhBatch, LazyShearAgreesWithTheValidityRule) {
     expect_batch_matches_single(bvh, rays);
 }
 
+// Batched closest hit takes 8 rays in a row that can all hit as one packet,
+// set up in lanes from the transposed Ray structs, and the rays one by one
+// after a ray that cannot hit. Coherent rays at a sphere with a wall behind
+// it (near hits that cull the far boxes of the packet on pop), each lane
+// with its own origin, tmax and ignored triangle (a lane mixed up in the
+// transpose gets another ray's answer), with a bad ray at every position of
+// an 8-ray run and batches of every length 1 to 20: every answer is the
+// single query's, bit for bit.
+TEST(BvhBatch, EightRaysInARowAndRaysOneByOneAgree) {
+    Soup s = welded_sphere(32, 16, 1.0f, {0, 0, 0});
+    const Soup wall = grid_cube(6, {-3.0f, -3.0f, -4.0f}, 6.0f);
+    for (const glm::uvec3& t : wall.triangles) {
+        const auto base = static_cast<uint32_t>(s.positions.size());
+        s.triangles.push_back({base + t.x, base + t.y, base + t.z});
+    }
+    s.positions.insert(s.positions.end(), wall.positions.begin(), wall.positions.end());
+    const Bvh bvh = build_bvh(s.positions, s.triangles);
+    std::mt19937 rng(12);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::uniform_int_distribution<uint32_t> any(0, static_cast<uint32_t>(s.triangles.size() - 1));
+    std::vector<Ray> coherent;
+    for (int j = 0; j < 40; ++j)
+        for (int i = 0; i < 40; ++i) {
+            Ray r;
+            r.origin = {-1.5f + 3.0f * (i + u(rng)) / 40.0f, -1.5f + 3.0f * (j + u(rng)) / 40.0f, 2.5f};
+            r.dir = glm::vec3(0.05f * (u(rng) - 0.5f), 0.05f * (u(rng) - 0.5f), -1.0f);
+            if (i % 3 == 1) r.tmax = 2.0f + 3.0f * u(rng);
+            if (i % 5 == 2) r.ignore = any(rng);
+            coherent.push_back(r);
+        }
+    // From inside the sphere (the glass row's refracted rays): the near wall
+    // of the sphere hides the far one.
+    for (int k = 0; k < 800; ++k) coherent.push_back({0.3f * glm::vec3(u(rng), u(rng), u(rng)), glm::vec3(1.0f, 0.5f + u(rng), 0.3f)});
+    expect_batch_matches_single(bvh, coherent);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const Ray bad[] = {{{0, 0, 5}, {0, 0, 0}}, {{nan, 0, 5}, {0, 0, -1}}, {{0, 0, 5}, {0, 0, -1}, 0.0f},
+                       {{0, 0, 5}, {0, INFINITY, -1}}, {{0, 0, 5}, {0, 0, -1}, nan}};
+    for (size_t at = 0; at < 9; ++at) {
+        std::vector<Ray> rays(coherent.begin(), coherent.begin() + 200);
+        for (size_t i = at; i < rays.size(); i += 17) rays.insert(rays.begin() + static_cast<std::ptrdiff_t>(i), bad[i % std::size(bad)]);
+        expect_batch_matches_single(bvh, rays);
+    }
+    for (size_t n = 1; n <= 20; ++n) {
+        const std::vector<Ray> rays(coherent.begin() + 300, coherent.begin() + 300 + static_cast<std::ptrdiff_t>(n));
+        expect_batch_matches_single(bvh, rays);
+    }
+    int hits = 0;
+    for (const Ray& r : coherent) {
+        RayHit h;
+        hits += intersect_closest(bvh, r, h);
+    }
+    EXPECT_GT(hits, 1500);  // the rays do reach the sphere and the wall
+}
+
 // The face-normal table made with the tree holds unit_face_normal's bits for
 // every triangle (zero for indices out of range), degenerate ones included.
 TEST(BvhFaceNormals, TableIsUnitFaceNormalBitForBit) {

@@ -29,6 +29,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace shadelab {
 
@@ -36,31 +37,76 @@ namespace {
 
 using namespace packet;
 
-// The lane arrays of the packet's rays; spare lanes copy lane 0 (they are
-// never in a mask). The rays are copied into lanes first and the lane
-// arithmetic done 8 at a time: 1/dir is one vector division (the IEEE
-// quotient of each lane, as the scalar 1.0f / dir), neg the sign bit spread
-// over the lane (std::signbit), the limit one float product per lane.
-// `dirs`, when given, receives the directions lane by lane.
-void load_lanes(RayPacket& p, std::span<const Ray> rays, __m256* dirs = nullptr) {
-    alignas(32) float org[3][packet_size], dir[3][packet_size], tmax[packet_size];
-    for (int lane = 0; lane < packet_size; ++lane) {
-        const Ray& r = rays[p.index[lane < p.count ? lane : 0]];
-        for (int a = 0; a < 3; ++a) org[a][lane] = r.origin[a], dir[a][lane] = r.dir[a];
-        tmax[lane] = r.tmax;
+// Eight rays as lanes, one vector per field. A Ray is 32 bytes (origin,
+// dir, tmax, ignore), so 8 of them are 8 rows of 8 floats, and the lanes are
+// their transpose: 24 shuffles, where copying the fields one by one into
+// lane arrays took about 40 % of the packet's set-up. Bits are only moved.
+struct RayLanes {
+    __m256 org[3], dir[3], tmax;
+    __m256i ignore;
+};
+static_assert(sizeof(Ray) == 32 && offsetof(Ray, ignore) == 28, "Ray is 8 floats: origin, dir, tmax, ignore");
+inline __m256 ray_row(const Ray& r) { return _mm256_loadu_ps(&r.origin.x); }
+
+// The 8 x 8 transpose of the rows (Intel's unpack, shuffle, permute2f128 form).
+RayLanes transpose_rays(const __m256 row[packet_size]) {
+    __m256 t[8], u[8];
+    for (int k = 0; k < 8; k += 2) t[k] = _mm256_unpacklo_ps(row[k], row[k + 1]), t[k + 1] = _mm256_unpackhi_ps(row[k], row[k + 1]);
+    for (int k = 0; k < 8; k += 4) {
+        u[k] = _mm256_shuffle_ps(t[k], t[k + 2], 0x44), u[k + 1] = _mm256_shuffle_ps(t[k], t[k + 2], 0xEE);
+        u[k + 2] = _mm256_shuffle_ps(t[k + 1], t[k + 3], 0x44), u[k + 3] = _mm256_shuffle_ps(t[k + 1], t[k + 3], 0xEE);
     }
+    // u[k] (k < 4) holds field k of rays 0-3 in its low half and field k + 4 in its high half; u[k + 4] rays 4-7.
+    RayLanes l;
+    __m256 field[8];
+    for (int k = 0; k < 4; ++k)
+        field[k] = _mm256_permute2f128_ps(u[k], u[k + 4], 0x20), field[k + 4] = _mm256_permute2f128_ps(u[k], u[k + 4], 0x31);
+    for (int a = 0; a < 3; ++a) l.org[a] = field[a], l.dir[a] = field[3 + a];
+    l.tmax = field[6], l.ignore = _mm256_castps_si256(field[7]);
+    return l;
+}
+
+// The packet's rays (p.index) as lanes; spare lanes copy lane 0 (they are
+// never in a mask).
+RayLanes gather_lanes(const RayPacket& p, std::span<const Ray> rays) {
+    __m256 row[packet_size];
+    for (int lane = 0; lane < packet_size; ++lane) row[lane] = ray_row(rays[p.index[lane < p.count ? lane : 0]]);
+    return transpose_rays(row);
+}
+
+// watertight::can_hit (can_hit_lanes' rule) on 8 rays at once: the lanes
+// with origin and dir finite, some |dir| > 0 and tmax > 0.
+int can_hit_mask(const RayLanes& l) {
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256 inf = _mm256_set1_ps(INFINITY), zero = _mm256_setzero_ps();
+    __m256 ok = _mm256_cmp_ps(l.tmax, zero, _CMP_GT_OQ), moving = zero;
+    for (int a = 0; a < 3; ++a) {
+        const __m256 ad = _mm256_and_ps(l.dir[a], abs_mask);
+        ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(_mm256_and_ps(l.org[a], abs_mask), inf, _CMP_LT_OQ),
+                                             _mm256_cmp_ps(ad, inf, _CMP_LT_OQ)));
+        moving = _mm256_or_ps(moving, _mm256_cmp_ps(ad, zero, _CMP_GT_OQ));
+    }
+    return _mm256_movemask_ps(_mm256_and_ps(ok, moving));
+}
+
+// The packet's box lanes from its rays' lanes, 8 at a time: 1/dir is one
+// vector division (the IEEE quotient of each lane, as the scalar 1.0f /
+// dir), neg the sign bit spread over the lane (std::signbit), the limit one
+// float product per lane; p.tmax gets the rays' tmax.
+void set_lanes(RayPacket& p, const RayLanes& l) {
     const __m256 one = _mm256_set1_ps(1.0f);
     for (int a = 0; a < 3; ++a) {
-        const __m256 d = _mm256_load_ps(dir[a]);
-        if (dirs) dirs[a] = d;
-        p.org[a] = _mm256_load_ps(org[a]);
-        p.inv_dir[a] = _mm256_div_ps(one, d);
-        p.neg[a] = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_castps_si256(d), 31));
+        p.org[a] = l.org[a];
+        p.inv_dir[a] = _mm256_div_ps(one, l.dir[a]);
+        p.neg[a] = _mm256_castsi256_ps(_mm256_srai_epi32(_mm256_castps_si256(l.dir[a]), 31));
     }
-    p.limit = _mm256_mul_ps(_mm256_load_ps(tmax), _mm256_set1_ps(box_slack));
+    _mm256_storeu_ps(p.tmax, l.tmax);
+    p.limit = _mm256_mul_ps(l.tmax, _mm256_set1_ps(box_slack));
     p.limit_max = lane_max(p.limit);
     load_intervals(p);
 }
+
+void load_lanes(RayPacket& p, std::span<const Ray> rays) { set_lanes(p, gather_lanes(p, rays)); }
 
 // The batch's rays as Ray structs (occluded_batch's RaySource).
 struct SpanRays {
@@ -73,8 +119,9 @@ struct SpanRays {
 // is tested on each leaf reached (leaf_test(leaf, mask) returns the lanes
 // whose best hit changed), and a lane that finds a nearer hit narrows its
 // own box limit (lane `limit`, best t times the slack, as the single
-// query's), so the boxes behind it drop out for that ray. `best_t` gives a
-// lane's best t. The packet has intervals (trace_closest_packet).
+// query's), so the boxes behind it drop out for that ray. `limits(changed)`
+// gives the lanes' new limits after a leaf changed the best hits of the
+// lanes `changed`. The packet has intervals (trace_closest_packet).
 //
 // The node step is descend_to_leaves: the exact 8-ray box test only on
 // leaves' boxes. In the glass frame 93 % of the interior children it was run
@@ -93,10 +140,8 @@ struct SpanRays {
 // there and below (the single query's cull on pop, e.tnear <= best t *
 // slack), so dropping it changes nothing. An entry with no lane left is
 // skipped (8 % of the pops in the glass frame, a fifth of them leaves).
-template <class LeafTest, class BestT>
-void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, BestT&& best_t) {
-    alignas(32) float limit[packet_size];
-    _mm256_store_ps(limit, p.limit);
+template <class LeafTest, class Limits>
+void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, Limits&& limits) {
     PacketEntry stack[sorted_stack_size];
     int top = 0;
     uint32_t ref = 0;
@@ -105,12 +150,8 @@ void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, BestT&& be
         if (!(ref & bvh_leaf_bit)) {
             if (descend_to_leaves(bvh.wide[ref], p, ref, mask, stack, top)) continue;
         } else if (const int changed = leaf_test(bvh.packets[ref & ~bvh_leaf_bit], mask)) {
-            for (int m = changed; m; m &= m - 1) {
-                const int lane = __builtin_ctz(static_cast<unsigned>(m));
-                limit[lane] = best_t(lane) * box_slack;
-            }
-            p.limit = _mm256_load_ps(limit);
-            p.limit_max = *std::max_element(limit, limit + packet_size);
+            p.limit = limits(changed);
+            p.limit_max = lane_max(p.limit);
         }
         do {
             if (top == 0) return;
@@ -138,7 +179,16 @@ void closest_lane_by_lane(const Bvh& bvh, std::span<const Ray> rays, RayPacket& 
         }
         return changed;
     };
-    walk_closest(bvh, p, leaf_test, [&](int lane) { return best[lane].best.t; });
+    alignas(32) float limit[packet_size];
+    _mm256_store_ps(limit, p.limit);
+    const auto limits = [&](int changed) {
+        for (int m = changed; m; m &= m - 1) {
+            const int lane = __builtin_ctz(static_cast<unsigned>(m));
+            limit[lane] = best[lane].best.t * box_slack;
+        }
+        return _mm256_load_ps(limit);
+    };
+    walk_closest(bvh, p, leaf_test, limits);
     for (int lane = 0; lane < p.count; ++lane)
         if (best[lane].found) hits[p.index[lane]] = best[lane].best;
 }
@@ -146,19 +196,15 @@ void closest_lane_by_lane(const Bvh& bvh, std::span<const Ray> rays, RayPacket& 
 // The same for rays that share the axes: each leaf tests the 8 rays at once,
 // triangle by triangle (closest_in_lanes, bvh_simd.hpp), with the same
 // answers lane for lane.
-void closest_lanes_together(const Bvh& bvh, RayPacket& p, const ShearLanes& lanes, std::span<RayHit> hits) {
-    alignas(32) float tmax[packet_size];
-    std::copy(p.tmax, p.tmax + p.count, tmax);
-    std::fill(tmax + p.count, tmax + packet_size, p.tmax[0]);
-    LaneClosest c{_mm256_load_ps(tmax), _mm256_setzero_ps(), _mm256_setzero_ps(),
+void closest_lanes_together(const Bvh& bvh, RayPacket& p, const ShearLanes& lanes, __m256 tmax, std::span<RayHit> hits) {
+    LaneClosest c{tmax, _mm256_setzero_ps(), _mm256_setzero_ps(),
                   _mm256_set1_epi32(static_cast<int>(no_triangle)), _mm256_setzero_si256()};
-    alignas(32) float best_t[packet_size];
-    const auto leaf_test = [&](const BvhPacket& leaf, int mask) {
-        const int changed = closest_in_lanes(leaf, lanes, mask, c);
-        if (changed) _mm256_store_ps(best_t, c.t);
-        return changed;
-    };
-    walk_closest(bvh, p, leaf_test, [&](int lane) { return best_t[lane]; });
+    const auto leaf_test = [&](const BvhPacket& leaf, int mask) { return closest_in_lanes(leaf, lanes, mask, c); };
+    // Every lane's limit is its c.t times the slack: a lane's best t once
+    // it has a hit, its tmax before (and a spare lane's is lane 0's tmax, as
+    // set_lanes made it), so one product makes them all.
+    const auto limits = [&](int) { return _mm256_mul_ps(c.t, _mm256_set1_ps(box_slack)); };
+    walk_closest(bvh, p, leaf_test, limits);
     alignas(32) float t[packet_size], b1[packet_size], b2[packet_size];
     alignas(32) uint32_t id[packet_size];
     _mm256_store_ps(t, c.t), _mm256_store_ps(b1, c.b1), _mm256_store_ps(b2, c.b2);
@@ -172,18 +218,16 @@ void closest_lanes_together(const Bvh& bvh, RayPacket& p, const ShearLanes& lane
 // no intervals) share few boxes, and a packet of them costs more than its
 // rays do one by one; they are traced by the single query, which gives the
 // same answers by definition (and is the one the batch must equal).
-void trace_closest_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, std::span<RayHit> hits) {
-    __m256 dir[3];
-    load_lanes(p, rays, dir);
+void trace_closest_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& p, const RayLanes& l,
+                          std::span<RayHit> hits) {
+    set_lanes(p, l);
     if (!p.intervals) {
         for (int lane = 0; lane < p.count; ++lane) intersect_closest(bvh, rays[p.index[lane]], hits[p.index[lane]]);
         return;
     }
-    alignas(32) uint32_t ignore[packet_size];
-    for (int lane = 0; lane < packet_size; ++lane) ignore[lane] = rays[p.index[lane < p.count ? lane : 0]].ignore;
     ShearLanes lanes;
-    if (make_shear_lanes(p.org, dir, _mm256_load_si256(reinterpret_cast<const __m256i*>(ignore)), lanes))
-        closest_lanes_together(bvh, p, lanes, hits);
+    if (make_shear_lanes(p.org, l.dir, l.ignore, lanes))
+        closest_lanes_together(bvh, p, lanes, l.tmax, hits);
     else
         closest_lane_by_lane(bvh, rays, p, hits);
 }
@@ -191,22 +235,36 @@ void trace_closest_packet(const Bvh& bvh, std::span<const Ray> rays, RayPacket& 
 }  // namespace
 
 // Rays that can hit nothing are left out; the rest go into packets in order.
+// Eight rays in a row that can all hit are a packet as they are, tested and
+// set up in lanes (most batches: the renderer's rays can all hit); after a
+// ray that cannot, the rays are taken one by one until the packet is full.
 void intersect_closest(const Bvh& bvh, std::span<const Ray> rays, std::span<RayHit> hits) {
     const size_t n = std::min(rays.size(), hits.size());
     std::fill(hits.begin(), hits.begin() + static_cast<std::ptrdiff_t>(n), RayHit{});
     if (bvh.wide.empty()) return;
     RayPacket p;
-    for (size_t i = 0; i < n; ++i) {
+    for (size_t i = 0; i < n;) {
+        if (p.count == 0 && n - i >= packet_size) {
+            __m256 row[packet_size];
+            for (int lane = 0; lane < packet_size; ++lane) row[lane] = ray_row(rays[i + static_cast<size_t>(lane)]);
+            const RayLanes l = transpose_rays(row);
+            if (can_hit_mask(l) == 0xff) {
+                for (int lane = 0; lane < packet_size; ++lane) p.index[lane] = i + static_cast<size_t>(lane);
+                p.count = packet_size;
+                trace_closest_packet(bvh, rays, p, l, hits);
+                p.count = 0, i += packet_size;
+                continue;
+            }
+        }
         // make_tri_ray's rule; the lanes' TriRays are made only where a
         // packet's leaf test needs them (closest_lane_by_lane).
-        if (!can_hit_lanes(load_origin(rays[i]), load_dir(rays[i]), rays[i].tmax)) continue;
-        p.tmax[p.count] = rays[i].tmax;
-        p.index[p.count++] = i;
+        if (can_hit_lanes(load_origin(rays[i]), load_dir(rays[i]), rays[i].tmax)) p.index[p.count++] = i;
+        ++i;
         if (p.count < packet_size) continue;
-        trace_closest_packet(bvh, rays, p, hits);
+        trace_closest_packet(bvh, rays, p, gather_lanes(p, rays), hits);
         p.count = 0;
     }
-    if (p.count > 0) trace_closest_packet(bvh, rays, p, hits);
+    if (p.count > 0) trace_closest_packet(bvh, rays, p, gather_lanes(p, rays), hits);
 }
 
 // Each ray first tries the leaf that blocked the last blocked ray (shadow
