@@ -1087,13 +1087,10 @@ TEST(BvhBatch, LazyShearAgreesWithTheValidityRule) {
 // an 8-ray run and batches of every length 1 to 20: every answer is the
 // single query's, bit for bit.
 TEST(BvhBatch, EightRaysInARowAndRaysOneByOneAgree) {
-    Soup s = welded_sphere(32, 16, 1.0f, {0, 0, 0});
-    const Soup wall = grid_cube(6, {-3.0f, -3.0f, -4.0f}, 6.0f);
-    for (const glm::uvec3& t : wall.triangles) {
-        const auto base = static_cast<uint32_t>(s.positions.size());
-        s.triangles.push_back({base + t.x, base + t.y, base + t.z});
-    }
+    const Soup sphere = welded_sphere(32, 16, 1.0f, {0, 0, 0}), wall = grid_cube(6, {-3.0f, -3.0f, -4.0f}, 6.0f);
+    Soup s = sphere;
     s.positions.insert(s.positions.end(), wall.positions.begin(), wall.positions.end());
+    for (const glm::uvec3& t : wall.triangles) s.triangles.push_back(t + static_cast<uint32_t>(sphere.positions.size()));
     const Bvh bvh = build_bvh(s.positions, s.triangles);
     std::mt19937 rng(12);
     std::uniform_real_distribution<float> u(0.0f, 1.0f);

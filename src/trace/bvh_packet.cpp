@@ -146,9 +146,10 @@ void walk_closest(const Bvh& bvh, RayPacket& p, LeafTest&& leaf_test, Limits&& l
     int top = 0;
     uint32_t ref = 0;
     int mask = (1 << p.count) - 1;
+    const SlabPlanes planes = packet_planes(p);
     for (;;) {
         if (!(ref & bvh_leaf_bit)) {
-            if (descend_to_leaves(bvh.wide[ref], p, ref, mask, stack, top)) continue;
+            if (descend_to_leaves(bvh.wide[ref], p, planes, ref, mask, stack, top)) continue;
         } else if (const int changed = leaf_test(bvh.packets[ref & ~bvh_leaf_bit], mask)) {
             p.limit = limits(changed);
             p.limit_max = lane_max(p.limit);

@@ -113,12 +113,19 @@ inline int hit_child(const BvhWideNode& n, int c, const RayPacket& p, __m256& tn
 // missed by every lane's own test, so leaving it out changes nothing.
 // `entry` gets each child's t0, the least entry distance of any lane (for
 // the visiting order); with no intervals it is left as it was.
-inline int packet_children(const BvhWideNode& n, const RayPacket& p, __m256& entry) {
+//
+// `planes` are the near and far planes of p.near as byte offsets
+// (packet_planes): a walk that makes them once per packet saves the address
+// arithmetic of six plane loads per node.
+inline SlabPlanes packet_planes(const RayPacket& p) {
+    return slab_table[static_cast<size_t>(p.near[0] | p.near[1] << 1 | p.near[2] << 2)];
+}
+inline int packet_children(const BvhWideNode& n, const RayPacket& p, const SlabPlanes& planes, __m256& entry) {
     if (!p.intervals) return (1 << n.count) - 1;
     __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_set1_ps(INFINITY);
     for (int a = 0; a < 3; ++a) {
-        const __m256 xn = _mm256_sub_ps(_mm256_load_ps(n.bounds[p.near[a]][a]), p.near_org[a]);
-        const __m256 xf = _mm256_sub_ps(_mm256_load_ps(n.bounds[1 - p.near[a]][a]), p.far_org[a]);
+        const __m256 xn = _mm256_sub_ps(load_planes(n, planes.near[a]), p.near_org[a]);
+        const __m256 xf = _mm256_sub_ps(load_planes(n, planes.far[a]), p.far_org[a]);
         const __m256 tn = _mm256_min_ps(_mm256_mul_ps(xn, p.inv_lo[a]), _mm256_mul_ps(xn, p.inv_hi[a]));
         const __m256 tf = _mm256_max_ps(_mm256_mul_ps(xf, p.inv_lo[a]), _mm256_mul_ps(xf, p.inv_hi[a]));
         t0 = _mm256_max_ps(tn, t0);
@@ -129,6 +136,9 @@ inline int packet_children(const BvhWideNode& n, const RayPacket& p, __m256& ent
     t1 = _mm256_min_ps(_mm256_mul_ps(t1, _mm256_set1_ps(box_slack)), _mm256_set1_ps(p.limit_max));
     entry = t0;
     return _mm256_movemask_ps(_mm256_cmp_ps(t0, t1, _CMP_LE_OQ));
+}
+inline int packet_children(const BvhWideNode& n, const RayPacket& p, __m256& entry) {
+    return packet_children(n, p, packet_planes(p), entry);
 }
 inline int packet_children(const BvhWideNode& n, const RayPacket& p) {
     __m256 entry;
@@ -246,11 +256,11 @@ inline void box_of_leaf(const BvhPacket& leaf, BvhWideNode& n) {
 // only leaves out children that no lane meets. The children are visited
 // near to far by the packet's interval entry t (packet_children's t0)
 // instead of the first ray's own. Without intervals, descend.
-inline bool descend_to_leaves(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask,
-                              PacketEntry* stack, int& top) {
+inline bool descend_to_leaves(const BvhWideNode& n, const RayPacket& p, const SlabPlanes& planes, uint32_t& ref,
+                              int& mask, PacketEntry* stack, int& top) {
     if (!p.intervals) return descend(n, p, ref, mask, stack, top);
     __m256 entry;
-    const int candidates = packet_children(n, p, entry);
+    const int candidates = packet_children(n, p, planes, entry);
     alignas(32) float key[packet_size];
     _mm256_store_ps(key, entry);
     PacketEntry* const hit = stack + top;
@@ -266,6 +276,10 @@ inline bool descend_to_leaves(const BvhWideNode& n, const RayPacket& p, uint32_t
         insert_by_key(hit, count, PacketEntry{n.child[c], m, key[c]});
     }
     return take_nearest(stack, top, count, ref, mask);
+}
+inline bool descend_to_leaves(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask,
+                              PacketEntry* stack, int& top) {
+    return descend_to_leaves(n, p, packet_planes(p), ref, mask, stack, top);
 }
 
 // Each ray first tries the leaf that blocked the last blocked ray (shadow
