@@ -278,11 +278,10 @@ StrataLayout strata_layout(int n) {
 
 glm::vec2 stratified_sample(int i, int n, uint32_t seed) { return stratified_sample(strata_layout(n), i, seed); }
 
-namespace {
-
 using lane::Stratum;
+using lane::stratum_of;
 
-Stratum stratum_of(const StrataLayout& L, int i) {
+Stratum lane::stratum_of(const StrataLayout& L, int i) {
     const int64_t count = L.count;
     const int64_t idx = ((int64_t(i) % count) + count) % count;
     const int64_t wide = L.extra * (L.cols + 1);  // cells in the rows with cols+1 cells
@@ -296,8 +295,6 @@ Stratum stratum_of(const StrataLayout& L, int i) {
     }
     return {idx, count, start, cells, idx - start};
 }
-
-}  // namespace
 
 glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) {
     return lane::jittered(stratum_of(L, i), sample_sequence(seed));
