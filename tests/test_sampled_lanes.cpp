@@ -8,7 +8,6 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <limits>
 #include <random>
 #include <vector>
@@ -168,11 +167,11 @@ TEST(SampledLanes, EdgeCasesStayFinite) {
 
 namespace {
 
-// The fused kernel (weights made on lanes, add_weighed_sample_lanes; Drawn:
-// the points too, add_drawn_sample_lanes) against the path it replaces:
-// sample_light_span with its weights, then add_light, for every sample of
-// `light` at the block's points. Returns the outputs whose bits differ.
-template <Reflection R, bool Normalized, bool Drawn = false>
+// The fused kernel (weights made on lanes, add_weighed_sample_lanes) against
+// the path it replaces: sample_light_span with its weights, then add_light,
+// for every sample of `light` at the block's points. Returns the outputs
+// whose bits differ.
+template <Reflection R, bool Normalized>
 int fused_mismatches(const AreaLight& area, int n, int samples, uint32_t seed) {
     Block want = edge_and_random_block(n, seed);
     std::mt19937 rng(seed);
@@ -192,23 +191,6 @@ int fused_mismatches(const AreaLight& area, int n, int samples, uint32_t seed) {
     const StrataLayout strata = strata_layout(samples);
     const LightArrays lights{};
     for (int smp = 0; smp < samples; ++smp) {
-        if constexpr (Drawn) {
-            sample_light_span(light, strata, smp, n, sequences.data(), want.a[Block::PX].data(),
-                              want.a[Block::PY].data(), want.a[Block::PZ].data(), want.a[Block::SX].data(),
-                              want.a[Block::SY].data(), want.a[Block::SZ].data(), want.a[Block::W].data());
-            add_light<R, LightKind::sampled, true, true, Normalized, false, true, true>(
-                want.points(), n, want.sample(), lights, want.out[0].data(), want.out[1].data(), want.out[2].data());
-            // Scratch that holds garbage: the kernel must not read what it did not write.
-            for (int slot : {Block::SX, Block::SY, Block::SZ, Block::W}) got.a[slot].assign(static_cast<size_t>(n), nan_f);
-            LightSource radiance = got.sample();
-            radiance.sx = radiance.sy = radiance.sz = radiance.weight = nullptr;
-            const SampleScratch scratch{got.a[Block::SX].data(), got.a[Block::SY].data(), got.a[Block::SZ].data(),
-                                        got.a[Block::W].data()};
-            add_drawn_sample_lanes<R, Normalized>(got.points(), n, radiance, light, strata, smp, sequences.data(),
-                                                  scratch, lights, got.out[0].data(), got.out[1].data(),
-                                                  got.out[2].data());
-            continue;
-        }
         for (Block* b : {&want, &got}) {
             float* w = b == &want ? b->a[Block::W].data() : nullptr;
             sample_light_span(light, strata, smp, n, sequences.data(), b->a[Block::PX].data(), b->a[Block::PY].data(),
@@ -249,65 +231,6 @@ TEST(SampledLanes, FusedWeightsAreTheSpanLoopsBitForBit) {
                        fused_mismatches<Reflection::blinn, true>(light, n, samples, seed) +
                        fused_mismatches<Reflection::phong, true>(light, n, samples, seed);
             }
-    EXPECT_EQ(bad, 0);
-}
-
-// The kernel that draws the points too (add_drawn_sample_lanes): rects
-// (one- and two-sided), a triangle and a disk (which the span loop draws);
-// 16, 64 and 4 samples (int-lane jitter), 7 and 12 (the span loop's);
-// block sizes with and without a tail: the span loop's points and weights
-// and add_light's sums, bit for bit.
-TEST(SampledLanes, DrawnPointsAreTheSpanLoopsBitForBit) {
-    AreaLight rect;
-    rect.corner = {-0.5f, -0.5f, 1.5f}, rect.edge1 = {1.0f, 0.0f, 0.0f}, rect.edge2 = {0.0f, 1.0f, 0.0f};
-    AreaLight down = rect;
-    down.edge1 = {0.0f, 1.0f, 0.0f}, down.edge2 = {1.0f, 0.0f, 0.0f};
-    AreaLight both = down;
-    both.two_sided = true;
-    both.corner = {0.3f, -1.7f, 0.25f}, both.edge1 = {1.5f, 0.25f, -0.5f}, both.edge2 = {-0.125f, 2.0f, 0.75f};
-    AreaLight tri = both;
-    tri.shape = AreaShape::triangle;
-    AreaLight disk = down;
-    disk.shape = AreaShape::disk;
-    int bad = 0;
-    for (const AreaLight& light : {rect, down, both, tri, disk})
-        for (int n : {1, 7, 8, 13, 16, 24, 27, 31, 64, 259})
-            for (int samples : {16, 7, 64, 4, 12}) {
-                const auto seed = static_cast<uint32_t>(n * 37 + samples);
-                bad += fused_mismatches<Reflection::blinn, false, true>(light, n, samples, seed) +
-                       fused_mismatches<Reflection::phong, false, true>(light, n, samples, seed) +
-                       fused_mismatches<Reflection::blinn, true, true>(light, n, samples, seed) +
-                       fused_mismatches<Reflection::phong, true, true>(light, n, samples, seed);
-            }
-    EXPECT_EQ(bad, 0);
-}
-
-// The jitter on lanes (lane::jitter_of, the fused kernel's) is the span
-// loop's float one lane by lane, for every stratum of 16 and 128 samples,
-// sequences with the top and bottom bits set included.
-TEST(SampledLanes, LaneJitterIsTheFloatJitter) {
-    int bad = 0;
-    for (int samples : {16, 128, 4}) {
-        const StrataLayout strata = strata_layout(samples);
-        for (int smp = 0; smp < samples; ++smp) {
-            const lane::Stratum st = lane::stratum_of(strata, smp);
-            ASSERT_TRUE(lane::jitter_in_int_lanes(st));
-            for (uint32_t base : {0u, 0xfffffff8u, 0x80000000u, 12345u * uint32_t(smp + 1)}) {
-                uint32_t each[lane_count];
-                for (int k = 0; k < lane_count; ++k) each[k] = base + uint32_t(k) * 0x9e3779b9u;
-                lane::UintLanes seq;
-                std::memcpy(&seq, each, sizeof seq);
-                const lane::UnitPair<Lanes> u = lane::jitter_of(st, seq);
-                for (int k = 0; k < lane_count; ++k) {
-                    const glm::vec2 want = lane::jittered_in_int_lanes(st, each[k]);
-                    bad += !same_bits(u.x[k], want.x) + !same_bits(u.y[k], want.y);
-                    // and the double reference's (jittered<true>) bits
-                    const glm::vec2 ref = lane::jittered<true>(st, each[k]);
-                    bad += !same_bits(u.x[k], ref.x) + !same_bits(u.y[k], ref.y);
-                }
-            }
-        }
-    }
     EXPECT_EQ(bad, 0);
 }
 

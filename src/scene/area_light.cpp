@@ -278,10 +278,11 @@ StrataLayout strata_layout(int n) {
 
 glm::vec2 stratified_sample(int i, int n, uint32_t seed) { return stratified_sample(strata_layout(n), i, seed); }
 
-using lane::Stratum;
-using lane::stratum_of;
+namespace {
 
-Stratum lane::stratum_of(const StrataLayout& L, int i) {
+using lane::Stratum;
+
+Stratum stratum_of(const StrataLayout& L, int i) {
     const int64_t count = L.count;
     const int64_t idx = ((int64_t(i) % count) + count) % count;
     const int64_t wide = L.extra * (L.cols + 1);  // cells in the rows with cols+1 cells
@@ -295,6 +296,8 @@ Stratum lane::stratum_of(const StrataLayout& L, int i) {
     }
     return {idx, count, start, cells, idx - start};
 }
+
+}  // namespace
 
 glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) {
     return lane::jittered(stratum_of(L, i), sample_sequence(seed));

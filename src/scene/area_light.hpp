@@ -82,26 +82,17 @@ glm::vec2 stratified_sample(const StrataLayout& layout, int i, uint32_t seed);
 // steps (murmur3_block for each 32-bit block, seed 0, then murmur3_final) so
 // that a caller hashing many word triples that start with the same word can
 // mix that word once (sample_sequence).
-// U is uint32_t, or eight of them (a GCC vector of uint32_t: the traced
-// path's fused kernel hashes a point's samples on lanes, shade/sampled_light.cpp);
-// the block k is the same for every lane. Integer arithmetic: the same bits
-// in both.
-template <class U>
-inline U rotate_left(U x, int r) { return (x << r) | (x >> (32 - r)); }
-
-template <class U>
-inline U murmur3_block(U h, uint32_t k) {
+inline uint32_t murmur3_block(uint32_t h, uint32_t k) {
     k *= 0xcc9e2d51u;
     k = std::rotl(k, 15);
     k *= 0x1b873593u;
     h ^= k;
-    h = rotate_left(h, 13);
-    return h * 5u + 0xe6546b64u;
+    h = std::rotl(h, 13);
+    return h * 5 + 0xe6546b64u;
 }
 
 // The length (12 bytes: three blocks) and fmix32.
-template <class U>
-inline U murmur3_final(U h) {
+inline uint32_t murmur3_final(uint32_t h) {
     h ^= 12u;
     h ^= h >> 16;
     h *= 0x85ebca6bu;

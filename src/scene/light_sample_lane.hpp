@@ -41,9 +41,6 @@ struct Stratum {
     int64_t idx, count, start, cells, col;
 };
 
-// Sample i's stratum in `layout` (area_light.cpp).
-Stratum stratum_of(const StrataLayout& layout, int i);
-
 // [0,1) from the top 24 bits of a hash: exact in a float. (h >> 8 fits an
 // int32, whose conversion to double has a vector instruction.)
 inline double unit_from_hash(uint32_t h) { return double(int32_t(h >> 8)) * 0x1p-24; }
@@ -72,16 +69,11 @@ inline bool power_of_two(int64_t v) { return v > 0 && (v & (v - 1)) == 0; }
 // The two hashes of a stratum's jitter, hash_seed(seed, idx, 0) and
 // hash_seed(seed, idx, 1), from the sequence sample_sequence(seed): the
 // first two blocks are common to both.
-// U: uint32_t, or UintLanes (eight points' sequences, the same stratum).
-using UintLanes = uint32_t __attribute__((vector_size(32)));
-template <class U>
-struct JitterHashesOf {
-    U x, y;
+struct JitterHashes {
+    uint32_t x, y;
 };
-using JitterHashes = JitterHashesOf<uint32_t>;
-template <class U>
-inline JitterHashesOf<U> jitter_hashes(U sequence, int64_t idx) {
-    const U h = murmur3_block(sequence, uint32_t(idx));
+inline JitterHashes jitter_hashes(uint32_t sequence, int64_t idx) {
+    const uint32_t h = murmur3_block(sequence, uint32_t(idx));
     return {murmur3_final(murmur3_block(h, 0u)), murmur3_final(murmur3_block(h, 1u))};
 }
 
@@ -110,39 +102,22 @@ inline bool jitter_in_int_lanes(const Stratum& s) {
     return power_of_two(s.cells) && power_of_two(s.count) && s.count <= 128;
 }
 
-// A jitter (u1, u2) in the float type F: float, or Lanes.
-template <class F>
-struct UnitPair {
-    F x, y;
-};
-
-// The formula for one sequence (U = uint32_t, F = float: the span loop,
-// which g++ vectorises) or eight (U = UintLanes, F = Lanes: the traced path's
-// fused kernel, shade/sampled_light.cpp). Integer and exact-scale
-// arithmetic, one compare: the same bits in both.
-template <class U, class F = std::conditional_t<std::is_same_v<U, uint32_t>, float, Lanes>>
-inline UnitPair<F> jitter_of(const Stratum& s, U sequence) {
-    using I = IntOf<F>;
+inline glm::vec2 jittered_in_int_lanes(const Stratum& s, uint32_t sequence) {
     const auto col = int32_t(s.col), start = int32_t(s.start), cells = int32_t(s.cells), count = int32_t(s.count);
-    const JitterHashesOf<U> hash = jitter_hashes(sequence, s.idx);
-    const auto mx = std::bit_cast<I>(hash.x >> 8u);  // below 2^24: the same value signed
-    const auto my = std::bit_cast<I>(hash.y >> 8u);
-    const F vx = to_float(col * (1 << 24) + mx), vy = to_float(start * (1 << 24) + my * cells);
-    const F x = vx * (0x1p-24f / float(cells)), y = vy * (0x1p-24f / float(count));
+    const JitterHashes hash = jitter_hashes(sequence, s.idx);
+    const auto mx = int32_t(hash.x >> 8);
+    const auto my = int32_t(hash.y >> 8);
+    const float vx = float(col * (1 << 24) + mx), vy = float(start * (1 << 24) + my * cells);
+    const float x = vx * (0x1p-24f / float(cells)), y = vy * (0x1p-24f / float(count));
     // keep_in_stratum's tests, in float and unscaled: x·cells = vx·2⁻²⁴ exactly (a
     // power-of-two scale of a normal float), so x·cells >= hi is
     // vx >= hi·2²⁴. The test x·cells < lo is never true: lo·2²⁴ is a float
     // <= the integer vx rounds from, and rounding is monotonic (nor after
-    // the step down, from vx >= hi·2²⁴ >= (lo + 1)·2²⁴). A step down starts
-    // from x > 0: its bits, signed, do not wrap.
-    const I down_x = int_if(vx >= splat<F>(float(col + 1) * 0x1p24f));
-    const I down_y = int_if(vy >= splat<F>(float(start + cells) * 0x1p24f));
-    return {float_of_bits(bits_of(x) - down_x), float_of_bits(bits_of(y) - down_y)};
-}
-
-inline glm::vec2 jittered_in_int_lanes(const Stratum& s, uint32_t sequence) {
-    const UnitPair<float> u = jitter_of(s, sequence);
-    return {u.x, u.y};
+    // the step down, from vx >= hi·2²⁴ >= (lo + 1)·2²⁴).
+    const uint32_t down_x = vx >= float(col + 1) * 0x1p24f ? 1u : 0u;
+    const uint32_t down_y = vy >= float(start + cells) * 0x1p24f ? 1u : 0u;
+    return {std::bit_cast<float>(std::bit_cast<uint32_t>(x) - down_x),
+            std::bit_cast<float>(std::bit_cast<uint32_t>(y) - down_y)};
 }
 
 // Concentric map of [0,1)² onto the unit disk (Shirley & Chiu 1997, "A low
@@ -171,37 +146,12 @@ inline T fma_dot(glm::vec<3, T> a, glm::vec<3, T> b) {
     return std::fma(a.z, b.z, std::fma(a.y, b.y, a.x * b.x));
 }
 
-// std's fma and sqrt, and on Lanes the instructions with the same results
-// (one vfmadd is std::fma, vsqrtps std::sqrt).
-template <class T>
-inline T fma_of(T a, T b, T c) { return std::fma(a, b, c); }
-inline Lanes fma_of(Lanes a, Lanes b, Lanes c) { return _mm256_fmadd_ps(a, b, c); }
-template <class T>
-inline T sqrt_t(T x) { return std::sqrt(x); }
-inline Lanes sqrt_t(Lanes x) { return sqrt_of(x); }
-
-// origin + s·ea + t·eb on one axis, rounded as fma(t, eb, fma(s, ea, origin)).
-template <class T>
-inline T on_plane_axis(T origin, T s, T ea, T t, T eb) { return fma_of(t, eb, fma_of(s, ea, origin)); }
-
+// origin + s·ea + t·eb, rounded as fma(t, eb, fma(s, ea, origin)), per axis.
 template <class T>
 inline glm::vec<3, T> on_plane(glm::vec<3, T> origin, T s, glm::vec<3, T> ea, T t, glm::vec<3, T> eb) {
     glm::vec<3, T> y;
-    for (int c = 0; c < 3; ++c) y[c] = on_plane_axis(origin[c], s, ea[c], t, eb[c]);
+    for (int c = 0; c < 3; ++c) y[c] = std::fma(t, eb[c], std::fma(s, ea[c], origin[c]));
     return y;
-}
-
-// The plane coordinates (s, t) of the point at (u1, u2) of a rect (u1, u2)
-// or a triangle (√u1·(1-u2), √u1·u2: barycentrics 1-√u1, s, t), in T:
-// double, float or Lanes.
-template <AreaShape S, class T>
-inline UnitPair<T> plane_coords(T a, T b) {
-    static_assert(S != AreaShape::disk, "the disk goes through the concentric map");
-    if constexpr (S == AreaShape::rect) return {a, b};
-    else {
-        const T su = sqrt_t(a);
-        return {su * (1.0f - b), su * b};
-    }
 }
 
 // The point at (u1, u2) of a non-degenerate light of shape S (origin, ea, eb:
@@ -214,9 +164,11 @@ inline glm::vec3 point_on_light(glm::vec<3, T> origin, glm::vec<3, T> ea, glm::v
     if constexpr (S == AreaShape::disk) {
         const glm::dvec2 d = concentric_disk(a, b);
         return glm::vec3(on_plane(origin, T(d.x), ea, T(d.y), eb));
+    } else if constexpr (S == AreaShape::rect) {
+        return glm::vec3(on_plane(origin, a, ea, b, eb));
     } else {
-        const UnitPair<T> st = plane_coords<S, T>(a, b);
-        return glm::vec3(on_plane(origin, st.x, ea, st.y, eb));
+        const T su = std::sqrt(a);
+        return glm::vec3(on_plane(origin, su * (1 - b), ea, su * b, eb));
     }
 }
 
@@ -227,6 +179,12 @@ inline glm::vec3 point_on_light(glm::vec<3, T> origin, glm::vec<3, T> ea, glm::v
 // same results (lanes.hpp: vmaxps/vminps with swapped operands are std::max
 // and std::min, NaN and signed zeros included; one vfmadd is std::fma; the
 // sign bit cleared is std::abs). A comparison gives a bool or a lane mask.
+template <class T>
+inline T fma_of(T a, T b, T c) { return std::fma(a, b, c); }
+inline Lanes fma_of(Lanes a, Lanes b, Lanes c) { return _mm256_fmadd_ps(a, b, c); }
+template <class T>
+inline T sqrt_t(T x) { return std::sqrt(x); }
+inline Lanes sqrt_t(Lanes x) { return sqrt_of(x); }
 template <class T>
 inline T min_t(T a, T b) { return std::min(a, b); }
 inline Lanes min_t(Lanes a, Lanes b) { return min_of(a, b); }

@@ -328,12 +328,11 @@ uint64_t add_area_light(const ShadeFrame& job, const ShadePoints& s, float* cons
     uint32_t* seed = ids[LIGHT_SEED];
     for (int k = 0; k < n; ++k) seed[k] = sample_sequence(area_light_sample_seed(ids[SEED][k], li));
     float *sx = a[LPX], *sy = a[LPY], *sz = a[LPZ], *w = a[LW];
-    // Unshadowed, plain materials: the points and weights are made in the
-    // kernel (add_drawn_sample_lanes), not stored by the span loop and reloaded.
+    // Unshadowed, plain materials: the weights are made in the kernel
+    // (add_weighed_sample_lanes), not stored by the span loop and reloaded.
     const bool weigh_in_kernel = !Extended && !shadows && prepared.ok;
     for (int smp = 0; smp < samples; ++smp) {
-        // Weighed in the kernel: the kernel draws the points as well.
-        if (!weigh_in_kernel) sample_light_span(prepared, strata, smp, n, seed, a[PX], a[PY], a[PZ], sx, sy, sz, w);
+        sample_light_span(prepared, strata, smp, n, seed, a[PX], a[PY], a[PZ], sx, sy, sz, weigh_in_kernel ? nullptr : w);
         if (shadows) rays += shadow_samples<Extended>(job, a, ids, n, worker);
         LightSource src;
         src.sx = sx, src.sy = sy, src.sz = sz, src.weight = w;
@@ -343,8 +342,7 @@ uint64_t add_area_light(const ShadeFrame& job, const ShadePoints& s, float* cons
             add_light<R, LightKind::sampled, true, true, Normalized, true, true, true>(s, n, src, job.lights, a[OR],
                                                                                   a[OG], a[OB]);
         else if (weigh_in_kernel)
-            add_drawn_sample_lanes<R, Normalized>(s, n, src, prepared, strata, smp, seed, {sx, sy, sz, w}, job.lights,
-                                                  a[OR], a[OG], a[OB]);
+            add_weighed_sample_lanes<R, Normalized>(s, n, src, prepared, samples, w, job.lights, a[OR], a[OG], a[OB]);
         else add_sample_lanes<R, Normalized>(s, n, src, job.lights, a[OR], a[OG], a[OB]);
     }
     return rays;

@@ -103,42 +103,4 @@ extern template void add_weighed_sample_lanes<Reflection::blinn, true>(const Sha
                                                                     const PreparedLight&, int, float*,
                                                                     const LightArrays&, float*, float*, float*);
 
-// The same with the sample points drawn in the kernel too (sample `i` of
-// `strata` for each point's sequence, sequences[k] = sample_sequence of its
-// seed): for a rect or triangle light whose strata take the int-lane jitter
-// (lane::jitter_in_int_lanes: N = 4, 8, 16, 64, 128 ...), the jitter and the
-// point are made on lanes with the span loop's operations and bits
-// (lane::jitter_of, plane_coords, on_plane_axis), so sample_light_span's
-// stores and this kernel's reloads of sx, sy, sz go. Other lights go through
-// sample_light_span and add_weighed_sample_lanes. Of `sample` only the
-// radiance (er, eg, eb) is read; the sample points and weights that go
-// through arrays (the last n % 8 points', or all for other lights) are
-// written to `scratch`.
-// Test SampledLanes.DrawnPointsAreTheSpanLoopsBitForBit.
-struct SampleScratch {
-    float *sx, *sy, *sz, *weight;  // n floats each
-};
-
-template <Reflection R, bool Normalized>
-void add_drawn_sample_lanes(const ShadePoints& points, int n, const LightSource& sample, const PreparedLight& light,
-                            const StrataLayout& strata, int i, const uint32_t* sequences,
-                            const SampleScratch& scratch, const LightArrays& lights, float* out_r, float* out_g, float* out_b);
-
-extern template void add_drawn_sample_lanes<Reflection::phong, false>(const ShadePoints&, int, const LightSource&,
-                                                                  const PreparedLight&, const StrataLayout&, int,
-                                                                  const uint32_t*, const SampleScratch&, const LightArrays&,
-                                                                  float*, float*, float*);
-extern template void add_drawn_sample_lanes<Reflection::phong, true>(const ShadePoints&, int, const LightSource&,
-                                                                  const PreparedLight&, const StrataLayout&, int,
-                                                                  const uint32_t*, const SampleScratch&, const LightArrays&,
-                                                                  float*, float*, float*);
-extern template void add_drawn_sample_lanes<Reflection::blinn, false>(const ShadePoints&, int, const LightSource&,
-                                                                  const PreparedLight&, const StrataLayout&, int,
-                                                                  const uint32_t*, const SampleScratch&, const LightArrays&,
-                                                                  float*, float*, float*);
-extern template void add_drawn_sample_lanes<Reflection::blinn, true>(const ShadePoints&, int, const LightSource&,
-                                                                  const PreparedLight&, const StrataLayout&, int,
-                                                                  const uint32_t*, const SampleScratch&, const LightArrays&,
-                                                                  float*, float*, float*);
-
 }  // namespace shadelab
