@@ -209,9 +209,10 @@ int fused_mismatches(const AreaLight& area, int n, int samples, uint32_t seed) {
 }  // namespace
 
 // One- and two-sided rect lights and a triangle light, 16 and 7 samples, on
-// block sizes with and without a tail, with and without a lone group of 8
-// after the kernel's pairs of groups (16, 24, 27, 31): the fused weights and
-// sums are the span loop's and add_light's, bit for bit.
+// block sizes with and without a tail, with and without a pair or a lone
+// group of 8 after the kernel's threes of groups (16, 24, 27, 31, 35, 40,
+// 64): the fused weights and sums are the span loop's and add_light's, bit
+// for bit.
 TEST(SampledLanes, FusedWeightsAreTheSpanLoopsBitForBit) {
     AreaLight rect;
     rect.corner = {-0.5f, -0.5f, 1.5f}, rect.edge1 = {1.0f, 0.0f, 0.0f}, rect.edge2 = {0.0f, 1.0f, 0.0f};
@@ -223,7 +224,7 @@ TEST(SampledLanes, FusedWeightsAreTheSpanLoopsBitForBit) {
     tri.shape = AreaShape::triangle;
     int bad = 0;
     for (const AreaLight& light : {rect, down, both, tri})
-        for (int n : {1, 7, 8, 13, 16, 24, 27, 31, 64, 259})
+        for (int n : {1, 7, 8, 13, 16, 24, 27, 31, 35, 40, 64, 259})
             for (int samples : {16, 7}) {
                 const auto seed = static_cast<uint32_t>(n * 31 + samples);
                 bad += fused_mismatches<Reflection::blinn, false>(light, n, samples, seed) +
