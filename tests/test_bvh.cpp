@@ -1218,6 +1218,45 @@ TEST(BvhSortedPush, PushesTheHitChildrenFarToNearLikeTheBranchyPush) {
         }
 }
 
+// The packet node step's children with the nearest kept in registers
+// (packet::HitChildren: add_child, take_nearest) are pushed and popped in
+// the order of insert_by_key over all of them, the nearest (last) popped:
+// every sequence of up to 8 children with keys from a small pool (ties,
+// +0 and -0, +inf), the stack top anywhere, bit for bit.
+TEST(BvhPacketPush, NearestInRegistersKeepsTheInsertionOrder) {
+    std::mt19937 rng(12);
+    const float pool[6] = {0.0f, -0.0f, 1.0f, 2.5f, 1e30f, INFINITY};
+    std::uniform_int_distribution<int> pick(0, 5), length(0, bvh_width), start(0, 5);
+    for (int round = 0; round < 20000; ++round) {
+        const int count = length(rng), top0 = start(rng);
+        packet::PacketEntry all[bvh_width];
+        for (int i = 0; i < count; ++i)
+            all[i] = {static_cast<uint32_t>(100 + i), 1 + i, pool[round % 7 == 0 ? 0 : pick(rng)]};
+        packet::PacketEntry sorted[bvh_width];
+        int n = 0;
+        for (int i = 0; i < count; ++i) packet::insert_by_key(sorted, n, all[i]);
+        packet::PacketEntry stack[simd::sorted_stack_size];
+        packet::HitChildren h{stack + top0};
+        for (int i = 0; i < count; ++i) packet::add_child(h, all[i]);
+        int top = top0;
+        uint32_t ref = 7;
+        int mask = -3;
+        ASSERT_EQ(packet::take_nearest(h, top, ref, mask), count > 0);
+        if (count == 0) {
+            ASSERT_EQ(top, top0);
+            continue;
+        }
+        ASSERT_EQ(top, top0 + count - 1);
+        ASSERT_EQ(ref, sorted[count - 1].ref) << "round " << round;
+        ASSERT_EQ(mask, sorted[count - 1].mask);
+        for (int i = 0; i < count - 1; ++i) {
+            ASSERT_EQ(stack[top0 + i].ref, sorted[i].ref) << "round " << round << " entry " << i;
+            ASSERT_EQ(stack[top0 + i].mask, sorted[i].mask);
+            ASSERT_EQ(std::bit_cast<uint32_t>(stack[top0 + i].key), std::bit_cast<uint32_t>(sorted[i].key));
+        }
+    }
+}
+
 namespace {
 // The lane-by-lane fold that closest_in_packet replaced: the reference.
 void lane_by_lane_closest(const BvhPacket& p, const simd::TriRay& r, float tmax, simd::Closest& c) {

@@ -113,8 +113,8 @@ inline int load_origins(const float* ox, const float* oy, const float* oz, const
 // - dir = 0: lo > o makes the near distance +inf (dir = +0) or the far one
 //   -inf (dir = -0).
 // A child with hi < B, B below m - 2^-60 for the least coordinate m, the
-// same way round. packet_children computes exactly this test from near =
-// 0, near_org = A, far_org = B and 1/dir bounds +inf: lo - A > 0 gives
+// same way round. packet_children computes exactly this test from the lo
+// plane as the near one, near_org = A, far_org = B and 1/dir bounds +inf: lo - A > 0 gives
 // t0 = +inf, hi - B < 0 gives t1 = -inf, and any other difference gives
 // -inf, +inf or (for 0) NaN, which its max and min leave out (they keep the
 // other operand, the operand order of hit_child). So this leans on
@@ -136,7 +136,7 @@ inline void segment_box_intervals(RayPacket& p, const __m256 end[3], float tmax)
         }
         // nextafter of the rounded sum lies beyond the exact sum.
         const float hi = lane_max(_mm256_max_ps(p.org[a], end[a])), lo = lane_min(_mm256_min_ps(p.org[a], end[a]));
-        p.near[a] = 0;
+        p.near_plane[a] = slab_table[0].near[a], p.far_plane[a] = slab_table[0].far[a];  // the lo side near
         p.near_org[a] = _mm256_set1_ps(next_float_above(hi + 0x1p-60f));
         p.far_org[a] = _mm256_set1_ps(next_float_below(lo - 0x1p-60f));
         p.inv_lo[a] = inf, p.inv_hi[a] = inf;

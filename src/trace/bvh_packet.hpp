@@ -32,10 +32,12 @@ struct RayPacket {
     // The packet as intervals (see packet_children), when every ray's 1/dir
     // is finite and of one sign per axis: per axis the origin bound the near
     // and the far slab distance is taken from, 1/dir's least and greatest
-    // value, and 1 where dir < 0 (the hi side is entered first).
+    // value, and the near and far planes as byte offsets in a BvhWideNode
+    // (slab_table's: the hi side is near where dir < 0), made once per
+    // packet rather than indexed from a side number at every node.
     bool intervals = false;
     __m256 near_org[3], far_org[3], inv_lo[3], inv_hi[3];
-    int near[3];
+    uint32_t near_plane[3], far_plane[3];
     TriRay one[packet_size];            // each ray alone, for the leaf tests
     float tmax[packet_size];
     size_t index[packet_size];          // the ray's index in the batch
@@ -63,19 +65,22 @@ inline void load_intervals(RayPacket& p) {
     const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
     const __m256 inf = _mm256_set1_ps(INFINITY);
     bool ok = true;
+    int hi_first = 0;  // bit a: dir_a < 0 (lane 0's sign; every lane's when ok)
     for (int a = 0; a < 3; ++a) {
         const __m256 inv = p.inv_dir[a];
         const int finite = _mm256_movemask_ps(_mm256_cmp_ps(_mm256_and_ps(inv, abs_mask), inf, _CMP_LT_OQ));
         const int negative = _mm256_movemask_ps(inv);
         ok = ok && finite == 0xff && (negative == 0 || negative == 0xff);
-        p.near[a] = negative & 1;
+        hi_first |= (negative & 1) << a;
         // dir > 0: near side lo - (greatest origin) is the least lo - o, far
         // side hi - (least origin) the greatest; dir < 0 the other way round.
         const float org_lo = lane_min(p.org[a]), org_hi = lane_max(p.org[a]);
-        p.near_org[a] = _mm256_set1_ps(p.near[a] ? org_lo : org_hi);
-        p.far_org[a] = _mm256_set1_ps(p.near[a] ? org_hi : org_lo);
+        p.near_org[a] = _mm256_set1_ps(negative & 1 ? org_lo : org_hi);
+        p.far_org[a] = _mm256_set1_ps(negative & 1 ? org_hi : org_lo);
         p.inv_lo[a] = _mm256_set1_ps(lane_min(inv)), p.inv_hi[a] = _mm256_set1_ps(lane_max(inv));
     }
+    const SlabPlanes& planes = slab_table[static_cast<size_t>(hi_first)];
+    for (int a = 0; a < 3; ++a) p.near_plane[a] = planes.near[a], p.far_plane[a] = planes.far[a];
     p.intervals = ok;
 }
 
@@ -117,8 +122,8 @@ inline int packet_children(const BvhWideNode& n, const RayPacket& p, __m256& ent
     if (!p.intervals) return (1 << n.count) - 1;
     __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_set1_ps(INFINITY);
     for (int a = 0; a < 3; ++a) {
-        const __m256 xn = _mm256_sub_ps(_mm256_load_ps(n.bounds[p.near[a]][a]), p.near_org[a]);
-        const __m256 xf = _mm256_sub_ps(_mm256_load_ps(n.bounds[1 - p.near[a]][a]), p.far_org[a]);
+        const __m256 xn = _mm256_sub_ps(load_planes(n, p.near_plane[a]), p.near_org[a]);
+        const __m256 xf = _mm256_sub_ps(load_planes(n, p.far_plane[a]), p.far_org[a]);
         const __m256 tn = _mm256_min_ps(_mm256_mul_ps(xn, p.inv_lo[a]), _mm256_mul_ps(xn, p.inv_hi[a]));
         const __m256 tf = _mm256_max_ps(_mm256_mul_ps(xf, p.inv_lo[a]), _mm256_mul_ps(xf, p.inv_hi[a]));
         t0 = _mm256_max_ps(tn, t0);
@@ -141,33 +146,57 @@ struct PacketEntry {
     float key;  // entry t of the child's first ray: the visiting order
 };
 
-// Inserts e into hit[0, count), kept far to near by key (the nearest last).
+// Inserts e into hit[0, count), kept far to near by key (the nearest last;
+// of equal keys the one inserted later is the nearer).
 inline void insert_by_key(PacketEntry* hit, int& count, const PacketEntry& e) {
     int i = count++;
     for (; i > 0 && hit[i - 1].key < e.key; --i) hit[i] = hit[i - 1];
     hit[i] = e;
 }
 
-// Pops the nearest of the `count` entries just placed above the top of the
-// stack into ref/mask, the others staying pushed; false when count is 0.
-inline bool take_nearest(PacketEntry* stack, int& top, int count, uint32_t& ref, int& mask) {
-    if (count == 0) return false;
-    top += count - 1;
-    ref = stack[top].ref, mask = stack[top].mask;
+// A node's hit children as the node step finds them: the nearest so far in
+// registers, the others insertion-sorted far to near in place above the top
+// of the stack (`hit`, which is stack + top). The order is that of
+// insert_by_key over all of them: the nearest is the least key, of equal keys
+// the latest (a later child of equal key replaces it), and the one it
+// replaces is inserted then, nearer than the equal keys already there (those
+// came before it). The nearest is never stored: the next node's address
+// comes from a register, not from a store forwarded to a load.
+struct HitChildren {
+    PacketEntry* hit;
+    int count = 0;  // entries in hit
+    bool any = false;
+    PacketEntry nearest{};
+};
+inline void add_child(HitChildren& h, const PacketEntry& e) {
+    if (!h.any) {
+        h.nearest = e, h.any = true;
+    } else if (e.key <= h.nearest.key) {
+        insert_by_key(h.hit, h.count, h.nearest);
+        h.nearest = e;
+    } else {
+        insert_by_key(h.hit, h.count, e);
+    }
+}
+
+// Pushes the others (they are in place) and pops the nearest into ref/mask;
+// false when no child was hit.
+inline bool take_nearest(const HitChildren& h, int& top, uint32_t& ref, int& mask) {
+    if (!h.any) return false;
+    top += h.count;
+    ref = h.nearest.ref, mask = h.nearest.mask;
     return true;
 }
 
 // Pushes the node's children that some ray in `mask` meets, far to near by
 // their first ray's entry t, and pops the nearest into ref/mask. False when
 // no ray meets any child. The children are insertion-sorted in place above
-// the top of the stack, the nearest last, one entry past the new top (so
-// `stack` holds sorted_stack_size entries): sorting in a local array and
-// pushing count - 1 of them compiled to a memcpy call, which spilled and
-// reloaded the packet's ymm registers around it, and a fixed 8-entry copy
-// reads the narrow stores back as wide loads (a stalled store forward).
+// the top of the stack (HitChildren): sorting in a local array and pushing
+// count - 1 of them compiled to a memcpy call, which spilled and reloaded
+// the packet's ymm registers around it, and a fixed 8-entry copy reads the
+// narrow stores back as wide loads (a stalled store forward).
 inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int& mask, PacketEntry* stack, int& top) {
-    PacketEntry* const hit = stack + top;
-    int count = 0;
+    HitChildren h{stack + top};
     for (int candidates = packet_children(n, p); candidates; candidates &= candidates - 1) {
         const int c = __builtin_ctz(static_cast<unsigned>(candidates));
         __m256 tnear;
@@ -175,9 +204,9 @@ inline bool descend(const BvhWideNode& n, const RayPacket& p, uint32_t& ref, int
         if (m == 0) continue;
         alignas(32) float t[packet_size];
         _mm256_store_ps(t, tnear);
-        insert_by_key(hit, count, PacketEntry{n.child[c], m, t[__builtin_ctz(static_cast<unsigned>(m))]});
+        add_child(h, PacketEntry{n.child[c], m, t[__builtin_ctz(static_cast<unsigned>(m))]});
     }
-    return take_nearest(stack, top, count, ref, mask);
+    return take_nearest(h, top, ref, mask);
 }
 
 // Lane `lane`'s triangle ray, made the first time a leaf needs it: most
@@ -253,8 +282,7 @@ inline bool descend_to_leaves(const BvhWideNode& n, const RayPacket& p, uint32_t
     const int candidates = packet_children(n, p, entry);
     alignas(32) float key[packet_size];
     _mm256_store_ps(key, entry);
-    PacketEntry* const hit = stack + top;
-    int count = 0;
+    HitChildren h{stack + top};
     for (int left = candidates; left; left &= left - 1) {
         const int c = __builtin_ctz(static_cast<unsigned>(left));
         int m = mask;
@@ -263,9 +291,9 @@ inline bool descend_to_leaves(const BvhWideNode& n, const RayPacket& p, uint32_t
             m &= hit_child(n, c, p, tnear);
             if (m == 0) continue;
         }
-        insert_by_key(hit, count, PacketEntry{n.child[c], m, key[c]});
+        add_child(h, PacketEntry{n.child[c], m, key[c]});
     }
-    return take_nearest(stack, top, count, ref, mask);
+    return take_nearest(h, top, ref, mask);
 }
 
 // Each ray first tries the leaf that blocked the last blocked ray (shadow
