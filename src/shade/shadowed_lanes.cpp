@@ -62,7 +62,7 @@ inline bool inputs_in_bounds(const LanePoints& pt) {
 
 // The sums +0 or finite and positive (their bits: −0 and every negative sum
 // fail): adding ±0 leaves each as it is.
-inline bool sums_keep_under_zero(const Triple<Lanes>& sum) {
+inline bool zero_leaves_sums_unchanged(const Triple<Lanes>& sum) {
     const __m256i m = _mm256_max_epu32(_mm256_max_epu32(std::bit_cast<__m256i>(sum.x), std::bit_cast<__m256i>(sum.y)),
                                        std::bit_cast<__m256i>(sum.z));
     return all_at_most(m, 3.4028235e38f);
@@ -104,7 +104,7 @@ template <Reflection R, bool Normalized>
     if (skip != 0 && !inputs_in_bounds(pt)) skip = 0;
     for (int l = 0; l < lights; ++l) {
         const Lanes w = weight(l);
-        if ((skip >> l & 1) != 0 && sums_keep_under_zero(sum)) continue;
+        if ((skip >> l & 1) != 0 && zero_leaves_sums_unchanged(sum)) continue;
         if (l < sh.point_count)
             add_light_lanes<R, LightKind::weighted_point, true, true, Normalized>(pt, shadowed_light(sh, l), sum, w);
         else
