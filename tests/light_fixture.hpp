@@ -1,6 +1,7 @@
 // light_fixture.hpp — a set of point and directional lights as the
 // LightArrays the shading kernel reads (test_shade.cpp, test_kernel_lanes.cpp).
 #pragma once
+#include <random>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -31,5 +32,23 @@ struct Lights {
         for (int c = 0; c < 3; ++c) dd[c].push_back(d[c]), dr[c].push_back(r[c]);
     }
 };
+
+// ShadePoints over a kernel test's slot arrays whose first 13 slots are
+// position, normal, Kd, Ks and Ns (the blocks of test_sampled_lanes.cpp and
+// test_shadowed_lanes.cpp); no texture coordinates.
+inline ShadePoints points_of(const std::vector<float>* a) {
+    return ShadePoints{a[0].data(), a[1].data(), a[2].data(),  a[3].data(),  a[4].data(),  a[5].data(),
+                       nullptr,     nullptr,     nullptr,      a[6].data(),  a[7].data(),  a[8].data(),
+                       a[9].data(), a[10].data(), a[11].data(), a[12].data()};
+}
+
+// A random unit vector (normal components, normalised).
+inline glm::vec3 random_unit(std::mt19937& rng) {
+    std::normal_distribution<float> g;
+    for (;;) {
+        const glm::vec3 v(g(rng), g(rng), g(rng));
+        if (glm::dot(v, v) > 1e-6f) return glm::normalize(v);
+    }
+}
 
 }  // namespace shadelab::fixture

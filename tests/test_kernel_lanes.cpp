@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "float_bits.hpp"
 #include "base/lanes.hpp"
 #include "shade/shade.hpp"
 #include "light_fixture.hpp"
@@ -30,7 +31,7 @@ const std::vector<float>& special_floats() {
     return v;
 }
 
-bool same_bits(float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); }
+using fixture::same_bits;
 
 // Points to shade as arrays, filled with random and edge-case inputs.
 struct PointArrays {

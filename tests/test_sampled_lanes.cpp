@@ -12,6 +12,8 @@
 #include <random>
 #include <vector>
 
+#include "float_bits.hpp"
+#include "light_fixture.hpp"
 #include "shade/sampled_light.hpp"
 
 using namespace shadelab;
@@ -20,7 +22,7 @@ namespace {
 
 constexpr float nan_f = std::numeric_limits<float>::quiet_NaN();
 
-bool same_bits(float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); }
+using fixture::same_bits;
 
 // One block of points with their view vectors, one sample per point, and
 // the sums the sample is added to.
@@ -34,9 +36,8 @@ struct Block {
         for (auto& v : out) v.assign(static_cast<size_t>(n) + 1, 0.0f);
     }
     ShadePoints points() const {
-        ShadePoints s{a[PX].data(),  a[PY].data(),  a[PZ].data(),  a[NX].data(),  a[NY].data(),  a[NZ].data(),
-                      nullptr,       nullptr,       nullptr,       a[KDR].data(), a[KDG].data(), a[KDB].data(),
-                      a[KSR].data(), a[KSG].data(), a[KSB].data(), a[NS].data()};
+        static_assert(PX == 0 && NS == 12);  // fixture::points_of's layout
+        ShadePoints s = fixture::points_of(a);
         s.vx = a[VX].data(), s.vy = a[VY].data(), s.vz = a[VZ].data();
         // The traced path's per-point eyes (add_light<..., PointEye> reads
         // them even where the view vectors are given): all at the origin.
@@ -61,25 +62,12 @@ int output_mismatches(const Block& got, const Block& want) {
     int bad = 0;
     for (int c = 0; c < 3; ++c)
         for (size_t i = 0; i < want.out[c].size(); ++i) {
-            const float g = got.out[c][i], w = want.out[c][i];
-#if defined(__SANITIZE_ADDRESS__)
-            const bool ok = same_bits(g, w) || (std::isnan(g) && std::isnan(w)) ||
-                            std::abs(g - w) <= 1e-5f * std::abs(w) + 1e-30f;
-#else
-            const bool ok = same_bits(g, w);
-#endif
-            bad += !ok;
+            bad += !fixture::sums_agree(got.out[c][i], want.out[c][i]);
         }
     return bad;
 }
 
-glm::vec3 random_unit(std::mt19937& rng) {
-    std::normal_distribution<float> g;
-    for (;;) {
-        const glm::vec3 v(g(rng), g(rng), g(rng));
-        if (glm::dot(v, v) > 1e-6f) return glm::normalize(v);
-    }
-}
+using fixture::random_unit;
 
 // Points on and around a floor under a rect light, as the traced path sees
 // them, and every few points an edge case: the sample on the point (r = 0)

@@ -13,6 +13,7 @@
 #include <random>
 #include <vector>
 
+#include "float_bits.hpp"
 #include "light_fixture.hpp"
 #include "shade/shadowed_lanes.hpp"
 
@@ -23,7 +24,7 @@ namespace {
 constexpr float nan_f = std::numeric_limits<float>::quiet_NaN();
 constexpr float inf_f = std::numeric_limits<float>::infinity();
 
-bool same_bits(float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); }
+using fixture::same_bits;
 
 // One block of points, each light's visibility at them, and the sums
 // (ambient and earlier lights) the lights are added to.
@@ -38,9 +39,8 @@ struct Block {
         for (auto& v : out) v.assign(static_cast<size_t>(n) + 1, 0.0f);
     }
     ShadePoints points() const {
-        ShadePoints s{a[PX].data(),  a[PY].data(),  a[PZ].data(),  a[NX].data(),  a[NY].data(),  a[NZ].data(),
-                      nullptr,       nullptr,       nullptr,       a[KDR].data(), a[KDG].data(), a[KDB].data(),
-                      a[KSR].data(), a[KSG].data(), a[KSB].data(), a[NS].data()};
+        static_assert(PX == 0 && NS == 12);  // fixture::points_of's layout
+        ShadePoints s = fixture::points_of(a);
         s.ex = a[EX].data(), s.ey = a[EY].data(), s.ez = a[EZ].data();
         return s;
     }
@@ -49,13 +49,7 @@ struct Block {
     }
 };
 
-glm::vec3 random_unit(std::mt19937& rng) {
-    std::normal_distribution<float> g;
-    for (;;) {
-        const glm::vec3 v(g(rng), g(rng), g(rng));
-        if (glm::dot(v, v) > 1e-6f) return glm::normalize(v);
-    }
-}
+using fixture::random_unit;
 
 // Each group of eight gets, per light, all points dark (the skip), all lit,
 // or a mix; the edge cases (one per group) fall into groups of every kind:
@@ -136,15 +130,7 @@ int mismatches(const fixture::Lights& set, int n, uint32_t seed) {
     int bad = 0;
     for (int c = 0; c < 3; ++c)
         for (size_t i = 0; i < want.out[c].size(); ++i) {
-            const float g = got.out[c][i], w = want.out[c][i];
-#if defined(__SANITIZE_ADDRESS__)
-            // The sanitizer build fuses multiply-adds differently in the two forms.
-            const bool ok = same_bits(g, w) || (std::isnan(g) && std::isnan(w)) ||
-                            std::abs(g - w) <= 1e-5f * std::abs(w) + 1e-30f;
-#else
-            const bool ok = same_bits(g, w);
-#endif
-            bad += !ok;
+            bad += !fixture::sums_agree(got.out[c][i], want.out[c][i]);
         }
     return bad;
 }
