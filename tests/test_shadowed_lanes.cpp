@@ -139,13 +139,16 @@ int mismatches(const fixture::Lights& set, int n, uint32_t seed) {
 // one; a directional one alone; lights at the bounds (E at max_light, one
 // beyond the skip's position bound: never skipped).
 std::vector<fixture::Lights> light_sets() {
-    std::vector<fixture::Lights> sets(6);
+    std::vector<fixture::Lights> sets(7);
     sets[0].point({3, 3, 3}, {14, 13, 12}), sets[0].point({-4, 1, 2}, {3, 4, 6});
     sets[1].point({0, 4, 1}, {5, 5, 5});
     sets[2] = sets[0], sets[2].point({0, 5, -2}, {1, 2, 3}), sets[2].towards({0.2f, 1.0f, 0.3f}, {0.5f, 0.4f, 0.3f});
     sets[3].towards({-0.4f, 0.8f, 0.1f}, {2, 1, 1});
     sets[4].point({0, 0, 0.5f}, glm::vec3(max_light)), sets[4].point({1e19f, 0, 0}, {1, 1, 1});
     sets[5] = sets[2], sets[5].towards({0.0f, 0.0f, 1.0f}, glm::vec3(max_light));
+    // More lights than the skip's 64-bit mask holds: lights 64 and on are
+    // never skipped (and the mask is never shifted by 64 or more: UBSan).
+    for (int l = 0; l < 70; ++l) sets[6].point({0.1f * float(l) - 3.0f, 4.0f, 1.0f}, {0.2f, 0.3f, 0.1f});
     return sets;
 }
 

@@ -104,7 +104,8 @@ template <Reflection R, bool Normalized>
     if (skip != 0 && !inputs_in_bounds(pt)) skip = 0;
     for (int l = 0; l < lights; ++l) {
         const Lanes w = weight(l);
-        if ((skip >> l & 1) != 0 && zero_leaves_sums_unchanged(sum)) continue;
+        const bool dark_and_skippable = l < 64 && (skip >> l & 1) != 0;  // lights past the 64th are never skipped
+        if (dark_and_skippable && zero_leaves_sums_unchanged(sum)) continue;
         if (l < sh.point_count)
             add_light_lanes<R, LightKind::weighted_point, true, true, Normalized>(pt, shadowed_light(sh, l), sum, w);
         else
