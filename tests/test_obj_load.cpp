@@ -140,8 +140,7 @@ TEST(ObjLoadModels, EveryModelLoadsFittedWithUnitNormals) {
 }
 
 TEST(ObjLoadModels, CleanModelsGiveNoWarnings) {
-    for (const char* f : {"suzanne/suzanne.obj", "teapot/teapot.obj", "cornell-box/CornellBox-Original.obj",
-                          "edge/cornell_box.obj", "edge/no_material.obj", "spot/spot_control_mesh.obj"}) {
+    for (const char* f : {"suzanne/suzanne.obj", "teapot/teapot.obj", "edge/cornell_box.obj", "edge/no_material.obj", "spot/spot_control_mesh.obj"}) {
         std::vector<std::string> warnings;
         load(kModels + f, &warnings);
         EXPECT_TRUE(warnings.empty()) << f << ": " << (warnings.empty() ? "" : warnings[0]);
@@ -172,6 +171,23 @@ TEST(ObjLoadModels, CornellBoxMaterials) {
     EXPECT_EQ(lit, 2u);
 }
 
+// The McGuire archive's box puts `usemtl shortBox` after the short box's
+// faces: they stay red (leftWall), as the file says, and the one warning
+// names the line and what happened.
+TEST(ObjLoadModels, CornellBoxOriginalSaysItsShortBoxKeepsLeftWall) {
+    std::vector<std::string> w;
+    const std::string path = kModels + "cornell-box/CornellBox-Original.obj";
+    const Mesh m = load(path, &w);
+    ASSERT_EQ(w.size(), 1u);
+    EXPECT_EQ(w[0], path +
+                        ":109: usemtl 'shortBox' labels nothing (no vertex or face before line 112's usemtl) and no "
+                        "face uses 'shortBox': the 7 face(s) after line 61's usemtl keep 'leftWall' (was it meant "
+                        "for them?)");
+    size_t red = 0;
+    for (uint32_t mat : m.material_of) red += m.materials[mat].name == "leftWall";
+    EXPECT_EQ(red, 14u);  // the left wall's 2 triangles and the short box's 12
+}
+
 TEST(ObjLoadModels, SpiderDropsCoincidentFacesAndZeroNormals) {
     std::vector<std::string> w;
     const Mesh m = load(kModels + "spider/spider.obj", &w);
@@ -192,6 +208,42 @@ TEST(ObjLoadEdge, MissingMaterialFileWarnsAndUsesDefault) {
     for (uint32_t mat : m.material_of) EXPECT_EQ(mat, 0u);
     EXPECT_EQ(w.size(), 5u);  // white, light, blue, green, red: each once
     EXPECT_TRUE(any_warning(w, path + ": unknown material 'white'"));
+}
+
+// Which `usemtl` lines get the "labels nothing" warning: one that no vertex
+// or face follows, whose material no face uses; not one a later face
+// re-selects, nor one followed by vertices only (a commented-out face).
+TEST(ObjLoadEdge, UsemtlThatLabelsNothingIsNamed) {
+    TempDir dir("shadelab_obj_");
+    write_file(dir.path(), "m.mtl", "newmtl a\nKd 1 0 0\nnewmtl b\nKd 0 1 0\nnewmtl c\nKd 0 0 1\n");
+    const std::string quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nf -3 -2 -1\n";
+    const auto warnings_of = [&](const std::string& name, const std::string& text) {
+        std::vector<std::string> w;
+        load(write_file(dir.path(), name, "mtllib m.mtl\n" + text), &w);
+        return w;
+    };
+    // After the faces it was meant for, then the file ends.
+    std::vector<std::string> w = warnings_of("late.obj", "usemtl a\n" + quad + quad + "usemtl b\n");
+    ASSERT_EQ(w.size(), 1u);
+    EXPECT_TRUE(contains(w[0], "late.obj:11: usemtl 'b' labels nothing (no vertex or face before the end of the "
+                               "file) and no face uses 'b': the 2 face(s) after line 2's usemtl keep 'a'"))
+        << w[0];
+    // Before any other usemtl: the faces above keep the default material.
+    w = warnings_of("first.obj", quad + "usemtl b\nusemtl a\n" + quad);
+    ASSERT_EQ(w.size(), 1u);
+    EXPECT_TRUE(contains(w[0], "first.obj:6: usemtl 'b' labels nothing (no vertex or face before line 7's usemtl)"))
+        << w[0];
+    EXPECT_TRUE(contains(w[0], "the faces above it keep the default material")) << w[0];
+    // Re-selected later, followed by vertices only, or doubled: no warning.
+    EXPECT_TRUE(warnings_of("again.obj", "usemtl b\nusemtl a\n" + quad + "usemtl b\n" + quad).empty());
+    EXPECT_TRUE(warnings_of("commented.obj", "usemtl a\n" + quad + "usemtl b\nv 2 2 2\n#f -1 -2 -3\nusemtl c\n" + quad).empty());
+    EXPECT_TRUE(warnings_of("double.obj", "usemtl a\nusemtl a\n" + quad).empty());
+    // Many of them: at most 64 warnings, each one line.
+    std::string many = quad;
+    for (int k = 0; k < 1000; ++k) many += "usemtl c\nusemtl b\n";
+    w = warnings_of("many.obj", many + "usemtl a\n" + quad);
+    EXPECT_EQ(w.size(), 64u);
+    for (const std::string& s : w) EXPECT_EQ(s.find('\n'), std::string::npos);
 }
 
 TEST(ObjLoadEdge, NanVertexIsAnErrorNamingFileAndLine) {

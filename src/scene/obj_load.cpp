@@ -525,6 +525,8 @@ obj_mesh::Parsed parse_obj(const std::string& path, std::vector<tinyobj::materia
     for (const auto& [mtl, why] : reader.failed())
         add_warning(warnings, path, 0, "MTL file '" + mtl + "' " + why + "; using the default material");
     translate_warnings(path, warn, warnings, &p.short_faces);
+    for (const obj_scan::IdleUsemtl& u : counts.idle_usemtl)
+        add_warning(warnings, path, u.line, obj_scan::idle_usemtl_message(u));
     if (!err.empty()) add_warning(warnings, path, line_number_in(err), "tinyobjloader: " + one_line(err));
     check_vertices_finite(path, p);
     return p;

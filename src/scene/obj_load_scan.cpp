@@ -227,6 +227,7 @@ ScannedObj::~ScannedObj() {
 void ScannedObj::scan() {
     try {
         scan_blocks();
+        counts_.idle_usemtl = usemtl_.finish();
     } catch (...) {
         failure_ = std::current_exception();
     }
@@ -308,6 +309,10 @@ void ScannedObj::check_lines(const Block& b, size_t cut) {
         if (!line_error_.empty()) line_error_line_ = line_;
         counts_.v += kind == LineKind::vertex;
         counts_.f += kind == LineKind::face;
+        std::string_view material;
+        if (kind == LineKind::face) usemtl_.on_face();
+        else if (kind == LineKind::vertex) usemtl_.on_vertex();
+        else if (kind == LineKind::other && usemtl_name(s, material)) usemtl_.on_usemtl(line_, material);
     });
 }
 

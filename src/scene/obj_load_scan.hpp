@@ -22,13 +22,17 @@
 #include <thread>
 #include <vector>
 
+#include "scene/obj_usemtl.hpp"
+
 namespace shadelab::obj_scan {
 
 // What the scan counts: `v` lines, `f` lines with 3+ corners, and whether
 // the file has any `s` statement (smoothing groups are then explicit).
+// And the `usemtl` lines that select a material for no face (obj_usemtl.hpp).
 struct ObjCounts {
     size_t v = 0, f = 0;
     bool has_s = false;
+    std::vector<IdleUsemtl> idle_usemtl;
 };
 
 // The OBJ text as a stream buffer for tinyobjloader. The constructor opens
@@ -72,6 +76,7 @@ private:
     std::FILE* file_;
     // The scan's findings, read only after join (finish).
     ObjCounts counts_;
+    UsemtlTracker usemtl_;
     int line_ = 0;                 // lines scanned so far
     unsigned long long newlines_ = 0;  // '\n' bytes before the current block (a NUL's line)
     size_t bytes_before_ = 0;          // bytes before the current block

@@ -1,0 +1,52 @@
+// obj_usemtl.cpp — UsemtlTracker of obj_usemtl.hpp.
+#include "scene/obj_usemtl.hpp"
+
+#include "shadelab/error.hpp"
+#include "scene/obj_load_text.hpp"
+
+namespace shadelab::obj_scan {
+
+void UsemtlTracker::on_usemtl(int line, std::string_view name) {
+    if (line_ != 0 && faces_ == 0 && vertices_ == 0 && idle_.size() < max_idle)
+        idle_.push_back({line_, name_, line, kept_, kept_line_, kept_faces_});
+    if (line_ != 0 && faces_ > 0) kept_line_ = line_, kept_ = name_, kept_faces_ = faces_;
+    line_ = line;
+    name_ = std::string(name);
+    faces_ = 0, vertices_ = 0;
+}
+
+void UsemtlTracker::on_face() {
+    if (faces_++ == 0 && line_ != 0) used_.insert(name_);
+}
+
+std::vector<IdleUsemtl> UsemtlTracker::finish() const {
+    std::vector<IdleUsemtl> idle = idle_;
+    if (line_ != 0 && faces_ == 0 && vertices_ == 0 && idle.size() < max_idle) idle.push_back({line_, name_, 0, kept_, kept_line_, kept_faces_});
+    std::erase_if(idle, [&](const IdleUsemtl& u) { return u.name.empty() || used_.contains(u.name); });
+    return idle;
+}
+
+bool usemtl_name(std::string_view line, std::string_view& name) {
+    size_t i = 0;
+    while (i < line.size() && obj_text::is_blank(line[i])) ++i;
+    if (line.substr(i, 6) != "usemtl") return false;
+    i += 6;
+    while (i < line.size() && obj_text::is_blank(line[i])) ++i;
+    size_t end = i;
+    while (end < line.size() && !obj_text::is_blank(line[end])) ++end;
+    name = line.substr(i, end - i);
+    return true;
+}
+
+std::string idle_usemtl_message(const IdleUsemtl& u) {
+    const std::string next = u.next_line > 0 ? "line " + std::to_string(u.next_line) + "'s usemtl"
+                                             : "the end of the file";
+    const std::string kept = u.kept_line > 0 ? "the " + std::to_string(u.kept_faces) + " face(s) after line " +
+                                                   std::to_string(u.kept_line) + "'s usemtl keep '" +
+                                                   printable(u.kept) + "'"
+                                             : "the faces above it keep the default material";
+    return "usemtl '" + printable(u.name) + "' labels nothing (no vertex or face before " + next +
+           ") and no face uses '" + printable(u.name) + "': " + kept + " (was it meant for them?)";
+}
+
+}  // namespace shadelab::obj_scan
