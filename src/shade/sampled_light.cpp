@@ -1,6 +1,8 @@
 // sampled_light.cpp — the area-light sample kernel on lanes (sampled_light.hpp).
 #include "shade/sampled_light.hpp"
 
+#include <utility>
+
 namespace shadelab {
 
 namespace {
@@ -53,41 +55,42 @@ inline void store_eight(const Triple<Lanes>& sum, int i, float* out_r, float* ou
     store_lanes(out_b + i, sum.z);
 }
 
-// Three groups [i, i + 8), [i + 8, i + 16), [i + 16, i + 24) in one basic
-// block, all computed before any is stored: a group is one chain of five
-// divides and square roots (the weight's, light_at's, the lobe's), about
-// 100 cycles of latency, and the out-of-order window holds little more
-// than one group. Side by side (and with the file compiled by g++'s first
-// scheduler, the Makefile's KERNEL_SCHEDULE) the divider works on the
-// chains at once (three groups per step measured 0.95 of two on the rect
-// row, rect12). Then a pair and a lone group for the rest of the full
-// groups. The stores come last because g++ cannot tell that they alias
-// none of the later groups' inputs; the groups' sums are disjoint.
-// Each lane's operations are those of sample_eight alone: the same bits.
+// Groups [i + 8k, i + 8k + 8) for k in K... in one basic block, all
+// computed before any is stored: a group is one chain of five divides and
+// square roots (the weight's, light_at's, the lobe's), about 100 cycles of
+// latency, and the out-of-order window holds little more than one group.
+// Side by side (and with the file compiled by g++'s first scheduler, the
+// Makefile's KERNEL_SCHEDULE) the divider works on the chains at once. The
+// stores come last because g++ cannot tell that they alias none of the
+// later groups' inputs; the groups' sums are disjoint. Each lane's
+// operations are those of sample_eight alone: the same bits.
+template <Reflection R, bool Normalized, Weigh W, int... K>
+[[gnu::always_inline]] inline void side_by_side(const ShadePoints& s, const LightSource& src, const SampleLight& light,
+                                                int i, float* out_r, float* out_g, float* out_b,
+                                                std::integer_sequence<int, K...>) {
+    const Triple<Lanes> sum[] = {sample_eight<R, Normalized, W>(s, src, light, i + K * lane_count, out_r, out_g, out_b)...};
+    (store_eight(sum[K], i + K * lane_count, out_r, out_g, out_b), ...);
+}
+
+// G groups of eight from point i on, side by side; returns the next point.
+template <int G, Reflection R, bool Normalized, Weigh W>
+[[gnu::always_inline]] inline int sample_groups(const ShadePoints& s, const LightSource& src, const SampleLight& light,
+                                                int i, float* out_r, float* out_g, float* out_b) {
+    side_by_side<R, Normalized, W>(s, src, light, i, out_r, out_g, out_b, std::make_integer_sequence<int, G>{});
+    return i + G * lane_count;
+}
+
+// The full groups of the n points: three per step (three measured 0.95 of
+// two on the rect row, four no faster than three: rect12), then a pair or
+// a lone group for the rest. Returns the first point left over.
 template <Reflection R, bool Normalized, Weigh W>
 [[gnu::always_inline]] inline int add_sample_groups(const ShadePoints& s, const LightSource& src,
                                                     const SampleLight& light, int n, float* out_r, float* out_g,
                                                     float* out_b) {
     int i = 0;
-    for (; i + 3 * lane_count <= n; i += 3 * lane_count) {
-        const Triple<Lanes> a = sample_eight<R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
-        const Triple<Lanes> b = sample_eight<R, Normalized, W>(s, src, light, i + lane_count, out_r, out_g, out_b);
-        const Triple<Lanes> c = sample_eight<R, Normalized, W>(s, src, light, i + 2 * lane_count, out_r, out_g, out_b);
-        store_eight(a, i, out_r, out_g, out_b);
-        store_eight(b, i + lane_count, out_r, out_g, out_b);
-        store_eight(c, i + 2 * lane_count, out_r, out_g, out_b);
-    }
-    if (i + 2 * lane_count <= n) {
-        const Triple<Lanes> a = sample_eight<R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
-        const Triple<Lanes> b = sample_eight<R, Normalized, W>(s, src, light, i + lane_count, out_r, out_g, out_b);
-        store_eight(a, i, out_r, out_g, out_b);
-        store_eight(b, i + lane_count, out_r, out_g, out_b);
-        i += 2 * lane_count;
-    }
-    if (i + lane_count <= n) {
-        store_eight(sample_eight<R, Normalized, W>(s, src, light, i, out_r, out_g, out_b), i, out_r, out_g, out_b);
-        i += lane_count;
-    }
+    while (i + 3 * lane_count <= n) i = sample_groups<3, R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
+    if (i + 2 * lane_count <= n) i = sample_groups<2, R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
+    if (i + lane_count <= n) i = sample_groups<1, R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
     return i;
 }
 
