@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -157,14 +158,15 @@ namespace {
 
 // The fused kernel (weights made on lanes, add_weighed_sample_lanes) against
 // the path it replaces: sample_light_span with its weights, then add_light,
-// for every sample of `light` at the block's points. Returns the outputs
-// whose bits differ.
+// for every sample of `light` (`area` prepared, unless given) at the
+// block's points. Returns the outputs whose bits differ.
 template <Reflection R, bool Normalized>
-int fused_mismatches(const AreaLight& area, int n, int samples, uint32_t seed) {
+int fused_mismatches(const AreaLight& area, int n, int samples, uint32_t seed,
+                     const std::optional<PreparedLight>& prepared = std::nullopt) {
     Block want = edge_and_random_block(n, seed);
     std::mt19937 rng(seed);
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-    const PreparedLight light = prepare_light(area);
+    const PreparedLight light = prepared ? *prepared : prepare_light(area);
     for (int k = 0; k < n; ++k) {  // receivers in the light's plane, on it, far away, and around it
         glm::vec3 p(2.0f * u(rng), 2.0f * u(rng), 2.0f * u(rng));
         if (k % 11 == 1) p.z = area.corner.z;
@@ -220,6 +222,25 @@ TEST(SampledLanes, FusedWeightsAreTheSpanLoopsBitForBit) {
                        fused_mismatches<Reflection::blinn, true>(light, n, samples, seed) +
                        fused_mismatches<Reflection::phong, true>(light, n, samples, seed);
             }
+    EXPECT_EQ(bad, 0);
+}
+
+// A light whose pdf fails weight_sizes_ok (0, above FLT_MAX, NaN) weighs +0
+// at every point in the span loop; the fused kernel takes its own branch
+// for it (every weight +0, then the given-weight kernel): the same bits.
+TEST(SampledLanes, FusedWeightsOfBadSizesAreTheSpanLoops) {
+    AreaLight down;
+    down.corner = {-0.5f, -0.5f, 1.5f}, down.edge1 = {0.0f, 1.0f, 0.0f}, down.edge2 = {1.0f, 0.0f, 0.0f};
+    int bad = 0;
+    for (float pdf : {0.0f, std::numeric_limits<float>::infinity(), nan_f}) {
+        PreparedLight light = prepare_light(down);
+        light.pdf_area = pdf;
+        for (int n : {7, 27, 64}) {
+            const auto seed = static_cast<uint32_t>(n * 37);
+            bad += fused_mismatches<Reflection::blinn, false>(down, n, 16, seed, light) +
+                   fused_mismatches<Reflection::phong, true>(down, n, 16, seed, light);
+        }
+    }
     EXPECT_EQ(bad, 0);
 }
 
