@@ -1,16 +1,21 @@
 // sampled_light.cpp — the area-light sample kernel on lanes (sampled_light.hpp).
 #include "shade/sampled_light.hpp"
 
+#include <algorithm>
+#include <utility>
+
 namespace shadelab {
 
 namespace {
 
 enum class Weigh { given, one_sided, two_sided };
 
-// The light's part of the sample weight, in lanes once per call.
+// The light's part of the sample weight, in lanes once per call: its
+// normal negated (sample_eight), its pdf and the sample count. Only for a
+// light whose sizes pass lane::weight_sizes_ok: one that fails weighs 0
+// everywhere (add_weighed_sample_lanes).
 struct SampleLight {
-    Lanes nx, ny, nz, pdf, count;
-    bool sizes_ok;
+    Lanes minus_nx, minus_ny, minus_nz, pdf, count;
 };
 
 // add_light's body for points [i, i + 8): E·(Kd·Lambert + Ks·lobe) of the
@@ -25,12 +30,28 @@ template <Reflection R, bool Normalized, Weigh W>
                                                          const float* out_g, const float* out_b) {
     const auto in = [i](const float* a) { return load_lanes(a + i); };
     const Triple<Lanes> p{in(s.px), in(s.py), in(s.pz)}, nrm{in(s.nx), in(s.ny), in(s.nz)};
-    const Triple<Lanes> y{in(src.sx), in(src.sy), in(src.sz)};
+    // The sample as seen from the point, y − p: light_at's difference, made
+    // once for it and the weight. The weight's formula takes p − y, which is
+    // −(y − p) exactly; with the light's normal negated too, each of its
+    // products (and so r² and n_l·d) has the same value, and a zero n_l·d,
+    // whose sign may differ, weighs +0 either way: the same bits.
+    const Triple<Lanes> to_y{in(src.sx) - p.x, in(src.sy) - p.y, in(src.sz) - p.z};
     Lanes weight;
-    if constexpr (W == Weigh::given) weight = in(src.weight);
-    else weight = lane::sample_weight_of<W == Weigh::two_sided>(p.x - y.x, p.y - y.y, p.z - y.z, light.nx, light.ny,
-                                                                  light.nz, light.pdf, light.count, light.sizes_ok);
-    const LightAt<Lanes> l = light_at<LightKind::sampled>(y, p, weight);
+    if constexpr (W == Weigh::given) {
+        weight = in(src.weight);
+    } else {
+        // Hidden from g++'s common subexpressions: the weight's x·x would
+        // otherwise serve light_at's r² too, which g++ then contracts as
+        // fma(dy, dy, dx·dx) instead of add_light's fma(dx, dx, dy·dy).
+        Lanes dx = to_y.x;
+        asm("" : "+x"(dx));
+        weight = lane::sample_weight_of<W == Weigh::two_sided>(dx, to_y.y, to_y.z, light.minus_nx, light.minus_ny,
+                                                               light.minus_nz, light.pdf, light.count,
+                                                               true);  // the sizes passed (add_weighed_sample_lanes)
+    }
+    // The light at y − p from the origin: light_at's (y − p) − 0 is y − p.
+    const Lanes zero = splat<Lanes>(0.0f);
+    const LightAt<Lanes> l = light_at<LightKind::sampled>(to_y, Triple<Lanes>{zero, zero, zero}, weight);
     const Lanes n_dot_l = dot(nrm, l.dir);
     const Lanes d = lambert(n_dot_l);
     Lanes r = in(s.kd_r) * d, g = in(s.kd_g) * d, b = in(s.kd_b) * d;
@@ -53,41 +74,42 @@ inline void store_eight(const Triple<Lanes>& sum, int i, float* out_r, float* ou
     store_lanes(out_b + i, sum.z);
 }
 
-// Three groups [i, i + 8), [i + 8, i + 16), [i + 16, i + 24) in one basic
-// block, all computed before any is stored: a group is one chain of five
-// divides and square roots (the weight's, light_at's, the lobe's), about
-// 100 cycles of latency, and the out-of-order window holds little more
-// than one group. Side by side (and with the file compiled by g++'s first
-// scheduler, the Makefile's KERNEL_SCHEDULE) the divider works on the
-// chains at once (three groups per step measured 0.95 of two on the rect
-// row, rect12). Then a pair and a lone group for the rest of the full
-// groups. The stores come last because g++ cannot tell that they alias
-// none of the later groups' inputs; the groups' sums are disjoint.
-// Each lane's operations are those of sample_eight alone: the same bits.
+// Groups [i + 8k, i + 8k + 8) for k in K... in one basic block, all
+// computed before any is stored: a group is one chain of five divides and
+// square roots (the weight's, light_at's, the lobe's), about 100 cycles of
+// latency, and the out-of-order window holds little more than one group.
+// Side by side (and with the file compiled by g++'s first scheduler, the
+// Makefile's KERNEL_SCHEDULE) the divider works on the chains at once. The
+// stores come last because g++ cannot tell that they alias none of the
+// later groups' inputs; the groups' sums are disjoint. Each lane's
+// operations are those of sample_eight alone: the same bits.
+template <Reflection R, bool Normalized, Weigh W, int... K>
+[[gnu::always_inline]] inline void side_by_side(const ShadePoints& s, const LightSource& src, const SampleLight& light,
+                                                int i, float* out_r, float* out_g, float* out_b,
+                                                std::integer_sequence<int, K...>) {
+    const Triple<Lanes> sum[] = {sample_eight<R, Normalized, W>(s, src, light, i + K * lane_count, out_r, out_g, out_b)...};
+    (store_eight(sum[K], i + K * lane_count, out_r, out_g, out_b), ...);
+}
+
+// G groups of eight from point i on, side by side; returns the next point.
+template <int G, Reflection R, bool Normalized, Weigh W>
+[[gnu::always_inline]] inline int sample_groups(const ShadePoints& s, const LightSource& src, const SampleLight& light,
+                                                int i, float* out_r, float* out_g, float* out_b) {
+    side_by_side<R, Normalized, W>(s, src, light, i, out_r, out_g, out_b, std::make_integer_sequence<int, G>{});
+    return i + G * lane_count;
+}
+
+// The full groups of the n points: three per step (three measured 0.95 of
+// two on the rect row, four no faster than three: rect12), then a pair or
+// a lone group for the rest. Returns the first point left over.
 template <Reflection R, bool Normalized, Weigh W>
 [[gnu::always_inline]] inline int add_sample_groups(const ShadePoints& s, const LightSource& src,
                                                     const SampleLight& light, int n, float* out_r, float* out_g,
                                                     float* out_b) {
     int i = 0;
-    for (; i + 3 * lane_count <= n; i += 3 * lane_count) {
-        const Triple<Lanes> a = sample_eight<R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
-        const Triple<Lanes> b = sample_eight<R, Normalized, W>(s, src, light, i + lane_count, out_r, out_g, out_b);
-        const Triple<Lanes> c = sample_eight<R, Normalized, W>(s, src, light, i + 2 * lane_count, out_r, out_g, out_b);
-        store_eight(a, i, out_r, out_g, out_b);
-        store_eight(b, i + lane_count, out_r, out_g, out_b);
-        store_eight(c, i + 2 * lane_count, out_r, out_g, out_b);
-    }
-    if (i + 2 * lane_count <= n) {
-        const Triple<Lanes> a = sample_eight<R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
-        const Triple<Lanes> b = sample_eight<R, Normalized, W>(s, src, light, i + lane_count, out_r, out_g, out_b);
-        store_eight(a, i, out_r, out_g, out_b);
-        store_eight(b, i + lane_count, out_r, out_g, out_b);
-        i += 2 * lane_count;
-    }
-    if (i + lane_count <= n) {
-        store_eight(sample_eight<R, Normalized, W>(s, src, light, i, out_r, out_g, out_b), i, out_r, out_g, out_b);
-        i += lane_count;
-    }
+    while (i + 3 * lane_count <= n) i = sample_groups<3, R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
+    if (i + 2 * lane_count <= n) i = sample_groups<2, R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
+    if (i + lane_count <= n) i = sample_groups<1, R, Normalized, W>(s, src, light, i, out_r, out_g, out_b);
     return i;
 }
 
@@ -110,11 +132,18 @@ template <Reflection R, bool Normalized>
 void add_weighed_sample_lanes(const ShadePoints& points, int n, const LightSource& sample, const PreparedLight& light,
                               int samples, float* weight, const LightArrays& lights, float* out_r, float* out_g,
                               float* out_b) {
+    if (!lane::weight_sizes_ok(light.pdf_area, samples)) {
+        // Every sample weighs +0 (sample_weight_of's mask), as written here.
+        std::fill_n(weight, n, 0.0f);
+        LightSource given = sample;
+        given.weight = weight;
+        add_sample_lanes<R, Normalized>(points, n, given, lights, out_r, out_g, out_b);
+        return;
+    }
     const ShadePoints s = points;
     const LightSource src = sample;
-    const SampleLight at{splat<Lanes>(light.normal.x), splat<Lanes>(light.normal.y), splat<Lanes>(light.normal.z),
-                         splat<Lanes>(light.pdf_area), splat<Lanes>(float(samples)),
-                         lane::weight_sizes_ok(light.pdf_area, samples)};
+    const SampleLight at{splat<Lanes>(-light.normal.x), splat<Lanes>(-light.normal.y), splat<Lanes>(-light.normal.z),
+                         splat<Lanes>(light.pdf_area), splat<Lanes>(float(samples))};
     const int i = light.two_sided ? add_sample_groups<R, Normalized, Weigh::two_sided>(s, src, at, n, out_r, out_g, out_b)
                                   : add_sample_groups<R, Normalized, Weigh::one_sided>(s, src, at, n, out_r, out_g, out_b);
     if (i == n) return;
