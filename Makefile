@@ -74,11 +74,24 @@ deps:
 
 # One compile rule per flavour, from one template: $(1) flavour, $(2)
 # compiler, $(3) flags, $(4) extra order-only prerequisites.
+# Every object also depends on its flavour's flags stamp, build/FLAVOUR/.flags:
+# the compiler's name and version, every flag of the flavour's compile line
+# and the per-file flags (FILE_FLAGS_TABLE, below). Its rule runs on every
+# make (FORCE) but rewrites the file only when that text changed, so `make
+# ARCH=x86-64-v4` or FP_CONTRACT=off in a built tree recompiles the flavour's
+# objects, and an unchanged make leaves everything as it was (test:
+# tests/flags_stamp.sh, `make check-flags-stamp`).
 define compile_rule
-build/$(1)/%.o: %.cpp | deps $(4)
+build/$(1)/.flags: FORCE | deps $(4)
+	@mkdir -p $$(@D)
+	@{ printf '%s\n' '$$(subst ','\'',$(2) $$(CPPFLAGS) $(3) $$(FILE_FLAGS) | $$(FILE_FLAGS_TABLE))'; $(2) --version | head -1; } > $$@.new
+	@if cmp -s $$@.new $$@; then rm -f $$@.new; else mv -f $$@.new $$@; fi
+build/$(1)/%.o: %.cpp build/$(1)/.flags | deps $(4)
 	@mkdir -p $$(@D)
 	$(2) $$(CPPFLAGS) $(3) $$(FILE_FLAGS) -c $$< -o $$@
 endef
+.PHONY: FORCE
+FORCE:
 $(eval $(call compile_rule,rel,$$(CXX),$$(CXXFLAGS)))
 $(eval $(call compile_rule,asan,$$(CXX),$$(SANFLAGS)))
 
@@ -93,10 +106,13 @@ $(eval $(call compile_rule,asan,$$(CXX),$$(SANFLAGS)))
 # groups of points' chains (same bits: SampledLanes.*). bvh_area.cpp's
 # soft-shadow packet loop (bvh_lanes.hpp) too: its per-packet divisions
 # (1/dir, the shear) overlap the box tests (same answers: BvhArea.*).
+# file_flags (SOURCE without .cpp, FLAGS) sets them for the rel and asan
+# objects and adds them to FILE_FLAGS_TABLE, which the flags stamps hold.
 KERNEL_SCHEDULE := -fschedule-insns -fsched-pressure
-build/rel/src/shade/shade.o build/asan/src/shade/shade.o: FILE_FLAGS := $(KERNEL_SCHEDULE)
-build/rel/src/shade/sampled_light.o build/asan/src/shade/sampled_light.o: FILE_FLAGS := $(KERNEL_SCHEDULE)
-build/rel/src/trace/bvh_area.o build/asan/src/trace/bvh_area.o: FILE_FLAGS := $(KERNEL_SCHEDULE)
+file_flags = $(eval build/rel/$(1).o build/asan/$(1).o: FILE_FLAGS := $(2))$(eval FILE_FLAGS_TABLE += $(1): $(2);)
+$(call file_flags,src/shade/shade,$(KERNEL_SCHEDULE))
+$(call file_flags,src/shade/sampled_light,$(KERNEL_SCHEDULE))
+$(call file_flags,src/trace/bvh_area,$(KERNEL_SCHEDULE))
 
 lib/libshadelab.a: $(LIB_OBJ)
 	@mkdir -p $(@D)
@@ -175,11 +191,17 @@ fuzz: $(FUZZ_BINS) fuzz-seeds
 # tests then drive bin/shadelab-asan); the last line is "N passed, N failed"
 # summed over both runs.
 # Then the guard on vectorised loops (tests/vectorised_loops.sh: one test
-# per row of tests/vectorised_loops.txt).
+# per row of tests/vectorised_loops.txt) and the one on the flags stamps
+# (tests/flags_stamp.sh, also `make check-flags-stamp`).
 VEC_COMPILE := $(CXX) $(INCLUDES) $(CXXFLAGS)
 test: all bin/shadelab-tests bin/shadelab-tests-asan bin/shadelab-asan $(FUZZ_BINS) fuzz-seeds
 	@FUZZ_SECONDS=$(FUZZ_SECONDS) VEC_COMPILE="$(VEC_COMPILE)" tests/run_all.sh bin/shadelab-tests \
-	  bin/shadelab-tests-asan:bin/shadelab-asan $(FUZZ_RUNS) script:tests/vectorised_loops.sh
+	  bin/shadelab-tests-asan:bin/shadelab-asan $(FUZZ_RUNS) script:tests/vectorised_loops.sh \
+	  script:tests/flags_stamp.sh
+
+.PHONY: check-flags-stamp
+check-flags-stamp:
+	@tests/flags_stamp.sh
 
 # Only the optimised run (quick iteration).
 test-fast: all bin/shadelab-tests
