@@ -294,19 +294,29 @@ void draw_cutout_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, 
 // add_to_batch waited on those loads (perf: about half of rasterize's own
 // samples on the 2M sphere). So entry i + 2 * fetch_ahead of the list has
 // its triangle's indices fetched, and entry i + fetch_ahead, whose indices
-// are by then in cache, its three corners. A hint only: nothing read
-// changes, and entries that are bin-stage setups (read in order) are skipped.
+// are by then in cache, its three corners. An entry that is a bin-stage
+// setup has its setup (160 bytes, 3 or 4 lines) and tag fetched at i +
+// fetch_ahead: a strip lists only the range's setups that reach it, so
+// they are read with gaps the hardware prefetcher does not follow, and
+// perf put a fifth of rasterize's samples on the 500k sphere just after
+// the tag's load. A hint only: nothing read changes.
 // Always inlined: g++ 12 finds a function of loads and prefetches pure and
 // drops the call, prefetches and all (none reached the object otherwise).
 constexpr size_t fetch_ahead = 8;
-[[gnu::always_inline]] inline void fetch_ahead_of(const std::vector<uint32_t>& list, size_t i, const std::vector<glm::uvec3>& triangles,
-                           const ClipSpaceVertices& v) {
+[[gnu::always_inline]] inline void fetch_setup(const BinnedRange& r, uint32_t entry) {
+    const char* s = reinterpret_cast<const char*>(&r.setups[entry]);
+    __builtin_prefetch(s), __builtin_prefetch(s + 64), __builtin_prefetch(s + 128);
+    __builtin_prefetch(s + sizeof(TriangleSetup) - 1), __builtin_prefetch(&r.tags[entry]);
+}
+[[gnu::always_inline]] inline void fetch_ahead_of(const BinnedRange& r, const std::vector<uint32_t>& list, size_t i,
+                                                  const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& v) {
     if (i + 2 * fetch_ahead < list.size() && (list[i + 2 * fetch_ahead] & local_bit))
         __builtin_prefetch(&triangles[list[i + 2 * fetch_ahead] & ~local_bit]);
-    if (i + fetch_ahead < list.size() && (list[i + fetch_ahead] & local_bit)) {
-        const glm::uvec3 tri = triangles[list[i + fetch_ahead] & ~local_bit];
-        __builtin_prefetch(&v.window[tri.x]), __builtin_prefetch(&v.window[tri.y]), __builtin_prefetch(&v.window[tri.z]);
-    }
+    if (i + fetch_ahead >= list.size()) return;
+    const uint32_t ahead = list[i + fetch_ahead];
+    if (!(ahead & local_bit)) return fetch_setup(r, ahead);
+    const glm::uvec3 tri = triangles[ahead & ~local_bit];
+    __builtin_prefetch(&v.window[tri.x]), __builtin_prefetch(&v.window[tri.y]), __builtin_prefetch(&v.window[tri.z]);
 }
 
 template <bool Barycentrics>
@@ -351,7 +361,7 @@ void rasterize(const Bins& bins, const std::vector<glm::uvec3>& triangles, const
         const BinnedRange& r = bins.ranges[chunk];
         const std::vector<uint32_t>& list = r.strips[strip];
         for (size_t i = 0; i < list.size(); ++i) {
-            fetch_ahead_of(list, i, triangles, vertices);
+            fetch_ahead_of(r, list, i, triangles, vertices);
             const uint32_t entry = list[i];
             if (entry & local_bit) add_to_batch(batch, vertices, triangles, entry & ~local_bit);
             waiting[n_waiting++] = {&r, entry};
