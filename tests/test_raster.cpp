@@ -15,6 +15,7 @@
 #include <glm/glm.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "base/parallel.hpp"
 #include "raster/clip.hpp"
 #include "raster/bin.hpp"
 #include "raster/raster.hpp"
@@ -1179,6 +1180,77 @@ TEST(Raster, LaneRowsDrawWhatTheSpansDraw) {
     EXPECT_GT(too_big, 200);
     EXPECT_GT(small, 3000);
     EXPECT_GT(drawn, 500000);
+}
+
+// A compact triangle whose rows reach two strips is listed as local in both
+// (bin.cpp, bin.hpp's local_bit): each strip's rasterizer sets it up in its
+// lanes, where the bin stage used to store one setup for both. The frame
+// still draws bit for bit what one set_up_triangle per triangle, drawn pixel
+// by pixel in input order, draws: the same pixels, depth keys, numerators
+// and tags. A dense sphere (many triangles across a strip boundary), with
+// and without culling, in front of it wide slivers across strip boundaries
+// (not compact: the bin stage still stores their one setup).
+TEST(Raster, TwoStripTrianglesAreLocalToBothStrips) {
+    Mesh mesh = make_uv_sphere(96, 48);
+    for (int k = 0; k < 24; ++k) {  // 260 pixels wide, about 9 rows high
+        const float y = -0.55f + 0.045f * static_cast<float>(k);
+        const uint32_t first = static_cast<uint32_t>(mesh.positions.size());
+        mesh.positions.push_back({-0.5f, y, 1.2f}), mesh.positions.push_back({0.5f, y + 0.01f, 1.2f});
+        mesh.positions.push_back({0.1f * static_cast<float>(k % 5), y + 0.05f, 1.2f});
+        mesh.triangles.push_back({first, first + 1, first + 2});
+    }
+    const int W = 301, H = 203;
+    Camera camera;
+    camera.eye = {0.2, 0.1, 2.6};
+    const glm::dmat4 m = world_to_clip(camera, W, H);
+    WorkerPool pool;
+    for (const bool cull : {false, true}) {
+        ClipSpaceVertices v;
+        Bins bins;
+        transform_vertices(mesh.positions, m, W, H, pool, 2, v);
+        setup_and_bin(mesh.triangles, v, W, H, cull, pool, 2, bins);
+        std::vector<int> local_lists(mesh.triangles.size(), 0);
+        int stored_across_one_boundary = 0;
+        for (int c = 0; c < bins.chunks; ++c) {
+            const BinnedRange& r = bins.ranges[c];
+            ASSERT_EQ(r.clipped, 0u);
+            for (const auto& list : r.strips)
+                for (const uint32_t e : list) local_lists[e & ~local_bit] += (e & local_bit) != 0;
+            for (const TriangleSetup& s : r.setups) stored_across_one_boundary += s.ymin / strip_rows + 1 == s.ymax / strip_rows;
+        }
+        const size_t pixels = static_cast<size_t>(W) * H;
+        ReferenceBuffer ref{W, H, std::vector<float>(pixels, 0.0f), std::vector<float>(pixels, 0.0f),
+                            std::vector<float>(pixels, 0.0f), std::vector<uint32_t>(pixels, no_triangle)};
+        int local_to_two = 0;
+        for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+            RasterVertex c[3];
+            window_corners(v, mesh.triangles[t], c);
+            TriangleSetup s;
+            uint32_t tag;
+            if (!set_up_triangle(c[0], c[1], c[2], W, H, cull, static_cast<uint32_t>(t), s, tag)) continue;
+            reference_draw(s, tag, ref);
+            if (local_lists[t] < 2) continue;
+            ASSERT_EQ(local_lists[t], 2) << t;
+            ASSERT_EQ(s.ymin / strip_rows + 1, s.ymax / strip_rows) << t;
+            ++local_to_two;
+        }
+        EXPECT_GT(local_to_two, 400) << cull;
+        EXPECT_GT(stored_across_one_boundary, 5) << cull;
+        VisibilityBuffer vis;
+        vis.resize(W, H);
+        for (int strip = 0; strip < strip_count(H); ++strip)
+            rasterize_strip(bins, mesh.triangles, v, strip, true, AlphaCutouts{}, vis);
+        for (int y = 0; y < H; ++y) {
+            for (int x = 0; x < W; ++x) {
+                const size_t i = static_cast<size_t>(y) * W + x, j = vis.row_offset(y) + x;
+                ASSERT_EQ(vis.tag[j], ref.tag[i]) << cull << " " << x << " " << y;
+                ASSERT_EQ(std::bit_cast<uint32_t>(vis.q[j]), std::bit_cast<uint32_t>(ref.q[i])) << cull;
+                if (ref.tag[i] == no_triangle) continue;
+                ASSERT_EQ(std::bit_cast<uint32_t>(vis.qb1[j]), std::bit_cast<uint32_t>(ref.qb1[i])) << cull;
+                ASSERT_EQ(std::bit_cast<uint32_t>(vis.qb2[j]), std::bit_cast<uint32_t>(ref.qb2[i])) << cull;
+            }
+        }
+    }
 }
 
 namespace {

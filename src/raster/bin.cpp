@@ -5,6 +5,7 @@
 #include <atomic>
 
 #include "raster/clip.hpp"
+#include "raster/setup_lanes.hpp"
 
 namespace shadelab {
 
@@ -75,7 +76,14 @@ void bin_unclipped(BinnedRange& r, const ClipSpaceVertices& v, glm::uvec3 tri, c
     pixel_centre_lanes(box, W, H, first, last);
     if (no_pixel_centre(first, last)) return;
     const int y0 = _mm_extract_epi32(first, 1), y1 = _mm_extract_epi32(last, 1);
-    if (y0 / strip_rows == y1 / strip_rows) return r.strips[y0 / strip_rows].push_back(index | local_bit);
+    const int s0 = y0 / strip_rows, s1 = y1 / strip_rows;
+    if (s0 == s1) return r.strips[s0].push_back(index | local_bit);
+    // A compact triangle across one strip boundary is local to both strips
+    // (bin.hpp's local_bit): each sets it up in its lanes.
+    if (s1 == s0 + 1 && is_compact(box)) {
+        r.strips[s0].push_back(index | local_bit);
+        return r.strips[s1].push_back(index | local_bit);
+    }
     RasterVertex corners[3];
     window_corners(v, tri, corners);
     store_setup(r, corners[0], corners[1], corners[2], W, H, cull, index);

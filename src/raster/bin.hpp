@@ -1,5 +1,6 @@
 // bin.hpp — the clip, setup and bin stage: clip-space vertices in, triangle
-// setups out (each computed once per triangle), listed per strip of rows.
+// setups out (computed once per triangle, or in each of two strips, see
+// local_bit), listed per strip of rows.
 //
 // Triangles wholly outside one clip plane are dropped; triangles inside
 // every plane (the common case) are set up from their window corners; the
@@ -44,7 +45,11 @@ inline constexpr size_t bin_chunk_triangles = 16384;
 // a triangle is set up by the strip's rasterizer (set_up_triangle, from its
 // window corners): that is its only setup, and storing it would cost more
 // memory traffic than making it (most triangles of a dense mesh are local).
-// Every triangle is set up exactly once per frame.
+// A compact triangle (setup_lanes.hpp) whose rows reach exactly two strips
+// is local to both, and each strip sets it up in its lanes, bit for bit
+// the same setup: a second setup in lanes costs less than a scalar one
+// stored (160 bytes) and read back from memory (callgrind and floor_ab,
+// README). Every other triangle is set up exactly once per frame.
 inline constexpr uint32_t local_bit = 0x80000000u;
 
 // What binning one chunk produced: the setups of the triangles (and

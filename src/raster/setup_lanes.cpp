@@ -11,16 +11,6 @@ namespace shadelab {
 
 namespace {
 
-// Corners' bounds below this many 1/256 pixels (64 pixels) on both axes
-// make a triangle "compact": every quantity below is then exact in int32.
-// Differences of its coordinates are < L = 2^14, so twice its area is below
-// 2 L^2 = 2^29; a candidate pixel centre lies within its bounds, so an edge
-// value there, ea (cx - Px) + eb (cy - Py), is below 2 L^2 as well. It also
-// makes setup_triangle's own int32 test for a small triangle
-// (small_edge_origins: |E| + w|e_a| + h|e_b| < 2^31, at most 4 L^2 + 1 here)
-// always pass, so "small" means the same here as there.
-constexpr int32_t compact_extent = 1 << 14;
-
 inline __m256i load(const int32_t* p) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(p)); }
 inline __m256i splat(int32_t v) { return _mm256_set1_epi32(v); }
 inline uint32_t lane_bits(__m256i m) { return static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(m))); }

@@ -23,6 +23,22 @@ namespace shadelab {
 
 inline constexpr int setup_batch_size = 8;  // int32 lanes of an AVX2 vector
 
+// Corners' bounds below this many 1/256 pixels (64 pixels) on both axes
+// make a triangle "compact": every quantity below is then exact in int32.
+// Differences of its coordinates are < L = 2^14, so twice its area is below
+// 2 L^2 = 2^29; a candidate pixel centre lies within its bounds, so an edge
+// value there, ea (cx - Px) + eb (cy - Py), is below 2 L^2 as well. It also
+// makes setup_triangle's own int32 test for a small triangle
+// (small_edge_origins: |E| + w|e_a| + h|e_b| < 2^31, at most 4 L^2 + 1 here)
+// always pass, so "small" means the same here as there.
+inline constexpr int32_t compact_extent = 1 << 14;
+
+// Whether a triangle with these corners' bounds is compact (both axes).
+inline bool is_compact(const CornerBox& box) {
+    const __m128i short_enough = _mm_cmpgt_epi32(_mm_set1_epi32(compact_extent), _mm_sub_epi32(box.hi, box.lo));
+    return (_mm_movemask_ps(_mm_castsi128_ps(short_enough)) & 3) == 3;
+}
+
 // Triangles waiting for their setup, in input order: each one's index and
 // its corners' window positions (corner j of triangle k in x[j][k], y[j][k]).
 struct SetupBatch {
