@@ -44,17 +44,26 @@ Lanes row_of(const glm::dmat4& m, int c, Lanes x, Lanes y, Lanes z) {
 
 // raster.cpp's to_fixed for four coordinates: clamp to the guard band
 // (NaN to its low end), then round half away from zero from x - trunc(x).
-IntLanes fixed_lanes(Lanes ndc, int side) {
+// The clamped |x| is below 2^30, so the truncation and its way back are
+// exact in int32 lanes (vcvttpd2dq, vcvtdq2pd), which AVX2 has; g++ 12
+// made the int64 ones scalar, one conversion per lane each way.
+__m128i fixed_lanes(Lanes ndc, int side) {
     const Lanes win = (ndc * 0.5 + 0.5) * static_cast<double>(side);
     const Lanes lo = broadcast(-guard_band_pixels), hi = broadcast(side + guard_band_pixels);
     const Lanes clamped = win > lo ? (win < hi ? win : hi) : lo;
     const Lanes x = clamped * static_cast<double>(subpixel_one);
-    const IntLanes whole = __builtin_convertvector(x, IntLanes);  // truncates; |x| < 2^30
-    const Lanes frac = x - __builtin_convertvector(whole, Lanes);
-    return whole - (frac >= 0.5) + (frac <= -0.5);  // a true lane compares as -1
+    const __m128i whole = _mm256_cvttpd_epi32(__m256d(x));  // truncates
+    const Lanes frac = x - Lanes(_mm256_cvtepi32_pd(whole));
+    const IntLanes up64 = frac >= 0.5, down64 = frac <= -0.5;  // a true lane compares as -1
+    const __m256i step = __m256i(down64 - up64);
+    // The four 64-bit steps (-1, 0, 1) as int32: their low halves.
+    const __m128i step32 = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(step, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)));
+    return _mm_add_epi32(whole, step32);
 }
 
-void transform_four(const glm::vec3* p, const glm::dmat4& m, const ClipVolume& volume, int width, int height,
+// Always inlined into transform_range's loop, so that the matrix and
+// plane broadcasts are made once per range, not once per four vertices.
+[[gnu::always_inline]] inline void transform_four(const glm::vec3* p, const glm::dmat4& m, const ClipVolume& volume, int width, int height,
                     glm::dvec4* clip, WindowVertex* window) {
     const Lanes x = {p[0].x, p[1].x, p[2].x, p[3].x}, y = {p[0].y, p[1].y, p[2].y, p[3].y};
     const Lanes z = {p[0].z, p[1].z, p[2].z, p[3].z};
@@ -67,13 +76,15 @@ void transform_four(const glm::vec3* p, const glm::dmat4& m, const ClipVolume& v
     }
     const Lanes w = c[3] > 1e-300 ? c[3] : broadcast(1e-300);
     const Lanes q = 1.0 / w;
-    const IntLanes fx = fixed_lanes(c[0] * q, width), fy = fixed_lanes(c[1] * q, height);
+    alignas(16) int32_t fx[4], fy[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(fx), fixed_lanes(c[0] * q, width));
+    _mm_store_si128(reinterpret_cast<__m128i*>(fy), fixed_lanes(c[1] * q, height));
     const Lanes q_capped = q < static_cast<double>(FLT_MAX) ? q : broadcast(static_cast<double>(FLT_MAX));
     // Every record written whole, inside or not (no branch per vertex): an
     // outside vertex's corner is the clamped one, finite, and never read.
     for (int k = 0; k < 4; ++k) {
         clip[k] = {c[0][k], c[1][k], c[2][k], c[3][k]};
-        window[k] = {static_cast<int32_t>(fx[k]), static_cast<int32_t>(fy[k]), static_cast<float>(q_capped[k]),
+        window[k] = {fx[k], fy[k], static_cast<float>(q_capped[k]),
                      static_cast<uint32_t>(code[k])};
     }
 }
