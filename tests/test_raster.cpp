@@ -1099,6 +1099,23 @@ void reference_draw(const TriangleSetup& s, uint32_t tag, ReferenceBuffer& ref) 
     });
 }
 
+// Whether `vis` holds bit for bit what `ref` does: every pixel's tag and
+// depth key, and a drawn pixel's numerators. `drawn` counts drawn pixels.
+::testing::AssertionResult holds_the_reference(const VisibilityBuffer& vis, const ReferenceBuffer& ref, int& drawn) {
+    for (int y = 0; y < ref.height; ++y) {
+        for (int x = 0; x < ref.width; ++x) {
+            const size_t i = static_cast<size_t>(y) * ref.width + x, j = vis.row_offset(y) + x;
+            const bool numerators_differ = std::bit_cast<uint32_t>(vis.qb1[j]) != std::bit_cast<uint32_t>(ref.qb1[i]) ||
+                                           std::bit_cast<uint32_t>(vis.qb2[j]) != std::bit_cast<uint32_t>(ref.qb2[i]);
+            if (vis.tag[j] != ref.tag[i] || std::bit_cast<uint32_t>(vis.q[j]) != std::bit_cast<uint32_t>(ref.q[i]) ||
+                (ref.tag[i] != no_triangle && numerators_differ))
+                return ::testing::AssertionFailure() << "pixel " << x << " " << y << ": tag " << vis.tag[j] << " against " << ref.tag[i];
+            drawn += ref.tag[i] != no_triangle;
+        }
+    }
+    return ::testing::AssertionSuccess();
+}
+
 }  // namespace
 
 // The rasterizer's lanes (zbuffer.cpp: a triangle up to 32 pixels wide
@@ -1163,17 +1180,7 @@ TEST(Raster, LaneRowsDrawWhatTheSpansDraw) {
         vis.resize(width, height);
         for (int strip = 0; strip < strip_count(height); ++strip)
             rasterize_strip(bins, {}, ClipSpaceVertices{}, strip, true, AlphaCutouts{}, vis);
-        for (int y = 0; y < height; ++y) {
-            for (int x = 0; x < width; ++x) {
-                const size_t i = static_cast<size_t>(y) * width + x, j = vis.row_offset(y) + x;
-                ASSERT_EQ(vis.tag[j], ref.tag[i]) << image << " " << x << " " << y;
-                ASSERT_EQ(std::bit_cast<uint32_t>(vis.q[j]), std::bit_cast<uint32_t>(ref.q[i])) << image;
-                if (ref.tag[i] == no_triangle) continue;
-                ++drawn;
-                ASSERT_EQ(std::bit_cast<uint32_t>(vis.qb1[j]), std::bit_cast<uint32_t>(ref.qb1[i])) << image;
-                ASSERT_EQ(std::bit_cast<uint32_t>(vis.qb2[j]), std::bit_cast<uint32_t>(ref.qb2[i])) << image;
-            }
-        }
+        ASSERT_TRUE(holds_the_reference(vis, ref, drawn)) << image;
     }
     RecordProperty("lanes", lanes), RecordProperty("too_big", too_big), RecordProperty("drawn", drawn);
     EXPECT_GT(lanes, 5000);
@@ -1240,16 +1247,9 @@ TEST(Raster, TwoStripTrianglesAreLocalToBothStrips) {
         vis.resize(W, H);
         for (int strip = 0; strip < strip_count(H); ++strip)
             rasterize_strip(bins, mesh.triangles, v, strip, true, AlphaCutouts{}, vis);
-        for (int y = 0; y < H; ++y) {
-            for (int x = 0; x < W; ++x) {
-                const size_t i = static_cast<size_t>(y) * W + x, j = vis.row_offset(y) + x;
-                ASSERT_EQ(vis.tag[j], ref.tag[i]) << cull << " " << x << " " << y;
-                ASSERT_EQ(std::bit_cast<uint32_t>(vis.q[j]), std::bit_cast<uint32_t>(ref.q[i])) << cull;
-                if (ref.tag[i] == no_triangle) continue;
-                ASSERT_EQ(std::bit_cast<uint32_t>(vis.qb1[j]), std::bit_cast<uint32_t>(ref.qb1[i])) << cull;
-                ASSERT_EQ(std::bit_cast<uint32_t>(vis.qb2[j]), std::bit_cast<uint32_t>(ref.qb2[i])) << cull;
-            }
-        }
+        int drawn = 0;
+        ASSERT_TRUE(holds_the_reference(vis, ref, drawn)) << cull;
+        EXPECT_GT(drawn, W * H / 4) << cull;
     }
 }
 
