@@ -11,19 +11,6 @@ namespace shadelab {
 
 namespace {
 
-// A back face loses a depth tie to a front face. On a closed mesh the two
-// meet at every silhouette edge with the same q there; a back face that won
-// the tie would show a point the eye cannot see (and its shadow ray would
-// leave into the mesh and darken the pixel). Scaling its q plane by
-// 1 - 2^-20 puts it a few float steps behind wherever the two are equal up
-// to rounding; surfaces really apart by more than a millionth of their
-// distance keep their order. The q·b planes scale with it, so the
-// barycentrics b = (q·b)/q stay what they were.
-constexpr float back_face_depth_scale = 1.0f - 0x1p-20f;
-void lose_depth_ties(TriangleSetup& s) {
-    for (float* plane : {&s.q0, &s.qx, &s.qy, &s.u0, &s.ux, &s.uy, &s.v0, &s.vx, &s.vy}) *plane *= back_face_depth_scale;
-}
-
 // Whether the corners' bounds reach into the viewport at all (a triangle
 // between pixel centres does: it is in view, it just covers none). Both
 // axes in the lanes of one compare, no branch per test: short-circuit
@@ -156,11 +143,6 @@ bool set_up_triangle(const RasterVertex& a, const RasterVertex& b, const RasterV
     if (!setup_triangle(a, b, c, width, height, cull, s)) return false;
     tag = finish_set_up(index, s);
     return true;
-}
-
-uint32_t finish_set_up(uint32_t index, TriangleSetup& s) {
-    if (s.back_facing) lose_depth_ties(s);
-    return index | (s.back_facing ? back_bit : 0u);
 }
 
 void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVertices& v, int W, int H, bool cull,

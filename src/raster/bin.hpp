@@ -80,9 +80,26 @@ void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVert
 bool set_up_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int width, int height,
                      bool cull, uint32_t index, TriangleSetup& s, uint32_t& tag);
 
-// set_up_triangle's last step for a setup made elsewhere (the lanes of
-// setup_lanes.hpp): a back face loses depth ties. Returns its tag.
-uint32_t finish_set_up(uint32_t index, TriangleSetup& s);
+// A back face loses a depth tie to a front face. On a closed mesh the two
+// meet at every silhouette edge with the same q there; a back face that won
+// the tie would show a point the eye cannot see (and its shadow ray would
+// leave into the mesh and darken the pixel). Scaling its q plane by
+// 1 - 2^-20 puts it a few float steps behind wherever the two are equal up
+// to rounding; surfaces really apart by more than a millionth of their
+// distance keep their order. The q·b planes scale with it, so the
+// barycentrics b = (q·b)/q stay what they were.
+inline constexpr float back_face_depth_scale = 1.0f - 0x1p-20f;
+inline void lose_depth_ties(TriangleSetup& s) {
+    for (float* plane : {&s.q0, &s.qx, &s.qy, &s.u0, &s.ux, &s.uy, &s.v0, &s.vx, &s.vy}) *plane *= back_face_depth_scale;
+}
+
+// set_up_triangle's last step, also for a setup made elsewhere (the lanes
+// of setup_lanes.hpp): a back face loses depth ties. Returns its tag.
+// Inline: set_up_batch calls it for every setup it stores.
+inline uint32_t finish_set_up(uint32_t index, TriangleSetup& s) {
+    if (s.back_facing) lose_depth_ties(s);
+    return index | (s.back_facing ? back_bit : 0u);
+}
 
 // The window corners of an unclipped triangle, with the barycentrics of the
 // original corners ((0,0), (1,0), (0,1)).
