@@ -1,5 +1,6 @@
 // bin.hpp — the clip, setup and bin stage: clip-space vertices in, triangle
-// setups out (each computed once per triangle), listed per strip of rows.
+// setups out (computed once per triangle, or in each of two strips, see
+// local_bit), listed per strip of rows.
 //
 // Triangles wholly outside one clip plane are dropped; triangles inside
 // every plane (the common case) are set up from their window corners; the
@@ -44,7 +45,11 @@ inline constexpr size_t bin_chunk_triangles = 16384;
 // a triangle is set up by the strip's rasterizer (set_up_triangle, from its
 // window corners): that is its only setup, and storing it would cost more
 // memory traffic than making it (most triangles of a dense mesh are local).
-// Every triangle is set up exactly once per frame.
+// A compact triangle (setup_lanes.hpp) whose rows reach exactly two strips
+// is local to both, and each strip sets it up in its lanes, bit for bit
+// the same setup: a second setup in lanes costs less than a scalar one
+// stored (160 bytes) and read back from memory (callgrind and floor_ab,
+// README). Every other triangle is set up exactly once per frame.
 inline constexpr uint32_t local_bit = 0x80000000u;
 
 // What binning one chunk produced: the setups of the triangles (and
@@ -75,9 +80,26 @@ void setup_and_bin(const std::vector<glm::uvec3>& triangles, const ClipSpaceVert
 bool set_up_triangle(const RasterVertex& a, const RasterVertex& b, const RasterVertex& c, int width, int height,
                      bool cull, uint32_t index, TriangleSetup& s, uint32_t& tag);
 
-// set_up_triangle's last step for a setup made elsewhere (the lanes of
-// setup_lanes.hpp): a back face loses depth ties. Returns its tag.
-uint32_t finish_set_up(uint32_t index, TriangleSetup& s);
+// A back face loses a depth tie to a front face. On a closed mesh the two
+// meet at every silhouette edge with the same q there; a back face that won
+// the tie would show a point the eye cannot see (and its shadow ray would
+// leave into the mesh and darken the pixel). Scaling its q plane by
+// 1 - 2^-20 puts it a few float steps behind wherever the two are equal up
+// to rounding; surfaces really apart by more than a millionth of their
+// distance keep their order. The q·b planes scale with it, so the
+// barycentrics b = (q·b)/q stay what they were.
+inline constexpr float back_face_depth_scale = 1.0f - 0x1p-20f;
+inline void lose_depth_ties(TriangleSetup& s) {
+    for (float* plane : {&s.q0, &s.qx, &s.qy, &s.u0, &s.ux, &s.uy, &s.v0, &s.vx, &s.vy}) *plane *= back_face_depth_scale;
+}
+
+// set_up_triangle's last step, also for a setup made elsewhere (the lanes
+// of setup_lanes.hpp): a back face loses depth ties. Returns its tag.
+// Inline: set_up_batch calls it for every setup it stores.
+inline uint32_t finish_set_up(uint32_t index, TriangleSetup& s) {
+    if (s.back_facing) lose_depth_ties(s);
+    return index | (s.back_facing ? back_bit : 0u);
+}
 
 // The window corners of an unclipped triangle, with the barycentrics of the
 // original corners ((0,0), (1,0), (0,1)).
