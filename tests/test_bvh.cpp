@@ -1848,6 +1848,69 @@ TEST(BvhLanesClosest, EightRayLeafFoldIsTheOneRayFoldLaneByLane) {
     EXPECT_GT(kept, 8000);
 }
 
+// edges_split_lanes, the float pre-test of the closest-hit leaf fold, claims
+// "edge functions of both signs" only where the exact ones (two floats'
+// products in double, as lane_edges makes them) have both signs, so that it
+// never drops a lane the double test would keep. The corners are made to
+// defeat a float sign: nearly on a line through the origin (U, V, W are
+// cancellations of a few ulps), exactly on an edge or a vertex (a 0), at
+// magnitudes whose products are subnormal or overflow, and with ±0, ±inf
+// and NaN among them. With the bound at 0, or at 2^-25 |p| instead of
+// 2^-21 |p|, this test fails.
+float split_edges_corner(std::mt19937& rng, int kind, int k, float x, float y) {
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::uniform_int_distribution<int> ulps(-3, 3);
+    const auto nudge = [&](float f) { return std::bit_cast<float>(std::bit_cast<int32_t>(f) + ulps(rng)); };
+    const float specials[] = {0.0f, -0.0f, INFINITY, -INFINITY, std::numeric_limits<float>::quiet_NaN(), 1e-45f, -1e-40f, FLT_MAX};
+    switch (kind) {
+        case 0: return u(rng);
+        case 1: return nudge((k == 1 ? -0.5f : 1.0f + k) * x);                    // along a line through the origin
+        case 2: return k == 2 ? u(rng) : (k == 0 ? x : -x);                      // the origin on edge 0-1 (or a corner at 0)
+        case 3: return std::ldexp(nudge((k == 1 ? -0.5f : 1.0f + k) * x), -70);  // subnormal products
+        case 4: return std::ldexp(u(rng), ulps(rng) + 63);                      // products near and past FLT_MAX
+        case 5: return std::uniform_int_distribution<int>(0, 3)(rng) ? nudge(y) : specials[std::uniform_int_distribution<int>(0, 7)(rng)];
+        case 6: return std::ldexp(nudge((k == 1 ? -0.5f : 1.0f + k) * x), -66);  // products around 2^-126..2^-149
+        default: return std::ldexp(k == 2 ? u(rng) : (k == 0 ? x : -x), -70);   // on an edge, subnormal products
+    }
+}
+
+TEST(BvhLanesClosest, FloatEdgePreTestDropsOnlyLanesTheDoubleTestMisses) {
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    long claimed = 0, near_claimed = 0, lanes = 0;
+    for (int round = 0; round < 200000; ++round) {
+        alignas(32) float x[3][8], y[3][8];
+        int kinds[8];
+        for (int lane = 0; lane < 8; ++lane) {
+            const int kind = kinds[lane] = (round + lane) % 8;
+            const float px = u(rng), py = u(rng);
+            for (int k = 0; k < 3; ++k) {
+                x[k][lane] = split_edges_corner(rng, kind, k, px, py);
+                y[k][lane] = split_edges_corner(rng, kind, k, py, px);
+            }
+        }
+        __m256 sx[3], sy[3];
+        for (int k = 0; k < 3; ++k) sx[k] = _mm256_load_ps(x[k]), sy[k] = _mm256_load_ps(y[k]);
+        const int split = simd::edges_split_lanes(sx, sy);
+        for (int lane = 0; lane < 8; ++lane) {
+            ++lanes;
+            if (!(split >> lane & 1)) continue;
+            ++claimed;
+            near_claimed += kinds[lane] == 1 || kinds[lane] >= 6;
+            // lane_edges' U, V, W and its sign tests, in double.
+            const auto edge = [&](int a, int b) {
+                return static_cast<double>(x[a][lane]) * y[b][lane] - static_cast<double>(y[a][lane]) * x[b][lane];
+            };
+            const double e[3] = {edge(2, 1), edge(0, 2), edge(1, 0)};
+            const bool neg = e[0] < 0.0 || e[1] < 0.0 || e[2] < 0.0, pos = e[0] > 0.0 || e[1] > 0.0 || e[2] > 0.0;
+            ASSERT_TRUE(neg && pos) << "round " << round << " lane " << lane << " kind " << kinds[lane] << ": "
+                                    << e[0] << " " << e[1] << " " << e[2];
+        }
+    }
+    EXPECT_GT(claimed, lanes / 5);  // it does drop lanes: most random corners miss
+    EXPECT_GT(near_claimed, 5000);
+}
+
 // The batch's packets that share make_shear's axes take the 8-ray leaf fold
 // (bvh_packet.cpp): coherent bundles of 8 rays through a tie-heavy mesh
 // (welded sphere and a grid cube: shared edges and vertices), aimed at

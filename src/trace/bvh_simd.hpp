@@ -591,14 +591,47 @@ inline int cannot_hit_lanes(const __m256 sx[3], const __m256 sy[3], const __m256
     return _mm256_movemask_ps(_mm256_or_ps(out, _mm256_cmp_ps(ahead, zero, _CMP_LE_OQ)));
 }
 
+// The lanes whose sheared corners (sx, sy) certainly give edge functions
+// of both signs, so that hit_sheared's sign test fails: a float pre-test
+// for the double one, which has the exact signs (two exact products, one
+// rounding). In float, p = fl(y2 x1) is within 2^-24 |p| of y2 x1, or
+// within 2^-150 where p is subnormal, and U' = fma(x2, y1, -p) rounds
+// x2 y1 - p once (Higham 2002, "Accuracy and Stability of Numerical
+// Algorithms", 2.1). So U' > 2^-21 |p| means U > 0: for a normal p the two
+// errors are below 2^-24 |p| + 2^-24 U'; for a subnormal p, U' >= 2^-149 and
+// a tie rounds to even, so x2 y1 - p > 2^-150 >= the error of p. The same
+// holds for U' < -2^-21 |p| and for V, W. An infinite p makes the bound
+// infinite and an infinite U' has the sign of U (the double test's infinity
+// too); a NaN claims nothing. In the glass frame three quarters of the lanes
+// that reached the double part of a closest-hit leaf missed (17.6 M of
+// 23.4 M); with this test 1.66 M of the 6.70 M 4-lane halves reach it, and
+// 1.657 M of those have a lane inside.
+inline int edges_split_lanes(const __m256 sx[3], const __m256 sy[3]) {
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256 rel = _mm256_set1_ps(0x1p-21f), sign = _mm256_set1_ps(-0.0f);
+    __m256 pos = _mm256_setzero_ps(), neg = _mm256_setzero_ps();
+    // U, V, W as lane_edges makes them: U = x2 y1 - y2 x1, V = x0 y2 - y0 x2, W = x1 y0 - y1 x0.
+    constexpr int first[3] = {2, 0, 1}, second[3] = {1, 2, 0};
+    for (int e = 0; e < 3; ++e) {
+        const __m256 prod = _mm256_mul_ps(sy[first[e]], sx[second[e]]);
+        const __m256 edge = _mm256_fmsub_ps(sx[first[e]], sy[second[e]], prod);
+        const __m256 bound = _mm256_mul_ps(_mm256_and_ps(prod, abs_mask), rel);
+        pos = _mm256_or_ps(pos, _mm256_cmp_ps(edge, bound, _CMP_GT_OQ));
+        neg = _mm256_or_ps(neg, _mm256_cmp_ps(edge, _mm256_xor_ps(bound, sign), _CMP_LT_OQ));
+    }
+    return _mm256_movemask_ps(_mm256_and_ps(pos, neg));
+}
+
 // Triangle j of leaf p's corners relative to 8 rays' origins, sheared
 // (Woop et al. 2013's watertight test, its first step) and widened to
 // double in two halves of 4 lanes, for the lanes of `want` that are not
-// the triangle's ignored one and that cannot_hit_lanes keeps. Returns those
-// lanes (0: no lane left, and the corners are not made).
+// the triangle's ignored one and that cannot_hit_lanes keeps (and, with
+// SplitEdges, that edges_split_lanes does not drop). Returns those lanes
+// (0: no lane left, and the corners are not made).
 struct ShearedCorners {
     __m256d x[2][3], y[2][3], z[2][3];  // [half][corner]
 };
+template <bool SplitEdges = false>
 [[gnu::always_inline]] inline int sheared_corners(const BvhPacket& p, int j, const ShearLanes& r, int want,
                                                   ShearedCorners& s) {
     const int ax[3] = {r.kx, r.ky, r.kz};
@@ -613,6 +646,10 @@ struct ShearedCorners {
         sx[k] = _mm256_fmadd_ps(r.neg_sx, qz[k], qx), sy[k] = _mm256_fmadd_ps(r.neg_sy, qz[k], qy);
     }
     want &= ~cannot_hit_lanes(sx, sy, qz, r.kz_sign);
+    if constexpr (SplitEdges) {
+        if (want == 0) return 0;
+        want &= ~edges_split_lanes(sx, sy);
+    }
     if (want == 0) return 0;
     for (int k = 0; k < 3; ++k) {
         s.x[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sx[k])), s.x[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sx[k], 1));
@@ -702,7 +739,7 @@ inline LaneHits4 closest_lanes_double(const __m256d x[3], const __m256d y[3], co
 // returns the lanes whose best changed.
 [[gnu::always_inline]] inline int closest_on_triangle(const BvhPacket& p, int j, const ShearLanes& r, int want, LaneClosest& c) {
     ShearedCorners s;
-    want = sheared_corners(p, j, r, want, s);
+    want = sheared_corners<true>(p, j, r, want, s);
     if (want == 0) return 0;
     const __m256i id = _mm256_set1_epi32(static_cast<int>(p.id[j]));
     // next_float_up(best t) where a lane has a hit, else its tmax (= its t).
