@@ -769,6 +769,38 @@ TEST(TracedGlass, FresnelModelsDifferWithinSchlicksErrorBound) {
     EXPECT_LE(schlick_vs_exact, s.settings.max_depth * e * 1.0 + 2e-3);
 }
 
+// Without extended materials the secondary hits' tangent and extended
+// material slots are not put (secondary.cpp's put_hit): the kernel that
+// lights them reads none of those slots. So a frame rendered after a frame
+// of extended materials, in the same context (whose hit block still holds
+// that frame's tangents, Kt, Ke and Ward alphas), has the bits of the same
+// frame rendered in a fresh context. Lit tiles, so the lights' kernels run
+// on the glass's hits.
+TEST(TracedGlass, HitsWithoutExtendedMaterialsReadNoExtendedSlot) {
+    Scene plain = glass_sphere_scene();
+    plain.settings.threads = 1;
+    plain.settings.point_lights.push_back(point_light({1, 2, 3}, glm::vec3(4.0f), false));
+    for (Material& m : plain.mesh.materials)
+        if (m.illum != 7) m.kd = glm::vec3(0.4f), m.ks = glm::vec3(0.3f), m.ns = 20;
+    Scene extended = plain;
+    for (Material& m : extended.mesh.materials)
+        if (m.illum != 7) m.kt = glm::vec3(0.3f), m.ke = glm::vec3(0.2f), m.aniso = 0.7f;
+    extended.mesh.tangents = vertex_tangents(extended.mesh);
+    const EffectPlan plain_plan = make_plan(plain), extended_plan = make_plan(extended);
+    ASSERT_TRUE(plain_plan.secondary && !plain_plan.extended);
+    ASSERT_TRUE(extended_plan.secondary && extended_plan.extended);
+    const Linear fresh = render_linear(plain);
+    RenderContextPtr ctx = make_render_context();
+    Linear after_extended, extended_lin;
+    render_frame(extended, extended_plan, *ctx, nullptr, &extended_lin);
+    render_frame(plain, plain_plan, *ctx, nullptr, &after_extended);
+    EXPECT_GT(max_abs_diff(extended_lin, fresh), 0.05f);  // the extended terms did light that frame
+    ASSERT_EQ(after_extended.size(), fresh.size());
+    for (size_t i = 0; i < fresh.size(); ++i)
+        for (int c = 0; c < 3; ++c)
+            ASSERT_EQ(std::bit_cast<uint32_t>(after_extended[i][c]), std::bit_cast<uint32_t>(fresh[i][c])) << "pixel " << i;
+}
+
 TEST(TracedGlass, MaxDepthZeroAndFourDiffer) {
     Scene s = glass_sphere_scene();
     s.settings.max_depth = 4;

@@ -258,7 +258,11 @@ size_t spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, i
 // Fills slot k of the hit block with the surface the ray found. Untextured,
 // the material slots are left to put_materials, after the chunk's hits
 // (textured, texture_hit overrides some of them, so they are put first).
-template <bool textured>
+// Without `extended` (untextured, and no material of the frame anisotropic,
+// translucent or emissive: ShadeOptions::extended) the tangent is not put:
+// the kernel that lights those hits reads no extended slot (direct_light.cpp's
+// Extended = false), and nothing else reads the hit block's.
+template <bool textured, bool extended>
 void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, int k, const PendingRay& ray,
              const RayHit& hit, Surface& s) {
     const Mesh& mesh = job.mesh;
@@ -294,8 +298,10 @@ void put_hit(const ShadeFrame& job, float* const* h, uint32_t* const* hid, int k
     } else {
         put_ids(hid, k, s.material, s.triangle, s.seed);
     }
-    const glm::vec3 t = tangent_at(mesh, tri, b0, b1, b2, ln, m);
-    h[TX][k] = t.x, h[TY][k] = t.y, h[TZ][k] = t.z;
+    if constexpr (textured || extended) {
+        const glm::vec3 t = tangent_at(mesh, tri, b0, b1, b2, ln, m);
+        h[TX][k] = t.x, h[TY][k] = t.y, h[TZ][k] = t.z;
+    }
 }
 
 // The octant of a direction: one bit per axis, set where the component's
@@ -348,8 +354,8 @@ ChunkHits trace_chunk(const Bvh& bvh, RowScratch& sc, size_t base, size_t end) {
 
 // The hits of rays [base, end) of sc.rays, in ray order, into the hit
 // block and `found`; the misses add the background to their pixels.
-// Returns the number of hits.
-template <bool textured>
+// Returns the number of hits. `extended`: put_hit's.
+template <bool textured, bool extended>
 int put_hits(const ShadeFrame& job, const RowScratch& sc, ChunkHits hits, size_t base, size_t end, float* const* a,
              float* const* h, uint32_t* const* hid, Surface* found) {
     const glm::vec3 bg = job.settings.background;
@@ -364,11 +370,20 @@ int put_hits(const ShadeFrame& job, const RowScratch& sc, ChunkHits hits, size_t
             a[OB][ray.pixel] += ray.weight.b * bg.b;
             continue;
         }
-        put_hit<textured>(job, h, hid, m, ray, hit, found[m]);
+        put_hit<textured, extended>(job, h, hid, m, ray, hit, found[m]);
         ++m;
     }
-    if constexpr (!textured) put_materials(h, hid[MAT], m, job.materials.data());
+    if constexpr (!textured) put_base_materials(h, hid[MAT], m, job.materials.data());
+    if constexpr (!textured && extended) put_extended_materials(h, hid[MAT], m, job.materials.data());
     return m;
+}
+
+// put_hits with its template arguments picked once per chunk.
+int put_chunk_hits(const ShadeFrame& job, const RowScratch& sc, ChunkHits hits, size_t base, size_t end,
+                   float* const* a, float* const* h, uint32_t* const* hid, Surface* found) {
+    if (job.opt.textured) return put_hits<true, true>(job, sc, hits, base, end, a, h, hid, found);
+    if (job.opt.extended) return put_hits<false, true>(job, sc, hits, base, end, a, h, hid, found);
+    return put_hits<false, false>(job, sc, hits, base, end, a, h, hid, found);
 }
 
 }  // namespace
@@ -427,8 +442,7 @@ void trace_secondary(const ShadeFrame& job, RowScratch& sc, float* const* a, con
         for (size_t base = 0; base < rays_n; base += chunk) {
             const size_t end = std::min(rays_n, base + chunk);
             const ChunkHits hits = trace_chunk(*job.bvh, sc, base, end);
-            const int m = job.opt.textured ? put_hits<true>(job, sc, hits, base, end, a, h, hid, found)
-                                           : put_hits<false>(job, sc, hits, base, end, a, h, hid, found);
+            const int m = put_chunk_hits(job, sc, hits, base, end, a, h, hid, found);
             if (m == 0) continue;
             traced_lighting(job, h, hid, m, worker);
             next_n = spawn_rays(job, sc, found, m, depth + 1, next_n);

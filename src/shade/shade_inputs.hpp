@@ -31,12 +31,12 @@ inline void put_extended(float* const* a, uint32_t* const* ids, int k, const Pac
     put_ids(ids, k, material, triangle, seed);
 }
 
-// put_material's and put_extended's material slots for points [0, n), whose
-// materials are material[k], one slot group at a time: each loop keeps its
-// ten slot pointers in registers, where one point at a time reloads all 20
-// (the secondary rays' hits, secondary.cpp). The same stores, so the same
-// values (test: SecondaryHits.MaterialColumnsArePutMaterialsPointByPoint).
-inline void put_materials(float* const* a, const uint32_t* material, int n, const PackedMaterial* mats) {
+// put_material's material slots for points [0, n), whose materials are
+// material[k], one slot group at a time: each loop keeps its ten slot
+// pointers in registers, where one point at a time reloads all 20 (the
+// secondary rays' hits, secondary.cpp). The same stores, so the same values
+// (test: SecondaryHits.MaterialColumnsArePutMaterialsPointByPoint).
+inline void put_base_materials(float* const* a, const uint32_t* material, int n, const PackedMaterial* mats) {
     float *const kar = a[KAR], *const kag = a[KAG], *const kab = a[KAB], *const kdr = a[KDR], *const kdg = a[KDG],
                  *const kdb = a[KDB], *const ksr = a[KSR], *const ksg = a[KSG], *const ksb = a[KSB],
                  *const ns = a[NS];
@@ -47,6 +47,10 @@ inline void put_materials(float* const* a, const uint32_t* material, int n, cons
         ksr[k] = m.ks.r, ksg[k] = m.ks.g, ksb[k] = m.ks.b;
         ns[k] = m.ns;
     }
+}
+
+// ... and put_extended's material slots, which only the extended kernel reads.
+inline void put_extended_materials(float* const* a, const uint32_t* material, int n, const PackedMaterial* mats) {
     float *const alt = a[ALT], *const alb = a[ALB], *const ktr = a[KTR], *const ktg = a[KTG], *const ktb = a[KTB],
                  *const ker = a[KER], *const keg = a[KEG], *const keb = a[KEB], *const keboth = a[KEBOTH];
     for (int k = 0; k < n; ++k) {
@@ -56,6 +60,12 @@ inline void put_materials(float* const* a, const uint32_t* material, int n, cons
         ker[k] = m.ke.r, keg[k] = m.ke.g, keb[k] = m.ke.b;
         keboth[k] = m.ke_both;
     }
+}
+
+// Both: every material slot put_material and put_extended fill.
+inline void put_materials(float* const* a, const uint32_t* material, int n, const PackedMaterial* mats) {
+    put_base_materials(a, material, n, mats);
+    put_extended_materials(a, material, n, mats);
 }
 
 // The brushing direction at a point: the interpolated tangent turned by
