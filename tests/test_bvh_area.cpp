@@ -15,6 +15,7 @@
 
 #include "trace/bvh.hpp"
 #include "trace/bvh_area.hpp"
+#include "trace/bvh_simd.hpp"
 #include "shadelab/geometry.hpp"
 
 namespace shadelab {
@@ -280,6 +281,75 @@ TEST(BvhArea, BadLanesBadTmaxEmptyBatchAndEmptyTree) {
     occluded_to_samples(empty, good.ox.data(), good.oy.data(), good.oz.data(), good.ex.data(), good.ey.data(),
                         good.ez.data(), shadow_tmax, good.ignore.data(), nullptr, 1, none.data());
     EXPECT_EQ(none[0], 0);
+}
+
+}  // namespace
+}  // namespace shadelab
+
+namespace shadelab {
+namespace {
+
+// The sign of x2 y1 - y2 x1 as lane_edges has it: both products are exact
+// in double and the difference is rounded once, which keeps its sign (an
+// infinite corner gives an infinite or NaN value there; NaN has no sign).
+int exact_edge_sign(float x2, float y1, float y2, float x1) {
+    const double e = std::fma(static_cast<double>(x2), static_cast<double>(y1),
+                              -(static_cast<double>(y2) * static_cast<double>(x1)));
+    return e > 0.0 ? 1 : e < 0.0 ? -1 : 0;
+}
+
+// simd::certainly_outside_lanes, the float filter in front of the 8-ray leaf
+// test's double part, against the exact signs of lane_edges' U, V, W: a lane
+// it calls outside must have one edge value > 0 and one < 0 exactly, so that
+// the double part would have missed too (infinities: the double part's signs). The corners include nearly
+// collinear ones (an edge through the origin nudged by an ulp, whose float
+// value has the wrong sign without the filter's margin), products that are
+// subnormal or overflow, zeros, infinities and NaN, at scales 2^-140 to 2^120.
+TEST(BvhArea, FloatEdgeFilterCallsOutsideOnlyWhatIsOutsideExactly) {
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::uniform_int_distribution<int> scale_exp(-140, 120), pick(0, 9);
+    const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+    size_t outside = 0, wrong_float_sign = 0, lanes = 0;
+    for (int round = 0; round < 40000; ++round) {
+        alignas(32) float x[3][8], y[3][8];
+        for (int lane = 0; lane < 8; ++lane) {
+            const float s = std::ldexp(1.0f, scale_exp(rng));
+            for (int k = 0; k < 3; ++k) x[k][lane] = s * u(rng), y[k][lane] = s * u(rng);
+            const int kind = pick(rng);
+            if (kind < 4) {  // corner c on the line through the origin and corner b, nudged by an ulp or two
+                const int b = kind % 3, c = (b + 1) % 3;
+                const float m = 2.0f * u(rng);  // m < 0: the origin between b and c, on the edge
+                x[c][lane] = x[b][lane] * m;
+                y[c][lane] = std::nextafter(y[b][lane] * m, (kind & 1) ? inf : -inf);
+            } else if (kind == 4) {
+                x[pick(rng) % 3][lane] = 0.0f;
+            } else if (kind == 5) {
+                const float bad[4] = {inf, -inf, nan, std::numeric_limits<float>::max()};
+                (pick(rng) % 2 ? x : y)[pick(rng) % 3][lane] = bad[pick(rng) % 4];
+            }
+        }
+        __m256 vx[3], vy[3];
+        for (int k = 0; k < 3; ++k) vx[k] = _mm256_load_ps(x[k]), vy[k] = _mm256_load_ps(y[k]);
+        const int out = simd::certainly_outside_lanes(vx, vy);
+        constexpr int edge[3][2] = {{2, 1}, {0, 2}, {1, 0}};
+        for (int lane = 0; lane < 8; ++lane) {
+            bool pos = false, neg = false;
+            for (const auto& e : edge) {
+                const float a = x[e[0]][lane], b = y[e[1]][lane], c = y[e[0]][lane], d = x[e[1]][lane];
+                const int sign = exact_edge_sign(a, b, c, d);
+                pos = pos || sign > 0, neg = neg || sign < 0;
+                const float f = std::fma(a, b, -(c * d));
+                wrong_float_sign += (f > 0.0f && sign < 0) || (f < 0.0f && sign > 0);
+            }
+            ++lanes;
+            if (!(out >> lane & 1)) continue;
+            ++outside;
+            ASSERT_TRUE(pos && neg) << "round " << round << " lane " << lane;
+        }
+    }
+    EXPECT_GT(outside, lanes / 4);       // it decides most random corners
+    EXPECT_GT(wrong_float_sign, 1000u);  // and the set has edges a margin-free float sign gets wrong
 }
 
 }  // namespace

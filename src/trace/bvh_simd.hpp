@@ -592,44 +592,107 @@ inline int cannot_hit_lanes(const __m256 sx[3], const __m256 sy[3], const __m256
 }
 
 // Triangle j of leaf p's corners relative to 8 rays' origins, sheared
-// (Woop et al. 2013's watertight test, its first step) and widened to
-// double in two halves of 4 lanes, for the lanes of `want` that are not
-// the triangle's ignored one and that cannot_hit_lanes keeps. Returns those
-// lanes (0: no lane left, and the corners are not made).
+// (Woop et al. 2013's watertight test, its first step), in float, for the
+// lanes of `want` that are not the triangle's ignored one and that
+// cannot_hit_lanes keeps. Returns those lanes (0: no lane left, and the
+// corners are not all made).
+struct ShearedFloats {
+    __m256 x[3], y[3], z[3];  // [corner]: sx, sy and the translated kz coordinate qz
+};
+[[gnu::always_inline]] inline int sheared_floats(const BvhPacket& p, int j, const ShearLanes& r, int want,
+                                                 ShearedFloats& f) {
+    const int ax[3] = {r.kx, r.ky, r.kz};
+    const __m256i id = _mm256_set1_epi32(static_cast<int>(p.id[j]));
+    want &= ~_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(r.ignore, id)));
+    if (want == 0) return 0;
+    for (int k = 0; k < 3; ++k) {
+        const __m256 qx = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[0]][j]), r.org[0]);
+        const __m256 qy = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[1]][j]), r.org[1]);
+        f.z[k] = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[2]][j]), r.org[2]);
+        f.x[k] = _mm256_fmadd_ps(r.neg_sx, f.z[k], qx), f.y[k] = _mm256_fmadd_ps(r.neg_sy, f.z[k], qy);
+    }
+    return want & ~cannot_hit_lanes(f.x, f.y, f.z, r.kz_sign);
+}
+
+// Half h (lanes 4h .. 4h + 3) of the sheared corners, widened to double
+// (exactly) for the double part.
+struct ShearedHalf {
+    __m256d x[3], y[3], z[3];  // [corner]
+};
+inline __m128 half_of(__m256 v, int h) { return h ? _mm256_extractf128_ps(v, 1) : _mm256_castps256_ps128(v); }
+[[gnu::always_inline]] inline void widen_half(const ShearedFloats& f, int h, ShearedHalf& s) {
+    for (int k = 0; k < 3; ++k) {
+        s.x[k] = _mm256_cvtps_pd(half_of(f.x[k], h));
+        s.y[k] = _mm256_cvtps_pd(half_of(f.y[k], h));
+        s.z[k] = _mm256_cvtps_pd(half_of(f.z[k], h));
+    }
+}
+
+// sheared_floats' corners widened to double in both halves of 4 lanes.
 struct ShearedCorners {
     __m256d x[2][3], y[2][3], z[2][3];  // [half][corner]
 };
 [[gnu::always_inline]] inline int sheared_corners(const BvhPacket& p, int j, const ShearLanes& r, int want,
                                                   ShearedCorners& s) {
-    const int ax[3] = {r.kx, r.ky, r.kz};
-    const __m256i id = _mm256_set1_epi32(static_cast<int>(p.id[j]));
-    want &= ~_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(r.ignore, id)));
+    ShearedFloats f;
+    want = sheared_floats(p, j, r, want, f);
     if (want == 0) return 0;
-    __m256 sx[3], sy[3], qz[3];
-    for (int k = 0; k < 3; ++k) {
-        const __m256 qx = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[0]][j]), r.org[0]);
-        const __m256 qy = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[1]][j]), r.org[1]);
-        qz[k] = _mm256_sub_ps(_mm256_set1_ps(p.v[k][ax[2]][j]), r.org[2]);
-        sx[k] = _mm256_fmadd_ps(r.neg_sx, qz[k], qx), sy[k] = _mm256_fmadd_ps(r.neg_sy, qz[k], qy);
-    }
-    want &= ~cannot_hit_lanes(sx, sy, qz, r.kz_sign);
-    if (want == 0) return 0;
-    for (int k = 0; k < 3; ++k) {
-        s.x[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sx[k])), s.x[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sx[k], 1));
-        s.y[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(sy[k])), s.y[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(sy[k], 1));
-        s.z[0][k] = _mm256_cvtps_pd(_mm256_castps256_ps128(qz[k])), s.z[1][k] = _mm256_cvtps_pd(_mm256_extractf128_ps(qz[k], 1));
+    for (int h = 0; h < 2; ++h) {
+        ShearedHalf w;
+        widen_half(f, h, w);
+        for (int k = 0; k < 3; ++k) s.x[h][k] = w.x[k], s.y[h][k] = w.y[k], s.z[h][k] = w.z[k];
     }
     return want;
 }
 
+// The lanes whose exact edge functions (lane_edges' U, V, W, each a
+// difference of two exact double products, so of exact sign) certainly have
+// one value > 0 and one < 0, decided in float: then hit_sheared's sign test
+// fails, and the double part is skipped for them. An edge a*b - c*d is
+// E = fmsub(a, b, q) with q = fl(c*d): |q - c*d| <= |q| 2^-23 + 2^-149, E's
+// own rounding moves it by at most |E| 2^-24 + 2^-150, and E != 0 has the
+// sign of a*b - q (rounding is monotonic). So |E| > |q| 2^-22 + 2^-147 makes
+// the exact a*b - c*d have E's sign; the bound is taken as
+// fl(|q| 2^-21 + 2^-140), which is above that (a filtered predicate,
+// Shewchuk 1997). NaN or an infinite q leaves an edge undecided, and an
+// infinite E with a finite q has the sign the double part's value has (an
+// exact value beyond the float range, or an infinite corner, which makes
+// the double value infinite of the same sign).
+inline int certainly_outside_lanes(const __m256 x[3], const __m256 y[3]) {
+    const __m256 abs_mask = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fffffff));
+    const __m256 sign = _mm256_set1_ps(-0.0f);
+    const __m256 scale = _mm256_set1_ps(0x1p-21f), floor = _mm256_set1_ps(0x1p-140f);
+    __m256 pos = _mm256_setzero_ps(), neg = _mm256_setzero_ps();
+    // U = x2 y1 - y2 x1, V = x0 y2 - y0 x2, W = x1 y0 - y1 x0 (lane_edges' order).
+    constexpr int edge[3][2] = {{2, 1}, {0, 2}, {1, 0}};
+    for (const auto& e : edge) {
+        const __m256 q = _mm256_mul_ps(y[e[0]], x[e[1]]);
+        const __m256 v = _mm256_fmsub_ps(x[e[0]], y[e[1]], q);
+        const __m256 bound = _mm256_fmadd_ps(_mm256_and_ps(q, abs_mask), scale, floor);
+        pos = _mm256_or_ps(pos, _mm256_cmp_ps(v, bound, _CMP_GT_OQ));
+        neg = _mm256_or_ps(neg, _mm256_cmp_ps(v, _mm256_xor_ps(bound, sign), _CMP_LT_OQ));
+    }
+    return _mm256_movemask_ps(_mm256_and_ps(pos, neg));
+}
+
 // The lanes of `want` whose ray hits triangle j of leaf p (not its ignored
-// one) with 0 < t < tmax: hit_packet's lane j, for 8 rays at once.
+// one) with 0 < t < tmax: hit_packet's lane j, for 8 rays at once. The
+// double part runs only for the lanes that certainly_outside_lanes leaves,
+// and only in a half that has some.
 inline int lanes_hit_triangle(const BvhPacket& p, int j, const ShearLanes& r, float tmax, int want) {
-    ShearedCorners s;
-    want = sheared_corners(p, j, r, want, s);
+    ShearedFloats f;
+    want = sheared_floats(p, j, r, want, f);
     if (want == 0) return 0;
-    return hit_lanes_double(s.x[0], s.y[0], s.z[0], r.sz[0], tmax, want & 0xf) |
-           hit_lanes_double(s.x[1], s.y[1], s.z[1], r.sz[1], tmax, want >> 4) << 4;
+    want &= ~certainly_outside_lanes(f.x, f.y);
+    int hit = 0;
+    for (int h = 0; h < 2; ++h) {
+        const int half = want >> (4 * h) & 0xf;
+        if (half == 0) continue;
+        ShearedHalf s;
+        widen_half(f, h, s);
+        hit |= hit_lanes_double(s.x, s.y, s.z, r.sz[h], tmax, half) << (4 * h);
+    }
+    return hit;
 }
 
 // The lanes of `want` that leaf p blocks: any of its triangles hit with
