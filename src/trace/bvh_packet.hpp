@@ -57,6 +57,19 @@ inline float lane_max(__m256 v) {
     return _mm_cvtss_f32(_mm_max_ss(m, _mm_movehdup_ps(m)));
 }
 
+// The least and the greatest of 8 lanes in every lane, for the packet's
+// broadcast bounds without a scalar round trip.
+inline __m256 all_lanes_min(__m256 v) {
+    v = _mm256_min_ps(v, _mm256_permute2f128_ps(v, v, 1));
+    v = _mm256_min_ps(v, _mm256_permute_ps(v, 0x4E));
+    return _mm256_min_ps(v, _mm256_permute_ps(v, 0xB1));
+}
+inline __m256 all_lanes_max(__m256 v) {
+    v = _mm256_max_ps(v, _mm256_permute2f128_ps(v, v, 1));
+    v = _mm256_max_ps(v, _mm256_permute_ps(v, 0x4E));
+    return _mm256_max_ps(v, _mm256_permute_ps(v, 0xB1));
+}
+
 // RayPacket's intervals from its lanes (org and inv_dir made). Off when
 // some 1/dir is infinite or NaN or the signs differ on an axis: a slab
 // distance could then be NaN, which the lane test reads as "no narrowing".
@@ -74,10 +87,12 @@ inline void load_intervals(RayPacket& p) {
         hi_first |= (negative & 1) << a;
         // dir > 0: near side lo - (greatest origin) is the least lo - o, far
         // side hi - (least origin) the greatest; dir < 0 the other way round.
-        const float org_lo = lane_min(p.org[a]), org_hi = lane_max(p.org[a]);
-        p.near_org[a] = _mm256_set1_ps(negative & 1 ? org_lo : org_hi);
-        p.far_org[a] = _mm256_set1_ps(negative & 1 ? org_hi : org_lo);
-        p.inv_lo[a] = _mm256_set1_ps(lane_min(inv)), p.inv_hi[a] = _mm256_set1_ps(lane_max(inv));
+        // The order of the min and max trees can only pick another zero of
+        // ±0, which compares as equal: the cull is the same.
+        const __m256 org_lo = all_lanes_min(p.org[a]), org_hi = all_lanes_max(p.org[a]);
+        p.near_org[a] = negative & 1 ? org_lo : org_hi;
+        p.far_org[a] = negative & 1 ? org_hi : org_lo;
+        p.inv_lo[a] = all_lanes_min(inv), p.inv_hi[a] = all_lanes_max(inv);
     }
     const SlabPlanes& planes = slab_table[static_cast<size_t>(hi_first)];
     for (int a = 0; a < 3; ++a) p.near_plane[a] = planes.near[a], p.far_plane[a] = planes.far[a];
