@@ -1848,15 +1848,17 @@ TEST(BvhLanesClosest, EightRayLeafFoldIsTheOneRayFoldLaneByLane) {
     EXPECT_GT(kept, 8000);
 }
 
-// edges_split_lanes, the float pre-test of the closest-hit leaf fold, claims
-// "edge functions of both signs" only where the exact ones (two floats'
+// certainly_outside_lanes, the float pre-test of the leaf tests (here as the
+// closest-hit leaf fold uses it; BvhArea.FloatEdgeFilterCallsOutsideOnly-
+// WhatIsOutsideExactly tests it on the occlusion side), claims "edge
+// functions of both signs" only where the exact ones (two floats'
 // products in double, as lane_edges makes them) have both signs, so that it
 // never drops a lane the double test would keep. The corners are made to
 // defeat a float sign: nearly on a line through the origin (U, V, W are
 // cancellations of a few ulps), exactly on an edge or a vertex (a 0), at
 // magnitudes whose products are subnormal or overflow, and with ±0, ±inf
-// and NaN among them. With the bound at 0, or at 2^-25 |p| instead of
-// 2^-21 |p|, this test fails.
+// and NaN among them. With the bound at 0, or at 2^-25 |q| instead of
+// 2^-21 |q| + 2^-140, this test fails.
 float split_edges_corner(std::mt19937& rng, int kind, int k, float x, float y) {
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);
     std::uniform_int_distribution<int> ulps(-3, 3);
@@ -1891,7 +1893,7 @@ TEST(BvhLanesClosest, FloatEdgePreTestDropsOnlyLanesTheDoubleTestMisses) {
         }
         __m256 sx[3], sy[3];
         for (int k = 0; k < 3; ++k) sx[k] = _mm256_load_ps(x[k]), sy[k] = _mm256_load_ps(y[k]);
-        const int split = simd::edges_split_lanes(sx, sy);
+        const int split = simd::certainly_outside_lanes(sx, sy);
         for (int lane = 0; lane < 8; ++lane) {
             ++lanes;
             if (!(split >> lane & 1)) continue;
