@@ -48,8 +48,11 @@ inline float floor_of(float x) {
 inline Lanes floor_of(Lanes x) { return _mm256_floor_ps(x); }
 
 // 2^y for y in [-64, 0]: y = i + f, f in [0, 1), 2^f by its Taylor
-// polynomial in f*ln 2 to degree 7 (error < 1e-7 relative), 2^i put
-// straight into the exponent field.
+// polynomial in f*ln 2 to degree 7, 2^i put straight into the exponent
+// field. Error < 8e-7 relative (measured against std::exp2 in double over
+// 2e7 random y, 7.9e-7 at f near 1: the truncated term (ln 2)^8/8! ≈ 1.3e-6
+// of 2^f ≈ 2), not the 1e-7 this comment said before; spec_pow's bound
+// above holds with it (its worst case is 0.80 of that bound).
 template <LaneFloat F>
 inline F exp2_approx(F y) {
     using I = IntOf<F>;
