@@ -2,7 +2,9 @@
 // before the one-pass rewrite (issue 11, goal 6): a 64-bit FNV-1a over every
 // output array, the material names, the warnings and the error (if any),
 // for the shared models and tinyobjloader's edge files, recorded from the
-// old loader. A change to any bit of any of them fails here.
+// old loader. A change to any bit of any of them fails here. Changed on
+// purpose since: CornellBox-Original.obj's three, for the warning about its
+// `usemtl shortBox` that labels nothing (obj_usemtl.hpp), its only change.
 #include <gtest/gtest.h>
 
 #include <cstdint>

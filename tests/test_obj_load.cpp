@@ -180,7 +180,7 @@ TEST(ObjLoadModels, CornellBoxOriginalSaysItsShortBoxKeepsLeftWall) {
     const Mesh m = load(path, &w);
     ASSERT_EQ(w.size(), 1u);
     EXPECT_EQ(w[0], path +
-                        ":109: usemtl 'shortBox' labels nothing (no vertex or face before line 112's usemtl) and no "
+                        ":109: usemtl 'shortBox' labels nothing (no vertex, face, line or point before line 112's usemtl) and no "
                         "face uses 'shortBox': the 7 face(s) after line 61's usemtl keep 'leftWall' (was it meant "
                         "for them?)");
     size_t red = 0;
@@ -225,19 +225,24 @@ TEST(ObjLoadEdge, UsemtlThatLabelsNothingIsNamed) {
     // After the faces it was meant for, then the file ends.
     std::vector<std::string> w = warnings_of("late.obj", "usemtl a\n" + quad + quad + "usemtl b\n");
     ASSERT_EQ(w.size(), 1u);
-    EXPECT_TRUE(contains(w[0], "late.obj:11: usemtl 'b' labels nothing (no vertex or face before the end of the "
+    EXPECT_TRUE(contains(w[0], "late.obj:11: usemtl 'b' labels nothing (no vertex, face, line or point before the end of the "
                                "file) and no face uses 'b': the 2 face(s) after line 2's usemtl keep 'a'"))
         << w[0];
     // Before any other usemtl: the faces above keep the default material.
     w = warnings_of("first.obj", quad + "usemtl b\nusemtl a\n" + quad);
     ASSERT_EQ(w.size(), 1u);
-    EXPECT_TRUE(contains(w[0], "first.obj:6: usemtl 'b' labels nothing (no vertex or face before line 7's usemtl)"))
+    EXPECT_TRUE(contains(w[0], "first.obj:6: usemtl 'b' labels nothing (no vertex, face, line or point before line 7's usemtl)"))
         << w[0];
     EXPECT_TRUE(contains(w[0], "the faces above it keep the default material")) << w[0];
     // Re-selected later, followed by vertices only, or doubled: no warning.
     EXPECT_TRUE(warnings_of("again.obj", "usemtl b\nusemtl a\n" + quad + "usemtl b\n" + quad).empty());
     EXPECT_TRUE(warnings_of("commented.obj", "usemtl a\n" + quad + "usemtl b\nv 2 2 2\n#f -1 -2 -3\nusemtl c\n" + quad).empty());
     EXPECT_TRUE(warnings_of("double.obj", "usemtl a\nusemtl a\n" + quad).empty());
+    // Followed by lines only (labelled, never drawn), or unknown (warned about as unknown instead).
+    EXPECT_FALSE(any_warning(warnings_of("lines.obj", "usemtl a\n" + quad + "usemtl b\nl 1 2\n"), "labels nothing"));
+    w = warnings_of("unknown.obj", "usemtl a\n" + quad + "usemtl nowhere\n");
+    ASSERT_EQ(w.size(), 1u);
+    EXPECT_TRUE(contains(w[0], "unknown material 'nowhere'")) << w[0];
     // Many of them: at most 64 warnings, each one line.
     std::string many = quad;
     for (int k = 0; k < 1000; ++k) many += "usemtl c\nusemtl b\n";

@@ -525,8 +525,9 @@ obj_mesh::Parsed parse_obj(const std::string& path, std::vector<tinyobj::materia
     for (const auto& [mtl, why] : reader.failed())
         add_warning(warnings, path, 0, "MTL file '" + mtl + "' " + why + "; using the default material");
     translate_warnings(path, warn, warnings, &p.short_faces);
-    for (const obj_scan::IdleUsemtl& u : counts.idle_usemtl)
-        add_warning(warnings, path, u.line, obj_scan::idle_usemtl_message(u));
+    for (const obj_scan::IdleUsemtl& u : counts.idle_usemtl)  // an unknown one has its own warning above
+        if (std::any_of(materials.begin(), materials.end(), [&](const tinyobj::material_t& m) { return m.name == u.name; }))
+            add_warning(warnings, path, u.line, obj_scan::idle_usemtl_message(u));
     if (!err.empty()) add_warning(warnings, path, line_number_in(err), "tinyobjloader: " + one_line(err));
     check_vertices_finite(path, p);
     return p;

@@ -311,7 +311,7 @@ void ScannedObj::check_lines(const Block& b, size_t cut) {
         counts_.f += kind == LineKind::face;
         std::string_view material;
         if (kind == LineKind::face) usemtl_.on_face();
-        else if (kind == LineKind::vertex) usemtl_.on_vertex();
+        else if (kind == LineKind::vertex || (kind == LineKind::other && lines_or_points(s))) usemtl_.on_geometry();
         else if (kind == LineKind::other && usemtl_name(s, material)) usemtl_.on_usemtl(line_, material);
     });
 }

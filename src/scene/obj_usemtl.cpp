@@ -7,12 +7,12 @@
 namespace shadelab::obj_scan {
 
 void UsemtlTracker::on_usemtl(int line, std::string_view name) {
-    if (line_ != 0 && faces_ == 0 && vertices_ == 0 && idle_.size() < max_idle)
+    if (line_ != 0 && faces_ == 0 && geometry_ == 0 && idle_.size() < max_idle)
         idle_.push_back({line_, name_, line, kept_, kept_line_, kept_faces_});
     if (line_ != 0 && faces_ > 0) kept_line_ = line_, kept_ = name_, kept_faces_ = faces_;
     line_ = line;
     name_ = std::string(name);
-    faces_ = 0, vertices_ = 0;
+    faces_ = 0, geometry_ = 0;
 }
 
 void UsemtlTracker::on_face() {
@@ -21,9 +21,15 @@ void UsemtlTracker::on_face() {
 
 std::vector<IdleUsemtl> UsemtlTracker::finish() const {
     std::vector<IdleUsemtl> idle = idle_;
-    if (line_ != 0 && faces_ == 0 && vertices_ == 0 && idle.size() < max_idle) idle.push_back({line_, name_, 0, kept_, kept_line_, kept_faces_});
+    if (line_ != 0 && faces_ == 0 && geometry_ == 0 && idle.size() < max_idle) idle.push_back({line_, name_, 0, kept_, kept_line_, kept_faces_});
     std::erase_if(idle, [&](const IdleUsemtl& u) { return u.name.empty() || used_.contains(u.name); });
     return idle;
+}
+
+bool lines_or_points(std::string_view line) {
+    size_t i = 0;
+    while (i < line.size() && obj_text::is_blank(line[i])) ++i;
+    return i + 1 < line.size() && (line[i] == 'l' || line[i] == 'p') && obj_text::is_blank(line[i + 1]);
 }
 
 bool usemtl_name(std::string_view line, std::string_view& name) {
@@ -45,7 +51,7 @@ std::string idle_usemtl_message(const IdleUsemtl& u) {
                                                    std::to_string(u.kept_line) + "'s usemtl keep '" +
                                                    printable(u.kept) + "'"
                                              : "the faces above it keep the default material";
-    return "usemtl '" + printable(u.name) + "' labels nothing (no vertex or face before " + next +
+    return "usemtl '" + printable(u.name) + "' labels nothing (no vertex, face, line or point before " + next +
            ") and no face uses '" + printable(u.name) + "': " + kept + " (was it meant for them?)";
 }
 

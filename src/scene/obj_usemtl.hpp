@@ -2,7 +2,7 @@
 //
 // A face takes the material of the last `usemtl` above it (the OBJ format;
 // tinyobjloader does the same). A `usemtl` followed by another one (or the
-// end) before any vertex or face labels nothing; when no face anywhere uses
+// end) before any vertex, face, line or point labels nothing; when no face anywhere uses
 // its material either, the author most likely meant it for the faces just
 // above it. (One followed by vertices but no face is left alone: the
 // classic cornell_box.obj comments out its front wall's face that way.) The McGuire
@@ -19,7 +19,7 @@
 
 namespace shadelab::obj_scan {
 
-// One `usemtl NAME` at `line` that no vertex or face follows before `next_line`'s
+// One `usemtl NAME` at `line` that no `v`, `f`, `l` or `p` line follows before `next_line`'s
 // `usemtl` (0: the end of the file), and the material the faces above it
 // keep: `kept`, selected at `kept_line` (empty and 0: none was, the
 // default material), used by `kept_faces` faces since.
@@ -37,8 +37,9 @@ class UsemtlTracker {
 public:
     void on_usemtl(int line, std::string_view name);
     void on_face();
-    void on_vertex() { ++vertices_; }
-    // The idle statements whose material no face of the file uses, in file order.
+    void on_geometry() { ++geometry_; }  // a `v`, `l` or `p` line
+    // The idle statements whose material no face of the file uses, in file
+    // order (unknown materials among them too: the caller keeps the known).
     std::vector<IdleUsemtl> finish() const;
 
 private:
@@ -48,13 +49,17 @@ private:
     int line_ = 0;             // the last `usemtl`, 0 before the first
     std::string name_;
     size_t faces_ = 0;         // faces since it
-    size_t vertices_ = 0;      // `v` lines since it
+    size_t geometry_ = 0;      // `v`, `l` and `p` lines since it
     int kept_line_ = 0;        // the last `usemtl` that faces followed
     std::string kept_;
     size_t kept_faces_ = 0;
     std::set<std::string> used_;  // every material at least one face takes
     std::vector<IdleUsemtl> idle_;
 };
+
+// True for an `l` or `p` line (a polyline or points: labelled by usemtl,
+// never drawn).
+bool lines_or_points(std::string_view line);
 
 // The statement `usemtl` of one line and its name as tinyobjloader reads
 // it (the first blank-separated token after the keyword); false for any
