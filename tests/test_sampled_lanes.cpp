@@ -226,8 +226,8 @@ TEST(SampledLanes, FusedWeightsAreTheSpanLoopsBitForBit) {
 }
 
 // A light whose pdf fails weight_sizes_ok (0, above FLT_MAX, NaN) weighs +0
-// at every point in the span loop; the fused kernel takes its own branch
-// for it (every weight +0, then the given-weight kernel): the same bits.
+// at every point in the span loop; the fused kernel's weights are +0 there
+// too (sample_weight_of's sizes mask): the same bits.
 TEST(SampledLanes, FusedWeightsOfBadSizesAreTheSpanLoops) {
     AreaLight down;
     down.corner = {-0.5f, -0.5f, 1.5f}, down.edge1 = {0.0f, 1.0f, 0.0f}, down.edge2 = {1.0f, 0.0f, 0.0f};

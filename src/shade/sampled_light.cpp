@@ -1,7 +1,6 @@
 // sampled_light.cpp — the area-light sample kernel on lanes (sampled_light.hpp).
 #include "shade/sampled_light.hpp"
 
-#include <algorithm>
 #include <utility>
 
 namespace shadelab {
@@ -10,12 +9,10 @@ namespace {
 
 enum class Weigh { given, one_sided, two_sided };
 
-// The light's part of the sample weight, in lanes once per call: its
-// normal negated (sample_eight), its pdf and the sample count. Only for a
-// light whose sizes pass lane::weight_sizes_ok: one that fails weighs 0
-// everywhere (add_weighed_sample_lanes).
+// The light's part of the sample weight, in lanes once per call.
 struct SampleLight {
-    Lanes minus_nx, minus_ny, minus_nz, pdf, count;
+    Lanes nx, ny, nz, pdf, count;
+    bool sizes_ok;
 };
 
 // add_light's body for points [i, i + 8): E·(Kd·Lambert + Ks·lobe) of the
@@ -30,28 +27,12 @@ template <Reflection R, bool Normalized, Weigh W>
                                                          const float* out_g, const float* out_b) {
     const auto in = [i](const float* a) { return load_lanes(a + i); };
     const Triple<Lanes> p{in(s.px), in(s.py), in(s.pz)}, nrm{in(s.nx), in(s.ny), in(s.nz)};
-    // The sample as seen from the point, y − p: light_at's difference, made
-    // once for it and the weight. The weight's formula takes p − y, which is
-    // −(y − p) exactly; with the light's normal negated too, each of its
-    // products (and so r² and n_l·d) has the same value, and a zero n_l·d,
-    // whose sign may differ, weighs +0 either way: the same bits.
-    const Triple<Lanes> to_y{in(src.sx) - p.x, in(src.sy) - p.y, in(src.sz) - p.z};
+    const Triple<Lanes> y{in(src.sx), in(src.sy), in(src.sz)};
     Lanes weight;
-    if constexpr (W == Weigh::given) {
-        weight = in(src.weight);
-    } else {
-        // Hidden from g++'s common subexpressions: the weight's x·x would
-        // otherwise serve light_at's r² too, which g++ then contracts as
-        // fma(dy, dy, dx·dx) instead of add_light's fma(dx, dx, dy·dy).
-        Lanes dx = to_y.x;
-        asm("" : "+x"(dx));
-        weight = lane::sample_weight_of<W == Weigh::two_sided>(dx, to_y.y, to_y.z, light.minus_nx, light.minus_ny,
-                                                               light.minus_nz, light.pdf, light.count,
-                                                               true);  // the sizes passed (add_weighed_sample_lanes)
-    }
-    // The light at y − p from the origin: light_at's (y − p) − 0 is y − p.
-    const Lanes zero = splat<Lanes>(0.0f);
-    const LightAt<Lanes> l = light_at<LightKind::sampled>(to_y, Triple<Lanes>{zero, zero, zero}, weight);
+    if constexpr (W == Weigh::given) weight = in(src.weight);
+    else weight = lane::sample_weight_of<W == Weigh::two_sided>(p.x - y.x, p.y - y.y, p.z - y.z, light.nx, light.ny,
+                                                                  light.nz, light.pdf, light.count, light.sizes_ok);
+    const LightAt<Lanes> l = light_at<LightKind::sampled>(y, p, weight);
     const Lanes n_dot_l = dot(nrm, l.dir);
     const Lanes d = lambert(n_dot_l);
     Lanes r = in(s.kd_r) * d, g = in(s.kd_g) * d, b = in(s.kd_b) * d;
@@ -132,18 +113,11 @@ template <Reflection R, bool Normalized>
 void add_weighed_sample_lanes(const ShadePoints& points, int n, const LightSource& sample, const PreparedLight& light,
                               int samples, float* weight, const LightArrays& lights, float* out_r, float* out_g,
                               float* out_b) {
-    if (!lane::weight_sizes_ok(light.pdf_area, samples)) {
-        // Every sample weighs +0 (sample_weight_of's mask), as written here.
-        std::fill_n(weight, n, 0.0f);
-        LightSource given = sample;
-        given.weight = weight;
-        add_sample_lanes<R, Normalized>(points, n, given, lights, out_r, out_g, out_b);
-        return;
-    }
     const ShadePoints s = points;
     const LightSource src = sample;
-    const SampleLight at{splat<Lanes>(-light.normal.x), splat<Lanes>(-light.normal.y), splat<Lanes>(-light.normal.z),
-                         splat<Lanes>(light.pdf_area), splat<Lanes>(float(samples))};
+    const SampleLight at{splat<Lanes>(light.normal.x), splat<Lanes>(light.normal.y), splat<Lanes>(light.normal.z),
+                         splat<Lanes>(light.pdf_area), splat<Lanes>(float(samples)),
+                         lane::weight_sizes_ok(light.pdf_area, samples)};
     const int i = light.two_sided ? add_sample_groups<R, Normalized, Weigh::two_sided>(s, src, at, n, out_r, out_g, out_b)
                                   : add_sample_groups<R, Normalized, Weigh::one_sided>(s, src, at, n, out_r, out_g, out_b);
     if (i == n) return;

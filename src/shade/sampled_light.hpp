@@ -83,10 +83,8 @@ extern template void add_sample_lanes<Reflection::blinn, true>(const ShadePoints
 // lane::sample_weight_of on lanes, the formula and the bits of the span
 // loop's float weights; then add_light's sum as above. src.weight is not
 // read; `weight` is scratch for the last n % 8 points (their weights are
-// written there and added through add_light), and for all n points of a
-// light whose pdf or count fails lane::weight_sizes_ok (every weight +0,
-// added by add_sample_lanes). Unshadowed lights only: with shadows the
-// weights are needed before the rays.
+// written there and added through add_light). Unshadowed lights only: with
+// shadows the weights are needed before the rays.
 template <Reflection R, bool Normalized>
 void add_weighed_sample_lanes(const ShadePoints& points, int n, const LightSource& sample, const PreparedLight& light,
                               int samples, float* weight, const LightArrays& lights, float* out_r, float* out_g,
