@@ -1,5 +1,5 @@
 // limits.hpp — what one render may ask for, checked before anything is allocated.
-// The README's "Limits" section documents these numbers; each limit is one
+// The README (Conventions, "Limits") documents these numbers; each limit is one
 // constant here (the image side is max_image_side, the ray depth
 // max_depth_limit and the light samples max_light_samples, in scene.hpp,
 // next to the settings they bound).

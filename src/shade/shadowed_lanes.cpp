@@ -21,7 +21,7 @@ inline LaneLight shadowed_light(const LightArrays& sh, int l) {
 // There each lane adds E·(falloff·0)·r: ±0 where r (Kd·Lambert + Ks·lobe)
 // is finite, and sum + ±0 is sum, bit for bit, unless the sum is −0 (−0 +
 // +0 is +0) or NaN. Where an input is NaN or huge, r can be NaN or ∞, and
-// NaN·0 = ∞·0 = NaN is what add_light adds (README, the kernel10/kernel11
+// NaN·0 = ∞·0 = NaN is what add_light adds (tests/bench/HISTORY.md, the kernel10/kernel11
 // entries): so a light is skipped only where the inputs keep every step of
 // r finite. With |p|, |eye| and a point light's position within 1e18, r²
 // and |V|² stay below 1.2e37, so |L|, |V| <= 1 (also where r² <=
