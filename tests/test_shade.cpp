@@ -2,6 +2,7 @@
 // and the numerically hard cases of shading.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <vector>
@@ -57,6 +58,22 @@ TEST(SpecPow, MatchesStdPowAcrossRange) {
             EXPECT_NEAR(got / want, 1.0, 1e-6 + 2.5e-7 * y) << x << "^" << n;
         }
     }
+}
+
+// exp2_approx against std::exp2 in double over its domain [-64, 0]: the
+// degree-6 fit is within 1e-7 relative (the Taylor series it replaced was
+// off by up to 7.9e-7, and fails this), and 2^-k is exact at integers.
+TEST(SpecPow, Exp2AgainstDouble) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> uy(-64.0f, 0.0f), uf(0.0f, 1.0f);
+    double worst = 0.0;
+    for (int i = 0; i < 400000; ++i) {
+        const float y = i % 2 ? uy(rng) : -uf(rng);  // half of them in the top octave, where 2^f is largest
+        const double want = std::exp2(static_cast<double>(y));
+        worst = std::max(worst, std::abs(static_cast<double>(exp2_approx(y)) / want - 1.0));
+    }
+    EXPECT_LT(worst, 1e-7);
+    for (int k = 0; k <= 64; ++k) EXPECT_EQ(exp2_approx(static_cast<float>(-k)), std::ldexp(1.0f, -k)) << k;
 }
 
 TEST(SpecPow, EdgeValues) {

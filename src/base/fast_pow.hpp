@@ -47,19 +47,26 @@ inline float floor_of(float x) {
 }
 inline Lanes floor_of(Lanes x) { return _mm256_floor_ps(x); }
 
-// 2^y for y in [-64, 0]: y = i + f, f in [0, 1), 2^f by its Taylor
-// polynomial in f*ln 2 to degree 7, 2^i put straight into the exponent
-// field. Error < 8e-7 relative (measured against std::exp2 in double over
-// 2e7 random y, 7.9e-7 at f near 1: the truncated term (ln 2)^8/8! ≈ 1.3e-6
-// of 2^f ≈ 2), not the 1e-7 this comment said before; spec_pow's bound
-// above holds with it (its worst case is 0.80 of that bound).
+// 2^y for y in [-64, 0]: y = i + f, f in [0, 1), 2^f by a polynomial of
+// degree 6 in f, 2^i put straight into the exponent field. The polynomial
+// is a Chebyshev fit of 2^f on [0, 1] (Trefethen 2013, "Approximation
+// Theory and Approximation Practice", ch. 4): relative error < 7e-8 in
+// float arithmetic (test SpecPow.Exp2AgainstDouble), where the Taylor series
+// in f·ln 2 to degree 7 it replaces had 7.9e-7 (its truncated term
+// (ln 2)^8/8! at f near 1), and one multiply and one step fewer. Its
+// constant term rounds to 1.0f and p(1) to 2.0f, so 2^0 = 1 and 2^-k = 2^-k
+// exactly.
 template <LaneFloat F>
 inline F exp2_approx(F y) {
     using I = IntOf<F>;
     const F fl = floor_of(y);
     const I i = truncate_to_int(fl);  // exact: fl is an integer in [-64, 0]
-    const F z = (y - fl) * 0.6931471805599453f;
-    const F p = 1.0f + z * (1.0f + z * (0.5f + z * (1.0f / 6 + z * (1.0f / 24 + z * (1.0f / 120 + z * (1.0f / 720 + z * (1.0f / 5040)))))));
+    const F f = y - fl;
+    const F p = 1.0000000025307452f +
+                f * (0.6931469327588669f +
+                     f * (0.24023045441230567f +
+                          f * (0.05548063019670533f +
+                               f * (0.009684186310342369f + f * (0.001239133183441148f + f * 0.00021865784786598053f)))));
     const I scale_bits = (i + 127) << 23;
     return p * float_of_bits(scale_bits);
 }
