@@ -1197,7 +1197,8 @@ TEST(TracedGlass, BendRaysMatchesTheScalarFormulasBitForBit) {
 }
 
 // The secondary hits' material slots, put one slot group at a time
-// (put_materials), are put_material's and put_extended's, point by point:
+// (put_base_materials, then put_extended_materials), are put_material's and
+// put_extended's, point by point:
 // every slot of every point the same bits, and nothing past the n points
 // (or in the slots neither writes) touched.
 TEST(SecondaryHits, MaterialColumnsArePutMaterialsPointByPoint) {
@@ -1224,7 +1225,8 @@ TEST(SecondaryHits, MaterialColumnsArePutMaterialsPointByPoint) {
             put_extended(a, ia, k, mats[material], material, triangle, seed);
             put_ids(ib, k, material, triangle, seed);
         }
-        put_materials(b, ib[MAT], n, mats.data());
+        put_base_materials(b, ib[MAT], n, mats.data());
+        put_extended_materials(b, ib[MAT], n, mats.data());
         for (size_t i = 0; i < one.size(); ++i) ASSERT_EQ(bits(one[i]), bits(cols[i])) << "n " << n << " float " << i;
         EXPECT_EQ(one_ids, col_ids) << "n " << n;
         if (n > 0) {

@@ -256,7 +256,8 @@ size_t spawn_rays(const ShadeFrame& job, RowScratch& sc, const Surface* found, i
 }
 
 // Fills slot k of the hit block with the surface the ray found. Untextured,
-// the material slots are left to put_materials, after the chunk's hits
+// the material slots are left to put_base_materials (and, extended,
+// put_extended_materials), after the chunk's hits
 // (textured, texture_hit overrides some of them, so they are put first).
 // Without `extended` (untextured, and no material of the frame anisotropic,
 // translucent or emissive: ShadeOptions::extended) the tangent is not put:

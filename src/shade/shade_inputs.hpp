@@ -62,12 +62,6 @@ inline void put_extended_materials(float* const* a, const uint32_t* material, in
     }
 }
 
-// Both: every material slot put_material and put_extended fill.
-inline void put_materials(float* const* a, const uint32_t* material, int n, const PackedMaterial* mats) {
-    put_base_materials(a, material, n, mats);
-    put_extended_materials(a, material, n, mats);
-}
-
 // The brushing direction at a point: the interpolated tangent turned by
 // the material's anisor about the normal, made orthogonal to the normal.
 inline glm::vec3 brushing_tangent(glm::vec3 t, glm::vec3 n, const PackedMaterial& m) {
