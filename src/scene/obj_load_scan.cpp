@@ -17,6 +17,7 @@ namespace shadelab::obj_scan {
 namespace {
 
 using obj_text::is_blank;
+using obj_text::next_token;
 
 // 256 KiB blocks, at most 3 ahead of the parser: about 1 MB in flight at
 // any time (it adds to the parse's own peak memory).
@@ -100,13 +101,6 @@ std::string face_corner_problem(std::string_view tok) {
 }
 
 // The next blank-separated token of s from i (empty at the end of s).
-std::string_view next_token(std::string_view s, size_t& i) {
-    while (i < s.size() && is_blank(s[i])) ++i;
-    const size_t from = i;
-    while (i < s.size() && !is_blank(s[i])) ++i;
-    return s.substr(from, i - from);
-}
-
 enum class LineKind { other, vertex, face };  // face: an `f` line with 3+ corners
 
 // Checks one line; `why` is set when it is bad. Rejects a `v` line whose

@@ -29,6 +29,15 @@ void for_each_line(std::string_view text, F&& f) {
 
 std::vector<std::string_view> split_blanks(std::string_view s);
 
+// The blank-separated token at or after s[i] (empty at the line's end); i
+// moves past it. Inline: the pre-scan calls it per token of every line.
+inline std::string_view next_token(std::string_view s, size_t& i) {
+    while (i < s.size() && is_blank(s[i])) ++i;
+    const size_t from = i;
+    while (i < s.size() && !is_blank(s[i])) ++i;
+    return s.substr(from, i - from);
+}
+
 // Parses a whole token as a number (strtod syntax, also `nan`/`inf`).
 // Returns false when the token is not a number at all.
 bool parse_number(std::string_view tok, double& out);

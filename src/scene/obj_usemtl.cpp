@@ -7,8 +7,7 @@
 namespace shadelab::obj_scan {
 
 void UsemtlTracker::on_usemtl(int line, std::string_view name) {
-    if (line_ != 0 && faces_ == 0 && geometry_ == 0 && idle_.size() < max_idle)
-        idle_.push_back({line_, name_, line, kept_, kept_line_, kept_faces_});
+    if (idle() && idle_.size() < max_idle) idle_.push_back(current(line));
     if (line_ != 0 && faces_ > 0) kept_line_ = line_, kept_ = name_, kept_faces_ = faces_;
     line_ = line;
     name_ = std::string(name);
@@ -19,11 +18,15 @@ void UsemtlTracker::on_face() {
     if (faces_++ == 0 && line_ != 0) used_.insert(name_);
 }
 
+IdleUsemtl UsemtlTracker::current(int next_line) const {
+    return {line_, name_, next_line, kept_, kept_line_, kept_faces_};
+}
+
 std::vector<IdleUsemtl> UsemtlTracker::finish() const {
-    std::vector<IdleUsemtl> idle = idle_;
-    if (line_ != 0 && faces_ == 0 && geometry_ == 0 && idle.size() < max_idle) idle.push_back({line_, name_, 0, kept_, kept_line_, kept_faces_});
-    std::erase_if(idle, [&](const IdleUsemtl& u) { return u.name.empty() || used_.contains(u.name); });
-    return idle;
+    std::vector<IdleUsemtl> found = idle_;
+    if (idle() && found.size() < max_idle) found.push_back(current(0));
+    std::erase_if(found, [&](const IdleUsemtl& u) { return u.name.empty() || used_.contains(u.name); });
+    return found;
 }
 
 bool lines_or_points(std::string_view line) {
@@ -36,11 +39,8 @@ bool usemtl_name(std::string_view line, std::string_view& name) {
     size_t i = 0;
     while (i < line.size() && obj_text::is_blank(line[i])) ++i;
     if (line.substr(i, 6) != "usemtl") return false;
-    i += 6;
-    while (i < line.size() && obj_text::is_blank(line[i])) ++i;
-    size_t end = i;
-    while (end < line.size() && !obj_text::is_blank(line[end])) ++end;
-    name = line.substr(i, end - i);
+    i += 6;  // a prefix, as tinyobjloader's LoadObj reads it: "usemtlX" names X
+    name = obj_text::next_token(line, i);
     return true;
 }
 

@@ -43,6 +43,10 @@ public:
     std::vector<IdleUsemtl> finish() const;
 
 private:
+    // The last `usemtl` labels nothing so far: no face, vertex, line or point since it.
+    bool idle() const { return line_ != 0 && faces_ == 0 && geometry_ == 0; }
+    // The last `usemtl` as an idle statement that `next_line`'s ends (0: the file's end).
+    IdleUsemtl current(int next_line) const;
     // At most this many idle statements are kept (a hostile file can have
     // millions); the warning is about the first ones.
     static constexpr size_t max_idle = 64;
