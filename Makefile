@@ -2,7 +2,7 @@
 # Both first install any missing Debian package (apt-get, through sudo when not root).
 
 CXX      ?= g++
-PACKAGES := g++ make libglm-dev libstb-dev libtinyobjloader-dev libgtest-dev libdeflate-dev
+PACKAGES := g++ make libglm-dev libstb-dev libtinyobjloader-dev libgtest-dev libdeflate-dev libisal-dev
 # -Wno-restrict: g++ 12 at -O3 reports a false -Wrestrict inside
 # std::string's own char_traits (GCC bug 105329); no other warning is off.
 WARN     := -Wall -Wextra -Werror -Wno-restrict
@@ -27,7 +27,7 @@ FP_CONTRACT ?= fast
 FP_MODEL := -march=$(ARCH) -ffp-contract=$(FP_CONTRACT)
 MATH     := -fno-math-errno -fno-trapping-math $(FP_MODEL)
 CXXFLAGS := -std=c++20 -O3 -pthread $(MATH) $(WARN)
-LDLIBS   := -ltinyobjloader_double -lstb -ldeflate -pthread
+LDLIBS   := -ltinyobjloader_double -lstb -ldeflate -lisal -pthread
 # The sanitizer build is optimised like the release one (-O3): g++ fuses
 # a*b+c into FMAs only from -O2 on, so an -O1 build computed other last bits
 # and the golden images did not match it (3 of 30, up to 20 levels on a

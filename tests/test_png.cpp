@@ -1,13 +1,16 @@
 // PNG writing (src/base/png.cpp, write_png in src/base/image.cpp): the
-// file decodes to exactly the pixels written, at odd sizes and on a real
-// render; every chunk's CRC and the zlib checksum are right; it is no
-// larger than 1.25x what stb_image_write made of the same image (the
-// encoder it replaced); a failed write names the file and leaves the old
-// file and no temporary behind.
+// file decodes to exactly the pixels written, at odd sizes, across band
+// ends and on a real render; every chunk's CRC and the zlib checksum are
+// right (libdeflate inflates it as the reference); it is the same bytes
+// for any thread count; it is no larger than 1.25x what stb_image_write
+// made of the same image (the encoder it replaced); a failed write names
+// the file and leaves the old file and no temporary behind.
 #include <gtest/gtest.h>
 
 #include <csignal>
 #include <cstdint>
+#include <random>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -92,8 +95,18 @@ Bytes checked_idat(const Bytes& png) {
     return idat;
 }
 
+// The bands png.cpp splits `img` into (as many as the image has).
+int band_count(const Image& img) {
+    const int rows = png_rows_per_band(static_cast<size_t>(img.width) * 3 + 1);
+    return (img.height + rows - 1) / rows;
+}
+
+// Decodes exactly, inflates with its Adler-32 right, and every thread
+// count gives the same bytes as one.
 void expect_round_trip(const Image& img) {
     const Bytes png = encode_png(img);
+    for (int threads : {2, 3, 8})
+        EXPECT_TRUE(encode_png(img, threads) == png) << img.width << "x" << img.height << ", " << threads << " threads";
     int w = 0, h = 0;
     const Bytes px = decode(png, w, h);
     ASSERT_EQ(w, img.width);
@@ -116,6 +129,58 @@ TEST(Png, FlatImageRoundTripsExactly) {
     expect_round_trip(make_image(33, 17, glm::vec3(0.25f, 0.5f, 1.0f)));
 }
 
+// Band ends: a height of exactly k bands, one row more and one less; rows
+// longer than a band (one row a band); a flat image in many bands (each
+// band igzip's run of one repeated byte); noise, which does not compress
+// and is stored (igzip's fallback, in the bound png.cpp allows it).
+TEST(Png, BandEndsRoundTripExactly) {
+    const int rows = png_rows_per_band(640 * 3 + 1);
+    ASSERT_GT(rows, 1);
+    for (int h : {rows - 1, rows, rows + 1, 3 * rows, 3 * rows + 1}) expect_round_trip(pattern(640, h));
+    const int wide = static_cast<int>(png_band_bytes / 3) + 5;  // a row of more than png_band_bytes
+    ASSERT_EQ(png_rows_per_band(static_cast<size_t>(wide) * 3 + 1), 1);
+    expect_round_trip(pattern(wide, 3));
+    const Image flat = make_image(700, 4 * rows, glm::vec3(0.5f));
+    EXPECT_GE(band_count(flat), 4);
+    expect_round_trip(flat);
+    Image noise = make_image(512, 3 * png_rows_per_band(512 * 3 + 1) + 7, glm::vec3(0.0f));
+    std::mt19937 rng(7);
+    for (uint8_t& b : noise.rgb) b = static_cast<uint8_t>(rng() >> 24);
+    expect_round_trip(noise);
+    EXPECT_LE(encode_png(noise).size(), noise.rgb.size() + noise.rgb.size() / 64 + 1024) << "stored noise grew";
+}
+
+// Two encodes at once: one of them finds the encoder's pool busy and
+// runs alone; both give the one-thread bytes.
+TEST(Png, ConcurrentEncodesGiveTheSameBytes) {
+    const Image img = pattern(1917, 1081);
+    ASSERT_GE(band_count(img), 8);
+    const Bytes one = encode_png(img, 1);
+    Bytes a, b;
+    std::thread other([&] {
+        for (int i = 0; i < 4; ++i) a = encode_png(img, 2);
+    });
+    for (int i = 0; i < 4; ++i) b = encode_png(img, 2);
+    other.join();
+    EXPECT_TRUE(a == one);
+    EXPECT_TRUE(b == one);
+}
+
+// Adler's combination against the checksum of the whole, at lengths
+// around the modulus 65521 (where the length's residue wraps) and empty parts.
+TEST(Png, Adler32CombineIsTheWholeChecksum) {
+    std::mt19937 rng(11);
+    Bytes data(3 * 65521 + 17);
+    for (unsigned char& b : data) b = static_cast<unsigned char>(rng() >> 24);
+    std::fill(data.begin() + 1000, data.begin() + 70000, 0xff);  // large sums too
+    for (size_t cut : {size_t{0}, size_t{1}, size_t{65520}, size_t{65521}, size_t{65522}, size_t{2 * 65521}, data.size() - 1,
+                       data.size()}) {
+        const uint32_t a = libdeflate_adler32(1, data.data(), cut);
+        const uint32_t b = libdeflate_adler32(1, data.data() + cut, data.size() - cut);
+        EXPECT_EQ(adler32_combine(a, b, data.size() - cut), libdeflate_adler32(1, data.data(), data.size())) << cut;
+    }
+}
+
 void append_bytes(void* context, void* data, int size) {
     auto* out = static_cast<Bytes*>(context);
     out->insert(out->end(), static_cast<unsigned char*>(data), static_cast<unsigned char*>(data) + size);
@@ -130,6 +195,7 @@ Image render_showcase_1080p() {
 
 TEST(Png, RealRenderIsExactAndNoLargerThanStbWouldWrite) {
     const Image img = render_showcase_1080p();
+    EXPECT_GE(band_count(img), 2) << "the parallel path is not exercised";
     expect_round_trip(img);
     Bytes stb;
     ASSERT_TRUE(stbi_write_png_to_func(append_bytes, &stb, img.width, img.height, 3, img.rgb.data(), img.width * 3));

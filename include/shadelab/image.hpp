@@ -29,10 +29,11 @@ float srgb_from_linear(float linear);
 // The inverse: an sRGB-encoded value in [0, 1] to linear (exact curve).
 double linear_from_srgb(double encoded);
 
-// Writes a PNG (libdeflate, src/base/png.hpp): to a temporary file beside `path`,
+// Writes a PNG (src/base/png.hpp): to a temporary file beside `path`,
 // then renamed over it, so a failed run never leaves a truncated PNG. The
 // output folder is created if missing. Throws InputError naming the file
-// when it cannot be written.
-void write_png(const std::string& path, const Image& image);
+// when it cannot be written. `threads` compress it (as the `threads`
+// setting: 0 = every core); the file is the same bytes for any count.
+void write_png(const std::string& path, const Image& image, int threads = 0);
 
 }  // namespace shadelab

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <new>
+#include <stdexcept>
 #include <system_error>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "base/encode.hpp"
 #include "base/png.hpp"
 #include "shadelab/error.hpp"
+#include "shadelab/threads.hpp"
 
 namespace shadelab {
 
@@ -103,7 +105,7 @@ int write_whole_file(const int fd, const std::vector<unsigned char>& bytes) {
 
 }  // namespace
 
-void write_png(const std::string& path, const Image& image) {
+void write_png(const std::string& path, const Image& image, int threads) {
     namespace fs = std::filesystem;
     const fs::path out(path);
     if (path.empty() || !out.has_filename()) throw InputError(path, 0, "output path names no file");
@@ -120,9 +122,11 @@ void write_png(const std::string& path, const Image& image) {
     // full disk must not give a truncated file and success).
     std::vector<unsigned char> png;
     try {
-        png = encode_png(image);
+        png = encode_png(image, resolve_threads(threads));
     } catch (const std::bad_alloc&) {
         throw InputError(path, 0, "cannot encode PNG: out of memory");
+    } catch (const std::runtime_error& e) {
+        throw InputError(path, 0, std::string("cannot encode PNG: ") + e.what());
     }
     // The temporary file sits in the target's folder so that rename() is atomic.
     std::string tmp;

@@ -1,16 +1,36 @@
-// png.cpp — PNG chunks written by hand around libdeflate's zlib stream
-// (see png.hpp). The PNG format: ISO/IEC 15948 (W3C PNG, 2nd edition).
+// png.cpp — PNG chunks written by hand around a zlib stream whose deflate
+// data is ISA-L's, band by band (see png.hpp). The PNG format: ISO/IEC
+// 15948 (W3C PNG, 2nd edition); zlib: RFC 1950; deflate: RFC 1951.
 #include "base/png.hpp"
 
+#include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <memory>
-#include <new>
+#include <mutex>
+#include <stdexcept>
 
+#include <isa-l/igzip_lib.h>
 #include <libdeflate.h>
 
 #include "base/frame_allocator.hpp"
+#include "base/parallel.hpp"
 
 namespace shadelab {
+
+int png_rows_per_band(size_t row_bytes) {
+    return static_cast<int>(std::max<size_t>(1, png_band_bytes / std::max<size_t>(1, row_bytes)));
+}
+
+// Adler's combination (RFC 1950's sums; the derivation as in zlib's
+// adler32_combine): s1 = s1a + s1b - 1, s2 = s2a + s2b + len_b (s1a - 1).
+uint32_t adler32_combine(uint32_t adler_a, uint32_t adler_b, size_t length_b) {
+    constexpr uint64_t base = 65521;
+    const uint64_t r = length_b % base, a1 = adler_a & 0xffff, b1 = adler_b & 0xffff;
+    const uint64_t s1 = (a1 + b1 + base - 1) % base;
+    const uint64_t s2 = ((adler_a >> 16) + (adler_b >> 16) + r * a1 + base - r) % base;
+    return static_cast<uint32_t>(s1 | s2 << 16);
+}
 
 namespace {
 
@@ -19,59 +39,160 @@ void put_u32(unsigned char* p, uint32_t v) {  // PNG integers are big-endian
     p[2] = static_cast<unsigned char>(v >> 8), p[3] = static_cast<unsigned char>(v);
 }
 
-// The filtered scanlines: each row is its filter byte, then its bytes. Every
-// row takes filter 2 (Up: the byte minus the one above; the row above the
-// first is zero). Measured on the showcase at 1080p it gave the smallest
-// stream of the single filters but Paeth (within 1%), at a fraction of
-// Paeth's cost, and per-row choice by the minimum sum of absolute
-// differences saved 3% more for several times the filter time.
-// Both buffers are FrameVectors: every byte of the filtered rows is
-// written, and of the compressed stream's bound only what libdeflate
-// writes is touched (zero-filling the bound, ~ the image's size, cost as
-// much as filtering).
-FrameVector<unsigned char> filter_up(const Image& image) {
+// The filtered scanlines of rows [y0, y1) into `out`: each row is its
+// filter byte, then its bytes. Every row takes filter 2 (Up: the byte minus
+// the one above; the row above the first is zero). Measured on the 1080p
+// showcase: with libdeflate it gave the smallest stream of the single
+// filters but Paeth (within 1%), with igzip level 1 Paeth is 1.3% smaller;
+// Up costs a fraction of Paeth, and g++ vectorises it.
+void filter_up_rows(const Image& image, int y0, int y1, unsigned char* out) {
     const size_t stride = static_cast<size_t>(image.width) * 3;
-    FrameVector<unsigned char> raw((stride + 1) * image.height);
-    for (int y = 0; y < image.height; ++y) {
-        unsigned char* __restrict out = raw.data() + y * (stride + 1);
+    for (int y = y0; y < y1; ++y, out += stride + 1) {
         const unsigned char* __restrict cur = image.rgb.data() + y * stride;
+        unsigned char* __restrict row = out + 1;
         out[0] = 2;
         if (y == 0) {
-            std::memcpy(out + 1, cur, stride);
+            std::memcpy(row, cur, stride);
             continue;
         }
         const unsigned char* __restrict above = cur - stride;
-        for (size_t i = 0; i < stride; ++i) out[1 + i] = static_cast<unsigned char>(cur[i] - above[i]);
+        for (size_t i = 0; i < stride; ++i) row[i] = static_cast<unsigned char>(cur[i] - above[i]);
     }
-    return raw;
 }
 
-struct CompressorFree {
-    void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
+// The most igzip's stateless call writes for `n` input bytes: when the
+// compressed form does not fit it stores them instead, 5 header bytes per
+// 65535 (igzip.c, isal_deflate_stateless); it also wants 8 bytes at least.
+size_t band_bound(size_t n) { return std::max<size_t>(8, n + 5 * ((n + 65534) / 65535 + 1)); }
+
+// Deflates one band of `n` bytes into `out` (room for band_bound(n)) as
+// raw deflate blocks, independent of any other band (no match reaches
+// back past its start). The last band ends the stream (BFINAL); any other
+// ends with a full flush: an empty stored block, so it stops byte-aligned
+// and the next band's blocks follow it directly (as pigz joins its
+// pieces). Returns the bytes written.
+size_t deflate_band(isal_zstream& s, const unsigned char* in, size_t n, bool last, unsigned char* out) {
+    isal_deflate_stateless_init(&s);
+    s.level = 1;  // igzip's level 1: 4.5x faster than libdeflate's level 1 for 1.2x its bytes (README)
+    s.next_in = const_cast<unsigned char*>(in);
+    s.avail_in = static_cast<uint32_t>(n);
+    s.next_out = out;
+    s.avail_out = static_cast<uint32_t>(band_bound(n));
+    s.flush = last ? NO_FLUSH : FULL_FLUSH;  // stateless: NO_FLUSH ends the stream
+    s.end_of_stream = last ? 1 : 0;
+    if (isal_deflate_stateless(&s) != COMP_OK || s.avail_in != 0)
+        throw std::runtime_error("the deflate compressor failed");
+    return static_cast<size_t>(s.next_out - out);
+}
+
+// The bands of an image: rows [band * rows, min(band * rows + rows, height)).
+struct Bands {
+    int rows = 1, count = 1;
+    size_t row_bytes = 1;  // filter byte + 3 per pixel
+    size_t first_row(int band) const { return static_cast<size_t>(band) * rows; }
+    int end_row(int band, int height) const { return std::min(height, (band + 1) * rows); }
+    size_t bytes(int band, int height) const { return (end_row(band, height) - first_row(band)) * row_bytes; }
+    // Every band's output slot is the bound of a full band, so slot b starts at b * slot().
+    size_t slot() const { return band_bound(rows * row_bytes); }
 };
 
-// Appends one chunk: length, type, data, CRC-32 of type and data.
-void append_chunk(std::vector<unsigned char>& png, const char type[4], const unsigned char* data, size_t size) {
+struct BandOut {
+    size_t size;     // deflate bytes in the band's slot
+    uint32_t adler;  // Adler-32 of the band's filtered bytes
+};
+
+// The encoder's pool, one per process, used by one encode at a time: a
+// call that finds it busy (another thread encoding) runs alone, which
+// gives the same bytes.
+struct EncoderPool {
+    std::mutex busy;
+    WorkerPool pool;
+};
+
+EncoderPool& encoder_pool() {
+    static EncoderPool p;
+    return p;
+}
+
+// Filters and deflates every band into its slot of `z`, on up to
+// `threads` workers taking bands in turn; the bytes of each band depend
+// only on its rows.
+std::vector<BandOut> deflate_bands(const Image& image, const Bands& bands, int threads, unsigned char* z) {
+    std::vector<BandOut> out(bands.count);
+    std::atomic<int> next{0};
+    auto work = [&](int) {
+        FrameVector<unsigned char> filtered(bands.rows * bands.row_bytes);
+        const auto s = std::make_unique<isal_zstream>();  // 80 KB: not on a worker's stack
+        for (int b = next++; b < bands.count; b = next++) {
+            const size_t n = bands.bytes(b, image.height);
+            filter_up_rows(image, static_cast<int>(bands.first_row(b)), bands.end_row(b, image.height), filtered.data());
+            out[b].adler = libdeflate_adler32(1, filtered.data(), n);
+            out[b].size = deflate_band(*s, filtered.data(), n, b == bands.count - 1, z + b * bands.slot());
+        }
+    };
+    const int workers = std::clamp(threads, 1, bands.count);
+    EncoderPool& p = encoder_pool();
+    std::unique_lock<std::mutex> lock(p.busy, std::defer_lock);
+    if (workers > 1 && lock.try_lock()) run_workers(p.pool, workers, work);
+    else work(0);
+    return out;
+}
+
+// Appends one chunk's head: length and type; the caller appends the data,
+// then end_chunk its CRC-32 (of type and data).
+size_t begin_chunk(std::vector<unsigned char>& png, const char type[4], size_t size) {
     const size_t at = png.size();
-    png.resize(at + 12 + size);
-    unsigned char* p = png.data() + at;
-    put_u32(p, static_cast<uint32_t>(size));
-    std::memcpy(p + 4, type, 4);
-    if (size) std::memcpy(p + 8, data, size);
-    put_u32(p + 8 + size, libdeflate_crc32(0, p + 4, 4 + size));
+    png.resize(at + 8);
+    put_u32(png.data() + at, static_cast<uint32_t>(size));
+    std::memcpy(png.data() + at + 4, type, 4);
+    return at;
+}
+
+void end_chunk(std::vector<unsigned char>& png, size_t at) {
+    unsigned char crc[4];
+    put_u32(crc, libdeflate_crc32(0, png.data() + at + 4, png.size() - at - 4));
+    png.insert(png.end(), crc, crc + 4);
+}
+
+void append_chunk(std::vector<unsigned char>& png, const char type[4], const unsigned char* data, size_t size) {
+    const size_t at = begin_chunk(png, type, size);
+    png.insert(png.end(), data, data + size);
+    end_chunk(png, at);
+}
+
+// The IDAT chunk: the zlib stream (RFC 1950: header, the bands' deflate
+// data in order, the Adler-32 of all filtered bytes) in one chunk, up to
+// 2^31 - 1 bytes, far above the image limits.
+void append_idat(std::vector<unsigned char>& png, const Bands& bands, const std::vector<BandOut>& out,
+                 const unsigned char* z, int height) {
+    size_t deflated = 0;
+    uint32_t adler = 1;  // of nothing
+    for (int b = 0; b < bands.count; ++b) {
+        deflated += out[b].size;
+        adler = adler32_combine(adler, out[b].adler, bands.bytes(b, height));
+    }
+    // 0x78 0x01: deflate with a 32 KiB window, "fastest" level, check bits.
+    static const unsigned char zlib_header[2] = {0x78, 0x01};
+    const size_t at = begin_chunk(png, "IDAT", 2 + deflated + 4);
+    png.insert(png.end(), zlib_header, zlib_header + 2);
+    for (int b = 0; b < bands.count; ++b) png.insert(png.end(), z + b * bands.slot(), z + b * bands.slot() + out[b].size);
+    unsigned char trailer[4];
+    put_u32(trailer, adler);
+    png.insert(png.end(), trailer, trailer + 4);
+    end_chunk(png, at);
 }
 
 }  // namespace
 
-std::vector<unsigned char> encode_png(const Image& image, int level) {
-    const FrameVector<unsigned char> raw = filter_up(image);
-    const std::unique_ptr<libdeflate_compressor, CompressorFree> c(libdeflate_alloc_compressor(level));
-    if (!c) throw std::bad_alloc();
-    FrameVector<unsigned char> z(libdeflate_zlib_compress_bound(c.get(), raw.size()));
-    z.resize(libdeflate_zlib_compress(c.get(), raw.data(), raw.size(), z.data(), z.size()));
-    // 0 means "did not fit", which the bound rules out; checked anyway, so
-    // that a faulty library gives an error rather than a truncated file.
-    if (z.empty()) throw std::bad_alloc();
+std::vector<unsigned char> encode_png(const Image& image, int threads) {
+    Bands bands;
+    bands.row_bytes = static_cast<size_t>(image.width) * 3 + 1;
+    const int height = std::max(1, image.height);  // a 0-row image is one empty band
+    bands.rows = std::min(png_rows_per_band(bands.row_bytes), height);
+    bands.count = (height + bands.rows - 1) / bands.rows;
+    // Only what igzip writes of each slot is touched (FrameVector: no zero-fill).
+    FrameVector<unsigned char> z(bands.count * bands.slot());
+    const std::vector<BandOut> out = deflate_bands(image, bands, threads, z.data());
 
     static const unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
     unsigned char ihdr[13];
@@ -80,9 +201,11 @@ std::vector<unsigned char> encode_png(const Image& image, int level) {
     ihdr[8] = 8, ihdr[9] = 2;               // 8 bits per channel, truecolour (RGB)
     ihdr[10] = ihdr[11] = ihdr[12] = 0;     // deflate, adaptive filtering, no interlace
     std::vector<unsigned char> png(signature, signature + 8);
-    png.reserve(8 + 25 + 12 + z.size() + 12);
+    size_t deflated = 0;
+    for (const BandOut& b : out) deflated += b.size;
+    png.reserve(8 + 25 + 12 + 6 + deflated + 12);
     append_chunk(png, "IHDR", ihdr, sizeof ihdr);
-    append_chunk(png, "IDAT", z.data(), z.size());  // one chunk: up to 2^31 - 1 bytes, far above the limits
+    append_idat(png, bands, out, z.data(), image.height);
     append_chunk(png, "IEND", nullptr, 0);
     return png;
 }

@@ -1,7 +1,8 @@
 // png.hpp — PNG encoding in memory: 8-bit RGB, one filter for every row,
-// zlib through libdeflate (stb_image_write, which this replaced, took 8x
-// as long on a 1080p render and made a 1.3x larger file).
+// the zlib stream deflated by ISA-L's igzip in bands of rows, several bands
+// at once (README, "Output files").
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -9,14 +10,27 @@
 
 namespace shadelab {
 
-// The libdeflate level, picked by measurement on a 1080p showcase render
-// (README, "Output files"): level 1 with the Up filter took 44 ms against
-// stb_image_write's 367 ms, for 0.75x its bytes; level 2 saved 4% of the
-// bytes for 14% more time, level 6 15% for 2.6x the time.
-inline constexpr int png_deflate_level = 1;
+// Rows are deflated in bands of about this many filtered bytes (whole
+// rows, at least one), each an independent deflate run that ends
+// byte-aligned, so bands can be compressed on any worker and joined in
+// order. Fixed by the image alone: the file is the same bytes for any
+// thread count. 512 KiB keeps a band, its compressor and its output in
+// a 1 MiB L2; at 1080p that is 12 bands, enough to balance 2 workers.
+inline constexpr size_t png_band_bytes = size_t{512} << 10;
+
+// The rows per band for rows of `row_bytes` filtered bytes (filter byte
+// included): png_band_bytes / row_bytes, at least 1.
+int png_rows_per_band(size_t row_bytes);
 
 // A complete PNG file (signature, IHDR, IDAT, IEND) of `image`, decoding
-// to exactly its pixels. Throws std::bad_alloc when memory runs out.
-std::vector<unsigned char> encode_png(const Image& image, int level = png_deflate_level);
+// to exactly its pixels, the same bytes for every `threads` (1 or more;
+// bands go to up to that many workers of a pool the encoder keeps).
+// Throws std::bad_alloc when memory runs out, std::runtime_error if the
+// compressor fails (which its output bound rules out).
+std::vector<unsigned char> encode_png(const Image& image, int threads = 1);
+
+// The Adler-32 (RFC 1950) of A followed by B, from adler(A), adler(B) and
+// B's length (Adler's combination, as zlib's adler32_combine).
+uint32_t adler32_combine(uint32_t adler_a, uint32_t adler_b, size_t length_b);
 
 }  // namespace shadelab

@@ -40,7 +40,7 @@ WallRun one_run(const std::string& png, int warm_frames) {
     const Image& image = render_frame(scene, plan, *ctx, &st);
     r.first = st.times.frame;
     const Stopwatch write;
-    write_png(png, image);
+    write_png(png, image, plan.threads);
     r.write = write.ms();
     r.total = whole.ms();
     std::vector<double> warm;

@@ -90,7 +90,7 @@ int run_render(const Params& p) {
     double first_ms = 0, warm_ms = 0;
     const Image& image = render_frames(p, scene, plan, *ctx, stats, first_ms, warm_ms);
     const Stopwatch write_watch;
-    write_png(p.output, image);
+    write_png(p.output, image, plan.threads);
     stats.times.load = load_ms;
     stats.times.write = write_watch.ms();
     if (stats.nonfinite_pixels && !p.quiet)

@@ -10,7 +10,7 @@ ab_build() {
     [ -f "$2" ] || { echo "$1: no old library '$2'" >&2; exit 2; }
     make -s ${NEW_ARCH:+"ARCH=$NEW_ARCH"} lib/libshadelab.a
     ab_common="-std=c++20 -O3 -pthread -Iinclude -Isrc"
-    ab_libs="-ltinyobjloader_double -lstb -ldeflate -pthread"
+    ab_libs="-ltinyobjloader_double -lstb -ldeflate -lisal -pthread"
     mkdir -p bin
     g++ $ab_common -march=${OLD_ARCH:-x86-64-v3} "tests/bench/$3.cpp" "$2" $ab_libs -o "bin/$4-old"
     g++ $ab_common -march=${NEW_ARCH:-x86-64-v3} "tests/bench/$3.cpp" lib/libshadelab.a $ab_libs -o "bin/$4"

@@ -15,7 +15,7 @@ make -s lib/libshadelab.a
 old_src=$(mktemp -d)
 git archive "$old_rev" src include | tar -x -C "$old_src"
 flags="-std=c++20 -O3 -pthread -march=x86-64-v3 -fno-math-errno -fno-trapping-math -I/usr/include/stb"
-libs="-ltinyobjloader_double -lstb -ldeflate -pthread"
+libs="-ltinyobjloader_double -lstb -ldeflate -lisal -pthread"
 mkdir -p bin
 g++ $flags -I"$old_src/include" -I"$old_src/src" tests/bench/bench_bvh_cpu.cpp "$old_lib" $libs -o bin/bench-bvh-cpu-old
 g++ $flags -Iinclude -Isrc tests/bench/bench_bvh_cpu.cpp lib/libshadelab.a $libs -o bin/bench-bvh-cpu
