@@ -92,21 +92,41 @@ struct Bands {
     size_t first_row(int band) const { return static_cast<size_t>(band) * rows; }
     int end_row(int band, int height) const { return std::min(height, (band + 1) * rows); }
     size_t bytes(int band, int height) const { return (end_row(band, height) - first_row(band)) * row_bytes; }
-    // Every band's output slot is the bound of a full band, so slot b starts at b * slot().
-    size_t slot() const { return band_bound(rows * row_bytes); }
 };
 
+// Where a band's deflate bytes are: [at, at + size) of worker's kept bytes.
 struct BandOut {
-    size_t size;     // deflate bytes in the band's slot
-    uint32_t adler;  // Adler-32 of the band's filtered bytes
+    int worker = 0;
+    size_t at = 0, size = 0;
+    uint32_t adler = 1;  // Adler-32 of the band's filtered bytes
 };
 
-// The encoder's pool, one per process, used by one encode at a time: a
-// call that finds it busy (another thread encoding) runs alone, which
-// gives the same bytes.
+// One worker's buffers: one band's filtered rows and deflate bytes (both
+// stay in the worker's L2), igzip's 80 KB state (not on a worker's stack),
+// and the deflate bytes of every band it took in this encode, one after
+// the other. FrameVectors: only what is written is touched (zero-filling
+// a bound costs as much as filtering).
+struct BandScratch {
+    FrameVector<unsigned char> filtered, deflated, kept;
+    std::unique_ptr<isal_zstream> stream = std::make_unique<isal_zstream>();
+    void fit(size_t band_bytes) {
+        kept.clear();  // keeps its capacity
+        if (filtered.size() >= band_bytes) return;
+        filtered.resize(band_bytes);
+        deflated.resize(band_bound(band_bytes));
+    }
+};
+
+// The encoder's pool and its workers' scratch, one per process, kept from
+// one encode to the next: fresh buffers per call (and a vector per band)
+// were measured at 1.2x the CPU time of warm encodes (glibc gave their
+// pages back and each call faulted them in again). Used by one encode at a time; a call that finds it busy
+// (another thread encoding) runs alone with its own scratch, which gives
+// the same bytes.
 struct EncoderPool {
     std::mutex busy;
     WorkerPool pool;
+    std::vector<BandScratch> scratch;  // per worker
 };
 
 EncoderPool& encoder_pool() {
@@ -114,27 +134,29 @@ EncoderPool& encoder_pool() {
     return p;
 }
 
-// Filters and deflates every band into its slot of `z`, on up to
-// `threads` workers taking bands in turn; the bytes of each band depend
-// only on its rows.
-std::vector<BandOut> deflate_bands(const Image& image, const Bands& bands, int threads, unsigned char* z) {
+// Filters and deflates bands [next, count) with `scratch`, taking them in
+// turn with the other workers; each band's bytes depend only on its rows.
+void deflate_some_bands(const Image& image, const Bands& bands, std::atomic<int>& next, int worker,
+                        BandScratch& scratch, std::vector<BandOut>& out) {
+    scratch.fit(bands.rows * bands.row_bytes);
+    for (int b = next++; b < bands.count; b = next++) {
+        const size_t n = bands.bytes(b, image.height);
+        filter_up_rows(image, static_cast<int>(bands.first_row(b)), bands.end_row(b, image.height), scratch.filtered.data());
+        const size_t size = deflate_band(*scratch.stream, scratch.filtered.data(), n, b == bands.count - 1,
+                                         scratch.deflated.data());
+        out[b] = BandOut{worker, scratch.kept.size(), size, libdeflate_adler32(1, scratch.filtered.data(), n)};
+        scratch.kept.insert(scratch.kept.end(), scratch.deflated.data(), scratch.deflated.data() + size);
+    }
+}
+
+// Every band, on up to `threads` workers (`scratch` one per worker).
+std::vector<BandOut> deflate_bands(const Image& image, const Bands& bands, WorkerPool& pool, int threads,
+                                   std::vector<BandScratch>& scratch) {
     std::vector<BandOut> out(bands.count);
     std::atomic<int> next{0};
-    auto work = [&](int) {
-        FrameVector<unsigned char> filtered(bands.rows * bands.row_bytes);
-        const auto s = std::make_unique<isal_zstream>();  // 80 KB: not on a worker's stack
-        for (int b = next++; b < bands.count; b = next++) {
-            const size_t n = bands.bytes(b, image.height);
-            filter_up_rows(image, static_cast<int>(bands.first_row(b)), bands.end_row(b, image.height), filtered.data());
-            out[b].adler = libdeflate_adler32(1, filtered.data(), n);
-            out[b].size = deflate_band(*s, filtered.data(), n, b == bands.count - 1, z + b * bands.slot());
-        }
-    };
     const int workers = std::clamp(threads, 1, bands.count);
-    EncoderPool& p = encoder_pool();
-    std::unique_lock<std::mutex> lock(p.busy, std::defer_lock);
-    if (workers > 1 && lock.try_lock()) run_workers(p.pool, workers, work);
-    else work(0);
+    if (scratch.size() < static_cast<size_t>(workers)) scratch.resize(workers);
+    run_workers(pool, workers, [&](int w) { deflate_some_bands(image, bands, next, w, scratch[w], out); });
     return out;
 }
 
@@ -164,7 +186,7 @@ void append_chunk(std::vector<unsigned char>& png, const char type[4], const uns
 // data in order, the Adler-32 of all filtered bytes) in one chunk, up to
 // 2^31 - 1 bytes, far above the image limits.
 void append_idat(std::vector<unsigned char>& png, const Bands& bands, const std::vector<BandOut>& out,
-                 const unsigned char* z, int height) {
+                 const std::vector<BandScratch>& scratch, int height) {
     size_t deflated = 0;
     uint32_t adler = 1;  // of nothing
     for (int b = 0; b < bands.count; ++b) {
@@ -175,25 +197,19 @@ void append_idat(std::vector<unsigned char>& png, const Bands& bands, const std:
     static const unsigned char zlib_header[2] = {0x78, 0x01};
     const size_t at = begin_chunk(png, "IDAT", 2 + deflated + 4);
     png.insert(png.end(), zlib_header, zlib_header + 2);
-    for (int b = 0; b < bands.count; ++b) png.insert(png.end(), z + b * bands.slot(), z + b * bands.slot() + out[b].size);
+    for (const BandOut& band : out) {
+        const unsigned char* from = scratch[band.worker].kept.data() + band.at;
+        png.insert(png.end(), from, from + band.size);
+    }
     unsigned char trailer[4];
     put_u32(trailer, adler);
     png.insert(png.end(), trailer, trailer + 4);
     end_chunk(png, at);
 }
 
-}  // namespace
-
-std::vector<unsigned char> encode_png(const Image& image, int threads) {
-    Bands bands;
-    bands.row_bytes = static_cast<size_t>(image.width) * 3 + 1;
-    const int height = std::max(1, image.height);  // a 0-row image is one empty band
-    bands.rows = std::min(png_rows_per_band(bands.row_bytes), height);
-    bands.count = (height + bands.rows - 1) / bands.rows;
-    // Only what igzip writes of each slot is touched (FrameVector: no zero-fill).
-    FrameVector<unsigned char> z(bands.count * bands.slot());
-    const std::vector<BandOut> out = deflate_bands(image, bands, threads, z.data());
-
+// The whole file around the bands' deflate bytes.
+std::vector<unsigned char> png_file(const Image& image, const Bands& bands, const std::vector<BandOut>& out,
+                                    const std::vector<BandScratch>& scratch) {
     static const unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
     unsigned char ihdr[13];
     put_u32(ihdr, static_cast<uint32_t>(image.width));
@@ -205,9 +221,27 @@ std::vector<unsigned char> encode_png(const Image& image, int threads) {
     for (const BandOut& b : out) deflated += b.size;
     png.reserve(8 + 25 + 12 + 6 + deflated + 12);
     append_chunk(png, "IHDR", ihdr, sizeof ihdr);
-    append_idat(png, bands, out, z.data(), image.height);
+    append_idat(png, bands, out, scratch, image.height);
     append_chunk(png, "IEND", nullptr, 0);
     return png;
+}
+
+}  // namespace
+
+std::vector<unsigned char> encode_png(const Image& image, int threads) {
+    Bands bands;
+    bands.row_bytes = static_cast<size_t>(image.width) * 3 + 1;
+    const int height = std::max(1, image.height);  // a 0-row image is one empty band
+    bands.rows = std::min(png_rows_per_band(bands.row_bytes), height);
+    bands.count = (height + bands.rows - 1) / bands.rows;
+    EncoderPool& shared = encoder_pool();
+    std::unique_lock<std::mutex> lock(shared.busy, std::try_to_lock);
+    if (!lock) {  // another thread is encoding: this one alone, same bytes
+        WorkerPool unused;  // one worker runs on the caller and starts no thread
+        std::vector<BandScratch> own(1);
+        return png_file(image, bands, deflate_bands(image, bands, unused, 1, own), own);
+    }
+    return png_file(image, bands, deflate_bands(image, bands, shared.pool, threads, shared.scratch), shared.scratch);
 }
 
 }  // namespace shadelab

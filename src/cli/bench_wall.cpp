@@ -10,6 +10,7 @@
 
 #include <unistd.h>
 
+#include "base/png.hpp"
 #include "cli/stopwatch.hpp"
 #include "shadelab/image.hpp"
 #include "shadelab/render.hpp"
@@ -22,6 +23,7 @@ namespace {
 
 struct WallRun {
     double load, first, write, total, warm;  // ms; warm: median of the frames after the first
+    double encode;  // of write, the PNG's encoding alone, timed again after the run (not in total)
 };
 
 // One render in a fresh context, each part timed as render_command does;
@@ -43,6 +45,9 @@ WallRun one_run(const std::string& png, int warm_frames) {
     write_png(png, image, plan.threads);
     r.write = write.ms();
     r.total = whole.ms();
+    const Stopwatch encode;
+    (void)encode_png(image, plan.threads);
+    r.encode = encode.ms();
     std::vector<double> warm;
     for (int f = 0; f < warm_frames; ++f) {
         render_frame(scene, plan, *ctx, &st);
@@ -71,10 +76,13 @@ void print_showcase_wall(bool quick) {
     const double total = median_of(all, &WallRun::total), warm = median_of(all, &WallRun::warm);
     std::printf("\nshadelab bench: one render of models/showcase.scn at 1920x1080 as `shadelab render` does it, "
                 "in process; medians of %d runs (ms)\n", runs);
-    std::printf("%8s %12s %14s %8s %12s %12s\n", "load", "first frame", "encode+write", "total", "warm frame",
-                "total/warm");
-    std::printf("%8.2f %12.2f %14.2f %8.2f %12.2f %11.1fx\n", median_of(all, &WallRun::load),
-                median_of(all, &WallRun::first), median_of(all, &WallRun::write), total, warm, total / warm);
+    std::printf("%8s %12s %14s %10s %8s %12s %12s\n", "load", "first frame", "encode+write", "(encode)", "total",
+                "warm frame", "total/warm");
+    std::printf("%8.2f %12.2f %14.2f %10.2f %8.2f %12.2f %11.1fx\n", median_of(all, &WallRun::load),
+                median_of(all, &WallRun::first), median_of(all, &WallRun::write), median_of(all, &WallRun::encode), total,
+                warm, total / warm);
+    std::printf("(encode): encode_png alone on the same image, timed after each run; the rest of encode+write is "
+                "the file: temporary, write, fsync, rename over the last run's file\n");
     std::fflush(stdout);
 }
 
