@@ -8,6 +8,7 @@
 #include <cstring>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <stdexcept>
 
 #include <isa-l/igzip_lib.h>
@@ -92,6 +93,11 @@ struct Bands {
     size_t first_row(int band) const { return static_cast<size_t>(band) * rows; }
     int end_row(int band, int height) const { return std::min(height, (band + 1) * rows); }
     size_t bytes(int band, int height) const { return (end_row(band, height) - first_row(band)) * row_bytes; }
+    size_t all_bounds(int height) const {  // room for every band's deflate bytes
+        size_t sum = 0;
+        for (int b = 0; b < count; ++b) sum += band_bound(bytes(b, height));
+        return sum;
+    }
 };
 
 // Where a band's deflate bytes are: [at, at + size) of worker's kept bytes.
@@ -101,28 +107,37 @@ struct BandOut {
     uint32_t adler = 1;  // Adler-32 of the band's filtered bytes
 };
 
-// One worker's buffers: one band's filtered rows and deflate bytes (both
-// stay in the worker's L2), igzip's 80 KB state (not on a worker's stack),
-// and the deflate bytes of every band it took in this encode, one after
-// the other. FrameVectors: only what is written is touched (zero-filling
-// a bound costs as much as filtering).
+// One worker's buffers, in one block: igzip's 80 KB state (not on a
+// worker's stack), one band's filtered rows (they stay in its L2), and
+// room for the deflate bytes of every band of the image (`kept`: the
+// bands it takes go there one after the other, each given its bound).
+// One FrameVector: nothing is zero-filled, only what is written is
+// touched, and from 4 MiB (any image of 1.4 megapixels or more) it is on
+// huge pages. On this machine's virtual CPUs a 4 KiB page fault costs
+// about 10 us: the scratch in 4 KiB pages took 280 faults in a first
+// encode, 3 ms of CPU over a warm one's 4.5.
 struct BandScratch {
-    FrameVector<unsigned char> filtered, deflated, kept;
-    std::unique_ptr<isal_zstream> stream = std::make_unique<isal_zstream>();
-    void fit(size_t band_bytes) {
-        kept.clear();  // keeps its capacity
-        if (filtered.size() >= band_bytes) return;
-        filtered.resize(band_bytes);
-        deflated.resize(band_bound(band_bytes));
+    FrameVector<unsigned char> block;
+    isal_zstream* stream = nullptr;
+    unsigned char *filtered = nullptr, *kept = nullptr;
+    size_t kept_used = 0;
+
+    void fit(size_t band_bytes, size_t all_bounds) {
+        constexpr size_t head = (sizeof(isal_zstream) + 63) / 64 * 64;
+        if (block.size() < head + band_bytes + all_bounds) block = FrameVector<unsigned char>(head + band_bytes + all_bounds);
+        stream = ::new (static_cast<void*>(block.data())) isal_zstream();  // trivial: zeroed, nothing to destroy
+        filtered = block.data() + head;
+        kept = filtered + band_bytes;
+        kept_used = 0;
     }
 };
 
 // The encoder's pool and its workers' scratch, one per process, kept from
 // one encode to the next: fresh buffers per call (and a vector per band)
 // were measured at 1.2x the CPU time of warm encodes (glibc gave their
-// pages back and each call faulted them in again). Used by one encode at a time; a call that finds it busy
-// (another thread encoding) runs alone with its own scratch, which gives
-// the same bytes.
+// pages back and each call faulted them in again). Used by one encode at
+// a time; a call that finds it busy (another thread encoding) runs alone
+// with its own scratch, which gives the same bytes.
 struct EncoderPool {
     std::mutex busy;
     WorkerPool pool;
@@ -138,14 +153,14 @@ EncoderPool& encoder_pool() {
 // turn with the other workers; each band's bytes depend only on its rows.
 void deflate_some_bands(const Image& image, const Bands& bands, std::atomic<int>& next, int worker,
                         BandScratch& scratch, std::vector<BandOut>& out) {
-    scratch.fit(bands.rows * bands.row_bytes);
+    scratch.fit(bands.rows * bands.row_bytes, bands.all_bounds(image.height));
     for (int b = next++; b < bands.count; b = next++) {
         const size_t n = bands.bytes(b, image.height);
-        filter_up_rows(image, static_cast<int>(bands.first_row(b)), bands.end_row(b, image.height), scratch.filtered.data());
-        const size_t size = deflate_band(*scratch.stream, scratch.filtered.data(), n, b == bands.count - 1,
-                                         scratch.deflated.data());
-        out[b] = BandOut{worker, scratch.kept.size(), size, libdeflate_adler32(1, scratch.filtered.data(), n)};
-        scratch.kept.insert(scratch.kept.end(), scratch.deflated.data(), scratch.deflated.data() + size);
+        filter_up_rows(image, static_cast<int>(bands.first_row(b)), bands.end_row(b, image.height), scratch.filtered);
+        const size_t size =
+            deflate_band(*scratch.stream, scratch.filtered, n, b == bands.count - 1, scratch.kept + scratch.kept_used);
+        out[b] = BandOut{worker, scratch.kept_used, size, libdeflate_adler32(1, scratch.filtered, n)};
+        scratch.kept_used += size;
     }
 }
 
@@ -198,7 +213,7 @@ void append_idat(std::vector<unsigned char>& png, const Bands& bands, const std:
     const size_t at = begin_chunk(png, "IDAT", 2 + deflated + 4);
     png.insert(png.end(), zlib_header, zlib_header + 2);
     for (const BandOut& band : out) {
-        const unsigned char* from = scratch[band.worker].kept.data() + band.at;
+        const unsigned char* from = scratch[band.worker].kept + band.at;
         png.insert(png.end(), from, from + band.size);
     }
     unsigned char trailer[4];
