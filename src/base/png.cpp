@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cstring>
-#include <memory>
 #include <mutex>
 #include <new>
 #include <stdexcept>
@@ -144,6 +143,8 @@ struct EncoderPool {
     std::vector<BandScratch> scratch;  // per worker
 };
 
+constexpr size_t kept_scratch_bytes = size_t{64} << 20;
+
 EncoderPool& encoder_pool() {
     static EncoderPool p;
     return p;
@@ -256,7 +257,13 @@ std::vector<unsigned char> encode_png(const Image& image, int threads) {
         std::vector<BandScratch> own(1);
         return png_file(image, bands, deflate_bands(image, bands, unused, 1, own), own);
     }
-    return png_file(image, bands, deflate_bands(image, bands, shared.pool, threads, shared.scratch), shared.scratch);
+    std::vector<unsigned char> png =
+        png_file(image, bands, deflate_bands(image, bands, shared.pool, threads, shared.scratch), shared.scratch);
+    // Kept for the next encode up to 4K-sized images; a larger block (a
+    // 16384 x 16384 image reserves 800 MB) is given back.
+    for (BandScratch& s : shared.scratch)
+        if (s.block.size() > kept_scratch_bytes) s.block = FrameVector<unsigned char>();
+    return png;
 }
 
 }  // namespace shadelab
