@@ -114,6 +114,7 @@ void transform_vertices(const std::vector<glm::vec3>& positions, const glm::dmat
     const size_t nv = positions.size();
     out.clip.resize(nv);
     out.window.resize(nv);
+    out.triangles = nullptr;
     // Chunks taken as they come free (each vertex depends only on itself):
     // a worker that starts late takes fewer instead of holding the others.
     const size_t chunks = std::max<size_t>(1, (nv + transform_chunk_vertices - 1) / transform_chunk_vertices);
@@ -124,6 +125,67 @@ void transform_vertices(const std::vector<glm::vec3>& positions, const glm::dmat
             transform_range(positions.data() + b, e - b, m, width, height, out.clip.data() + b, out.window.data() + b);
         }
     });
+}
+
+namespace {
+
+size_t chunks_of(size_t n) { return (n + transform_chunk_vertices - 1) / transform_chunk_vertices; }
+
+// The distinct positions through `m` into `out`, and, in the same job, the
+// check that the mesh's positions are still those the sharing was worked
+// out for and the renumbering of its triangles. Chunks of
+// transform_chunk_vertices of each kind, the transform's (the longest)
+// first, taken as they come free. False when some position changed (then
+// nothing written may be used).
+bool transform_shared(const Mesh& mesh, const glm::dmat4& m, int width, int height, WorkerPool& pool, int threads,
+                      SharedPositions& s, ClipSpaceVertices& out) {
+    const size_t nu = s.positions.size(), nv = mesh.positions.size(), nt = mesh.triangles.size();
+    out.clip.resize(nu);
+    out.window.resize(nu);
+    s.triangles.resize(nt);
+    const size_t transforms = chunks_of(nu), checks = chunks_of(nv), chunks = transforms + checks + chunks_of(nt);
+    std::atomic<size_t> next{0};
+    std::atomic<bool> changed{false};
+    run_workers(pool, static_cast<int>(std::min<size_t>(threads, chunks)), [&](int) {
+        for (size_t chunk = next++; chunk < chunks; chunk = next++) {
+            const size_t k = chunk < transforms ? chunk : chunk < transforms + checks ? chunk - transforms
+                                                                                      : chunk - transforms - checks;
+            const size_t b = k * transform_chunk_vertices;
+            if (chunk < transforms) {
+                const size_t e = std::min(nu, b + transform_chunk_vertices);
+                transform_range(s.positions.data() + b, e - b, m, width, height, out.clip.data() + b, out.window.data() + b);
+            } else if (chunk < transforms + checks) {
+                if (!positions_unchanged(mesh.positions, s, b, std::min(nv, b + transform_chunk_vertices)))
+                    changed.store(true, std::memory_order_relaxed);
+            } else {
+                renumber_triangles(mesh.triangles, s, b, std::min(nt, b + transform_chunk_vertices));
+            }
+        }
+    });
+    out.triangles = &s.triangles;
+    return !changed.load(std::memory_order_relaxed);
+}
+
+}  // namespace
+
+void transform_mesh(const Mesh& mesh, const glm::dmat4& m, int width, int height, WorkerPool& pool, int threads,
+                    SharedPositions& sharing, ClipSpaceVertices& out) {
+    const size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
+    const auto work_out = [&] {
+        sharing.shares = false;
+        if (may_share_positions(nv, nt)) share_positions(mesh.positions, nt, sharing);
+        sharing.for_positions = mesh.positions.data(), sharing.for_vertices = nv, sharing.for_triangles = nt;
+    };
+    if (sharing.for_positions != mesh.positions.data() || sharing.for_vertices != nv || sharing.for_triangles != nt) work_out();
+    // A position changed since the sharing was worked out: work it out
+    // again; the second pass finds every position as it was just read.
+    if (sharing.shares && !transform_shared(mesh, m, width, height, pool, threads, sharing, out)) {
+        work_out();
+        if (sharing.shares) transform_shared(mesh, m, width, height, pool, threads, sharing, out);
+    }
+    if (sharing.shares) return;
+    transform_vertices(mesh.positions, m, width, height, pool, threads, out);
+    out.triangles = &mesh.triangles;
 }
 
 }  // namespace shadelab

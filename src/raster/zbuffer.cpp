@@ -272,11 +272,11 @@ void draw_cutout_triangle(const TriangleSetup& s, uint32_t tag, int y0, int y1, 
                           const ClipSpaceVertices& vertices, VisibilityBuffer& vis) {
     const Mesh& mesh = *cut.mesh;
     const uint32_t t = tag & ~back_bit;
-    const glm::uvec3 tri = mesh.triangles[t];
+    const glm::uvec3 tri = mesh.triangles[t], corners = corner_triangles(vertices, mesh.triangles)[t];
     const TextureMap& map = mesh.materials[mesh.material_of[t]].map_d;
     const Texture& tex = *mesh.textures[map.texture];
-    const ScreenGradients g = screen_gradients(vertices.clip[tri.x], vertices.clip[tri.y], vertices.clip[tri.z],
-                                               vis.width, vis.height);
+    const ScreenGradients g = screen_gradients(vertices.clip[corners.x], vertices.clip[corners.y],
+                                               vertices.clip[corners.z], vis.width, vis.height);
     glm::vec2 uv0(0.0f), e1(0.0f), e2(0.0f);
     if (!mesh.texcoords.empty())
         uv0 = mesh.texcoords[tri.x], e1 = mesh.texcoords[tri.y] - uv0, e2 = mesh.texcoords[tri.z] - uv0;

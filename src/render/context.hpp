@@ -33,6 +33,7 @@ struct RenderContext {
     WorkerPool pool;
     BvhCache bvh;
     // scratch arenas, one per stage output
+    SharedPositions sharing;  // the distinct positions of the mesh last rendered
     ClipSpaceVertices vertices;
     Bins bins;
     VisibilityBuffer vis;

@@ -1,6 +1,7 @@
 // render.cpp — one frame: plan in, image out; drives the stages.
 //
-//   positions ──transform_vertices──► ClipSpaceVertices          (raster/transform)
+//   positions ──transform_mesh──► ClipSpaceVertices              (raster/transform)
+//     (each distinct position once, and the triangles renumbered to them)
 //   triangles ──setup_and_bin──► triangle setups, per strip       (raster/bin)
 //   strip by strip (any thread):
 //     setups ──rasterize_strip──► VisibilityBuffer               (raster/zbuffer)
@@ -154,11 +155,11 @@ bool invariants_checked() {
 void run_geometry(const Scene& scene, const EffectPlan& plan, RenderContext& ctx, int threads, int W, int H,
                   RenderStats& st) {
     auto t0 = Clock::now();
-    transform_vertices(scene.mesh.positions, world_to_clip(scene.settings.camera, W, H), W, H, ctx.pool, threads,
-                       ctx.vertices);
+    transform_mesh(scene.mesh, world_to_clip(scene.settings.camera, W, H), W, H, ctx.pool, threads, ctx.sharing,
+                   ctx.vertices);
     st.times.transform = ms_since(t0);
     t0 = Clock::now();
-    setup_and_bin(scene.mesh.triangles, ctx.vertices, W, H, plan.cull, ctx.pool, threads, ctx.bins);
+    setup_and_bin(*ctx.vertices.triangles, ctx.vertices, W, H, plan.cull, ctx.pool, threads, ctx.bins);
     st.times.clip = ms_since(t0);
     for (int chunk = 0; chunk < ctx.bins.chunks; ++chunk) {
         const BinnedRange& r = ctx.bins.ranges[chunk];
@@ -181,7 +182,7 @@ void over_strips(const ShadeFrame& frame, RenderContext& ctx, bool raster, bool 
             const int y0 = strip * strip_rows, y1 = std::min(frame.H, y0 + strip_rows);
             const auto r0 = Clock::now();
             ctx.vis.use_slot(strip, t);
-            if (raster) rasterize_strip(ctx.bins, frame.mesh.triangles, ctx.vertices, strip, barycentrics, ctx.cutouts, ctx.vis);
+            if (raster) rasterize_strip(ctx.bins, *ctx.vertices.triangles, ctx.vertices, strip, barycentrics, ctx.cutouts, ctx.vis);
             if (mark) mark_seen(ctx.vis, y0, y1, ctx.lit.seen);
             const auto r1 = Clock::now();
             if (shade) {

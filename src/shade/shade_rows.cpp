@@ -198,7 +198,7 @@ void affine_span(const ShadeFrame& job, const uint32_t* ids, int n, size_t first
         if (tag == no_triangle) {
             fill_run(b1, k0, k1, 0.0f), fill_run(b2, k0, k1, 0.0f);
         } else {
-            const glm::uvec3 tri = job.mesh.triangles[tag & ~back_bit];
+            const glm::uvec3 tri = corner_triangles(job.vertices, job.mesh.triangles)[tag & ~back_bit];
             const double w1 = std::clamp(job.vertices.clip[tri.y].w, -bound, bound), w2 = std::clamp(job.vertices.clip[tri.z].w, -bound, bound);
             for (int k = k0; k < k1; ++k) {
                 b1[k] = static_cast<float>(std::clamp(static_cast<double>(vu[k]) * w1, -bound, bound));

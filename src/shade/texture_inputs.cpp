@@ -21,10 +21,13 @@ RunFootprint run_uvs(const Mesh& mesh, glm::uvec3 tri) {
     return r;
 }
 
-RunFootprint run_footprint(const ShadeFrame& job, glm::uvec3 tri) {
-    RunFootprint r = run_uvs(job.mesh, tri);
+// Triangle t's texture coordinates (through the mesh's triangles) and the
+// screen derivatives of its corners (through those indexing the clip records).
+RunFootprint run_footprint(const ShadeFrame& job, uint32_t t) {
+    RunFootprint r = run_uvs(job.mesh, job.mesh.triangles[t]);
     const auto& clip = job.vertices.clip;
-    r.g = screen_gradients(clip[tri.x], clip[tri.y], clip[tri.z], job.W, job.H);
+    const glm::uvec3 c = corner_triangles(job.vertices, job.mesh.triangles)[t];
+    r.g = screen_gradients(clip[c.x], clip[c.y], clip[c.z], job.W, job.H);
     return r;
 }
 
@@ -132,7 +135,7 @@ void texture_phong_run(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t
     const Material& m = mesh.materials[mesh.material_of[t]];
     if (!m.textured()) return;
     const glm::uvec3 tri = mesh.triangles[t];
-    const RunFootprint r = run_footprint(job, tri);
+    const RunFootprint r = run_footprint(job, t);
     const float* q = job.vis.q.data() + first;
     // One check per map per run; each present map is two passes over the run
     // (texture_passes.hpp) and a vectorised multiply.
@@ -170,7 +173,7 @@ void modulate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t firs
     const Mesh& mesh = job.mesh;
     const Material& m = mesh.materials[mesh.material_of[t]];
     if (m.map_kd.present()) {
-        const RunFootprint r = run_footprint(job, mesh.triangles[t]);
+        const RunFootprint r = run_footprint(job, t);
         texel_run(*mesh.textures[m.map_kd.texture], m.map_kd, r, job.settings.filter, job.settings.anisotropy, k0,
                   k1, job.vis.q.data() + first, a);
         scale_run(a, OR, k0, k1);
