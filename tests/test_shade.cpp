@@ -284,6 +284,29 @@ TEST(TagRuns, RunEndsWhereTheTagChangesAtEveryOffset) {
         }
 }
 
+TEST(TagRuns, RunReachingTheSpanEndStopsAtItsEnd) {
+    // Every tag of the buffer equal, the span n shorter than the buffer:
+    // the run ends at n, whatever n - start (shorter than a block of 16,
+    // a whole number of blocks, or not), so no tag past n is counted.
+    for (int start = 0; start < 20; ++start)
+        for (int n = start + 1; n <= 70; ++n) {
+            const std::vector<uint32_t> tags(90, 5u);
+            EXPECT_EQ(tag_run_end(tags.data(), start, n), n) << start << " " << n;
+        }
+}
+
+TEST(TagRuns, RunEndIsTheFirstOtherTagInTheLastBlock) {
+    // A run that ends within the last, moved-left block: one other tag at
+    // every place after the start, runs at least 16 long from the start.
+    for (int start = 0; start < 5; ++start)
+        for (int other = start + 1; other < 60; ++other)
+            for (int n = std::max(other + 1, start + 16); n <= 64; ++n) {
+                std::vector<uint32_t> tags(80, 3u);
+                tags[other] = 4u;
+                EXPECT_EQ(tag_run_end(tags.data(), start, n), other) << start << " " << other << " " << n;
+            }
+}
+
 TEST(TagRuns, ColourFillMatchesPixelByPixelAndNeverSpills) {
     for (int w = 1; w <= 50; ++w)
         for (int x0 = 0; x0 < w; x0 += 3)

@@ -268,3 +268,74 @@ TEST(SpanInputs, TracedSpansOfOneMaterialGiveTheBitsOfPerPixelInputs) {
             }
     EXPECT_EQ(compared, 2 * 4 * 2);
 }
+
+namespace {
+
+// Side-by-side bands of one row of pixels, each band two triangles of its
+// own (a rectangle whose edges lie on pixel boundaries), `gap` pixels
+// apart or touching: every span of the image is runs of every length
+// 1..23 followed by another band's run or a gap. Band b's corner normals
+// vary with b; every seventh band's normals cancel along a line (the face
+// normal stands in there).
+constexpr int band_width = 400, band_height = 4;
+
+Mesh band_mesh(int only) {
+    const float size = static_cast<float>(2.0 * 3.0 * 0.41421356237309503 / band_height);
+    const auto at = [&](float px, float py) {
+        return glm::vec3((px - band_width / 2.0f) * size, (band_height / 2.0f - py) * size, 0.0f);
+    };
+    Mesh mesh;
+    int x = 0;
+    for (int b = 0; x < band_width; ++b) {
+        const int w = 1 + (b * 7) % 23, gap = b % 3 == 0 ? 0 : b % 4;
+        if (only < 0 || only == b) {
+            const float t = 0.1f * static_cast<float>(b % 9);
+            const glm::vec3 n0 = glm::normalize(glm::vec3(t - 0.4f, 0.2f, 1.0f)), n1 = glm::normalize(glm::vec3(0.3f, t, 1.0f));
+            const glm::vec3 n2 = b % 7 == 3 ? -n0 : glm::normalize(glm::vec3(-t, -0.3f, 1.0f));
+            const glm::vec3 c0 = at(static_cast<float>(x), -1.0f), c1 = at(static_cast<float>(x + w), -1.0f);
+            const glm::vec3 c2 = at(static_cast<float>(x + w), band_height + 1.0f), c3 = at(static_cast<float>(x), band_height + 1.0f);
+            add_triangle(mesh, c0, c2, c1, n0, n2, n1);
+            add_triangle(mesh, c0, c3, c2, n0, n1, n2);
+        }
+        x += w + gap;
+    }
+    mesh.materials = {shiny()};
+    return mesh;
+}
+
+}  // namespace
+
+TEST(SpanInputs, EveryRunGivesTheBitsOfItsTriangleAlone) {
+    // phong_run lights a run eight points per step, its last step a whole
+    // one that runs past the run's end into the next run's (or gap's)
+    // points, which that one writes again. So each pixel must show the same
+    // bits as when its band is drawn alone (its run then the span's only
+    // one, renormalised by phong_run instead of at the span's end, and its
+    // last points one by one): nothing of a neighbour leaks in, and a
+    // point's inputs do not depend on where it falls in a step. Point
+    // lights on the lanes, whose bits do not depend on the place either.
+    Scene all;
+    all.settings.width = band_width, all.settings.height = band_height;
+    all.settings.camera_given = all.settings.lights_given = true;
+    all.settings.ambient = glm::vec3(0.1f, 0.2f, 0.3f);
+    all.settings.background = glm::vec3(0.05f);
+    all.settings.threads = 1;
+    all.mesh = band_mesh(-1);
+    set_lights(all, 1);
+    std::vector<glm::vec3> every, alone;
+    render(all, nullptr, &every);
+    const int bands = static_cast<int>(all.mesh.triangles.size()) / 2;
+    int compared = 0;
+    for (int b = 0; b < bands; ++b) {
+        Scene one = all;
+        one.mesh = band_mesh(b);
+        render(one, nullptr, &alone);
+        for (size_t p = 0; p < alone.size(); ++p) {
+            if (std::memcmp(&alone[p], &all.settings.background, sizeof(glm::vec3)) == 0) continue;
+            ASSERT_EQ(std::memcmp(&alone[p], &every[p], sizeof(glm::vec3)), 0) << "band " << b << " pixel " << p;
+            ++compared;
+        }
+    }
+    EXPECT_GT(bands, 30);
+    EXPECT_GT(compared, band_width * band_height / 2);
+}

@@ -219,10 +219,12 @@ inline void barycentrics_of_span(const ShadeFrame& job, const uint32_t* ids, int
 
 // An interpolated normal (x, y, z) to unit length into (ux, uy, uz), or to
 // zero where it cancels (|n|² <= tiny_length2); returns 1 or 0, which.
-[[gnu::always_inline]] inline float renormalise(float x, float y, float z, float& ux, float& uy, float& uz) {
-    const float len2 = x * x + y * y + z * z;
-    const float usable = static_cast<float>(len2 > tiny_length2);  // 1 or 0
-    const float inv = inverse_length(len2) * usable;
+// A template over one point (float) or eight (Lanes), the same operations.
+template <LaneFloat F>
+[[gnu::always_inline]] inline F renormalise(F x, F y, F z, F& ux, F& uy, F& uz) {
+    const F len2 = x * x + y * y + z * z;
+    const F usable = one_if(len2 > tiny_length2);  // 1 or 0
+    const F inv = inverse_length(len2) * usable;
     ux = x * inv, uy = y * inv, uz = z * inv;
     return usable;
 }
@@ -242,45 +244,93 @@ inline int normalise_span(const uint32_t* __restrict ids, int k0, int k1, float*
     return cancelled;
 }
 
-// Phong's inputs over one run of one triangle, in one loop (one loop is
-// what keeps runs of one or two pixels, the common case on dense meshes,
-// cheap): position and normal by barycentric interpolation, the normal
-// renormalised (left zero where it cancels, counted for the caller), and
+// The corners of a run's triangle that phong_run interpolates.
+struct RunCorners {
+    glm::vec3 p0, p1, p2, n0, n1, n2;
+};
+
+// The inputs phong_run makes for one point (F = float) or eight (Lanes).
+template <LaneFloat F>
+struct RunPoint {
+    F px, py, pz, nx, ny, nz, usable;
+};
+
+// One point's or eight points' position and normal at barycentrics (b1,
+// b2) of the run's triangle: the same operations for float and Lanes, so
+// the same bits wherever a point falls.
+template <bool Normalise, LaneFloat F>
+[[gnu::always_inline]] inline RunPoint<F> phong_point(F b1, F b2, const RunCorners& c) {
+    const F b0 = 1.0f - b1 - b2;
+    RunPoint<F> q;
+    q.px = b0 * c.p0.x + b1 * c.p1.x + b2 * c.p2.x;
+    q.py = b0 * c.p0.y + b1 * c.p1.y + b2 * c.p2.y;
+    q.pz = b0 * c.p0.z + b1 * c.p1.z + b2 * c.p2.z;
+    const F x = b0 * c.n0.x + b1 * c.n1.x + b2 * c.n2.x;
+    const F y = b0 * c.n0.y + b1 * c.n1.y + b2 * c.n2.y;
+    const F z = b0 * c.n0.z + b1 * c.n1.z + b2 * c.n2.z;
+    if constexpr (Normalise) {
+        q.usable = renormalise(x, y, z, q.nx, q.ny, q.nz);
+    } else {
+        q.nx = x, q.ny = y, q.nz = z, q.usable = splat<F>(1.0f);
+    }
+    return q;
+}
+
+// Phong's inputs over one run of one triangle (one loop is what keeps
+// runs of one or two pixels, the common case on dense meshes, cheap):
+// position and normal by barycentric interpolation, the normal
+// renormalised (left zero where it cancels; the result is not 0 when some
+// point's did, which the caller fixes), and
 // the material broadcast (WithMaterial; a span of one material reads it
 // from uniform_slots instead, see one_material_inputs). Without Normalise
 // the normal is stored as interpolated, and normalise_span renormalises the
 // whole span afterwards, eight pixels at a time.
+//
+// Eight points per step, and the run's last step is a whole one too while
+// it stays below `limit` (the span's length): its points past k1 belong to
+// the runs after this one, which write them again (every run and gap of a
+// span writes every slot written here, in order). A run of any length then
+// costs one loop and one exit, not an auto-vectorised loop with scalar and
+// partial epilogues, whose exits mispredicted at every run of a new length
+// (on the 2k sphere about a quarter of the frame's mispredicted branches). Only
+// the span's last points, past the last whole step, go one by one. The
+// arrays are read at most 7 points past k1 (the barycentrics of those
+// later runs), never past `limit`.
 template <bool WithMaterial = true, bool Normalise = true>
-inline int phong_run(const float* __restrict b1s, const float* __restrict b2s, int k0, int k1, glm::vec3 p0,
-                     glm::vec3 p1, glm::vec3 p2, glm::vec3 n0, glm::vec3 n1, glm::vec3 n2, const PackedMaterial& m,
-                     float* __restrict px, float* __restrict py, float* __restrict pz, float* __restrict nx,
-                     float* __restrict ny, float* __restrict nz, float* __restrict ka_r, float* __restrict ka_g,
-                     float* __restrict ka_b, float* __restrict kd_r, float* __restrict kd_g, float* __restrict kd_b,
-                     float* __restrict ks_r, float* __restrict ks_g, float* __restrict ks_b, float* __restrict ns) {
+inline int phong_run(const float* __restrict b1s, const float* __restrict b2s, int k0, int k1, int limit,
+                     const RunCorners& c, const PackedMaterial& m, float* __restrict px, float* __restrict py,
+                     float* __restrict pz, float* __restrict nx, float* __restrict ny, float* __restrict nz,
+                     float* __restrict ka_r, float* __restrict ka_g, float* __restrict ka_b, float* __restrict kd_r,
+                     float* __restrict kd_g, float* __restrict kd_b, float* __restrict ks_r, float* __restrict ks_g,
+                     float* __restrict ks_b, float* __restrict ns) {
     const PackedMaterial mat = m;
-    int cancelled = 0;
-    for (int k = k0; k < k1; ++k) {
-        const float b1 = b1s[k], b2 = b2s[k], b0 = 1.0f - b1 - b2;
-        px[k] = b0 * p0.x + b1 * p1.x + b2 * p2.x;
-        py[k] = b0 * p0.y + b1 * p1.y + b2 * p2.y;
-        pz[k] = b0 * p0.z + b1 * p1.z + b2 * p2.z;
-        const float x = b0 * n0.x + b1 * n1.x + b2 * n2.x;
-        const float y = b0 * n0.y + b1 * n1.y + b2 * n2.y;
-        const float z = b0 * n0.z + b1 * n1.z + b2 * n2.z;
-        if constexpr (Normalise) {
-            const float usable = renormalise(x, y, z, nx[k], ny[k], nz[k]);
-            cancelled += static_cast<int>(1.0f - usable);
-        } else {
-            nx[k] = x, ny[k] = y, nz[k] = z;
-        }
+    const RunCorners corners = c;
+    const auto store = [&]<LaneFloat F>(int k, const RunPoint<F>& q) {
+        const auto put = [k](float* dst, F v) {
+            if constexpr (std::same_as<F, float>) dst[k] = v;
+            else store_lanes(dst + k, v);
+        };
+        put(px, q.px), put(py, q.py), put(pz, q.pz), put(nx, q.nx), put(ny, q.ny), put(nz, q.nz);
         if constexpr (WithMaterial) {
-            ka_r[k] = mat.ka.r, ka_g[k] = mat.ka.g, ka_b[k] = mat.ka.b;
-            kd_r[k] = mat.kd.r, kd_g[k] = mat.kd.g, kd_b[k] = mat.kd.b;
-            ks_r[k] = mat.ks.r, ks_g[k] = mat.ks.g, ks_b[k] = mat.ks.b;
-            ns[k] = mat.ns;
+            put(ka_r, splat<F>(mat.ka.r)), put(ka_g, splat<F>(mat.ka.g)), put(ka_b, splat<F>(mat.ka.b));
+            put(kd_r, splat<F>(mat.kd.r)), put(kd_g, splat<F>(mat.kd.g)), put(kd_b, splat<F>(mat.kd.b));
+            put(ks_r, splat<F>(mat.ks.r)), put(ks_g, splat<F>(mat.ks.g)), put(ks_b, splat<F>(mat.ks.b));
+            put(ns, splat<F>(mat.ns));
         }
+    };
+    IntLanes cancelled_lanes{};  // -1 in a lane where some point of the run cancelled
+    int cancelled = 0, k = k0;
+    for (; k < k1 && k + lane_count <= limit; k += lane_count) {
+        const RunPoint<Lanes> q = phong_point<Normalise>(load_lanes(b1s + k), load_lanes(b2s + k), corners);
+        store(k, q);
+        if constexpr (Normalise) cancelled_lanes |= first_lanes(k1 - k) & (q.usable == 0.0f);
     }
-    return cancelled;
+    for (; k < k1; ++k) {
+        const RunPoint<float> q = phong_point<Normalise>(b1s[k], b2s[k], corners);
+        store(k, q);
+        cancelled += static_cast<int>(1.0f - q.usable);
+    }
+    return cancelled + std::popcount(static_cast<uint32_t>(_mm256_movemask_ps(std::bit_cast<Lanes>(cancelled_lanes))));
 }
 
 // Zero inputs for a gap of the span (no triangle there): finite, and masked
@@ -378,7 +428,7 @@ void face_normal_where_cancelled(const ShadeFrame& job, uint32_t t, int k0, int 
 // run of pixels [k0, k1) that all show triangle t: its data is loaded
 // once, the loops are plain arithmetic on arrays.
 template <Shading S, bool Back, bool Textured, bool WithMaterial = true, bool Normalise = true>
-inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, float* const* a) {
+inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, int limit, float* const* a) {
     const Mesh& mesh = job.mesh;
     const glm::uvec3 tri = mesh.triangles[t];
     if constexpr (S == Shading::gouraud) {
@@ -393,10 +443,10 @@ inline void interpolate_run(const ShadeFrame& job, uint32_t t, int k0, int k1, f
         const glm::vec3 p0 = mesh.positions[tri.x], p1 = mesh.positions[tri.y], p2 = mesh.positions[tri.z];
         const float sign = Back ? -1.0f : 1.0f;
         const PackedMaterial& m = job.materials[mesh.material_of[t]];
-        const int cancelled = phong_run<WithMaterial, Normalise>(a[B1], a[B2], k0, k1, p0, p1, p2, sign * mesh.normals[tri.x],
-                                        sign * mesh.normals[tri.y], sign * mesh.normals[tri.z], m, a[PX], a[PY],
-                                        a[PZ], a[NX], a[NY], a[NZ], a[KAR], a[KAG], a[KAB], a[KDR], a[KDG], a[KDB],
-                                        a[KSR], a[KSG], a[KSB], a[NS]);
+        const RunCorners c{p0, p1, p2, sign * mesh.normals[tri.x], sign * mesh.normals[tri.y], sign * mesh.normals[tri.z]};
+        const int cancelled = phong_run<WithMaterial, Normalise>(a[B1], a[B2], k0, k1, limit, c, m, a[PX], a[PY], a[PZ],
+                                                                 a[NX], a[NY], a[NZ], a[KAR], a[KAG], a[KAB], a[KDR],
+                                                                 a[KDG], a[KDB], a[KSR], a[KSG], a[KSB], a[NS]);
         if (cancelled > 0) face_normal_where_cancelled<Back>(job, t, k0, k1, a);
     }
 }
@@ -513,8 +563,8 @@ void flat_span(const ShadeFrame& job, float* const* a, const uint32_t* ids, int 
 // One run [k0, k1) of triangle t (seen from the back when Back): the
 // interpolated inputs, then what the texture maps change.
 template <Shading S, bool Back, bool Textured>
-inline void run_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, size_t first, float* const* a) {
-    interpolate_run<S, Back, Textured>(job, t, k0, k1, a);
+inline void run_inputs(const ShadeFrame& job, uint32_t t, int k0, int k1, int limit, size_t first, float* const* a) {
+    interpolate_run<S, Back, Textured>(job, t, k0, k1, limit, a);
     if constexpr (Textured && S == Shading::gouraud) modulate_run(job, t, k0, k1, first, a);
     if constexpr (Textured && S == Shading::phong) texture_phong_run(job, t, k0, k1, first, a, job.opt.extended);
 }
@@ -532,8 +582,8 @@ void span_inputs(const ShadeFrame& job, float* const* a, uint32_t* const* id, co
         const uint32_t t = tag & ~back_bit;
         const bool back = TwoSided && (tag & back_bit);
         if (tag == no_triangle) clear_run<S>(a, k0, k1);
-        else if (back) run_inputs<S, true, Textured>(job, t, k0, k1, first, a);
-        else run_inputs<S, false, Textured>(job, t, k0, k1, first, a);
+        else if (back) run_inputs<S, true, Textured>(job, t, k0, k1, n, first, a);
+        else run_inputs<S, false, Textured>(job, t, k0, k1, n, first, a);
         if constexpr (Traced) {
             if (tag == no_triangle) clear_traced_run(a, id, k0, k1);
             else if (back) traced_inputs<true>(job, t, k0, k1, x0, y, a, id);
@@ -603,12 +653,12 @@ void go_per_pixel(const ShadeFrame& job, SpanMaterial& sm, float* const* a, cons
 // one material: geometry only (and the traced path's per-pixel ids), the
 // normals renormalised here unless deferred; per pixel once mixed.
 template <bool TwoSided, bool Traced, bool Back>
-void one_material_run(const ShadeFrame& job, const SpanMaterial& sm, uint32_t t, int k0, int k1, size_t first,
-                      int x0, int y, float* const* a, uint32_t* const* id) {
+void one_material_run(const ShadeFrame& job, const SpanMaterial& sm, uint32_t t, int k0, int k1, int limit,
+                      size_t first, int x0, int y, float* const* a, uint32_t* const* id) {
     constexpr Shading P = Shading::phong;
-    if (sm.mixed) run_inputs<P, Back, false>(job, t, k0, k1, first, a);
-    else if (sm.deferred) interpolate_run<P, Back, false, false, false>(job, t, k0, k1, a);
-    else interpolate_run<P, Back, false, false>(job, t, k0, k1, a);
+    if (sm.mixed) run_inputs<P, Back, false>(job, t, k0, k1, limit, first, a);
+    else if (sm.deferred) interpolate_run<P, Back, false, false, false>(job, t, k0, k1, limit, a);
+    else interpolate_run<P, Back, false, false>(job, t, k0, k1, limit, a);
     if constexpr (Traced) sm.mixed ? traced_inputs<Back>(job, t, k0, k1, x0, y, a, id) : traced_run_ids<Back>(job, t, k0, k1, x0, y, a, id);
 }
 
@@ -650,8 +700,8 @@ void one_material_inputs(const ShadeFrame& job, RowScratch& sc, float** a, uint3
             if (sm.material == SpanMaterial::none) sm.material = m, sm.deferred = k1 - k0 < long_run;
             const bool anisotropic = Traced && job.materials[m].alpha_t > 0.0f;
             if (!sm.mixed && (m != sm.material || anisotropic)) go_per_pixel<TwoSided, Traced>(job, sm, a, ids, k0);
-            if (TwoSided && (tag & back_bit)) one_material_run<TwoSided, Traced, true>(job, sm, t, k0, k1, first, x0, y, a, id);
-            else one_material_run<TwoSided, Traced, false>(job, sm, t, k0, k1, first, x0, y, a, id);
+            if (TwoSided && (tag & back_bit)) one_material_run<TwoSided, Traced, true>(job, sm, t, k0, k1, n, first, x0, y, a, id);
+            else one_material_run<TwoSided, Traced, false>(job, sm, t, k0, k1, n, first, x0, y, a, id);
         }
         k0 = k1;
     }

@@ -7,40 +7,58 @@
 // doing 16 pixels at a time.
 #pragma once
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <immintrin.h>
 
 namespace shadelab {
 
-// Whether the 16 tags from tags[0] all equal `tag`: two AVX2 compares.
+// Bit k (k < 16) set when tags[k] equals `tag`: two AVX2 compares.
 // Written out because g++ 12 leaves the loop form (differ |= tags[k] ^
 // tag) as a scalar xor/or chain of 16: it does not vectorise a reduction
 // it has unrolled. The one test of a block for tag_run_end, tag_run_begin
-// and flat_row (shade_rows.cpp).
-inline bool sixteen_equal(const uint32_t* tags, uint32_t tag) {
+// and flat_row (shade_rows.cpp, through sixteen_equal).
+inline uint32_t sixteen_equal_bits(const uint32_t* tags, uint32_t tag) {
     const __m256i t = _mm256_set1_epi32(static_cast<int32_t>(tag));
     const __m256i lo = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags)), t);
     const __m256i hi = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags + 8)), t);
-    return _mm256_movemask_epi8(_mm256_and_si256(lo, hi)) == -1;
+    const uint32_t lo_bits = static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(lo)));
+    const uint32_t hi_bits = static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(hi)));
+    return lo_bits | hi_bits << 8;
 }
 
+// Whether the 16 tags from tags[0] all equal `tag`.
+inline bool sixteen_equal(const uint32_t* tags, uint32_t tag) { return sixteen_equal_bits(tags, tag) == 0xffffu; }
+
 // The end of the run of tags equal to tags[begin] that starts at begin:
-// the first index in (begin, n] whose tag differs, or n. The first 8 one
-// by one (on a dense mesh most runs end there), then whole blocks of 16
-// (sixteen_equal), then the rest one by one. One compare
-// and branch per pixel was ~15% of light_span on the full-image triangle,
-// whose runs are whole rows.
+// the first index in (begin, n] whose tag differs, or n. 16 tags at a
+// time, the end read off the compare mask (its trailing ones), so a run
+// costs one branch that leaves the loop, not a loop per pixel whose exit
+// mispredicts at every run of a new length: on the 2k sphere the old
+// search (8 one by one, blocks of 16, the rest one by one) had 30 % of the
+// frame's mispredicted branches (callgrind). The last block is moved left to end
+// at n (its tags before `end` are known to equal the tag), so no tag past
+// n is read and no scalar loop is needed unless the span from begin is
+// shorter than 16. One compare and branch per pixel was ~15 % of
+// light_span on the full-image triangle, whose runs are whole rows.
 inline int tag_run_end(const uint32_t* __restrict tags, int begin, int n) {
     const uint32_t tag = tags[begin];
-    int end = begin + 1;
-    const int first_few = std::min(n, begin + 8);
-    while (end < first_few && tags[end] == tag) ++end;
-    if (end < first_few) return end;
     constexpr int block = 16;
-    while (end + block <= n && sixteen_equal(tags + end, tag)) end += block;
-    while (end < n && tags[end] == tag) ++end;
-    return end;
+    constexpr uint32_t all = (1u << block) - 1;
+    if (n - begin < block) {
+        int end = begin + 1;
+        while (end < n && tags[end] == tag) ++end;
+        return end;
+    }
+    int end = begin + 1;
+    for (; end + block <= n; end += block) {
+        const uint32_t same = sixteen_equal_bits(tags + end, tag);
+        if (same != all) return end + std::countr_one(same);
+    }
+    if (end == n) return n;
+    const int last = n - block;  // >= begin: tags[last, end) equal the tag
+    return last + std::countr_one(sixteen_equal_bits(tags + last, tag));
 }
 
 // The mirror of tag_run_end: the start of the run of tags equal to `tag`
