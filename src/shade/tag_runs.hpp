@@ -14,22 +14,33 @@
 
 namespace shadelab {
 
-// Bit k (k < 16) set when tags[k] equals `tag`: two AVX2 compares.
-// Written out because g++ 12 leaves the loop form (differ |= tags[k] ^
-// tag) as a scalar xor/or chain of 16: it does not vectorise a reduction
-// it has unrolled. The one test of a block for tag_run_end, tag_run_begin
-// and flat_row (shade_rows.cpp, through sixteen_equal).
-inline uint32_t sixteen_equal_bits(const uint32_t* tags, uint32_t tag) {
+// The 16 tags from tags[0] compared with `tag`: two AVX2 compares, lanes
+// -1 where equal. Written out because g++ 12 leaves the loop form (differ
+// |= tags[k] ^ tag) as a scalar xor/or chain of 16: it does not vectorise a
+// reduction it has unrolled. The one test of a block for tag_run_end,
+// tag_run_begin and flat_row (shade_rows.cpp).
+struct SixteenCompares {
+    __m256i lo, hi;
+};
+inline SixteenCompares sixteen_compares(const uint32_t* tags, uint32_t tag) {
     const __m256i t = _mm256_set1_epi32(static_cast<int32_t>(tag));
-    const __m256i lo = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags)), t);
-    const __m256i hi = _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags + 8)), t);
-    const uint32_t lo_bits = static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(lo)));
-    const uint32_t hi_bits = static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(hi)));
-    return lo_bits | hi_bits << 8;
+    return {_mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags)), t),
+            _mm256_cmpeq_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tags + 8)), t)};
 }
 
-// Whether the 16 tags from tags[0] all equal `tag`.
-inline bool sixteen_equal(const uint32_t* tags, uint32_t tag) { return sixteen_equal_bits(tags, tag) == 0xffffu; }
+// Whether the 16 tags from tags[0] all equal `tag` (one movemask).
+inline bool sixteen_equal(const uint32_t* tags, uint32_t tag) {
+    const SixteenCompares c = sixteen_compares(tags, tag);
+    return _mm256_movemask_epi8(_mm256_and_si256(c.lo, c.hi)) == -1;
+}
+
+// Bit k (k < 16) set when tags[k] equals `tag`.
+inline uint32_t sixteen_equal_bits(const uint32_t* tags, uint32_t tag) {
+    const SixteenCompares c = sixteen_compares(tags, tag);
+    const uint32_t lo_bits = static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(c.lo)));
+    const uint32_t hi_bits = static_cast<uint32_t>(_mm256_movemask_ps(_mm256_castsi256_ps(c.hi)));
+    return lo_bits | hi_bits << 8;
+}
 
 // The end of the run of tags equal to tags[begin] that starts at begin:
 // the first index in (begin, n] whose tag differs, or n. 16 tags at a
