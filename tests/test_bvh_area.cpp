@@ -167,6 +167,44 @@ TEST(BvhArea, RandomRaysAndEveryBatchLengthMatchTheSingleQuery) {
     }
 }
 
+// Packets go down the tree two at a time (bvh_lanes.hpp's trace_pair), so
+// here neighbouring packets take different paths: packet q of the batch
+// holds, by q % 4, floor points in the sphere's shadow (the last blocker
+// blocks them all, so the next packet is paired with a later one), points
+// on the sphere's upper half to the light (rays that leave a surface,
+// unblocked, through the leaves around their origins), random rays, and
+// floor points off to the side; the batch ends on a lone packet. A lane
+// given another packet's mask bits, box test or leaf test would answer
+// what that packet's ray does.
+TEST(BvhArea, PairedPacketsOnDifferentPathsMatchTheSingleQuery) {
+    const Scene s = make_scene();
+    std::mt19937 rng(29);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f), v(-2.5f, 2.5f);
+    Rays r;
+    for (int k = 0; k < 8 * 37 + 5; ++k) {
+        const int q = k / 8, lane = k % 8;
+        const glm::vec3 sample(-1.0f + 2.0f * u(rng), 3.0f, -1.0f + 2.0f * u(rng));
+        if (q % 4 == 0) {
+            r.add(offset_ray_origin({-0.3f + 0.02f * lane, -1.0f, 0.1f * float(q % 7)}, {0, 1, 0}),
+                  {0.05f * u(rng), 3.0f, 0.05f * u(rng)}, 0);
+        } else if (q % 4 == 1) {
+            const float a = 0.3f * float(q % 9) + 0.05f * float(lane), b = 0.2f + 0.5f * u(rng);
+            const glm::vec3 n(std::cos(a) * std::sin(b), std::cos(b), std::sin(a) * std::sin(b));
+            r.add(offset_ray_origin(n, n), sample, no_triangle);
+        } else if (q % 4 == 2) {
+            r.add({v(rng), v(rng), v(rng)}, {v(rng), v(rng), v(rng)}, no_triangle);
+        } else {
+            r.add(offset_ray_origin({2.5f + 0.1f * float(lane), -1.0f, -1.0f + 0.2f * float(q % 5)}, {0, 1, 0}), sample,
+                  1);
+        }
+    }
+    std::vector<int32_t> want(r.size());
+    for (size_t i = 0; i < r.size(); ++i) want[i] = (i / 8) % 3 == 2 ? 0 : 1 - int32_t(i % 5 == 3);
+    const size_t blocked = expect_matches_single(s.bvh, r, shadow_tmax, want);
+    EXPECT_GT(blocked, 8u * 9u);  // the shadowed floor packets at least
+    EXPECT_LT(blocked, r.size() - 100);
+}
+
 // Rays at the edges of the triangle test: from floor points to the
 // sphere's vertices and to its edge midpoints (rays through shared edges
 // and vertices of the mesh beyond), from a vertex to another (origin on the

@@ -253,6 +253,82 @@ template <class LaneSource>
     }
 }
 
+// descend for two packets walking together (trace_pair): `mask` holds packet
+// 0's lanes in bits 0-7 and packet 1's in bits 8-15. Each packet keeps its
+// own interval cull and exact box test, run only while it has lanes in the
+// mask, so every lane meets exactly the children descend gives it alone;
+// only the loop, the stack and the visiting order (the first hit lane's
+// entry t, packet 0's first) are shared, and the order cannot change an
+// answer (occlusion takes any hit).
+inline bool descend_pair(const BvhWideNode& n, const RayPacket& p0, const RayPacket& p1, uint32_t& ref, int& mask,
+                         PacketEntry* stack, int& top) {
+    const int m0 = mask & 0xff, m1 = mask >> packet_size;
+    const int keep0 = m0 ? packet_children(n, p0) : 0, keep1 = m1 ? packet_children(n, p1) : 0;
+    HitChildren h{stack + top};
+    for (int candidates = keep0 | keep1; candidates; candidates &= candidates - 1) {
+        const int c = __builtin_ctz(static_cast<unsigned>(candidates));
+        __m256 t0 = _mm256_setzero_ps(), t1 = _mm256_setzero_ps();
+        const int h0 = keep0 >> c & 1 ? hit_child(n, c, p0, t0) & m0 : 0;
+        const int h1 = keep1 >> c & 1 ? hit_child(n, c, p1, t1) & m1 : 0;
+        if ((h0 | h1) == 0) continue;
+        alignas(32) float t[packet_size];
+        _mm256_store_ps(t, h0 ? t0 : t1);
+        const float key = t[__builtin_ctz(static_cast<unsigned>(h0 ? h0 : h1))];
+        add_child(h, PacketEntry{n.child[c], h0 | h1 << packet_size, key});
+    }
+    return take_nearest(h, top, ref, mask);
+}
+
+// trace_lanes for two packets at once (area-light sample rays of 16
+// neighbouring points): one walk with a 16-lane mask (descend_pair), each
+// leaf tested on each packet that has lanes there. A packet's lanes meet
+// the boxes and leaves they meet alone, so blocked[] is what two calls of
+// trace_lanes give. blocked is the batch's (packet k's lanes at g[k].i0).
+template <class LaneSource>
+[[gnu::always_inline]] inline void trace_pair(const Bvh& bvh, const LaneSource& rays, LanePacket* g, int live,
+                                              uint8_t* blocked, uint32_t& last) {
+    PacketEntry stack[sorted_stack_size];
+    int top = 0;
+    uint32_t ref = 0;
+    int mask = live;
+    for (;;) {
+        mask &= live;
+        if (mask && !(ref & bvh_leaf_bit)) {
+            if (descend_pair(bvh.wide[ref], g[0].p, g[1].p, ref, mask, stack, top)) continue;
+        } else if (mask) {
+            const uint32_t leaf = ref & ~bvh_leaf_bit;
+            for (int k = 0; k < 2; ++k) {
+                const int want = mask >> (packet_size * k) & 0xff;
+                const int hit = want ? leaf_blocks(bvh.packets[leaf], rays, g[k], want) : 0;
+                if (hit == 0) continue;
+                mark_blocked(hit, blocked + g[k].i0);
+                live &= ~(hit << (packet_size * k));
+                last = leaf;
+            }
+            if (live == 0) return;
+        }
+        if (top == 0) return;
+        --top;
+        ref = stack[top].ref, mask = stack[top].mask;
+    }
+}
+
+// The lanes of g that the last blocker (leaf `last`) leaves to the tree:
+// those that miss its box (hit_child on the box of its triangles) or that it
+// does not block. `last` is turned off when it blocks none.
+template <class LaneSource>
+inline int try_last_blocker(const Bvh& bvh, const LaneSource& rays, LanePacket& g, int live, uint32_t& last,
+                            uint32_t& boxed, BvhWideNode& last_box, uint8_t* blocked) {
+    if (last == no_packet) return live;
+    if (last != boxed) box_of_leaf(bvh.packets[last], last_box), boxed = last;
+    __m256 tnear;
+    const int reach = hit_child(last_box, 0, g.p, tnear) & live;
+    const int hit = reach ? leaf_blocks(bvh.packets[last], rays, g, reach) : 0;
+    mark_blocked(hit, blocked + g.i0);
+    if (hit == 0) last = no_packet;  // out of that shadow: stop paying for the test
+    return live & ~hit;
+}
+
 // The batch in packets of 8 consecutive rays; blocked[i] for every i < n (0
 // for rays not wanted or that can hit nothing). A packet first tries the
 // leaf that blocked the last blocked ray (neighbouring points in a shadow
@@ -272,28 +348,38 @@ template <class LaneSource>
 // any number), so the single query reaches the leaf and gets the same
 // triangle answers. So the answers do not depend on which leaf blocks a ray
 // first.
+//
+// Sources without exact_on_leaves_only (the area-light samples) send the
+// packets the last blocker leaves down the tree two at a time (trace_pair:
+// the packet waits for the next one that has rays left, a last packet goes
+// alone): the two packets of 16 neighbouring points mostly walk the same
+// nodes, and the walk's loop, stack and branches are then paid once for both
+// (soft row 0.94 in one-thread CPU time). Each lane still meets exactly the
+// boxes and leaves it meets alone.
 template <class LaneSource>
 void occluded_lanes(const Bvh& bvh, const LaneSource& rays, float tmax, size_t n, uint8_t* blocked) {
     std::fill(blocked, blocked + n, uint8_t{0});
     if (bvh.wide.empty() || !(tmax > 0.0f)) return;  // can_hit's tmax > 0, the same for every ray
     uint32_t last = no_packet, boxed = no_packet;
     BvhWideNode last_box{};  // child 0: the box of leaf `boxed`'s triangles
-    LanePacket g{};  // zeroed once per batch: g++ 12 cannot see that lanes a packet leaves unloaded are never read
+    LanePacket g[2]{};  // zeroed once per batch: g++ 12 cannot see that lanes a packet leaves unloaded are never read
+    constexpr bool pairs = !requires { requires LaneSource::exact_on_leaves_only; };
+    int waiting = 0;  // the lanes of g[0] that wait for a second packet (pairs only)
     for (size_t i0 = 0; i0 < n; i0 += packet_size) {
-        const int live = load_packet(rays, i0, static_cast<int>(std::min<size_t>(packet_size, n - i0)), tmax, g);
-        if (live == 0) continue;
-        int rest = live;
-        if (last != no_packet) {
-            if (last != boxed) box_of_leaf(bvh.packets[last], last_box), boxed = last;
-            __m256 tnear;
-            const int reach = hit_child(last_box, 0, g.p, tnear) & live;
-            const int hit = reach ? leaf_blocks(bvh.packets[last], rays, g, reach) : 0;
-            mark_blocked(hit, blocked + i0);
-            rest &= ~hit;
-            if (hit == 0) last = no_packet;  // out of that shadow: stop paying for the test
+        LanePacket& p = g[waiting ? 1 : 0];
+        const int live = load_packet(rays, i0, static_cast<int>(std::min<size_t>(packet_size, n - i0)), tmax, p);
+        const int rest = live ? try_last_blocker(bvh, rays, p, live, last, boxed, last_box, blocked) : 0;
+        if (rest == 0) continue;
+        if constexpr (!pairs) {
+            trace_lanes(bvh, rays, p, rest, blocked + i0, last);
+        } else if (waiting == 0) {
+            waiting = rest;
+        } else {
+            trace_pair(bvh, rays, g, waiting | rest << packet_size, blocked, last);
+            waiting = 0;
         }
-        if (rest) trace_lanes(bvh, rays, g, rest, blocked + i0, last);
     }
+    if (waiting) trace_lanes(bvh, rays, g[0], waiting, blocked + g[0].i0, last);
 }
 
 }  // namespace shadelab::lanes
