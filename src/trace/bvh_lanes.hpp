@@ -216,6 +216,33 @@ inline void mark_blocked(int lanes, uint8_t* blocked) {
     for (; lanes; lanes &= lanes - 1) blocked[__builtin_ctz(static_cast<unsigned>(lanes))] = 1;
 }
 
+// The walk of one or several packets down the tree, nearest child first:
+// descend_node(ref, mask, stack, top) is the node step (true: it went down
+// into ref with mask), test_leaf(leaf, mask) the lanes of mask the leaf
+// blocks; it ends when every lane of `live` is blocked or the stack is empty.
+template <class Descend, class TestLeaf>
+[[gnu::always_inline]] inline void walk_lanes(int live, Descend&& descend_node, TestLeaf&& test_leaf) {
+    PacketEntry stack[sorted_stack_size];
+    int top = 0;
+    uint32_t ref = 0;
+    int mask = live;
+    for (;;) {
+        mask &= live;
+        if (mask && !(ref & bvh_leaf_bit)) {
+            if (descend_node(ref, mask, stack, top)) continue;
+        } else if (mask) {
+            const int hit = test_leaf(ref & ~bvh_leaf_bit, mask);
+            if (hit) {
+                live &= ~hit;
+                if (live == 0) return;
+            }
+        }
+        if (top == 0) return;
+        --top;
+        ref = stack[top].ref, mask = stack[top].mask;
+    }
+}
+
 // Traces the `live` lanes of the packet down the tree (bvh_packet.hpp's
 // trace_packet with the 8-ray leaf test); blocked rays get blocked[lane] = 1
 // and `last` = the leaf that blocked them. Always inlined: as a function
@@ -225,32 +252,18 @@ inline void mark_blocked(int lanes, uint8_t* blocked) {
 template <class LaneSource>
 [[gnu::always_inline]] inline void trace_lanes(const Bvh& bvh, const LaneSource& rays, LanePacket& g, int live,
                                                uint8_t* blocked, uint32_t& last) {
-    PacketEntry stack[sorted_stack_size];
-    int top = 0;
-    uint32_t ref = 0;
-    int mask = live;
-    for (;;) {
-        mask &= live;
-        if (mask && !(ref & bvh_leaf_bit)) {
-            if constexpr (requires { requires LaneSource::exact_on_leaves_only; }) {
-                if (descend_to_leaves(bvh.wide[ref], g.p, ref, mask, stack, top)) continue;
-            } else if (descend(bvh.wide[ref], g.p, ref, mask, stack, top)) {
-                continue;
-            }
-        } else if (mask) {
-            const uint32_t leaf = ref & ~bvh_leaf_bit;
-            const int hit = leaf_blocks(bvh.packets[leaf], rays, g, mask);
-            if (hit) {
-                mark_blocked(hit, blocked);
-                live &= ~hit;
-                last = leaf;
-                if (live == 0) return;
-            }
-        }
-        if (top == 0) return;
-        --top;
-        ref = stack[top].ref, mask = stack[top].mask;
-    }
+    const auto node_step = [&](uint32_t& ref, int& mask, PacketEntry* stack, int& top) [[gnu::always_inline]] {
+        if constexpr (requires { requires LaneSource::exact_on_leaves_only; })
+            return descend_to_leaves(bvh.wide[ref], g.p, ref, mask, stack, top);
+        else
+            return descend(bvh.wide[ref], g.p, ref, mask, stack, top);
+    };
+    const auto leaf_step = [&](uint32_t leaf, int mask) [[gnu::always_inline]] {
+        const int hit = leaf_blocks(bvh.packets[leaf], rays, g, mask);
+        if (hit) mark_blocked(hit, blocked), last = leaf;
+        return hit;
+    };
+    walk_lanes(live, node_step, leaf_step);
 }
 
 // descend for two packets walking together (trace_pair): `mask` holds packet
@@ -287,30 +300,22 @@ inline bool descend_pair(const BvhWideNode& n, const RayPacket& p0, const RayPac
 template <class LaneSource>
 [[gnu::always_inline]] inline void trace_pair(const Bvh& bvh, const LaneSource& rays, LanePacket* g, int live,
                                               uint8_t* blocked, uint32_t& last) {
-    PacketEntry stack[sorted_stack_size];
-    int top = 0;
-    uint32_t ref = 0;
-    int mask = live;
-    for (;;) {
-        mask &= live;
-        if (mask && !(ref & bvh_leaf_bit)) {
-            if (descend_pair(bvh.wide[ref], g[0].p, g[1].p, ref, mask, stack, top)) continue;
-        } else if (mask) {
-            const uint32_t leaf = ref & ~bvh_leaf_bit;
-            for (int k = 0; k < 2; ++k) {
-                const int want = mask >> (packet_size * k) & 0xff;
-                const int hit = want ? leaf_blocks(bvh.packets[leaf], rays, g[k], want) : 0;
-                if (hit == 0) continue;
-                mark_blocked(hit, blocked + g[k].i0);
-                live &= ~(hit << (packet_size * k));
-                last = leaf;
-            }
-            if (live == 0) return;
+    const auto node_step = [&](uint32_t& ref, int& mask, PacketEntry* stack, int& top) [[gnu::always_inline]] {
+        return descend_pair(bvh.wide[ref], g[0].p, g[1].p, ref, mask, stack, top);
+    };
+    const auto leaf_step = [&](uint32_t leaf, int mask) [[gnu::always_inline]] {
+        int blocked_lanes = 0;
+        for (int k = 0; k < 2; ++k) {
+            const int want = mask >> (packet_size * k) & 0xff;
+            const int hit = want ? leaf_blocks(bvh.packets[leaf], rays, g[k], want) : 0;
+            if (hit == 0) continue;
+            mark_blocked(hit, blocked + g[k].i0);
+            blocked_lanes |= hit << (packet_size * k);
+            last = leaf;
         }
-        if (top == 0) return;
-        --top;
-        ref = stack[top].ref, mask = stack[top].mask;
-    }
+        return blocked_lanes;
+    };
+    walk_lanes(live, node_step, leaf_step);
 }
 
 // The lanes of g that the last blocker (leaf `last`) leaves to the tree:
