@@ -75,14 +75,36 @@ inline F exp2_approx(F y) {
 // The special cases are masks multiplied in (0 or 1, exact), not selects:
 // g++ 12 turns these selects into control flow and then refuses to
 // vectorise the loop.
+// y = n·log2(x) and 2^y, the power before its masks.
 template <LaneFloat F>
-inline F spec_pow(F x, F n) {
+struct PowParts {
+    F y, r;
+};
+template <LaneFloat F>
+inline PowParts<F> pow_parts(F x, F n) {
     const F safe_x = min_of(max_of(x, splat<F>(1.1754944e-38f)), splat<F>(1.0f));  // keep log2 finite
     const F y = n * log2_approx(safe_x);
-    const F r = exp2_approx(max_of(y, splat<F>(-64.0f)));
+    return {y, exp2_approx(max_of(y, splat<F>(-64.0f)))};
+}
+template <LaneFloat F>
+inline F spec_pow(F x, F n) {
+    const auto [y, r] = pow_parts(x, n);
     const F not_tiny = one_if(y > -64.0f);  // results under 2^-64 flushed to exactly 0
     const F defined = max_of(one_if(x > 0.0f), one_if(n == 0.0f));  // 0^n = 0 for n > 0
     return r * not_tiny * defined;
+}
+// spec_pow(x, n) where `keep` holds (a lobe's N·L > 0), 0 elsewhere, on
+// lanes, with the masks ANDed before they multiply r once: a product of
+// 0s and 1s is their AND, and r·(a·b·c) has the bits of ((r·a)·b)·c, even
+// for r = ±inf or NaN (one NaN operand; inf·0 at the first 0). One multiply
+// after r's long chain instead of three (the area-light sample kernel,
+// shade/sampled_light.cpp). Not for the other kernels: there g++ then
+// fuses their multiply-adds otherwise (other bits, Kernel.LanesGiveTheBitsOfThePasses).
+inline Lanes spec_pow_where(Lanes x, Lanes n, IntLanes keep) {
+    const auto [y, r] = pow_parts(x, n);
+    const IntLanes not_tiny = y > -64.0f;
+    const IntLanes defined = (x > 0.0f) | (n == 0.0f);
+    return r * one_if(not_tiny & defined & keep);
 }
 // The scalar forms for callers with other number types (converted to float).
 inline float log2_approx(float x) { return log2_approx<float>(x); }

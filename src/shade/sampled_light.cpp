@@ -37,7 +37,8 @@ template <Reflection R, bool Normalized, Weigh W>
     const Lanes d = lambert(n_dot_l);
     Lanes r = in(s.kd_r) * d, g = in(s.kd_g) * d, b = in(s.kd_b) * d;
     const Triple<Lanes> v{in(s.vx), in(s.vy), in(s.vz)};
-    const Lanes spec = isotropic_specular<R, Normalized>(nrm, l.dir, v, n_dot_l, in(s.ns));
+    // The lobe's masks ANDed before they multiply the power (spec_pow_where).
+    const Lanes spec = isotropic_specular<R, Normalized, Lanes, true>(nrm, l.dir, v, n_dot_l, in(s.ns));
     // add_light's vector body rounds Ks·spec and fuses Kd·d into the sum;
     // g++ may sink Kd·d below Ks·spec here and fuse the other product
     // (measured: other bits), unless Ks·spec is fixed as rounded first.

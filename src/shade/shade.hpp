@@ -45,19 +45,23 @@ inline F lambert(F n_dot_l) { return max_of(n_dot_l, splat<F>(0.0f)); }
 // Phong 1975, "Illumination for computer generated pictures", CACM 18(6).
 // Phong's specular lobe: max(0, R·V)^Ns with R = 2(N·L)N − L, so
 // R·V = 2(N·L)(N·V) − L·V; zero where the light is below the surface.
-template <LaneFloat F>
+// AndMasks (Lanes only): N·L > 0 ANDed into spec_pow's masks (spec_pow_where:
+// the same bits, one multiply fewer after the power; the sample kernel's).
+template <LaneFloat F, bool AndMasks = false>
 inline F phong_specular(F n_dot_l, F n_dot_v, F l_dot_v, F ns) {
     const F r_dot_v = 2.0f * n_dot_l * n_dot_v - l_dot_v;
-    return spec_pow(max_of(r_dot_v, splat<F>(0.0f)), ns) * one_if(n_dot_l > 0.0f);
+    if constexpr (AndMasks) return spec_pow_where(max_of(r_dot_v, splat<F>(0.0f)), ns, n_dot_l > 0.0f);
+    else return spec_pow(max_of(r_dot_v, splat<F>(0.0f)), ns) * one_if(n_dot_l > 0.0f);
 }
 
 // Blinn 1977, "Models of light reflection for computer synthesized pictures", SIGGRAPH.
 // Blinn-Phong's specular lobe: max(0, N·H)^Ns with H = normalize(L + V),
 // the normalised half vector. When L = −V the half vector is zero and
 // has no direction: N·H is taken as 0.
-template <LaneFloat F>
+template <LaneFloat F, bool AndMasks = false>
 inline F blinn_phong_specular(F n_dot_l, F n_dot_h, F ns) {
-    return spec_pow(max_of(n_dot_h, splat<F>(0.0f)), ns) * one_if(n_dot_l > 0.0f);
+    if constexpr (AndMasks) return spec_pow_where(max_of(n_dot_h, splat<F>(0.0f)), ns, n_dot_l > 0.0f);
+    else return spec_pow(max_of(n_dot_h, splat<F>(0.0f)), ns) * one_if(n_dot_l > 0.0f);
 }
 
 // Inverse-square falloff of a point light: E = I / r². A light closer
@@ -256,18 +260,18 @@ template <LightKind K, LaneFloat F>
 // The isotropic specular factor that multiplies Ks·E: Phong's or
 // Blinn-Phong's lobe, times cosθ_i for the energy-normalised form (the
 // normalisation factor itself is folded into Ks by the caller).
-template <Reflection R, bool Normalized, LaneFloat F>
+template <Reflection R, bool Normalized, LaneFloat F, bool AndMasks = false>
 [[gnu::always_inline]] inline F isotropic_specular(Triple<F> n, Triple<F> l, Triple<F> v, F n_dot_l, F ns) {
     F spec;
     if constexpr (R == Reflection::phong) {
         const F n_dot_v = dot(n, v);
         const F l_dot_v = dot(l, v);
-        spec = phong_specular(n_dot_l, n_dot_v, l_dot_v, ns);
+        spec = phong_specular<F, AndMasks>(n_dot_l, n_dot_v, l_dot_v, ns);
     } else {
         const Triple<F> h{l.x + v.x, l.y + v.y, l.z + v.z};
         const F h2 = dot(h, h);
         const F n_dot_h = dot(n, h) * inverse_length(h2) * one_if(h2 > tiny_length2);
-        spec = blinn_phong_specular(n_dot_l, n_dot_h, ns);
+        spec = blinn_phong_specular<F, AndMasks>(n_dot_l, n_dot_h, ns);
     }
     if constexpr (Normalized) spec *= lambert(n_dot_l);
     return spec;
