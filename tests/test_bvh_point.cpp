@@ -207,6 +207,29 @@ TEST(BvhPoint, PacketsOfEveryLengthBadLanesAndMixedAxesMatchTheSingleQuery) {
         }
 }
 
+// Packets go down the tree two at a time (bvh_lanes.hpp's trace_pair with
+// descend_to_leaves_pair). Two packets that walk apart: eight floor points in
+// the sphere's shadow, then eight beyond the tetrahedron (under it, or in
+// the open), in turn, so each pair's packets part at the root; shifted by
+// 0-15 points, so a pair may also be a packet the last blocker settles and
+// one it leaves, or a packet waiting for its partner at the batch's end.
+TEST(BvhPoint, PairedPacketsThatWalkApartMatchTheSingleQuery) {
+    const Scene s = make_scene(4.0f);
+    const glm::vec3 light(0.5f, 3.0f, 0.05f);
+    size_t blocked = 0;
+    for (int shift = 0; shift < 16; ++shift) {
+        Origins o;
+        for (int k = 0; k < 16 * 12 + shift; ++k) {
+            const int i = k + 16 - shift;
+            const bool sphere_side = i / 8 % 2 == 0;
+            const float x = sphere_side ? -0.8f + 0.02f * (i % 8) : 2.0f + 0.04f * (i % 8) + 0.3f * (i / 16 % 3);
+            o.add(offset_ray_origin({x, -1.0f, 0.01f * static_cast<float>(i / 16)}, {0, 1, 0}), i % 2);
+        }
+        blocked += expect_matches_single(s.bvh, o, light, shadow_tmax);
+    }
+    EXPECT_GT(blocked, 16u * 16 * 6 / 2) << "the sphere's shadow";
+}
+
 
 // The selection (bvh_point.hpp): only rays with want > 0 are traced, the
 // others get 0 whatever their ray would answer; the traced ones answer as

@@ -22,7 +22,8 @@
 // and all its rays share one tmax. A source with a static constexpr bool
 // exact_on_leaves_only = true goes down with descend_to_leaves (rays to one
 // point light, -3 % of the hard row's instructions), others with descend
-// (the area-light samples: descend_to_leaves cost the soft row +1.5 %).
+// (the area-light samples: descend_to_leaves cost the soft row +1.5 %); two
+// packets walking together, with descend_to_leaves_pair and descend_pair.
 #pragma once
 #include "trace/bvh_packet.hpp"
 
@@ -292,6 +293,42 @@ inline bool descend_pair(const BvhWideNode& n, const RayPacket& p0, const RayPac
     return take_nearest(h, top, ref, mask);
 }
 
+// The lanes of packet p (mask m, children `keep` from packet_children) that
+// go on to child c in descend_to_leaves: all of m into an interior child,
+// those that pass hit_child into a leaf.
+inline int lanes_to_child(const BvhWideNode& n, int c, const RayPacket& p, int m, int keep) {
+    if (!(keep >> c & 1)) return 0;
+    if (!(n.child[c] & bvh_leaf_bit)) return m;
+    __m256 tnear;
+    return hit_child(n, c, p, tnear) & m;
+}
+
+// descend_to_leaves for two packets walking together (trace_pair, rays to
+// one point light), the mask as descend_pair's. Each packet with lanes keeps
+// its own interval cull and gets exactly the children descend_to_leaves
+// gives it alone; the visiting key is packet 0's interval entry t where it
+// goes on, else packet 1's (the order cannot change an answer). A packet with
+// lanes but no intervals: descend_pair. Always inlined: out of line (g++
+// 12's choice) the hard row's query ran 625 M instructions against 611 M.
+[[gnu::always_inline]] inline bool descend_to_leaves_pair(const BvhWideNode& n, const RayPacket& p0,
+                                                          const RayPacket& p1, uint32_t& ref, int& mask,
+                                                          PacketEntry* stack, int& top) {
+    const int m0 = mask & 0xff, m1 = mask >> packet_size;
+    if ((m0 && !p0.intervals) || (m1 && !p1.intervals)) return descend_pair(n, p0, p1, ref, mask, stack, top);
+    __m256 e0 = _mm256_setzero_ps(), e1 = _mm256_setzero_ps();
+    const int keep0 = m0 ? packet_children(n, p0, e0) : 0, keep1 = m1 ? packet_children(n, p1, e1) : 0;
+    alignas(32) float key0[packet_size], key1[packet_size];
+    _mm256_store_ps(key0, e0), _mm256_store_ps(key1, e1);
+    HitChildren h{stack + top};
+    for (int candidates = keep0 | keep1; candidates; candidates &= candidates - 1) {
+        const int c = __builtin_ctz(static_cast<unsigned>(candidates));
+        const int h0 = lanes_to_child(n, c, p0, m0, keep0), h1 = lanes_to_child(n, c, p1, m1, keep1);
+        if ((h0 | h1) == 0) continue;
+        add_child(h, PacketEntry{n.child[c], h0 | h1 << packet_size, h0 ? key0[c] : key1[c]});
+    }
+    return take_nearest(h, top, ref, mask);
+}
+
 // trace_lanes for two packets at once (area-light sample rays of 16
 // neighbouring points): one walk with a 16-lane mask (descend_pair), each
 // leaf tested on each packet that has lanes there. A packet's lanes meet
@@ -301,7 +338,10 @@ template <class LaneSource>
 [[gnu::always_inline]] inline void trace_pair(const Bvh& bvh, const LaneSource& rays, LanePacket* g, int live,
                                               uint8_t* blocked, uint32_t& last) {
     const auto node_step = [&](uint32_t& ref, int& mask, PacketEntry* stack, int& top) [[gnu::always_inline]] {
-        return descend_pair(bvh.wide[ref], g[0].p, g[1].p, ref, mask, stack, top);
+        if constexpr (requires { requires LaneSource::exact_on_leaves_only; })
+            return descend_to_leaves_pair(bvh.wide[ref], g[0].p, g[1].p, ref, mask, stack, top);
+        else
+            return descend_pair(bvh.wide[ref], g[0].p, g[1].p, ref, mask, stack, top);
     };
     const auto leaf_step = [&](uint32_t leaf, int mask) [[gnu::always_inline]] {
         int blocked_lanes = 0;
@@ -354,13 +394,13 @@ inline int try_last_blocker(const Bvh& bvh, const LaneSource& rays, LanePacket& 
 // triangle answers. So the answers do not depend on which leaf blocks a ray
 // first.
 //
-// Sources without exact_on_leaves_only (the area-light samples) send the
-// packets the last blocker leaves down the tree two at a time (trace_pair:
-// the packet waits for the next one that has rays left, a last packet goes
-// alone): the two packets of 16 neighbouring points mostly walk the same
-// nodes, and the walk's loop, stack and branches are then paid once for both
-// (soft row 0.94 in one-thread CPU time). Each lane still meets exactly the
-// boxes and leaves it meets alone.
+// The packets the last blocker leaves go down the tree two at a time
+// (trace_pair: the packet waits for the next one that has rays left, a last
+// packet goes alone): the two packets of 16 neighbouring points mostly walk
+// the same nodes, and the walk's loop, stack and branches are then paid once
+// for both (soft row 0.94 in one-thread CPU time; hard row 0.96-0.97, though
+// its query runs 2.7 % more instructions, callgrind). Each lane still meets
+// exactly the boxes and leaves it meets alone.
 template <class LaneSource>
 void occluded_lanes(const Bvh& bvh, const LaneSource& rays, float tmax, size_t n, uint8_t* blocked) {
     std::fill(blocked, blocked + n, uint8_t{0});
@@ -368,16 +408,13 @@ void occluded_lanes(const Bvh& bvh, const LaneSource& rays, float tmax, size_t n
     uint32_t last = no_packet, boxed = no_packet;
     BvhWideNode last_box{};  // child 0: the box of leaf `boxed`'s triangles
     LanePacket g[2]{};  // zeroed once per batch: g++ 12 cannot see that lanes a packet leaves unloaded are never read
-    constexpr bool pairs = !requires { requires LaneSource::exact_on_leaves_only; };
-    int waiting = 0;  // the lanes of g[0] that wait for a second packet (pairs only)
+    int waiting = 0;  // the lanes of g[0] that wait for a second packet
     for (size_t i0 = 0; i0 < n; i0 += packet_size) {
         LanePacket& p = g[waiting ? 1 : 0];
         const int live = load_packet(rays, i0, static_cast<int>(std::min<size_t>(packet_size, n - i0)), tmax, p);
         const int rest = live ? try_last_blocker(bvh, rays, p, live, last, boxed, last_box, blocked) : 0;
         if (rest == 0) continue;
-        if constexpr (!pairs) {
-            trace_lanes(bvh, rays, p, rest, blocked + i0, last);
-        } else if (waiting == 0) {
+        if (waiting == 0) {
             waiting = rest;
         } else {
             trace_pair(bvh, rays, g, waiting | rest << packet_size, blocked, last);
