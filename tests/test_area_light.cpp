@@ -711,7 +711,7 @@ void for_each_span_sample(const std::vector<glm::vec3>& pts, F&& f) {
     std::vector<uint32_t> seeds, sequences;
     for (int k = 0; k < n; ++k) px.push_back(pts[k].x), py.push_back(pts[k].y), pz.push_back(pts[k].z);
     for (int k = 0; k < n; ++k) seeds.push_back(hash_seed(uint32_t(k), 3u, 9u));
-    for (uint32_t seed : seeds) sequences.push_back(sample_sequence(seed));
+    for (uint32_t seed : seeds) sequences.push_back(span_sequence(seed));
     for (AreaLight l : span_lights()) {
         for (bool two : {false, true}) {
             l.two_sided = two;
@@ -906,6 +906,25 @@ TEST(AreaLightHash, StepsAreMurmurHash3) {
     }
     const uint32_t zero[3] = {0, 0, 0};
     EXPECT_EQ(hash_seed(0, 0, 0), reference(zero));
+}
+
+// The span loop's form of the jitter's two hashes (a pre-rotated sequence
+// and key, one rotation shared by the last two blocks) is hash_seed(seed,
+// idx, 0) and hash_seed(seed, idx, 1) bit for bit, for random words and the
+// edge words 0 and ~0.
+TEST(AreaLightHash, SpanFormIsHashSeed) {
+    std::mt19937 rng(11);
+    const auto check = [](uint32_t seed, uint32_t idx) {
+        const lane::JitterHashes h = lane::jitter_hashes_of_span(span_sequence(seed), lane::rotated_key(idx));
+        ASSERT_EQ(h.x, hash_seed(seed, idx, 0u));
+        ASSERT_EQ(h.y, hash_seed(seed, idx, 1u));
+        const lane::JitterHashes r = lane::jitter_hashes(sample_sequence(seed), idx);
+        ASSERT_EQ(r.x, h.x);
+        ASSERT_EQ(r.y, h.y);
+    };
+    for (uint32_t w : {0u, 1u, 0xffffffffu, 0x80000000u})
+        for (uint32_t idx : {0u, 1u, 15u, 255u, 0xffffffffu}) check(w, idx);
+    for (int t = 0; t < 10000; ++t) check(uint32_t(rng()), uint32_t(rng() % 1024));
 }
 
 }  // namespace

@@ -177,7 +177,7 @@ int fused_mismatches(const AreaLight& area, int n, int samples, uint32_t seed,
     }
     Block got = want;
     std::vector<uint32_t> sequences(static_cast<size_t>(n));
-    for (int k = 0; k < n; ++k) sequences[static_cast<size_t>(k)] = sample_sequence(seed * 7919u + static_cast<uint32_t>(k));
+    for (int k = 0; k < n; ++k) sequences[static_cast<size_t>(k)] = span_sequence(seed * 7919u + static_cast<uint32_t>(k));
     const StrataLayout strata = strata_layout(samples);
     const LightArrays lights{};
     for (int smp = 0; smp < samples; ++smp) {

@@ -300,7 +300,8 @@ Stratum stratum_of(const StrataLayout& L, int i) {
 }  // namespace
 
 glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) {
-    return lane::jittered(stratum_of(L, i), sample_sequence(seed));
+    const Stratum s = stratum_of(L, i);
+    return lane::jittered(s, lane::jitter_hashes(sample_sequence(seed), s.idx));
 }
 
 float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 p, int n) {
@@ -350,9 +351,9 @@ namespace {
 enum class Jitter { general, pow2, int_lanes };
 
 template <Jitter J>
-[[gnu::always_inline]] inline glm::vec2 jitter(const Stratum& s, uint32_t sequence) {
-    if constexpr (J == Jitter::int_lanes) return lane::jittered_in_int_lanes(s, sequence);
-    return lane::jittered<J == Jitter::pow2>(s, sequence);
+[[gnu::always_inline]] inline glm::vec2 jitter(const Stratum& s, lane::JitterHashes hash) {
+    if constexpr (J == Jitter::int_lanes) return lane::jittered_in_int_lanes(s, hash);
+    return lane::jittered<J == Jitter::pow2>(s, hash);
 }
 
 // The span loop for one shape: once per point the jitter, the point on the
@@ -369,8 +370,9 @@ void sample_span(const PreparedLight& light, const Stratum& stratum, int samples
     const glm::vec3 normal = light.normal;
     const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
     const Stratum st = stratum;
+    const uint32_t key = lane::rotated_key(uint32_t(st.idx));
     for (int k = 0; k < n; ++k) {
-        const glm::vec2 u = jitter<J>(st, sequences[k]);
+        const glm::vec2 u = jitter<J>(st, lane::jitter_hashes_of_span(sequences[k], key));
         const glm::vec3 y = lane::point_on_light<S, float>(origin, ea, eb, u.x, u.y);
         sx[k] = y.x, sy[k] = y.y, sz[k] = y.z;
     }

@@ -82,14 +82,13 @@ glm::vec2 stratified_sample(const StrataLayout& layout, int i, uint32_t seed);
 // steps (murmur3_block for each 32-bit block, seed 0, then murmur3_final) so
 // that a caller hashing many word triples that start with the same word can
 // mix that word once (sample_sequence).
-inline uint32_t murmur3_block(uint32_t h, uint32_t k) {
-    k *= 0xcc9e2d51u;
-    k = std::rotl(k, 15);
-    k *= 0x1b873593u;
-    h ^= k;
-    h = std::rotl(h, 13);
-    return h * 5 + 0xe6546b64u;
-}
+// A block is rotl(h ^ murmur3_key(k), 13), then murmur3_step. In parts so
+// that the span loop can use rotl(a ^ b, 13) = rotl(a, 13) ^ rotl(b, 13)
+// (rotation is linear over xor): its keys and sequences come pre-rotated
+// (span_sequence, light_sample_lane.hpp's jitter_hashes_of_span).
+constexpr uint32_t murmur3_key(uint32_t k) { return std::rotl(k * 0xcc9e2d51u, 15) * 0x1b873593u; }
+constexpr uint32_t murmur3_step(uint32_t rotated) { return rotated * 5 + 0xe6546b64u; }
+inline uint32_t murmur3_block(uint32_t h, uint32_t k) { return murmur3_step(std::rotl(h ^ murmur3_key(k), 13)); }
 
 // The length (12 bytes: three blocks) and fmix32.
 inline uint32_t murmur3_final(uint32_t h) {
@@ -112,6 +111,11 @@ inline uint32_t hash_seed(uint32_t a, uint32_t b, uint32_t c) {
 // sample; its first block is mixed once per point and light instead.
 inline uint32_t sample_sequence(uint32_t seed) { return murmur3_block(0u, seed); }
 
+// The sequence as sample_light_span takes it: rotl(sample_sequence(seed), 13),
+// the rotation of the next block's rotl(sequence ^ key, 13) done once per
+// point and light, not once per sample (3 vector operations per 8 points).
+inline uint32_t span_sequence(uint32_t seed) { return std::rotl(sample_sequence(seed), 13); }
+
 // The seed of area light `light`'s sample sequence at a shaded point (its
 // strata's jitter, stratified_sample): one definition for every place that
 // draws those samples (surfaces in direct_light.cpp, media in
@@ -133,7 +137,7 @@ float sample_weight(const AreaLight& light, const LightSample& s, glm::vec3 p, i
 float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 p, int n);
 
 // Sample i of `layout` (layout.count samples in all) for n receiver points
-// at once, one sequence each (sequences[k] = sample_sequence(seed of point
+// at once, one sequence each (sequences[k] = span_sequence(seed of point
 // k), made once for all samples): sx/sy/sz get the points on the light and
 // weight the sample_weight of each. The same jitter, bit for bit, as n calls
 // of stratified_sample(layout, i, seed of point k); the point and the weight are the float instantiation

@@ -67,22 +67,29 @@ inline double divide(double x, double d) {
 inline bool power_of_two(int64_t v) { return v > 0 && (v & (v - 1)) == 0; }
 
 // The two hashes of a stratum's jitter, hash_seed(seed, idx, 0) and
-// hash_seed(seed, idx, 1), from the sequence sample_sequence(seed): the
-// first two blocks are common to both.
+// hash_seed(seed, idx, 1): the first two blocks are common to both. From
+// the span's forms (rotl(a ^ b, 13) = rotl(a, 13) ^ rotl(b, 13)):
+// span_sequence(seed), the stratum's rotated key rotl(murmur3_key(idx), 13)
+// (once per span), and one rotation of h shared by the last blocks, whose
+// keys are murmur3_key(0) = 0 and murmur3_key(1). Exact integer identities:
+// test AreaLightHash.SpanFormIsHashSeed.
 struct JitterHashes {
     uint32_t x, y;
 };
+constexpr uint32_t rotated_key(uint32_t k) { return std::rotl(murmur3_key(k), 13); }
+inline JitterHashes jitter_hashes_of_span(uint32_t span_sequence, uint32_t rotated_idx_key) {
+    const uint32_t r = std::rotl(murmur3_step(span_sequence ^ rotated_idx_key), 13);
+    static_assert(murmur3_key(0u) == 0u);
+    return {murmur3_final(murmur3_step(r)), murmur3_final(murmur3_step(r ^ rotated_key(1u)))};
+}
 inline JitterHashes jitter_hashes(uint32_t sequence, int64_t idx) {
-    const uint32_t h = murmur3_block(sequence, uint32_t(idx));
-    return {murmur3_final(murmur3_block(h, 0u)), murmur3_final(murmur3_block(h, 1u))};
+    return jitter_hashes_of_span(std::rotl(sequence, 13), rotated_key(uint32_t(idx)));
 }
 
-// The jittered point of stratum s for the sequence `sequence`
-// (sample_sequence of the seed), in [0,1)².
+// The jittered point of stratum s for its hashes (jitter_hashes), in [0,1)².
 // Pow2: s.cells and s.count are powers of two (n = 4, 8, 16, 64 ...).
 template <bool Pow2 = false>
-inline glm::vec2 jittered(const Stratum& s, uint32_t sequence) {
-    const JitterHashes hash = jitter_hashes(sequence, s.idx);
+inline glm::vec2 jittered(const Stratum& s, JitterHashes hash) {
     const double jx = unit_from_hash(hash.x);
     const double jy = unit_from_hash(hash.y);
     const double x = divide<Pow2>(double(s.col) + jx, double(s.cells));
@@ -102,9 +109,8 @@ inline bool jitter_in_int_lanes(const Stratum& s) {
     return power_of_two(s.cells) && power_of_two(s.count) && s.count <= 128;
 }
 
-inline glm::vec2 jittered_in_int_lanes(const Stratum& s, uint32_t sequence) {
+inline glm::vec2 jittered_in_int_lanes(const Stratum& s, JitterHashes hash) {
     const auto col = int32_t(s.col), start = int32_t(s.start), cells = int32_t(s.cells), count = int32_t(s.count);
-    const JitterHashes hash = jitter_hashes(sequence, s.idx);
     const auto mx = int32_t(hash.x >> 8);
     const auto my = int32_t(hash.y >> 8);
     const float vx = float(col * (1 << 24) + mx), vy = float(start * (1 << 24) + my * cells);

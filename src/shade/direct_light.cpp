@@ -341,7 +341,7 @@ uint64_t add_area_light(const ShadeFrame& job, const ShadePoints& s, float* cons
     const PreparedLight prepared = prepare_light(light);
     const StrataLayout strata = strata_layout(samples);
     uint32_t* seed = ids[LIGHT_SEED];
-    for (int k = 0; k < n; ++k) seed[k] = sample_sequence(area_light_sample_seed(ids[SEED][k], li));
+    for (int k = 0; k < n; ++k) seed[k] = span_sequence(area_light_sample_seed(ids[SEED][k], li));
     float *sx = a[LPX], *sy = a[LPY], *sz = a[LPZ], *w = a[LW];
     // Unshadowed, plain materials: the weights are made in the kernel
     // (add_weighed_sample_lanes), not stored by the span loop and reloaded.
