@@ -764,6 +764,51 @@ TEST(AreaLightSpan, LanesAreTheFloatFormulaBitForBit) {
     });
 }
 
+// The span loop's short form for a rect along two axes (4 of on_plane's 6
+// fmas are by ±0 and dropped) gives on_plane's points bit for bit, -0 and
+// +0 told apart: edges along every pair of axes, negative edges, edges with
+// -0 components, +0 origin coordinates, and origins with a -0 coordinate
+// (where a product by +0 would turn -0 into +0: the full form is kept).
+TEST(AreaLightSpan, AlignedRectIsOnPlane) {
+    const float mz = -0.0f;
+    struct Rect {
+        glm::vec3 corner, e1, e2;
+    };
+    const std::vector<Rect> rects = {
+        {{-1, 3, -1}, {2, 0, 0}, {0, 0, 2}},      {{0, 3, 0}, {2, mz, 0}, {mz, 0, -2}},
+        {{1, 0, -2}, {0, 0, 1.5f}, {0, -3, mz}},  {{mz, 3, -1}, {2, 0, 0}, {0, 0, 2}},
+        {{0.5f, mz, 7}, {0, 1, 0}, {-0.25f, 0, 0}}, {{1e-30f, -2, 0}, {0, 1e30f, 0}, {mz, mz, 1e-30f}},
+        {{mz, 3, -1}, {0, 2, 0}, {0, 0, 2}}};
+    const int n = 37;
+    std::vector<float> px(n, 0.0f), py(n, 10.0f), pz(n, 0.0f), sx(n), sy(n), sz(n), w(n);
+    std::vector<uint32_t> seeds, sequences;
+    for (int k = 0; k < n; ++k) seeds.push_back(hash_seed(uint32_t(k), 5u, 2u));
+    for (uint32_t seed : seeds) sequences.push_back(span_sequence(seed));
+    const auto bits = [](glm::vec3 v) { return glm::uvec3(std::bit_cast<uint32_t>(v.x), std::bit_cast<uint32_t>(v.y),
+                                                          std::bit_cast<uint32_t>(v.z)); };
+    for (const Rect& r : rects) {
+        AreaLight l;
+        l.shape = AreaShape::rect;
+        l.corner = r.corner, l.edge1 = r.e1, l.edge2 = r.e2;
+        const PreparedLight pl = prepare_light(l);
+        ASSERT_TRUE(pl.ok);
+        for (int count : {1, 7, 16, 256}) {
+            const StrataLayout layout = strata_layout(count);
+            for (int i = 0; i < count; ++i) {
+                sample_light_span(pl, layout, i, n, sequences.data(), px.data(), py.data(), pz.data(), sx.data(),
+                                  sy.data(), sz.data(), w.data());
+                for (int k = 0; k < n; ++k) {
+                    const glm::vec2 u = stratified_sample(layout, i, seeds[size_t(k)]);
+                    const glm::vec3 want = lane::point_on_light<AreaShape::rect, float>(
+                        glm::vec3(pl.origin), glm::vec3(pl.a), glm::vec3(pl.b), u.x, u.y);
+                    ASSERT_EQ(bits(glm::vec3(sx[size_t(k)], sy[size_t(k)], sz[size_t(k)])), bits(want))
+                        << r.corner.x << " " << count << " " << i << " " << k;
+                }
+            }
+        }
+    }
+}
+
 // The float lanes against the double reference (sample_light, sample_weight:
 // the scalar API, the same formulas in double). Stated tolerance: the point
 // within 4 float ulps of the light's extent |origin| + |a| + |b|; the weight

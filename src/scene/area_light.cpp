@@ -362,12 +362,25 @@ template <Jitter J>
 // selects, so g++ vectorises it 8 points wide (rect, triangle). The light's
 // corner and edges are floats already (a disk's basis is rounded once here).
 // The arrays are distinct SoA slots (__restrict: no run-time alias checks).
+// The weights of a span's points (the soft row's path: the kernel does
+// not weigh them there). Inlined into each span loop, as it was before the
+// aligned loop shared it.
+template <bool TwoSided>
+[[gnu::always_inline]] inline void weigh_span(const PreparedLight& light, int samples, int n, const float* __restrict px, const float* __restrict py,
+                const float* __restrict pz, const float* __restrict sx, const float* __restrict sy,
+                const float* __restrict sz, float* __restrict weight) {
+    const float pdf = light.pdf_area;
+    const glm::vec3 normal = light.normal;
+    for (int k = 0; k < n; ++k) {
+        const glm::vec3 y(sx[k], sy[k], sz[k]);
+        weight[k] = lane::sample_weight<TwoSided, float>(pdf, samples, normal, y, glm::vec3(px[k], py[k], pz[k]));
+    }
+}
+
 template <AreaShape S, bool TwoSided, Jitter J>
 void sample_span(const PreparedLight& light, const Stratum& stratum, int samples, int n, const uint32_t* __restrict sequences,
                  const float* __restrict px, const float* __restrict py, const float* __restrict pz,
                  float* __restrict sx, float* __restrict sy, float* __restrict sz, float* __restrict weight) {
-    const float pdf = light.pdf_area;
-    const glm::vec3 normal = light.normal;
     const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
     const Stratum st = stratum;
     const uint32_t key = lane::rotated_key(uint32_t(st.idx));
@@ -377,10 +390,57 @@ void sample_span(const PreparedLight& light, const Stratum& stratum, int samples
         sx[k] = y.x, sy[k] = y.y, sz[k] = y.z;
     }
     if (weight == nullptr) return;  // points only: the caller weighs them (sample_weight_of)
-    for (int k = 0; k < n; ++k) {
-        const glm::vec3 y(sx[k], sy[k], sz[k]);
-        weight[k] = lane::sample_weight<TwoSided, float>(pdf, samples, normal, y, glm::vec3(px[k], py[k], pz[k]));
+    weigh_span<TwoSided>(light, samples, n, px, py, pz, sx, sy, sz, weight);
+}
+
+// A rect whose edges lie along two different axes (ea only on axis a, eb
+// only on axis b), finite, with no origin coordinate -0. Then on_plane's
+// fma(t, eb[c], fma(s, ea[c], o[c])) is fma(s, ea[a], o[a]) on axis a,
+// fma(t, eb[b], o[b]) on b and o[c] on the third, bit for bit: for s, t in
+// [0,1) a product by ±0 is ±0, and x + (±0) = x for every finite x but -0
+// (an fma's sum is -0 only when both its terms are, which a non--0 origin
+// rules out). 4 of the 6 fmas per point saved. Test AreaLightSpan.AlignedRectIsOnPlane.
+struct AlignedRect {
+    bool ok = false;
+    int a = 0, b = 0, c = 0;
+};
+
+AlignedRect aligned_rect(const PreparedLight& light) {
+    const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
+    AlignedRect r;
+    int along_a = 0, along_b = 0;
+    bool finite = true, minus_zero = false;
+    for (int c = 0; c < 3; ++c) {
+        finite = finite && std::isfinite(origin[c]) && std::isfinite(ea[c]) && std::isfinite(eb[c]);
+        minus_zero = minus_zero || (origin[c] == 0.0f && std::signbit(origin[c]));
+        if (ea[c] != 0.0f) r.a = c, ++along_a;
+        if (eb[c] != 0.0f) r.b = c, ++along_b;
     }
+    r.c = 3 - r.a - r.b;
+    r.ok = light.shape == AreaShape::rect && finite && !minus_zero && along_a == 1 && along_b == 1 && r.a != r.b;
+    return r;
+}
+
+template <bool TwoSided, Jitter J>
+void sample_aligned_rect_span(const PreparedLight& light, const Stratum& stratum, int samples, int n,
+                              const uint32_t* __restrict sequences, const float* __restrict px,
+                              const float* __restrict py, const float* __restrict pz, float* __restrict sx,
+                              float* __restrict sy, float* __restrict sz, float* __restrict weight) {
+    const AlignedRect axes = aligned_rect(light);
+    float* const out[3] = {sx, sy, sz};
+    float* __restrict out_a = out[axes.a];
+    float* __restrict out_b = out[axes.b];
+    float* __restrict out_c = out[axes.c];
+    const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
+    const float oa = origin[axes.a], ob = origin[axes.b], oc = origin[axes.c], da = ea[axes.a], db = eb[axes.b];
+    const Stratum st = stratum;
+    const uint32_t key = lane::rotated_key(uint32_t(st.idx));
+    for (int k = 0; k < n; ++k) {
+        const glm::vec2 u = jitter<J>(st, lane::jitter_hashes_of_span(sequences[k], key));
+        out_a[k] = std::fma(u.x, da, oa), out_b[k] = std::fma(u.y, db, ob), out_c[k] = oc;
+    }
+    if (weight == nullptr) return;
+    weigh_span<TwoSided>(light, samples, n, px, py, pz, sx, sy, sz, weight);
 }
 
 using Span = decltype(&sample_span<AreaShape::rect, false, Jitter::general>);
@@ -389,6 +449,17 @@ template <AreaShape S, bool TwoSided>
 Span pick_jitter(Jitter j) {
     if (j == Jitter::int_lanes) return sample_span<S, TwoSided, Jitter::int_lanes>;
     return j == Jitter::pow2 ? sample_span<S, TwoSided, Jitter::pow2> : sample_span<S, TwoSided, Jitter::general>;
+}
+
+template <bool TwoSided>
+Span pick_aligned_jitter(Jitter j) {
+    if (j == Jitter::int_lanes) return sample_aligned_rect_span<TwoSided, Jitter::int_lanes>;
+    return j == Jitter::pow2 ? sample_aligned_rect_span<TwoSided, Jitter::pow2>
+                             : sample_aligned_rect_span<TwoSided, Jitter::general>;
+}
+
+Span pick_aligned(bool two_sided, Jitter j) {
+    return two_sided ? pick_aligned_jitter<true>(j) : pick_aligned_jitter<false>(j);
 }
 
 // The span loop specialised for the light (shape, sidedness) and the strata
@@ -417,7 +488,8 @@ void sample_light_span(const PreparedLight& light, const StrataLayout& layout, i
     }
     const bool pow2 = lane::power_of_two(stratum.cells) && lane::power_of_two(stratum.count);
     const Jitter j = lane::jitter_in_int_lanes(stratum) ? Jitter::int_lanes : pow2 ? Jitter::pow2 : Jitter::general;
-    const Span span = pick_span<AreaShape::rect>(light.shape, light.two_sided, j);
+    const Span span = aligned_rect(light).ok ? pick_aligned(light.two_sided, j)
+                                             : pick_span<AreaShape::rect>(light.shape, light.two_sided, j);
     span(light, stratum, samples, n, sequences, px, py, pz, sx, sy, sz, weight);
 }
 
