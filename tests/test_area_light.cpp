@@ -768,7 +768,9 @@ TEST(AreaLightSpan, LanesAreTheFloatFormulaBitForBit) {
 // fmas are by ±0 and dropped) gives on_plane's points bit for bit, -0 and
 // +0 told apart: edges along every pair of axes, negative edges, edges with
 // -0 components, +0 origin coordinates, and origins with a -0 coordinate
-// (where a product by +0 would turn -0 into +0: the full form is kept).
+// (where a product by +0 would turn -0 into +0: the full form is kept),
+// and edges so short that folding the jitter's scales into them would
+// round (subnormal: not folded).
 TEST(AreaLightSpan, AlignedRectIsOnPlane) {
     const float mz = -0.0f;
     struct Rect {
@@ -778,7 +780,7 @@ TEST(AreaLightSpan, AlignedRectIsOnPlane) {
         {{-1, 3, -1}, {2, 0, 0}, {0, 0, 2}},      {{0, 3, 0}, {2, mz, 0}, {mz, 0, -2}},
         {{1, 0, -2}, {0, 0, 1.5f}, {0, -3, mz}},  {{mz, 3, -1}, {2, 0, 0}, {0, 0, 2}},
         {{0.5f, mz, 7}, {0, 1, 0}, {-0.25f, 0, 0}}, {{1e-30f, -2, 0}, {0, 1e30f, 0}, {mz, mz, 1e-30f}},
-        {{mz, 3, -1}, {0, 2, 0}, {0, 0, 2}}};
+        {{mz, 3, -1}, {0, 2, 0}, {0, 0, 2}},      {{0, 1, 0}, {1.2345678e-33f, 0, 0}, {0, 0, -3.3e9f}}};
     const int n = 37;
     std::vector<float> px(n, 0.0f), py(n, 10.0f), pz(n, 0.0f), sx(n), sy(n), sz(n), w(n);
     std::vector<uint32_t> seeds, sequences;

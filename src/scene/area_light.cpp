@@ -399,7 +399,8 @@ void sample_span(const PreparedLight& light, const Stratum& stratum, int samples
 // fma(t, eb[b], o[b]) on b and o[c] on the third, bit for bit: for s, t in
 // [0,1) a product by ±0 is ±0, and x + (±0) = x for every finite x but -0
 // (an fma's sum is -0 only when both its terms are, which a non--0 origin
-// rules out). 4 of the 6 fmas per point saved. Test AreaLightSpan.AlignedRectIsOnPlane.
+// rules out). 4 of the 6 fmas per point saved, and with int-lane jitter
+// its 2 scales (exact_fold). Test AreaLightSpan.AlignedRectIsOnPlane.
 struct AlignedRect {
     bool ok = false;
     int a = 0, b = 0, c = 0;
@@ -421,6 +422,15 @@ AlignedRect aligned_rect(const PreparedLight& light) {
     return r;
 }
 
+// fma(vx'·scale, e, o) = fma(vx', e·scale, o) when e·scale is exact, i.e.
+// normal (a power-of-two scale of the aligned rect's edge lengths).
+bool exact_fold(const PreparedLight& light, const Stratum& stratum) {
+    const AlignedRect axes = aligned_rect(light);
+    const glm::vec2 scale = lane::int_lane_scales(stratum);
+    const float da = float(light.a[axes.a]) * scale.x, db = float(light.b[axes.b]) * scale.y;
+    return std::abs(da) >= FLT_MIN && std::abs(db) >= FLT_MIN;
+}
+
 template <bool TwoSided, Jitter J>
 void sample_aligned_rect_span(const PreparedLight& light, const Stratum& stratum, int samples, int n,
                               const uint32_t* __restrict sequences, const float* __restrict px,
@@ -432,11 +442,18 @@ void sample_aligned_rect_span(const PreparedLight& light, const Stratum& stratum
     float* __restrict out_b = out[axes.b];
     float* __restrict out_c = out[axes.c];
     const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
-    const float oa = origin[axes.a], ob = origin[axes.b], oc = origin[axes.c], da = ea[axes.a], db = eb[axes.b];
+    const float oa = origin[axes.a], ob = origin[axes.b], oc = origin[axes.c];
     const Stratum st = stratum;
+    // int lanes: the jitter's power-of-two scales folded into the edges
+    // (exact_fold: both products normal, so exact).
+    const glm::vec2 scale = J == Jitter::int_lanes ? lane::int_lane_scales(st) : glm::vec2(1.0f);
+    const float da = ea[axes.a] * scale.x, db = eb[axes.b] * scale.y;
     const uint32_t key = lane::rotated_key(uint32_t(st.idx));
     for (int k = 0; k < n; ++k) {
-        const glm::vec2 u = jitter<J>(st, lane::jitter_hashes_of_span(sequences[k], key));
+        const lane::JitterHashes hash = lane::jitter_hashes_of_span(sequences[k], key);
+        glm::vec2 u;
+        if constexpr (J == Jitter::int_lanes) u = lane::unscaled_in_int_lanes(st, hash);
+        else u = jitter<J>(st, hash);
         out_a[k] = std::fma(u.x, da, oa), out_b[k] = std::fma(u.y, db, ob), out_c[k] = oc;
     }
     if (weight == nullptr) return;
@@ -488,7 +505,8 @@ void sample_light_span(const PreparedLight& light, const StrataLayout& layout, i
     }
     const bool pow2 = lane::power_of_two(stratum.cells) && lane::power_of_two(stratum.count);
     const Jitter j = lane::jitter_in_int_lanes(stratum) ? Jitter::int_lanes : pow2 ? Jitter::pow2 : Jitter::general;
-    const Span span = aligned_rect(light).ok ? pick_aligned(light.two_sided, j)
+    const bool aligned = aligned_rect(light).ok && (j != Jitter::int_lanes || exact_fold(light, stratum));
+    const Span span = aligned ? pick_aligned(light.two_sided, j)
                                              : pick_span<AreaShape::rect>(light.shape, light.two_sided, j);
     span(light, stratum, samples, n, sequences, px, py, pz, sx, sy, sz, weight);
 }

@@ -109,12 +109,19 @@ inline bool jitter_in_int_lanes(const Stratum& s) {
     return power_of_two(s.cells) && power_of_two(s.count) && s.count <= 128;
 }
 
-inline glm::vec2 jittered_in_int_lanes(const Stratum& s, JitterHashes hash) {
-    const auto col = int32_t(s.col), start = int32_t(s.start), cells = int32_t(s.cells), count = int32_t(s.count);
+// jittered_in_int_lanes before its power-of-two scales (int_lane_scales):
+// x = vx'·scale.x with vx' = vx stepped down by one ulp or not, the same
+// bits as x = vx·scale stepped down (a power-of-two scale of a normal float,
+// or of 0 which is never stepped down). A caller may fold the scales into
+// what multiplies x (sample_aligned_rect_span).
+inline glm::vec2 int_lane_scales(const Stratum& s) {
+    return {0x1p-24f / float(int32_t(s.cells)), 0x1p-24f / float(int32_t(s.count))};
+}
+inline glm::vec2 unscaled_in_int_lanes(const Stratum& s, JitterHashes hash) {
+    const auto col = int32_t(s.col), start = int32_t(s.start), cells = int32_t(s.cells);
     const auto mx = int32_t(hash.x >> 8);
     const auto my = int32_t(hash.y >> 8);
     const float vx = float(col * (1 << 24) + mx), vy = float(start * (1 << 24) + my * cells);
-    const float x = vx * (0x1p-24f / float(cells)), y = vy * (0x1p-24f / float(count));
     // keep_in_stratum's tests, in float and unscaled: x·cells = vx·2⁻²⁴ exactly (a
     // power-of-two scale of a normal float), so x·cells >= hi is
     // vx >= hi·2²⁴. The test x·cells < lo is never true: lo·2²⁴ is a float
@@ -122,8 +129,11 @@ inline glm::vec2 jittered_in_int_lanes(const Stratum& s, JitterHashes hash) {
     // the step down, from vx >= hi·2²⁴ >= (lo + 1)·2²⁴).
     const uint32_t down_x = vx >= float(col + 1) * 0x1p24f ? 1u : 0u;
     const uint32_t down_y = vy >= float(start + cells) * 0x1p24f ? 1u : 0u;
-    return {std::bit_cast<float>(std::bit_cast<uint32_t>(x) - down_x),
-            std::bit_cast<float>(std::bit_cast<uint32_t>(y) - down_y)};
+    return {std::bit_cast<float>(std::bit_cast<uint32_t>(vx) - down_x),
+            std::bit_cast<float>(std::bit_cast<uint32_t>(vy) - down_y)};
+}
+inline glm::vec2 jittered_in_int_lanes(const Stratum& s, JitterHashes hash) {
+    return unscaled_in_int_lanes(s, hash) * int_lane_scales(s);
 }
 
 // Concentric map of [0,1)² onto the unit disk (Shirley & Chiu 1997, "A low
