@@ -300,7 +300,8 @@ Stratum stratum_of(const StrataLayout& L, int i) {
 }  // namespace
 
 glm::vec2 stratified_sample(const StrataLayout& L, int i, uint32_t seed) {
-    return lane::jittered(stratum_of(L, i), sample_sequence(seed));
+    const Stratum s = stratum_of(L, i);
+    return lane::jittered(s, lane::jitter_hashes(sample_sequence(seed), s.idx));
 }
 
 float sample_weight(const PreparedLight& light, const LightSample& s, glm::vec3 p, int n) {
@@ -350,9 +351,9 @@ namespace {
 enum class Jitter { general, pow2, int_lanes };
 
 template <Jitter J>
-[[gnu::always_inline]] inline glm::vec2 jitter(const Stratum& s, uint32_t sequence) {
-    if constexpr (J == Jitter::int_lanes) return lane::jittered_in_int_lanes(s, sequence);
-    return lane::jittered<J == Jitter::pow2>(s, sequence);
+[[gnu::always_inline]] inline glm::vec2 jitter(const Stratum& s, lane::JitterHashes hash) {
+    if constexpr (J == Jitter::int_lanes) return lane::jittered_in_int_lanes(s, hash);
+    return lane::jittered<J == Jitter::pow2>(s, hash);
 }
 
 // The span loop for one shape: once per point the jitter, the point on the
@@ -361,24 +362,102 @@ template <Jitter J>
 // selects, so g++ vectorises it 8 points wide (rect, triangle). The light's
 // corner and edges are floats already (a disk's basis is rounded once here).
 // The arrays are distinct SoA slots (__restrict: no run-time alias checks).
-template <AreaShape S, bool TwoSided, Jitter J>
-void sample_span(const PreparedLight& light, const Stratum& stratum, int samples, int n, const uint32_t* __restrict sequences,
-                 const float* __restrict px, const float* __restrict py, const float* __restrict pz,
-                 float* __restrict sx, float* __restrict sy, float* __restrict sz, float* __restrict weight) {
+// The weights of a span's points (the soft row's path: the kernel does
+// not weigh them there). Inlined into each span loop, as it was before the
+// aligned loop shared it.
+template <bool TwoSided>
+[[gnu::always_inline]] inline void weigh_span(const PreparedLight& light, int samples, int n, const float* __restrict px, const float* __restrict py,
+                const float* __restrict pz, const float* __restrict sx, const float* __restrict sy,
+                const float* __restrict sz, float* __restrict weight) {
     const float pdf = light.pdf_area;
     const glm::vec3 normal = light.normal;
-    const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
-    const Stratum st = stratum;
-    for (int k = 0; k < n; ++k) {
-        const glm::vec2 u = jitter<J>(st, sequences[k]);
-        const glm::vec3 y = lane::point_on_light<S, float>(origin, ea, eb, u.x, u.y);
-        sx[k] = y.x, sy[k] = y.y, sz[k] = y.z;
-    }
-    if (weight == nullptr) return;  // points only: the caller weighs them (sample_weight_of)
     for (int k = 0; k < n; ++k) {
         const glm::vec3 y(sx[k], sy[k], sz[k]);
         weight[k] = lane::sample_weight<TwoSided, float>(pdf, samples, normal, y, glm::vec3(px[k], py[k], pz[k]));
     }
+}
+
+template <AreaShape S, bool TwoSided, Jitter J>
+void sample_span(const PreparedLight& light, const Stratum& stratum, int samples, int n, const uint32_t* __restrict sequences,
+                 const float* __restrict px, const float* __restrict py, const float* __restrict pz,
+                 float* __restrict sx, float* __restrict sy, float* __restrict sz, float* __restrict weight) {
+    const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
+    const Stratum st = stratum;
+    const uint32_t key = lane::rotated_key(uint32_t(st.idx));
+    for (int k = 0; k < n; ++k) {
+        const glm::vec2 u = jitter<J>(st, lane::jitter_hashes_of_span(sequences[k], key));
+        const glm::vec3 y = lane::point_on_light<S, float>(origin, ea, eb, u.x, u.y);
+        sx[k] = y.x, sy[k] = y.y, sz[k] = y.z;
+    }
+    if (weight == nullptr) return;  // points only: the caller weighs them (sample_weight_of)
+    weigh_span<TwoSided>(light, samples, n, px, py, pz, sx, sy, sz, weight);
+}
+
+// A rect whose edges lie along two different axes (ea only on axis a, eb
+// only on axis b), finite, with no origin coordinate -0. Then on_plane's
+// fma(t, eb[c], fma(s, ea[c], o[c])) is fma(s, ea[a], o[a]) on axis a,
+// fma(t, eb[b], o[b]) on b and o[c] on the third, bit for bit: for s, t in
+// [0,1) a product by ±0 is ±0, and x + (±0) = x for every finite x but -0
+// (an fma's sum is -0 only when both its terms are, which a non--0 origin
+// rules out). 4 of the 6 fmas per point saved, and with int-lane jitter
+// its 2 scales (exact_fold). Test AreaLightSpan.AlignedRectIsOnPlane.
+struct AlignedRect {
+    bool ok = false;
+    int a = 0, b = 0, c = 0;
+};
+
+AlignedRect aligned_rect(const PreparedLight& light) {
+    const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
+    AlignedRect r;
+    int along_a = 0, along_b = 0;
+    bool finite = true, minus_zero = false;
+    for (int c = 0; c < 3; ++c) {
+        finite = finite && std::isfinite(origin[c]) && std::isfinite(ea[c]) && std::isfinite(eb[c]);
+        minus_zero = minus_zero || (origin[c] == 0.0f && std::signbit(origin[c]));
+        if (ea[c] != 0.0f) r.a = c, ++along_a;
+        if (eb[c] != 0.0f) r.b = c, ++along_b;
+    }
+    r.c = 3 - r.a - r.b;
+    r.ok = light.shape == AreaShape::rect && finite && !minus_zero && along_a == 1 && along_b == 1 && r.a != r.b;
+    return r;
+}
+
+// fma(vx'·scale, e, o) = fma(vx', e·scale, o) when e·scale is exact, i.e.
+// normal (a power-of-two scale of the aligned rect's edge lengths).
+bool exact_fold(const PreparedLight& light, const Stratum& stratum) {
+    const AlignedRect axes = aligned_rect(light);
+    const glm::vec2 scale = lane::int_lane_scales(stratum);
+    const float da = float(light.a[axes.a]) * scale.x, db = float(light.b[axes.b]) * scale.y;
+    return std::abs(da) >= FLT_MIN && std::abs(db) >= FLT_MIN;
+}
+
+template <bool TwoSided, Jitter J>
+void sample_aligned_rect_span(const PreparedLight& light, const Stratum& stratum, int samples, int n,
+                              const uint32_t* __restrict sequences, const float* __restrict px,
+                              const float* __restrict py, const float* __restrict pz, float* __restrict sx,
+                              float* __restrict sy, float* __restrict sz, float* __restrict weight) {
+    const AlignedRect axes = aligned_rect(light);
+    float* const out[3] = {sx, sy, sz};
+    float* __restrict out_a = out[axes.a];
+    float* __restrict out_b = out[axes.b];
+    float* __restrict out_c = out[axes.c];
+    const glm::vec3 origin(light.origin), ea(light.a), eb(light.b);
+    const float oa = origin[axes.a], ob = origin[axes.b], oc = origin[axes.c];
+    const Stratum st = stratum;
+    // int lanes: the jitter's power-of-two scales folded into the edges
+    // (exact_fold: both products normal, so exact).
+    const glm::vec2 scale = J == Jitter::int_lanes ? lane::int_lane_scales(st) : glm::vec2(1.0f);
+    const float da = ea[axes.a] * scale.x, db = eb[axes.b] * scale.y;
+    const uint32_t key = lane::rotated_key(uint32_t(st.idx));
+    for (int k = 0; k < n; ++k) {
+        const lane::JitterHashes hash = lane::jitter_hashes_of_span(sequences[k], key);
+        glm::vec2 u;
+        if constexpr (J == Jitter::int_lanes) u = lane::unscaled_in_int_lanes(st, hash);
+        else u = jitter<J>(st, hash);
+        out_a[k] = std::fma(u.x, da, oa), out_b[k] = std::fma(u.y, db, ob), out_c[k] = oc;
+    }
+    if (weight == nullptr) return;
+    weigh_span<TwoSided>(light, samples, n, px, py, pz, sx, sy, sz, weight);
 }
 
 using Span = decltype(&sample_span<AreaShape::rect, false, Jitter::general>);
@@ -387,6 +466,17 @@ template <AreaShape S, bool TwoSided>
 Span pick_jitter(Jitter j) {
     if (j == Jitter::int_lanes) return sample_span<S, TwoSided, Jitter::int_lanes>;
     return j == Jitter::pow2 ? sample_span<S, TwoSided, Jitter::pow2> : sample_span<S, TwoSided, Jitter::general>;
+}
+
+template <bool TwoSided>
+Span pick_aligned_jitter(Jitter j) {
+    if (j == Jitter::int_lanes) return sample_aligned_rect_span<TwoSided, Jitter::int_lanes>;
+    return j == Jitter::pow2 ? sample_aligned_rect_span<TwoSided, Jitter::pow2>
+                             : sample_aligned_rect_span<TwoSided, Jitter::general>;
+}
+
+Span pick_aligned(bool two_sided, Jitter j) {
+    return two_sided ? pick_aligned_jitter<true>(j) : pick_aligned_jitter<false>(j);
 }
 
 // The span loop specialised for the light (shape, sidedness) and the strata
@@ -415,7 +505,9 @@ void sample_light_span(const PreparedLight& light, const StrataLayout& layout, i
     }
     const bool pow2 = lane::power_of_two(stratum.cells) && lane::power_of_two(stratum.count);
     const Jitter j = lane::jitter_in_int_lanes(stratum) ? Jitter::int_lanes : pow2 ? Jitter::pow2 : Jitter::general;
-    const Span span = pick_span<AreaShape::rect>(light.shape, light.two_sided, j);
+    const bool aligned = aligned_rect(light).ok && (j != Jitter::int_lanes || exact_fold(light, stratum));
+    const Span span = aligned ? pick_aligned(light.two_sided, j)
+                                             : pick_span<AreaShape::rect>(light.shape, light.two_sided, j);
     span(light, stratum, samples, n, sequences, px, py, pz, sx, sy, sz, weight);
 }
 
