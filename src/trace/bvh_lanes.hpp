@@ -253,13 +253,13 @@ template <class Descend, class TestLeaf>
 template <class LaneSource>
 [[gnu::always_inline]] inline void trace_lanes(const Bvh& bvh, const LaneSource& rays, LanePacket& g, int live,
                                                uint8_t* blocked, uint32_t& last) {
-    const auto node_step = [&](uint32_t& ref, int& mask, PacketEntry* stack, int& top) [[gnu::always_inline]] {
+    const auto node_step = [&](uint32_t& ref, int& mask, PacketEntry* stack, int& top) __attribute__((always_inline)) {
         if constexpr (requires { requires LaneSource::exact_on_leaves_only; })
             return descend_to_leaves(bvh.wide[ref], g.p, ref, mask, stack, top);
         else
             return descend(bvh.wide[ref], g.p, ref, mask, stack, top);
     };
-    const auto leaf_step = [&](uint32_t leaf, int mask) [[gnu::always_inline]] {
+    const auto leaf_step = [&](uint32_t leaf, int mask) __attribute__((always_inline)) {
         const int hit = leaf_blocks(bvh.packets[leaf], rays, g, mask);
         if (hit) mark_blocked(hit, blocked), last = leaf;
         return hit;
@@ -337,13 +337,13 @@ inline int lanes_to_child(const BvhWideNode& n, int c, const RayPacket& p, int m
 template <class LaneSource>
 [[gnu::always_inline]] inline void trace_pair(const Bvh& bvh, const LaneSource& rays, LanePacket* g, int live,
                                               uint8_t* blocked, uint32_t& last) {
-    const auto node_step = [&](uint32_t& ref, int& mask, PacketEntry* stack, int& top) [[gnu::always_inline]] {
+    const auto node_step = [&](uint32_t& ref, int& mask, PacketEntry* stack, int& top) __attribute__((always_inline)) {
         if constexpr (requires { requires LaneSource::exact_on_leaves_only; })
             return descend_to_leaves_pair(bvh.wide[ref], g[0].p, g[1].p, ref, mask, stack, top);
         else
             return descend_pair(bvh.wide[ref], g[0].p, g[1].p, ref, mask, stack, top);
     };
-    const auto leaf_step = [&](uint32_t leaf, int mask) [[gnu::always_inline]] {
+    const auto leaf_step = [&](uint32_t leaf, int mask) __attribute__((always_inline)) {
         int blocked_lanes = 0;
         for (int k = 0; k < 2; ++k) {
             const int want = mask >> (packet_size * k) & 0xff;
